@@ -1,0 +1,384 @@
+"""Readers and writers for images, depth frames and point clouds (geometry core).
+
+- Images: :func:`read_image` returns RGB ``uint8`` (H, W, 3) (OpenCV's BGR is converted) or grey
+  (H, W); :func:`write_image` writes PNG/JPEG atomically.
+- Depth: 16-bit PNG frames hold ``depth_m / depth_scale`` (0 = unknown). :func:`read_depth_png`
+  returns float32 metres with NaN where unknown; :class:`DepthIntrinsics` holds the camera
+  (fx, fy, cx, cy in pixels, image size, depth scale in metres per unit), stored as
+  ``intrinsics.json``.
+- Point clouds: :func:`read_point_cloud` reads PCD/PLY through open3d and keeps organised
+  clouds organised ((H, W, 3) with NaN for missing points). PCD headers are checked first, so a
+  truncated or corrupt file gives a :class:`~pointloc.errors.DataFileError`, not a crash.
+
+Notebook: ``notebooks/00-overview.ipynb``.
+"""
+from __future__ import annotations
+
+import json
+import os
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .camera import PinholeCamera, atomic_write_text
+from .errors import DataFileError, InputError
+
+__all__ = [
+    "read_image",
+    "write_image",
+    "atomic_write_bytes",
+    "DepthIntrinsics",
+    "load_intrinsics",
+    "save_intrinsics",
+    "read_depth_png",
+    "write_depth_png",
+    "PointCloud",
+    "read_point_cloud",
+    "read_pcd_header",
+]
+
+PathLike = str | os.PathLike[str]
+
+
+def atomic_write_bytes(path: PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _existing_file(path: PathLike) -> Path:
+    p = Path(path)
+    if not p.exists():
+        raise DataFileError(p, "no such file")
+    if not p.is_file():
+        raise DataFileError(p, "not a regular file")
+    return p
+
+
+def read_image(path: PathLike, mode: Literal["rgb", "gray", "unchanged"] = "rgb") -> NDArray[Any]:
+    """Read an image file.
+
+    Parameters
+    ----------
+    path : path-like
+        PNG, JPEG, BMP, TIFF... anything OpenCV decodes.
+    mode : {"rgb", "gray", "unchanged"}
+        ``"rgb"``: uint8 (H, W, 3) RGB; ``"gray"``: uint8 (H, W); ``"unchanged"``: the file's own
+        depth and channels (e.g. uint16 for depth PNGs), colour converted to RGB order.
+
+    Raises
+    ------
+    DataFileError
+        If the file is missing or cannot be decoded.
+    """
+    import cv2
+
+    p = _existing_file(path)
+    flags = {"rgb": cv2.IMREAD_COLOR, "gray": cv2.IMREAD_GRAYSCALE, "unchanged": cv2.IMREAD_UNCHANGED}
+    if mode not in flags:
+        raise InputError(f"read_image mode must be rgb, gray or unchanged, got {mode!r}")
+    buf = np.fromfile(p, dtype=np.uint8)
+    img = cv2.imdecode(buf, flags[mode]) if buf.size else None
+    if img is None:
+        raise DataFileError(p, "not a readable image (empty, truncated or unknown format)")
+    if img.ndim == 3 and img.shape[2] == 3:
+        img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+    elif img.ndim == 3 and img.shape[2] == 4:
+        img = cv2.cvtColor(img, cv2.COLOR_BGRA2RGBA)
+    return img
+
+
+def write_image(path: PathLike, image: NDArray[Any], jpeg_quality: int = 92) -> None:
+    """Write an RGB (H, W, 3), RGBA or grey (H, W) image atomically; format from the extension.
+
+    uint16 images are written as 16-bit PNG. JPEG quality applies to ``.jpg``/``.jpeg``.
+    """
+    import cv2
+
+    p = Path(path)
+    img = np.asarray(image)
+    if img.ndim == 3 and img.shape[2] == 3:
+        img = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
+    elif img.ndim == 3 and img.shape[2] == 4:
+        img = cv2.cvtColor(img, cv2.COLOR_RGBA2BGRA)
+    elif img.ndim != 2:
+        raise InputError(f"image must be (H, W), (H, W, 3) or (H, W, 4), got {img.shape}")
+    ext = p.suffix.lower()
+    params: list[int] = []
+    if ext in (".jpg", ".jpeg"):
+        params = [cv2.IMWRITE_JPEG_QUALITY, int(jpeg_quality)]
+    elif ext == ".png":
+        params = [cv2.IMWRITE_PNG_COMPRESSION, 9]
+    ok, buf = cv2.imencode(ext or ".png", img, params)
+    if not ok:
+        raise DataFileError(p, f"could not encode image as {ext}")
+    atomic_write_bytes(p, buf.tobytes())
+
+
+@dataclass(frozen=True)
+class DepthIntrinsics:
+    """Intrinsics of a depth camera and the scale of its 16-bit frames.
+
+    Parameters
+    ----------
+    fx, fy : float
+        Focal lengths, pixels.
+    cx, cy : float
+        Principal point, pixels.
+    width, height : int
+        Frame size, pixels.
+    depth_scale : float
+        Metres per depth unit (0.001 for RealSense, 1/5000 for the TUM benchmark).
+    """
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int = 640
+    height: int = 480
+    depth_scale: float = 0.001
+
+    def __post_init__(self) -> None:
+        vals = [self.fx, self.fy, self.cx, self.cy, self.depth_scale]
+        if not all(np.isfinite(v) for v in vals) or self.fx <= 0 or self.fy <= 0 or self.depth_scale <= 0:
+            raise InputError(
+                f"intrinsics need finite fx, fy > 0 and depth_scale > 0, got fx={self.fx} "
+                f"fy={self.fy} cx={self.cx} cy={self.cy} depth_scale={self.depth_scale}"
+            )
+        if int(self.width) <= 0 or int(self.height) <= 0:
+            raise InputError(f"intrinsics image size must be positive, got {self.width}x{self.height}")
+
+    def to_camera(self) -> PinholeCamera:
+        """The same camera as a :class:`~pointloc.camera.PinholeCamera` (no distortion)."""
+        return PinholeCamera.from_intrinsics(self.fx, self.fy, self.cx, self.cy, self.width, self.height)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (the ``intrinsics.json`` layout)."""
+        return {
+            "fx": float(self.fx), "fy": float(self.fy), "cx": float(self.cx), "cy": float(self.cy),
+            "width": int(self.width), "height": int(self.height),
+            "depth_scale": float(self.depth_scale),
+            "units": {"fx fy cx cy": "px", "depth_scale": "m per unit"},
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "DepthIntrinsics":
+        """Inverse of :meth:`to_dict`."""
+        try:
+            return cls(float(d["fx"]), float(d["fy"]), float(d["cx"]), float(d["cy"]),
+                       int(d.get("width", 640)), int(d.get("height", 480)),
+                       float(d.get("depth_scale", 0.001)))
+        except KeyError as e:
+            raise InputError(f"intrinsics lack key {e}") from None
+        except (TypeError, ValueError) as e:
+            raise InputError(f"intrinsics hold a non-number: {e}") from None
+
+
+def save_intrinsics(path: PathLike, intrinsics: DepthIntrinsics) -> None:
+    """Write ``intrinsics.json`` atomically."""
+    atomic_write_text(path, json.dumps(intrinsics.to_dict(), indent=2))
+
+
+def load_intrinsics(path: PathLike) -> DepthIntrinsics:
+    """Read an ``intrinsics.json`` written by :func:`save_intrinsics`."""
+    p = _existing_file(path)
+    try:
+        return DepthIntrinsics.from_dict(json.loads(p.read_text(encoding="utf-8")))
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise DataFileError(p, f"not valid JSON ({e})") from None
+    except (InputError, AttributeError) as e:
+        raise DataFileError(p, str(e)) from None
+
+
+def read_depth_png(path: PathLike, depth_scale: float = 0.001) -> NDArray[np.float32]:
+    """Read a 16-bit depth PNG as float32 metres (H, W), NaN where the sensor gave 0.
+
+    Raises
+    ------
+    DataFileError
+        If the file is not a single-channel 16-bit image.
+    """
+    if not (np.isfinite(depth_scale) and depth_scale > 0):
+        raise InputError(f"depth_scale must be a positive number, got {depth_scale}")
+    raw = read_image(path, "unchanged")
+    if raw.dtype != np.uint16 or raw.ndim != 2:
+        raise DataFileError(path, f"not a 16-bit single-channel depth image (got {raw.dtype}, shape {raw.shape})")
+    depth = raw.astype(np.float32) * np.float32(depth_scale)
+    depth[raw == 0] = np.nan
+    return depth
+
+
+def write_depth_png(path: PathLike, depth_m: NDArray[Any], depth_scale: float = 0.001) -> None:
+    """Write float metres (H, W) as a 16-bit PNG (NaN/inf/<=0 -> 0), atomically.
+
+    uint16 input is written as it is (already in depth units).
+    """
+    d = np.asarray(depth_m)
+    if d.ndim != 2:
+        raise InputError(f"depth must be (H, W), got {d.shape}")
+    if d.dtype != np.uint16:
+        with np.errstate(invalid="ignore"):
+            units = np.where(np.isfinite(d) & (d > 0), np.round(d / depth_scale), 0)
+        d = np.clip(units, 0, 65535).astype(np.uint16)
+    write_image(path, d)
+
+
+@dataclass(frozen=True)
+class PointCloud:
+    """A point cloud read from a file.
+
+    Attributes
+    ----------
+    points : ndarray, float32, shape (H, W, 3) if organised else (N, 3)
+        Coordinates in metres in the sensor frame; NaN for missing points.
+    colors : ndarray, float32, same shape as ``points``, or None
+        RGB in 0..1.
+    organized : bool
+        True when the file kept the sensor's image layout (e.g. 640x480).
+    path : str
+        The file read.
+    """
+
+    points: NDArray[np.float32]
+    colors: NDArray[np.float32] | None
+    organized: bool
+    path: str = ""
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Shape of :attr:`points`."""
+        return tuple(self.points.shape)
+
+    def valid_points(self) -> NDArray[np.float32]:
+        """The finite points as (M, 3)."""
+        p = self.points.reshape(-1, 3)
+        return p[np.all(np.isfinite(p), axis=1)]
+
+
+def read_pcd_header(path: PathLike) -> dict[str, Any]:
+    """Parse and check a PCD file's header; returns its fields plus ``data_offset``.
+
+    Checks that the data section is as long as the header says (binary), or that the compressed
+    block is complete (binary_compressed).
+
+    Raises
+    ------
+    DataFileError
+        If the header is malformed or the file is truncated.
+    """
+    p = _existing_file(path)
+    size = p.stat().st_size
+    header: dict[str, Any] = {}
+    with open(p, "rb") as f:
+        offset = 0
+        for _ in range(64):
+            line = f.readline()
+            if not line:
+                raise DataFileError(p, "PCD header ends before its DATA line (truncated or not a PCD file)")
+            offset += len(line)
+            text = line.decode("ascii", errors="replace").strip()
+            if not text or text.startswith("#"):
+                continue
+            key, _, value = text.partition(" ")
+            header[key.upper()] = value.split()
+            if key.upper() == "DATA":
+                break
+        else:
+            raise DataFileError(p, "PCD header has no DATA line")
+        try:
+            width = int(header["WIDTH"][0])
+            height = int(header["HEIGHT"][0])
+            npoints = int(header.get("POINTS", [width * height])[0])
+            sizes = [int(s) for s in header["SIZE"]]
+            counts = [int(c) for c in header.get("COUNT", ["1"] * len(sizes))]
+            fields = header["FIELDS"]
+            data = header["DATA"][0].lower()
+        except (KeyError, ValueError, IndexError) as e:
+            raise DataFileError(p, f"malformed PCD header ({e})") from None
+        if len(sizes) != len(fields) or len(counts) != len(fields) or npoints != width * height:
+            raise DataFileError(p, "inconsistent PCD header (FIELDS/SIZE/COUNT or POINTS != WIDTH*HEIGHT)")
+        point_bytes = sum(s * c for s, c in zip(sizes, counts))
+        if data == "binary":
+            need = offset + npoints * point_bytes
+            if size < need:
+                raise DataFileError(p, f"truncated PCD: {size} bytes, binary data needs {need}")
+        elif data == "binary_compressed":
+            sizes_raw = f.read(8)
+            if len(sizes_raw) < 8:
+                raise DataFileError(p, "truncated PCD: compressed block header missing")
+            compressed, uncompressed = struct.unpack("<II", sizes_raw)
+            if uncompressed != npoints * point_bytes:
+                raise DataFileError(p, "corrupt PCD: uncompressed size does not match the header")
+            if size < offset + 8 + compressed:
+                raise DataFileError(
+                    p, f"truncated PCD: {size} bytes, compressed data needs {offset + 8 + compressed}"
+                )
+        elif data == "ascii":
+            lines = sum(1 for ln in f if ln.strip())
+            if lines < npoints:
+                raise DataFileError(p, f"truncated PCD: {lines} data lines, header says {npoints}")
+        else:
+            raise DataFileError(p, f"unknown PCD DATA type {data!r}")
+    return {"width": width, "height": height, "points": npoints, "fields": fields,
+            "data": data, "data_offset": offset}
+
+
+def read_point_cloud(path: PathLike) -> PointCloud:
+    """Read a PCD or PLY point cloud through open3d, keeping organised clouds organised.
+
+    Parameters
+    ----------
+    path : path-like
+        ``.pcd`` (ascii, binary or binary_compressed) or ``.ply``.
+
+    Returns
+    -------
+    PointCloud
+        ``points`` (H, W, 3) float32 with NaN for missing points when the file is organised
+        (PCD with HEIGHT > 1), else (N, 3).
+
+    Raises
+    ------
+    DataFileError
+        Missing, truncated, corrupt or empty file, or an unsupported extension.
+    """
+    import open3d as o3d
+
+    p = _existing_file(path)
+    ext = p.suffix.lower()
+    shape: tuple[int, ...] | None = None
+    if ext == ".pcd":
+        hdr = read_pcd_header(p)
+        if hdr["height"] > 1:
+            shape = (hdr["height"], hdr["width"], 3)
+    elif ext == ".ply":
+        with open(p, "rb") as f:
+            if f.read(3) != b"ply":
+                raise DataFileError(p, "not a PLY file (no 'ply' magic)")
+    else:
+        raise DataFileError(p, f"unsupported point cloud extension {ext!r} (use .pcd or .ply)")
+    pc = o3d.io.read_point_cloud(str(p), remove_nan_points=False, remove_infinite_points=False)
+    pts = np.asarray(pc.points, dtype=np.float32)
+    if pts.size == 0:
+        raise DataFileError(p, "no points could be read (corrupt or empty file)")
+    cols = np.asarray(pc.colors, dtype=np.float32) if pc.has_colors() else None
+    if shape is not None:
+        if pts.shape[0] != shape[0] * shape[1]:
+            raise DataFileError(p, f"read {pts.shape[0]} points, header says {shape[0]}x{shape[1]}")
+        pts = pts.reshape(shape)
+        cols = cols.reshape(shape) if cols is not None else None
+    pts = np.where(np.isfinite(pts), pts, np.nan).astype(np.float32)
+    return PointCloud(pts, cols, shape is not None, str(p))
