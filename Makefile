@@ -7,6 +7,7 @@ STAMP   := $(VENV)/.pointloc-installed
 export PYVISTA_OFF_SCREEN := true
 export VTK_DEFAULT_OPENGL_WINDOW := vtkEGLRenderWindow
 export MPLBACKEND := Agg
+export NO_MKDOCS_2_WARNING := 1
 
 PYTEST_ARGS := tests notebooks --nbval --nbval-current-env \
 	--nbval-sanitize-with notebooks/sanitize.cfg --nbval-cell-timeout=900 \
