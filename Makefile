@@ -6,7 +6,6 @@ PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.pointloc-installed
 export PYVISTA_OFF_SCREEN := true
 export VTK_DEFAULT_OPENGL_WINDOW := vtkEGLRenderWindow
-export MPLBACKEND := Agg
 export NO_MKDOCS_2_WARNING := 1
 
 PYTEST_ARGS := tests notebooks --nbval --nbval-current-env \

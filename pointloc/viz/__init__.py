@@ -22,10 +22,17 @@ def setup_notebook(dpi: int = 80) -> None:
     """
     os.environ.setdefault("PYVISTA_OFF_SCREEN", "true")
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
-    os.environ.setdefault("MPLBACKEND", "module://matplotlib_inline.backend_inline")
     import matplotlib
     import numpy as np
 
+    try:  # inside a Jupyter kernel: always inline, whatever MPLBACKEND says
+        from IPython import get_ipython
+
+        ip = get_ipython()
+        if ip is not None and getattr(ip, "kernel", None) is not None:
+            ip.run_line_magic("matplotlib", "inline")
+    except ImportError:  # pragma: no cover - no IPython: plain scripts
+        pass
     matplotlib.rcParams.update({"figure.dpi": dpi, "font.size": 9, "figure.max_open_warning": 0})
     np.set_printoptions(precision=4, suppress=True, linewidth=100)
     try:  # pyvista is optional at notebook run time
