@@ -1,0 +1,174 @@
+# %% [markdown]
+# # 05 · Depth from disparity
+#
+# The report takes the target's pixel in the left image, slides a window along its epipolar
+# line in the right image, keeps the position with the smallest sum of squared differences
+# (SSD), and turns the disparity d into depth with **Z = f T / d**. It reported a median depth
+# error of about 11 %. `pointloc.depth` keeps that method (`score="ssd"`, straight F line) and
+# adds zero-mean NCC, parabolic sub-pixel refinement, a coarse-to-fine window, the exact
+# epipolar curve of a calibrated, distorted rig, the left-right check, triangulation, the
+# error model and OpenCV's semi-global matcher for dense maps.
+
+# %%
+from pointloc.viz import setup_notebook; setup_notebook()
+import numpy as np
+import matplotlib.pyplot as plt
+from pointloc import datasets, depth as dp
+from pointloc.viz.stereo import plot_disparity_depth, show_disparity
+
+# %% [markdown]
+# ## The iPod example
+#
+# The report's worked example: f = 700 px, T = 27 cm, d = 274 px. Z = f T / d gives 68.98 cm;
+# the report printed 64.05 cm, which is what f = 650 px gives.
+
+# %%
+z700 = dp.depth_from_disparity(274.0, 700.0, 0.27)
+z650 = dp.depth_from_disparity(274.0, 650.0, 0.27)
+print(f"f = 700 px: Z = {100 * z700:.2f} cm    f = 650 px: Z = {100 * z650:.2f} cm (the report's figure)")
+print(f"error model at that depth, sigma_d = 0.5 px: sigma_Z = {100 * dp.depth_sigma(z700, 700.0, 0.27, 0.5):.2f} cm")
+
+# %% [markdown]
+# ## The error model
+#
+# A disparity error sigma_d becomes a depth error sigma_Z = Z^2 sigma_d / (f T): it grows with
+# the square of the distance. For the report's rig (f = 700 px, T = 27 cm):
+
+# %%
+print(f"{'Z (m)':>6} {'d (px)':>8} " + "".join(f"{f'σ_Z, σ_d={s} px':>18}" for s in (0.1, 0.5, 1.0)))
+for z in (0.4, 0.8, 1.5, 2.0, 3.0):
+    d = dp.disparity_from_depth(z, 700.0, 0.27)
+    print(f"{z:6.1f} {d:8.1f} " + "".join(f"{100 * dp.depth_sigma(z, 700.0, 0.27, s):15.2f} cm" for s in (0.1, 0.5, 1.0)))
+
+# %% [markdown]
+# ## The target's depth from 0.4 to 3 m (`pointing-sweep`)
+#
+# Each sample of the distance sweep puts the pointed-at object at a new distance. We match the
+# **true** target centre pixel (the projection of `truth["target_position_m"]`) and compare
+# the triangulated depth with the true depth of the surface that pixel sees (the object's
+# centre lies up to its half-depth behind it; that offset is printed too):
+#
+# * **ours**: NCC, coarse-to-fine window (41 then 11 px), along the exact epipolar curve of the
+#   calibrated rig (lens distortion included), parabolic sub-pixel refinement;
+# * **report**: SSD, 11 px window, along the straight line of F.
+
+# %%
+def sweep_samples():
+    try:
+        samples = datasets.load("pointing-sweep")
+        where = "bundled data/pointing-sweep"
+    except Exception:  # not built: the same scenes straight from the studio
+        from pointloc import studio
+        from pointloc.studio.build import RIG_SEED, SWEEP_DISTANCES_M
+        from pointloc.errors import DegenerateError
+        samples = []
+        for i, d in enumerate(SWEEP_DISTANCES_M):
+            try:
+                samples.append(studio.generate("pointing", 4000 + i, rig_seed=RIG_SEED, target_distance_m=d,
+                                               sweep="distance"))
+            except DegenerateError:  # no layout for this seed
+                pass
+        where = "studio (pointing-sweep not built)"
+    # the distance sweep (the other half of pointing-sweep varies the gap between objects)
+    return [s for s in samples if s.truth.get("options", {}).get("target_distance_m") is not None], where
+
+samples, where = sweep_samples()
+print(f"{len(samples)} distance-sweep samples from {where}")
+ours = dp.target_depth_errors(samples)
+report = dp.target_depth_errors(samples, window=11, score="ssd", use_rig_curve=False)
+print(f"{'Z surface (m)':>13} {'Z centre':>9} {'ours Z':>8} {'ours err':>9} {'conf':>5} {'report Z':>9} {'report err':>10}")
+for i in range(len(samples)):
+    print(f"{ours['z_surface'][i]:13.3f} {ours['z_true'][i]:9.3f} {ours['z_est'][i]:8.3f} {100 * ours['rel_error'][i]:8.2f}% "
+          f"{ours['confidence'][i]:5.2f} {report['z_est'][i]:9.3f} {100 * report['rel_error'][i]:9.2f}%")
+print(f"median depth error 0.4-3 m: ours {100 * np.nanmedian(ours['rel_error']):.2f} %, "
+      f"report's method {100 * np.nanmedian(report['rel_error']):.2f} % (the report: 11 %)")
+print(f"errors above 5 %: ours {int(np.sum(ours['rel_error'] > 0.05))}, report's method {int(np.sum(report['rel_error'] > 0.05))} "
+      f"of {len(samples)}")
+print(f"median error against the object centre instead of its visible surface: ours "
+      f"{100 * np.nanmedian(ours['rel_error_centre']):.2f} %")
+
+# %% [markdown]
+# The disparity-vs-depth figure: the measured points (disparity implied by our depth estimate,
+# against the true depth), the curve Z = f T / d of the rig, and the model's error bars for a
+# disparity error of 0.5 px.
+
+# %%
+rig = samples[0].rig
+f, T = rig.left.fx, rig.baseline
+d_meas = dp.disparity_from_depth(ours["z_est"], f, T)
+fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+plot_disparity_depth(ours["z_surface"], d_meas, f, T, sigma_d_px=0.5, ax=axes[0],
+                     label="pointing-sweep targets (ours)", title="depth against disparity")
+axes[1].semilogy(ours["z_surface"], 100 * ours["rel_error"], "o-", label="ours (NCC, coarse-to-fine, curve)")
+axes[1].semilogy(report["z_surface"], 100 * report["rel_error"], "s--", label="report's method (SSD, F line)")
+zz = np.linspace(0.3, 3.1, 50)
+axes[1].semilogy(zz, 100 * dp.depth_sigma(zz, f, T, 0.5) / zz, "k:", label="model σ_Z / Z, σ_d = 0.5 px")
+axes[1].axhline(11, color="gray", lw=0.8); axes[1].text(0.35, 12, "report: 11 %", fontsize=8)
+axes[1].set_xlabel("true depth Z (m)"); axes[1].set_ylabel("depth error (%)"); axes[1].legend(fontsize=8)
+axes[1].grid(True, which="both", alpha=0.3); axes[1].set_title("target depth error by distance")
+plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# The worst cases are targets nearer than ~0.6 m, where the 27 cm baseline sees the object's
+# face from directions 25-50 degrees apart (a square window no longer fits both views), and
+# objects with periodic checker or stripe textures, where the match can slip by one period.
+#
+# ## Motorcycle: many pixels, ground truth, against SGBM
+#
+# scikit-image's Middlebury 2014 Motorcycle pair (real photographs, rectified, ground-truth
+# disparity). Points are sampled with seed 0 among *textured* pixels (11 px window with a grey
+# standard deviation of at least 8, known and non-occluded disparity) and, as a second set,
+# among those whose window lies on one surface (*continuous*: ground-truth disparity spans
+# at most 3 px in the window). Every method is read at the same points: our NCC (9 px window,
+# shiftable by 4 px), plain NCC and the report's SSD with an 11 px window, and OpenCV's SGBM
+# (with and without the WLS filter) computed densely in the same run.
+
+# %%
+mc = datasets.motorcycle()
+gt = np.where(np.isfinite(mc.disparity), mc.disparity, np.nan).astype(np.float64)
+masks = dp.disparity_eval_masks(mc.left, gt, window=11)
+sgbm = dp.dense_disparity(mc.left, mc.right, max_disparity=80)
+sgbm_wls = dp.dense_disparity(mc.left, mc.right, max_disparity=80, wls=True)
+methods = {
+    "ours: NCC 9 px, shift 4": dict(window=9, shift=4, score="ncc"),
+    "NCC 11 px": dict(window=11, score="ncc"),
+    "report: SSD 11 px": dict(window=11, score="ssd"),
+}
+print(f"{'set':>10} {'method':>24} {'within 1 px':>12} {'median |err| px':>16}")
+results = {}
+for name, mask in masks.items():
+    pts = dp.sample_pixels(mask, 500, seed=0, margin=20)
+    iu, iv = pts[:, 0].astype(int), pts[:, 1].astype(int)
+    truth = gt[iv, iu]
+    for label, kw in methods.items():
+        m, c = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, **kw)
+        err = np.abs(pts[:, 0] - m[:, 0] - truth)
+        results[name, label] = err
+    results[name, "OpenCV SGBM"] = np.abs(sgbm[iv, iu] - truth)
+    results[name, "OpenCV SGBM + WLS"] = np.abs(sgbm_wls[iv, iu] - truth)
+    for label in list(methods) + ["OpenCV SGBM", "OpenCV SGBM + WLS"]:
+        e = results[name, label]
+        print(f"{name:>10} {label:>24} {100 * np.mean(e <= 1.0):11.1f}% {np.nanmedian(e):16.3f}")
+print(f"pixels in the sets: textured {masks['textured'].mean():.1%}, continuous {masks['continuous'].mean():.1%} of the image "
+      f"(SGBM leaves {np.isnan(sgbm).mean():.1%} unknown, counted as misses)")
+
+# %%
+fig, axes = plt.subplots(1, 3, figsize=(14, 3.6))
+axes[0].imshow(mc.left); axes[0].set_title("Motorcycle, left"); axes[0].set_xlabel("u (px)"); axes[0].set_ylabel("v (px)")
+show_disparity(gt, ax=axes[1], title="ground truth", vmax=70)
+show_disparity(sgbm, ax=axes[2], title="OpenCV SGBM (pointloc disparity)", vmax=70)
+plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# Depth of the Motorcycle points from their disparity, with the data's `doffs`
+# (Z = f T / (d + doffs)), against the ground truth depth, at the continuous-set points:
+
+# %%
+pts = dp.sample_pixels(masks["continuous"], 500, seed=0, margin=20)
+iu, iv = pts[:, 0].astype(int), pts[:, 1].astype(int)
+m, _ = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, window=9, shift=4)
+z_est = dp.depth_from_disparity(pts[:, 0] - m[:, 0], mc.focal_px, mc.baseline_m, doffs=mc.doffs_px)
+z_gt = dp.depth_from_disparity(gt[iv, iu], mc.focal_px, mc.baseline_m, doffs=mc.doffs_px)
+rel = np.abs(z_est - z_gt) / z_gt
+print(f"depth {np.nanmin(z_gt):.2f}-{np.nanmax(z_gt):.2f} m: median error {100 * np.nanmedian(rel):.2f} %, "
+      f"90th percentile {100 * np.nanpercentile(rel, 90):.2f} %")

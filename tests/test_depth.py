@@ -1,0 +1,336 @@
+"""Tests of chapter 5 (pointloc.depth): epipolar matching, depth, triangulation, SGBM, CLI."""
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from pointloc import datasets
+from pointloc import depth as dp
+from pointloc import fmatrix as fm
+from pointloc.camera import PinholeCamera, StereoRig
+from pointloc.cli import main
+from pointloc.errors import InputError
+from pointloc.transforms import Transform, rotation_from_rotvec
+
+W, H = 320, 240
+
+
+def texture(seed: int = 0, size: int = 1024) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    t = cv2.GaussianBlur(rng.uniform(0, 255, (size, size)).astype(np.float32), (0, 0), 2.0)
+    t = (t - t.mean()) / t.std() * 45 + 128
+    return np.clip(t, 0, 255).astype(np.float32)
+
+
+def plane_pair(rig: StereoRig, normal=(0.0, 0.15, 1.0), dist_m: float = 2.0, seed: int = 0):
+    """Both images of a textured plane n . X = dist (left frame), ray-cast through each pixel
+    (lens distortion included); returns (left, right, hit(uv_left) -> 3D points)."""
+    n = np.asarray(normal, float)
+    n /= np.linalg.norm(n)
+    tex = texture(seed)
+    scale = 0.004  # metres per texture pixel
+
+    def image(cam: PinholeCamera, origin: np.ndarray, R_cam2left: np.ndarray) -> np.ndarray:
+        uv = cam.pixel_grid().reshape(-1, 2)
+        d = cam.pixel_rays(uv) @ R_cam2left.T
+        t = (dist_m - origin @ n) / (d @ n)
+        X = origin + t[:, None] * d
+        mx = (X[:, 0] / scale + 512).reshape(cam.height, cam.width).astype(np.float32)
+        my = (X[:, 1] / scale + 512).reshape(cam.height, cam.width).astype(np.float32)
+        g = cv2.remap(tex, mx, my, cv2.INTER_LINEAR)
+        return np.clip(np.round(g), 0, 255).astype(np.uint8)
+
+    left = image(rig.left, np.zeros(3), np.eye(3))
+    right = image(rig.right, rig.right_center_in_left, rig.R.T)
+
+    def hit(uv: np.ndarray) -> np.ndarray:
+        d = rig.left.pixel_rays(uv)
+        return d * (dist_m / (d @ n))[:, None]
+
+    return left, right, hit
+
+
+def small_rig(dist=None, rot=(0.0, 0.0, 0.0), baseline=0.12) -> StereoRig:
+    K = [[300.0, 0, 159.5], [0, 300.0, 119.5], [0, 0, 1]]
+    left = PinholeCamera(np.array(K), W, H, np.zeros(5) if dist is None else dist)
+    K2 = np.array(K)
+    K2[0, 2] += 3.0
+    right = PinholeCamera(K2, W, H, np.zeros(5) if dist is None else dist)
+    return StereoRig(left, right, Transform(rotation_from_rotvec(rot), [-baseline, 0.002, 0.001]))
+
+
+def grid_points(step: int = 40, margin: int = 30) -> np.ndarray:
+    u, v = np.meshgrid(np.arange(margin + 60, W - margin, step), np.arange(margin, H - margin, step))
+    return np.column_stack([u.ravel(), v.ravel()]).astype(float) + 0.3
+
+
+# --- formulas ----------------------------------------------------------------------------------
+def test_ipod_example() -> None:
+    assert dp.depth_from_disparity(274.0, 700.0, 0.27) == pytest.approx(0.68978, abs=1e-5)
+    assert dp.depth_from_disparity(274.0, 650.0, 0.27) == pytest.approx(0.64051, abs=1e-5)
+
+
+def test_disparity_depth_roundtrip_and_doffs() -> None:
+    d = np.array([10.0, 50.0, np.nan, -40.0, 0.0])
+    z = dp.depth_from_disparity(d, 994.978, 0.193001, doffs=31.086)
+    assert z[0] == pytest.approx(994.978 * 0.193001 / 41.086)
+    assert np.isnan(z[2]) and np.isnan(z[3]) and np.isfinite(z[4])
+    back = dp.disparity_from_depth(z[:2], 994.978, 0.193001, doffs=31.086)
+    assert np.allclose(back, d[:2])
+    with pytest.raises(InputError):
+        dp.depth_from_disparity(d, 0.0, 0.2)
+
+
+def test_depth_sigma_matches_monte_carlo() -> None:
+    f, T, z, sd = 700.0, 0.27, 2.5, 0.25
+    rng = np.random.default_rng(0)
+    dz = dp.depth_from_disparity(f * T / z + rng.normal(0, sd, 200000), f, T)
+    assert dp.depth_sigma(z, f, T, sd) == pytest.approx(np.std(dz), rel=0.02)
+    assert dp.depth_sigma(2 * z, f, T, sd) == pytest.approx(4 * dp.depth_sigma(z, f, T, sd))
+
+
+def test_points_from_disparity() -> None:
+    cam = PinholeCamera.from_intrinsics(500, 500, 320, 240, 640, 480)
+    P = np.array([[0.3, -0.2, 2.0], [-0.5, 0.1, 4.0]])
+    uv = cam.project(P)
+    d = 500 * 0.1 / P[:, 2]
+    assert np.allclose(dp.points_from_disparity(uv, d, cam, 0.1), P)
+
+
+@pytest.mark.parametrize("method", ["dlt", "midpoint"])
+def test_triangulate_unrectified(method: str) -> None:
+    rig = small_rig(dist=[-0.05, 0.01, 0, 0, 0], rot=(0.01, -0.05, 0.02))
+    rng = np.random.default_rng(1)
+    P = np.column_stack([rng.uniform(-0.5, 0.5, 20), rng.uniform(-0.4, 0.4, 20), rng.uniform(0.5, 4, 20)])
+    a, b = rig.project(P)
+    b[3] = np.nan
+    X = dp.triangulate(rig, a, b, method=method)
+    assert np.isnan(X[3]).all()
+    assert np.allclose(np.delete(X, 3, 0), np.delete(P, 3, 0), atol=1e-6)
+
+
+# --- matching ----------------------------------------------------------------------------------
+def test_rectified_matching_recovers_disparity() -> None:
+    rig = StereoRig(small_rig().left, small_rig().left, Transform(np.eye(3), [-0.1, 0, 0]))
+    left, right, hit = plane_pair(rig, normal=(0.0, 0.1, 1.0), dist_m=1.5)
+    pts = grid_points()
+    X = hit(pts)
+    d_true = 300 * 0.1 / X[:, 2]
+    for score in ("ncc", "ssd"):
+        m, c = dp.match_along_epipolar(left, right, pts, rectified=True, window=11, score=score, max_disparity=60)
+        assert m.shape == pts.shape and c.shape == (len(pts),)
+        assert np.allclose(m[:, 1], pts[:, 1])
+        err = np.abs(pts[:, 0] - m[:, 0] - d_true)
+        assert np.median(err) < 0.1 and np.max(err) < 0.5, score
+        assert np.all((c > 0) & (c <= 1))
+
+
+def test_f_line_matching_unrectified() -> None:
+    rig = small_rig(rot=(0.01, -0.04, 0.01))
+    left, right, hit = plane_pair(rig)
+    pts = grid_points()
+    truth = rig.right.project(hit(pts), rig.left2right)
+    F = fm.fundamental_from_rig(rig)
+    m, c = dp.match_along_epipolar(left, right, pts, F=F, window=11)
+    err = np.linalg.norm(m - truth, axis=1)
+    assert np.median(err) < 0.1 and np.max(err) < 0.5
+    assert np.max(fm.epipolar_distances(F, pts, m)[1]) < 1e-6  # on the line by construction
+
+
+def test_rig_curve_matching_with_distortion_and_depth() -> None:
+    rig = small_rig(dist=[-0.25, 0.08, 0.0, 0.0, 0.0], rot=(0.0, -0.03, 0.01))
+    left, right, hit = plane_pair(rig, normal=(0.1, 0.1, 1.0), dist_m=1.2, seed=3)
+    pts = grid_points()
+    X = hit(pts)
+    truth = rig.right.project(X, rig.left2right)
+    ok = rig.right.in_image(truth, margin=8)
+    m, c = dp.match_along_epipolar(left, right, pts[ok], rig=rig, window=11, depth_range=(0.3, 10.0))
+    assert np.median(np.linalg.norm(m - truth[ok], axis=1)) < 0.1
+    Z = dp.triangulate(rig, pts[ok], m)[:, 2]
+    assert np.median(np.abs(Z - X[ok, 2]) / X[ok, 2]) < 0.002
+    m_lr, _ = dp.match_along_epipolar(left, right, pts[ok], rig=rig, window=(41, 11), lr_check=True)
+    assert np.isfinite(m_lr).all() and np.median(np.linalg.norm(m_lr - truth[ok], axis=1)) < 0.1
+    # a straight F line misses the distorted curve away from the image centre
+    m_f, _ = dp.match_along_epipolar(left, right, pts[ok], F=fm.fundamental_from_rig(rig), window=11)
+    assert np.median(np.linalg.norm(m_f - truth[ok], axis=1)) > np.median(np.linalg.norm(m - truth[ok], axis=1))
+
+
+def test_left_right_check_rejects_invisible_matches() -> None:
+    rig = StereoRig(small_rig().left, small_rig().left, Transform(np.eye(3), [-0.1, 0, 0]))
+    left, right, hit = plane_pair(rig, normal=(0.0, 0.0, 1.0), dist_m=0.5)  # d = 60 px
+    pts = np.array([[200.3, 100.0], [150.0, 60.0], [40.0, 120.0], [20.0, 200.0]])
+    m, c = dp.match_along_epipolar(left, right, pts, rectified=True, window=11, lr_check=True)
+    # the first two are visible in the right image, the last two (u < 60) are not
+    assert np.allclose(pts[:2, 0] - m[:2, 0], 60.0, atol=0.2)
+    assert np.isnan(m[2:]).all() and np.all(c[2:] == 0)
+
+
+def test_auto_window_and_shift_run() -> None:
+    rig = StereoRig(small_rig().left, small_rig().left, Transform(np.eye(3), [-0.1, 0, 0]))
+    left, right, hit = plane_pair(rig, normal=(0.0, 0.1, 1.0), dist_m=1.5)
+    pts = grid_points()
+    d_true = 30.0 / hit(pts)[:, 2]
+    for kw in ({"window": "auto"}, {"window": 9, "shift": 4}):
+        m, _ = dp.match_along_epipolar(left, right, pts, rectified=True, max_disparity=60, **kw)
+        assert np.median(np.abs(pts[:, 0] - m[:, 0] - d_true)) < 0.15
+
+
+def test_matching_bad_input() -> None:
+    img = np.zeros((H, W), np.uint8)
+    pts = np.array([[100.0, 100.0]])
+    with pytest.raises(InputError, match="differ in size"):
+        dp.match_along_epipolar(img, np.zeros((H, W + 1), np.uint8), pts, rectified=True)
+    with pytest.raises(InputError, match="exactly one geometry"):
+        dp.match_along_epipolar(img, img, pts)
+    with pytest.raises(InputError, match="shape"):
+        dp.match_along_epipolar(img, img, np.zeros((3, 3)), rectified=True)
+    with pytest.raises(InputError, match="odd"):
+        dp.match_along_epipolar(img, img, pts, rectified=True, window=10)
+    with pytest.raises(InputError, match="score"):
+        dp.match_along_epipolar(img, img, pts, rectified=True, score="sad")
+    with pytest.raises(InputError, match="rig cameras"):
+        dp.match_along_epipolar(img, img, pts, rig=StereoRig(
+            PinholeCamera.from_intrinsics(100, 100, 50, 50, 100, 100),
+            PinholeCamera.from_intrinsics(100, 100, 50, 50, 100, 100), Transform(np.eye(3), [-0.1, 0, 0])))
+    # a flat image has nothing to match: NaN, confidence 0, no exception
+    m, c = dp.match_along_epipolar(img, img, pts, rectified=True)
+    assert np.isnan(m).all() and c[0] == 0
+
+
+# --- Motorcycle (scikit-image's Middlebury 2014 pair, real) -------------------------------------
+def motorcycle_points(n: int, window: int, seed: int = 0):
+    mc = datasets.motorcycle()
+    disp = np.where(np.isfinite(mc.disparity), mc.disparity, np.nan).astype(np.float64)
+    sets = dp.disparity_eval_masks(mc.left, disp, window)
+    return mc, disp, {k: dp.sample_pixels(v, n, seed=seed, margin=20) for k, v in sets.items()}
+
+
+def test_motorcycle_ncc_within_1px_and_vs_sgbm() -> None:
+    mc, disp, sets = motorcycle_points(300, 11)
+    sgbm = dp.dense_disparity(mc.left, mc.right, max_disparity=80)
+    res = {}
+    for name, pts in sets.items():
+        dt = disp[pts[:, 1].astype(int), pts[:, 0].astype(int)]
+        m, _ = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, window=9, shift=4, max_disparity=80)
+        ours = np.mean(np.abs(pts[:, 0] - m[:, 0] - dt) <= 1.0)
+        ds = sgbm[pts[:, 1].astype(int), pts[:, 0].astype(int)]
+        theirs = np.mean(np.abs(ds - dt) <= 1.0)
+        res[name] = (ours, theirs)
+    assert res["continuous"][0] >= 0.95, res
+    for name, (ours, theirs) in res.items():
+        assert ours >= theirs, (name, res)
+
+
+# --- dense disparity and the CLI ---------------------------------------------------------------
+def fronto_pair(d: int = 20):
+    tex = texture(1, 512)[:H, : W + d]
+    left = np.clip(tex[:, :W], 0, 255).astype(np.uint8)  # left u shows texture column u
+    right = np.clip(tex[:, d : d + W], 0, 255).astype(np.uint8)  # right u shows u + d
+    return left, right
+
+
+@pytest.mark.parametrize("wls", [False, True])
+def test_dense_disparity_fronto_parallel(wls: bool) -> None:
+    left, right = fronto_pair(20)
+    D = dp.dense_disparity(left, right, max_disparity=48, wls=wls)
+    assert D.dtype == np.float32 and D.shape == (H, W)
+    assert np.isnan(D[:, :20]).mean() > 0.5 or wls
+    inner = D[20:-20, 60:-20]
+    assert np.nanmedian(np.abs(inner - 20)) < 0.2 and np.isfinite(inner).mean() > 0.95
+    with pytest.raises(InputError, match="exceed"):
+        dp.dense_disparity(left, right, max_disparity=0)
+
+
+def test_cli_disparity(tmp_path, capsys) -> None:
+    left, right = fronto_pair(20)
+    cv2.imwrite(str(tmp_path / "l.png"), left)
+    cv2.imwrite(str(tmp_path / "r.png"), right)
+    out = tmp_path / "disp.npy"
+    assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "r.png"), "--max-disparity", "48",
+                 "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    D = np.load(out)
+    assert D.dtype == np.float32 and D.shape == (H, W) and np.isnan(D).any()
+    assert abs(np.nanmedian(D[20:-20, 60:-20]) - 20) < 0.2
+    assert 0 < summary["valid_fraction"] < 1
+    # bad input: unreadable image, mismatched sizes, wrong output name
+    (tmp_path / "bad.png").write_bytes(b"not a png")
+    assert main(["disparity", str(tmp_path / "bad.png"), str(tmp_path / "r.png"), "--max-disparity", "48",
+                 "--out", str(out)]) == 2
+    cv2.imwrite(str(tmp_path / "small.png"), right[:100])
+    assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "small.png"), "--max-disparity", "48",
+                 "--out", str(out)]) == 2
+    assert "differ in size" in capsys.readouterr().err
+    assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "r.png"), "--max-disparity", "48",
+                 "--out", str(tmp_path / "d.txt")]) == 2
+
+
+# --- the pointing target (visible surface, coarse-to-fine, the sweep) ----------------------------
+def _truth(shape: str, size, Z: float, yaw: float = 0.0) -> dict:
+    return {"target_id": 3, "target_position_m": [0.0, 0.0, Z],
+            "objects": [{"id": 3, "shape": shape, "size_m": list(size), "position_m": [0.0, 0.0, Z], "yaw_rad": yaw}],
+            "world2left": Transform.identity().to_dict()}
+
+
+def test_visible_surface_depth_shapes() -> None:
+    assert dp.visible_surface_depth(_truth("ball", [0.1] * 3, 1.0)) == pytest.approx(0.95)
+    assert dp.visible_surface_depth(_truth("box", [0.2, 0.1, 0.06], 1.0)) == pytest.approx(0.97)
+    # yawed 90 degrees about the vertical, the box shows its 0.2 m side along the view
+    assert dp.visible_surface_depth(_truth("box", [0.2, 0.1, 0.06], 1.0, np.pi / 2)) == pytest.approx(0.9)
+    assert dp.visible_surface_depth(_truth("cylinder", [0.08, 0.1, 0.08], 2.0)) == pytest.approx(1.96)
+    assert np.isnan(dp.visible_surface_depth({"target_position_m": [0, 0, 1.0]}))
+
+
+class _Sample:
+    def __init__(self, left, right, rig, truth, name=""):
+        self.left, self.right, self.rig, self.truth, self.name = left, right, rig, truth, name
+
+
+def test_target_depth_errors_on_a_plane() -> None:
+    rig = small_rig(dist=[-0.1, 0.02, 0, 0, 0], rot=(0.0, -0.02, 0.0))
+    left, right, hit = plane_pair(rig, normal=(0.0, 0.05, 1.0), dist_m=0.9, seed=4)
+    X = hit(np.array([[170.0, 110.0]]))[0]
+    s = _Sample(left, right, rig, {"target_position_m": X.tolist()})
+    for kw in ({}, {"window": 11, "score": "ssd", "use_rig_curve": False}, {"window": (41, 21, 11)}):
+        r = dp.target_depth_errors([s], **kw)
+        assert r["rel_error"][0] < 0.005, kw
+        assert r["z_true"][0] == pytest.approx(X[2]) and np.isnan(r["z_surface"][0])
+    with pytest.raises(InputError):
+        dp.target_depth_errors([_Sample(left, right, rig, {})])
+    with pytest.raises(InputError, match="odd"):
+        dp.match_along_epipolar(left, right, [[100.0, 100.0]], rectified=True, window=(41, 10))
+
+
+def _sweep_or_studio(distances=(0.8, 1.6, 2.2, 2.8)):
+    """The bundled distance sweep, or (data not built) three of its scenes from the studio."""
+    from pointloc.errors import DatasetError
+
+    try:
+        samples = datasets.load("pointing-sweep")
+        return [s for s in samples if s.truth.get("options", {}).get("target_distance_m") is not None]
+    except DatasetError:
+        from pointloc import studio
+        from pointloc.studio.build import RIG_SEED, SWEEP_DISTANCES_M
+
+        from pointloc.errors import DegenerateError
+
+        out = []
+        for d in distances:
+            i = SWEEP_DISTANCES_M.index(d)
+            try:
+                out.append(studio.generate("pointing", 4000 + i, rig_seed=RIG_SEED, target_distance_m=d,
+                                           sweep="distance"))
+            except DegenerateError:  # the studio found no layout for this seed
+                continue
+        assert len(out) >= 2
+        return out
+
+
+def test_pointing_sweep_target_depth_within_1_percent() -> None:
+    samples = _sweep_or_studio()
+    r = dp.target_depth_errors(samples)
+    assert np.nanmedian(r["rel_error"]) <= 0.01, r["rel_error"]
+    assert np.all(r["z_true"] >= r["z_surface"] - 1e-9)  # the seen surface is in front of the centre
