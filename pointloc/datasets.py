@@ -189,10 +189,13 @@ def write_stereo_sample(
     truth: dict[str, Any],
     image_format: Literal["png", "jpg"] = "png",
     jpeg_quality: int = 92,
+    rig_extra: dict[str, Any] | None = None,
 ) -> Path:
     """Write a stereo sample folder (``left``/``right`` images, ``rig.json``, ``truth.json``).
 
-    Returns the folder.
+    ``rig_extra`` adds set-up entries to ``rig.json`` (e.g. ``floor`` [a, b, c, d], the floor
+    plane under the rig in the left camera frame, which ``pointloc run`` reads). Returns the
+    folder.
     """
     if image_format not in ("png", "jpg"):
         raise InputError(f"image_format must be png or jpg, got {image_format!r}")
@@ -202,7 +205,7 @@ def write_stereo_sample(
     folder.mkdir(parents=True, exist_ok=True)
     write_image(folder / f"left.{image_format}", left, jpeg_quality)
     write_image(folder / f"right.{image_format}", right, jpeg_quality)
-    save_rig(folder / "rig.json", rig)
+    save_rig(folder / "rig.json", rig, **_to_jsonable(rig_extra or {}))
     _write_json(folder / "truth.json", truth)
     return folder
 
@@ -457,8 +460,9 @@ REGISTRY: dict[str, DatasetInfo] = {
     d.name: d
     for d in [
         DatasetInfo("cube-stereo", "studio",
-                    "Rubik's cube (57 mm, 3x3) seen by the 27 cm webcam pair, two vertical faces per "
-                    "view; truth: world coordinates of every sticker corner (m) and their pixels.",
+                    "Rubik's cube (57 mm, 3x3) in ten poses 0.40 m from the 27 cm webcam pair, two vertical "
+                    "faces and the top per view; truth: world coordinates of every sticker corner (m) "
+                    "and their pixels.",
                     _STUDIO, "stereo"),
         DatasetInfo("chessboard-stereo", "studio",
                     "15 stereo views of a 9x6 chessboard (25 mm squares) by the webcam pair, for "

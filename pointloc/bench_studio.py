@@ -1,0 +1,146 @@
+"""Benchmark of the studio renderer (bench layer): time a 640x480 stereo pair on one core.
+
+Used by ``pointloc bench`` (section ``render``, :mod:`pointloc.bench`); the target of the
+issue is a stereo pair in under 1 s. Chapter 0 (``docs/chapters/00-studio.md``).
+"""
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Any
+
+import numpy as np
+
+__all__ = ["pointing_like_scene", "bench_render", "bench_section"]
+
+
+def pointing_like_scene(seed: int = 0) -> Any:
+    """A room with a table, five objects and a person (capsule limbs, textured ellipsoid head).
+
+    Returns
+    -------
+    scene : pointloc.studio.render.Scene
+    rig : pointloc.camera.StereoRig
+        ``webcam_rig()`` (640x480, f = 700 px, 27 cm baseline, default distortion).
+    world2left : pointloc.transforms.Transform
+    """
+    from .studio.render import (Box, Capsule, Cylinder, Ellipsoid, Light, Material, Scene, Sphere,
+                                add_room)
+    from .studio.sensors import place_rig, webcam_rig
+    from .transforms import Transform, rotation_x, rotation_y, rotation_z
+
+    rng = np.random.default_rng(seed)
+    scene = Scene(light=Light(direction=(0.3, 1.0, 0.6), intensity=0.7, ambient=0.3))
+    add_room(scene, seed=seed, wall_z=5.0, side_walls_x=2.5)
+    wood = Material((0.45, 0.28, 0.14), texture="noise", texture_scale=0.03, seed=seed)
+    scene.add(Box((1.2, 0.04, 0.8), label="table", material=wood,
+                  pose=Transform(np.eye(3), [0.4, -0.72, 2.6])))
+    for sx in (-0.15, 0.95):
+        for sz in (2.25, 2.95):
+            scene.add(Box((0.05, 0.7, 0.05), label="table", material=wood,
+                          pose=Transform(np.eye(3), [sx, -0.35, sz])))
+    cols = [(0.7, 0.1, 0.1), (0.1, 0.5, 0.1), (0.1, 0.2, 0.7), (0.8, 0.7, 0.1), (0.6, 0.3, 0.6)]
+    for k, c in enumerate(cols):
+        x = 0.0 + 0.22 * k
+        mat = Material(c, texture="noise", texture_scale=0.02, seed=k, color2=tuple(0.5 * np.asarray(c)))
+        if k % 3 == 0:
+            scene.add(Box((0.1, 0.12, 0.1), label="box", material=mat,
+                          pose=Transform(rotation_y(rng.uniform(0, 1)), [x, -0.8, 2.5 + 0.1 * (k % 2)])))
+        elif k % 3 == 1:
+            scene.add(Cylinder(0.04, 0.15, label="cylinder", material=mat,
+                               pose=Transform(np.eye(3), [x, -0.815, 2.5 + 0.1 * (k % 2)])))
+        else:
+            scene.add(Sphere(0.05, label="ball", material=mat, pose=Transform(np.eye(3), [x, -0.79, 2.6])))
+    # a person at the left: legs, torso, arms (one pointing), head with a face image
+    skin = Material((0.75, 0.55, 0.45))
+    cloth = Material((0.2, 0.25, 0.4), texture="noise", texture_scale=0.02)
+    px, pz = -0.9, 3.4
+    for dx in (-0.1, 0.1):
+        scene.add(Capsule(0.07, 0.75, label="person", material=cloth,
+                          pose=Transform(np.eye(3), [px + dx, -0.45, pz])))
+    scene.add(Capsule(0.17, 0.45, label="person", material=cloth, pose=Transform(np.eye(3), [px, -1.2, pz])))
+    scene.add(Capsule(0.05, 0.55, label="person", material=cloth,
+                      pose=Transform(rotation_z(0.15), [px - 0.25, -1.15, pz])))
+    scene.add(Capsule(0.05, 0.6, label="person", material=skin,
+                      pose=Transform(rotation_z(-1.2) @ rotation_x(0.3), [px + 0.45, -1.45, pz - 0.05])))
+    from .datasets import astronaut
+
+    head = Material((0.75, 0.55, 0.45), texture=astronaut())
+    scene.add(Ellipsoid((0.085, 0.115, 0.1), label="head", material=head,
+                        pose=Transform(rotation_y(0.4), [px, -1.72, pz])))
+    rig = webcam_rig()
+    world2left = place_rig(1.3, 8.0, position=(-rig.baseline / 2, 0.0, 0.0))
+    return scene, rig, world2left
+
+
+def _time(fn: Any, repeats: int) -> tuple[list[float], list[float]]:
+    """Wall-clock and process CPU seconds of ``repeats`` calls."""
+    wall, cpu = [], []
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return wall, cpu
+
+
+def bench_render(repeats: int = 5) -> list[dict[str, Any]]:
+    """Time the rendering of a 640x480 stereo pair of :func:`pointing_like_scene`.
+
+    Rows: both views with hard shadows (``supersample`` 1 and 2), with soft shadows, and the full
+    :func:`pointloc.studio.sensors.capture_stereo` (render with 2x2 adaptive anti-aliasing,
+    then distortion, noise, blur, vignetting). Call it under a one-thread limit (as ``pointloc
+    bench`` does) for one-core numbers. The first (cold) call, which builds the cached ray
+    grids, is timed separately.
+
+    Returns
+    -------
+    list of dict
+        ``case``, ``median_s``, ``min_s`` (wall clock), ``cpu_median_s`` (process CPU time, a
+        steadier figure on a shared machine), ``repeats``, ``target_s`` (1.0 for the plain
+        pair).
+    """
+    from .studio.render import render
+    from .studio.sensors import capture_stereo
+
+    scene, rig, w2l = pointing_like_scene()
+    w2r = rig.left2right @ w2l
+
+    def pair(ss: int) -> None:
+        render(scene, rig.left, w2l, supersample=ss)
+        render(scene, rig.right, w2r, supersample=ss)
+
+    from .studio import render as render_mod
+
+    render_mod._RAY_CACHE.clear()
+    w, c = _time(lambda: pair(1), 1)
+    rows: list[dict[str, Any]] = [{"case": "stereo pair, shadows, cold (builds ray cache)", "median_s": w[0],
+                                   "min_s": w[0], "cpu_median_s": c[0], "repeats": 1, "target_s": None}]
+    from dataclasses import replace
+
+    hard_light = scene.light
+    soft_light = replace(hard_light, angular_radius_deg=2.0)
+
+    def soft_pair() -> None:
+        scene.light = soft_light
+        try:
+            pair(1)
+        finally:
+            scene.light = hard_light
+
+    cases = [
+        ("stereo pair, shadows, supersample 1", lambda: pair(1), 1.0),
+        ("stereo pair, soft shadows (2 deg light, 16 rays in penumbrae)", soft_pair, None),
+        ("stereo pair, shadows, supersample 2 (adaptive)", lambda: pair(2), None),
+        ("capture_stereo (render ss 2 + sensor model)", lambda: capture_stereo(scene, rig, w2l), None),
+    ]
+    for name, fn, target in cases:
+        ts, cs = _time(fn, repeats)
+        rows.append({"case": name, "median_s": statistics.median(ts), "min_s": min(ts),
+                     "cpu_median_s": statistics.median(cs), "repeats": repeats, "target_s": target})
+    return rows
+
+
+def bench_section(quick: bool = False) -> list[dict[str, Any]]:
+    """Entry point of ``pointloc bench`` (section ``render``)."""
+    return bench_render(repeats=2 if quick else 5)
