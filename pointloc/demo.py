@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from . import datasets
+from .errors import InputError
 
 __all__ = ["DemoResult", "run_demo"]
 
@@ -78,8 +79,18 @@ def _dataset_rows() -> list[dict[str, Any]]:
     return rows
 
 
-def run_demo(out_dir: str | os.PathLike[str] = "pointloc-demo") -> DemoResult:
+def run_demo(out_dir: str | os.PathLike[str] = "pointloc-demo", trial: int = 1, people_frame: int = 20) -> DemoResult:
     """Run the demo and write its figures to ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        Folder for the figures (created).
+    trial : int
+        Which ``pointing-30`` trial the mission runs on.
+    people_frame : int
+        First of the three ``people-d435`` frames the detector runs on (frame 20 starts a
+        sequence with four people).
 
     Returns
     -------
@@ -109,31 +120,94 @@ def run_demo(out_dir: str | os.PathLike[str] = "pointloc-demo") -> DemoResult:
     res.rows.append(("motorcycle depth range (m)", f"{np.min(z[known]):.3f} .. {np.max(z[known]):.3f}"))
     res.rows.append(("motorcycle pixels with truth", f"{known.mean() * 100:.1f} %"))
 
-    # Bundled studio data, where built.
     if datasets.sample_dirs("pointing-30"):
-        s = datasets.load("pointing-30", limit=1)[0]
-        t = s.truth
-        fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
-        show_image(s.left, ax=axes[0], title=f"{s.name} left (truth)")
-        show_image(s.right, ax=axes[1], title=f"{s.name} right")
-        for key, style in (("eye_px", "c+"), ("fingertip_px", "m+")):
-            if key in t:
-                axes[0].plot(*t[key], style, ms=12, mew=2, label=key.replace("_px", ""))
-        tgt = t.get("target_position_m")
-        if tgt is not None:
-            uv = s.rig.left.project(np.asarray(tgt, float))
-            axes[0].plot(*uv, "yx", ms=12, mew=2, label="target")
-            res.rows.append(("pointing-30/0 target distance (m)", f"{float(np.linalg.norm(tgt)):.3f}"))
-        axes[0].legend(loc="lower right", fontsize=7)
-        res.figures.append(save_figure(fig, res.out_dir / "pointing-trial.png"))
-        plt.close(fig)
-        res.rows.append(("stereo baseline (m)", f"{s.rig.baseline:.4f}"))
+        _demo_mission(res, plt, trial)
     if datasets.sample_dirs("people-d435"):
-        s = datasets.load("people-d435", limit=1)[0]
-        fig, ax = plt.subplots(figsize=(6.5, 4.2))
-        show_depth(s.depth, ax=ax, title=f"{s.name}: D435 depth")
-        res.figures.append(save_figure(fig, res.out_dir / "people-depth.png"))
-        plt.close(fig)
-        res.rows.append(("people-d435/0 people (truth)", str(len(s.truth.get("people", [])))))
+        _demo_people(res, plt, people_frame)
     res.seconds = time.perf_counter() - t0
     return res
+
+
+def _demo_mission(res: DemoResult, plt: Any, trial: int) -> None:
+    """Locate, plan and drive on one bundled pointing trial; three figures."""
+    from .fmatrix import fundamental_from_rig
+    from .mission import run_mission
+    from .robot import FloorFrame
+    from .viz.overview import save_figure
+    from .viz.pointing import show_locate
+    from .viz.robot import plot_course, plot_floor_map
+    from .viz.stereo import show_epipolar_lines
+
+    samples = datasets.load("pointing-30")
+    if not 0 <= trial < len(samples):
+        raise InputError(f"trial must be 0..{len(samples) - 1}, got {trial}")
+    s = samples[trial]
+    truth = s.truth
+    floor = truth["floor"]  # the rig's set-up calibration (also in rig.json as "floor")
+    m = run_mission(s.left, s.right, s.rig, floor, seed=0)
+    loc = m.located
+    res.rows.append((f"{s.name}: locate status", loc.status))
+    fig, ax = plt.subplots(figsize=(7, 5.2))
+    show_locate(s.left, loc, ax=ax, truth=truth, title=f"{s.name}: eye, fingertip, line of sight, target")
+    res.figures.append(save_figure(fig, res.out_dir / "locate-left.png"))
+    plt.close(fig)
+    if loc.target is None:
+        return
+    t = loc.target
+    true_c = np.asarray(truth["target_position_m"], dtype=float)
+    pos = np.asarray(t["position_m"], dtype=float)
+    res.rows.append(("target found", f"{t.get('label')} at {np.round(pos, 3).tolist()} m"))
+    res.rows.append(("target truth", f"{np.round(true_c, 3).tolist()} m (id {truth['target_id']})"))
+    res.rows.append(("target 3D error (cm)", f"{np.linalg.norm(pos - true_c) * 100:.1f}"))
+    res.rows.append(("target distance (m)", f"{t['distance_m']:.3f} (truth {np.linalg.norm(true_c):.3f})"))
+    # the target's epipolar line in the right image (the report's Figure 7)
+    F = fundamental_from_rig(s.rig)
+    fig, ax = plt.subplots(figsize=(7, 5.2))
+    pr = None if t.get("pixel_right") is None else np.asarray(t["pixel_right"], float)[None]
+    show_epipolar_lines(s.right, F, np.asarray(t["pixel"], float)[None], pr, ax=ax,
+                        colors=["yellow"], linewidth=1.5, title="right image: the target's epipolar line and match")
+    res.figures.append(save_figure(fig, res.out_dir / "epipolar-right.png"))
+    plt.close(fig)
+    if m.plan is not None and m.execution is not None:
+        frame = FloorFrame.from_plane(floor)
+        true_xz = frame.floor_xz(true_c[None])[0]
+        fig, ax = plt.subplots(figsize=(6, 6))
+        plot_floor_map(m.floor_map, ax=ax, clearance_m=m.plan.required_clearance_m, target_xz=m.plan.target_xz)
+        plot_course(m.plan, m.execution, ax=ax)
+        ax.plot(*true_xz, "*", color="gold", ms=14, mec="k", label="true target")
+        ax.set_xlabel("x on the floor (m)")
+        ax.set_ylabel("z on the floor (m)")
+        ax.set_aspect("equal")
+        ax.legend(fontsize=7, loc="upper left")
+        ax.set_title("top-down course: obstacles, plan, simulated drive")
+        res.figures.append(save_figure(fig, res.out_dir / "course-top-down.png"))
+        plt.close(fig)
+        steps = ", ".join(f"turn {st.turn_deg:+.1f} deg / drive {st.drive_m:.3f} m" for st in m.plan.steps)
+        res.rows.append(("course", f"{m.plan.method}: {steps}"))
+        res.rows.append(("arrival error to planned goal (cm)", f"{m.execution.arrival_error_m * 100:.2f}"))
+        res.rows.append(("arrival error to true goal (cm)", f"{m.execution.arrival_error_to(true_xz) * 100:.2f}"))
+    res.rows.append(("locate time (ms)", f"{loc.timing_ms.get('total', float('nan')):.0f}"))
+
+
+def _demo_people(res: DemoResult, plt: Any, first: int) -> None:
+    """The people detector on three frames of the bundled D435 sequences; one figure."""
+    from .humans import PeopleDetector
+    from .viz.humans import plot_detections_image
+    from .viz.overview import save_figure
+
+    frames = datasets.load("people-d435")
+    if not 0 <= first <= len(frames) - 3:
+        raise InputError(f"people_frame must be 0..{len(frames) - 3}, got {first}")
+    frames = frames[first:first + 3]
+    det = PeopleDetector(frames[0].intrinsics)
+    found = [det.detect(f.depth, f.color) for f in frames]
+    s, d = frames[-1], found[-1]
+    truth = s.truth.get("people", [])
+    fig, ax = plt.subplots(figsize=(7, 5.2))
+    plot_detections_image(s.color if s.color is not None else s.depth, d.people, s.intrinsics, ax=ax,
+                          title=f"{s.name}: {len(d.people)} people found, {len(truth)} in the truth", truth=truth)
+    res.figures.append(save_figure(fig, res.out_dir / "people-found.png"))
+    plt.close(fig)
+    counts = ", ".join(f"{len(x.people)}/{len(f.truth.get('people', []))}" for x, f in zip(found, frames))
+    res.rows.append(("people found / truth (3 frames)", counts))
+    res.rows.append(("people chain, cached floor (ms)", f"{d.timing_ms.get('total', float('nan')):.1f}"))

@@ -12,6 +12,9 @@ def register(sub: Any) -> None:
                        description="Run the package's main jobs on the bundled data, write labelled "
                        "figures to --out and print a summary table.")
     p.add_argument("--out", type=Path, default=Path("pointloc-demo"), help="output folder (default ./pointloc-demo)")
+    p.add_argument("--trial", type=int, default=1, help="pointing-30 trial for the mission (default 1)")
+    p.add_argument("--people-frame", type=int, default=20,
+                   help="first of three people-d435 frames for the detector (default 20)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_run)
 
@@ -19,7 +22,7 @@ def register(sub: Any) -> None:
 def _run(args: argparse.Namespace) -> int:
     from ..demo import run_demo
 
-    res = run_demo(args.out)
+    res = run_demo(args.out, trial=args.trial, people_frame=args.people_frame)
     if args.json:
         print(json.dumps({"out": str(res.out_dir), "figures": [str(f) for f in res.figures],
                           "datasets": res.datasets, "results": dict(res.rows), "seconds": res.seconds}, indent=2))

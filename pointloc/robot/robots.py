@@ -224,6 +224,12 @@ class Robot(ABC):
             send ``plan.steps`` exactly as planned. The report's straight drive (method
             ``"straight"``) is always sent as planned.
 
+        Returns
+        -------
+        Execution
+
+        Notes
+        -----
         On an error or a KeyboardInterrupt the motors are braked and the exception goes on.
         """
         self.reset(plan.start_pose)
