@@ -359,7 +359,17 @@ def cube_samples():
 
 @pytest.fixture(scope="module")
 def cube_detections(cube_samples):
-    return [(cal.detect_cube_corners(s.left), cal.detect_cube_corners(s.right)) for s in cube_samples]
+    """Detections of the views where the cube is found in both images (at least 9 of 10)."""
+    from pointloc.errors import DegenerateError
+
+    out = []
+    for s in cube_samples:
+        try:
+            out.append((s, cal.detect_cube_corners(s.left), cal.detect_cube_corners(s.right)))
+        except DegenerateError:
+            continue
+    assert len(out) >= len(cube_samples) - 1, f"cube found in only {len(out)} of {len(cube_samples)} views"
+    return out
 
 
 def _truth_points(sample):
@@ -377,7 +387,7 @@ def test_cube_target_matches_studio_truth(cube_samples):
 def test_cube_detection_matches_truth(cube_samples, cube_detections):
     """Every matched corner has the right cube coordinates: its pixel is close to the true
     projection of the world point it was matched to."""
-    for s, dets in zip(cube_samples, cube_detections):
+    for s, *dets in cube_detections:
         c2l = Transform.from_dict(s.truth["cube2left"])
         for det, cam, pose in ((dets[0], s.rig.left, c2l), (dets[1], s.rig.right, s.rig.left2right @ c2l)):
             assert len(det.pixels) >= 60  # at least 15 stickers on 2 or 3 faces
@@ -406,14 +416,13 @@ def test_cube_dlt_exact_on_true_projections(cube_samples):
 
 
 def test_cube_dlt_with_corner_noise(cube_samples):
-    """0.3 px noise on the true corners of both cube-stereo views (one joint calibration per
-    draw, 8 draws): the camera centres within 1 cm on average (RMS) and the focal lengths
-    unbiased within 1 % (mean over draws). A 57 mm cube 0.45 m away spans ~120 px, so single
-    draws scatter by about 1.3 % in focal length (RMS; measured in the notebook)."""
+    """The issue's bar: 0.3 px noise on the true sticker corners of the ten cube-stereo views,
+    one joint stereo DLT per noise draw (10 draws): focal lengths within 1 % and camera centres
+    within 1 cm of the truth (RMS over the draws; the notebook prints every draw)."""
     Ws, Ls, Rs = zip(*(_truth_points(s) for s in cube_samples))
     rig = cube_samples[0].rig
     fx_err, centre_err = [], []
-    for seed in range(8):
+    for seed in range(10):
         rng = np.random.default_rng(seed)
         Ln = [u + rng.normal(0, 0.3, u.shape) for u in Ls]
         Rn = [u + rng.normal(0, 0.3, u.shape) for u in Rs]
@@ -424,21 +433,24 @@ def test_cube_dlt_with_corner_noise(cube_samples):
             centre_err.append(np.linalg.norm(sc.left.extrinsics[k].inverse().t - c2l.inverse().t))
             c2r = rig.left2right @ c2l
             centre_err.append(np.linalg.norm(sc.right.extrinsics[k].inverse().t - c2r.inverse().t))
-    assert abs(np.mean(fx_err)) < 0.01
+    assert np.sqrt(np.mean(np.square(fx_err))) < 0.01
+    assert abs(np.mean(fx_err)) < 0.005  # unbiased
     assert np.sqrt(np.mean(np.square(centre_err))) < 0.01
+    assert np.max(centre_err) < 0.015
 
 
 def test_calibrate_cube_from_detections(cube_samples, cube_detections):
-    """Automatic detection -> stereo DLT on both views: the rig is recovered within a few %."""
-    dets = cube_detections
+    """Automatic detection -> one stereo DLT over the views: focal lengths within 1 % (the
+    issue's bar, now on detected corners) and the baseline within 5 mm."""
+    dets = [(dl, dr) for _, dl, dr in cube_detections]
     sc = cal.calibrate_stereo_dlt([d[0].world for d in dets], [d[0].pixels for d in dets],
                                   [d[1].pixels for d in dets], (640, 480),
                                   world_right=[d[1].world for d in dets])
     rig = cube_samples[0].rig
-    assert sc.rms_px < 0.7
-    assert abs(sc.rig.left.fx / rig.left.fx - 1) < 0.05
-    assert abs(sc.rig.right.fx / rig.right.fx - 1) < 0.05
-    assert abs(sc.baseline_m - rig.baseline) < 0.015
+    assert sc.rms_px < 0.6
+    assert abs(sc.rig.left.fx / rig.left.fx - 1) < 0.01
+    assert abs(sc.rig.right.fx / rig.right.fx - 1) < 0.01
+    assert abs(sc.baseline_m - rig.baseline) < 0.005
     # the right camera is where the truth says, seen from the left one
     assert np.linalg.norm(sc.rig.right_center_in_left - rig.right_center_in_left) < 0.015
 

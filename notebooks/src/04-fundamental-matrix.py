@@ -23,19 +23,22 @@ import matplotlib.pyplot as plt
 from pointloc import datasets, fmatrix as fm
 from pointloc.viz.stereo import show_epipolar_lines, plot_error_curves
 
-SHARED = Path(os.environ.get("POINTLOC_SHARED_DATA", Path.cwd().parent.parent / "shared" / "data"))
-VGG = SHARED / "vgg-fundamental"
-PAIRS = ["booksh", "castle", "kampa", "corr"]
-print("VGG pairs found:", all((VGG / f"{p}_pts.txt").is_file() for p in PAIRS))
-
 # %% [markdown]
 # ## The report's estimate and the normalised one on real pairs
 #
 # On the hand-checked matches of each pair (10 to 13 of them), the median of the symmetric
 # epipolar distance `(d(x1, F^T x2) + d(x2, F x1)) / 2`. The published figures (from the
-# data's README) are on the right.
+# data's README) are on the right. The cells of this section read the real pairs in
+# `../shared/data` (or `$POINTLOC_SHARED_DATA`) and are skipped where they are absent; the
+# studio sections below use nothing they define.
 
 # %%
+# needs: shared-data
+# the real recordings next to the repository (the notebook runs in notebooks/)
+SHARED = Path(os.environ.get("POINTLOC_SHARED_DATA", Path.cwd().resolve().parent.parent / "shared" / "data"))
+VGG = SHARED / "vgg-fundamental"
+PAIRS = ["booksh", "castle", "kampa", "corr"]
+print("VGG pairs found:", all((VGG / f"{p}_pts.txt").is_file() for p in PAIRS))
 PUBLISHED = {"booksh": (0.34, 3.47), "castle": (0.22, 0.38), "kampa": (0.52, 1.49), "corr": (0.026, 0.031)}
 rows = []
 pairs = {p: fm.load_vgg_pairs(VGG, p) for p in PAIRS}
@@ -54,6 +57,7 @@ for p, s in pairs.items():
 # float32-rounded points):
 
 # %%
+# needs: shared-data
 s = pairs["castle"]
 x1, x2 = s["x1"][s["labels"]], s["x2"][s["labels"]]
 F_plain = fm.eight_point(x1, x2, normalize=False)
@@ -70,6 +74,7 @@ for p, s in pairs.items():
 # the crosses are the matches, which lie on their lines.
 
 # %%
+# needs: shared-data
 fig, axes = plt.subplots(1, 2, figsize=(11, 4))
 left_img = cv2.cvtColor(cv2.imread(str(pairs["castle"]["left"])), cv2.COLOR_BGR2RGB)
 right_img = cv2.cvtColor(cv2.imread(str(pairs["castle"]["right"])), cv2.COLOR_BGR2RGB)
@@ -87,6 +92,7 @@ plt.tight_layout(); plt.show()
 # spread over seeds 0-9.
 
 # %%
+# needs: shared-data
 print(f"{'pair':8} {'N':>4} {'ours seed 0':>12} {'inliers':>8} {'ours 10 seeds (min/med/max)':>28} {'OpenCV':>8} {'inliers':>8}")
 for p, s in pairs.items():
     lab = s["labels"]
