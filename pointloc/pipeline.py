@@ -1,0 +1,715 @@
+"""Pipelines (chapters chained): :func:`locate`, the object a person points at, in 3D.
+
+``pointloc locate`` (``pointloc/cli/locate.py``) calls :func:`locate_files`; notebooks 02 and 03
+and ``pointloc bench`` (:mod:`pointloc.bench_locate`) call :func:`locate`.
+
+Stages (each timed in ``timing_ms``):
+
+1. ``face_eye``: face (Haar in skin windows) and the line-of-sight eye, refined to the iris
+   (chapter 2, :mod:`pointloc.features`);
+2. ``hand``: skin model from the face, the pointing hand and its fingertip (chapter 2);
+3. ``rectify``: the pair warped to rectified geometry (maps cached per rig);
+4. ``stereo``: the eye matched along its epipolar line (chapter 5,
+   :func:`pointloc.depth.match_along_epipolar`), the fingertip from the hand segmented again in
+   the right image, the fingertip end chosen by its distance from the eye in 3D; a finger
+   pointing at the cameras (its tip inside the hand's silhouette) is found in depth instead:
+   the hand's point farthest from the eye in a semi-global match of the hand's box
+   (:func:`fingertip_by_depth`);
+5. ``los``: the 3D line of sight cast into the stereo depth along the 2D line, the first surface
+   it meets and the object there (chapter 3, :mod:`pointloc.los`), or the first object on the 2D
+   line;
+6. ``triangulate``: the target's centre on the 3D ray (or, for a line of sight nearly along the
+   viewing direction, from the blob's own stereo), its pixels, disparity and distance.
+
+A scene without a face, an eye, a hand or a target is a normal result with that ``status``;
+images that are not (H, W, 3) uint8 or a rig whose image size differs from the images raise
+:class:`pointloc.errors.InputError`.
+"""
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import cv2
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import features as feat
+from . import los
+from .camera import StereoRig
+from .errors import DegenerateError, InputError
+
+__all__ = ["LocateResult", "locate", "fingertip_by_depth", "locate_files", "evaluate_locate", "evaluate_pixel", "feature_table", "STATUSES"]
+
+#: Every status :func:`locate` can return.
+STATUSES = ("ok", "no-face", "no-eye", "no-hand", "no-target")
+
+
+@dataclass
+class LocateResult:
+    """Result of :func:`locate` (JSON via :meth:`to_dict`).
+
+    Attributes
+    ----------
+    status : str
+        One of :data:`STATUSES`.
+    face : (4,) int ``[x, y, w, h]`` or None, left image
+    eye, fingertip : (2,) float (u, v) or None, left image
+    eye_right, fingertip_right : (2,) or None, right image
+    eye_m, fingertip_m : (3,) metres or None, left camera frame
+    target : dict or None
+        ``pixel`` [u, v] (object centroid, left), ``pixel_right``, ``disparity_px``,
+        ``position_m`` [X, Y, Z] (object centre, left camera frame), ``distance_m`` (from the
+        left camera), ``label`` ("<colour> <shape>"), ``color``, ``shape``, ``method``
+        ("3d" or "2d": which line of sight chose it), ``box`` [x, y, w, h], ``color_rgb`` (the
+        blob's median colour), ``position_source`` ("ray": the line of sight's point at the
+        blob centroid, or "stereo": the blob's own stereo centre), ``position_ray_m`` and
+        ``position_stereo_m`` (both estimates; the latter None when the blob is not matched).
+    timing_ms : dict
+        Milliseconds per stage and ``total``.
+    candidates : list of dict
+        The objects located (``pixel``, ``label``, ``position_m``, ``method``): the chosen
+        target (empty without one).
+    """
+
+    status: str
+    face: NDArray[np.int64] | None = None
+    eye: NDArray[np.float64] | None = None
+    fingertip: NDArray[np.float64] | None = None
+    eye_right: NDArray[np.float64] | None = None
+    fingertip_right: NDArray[np.float64] | None = None
+    eye_m: NDArray[np.float64] | None = None
+    fingertip_m: NDArray[np.float64] | None = None
+    target: dict[str, Any] | None = None
+    timing_ms: dict[str, float] = field(default_factory=dict)
+    candidates: list[dict[str, Any]] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (arrays as lists, None kept as null)."""
+
+        def lst(a: Any) -> Any:
+            return None if a is None else [float(x) for x in np.asarray(a).reshape(-1)]
+
+        return {
+            "status": self.status,
+            "face": None if self.face is None else [int(x) for x in self.face],
+            "eye": lst(self.eye),
+            "fingertip": lst(self.fingertip),
+            "eye_right": lst(self.eye_right),
+            "fingertip_right": lst(self.fingertip_right),
+            "eye_m": lst(self.eye_m),
+            "fingertip_m": lst(self.fingertip_m),
+            "target": self.target,
+            "candidates": self.candidates,
+            "timing_ms": {k: round(float(v), 3) for k, v in self.timing_ms.items()},
+        }
+
+
+def _check_inputs(left: ArrayLike, right: ArrayLike, rig: StereoRig) -> tuple[NDArray[np.uint8], NDArray[np.uint8]]:
+    lf = feat.as_rgb(left, "left")
+    rt = feat.as_rgb(right, "right")
+    if not isinstance(rig, StereoRig):
+        raise InputError(f"rig must be a StereoRig, got {type(rig).__name__}")
+    if lf.shape != rt.shape:
+        raise InputError(f"left and right images differ in size: {lf.shape[1]}x{lf.shape[0]} vs "
+                         f"{rt.shape[1]}x{rt.shape[0]}")
+    for name, cam, im in (("left", rig.left, lf), ("right", rig.right, rt)):
+        if (cam.width, cam.height) != (im.shape[1], im.shape[0]):
+            raise InputError(f"rig {name} camera is {cam.width}x{cam.height} but the {name} image is "
+                             f"{im.shape[1]}x{im.shape[0]}")
+    return lf, rt
+
+
+def _blob_dict(b: los.Blob, method: str) -> dict[str, Any]:
+    return {
+        "pixel": [float(b.centroid[0]), float(b.centroid[1])],
+        "label": b.label,
+        "color": b.color_name,
+        "shape": b.shape,
+        "box": [int(x) for x in b.box],
+        "method": method,
+    }
+
+
+def _ray_point_at_pixel(view: los.StereoView, origin: NDArray[np.float64], direction: NDArray[np.float64],
+                        uv_rect: ArrayLike) -> NDArray[np.float64]:
+    """The point of a 3D ray (rectified left frame) nearest the viewing ray of a rectified pixel."""
+    p = np.asarray(uv_rect, float).reshape(2)
+    ray = np.array([(p[0] - view.cx) / view.f, (p[1] - view.cy) / view.f, 1.0])
+    ray /= np.linalg.norm(ray)
+    b = float(ray @ direction)
+    den = 1.0 - b * b
+    if den < 1e-9:
+        return origin.copy()
+    s = (b * float(ray @ origin) - float(origin @ direction)) / den
+    return origin + s * direction
+
+
+def _match_row(view: los.StereoView, uv: NDArray[np.float64], window: int, d_min: float,
+               d_max: float) -> NDArray[np.float64]:
+    """:func:`pointloc.depth.match_along_epipolar` (rectified, NCC) of one rectified left pixel,
+    on the band of rows its window needs (the whole image need not be converted per call)."""
+    from .depth import match_along_epipolar
+
+    H = view.gray_left.shape[0]
+    r = window // 2 + 2
+    v0 = int(max(0, np.floor(uv[1]) - r))
+    v1 = int(min(H, np.ceil(uv[1]) + r + 1))
+    if v1 - v0 < window:
+        return np.array([np.nan, np.nan])
+    p = np.array([[uv[0], uv[1] - v0]])
+    m, _ = match_along_epipolar(view.gray_left[v0:v1], view.gray_right[v0:v1], p, rectified=True,
+                                window=window, min_disparity=d_min, max_disparity=d_max)
+    return m[0] + np.array([0.0, v0])
+
+
+def _blob_center_stereo(view: los.StereoView, blob: los.Blob, d_guess: float) -> NDArray[np.float64] | None:
+    """An object's centre from its own blob (rectified left frame): the centroid matched along
+    its row (window about half the blob, disparity within 30 % of ``d_guess``), pushed back
+    along the viewing ray by half the blob's smaller side. None when it cannot be matched."""
+    w, h = int(blob.box[2]), int(blob.box[3])
+    if min(w, h) < 6 or not np.isfinite(d_guess) or d_guess <= 0:
+        return None
+    win = int(np.clip(0.5 * min(w, h), 7, 31)) | 1
+    m = _match_row(view, blob.centroid, win, max(1.0, 0.7 * d_guess), 1.3 * d_guess)
+    if not np.all(np.isfinite(m)):
+        return None
+    d = float(blob.centroid[0] - m[0])
+    if d <= 0:
+        return None
+    S = view.point(blob.centroid, d)[0]
+    r = 0.5 * min(w, h) * S[2] / view.f
+    return S + r * S / np.linalg.norm(S)
+
+
+def fingertip_by_depth(
+    view: los.StereoView, hand_mask: NDArray[np.bool_], E: NDArray[np.float64], d_guess: float,
+    top_percent: float = 3.0, block: int = 5, disparity_range: tuple[float, float] = (0.6, 2.0),
+    max_behind_eye_m: float | None = 0.0,
+    uniqueness: int = 5,
+    speckle_px: int = 0,
+    lr_check_px: int = -1,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], float, Callable[[ArrayLike], float],
+           Callable[[ArrayLike], float]] | None:
+    """The fingertip as the hand's point farthest from the eye in 3D (stereo in the hand's ROI).
+
+    When the finger points toward the cameras it is foreshortened and its tip lies inside the
+    hand's silhouette, where no 2D contour method can find it; in depth it is still the hand
+    point at arm's length. The rectified pair is matched by semi-global block matching
+    (``cv2.StereoSGBM``) in the hand's bounding box only, with disparities from
+    ``disparity_range[0]`` to ``disparity_range[1]`` times ``d_guess``; the hand pixels' 3D
+    points are ranked by their distance from the eye (their reach) and the farthest
+    ``top_percent`` are averaged.
+
+    Parameters
+    ----------
+    view : StereoView
+    hand_mask : (H, W) bool
+        The hand blob in the raw left image.
+    E : (3,) float
+        The eye, rectified left frame, metres.
+    d_guess : float
+        A disparity near the hand's (the eye's), pixels.
+    top_percent : float
+        Share of the farthest hand pixels averaged into the tip, percent.
+    block : int
+        SGBM block size, pixels.
+    disparity_range : (float, float)
+        Disparities searched, as multiples of ``d_guess`` (0.6-2.0 with the eye's disparity: the
+        hand is at most twice as near as the eye).
+    max_behind_eye_m : float or None
+        Matched hand points farther from the cameras than the eye by more than this (metres)
+        are mismatches and dropped (the pointing hand is in front of the body); None keeps all.
+    uniqueness, speckle_px, lr_check_px : int
+        ``cv2.StereoSGBM`` ``uniquenessRatio`` (percent), ``speckleWindowSize`` (pixels, 0: no
+        speckle filter) and ``disp12MaxDiff`` (pixels, -1: no left-right check).
+
+    Returns
+    -------
+    (tip raw left (2,), tip rectified-left-frame point (3,) metres, tip reach (m: the
+    ``100 - top_percent`` percentile of the hand's reach), reach_at, disparity_at) or None when too few hand pixels are matched. ``reach_at(uv_raw)`` and
+    ``disparity_at(uv_raw)`` are the median reach (m) and disparity (px) of the matched hand
+    pixels within 4 px of a raw left pixel (NaN when none): they score the 2D tip.
+    """
+    ys, xs = feat.mask_pixels(hand_mask)
+    if len(xs) < 20 or not np.isfinite(d_guess) or d_guess <= 2:
+        return None
+    raw = np.column_stack([xs, ys]).astype(np.float64)
+    R = view.to_rect(raw)
+    H, W = view.gray_left.shape
+    u0, v0 = np.floor(R.min(0)).astype(int) - block - 1
+    u1, v1 = np.ceil(R.max(0)).astype(int) + block + 2
+    v0, v1, u1 = max(int(v0), 0), min(int(v1), H), min(int(u1), W)
+    d_lo = max(int(disparity_range[0] * d_guess), 1)
+    n_d = 16 * int(np.ceil((disparity_range[1] - disparity_range[0]) * d_guess / 16))
+    c0 = max(int(u0) - d_lo - n_d, 0)
+    if v1 - v0 < block + 2 or u1 - c0 < n_d + d_lo + block:
+        return None
+    sgbm = cv2.StereoSGBM_create(minDisparity=d_lo, numDisparities=n_d, blockSize=block,
+                                 P1=8 * 3 * block * block, P2=32 * 3 * block * block, uniquenessRatio=uniqueness,
+                                 speckleWindowSize=speckle_px, speckleRange=2, disp12MaxDiff=lr_check_px)
+    D = sgbm.compute(np.ascontiguousarray(view.left[v0:v1, c0:u1]),
+                     np.ascontiguousarray(view.right[v0:v1, c0:u1])).astype(np.float32) / 16.0
+    ri = np.clip(np.round(R[:, 1]).astype(int) - v0, 0, v1 - v0 - 1)
+    ci = np.clip(np.round(R[:, 0]).astype(int) - c0, 0, u1 - c0 - 1)
+    d = D[ri, ci]
+    ok = d >= d_lo
+    if ok.sum() < 10:
+        return None
+    P = view.point(R[ok], d[ok])
+    if max_behind_eye_m is not None:  # the hand is in front of the body: farther is a mismatch
+        front = P[:, 2] <= E[2] + max_behind_eye_m
+        if front.sum() < 10:
+            return None
+        ok[ok] = front
+        P = P[front]
+    reach = np.linalg.norm(P - E, axis=1)
+    thr = float(np.percentile(reach, 100.0 - top_percent))
+    sel = reach >= thr
+    raw_ok = raw[ok]
+    d_ok = d[ok]
+
+    def near(q: ArrayLike) -> NDArray[np.bool_]:
+        return np.hypot(*(raw_ok - np.asarray(q, float).reshape(1, 2)).T) <= 4.0
+
+    def reach_at(q: ArrayLike) -> float:
+        n = near(q)
+        return float(np.median(reach[n])) if n.sum() >= 3 else float("nan")
+
+    def disparity_at(q: ArrayLike) -> float:
+        n = near(q)
+        return float(np.median(d_ok[n])) if n.sum() >= 3 else float("nan")
+
+    return raw_ok[sel].mean(0), P[sel].mean(0), thr, reach_at, disparity_at
+
+
+def _choose_fingertip_right(
+    view: los.StereoView, tl: NDArray[np.float64], E: NDArray[np.float64],
+    cands: list[NDArray[np.float64] | None], reach_m: tuple[float, float],
+) -> NDArray[np.float64] | None:
+    """Among right-image fingertip candidates, the first whose 3D fingertip is at arm's length
+    from the eye (the window match first: it is sub-pixel when it is right)."""
+    ok = []
+    for c in cands:
+        if c is None or not np.all(np.isfinite(c)):
+            continue
+        d = tl[0] - c[0]
+        if d <= 0:
+            continue
+        T = view.point(tl, d)[0]
+        reach = float(np.linalg.norm(T - E))
+        ok.append((reach_m[0] <= reach <= reach_m[1], c))
+    for good, c in ok:
+        if good:
+            return c
+    return ok[0][1] if ok else None
+
+
+def _fingertip_by_reach(
+    view: los.StereoView, hand: feat.Hand, model: Any, tl: NDArray[np.float64], E: NDArray[np.float64],
+    d_range: tuple[float, float], face_w: int, guess_d: float | None, reach_m: tuple[float, float],
+    margin_m: float = 0.08,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
+    """Choose the end of the hand blob that is the fingertip by its 3D distance from the eye.
+
+    Both ends of the left blob and of the right-image blob (rectified) are paired (by row, or by
+    column order for a horizontal arm) and triangulated; the end at arm's length wins when it is
+    at least ``margin_m`` farther from the eye than the other. Returns (raw left tip, rectified
+    left tip, rectified right tip) or None when undecided.
+    """
+    try:
+        lp, lm, _ = feat.fingertip_ends(hand.mask)
+    except Exception:
+        return None
+    blob_r = feat.hand_blob_in_rectified_right(view.right, model, tl, d_range, face_w, hand.area_px, guess_d)
+    if blob_r is None or blob_r.sum() < 3:
+        return None
+    rp, rm, _ = feat.fingertip_ends(blob_r)
+    L = view.to_rect(np.vstack([lp, lm]))
+    R = np.vstack([rp, rm])
+    dl = L[0] - L[1]
+    if abs(dl[1]) > 0.5 * abs(dl[0]):
+        pair = [int(np.argmin(np.abs(R[:, 1] - L[k, 1]))) for k in range(2)]
+    else:
+        pair = [0, 1] if (R[0, 0] - R[1, 0]) * dl[0] > 0 else [1, 0]
+    if pair[0] == pair[1]:
+        return None
+    reach = []
+    for k in range(2):
+        d = L[k, 0] - R[pair[k], 0]
+        if not d_range[0] - 5 <= d <= d_range[1] + 5:
+            return None
+        reach.append(float(np.linalg.norm(view.point(L[k], d)[0] - E)))
+    k = int(np.argmax(reach))
+    if reach[k] - reach[1 - k] < margin_m or not reach_m[0] <= reach[k] <= reach_m[1]:
+        return None
+    raw = lp if k == 0 else lm
+    return raw.copy(), L[k].copy(), np.array([R[pair[k], 0], L[k, 1]])
+
+
+def locate(
+    left: ArrayLike,
+    right: ArrayLike,
+    rig: StereoRig,
+    eye_side: Literal["right", "left"] = "right",
+    fingertip_method: Literal["axis", "boundary"] = "axis",
+    skin: Literal["adaptive", "report"] = "adaptive",
+    los_method: Literal["3d", "2d"] = "3d",
+    min_depth_m: float = 0.3,
+    max_depth_m: float = 6.0,
+    window: int = 9,
+    reach_m: tuple[float, float] = (0.35, 1.1),
+    stereo_tip_m: float = 0.08,
+    color_names: tuple[str, ...] | None = los.OBJECT_COLOR_NAMES,
+    exclude_hand: bool = True,
+    stereo_center_cos: float = 0.6,
+    stereo_center_max_m: float = 0.2,
+) -> LocateResult:
+    """Find the pointing person's eye and fingertip, the object pointed at and its 3D position.
+
+    Parameters
+    ----------
+    left, right : (H, W, 3) uint8 RGB
+        The stereo pair as captured (lens distortion is handled through the rig).
+    rig : StereoRig
+        Calibration of the pair; its image size must be the images' size.
+    eye_side : {"right", "left"}
+        The subject's eye the line of sight starts from.
+    fingertip_method : {"axis", "boundary"}
+        Chapter 2 fingertip method (default: the principal-axis method).
+    skin : {"adaptive", "report"}
+        Skin model learnt from the face, or the report's fixed thresholds.
+    los_method : {"3d", "2d"}
+        ``"3d"`` (default): cast the 3D line of sight into the scene's depth and take the first
+        surface it meets (falls back to 2D when it meets none); ``"2d"``: the first segmented
+        object on the 2D line after the fingertip.
+    min_depth_m, max_depth_m : float
+        Depth range searched along epipolar lines, metres.
+    window : int
+        Odd window side for matching the eye along its epipolar line, pixels (9: larger
+        windows take in the nose and cheeks, nearer the cameras than the eye, and bias the
+        disparity by up to 1.6 px at 21 px).
+    reach_m : (float, float)
+        Plausible eye-to-fingertip distances, metres (chooses between fingertip matches).
+    stereo_tip_m : float
+        With the ``"axis"`` method, the fingertip is taken from depth
+        (:func:`fingertip_by_depth`) when the hand's farthest point from the eye is this much
+        farther than the 2D tip (a finger pointing toward the cameras) and the blob has no clear
+        finger end (:func:`pointloc.features.end_taper` < 0.5), metres; 0 disables it.
+    color_names : tuple of str or None
+        Vocabulary of the target's colour name (default: the studio objects' colours,
+        :data:`pointloc.los.OBJECT_COLOR_NAMES`, where an unsaturated object is black or white);
+        None: any name of :func:`pointloc.los.classify_color` (with grey).
+    exclude_hand : bool
+        The hand blob's pixels (dilated by 3 px) are not searched by the 3D line of sight (a
+        finger pointing toward the cameras has its line of sight cross its own hand).
+    stereo_center_cos, stereo_center_max_m : float
+        The target's centre is the blob's own stereo centre (centroid matched along its row,
+        pushed back by half its smaller side) instead of the line of sight's point at the
+        centroid when the line of sight makes an angle with the centroid's viewing ray whose
+        cosine exceeds ``stereo_center_cos`` (the ray then fixes the depth badly) and the two
+        agree within ``stereo_center_max_m`` metres.
+
+    Returns
+    -------
+    LocateResult
+    """
+    t_all = time.perf_counter()
+    lf, rt = _check_inputs(left, right, rig)
+    timing: dict[str, float] = {}
+
+    def tick(name: str, t0: float) -> float:
+        t1 = time.perf_counter()
+        timing[name] = (t1 - t0) * 1e3
+        return t1
+
+    def done(res: LocateResult) -> LocateResult:
+        timing["total"] = (time.perf_counter() - t_all) * 1e3
+        res.timing_ms = timing
+        return res
+
+    # 1-2. chapter 2 features in the left image
+    t0 = time.perf_counter()
+    fe = feat.detect_face_and_eye(lf, which=eye_side)
+    t0 = tick("face_eye", t0)
+    if fe.face is None:
+        return done(LocateResult("no-face"))
+    if fe.eye is None:
+        return done(LocateResult("no-eye", face=fe.face))
+    ft = feat.detect_hand_and_fingertip(lf, fe.face, fe.eye, skin=skin, fingertip_method=fingertip_method)
+    t0 = tick("hand", t0)
+    res = LocateResult("ok", face=fe.face, eye=fe.eye)
+    if ft is None:
+        res.status = "no-hand"
+        return done(res)
+    hand, tip, model, _ = ft
+    res.fingertip = tip
+
+    # 3. rectified pair; eye and fingertip matched along their epipolar lines (rows)
+    view = los.stereo_view(rig, lf, rt)
+    t0 = tick("rectify", t0)
+    fB = view.f * view.baseline
+    d_min, d_max = fB / max_depth_m, fB / min_depth_m
+    el, tl = view.to_rect(np.vstack([fe.eye, tip]))
+    m = np.vstack([_match_row(view, el, window, d_min, d_max), _match_row(view, tl, window, d_min, d_max)])
+    er = m[0]
+    if not np.all(np.isfinite(er)):
+        res.status = "no-eye"
+        return done(res)
+    E = view.point(el, el[0] - er[0])[0]
+    # which end of the hand blob is the fingertip: the one at arm's length from the eye (the
+    # elbow end is nearer), found by pairing the blob's ends with those of the right-image blob
+    guess_d = float(tl[0] - m[1, 0]) if np.all(np.isfinite(m[1])) else None
+    cands: list[NDArray[np.float64] | None] = []
+    by_reach = None
+    by_depth = None
+    sgbm_cand: NDArray[np.float64] | None = None  # the 2D tip's disparity in the hand's SGBM
+    taper = feat.end_taper(hand.mask) if fingertip_method == "axis" else 1.0
+    if fingertip_method == "axis" and stereo_tip_m > 0 and taper < 0.5:
+        # no clear finger end in 2D; a finger pointing at the cameras has its tip inside the
+        # silhouette, farther from the eye in 3D than the 2D tip by more than stereo_tip_m
+        dep = fingertip_by_depth(view, hand.mask, E, float(el[0] - er[0]))
+        if dep is not None:
+            r2 = dep[3](tip)
+            if not np.isfinite(r2) or dep[2] - r2 > stereo_tip_m:
+                by_depth = dep
+            else:
+                d2 = dep[4](tip)
+                sgbm_cand = None if not np.isfinite(d2) else np.array([tl[0] - d2, tl[1]])
+    if by_depth is not None:
+        tip = by_depth[0]
+        res.fingertip = tip
+        tl = view.to_rect(tip[None])[0]
+        Tp = by_depth[1]
+        cands.append(np.array([tl[0] - fB / Tp[2], tl[1]]))
+    elif fingertip_method == "axis" and taper < 0.4:  # no clear finger end in 2D
+        by_reach = _fingertip_by_reach(view, hand, model, tl, E, (d_min, d_max), int(fe.face[2]), guess_d, reach_m)
+    if by_reach is not None:
+        tip_raw, tl_new, tr_new = by_reach
+        if float(np.hypot(*(tip_raw - tip))) > 3.0:
+            tip, tl = tip_raw, tl_new
+            res.fingertip = tip
+        cands.append(tr_new)
+    if by_depth is not None:
+        tr = cands[0]
+    else:
+        # the fingertip of the hand segmented again in the right image (window matching at a
+        # silhouette is unreliable: the background behind the finger shifts differently)
+        cands.append(feat.fingertip_in_rectified_right(view.right, model, tl, er, (d_min, d_max),
+                                                       int(fe.face[2]), hand.area_px, guess_d))
+        # each silhouette estimate refined to sub-pixel by a window match within 4 px of it
+        refined: list[NDArray[np.float64] | None] = []
+        for c in cands:
+            if c is None:
+                continue
+            g = float(tl[0] - c[0])
+            mt = _match_row(view, tl, 11, max(1.0, g - 4.0), g + 4.0)
+            refined.append(mt if np.all(np.isfinite(mt)) and abs(mt[0] - c[0]) <= 3.0 else c)
+        extra = [] if sgbm_cand is None else [sgbm_cand]
+        tr = _choose_fingertip_right(view, tl, E, refined + extra + [m[1]], reach_m)
+    t0 = tick("stereo", t0)
+    if tr is None:
+        res.status = "no-hand"
+        return done(res)
+    T = view.point(tl, tl[0] - tr[0])[0]
+    res.eye_right = view.from_rect(er, "right")[0]
+    res.fingertip_right = view.from_rect(np.array([tr[0], tl[1]]), "right")[0]
+    res.eye_m, res.fingertip_m = view.to_left_frame(E)[0], view.to_left_frame(T)[0]
+
+    # 4. the line of sight: 3D ray cast into the scene, or the 2D first object
+    try:
+        o, dvec = los.line_of_sight_3d(E, T)
+        ray2 = los.line_of_sight_2d(el, tl)
+    except DegenerateError:
+        res.status = "no-hand"
+        return done(res)
+    blob: los.Blob | None = None
+    method = los_method
+    if los_method == "3d":
+        hand_rect = None
+        if exclude_hand:
+            # the line of sight of a finger pointing at the cameras crosses its own hand in
+            # the image: the hand's pixels (rectified, dilated) cannot be the target
+            H, W = view.gray_left.shape
+            ys, xs = feat.mask_pixels(hand.mask)
+            q = np.round(view.to_rect(np.column_stack([xs, ys]).astype(np.float64))).astype(int)
+            q = q[(q[:, 0] >= 0) & (q[:, 0] < W) & (q[:, 1] >= 0) & (q[:, 1] < H)]
+            hand_rect = np.zeros((H, W), bool)
+            if len(q):
+                x0, y0 = np.maximum(q.min(0) - 4, 0)
+                x1, y1 = np.minimum(q.max(0) + 5, [W, H])
+                crop = np.zeros((y1 - y0, x1 - x0), np.uint8)
+                crop[q[:, 1] - y0, q[:, 0] - x0] = 1
+                hand_rect[y0:y1, x0:x1] = cv2.dilate(crop, np.ones((7, 7), np.uint8)) > 0
+        cast = los.cast_ray(view, el, tl, E, T, exclude=hand_rect)
+        seed = los.object_seed(view, cast)
+        if seed is not None:
+            uv_s, c0, i0, d0 = seed
+            size_px = 0.1 * view.f / max(float(cast.points[cast.hit, 2]), 0.1)
+            blob = los.segment_at(view, uv_s, d0, size_px, seed_chroma=c0, seed_intensity=i0)
+            if blob is None:  # keep the hit: a small blob around the seed, its median colour
+                H, W = view.gray_left.shape
+                u, v = int(round(uv_s[0])), int(round(uv_s[1]))
+                patch = view.left[max(v - 2, 0):min(v + 3, H), max(u - 2, 0):min(u + 3, W)].reshape(-1, 3)
+                col = np.median(patch, axis=0) if len(patch) else np.zeros(3)
+                blob = los.Blob(1, uv_s.copy(), 1, np.array([u - 2, v - 2, 5, 5]), col.astype(np.float64),
+                                "unknown", "box", np.zeros((0, 2), np.int64))
+    if blob is None:
+        method = "2d"
+        H, W = view.gray_left.shape
+        person = feat.person_mask((H, W), np.round(np.r_[view.to_rect(fe.face[:2][None])[0], fe.face[2:]]).astype(int))
+        labels, blobs = los.segment_objects(view.left, exclude=person, roi=los.ray_roi(ray2, W, H))
+        blob, _ = los.first_object_on_ray(labels, blobs, ray2)
+    t0 = tick("los", t0)
+    if blob is None:
+        res.status = "no-target"
+        return done(res)
+
+    if color_names is not None and blob.area_px > 0:
+        blob.color_name = los.classify_color(blob.color_rgb, names=color_names)
+    # 5. the target's centre: the ray passes through it, at the blob centroid's pixel
+    C = _ray_point_at_pixel(view, o, dvec, blob.centroid)
+    if not (np.all(np.isfinite(C)) and C[2] > 0.05):
+        res.status = "no-target"
+        tick("triangulate", t0)
+        return done(res)
+    # the blob's own stereo: its centroid matched along its row, pushed back by its radius
+    C_blob = _blob_center_stereo(view, blob, fB / C[2])
+    C_ray = C
+    # along a line of sight nearly parallel to the centroid's viewing ray, the ray fixes the
+    # depth badly (a small angular error slides the point along the ray): the blob's own stereo
+    # is the centre there, when it agrees with the ray's point
+    cos_view = abs(float(dvec @ C)) / float(np.linalg.norm(C))
+    source = "ray"
+    if C_blob is not None and cos_view > stereo_center_cos and float(np.linalg.norm(C_blob - C)) < stereo_center_max_m:
+        C, source = C_blob, "stereo"
+    d_c = fB / C[2]
+    uv_c = view.project_rect(C[None])[0]
+    res.target = {
+        "pixel": [float(x) for x in view.from_rect(uv_c, "left")[0]],
+        "pixel_right": [float(x) for x in view.from_rect(np.array([uv_c[0] - d_c, uv_c[1]]), "right")[0]],
+        "disparity_px": float(d_c),
+        "position_m": [float(x) for x in view.to_left_frame(C)[0]],
+        "distance_m": float(np.linalg.norm(C)),
+        "label": blob.label,
+        "color": blob.color_name,
+        "color_rgb": [float(x) for x in blob.color_rgb],
+        "shape": blob.shape,
+        "box": [int(x) for x in blob.box],
+        "method": method,
+        "position_source": source,
+        "position_ray_m": [float(x) for x in view.to_left_frame(C_ray)[0]],
+        "position_stereo_m": None if C_blob is None else [float(x) for x in view.to_left_frame(C_blob)[0]],
+    }
+    res.candidates = [{k: res.target[k] for k in ("pixel", "label", "position_m", "method")}]
+    tick("triangulate", t0)
+    return done(res)
+
+
+def evaluate_locate(result: LocateResult, truth: dict[str, Any]) -> dict[str, Any]:
+    """Score a :func:`locate` result against a studio sample's truth.
+
+    The chosen object is the truth object whose centre is nearest the located position; it is
+    right when that is ``truth["target_id"]``.
+
+    Returns
+    -------
+    dict
+        ``status``, ``correct`` (bool), ``chosen_id``, ``error_m`` (distance from the located
+        position to the true target centre, NaN without a target), ``color_ok``, ``shape_ok``
+        (label parts against the truth object's ``color_name`` and ``shape``), ``eye_err_px``,
+        ``fingertip_err_px``.
+    """
+    out: dict[str, Any] = {"status": result.status, "correct": False, "chosen_id": None,
+                           "error_m": float("nan"), "color_ok": False, "shape_ok": False,
+                           "eye_err_px": float("nan"), "fingertip_err_px": float("nan")}
+    if result.eye is not None:
+        out["eye_err_px"] = float(np.hypot(*(np.asarray(result.eye) - truth["eye_px"])))
+    if result.fingertip is not None:
+        out["fingertip_err_px"] = float(np.hypot(*(np.asarray(result.fingertip) - truth["fingertip_px"])))
+    if result.target is None or result.target.get("position_m") is None:
+        return out
+    X = np.asarray(result.target["position_m"], float)
+    objs = truth["objects"]
+    P = np.array([o["position_m"] for o in objs], float)
+    k = int(np.argmin(np.linalg.norm(P - X, axis=1)))
+    tgt = next(o for o in objs if o["id"] == truth["target_id"])
+    out.update({
+        "chosen_id": int(objs[k]["id"]),
+        "correct": int(objs[k]["id"]) == int(truth["target_id"]),
+        "error_m": float(np.linalg.norm(X - np.asarray(truth["target_position_m"], float))),
+        "color_ok": result.target.get("color") == tgt["color_name"],
+        "shape_ok": result.target.get("shape") == tgt["shape"],
+    })
+    return out
+
+
+def locate_files(
+    left_path: str | os.PathLike[str],
+    right_path: str | os.PathLike[str],
+    rig_path: str | os.PathLike[str],
+    **kwargs: Any,
+) -> LocateResult:
+    """:func:`locate` on image files and a rig JSON file (``pointloc locate``).
+
+    Raises
+    ------
+    pointloc.errors.DataFileError
+        A file is missing or unreadable.
+    pointloc.errors.InputError
+        The rig does not fit the images.
+    """
+    from .camera import load_rig
+    from .io import read_image
+
+    left = read_image(left_path)
+    right = read_image(right_path)
+    rig = load_rig(rig_path)
+    return locate(left, right, rig, **kwargs)
+
+
+def evaluate_pixel(pixel: ArrayLike | None, truth: dict[str, Any], rig: StereoRig) -> bool:
+    """Whether a left-image pixel picks the true target: the truth object whose projected centre
+    is nearest the pixel is ``truth["target_id"]`` (for the 2D searches, which give no 3D point)."""
+    if pixel is None:
+        return False
+    objs = truth["objects"]
+    uv = rig.left.project(np.array([o["position_m"] for o in objs], float))
+    k = int(np.argmin(np.linalg.norm(uv - np.asarray(pixel, float).reshape(1, 2), axis=1)))
+    return int(objs[k]["id"]) == int(truth["target_id"])
+
+
+def feature_table(samples: Any, stereo: bool = False, **detect_kwargs: Any) -> dict[str, int]:
+    """Chapter 2's table: in how many samples the face, the eye and the fingertip are found.
+
+    Criteria (the issue's): the face box has IoU >= 0.5 with the true ``face_box``; the eye and
+    the fingertip are within 5 px of ``eye_px`` / ``fingertip_px`` (and their face was found).
+
+    Parameters
+    ----------
+    samples : sequence of StereoSample (pointing truth)
+    stereo : bool
+        Take the detections of :func:`locate` (the fingertip end chosen with both views)
+        instead of the left image alone.
+    **detect_kwargs
+        Passed to :func:`pointloc.features.detect_features` (e.g. the report's
+        ``skin="report", fingertip_method="boundary"``), or to :func:`locate` with ``stereo``.
+
+    Returns
+    -------
+    dict with ``face``, ``eye``, ``fingertip`` counts and ``trials``.
+    """
+    face = eye = tip = 0
+    n = 0
+    for s in samples:
+        n += 1
+        t = s.truth
+        r = locate(s.left, s.right, s.rig, **detect_kwargs) if stereo else feat.detect_features(s.left, **detect_kwargs)
+        fok = r.face is not None and feat.box_iou(r.face, t["face_box"]) >= 0.5
+        face += int(fok)
+        eye += int(fok and r.eye is not None and float(np.hypot(*(r.eye - t["eye_px"]))) <= 5.0)
+        tip += int(fok and r.fingertip is not None and float(np.hypot(*(r.fingertip - t["fingertip_px"]))) <= 5.0)
+    return {"face": face, "eye": eye, "fingertip": tip, "trials": n}

@@ -1,0 +1,177 @@
+"""Tests of chapter 2 (pointloc.features): face, eye, skin, hand and fingertip."""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from pointloc import features as F
+from pointloc.datasets import astronaut
+from pointloc.errors import InputError
+
+# Hand-labelled iris centres (u, v) of scikit-image's astronaut portrait (512 x 512): the
+# subject's right eye (image left) and left eye, read off a 4x enlargement.
+ASTRONAUT_RIGHT_EYE = (203.0, 100.0)
+ASTRONAUT_LEFT_EYE = (247.0, 102.0)
+
+
+@pytest.fixture(scope="module")
+def portrait():
+    return astronaut()
+
+
+def test_haar_face_and_refined_eyes_on_the_astronaut(portrait):
+    fe = F.detect_face_and_eye(portrait, which="right")
+    assert fe.face is not None
+    x, y, w, h = fe.face
+    for u, v in (ASTRONAUT_RIGHT_EYE, ASTRONAUT_LEFT_EYE):
+        assert x < u < x + w and y < v < y + h
+    assert fe.eye_source == "cascade"
+    assert np.hypot(*(fe.eye - ASTRONAUT_RIGHT_EYE)) < 3.0
+    left = F.detect_face_and_eye(portrait, which="left")
+    assert np.hypot(*(left.eye - ASTRONAUT_LEFT_EYE)) < 3.0
+
+
+def test_refinement_beats_the_haar_box_centre(portrait):
+    face = F.detect_faces(portrait)[0]
+    boxes = F.detect_eyes(portrait, face)
+    assert len(boxes) == 2
+    truth = np.array([ASTRONAUT_RIGHT_EYE, ASTRONAUT_LEFT_EYE])
+    centres = boxes[:, :2] + (boxes[:, 2:] - 1) / 2.0
+    refined = np.array([F.refine_eye_center(portrait, b) for b in boxes])
+    err_box = np.linalg.norm(centres - truth, axis=1)
+    err_ref = np.linalg.norm(refined - truth, axis=1)
+    assert np.all(err_ref < err_box)
+
+
+def test_no_face_in_a_blank_image():
+    blank = np.full((240, 320, 3), 128, np.uint8)
+    assert F.detect_faces(blank).shape == (0, 4)
+    assert F.detect_features(blank).status == "no-face"
+
+
+def test_choose_eye_sides():
+    face = [100, 100, 100, 100]
+    eyes = np.array([[165.0, 140.0], [130.0, 141.0]])
+    assert np.allclose(F.choose_eye(eyes, face, "right"), [130.0, 141.0])
+    assert np.allclose(F.choose_eye(eyes, face, "left"), [165.0, 140.0])
+    assert F.choose_eye(eyes[:1], face, "right") is None  # only the left eye was found
+    with pytest.raises(InputError):
+        F.choose_eye(eyes, face, "middle")
+
+
+def _skin_scene(gain: float = 1.0):
+    """Blue-grey background, a skin-coloured 'face' disc and a darker 'hand' under other light."""
+    img = np.full((200, 260, 3), (90, 110, 140), np.uint8)
+    face = np.zeros((200, 260), np.uint8)
+    hand = np.zeros((200, 260), np.uint8)
+    cv2.circle(face, (80, 60), 30, 1, -1)
+    cv2.circle(hand, (190, 130), 14, 1, -1)
+    skin = np.array([200, 150, 125], float)
+    img[face > 0] = skin
+    img[hand > 0] = np.clip(skin * gain, 0, 255)
+    rng = np.random.default_rng(0)
+    img = np.clip(img + rng.normal(0, 2.0, img.shape), 0, 255).astype(np.uint8)
+    return img, face.astype(bool), hand.astype(bool), [50, 30, 60, 60]
+
+
+@pytest.mark.parametrize("gain", [1.0, 0.6])
+def test_adaptive_skin_model_learnt_from_the_face(gain):
+    img, face, hand, box = _skin_scene(gain)
+    model = F.fit_skin_model(img, box)
+    m = F.skin_mask_adaptive(img, model)
+    truth = face | hand
+    iou = (m & truth).sum() / (m | truth).sum()
+    assert iou > 0.95
+
+
+def test_report_thresholds_on_skin_and_background():
+    img, face, hand, _ = _skin_scene(1.0)
+    m = F.skin_mask_report(img, "wide")
+    assert m[face].mean() > 0.95 and m[~(face | hand)].mean() < 0.01
+    assert F.REPORT_CR_RANGES["narrow"] == (140.0, 165.0)
+
+
+def test_boundary_check_drops_border_and_tiny_blobs():
+    m = np.zeros((100, 100), bool)
+    m[40:60, 40:60] = True      # kept
+    m[0:30, 70:100] = True      # touches the border: background
+    m[10:12, 10:12] = True      # too small
+    out = F.boundary_check(m, min_area_px=20)
+    assert out[50, 50] and not out[10, 90] and not out[11, 11]
+
+
+def _hand_mask(angle_deg: float, shape=(240, 320), palm=(160, 140)):
+    """Palm disc with a finger (thick segment) along ``angle_deg``; returns mask and true tip."""
+    m = np.zeros(shape, np.uint8)
+    a = np.radians(angle_deg)
+    d = np.array([np.cos(a), np.sin(a)])
+    c = np.array(palm, float)
+    cv2.circle(m, tuple(int(v) for v in c), 12, 1, -1)
+    # the forearm behind the palm, the finger in front
+    end = c + 34 * d
+    back = c - 30 * d
+    cv2.line(m, tuple(int(round(v)) for v in back), tuple(int(round(v)) for v in c), 1, 14)
+    cv2.line(m, tuple(int(round(v)) for v in c), tuple(int(round(v)) for v in end), 1, 5)
+    tip = end + 2.5 * d  # the line's round cap of radius ~2.5 px
+    return m.astype(bool), tip, c - 80 * d  # the eye far behind along the arm
+
+
+@pytest.mark.parametrize("angle", [0.0, 25.0, 160.0, 200.0, -35.0, 90.0])
+def test_fingertip_axis_on_drawn_hands(angle):
+    mask, tip, eye = _hand_mask(angle)
+    got = F.fingertip_axis(mask, origin=eye)
+    assert np.hypot(*(got - tip)) < 2.5
+
+
+def test_fingertip_boundary_report_method():
+    mask, tip, _ = _hand_mask(0.0)
+    assert np.hypot(*(F.fingertip_boundary(mask, "right") - tip)) < 3.0
+    mask, tip, _ = _hand_mask(180.0)
+    assert np.hypot(*(F.fingertip_boundary(mask, "left") - tip)) < 3.0
+    # the report's method fails on a finger pointing steeply down and to the right
+    mask, tip, eye = _hand_mask(75.0)
+    assert np.hypot(*(F.fingertip_boundary(mask, "right") - tip)) > 4.0
+    assert np.hypot(*(F.fingertip_axis(mask, origin=eye) - tip)) < 2.5
+    with pytest.raises(InputError):
+        F.fingertip_boundary(mask, "up")
+
+
+def test_find_hand_prefers_the_extended_hand():
+    m = np.zeros((300, 300), bool)
+    face = [130, 40, 40, 40]
+    cv2.circle(m.view(np.uint8), (260, 95), 9, 1, -1)   # extended pointing hand, raised
+    cv2.circle(m.view(np.uint8), (120, 230), 9, 1, -1)  # the other hand hanging low
+    hand = F.find_hand(m, face)
+    assert hand is not None
+    assert np.hypot(*(hand.centroid - [260, 95])) < 1.0
+    assert hand.side == "right"
+    assert F.find_hand(np.zeros((300, 300), bool), face) is None
+
+
+def test_box_iou():
+    assert F.box_iou([0, 0, 10, 10], [0, 0, 10, 10]) == pytest.approx(1.0)
+    assert F.box_iou([0, 0, 10, 10], [5, 0, 10, 10]) == pytest.approx(50 / 150)
+    assert F.box_iou([0, 0, 10, 10], [20, 20, 5, 5]) == 0.0
+
+
+def test_mask_pixels_is_nonzero():
+    m = np.random.default_rng(1).random((37, 53)) > 0.8
+    vs, us = F.mask_pixels(m)
+    ev, eu = np.nonzero(m)
+    assert np.array_equal(vs, ev) and np.array_equal(us, eu)
+    assert len(F.mask_pixels(np.zeros((4, 5), bool))[0]) == 0
+
+
+def test_faces_the_first_round_missed():
+    from pointloc import datasets
+
+    # pointing-30/0021: a pale face that histogram equalisation washes out (the equalised
+    # whole-image search found the checked shirt); pointing-sweep/0013: a 26 px face at 3 m
+    for s in (datasets.load("pointing-30")[21], datasets.load("pointing-sweep")[13]):
+        fe = F.detect_face_and_eye(s.left)
+        assert fe.face is not None and F.box_iou(fe.face, s.truth["face_box"]) >= 0.5, s.name
+        assert np.hypot(*(fe.eye - s.truth["eye_px"])) <= 5.0, s.name
+    # the far face needs the small-face pass
+    far = datasets.load("pointing-sweep")[13]
+    assert F.detect_face_and_eye(far.left, small_face_px=None, rotations_deg=()).face is None

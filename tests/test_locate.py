@@ -1,0 +1,193 @@
+"""Tests of the locate pipeline (pointloc.pipeline.locate, `pointloc locate`, bench_locate)."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pointloc import features as F
+from pointloc.bench_locate import STAGES, bench_locate
+from pointloc.cli import main
+from pointloc.datasets import write_stereo_sample
+from pointloc.errors import InputError
+from pointloc.io import write_image
+from pointloc.pipeline import STATUSES, evaluate_locate, locate
+from pointloc import datasets
+from pointloc.studio.sensors import webcam_rig
+
+# two of the bundled `pointing-30` trials (JPEG pairs, one calibrated rig)
+TRIALS = (1, 10)
+
+
+@pytest.fixture(scope="module")
+def scenes():
+    try:
+        samples = datasets.load("pointing-30")
+    except Exception as e:  # pragma: no cover - the bundled data is part of the repository
+        pytest.fail(f"bundled dataset pointing-30 unavailable: {e}")
+    return [samples[i] for i in TRIALS]
+
+
+@pytest.fixture(scope="module")
+def results(scenes):
+    return [locate(s.left, s.right, s.rig) for s in scenes]
+
+
+def test_locate_finds_the_pointed_object_in_3d(scenes, results):
+    for s, r in zip(scenes, results):
+        t = s.truth
+        assert r.status == "ok"
+        assert F.box_iou(r.face, t["face_box"]) >= 0.5
+        assert np.hypot(*(r.eye - t["eye_px"])) <= 5.0
+        assert np.hypot(*(r.fingertip - t["fingertip_px"])) <= 5.0
+        e = evaluate_locate(r, t)
+        assert e["correct"], (s.name, e)
+        assert e["error_m"] <= 0.03, (s.name, e)
+        # the eye and the fingertip are triangulated within a few centimetres (at about 2 m,
+        # one pixel of disparity is 2 cm of depth)
+        assert np.linalg.norm(r.eye_m - t["eye_m"]) < 0.05
+        assert np.linalg.norm(r.fingertip_m - t["fingertip_m"]) < 0.05
+
+
+def test_result_json_has_the_documented_keys(results):
+    d = json.loads(json.dumps(results[0].to_dict()))
+    for k in ("status", "face", "eye", "fingertip", "target", "timing_ms"):
+        assert k in d
+    for k in ("pixel", "pixel_right", "disparity_px", "position_m", "distance_m", "label", "position_source",
+              "position_ray_m", "position_stereo_m", "color_rgb"):
+        assert k in d["target"]
+    assert len(d["target"]["position_m"]) == 3 and d["target"]["distance_m"] > 0
+    assert set(STAGES) <= set(d["timing_ms"])
+    assert d["target"]["distance_m"] == pytest.approx(np.linalg.norm(d["target"]["position_m"]))
+
+
+def test_no_face_is_a_status_not_an_error():
+    rig = webcam_rig()
+    blank = np.full((480, 640, 3), 128, np.uint8)
+    r = locate(blank, blank, rig)
+    assert r.status == "no-face" and r.status in STATUSES and r.target is None
+    assert r.to_dict()["timing_ms"]["total"] >= 0
+
+
+def test_rig_that_does_not_fit_the_images_is_an_error(scenes):
+    s = scenes[0]
+    with pytest.raises(InputError):
+        locate(s.left[:240, :320], s.right[:240, :320], s.rig)
+    with pytest.raises(InputError):
+        locate(s.left, s.right[:, :600], s.rig)
+
+
+def test_cli_locate_json_and_errors(scenes, tmp_path, capsys):
+    s = scenes[1]
+    folder = write_stereo_sample(tmp_path / "trial", s.left, s.right, s.rig, s.truth)  # PNG
+    args = ["locate", "--left", str(folder / "left.png"), "--right", str(folder / "right.png"),
+            "--rig", str(folder / "rig.json")]
+    assert main(args + ["--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["status"] == "ok"
+    assert evaluate_locate_dict(d, s.truth)
+    assert main(args) == 0
+    assert "target" in capsys.readouterr().out
+    # unreadable image: exit 2, one line on stderr
+    bad = tmp_path / "bad.png"
+    bad.write_bytes(b"not a png")
+    assert main(["locate", "--left", str(bad), "--right", str(folder / "right.png"),
+                 "--rig", str(folder / "rig.json")]) == 2
+    assert "error" in capsys.readouterr().err
+    # images that do not fit the rig: exit 2
+    small = tmp_path / "small.png"
+    write_image(small, s.left[:240, :320])
+    assert main(["locate", "--left", str(small), "--right", str(small), "--rig", str(folder / "rig.json")]) == 2
+    # a missing rig file: exit 2
+    assert main(["locate", "--left", str(folder / "left.png"), "--right", str(folder / "right.png"),
+                 "--rig", str(tmp_path / "none.json")]) == 2
+
+
+def evaluate_locate_dict(d, truth):
+    """The JSON target is the true target within 5 cm."""
+    X = np.asarray(d["target"]["position_m"])
+    return np.linalg.norm(X - truth["target_position_m"]) < 0.05
+
+
+def test_evaluate_locate_scores_against_truth(scenes, results):
+    e = evaluate_locate(results[0], scenes[0].truth)
+    assert e["chosen_id"] == scenes[0].truth["target_id"]
+    from pointloc.pipeline import LocateResult
+
+    assert not evaluate_locate(LocateResult("no-face"), scenes[0].truth)["correct"]
+
+
+def test_bench_locate_rows(scenes):
+    rows = bench_locate(scenes[:1], repeats=1, warmup=0)
+    stages = [r["stage"] for r in rows]
+    assert stages[: len(STAGES)] == list(STAGES)
+    assert all(r["runs"] == 1 for r in rows[: len(STAGES)])
+    assert rows[-1]["width"] == 640 and rows[-1]["height"] == 480
+    with pytest.raises(InputError):
+        bench_locate([], repeats=1)
+
+
+# trials of `pointing-30` whose finger points toward the cameras: the tip lies inside the hand's
+# silhouette (the 2D methods miss it by > 10 px) and is found as the hand's farthest point from
+# the eye in depth
+FORESHORTENED = (8, 14)
+
+
+@pytest.fixture(scope="module")
+def foreshortened():
+    samples = datasets.load("pointing-30")
+    return [samples[i] for i in FORESHORTENED]
+
+
+def test_fingertip_pointing_at_the_cameras_is_found_in_depth(foreshortened):
+    for s in foreshortened:
+        t = s.truth
+        flat = F.detect_features(s.left)
+        assert np.hypot(*(flat.fingertip - t["fingertip_px"])) > 10.0  # inside the silhouette
+        r = locate(s.left, s.right, s.rig)
+        assert r.status == "ok"
+        assert np.hypot(*(r.fingertip - t["fingertip_px"])) <= 5.0, s.name
+        assert np.linalg.norm(r.fingertip_m - t["fingertip_m"]) < 0.08, s.name
+        e = evaluate_locate(r, t)
+        assert e["correct"] and e["error_m"] <= 0.03, (s.name, e)
+        # the line of sight runs nearly along the viewing direction: the centre is the blob's own
+        # stereo centre, and the ray's point is kept beside it
+        assert r.target["position_source"] == "stereo"
+        assert r.target["position_m"] == r.target["position_stereo_m"]
+        assert len(r.target["position_ray_m"]) == 3
+        # without the depth fingertip the same trial's tip is the 2D one, off by > 10 px
+        r2 = locate(s.left, s.right, s.rig, stereo_tip_m=0.0)
+        assert np.hypot(*(r2.fingertip - t["fingertip_px"])) > 10.0
+
+
+def test_fingertip_by_depth_scores_the_2d_tip(foreshortened):
+    from pointloc import los
+    from pointloc.pipeline import fingertip_by_depth
+
+    s = foreshortened[1]
+    t = s.truth
+    view = los.stereo_view(s.rig, s.left, s.right)
+    fe = F.detect_face_and_eye(s.left)
+    hand, tip, _, _ = F.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
+    # the eye at its true position, in the rectified left frame (X_rect = R1 X_left)
+    E_rect = view.R1 @ np.asarray(t["eye_m"], float)
+    d_eye = view.f * view.baseline / E_rect[2]
+    out = fingertip_by_depth(view, hand.mask, E_rect, d_eye)
+    assert out is not None
+    uv, T, reach, reach_at, disparity_at = out
+    assert np.hypot(*(uv - t["fingertip_px"])) <= 5.0
+    # the reach is the eye-to-fingertip distance within a few centimetres
+    assert abs(reach - np.linalg.norm(np.subtract(t["fingertip_m"], t["eye_m"]))) < 0.06
+    # the 2D tip (the wrist end) is much nearer the eye
+    assert reach - reach_at(tip) > 0.1
+    assert disparity_at(t["fingertip_px"]) > d_eye
+
+
+def test_bench_section_quick_runs_the_bundled_trials():
+    from pointloc.bench_locate import bench_section
+
+    rows = bench_section(quick=True)
+    assert rows[-1]["samples"] == 6 and rows[-1]["repeats"] == 1
+    total = next(r for r in rows if r["stage"] == "total")
+    assert total["runs"] == 6 and total["median_ms"] > 0

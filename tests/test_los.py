@@ -1,0 +1,136 @@
+"""Tests of chapter 3 (pointloc.los): 2D and 3D lines of sight, object search and recognition."""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from pointloc import los
+from pointloc.errors import DegenerateError, InputError
+
+
+def test_fit_line_2d_recovers_direction_from_noisy_points():
+    rng = np.random.default_rng(0)
+    d = np.array([np.cos(0.4), np.sin(0.4)])
+    t = np.linspace(0, 200, 30)
+    n = np.array([-d[1], d[0]])
+    pts = np.array([10.0, 20.0]) + t[:, None] * d + rng.normal(0, 0.5, 30)[:, None] * n
+    c, e = los.fit_line_2d(pts)
+    assert np.degrees(np.arccos(abs(e @ d))) < 0.3
+    assert e @ d > 0  # oriented from the first point to the last
+    assert abs((c - np.array([10.0, 20.0])) @ n) < 0.5
+
+
+def test_fit_line_2d_degenerate():
+    with pytest.raises(DegenerateError):
+        los.fit_line_2d([[1.0, 1.0], [1.0, 1.0]])
+    with pytest.raises(InputError):
+        los.fit_line_2d([[1.0, 1.0]])
+
+
+def test_line_of_sight_2d_two_points_and_least_squares():
+    r = los.line_of_sight_2d([100.0, 100.0], [130.0, 140.0])
+    assert np.allclose(r.direction, [0.6, 0.8])
+    assert r.t_start == pytest.approx(50.0)
+    assert np.allclose(r.point(50.0)[0], [130.0, 140.0])
+    # extra points on the same line give the same line; the origin is the eye's foot
+    r2 = los.line_of_sight_2d([100.0, 100.0], [130.0, 140.0], extra_points=[[115.0, 120.0], [121.0, 128.0]])
+    assert np.allclose(r2.direction, [0.6, 0.8])
+    assert np.allclose(r2.origin, [100.0, 100.0])
+    with pytest.raises(DegenerateError):
+        los.line_of_sight_2d([5.0, 5.0], [5.0, 5.0])
+
+
+def test_ray_exit_and_sample():
+    r = los.line_of_sight_2d([10.0, 10.0], [20.0, 10.0])
+    assert r.t_exit(100, 50) == pytest.approx(89.0)
+    t, p = r.sample(100, 50, step=1.0)
+    assert t[0] == pytest.approx(10.0) and p[-1, 0] <= 99.0
+    assert np.all(p[:, 1] == 10.0)
+
+
+def _scene_image():
+    """Grey floor with a red disc, a blue rectangle and a green standing cylinder silhouette."""
+    img = np.full((240, 320, 3), 120, np.uint8)
+    cv2.circle(img, (150, 100), 18, (220, 30, 30), -1)                    # red ball
+    cv2.rectangle(img, (200, 80), (240, 120), (30, 40, 210), -1)          # blue box face
+    # green cylinder: rectangle with elliptical top and bottom
+    cv2.rectangle(img, (262, 70), (292, 130), (40, 190, 40), -1)
+    cv2.ellipse(img, (277, 70), (15, 6), 0, 0, 360, (40, 190, 40), -1)
+    cv2.ellipse(img, (277, 130), (15, 6), 0, 0, 360, (40, 190, 40), -1)
+    return img
+
+
+def test_segment_objects_colour_and_shape():
+    labels, blobs = los.segment_objects(_scene_image())
+    assert len(blobs) == 3
+    got = sorted((round(b.centroid[0] / 10), b.color_name, b.shape) for b in blobs)
+    assert got == [(15, "red", "ball"), (22, "blue", "box"), (28, "green", "cylinder")]
+    for b in blobs:
+        assert labels[int(round(b.centroid[1])), int(round(b.centroid[0]))] == b.index
+
+
+def test_first_object_on_ray_takes_the_first_hit():
+    img = _scene_image()
+    labels, blobs = los.segment_objects(img)
+    ray = los.line_of_sight_2d([20.0, 100.0], [60.0, 100.0])  # horizontal, through all three
+    b, t = los.first_object_on_ray(labels, blobs, ray)
+    assert b is not None and b.color_name == "red"
+    assert t == pytest.approx(150 - 18 - 20, abs=4.5)
+    near = los.blobs_near_ray(labels, blobs, ray)
+    assert [x.color_name for x in near] == ["red", "blue", "green"]
+    # a ray that misses everything
+    miss = los.line_of_sight_2d([20.0, 200.0], [60.0, 200.0])
+    assert los.first_object_on_ray(labels, blobs, miss)[0] is None
+
+
+def test_ssd_search_finds_a_uniform_object_on_a_uniform_floor():
+    img = _scene_image()
+    rng = np.random.default_rng(1)
+    noisy = np.clip(img.astype(float) + rng.normal(0, 2, img.shape), 0, 255).astype(np.uint8)
+    ray = los.line_of_sight_2d([20.0, 100.0], [60.0, 100.0])
+    res = los.ssd_search(noisy, ray)
+    assert res.pixel is not None
+    assert 132 <= res.pixel[0] <= 168 and abs(res.pixel[1] - 100) < 1
+
+
+def test_classify_color_names():
+    assert los.classify_color((230, 20, 20)) == "red"
+    assert los.classify_color((20, 200, 20)) == "green"
+    assert los.classify_color((20, 40, 220)) == "blue"
+    assert los.classify_color((230, 220, 30)) == "yellow"
+    assert los.classify_color((240, 240, 240)) == "white"
+    assert los.classify_color((10, 10, 10)) == "black"
+
+
+def test_first_object_3d_picks_the_nearest_object_on_the_ray():
+    o = np.array([0.0, 0.0, 1.0])
+    d = np.array([0.0, 0.0, 1.0])
+    centers = np.array([[0.5, 0.0, 2.0], [0.01, 0.0, 3.0], [0.0, 0.02, 2.5], [0.0, 0.0, 0.5]])
+    radii = np.full(4, 0.04)
+    assert los.first_object_3d(o, d, centers, radii) == 2  # index 3 is behind the fingertip
+    dist, t = los.ray_point_distance(o, d, centers)
+    assert np.allclose(dist[:3], [0.5, 0.01, 0.02]) and np.allclose(t, [1.0, 2.0, 1.5, -0.5])
+    assert los.first_object_3d(o, d, np.array([[1.0, 0.0, 2.0]]), [0.04]) is None
+
+
+def test_line_of_sight_3d():
+    o, d = los.line_of_sight_3d([0.0, 0.0, 2.0], [0.3, 0.0, 1.6])
+    assert np.allclose(o, [0.3, 0.0, 1.6]) and np.allclose(d, [0.6, 0.0, -0.8])
+    with pytest.raises(DegenerateError):
+        los.line_of_sight_3d([1.0, 1.0, 1.0], [1.0, 1.0, 1.0])
+
+
+def test_classify_color_in_the_studio_vocabulary():
+    from pointloc.studio.scenes.pointing import OBJECT_COLORS
+
+    assert set(los.OBJECT_COLOR_NAMES) == set(OBJECT_COLORS)
+    for name, rgb in OBJECT_COLORS.items():
+        for shade in (1.0, 0.75):  # lit, and a face turned from the light
+            c = np.asarray(rgb, float) * shade
+            assert los.classify_color(c, names=los.OBJECT_COLOR_NAMES) == name, (name, shade)
+    # a white object in shade is a mid grey: grey with the full vocabulary, white in the studio's
+    shaded_white = np.asarray(OBJECT_COLORS["white"], float) * 0.5
+    assert los.classify_color(shaded_white) == "grey"
+    assert los.classify_color(shaded_white, names=los.OBJECT_COLOR_NAMES) == "white"
+    assert los.classify_color((30, 30, 32), names=los.OBJECT_COLOR_NAMES) == "black"
