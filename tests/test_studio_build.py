@@ -87,7 +87,7 @@ def test_bundled_specification() -> None:
     chess = build.BUNDLED["chessboard-stereo"].samples()
     p30 = build.BUNDLED["pointing-30"].samples()
     sweep = build.BUNDLED["pointing-sweep"].samples()
-    assert len(cube) == 2 and len(chess) == 15 and len(p30) == 30
+    assert len(cube) == 10 and len(chess) == 15 and len(p30) == 30
     # every stereo dataset is filmed by the one calibrated rig, with distinct scenes
     for kws in (cube, chess, p30, sweep):
         assert {k["rig_seed"] for k in kws} == {build.RIG_SEED}
