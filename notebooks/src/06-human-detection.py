@@ -1,0 +1,299 @@
+# %% [markdown]
+# # 06 · Real-time people detection from depth frames
+#
+# The report detected people in the frames of a RealSense D435 (640x480, 30 fps) with a C++
+# and PCL chain: conversion to points, a 6 m cut-off, a 5 cm voxel grid, a RANSAC floor
+# (fitted once and cached), height filtering, Euclidean clustering (5 cm, at least 100 points)
+# and head-based sub-clustering, 28.67 ms a frame. Its weak points: human-sized objects taken
+# for people, a floor fit that needs an open view, and parameters tuned to one room.
+#
+# `pointloc.humans` redoes each stage as a numpy function and keeps the report's chain as the
+# baseline (`PeopleDetector(method="report")`). Ours (`method="grid"`, the default) works on
+# the depth image once the floor is cached: cut-off and height band per pixel, voxels aligned
+# with the floor under one integer key, walls and tall furniture dropped as floor cells holding
+# anything above 2.4 m before clustering; a shape model (quadratic logistic, trained on studio
+# seeds disjoint from every test set) tells people from coat racks, pillars and boxes; a
+# floor-plane tracker keeps ids. This notebook redraws the report's
+# Figures 9 to 21 on the bundled `people-d435` frames (studio D435 frames with exact truth),
+# prints its Appendix 1 variables and Appendix 2 times beside ours, and measures precision and
+# recall by distance.
+
+# %%
+from pointloc.viz import setup_notebook; setup_notebook()
+import numpy as np
+import matplotlib.pyplot as plt
+from pointloc import datasets
+from pointloc.humans import PeopleDetector, REPORT_PARAMS, Tracker
+from pointloc.humans import stages as S
+from pointloc.humans.evaluate import score_frame, summarize, expected_people, explain_misses
+from pointloc.humans.batch import map_frames, dask_client
+from pointloc.viz import humans as vz
+
+samples = datasets.load("people-d435")
+print(len(samples), "frames,", samples[0].depth.shape[::-1], "px, fx =", samples[0].intrinsics.fx)
+print("sequences:", sorted({s.truth["sequence"] for s in samples}),
+      "people per frame:", sorted({len(s.truth["people"]) for s in samples}))
+
+# %% [markdown]
+# ## Appendix 1: the variables
+# The report's values are the defaults of `pointloc.humans.Params`; where it gives none
+# (RANSAC threshold, height band, maximum cluster size) the value is ours.
+
+# %%
+report = {"cutoff_m": "6 m", "voxel_m": "5 cm", "floor_max_angle_deg": "30 deg",
+          "cluster_tolerance_m": "5 cm", "min_cluster_points": "100", "head_bin_points": "100",
+          "head_min_m": "1.3 m", "head_max_m": "2.3 m", "subcluster_width_m": "30 cm"}
+for k, v in REPORT_PARAMS.to_dict().items():
+    print(f"{k:<22}{v!s:>8}   {'report: ' + report[k] if k in report else 'ours'}")
+
+# %% [markdown]
+# ## Figures 9 to 12: conversion, stretching, cut-off, voxel grid
+# One frame with several people. Conversion uses the camera's real principal point; the
+# report's image-centre variant (cx, cy = W/2, H/2) shifts every point by `(cx - W/2) z / fx`
+# sideways and `(cy - H/2) z / fy` vertically.
+
+# %%
+frame = max(samples, key=lambda s: sum(expected_people(s.truth)))
+intr = frame.intrinsics
+pts = S.depth_to_points(frame.depth, intr)
+pts_c = S.depth_to_points(frame.depth, intr, principal_point="center")
+cut = S.cutoff(pts)
+vox, keys, counts = S.voxel_grid(cut, return_keys=True)
+print(f"{frame.name}: {len(pts)} points, {len(cut)} after the 6 m cut-off, {len(vox)} voxel centroids")
+print("image-centre variant: largest shift", np.round(np.abs(pts_c - pts).max(axis=0), 4), "m (x, y, z)")
+fig, ax = plt.subplots(1, 3, figsize=(15, 4.5))
+vz.plot_cloud_top(pts, ax=ax[0], title="Figure 9: cloud after conversion (top view)")
+vz.plot_cloud_top(cut, ax=ax[1], title="Figure 11: after the 6 m cut-off")
+vz.plot_cloud_top(vox, ax=ax[2], title="Figure 12: after the 5 cm voxel grid", s=2)
+for a in ax:
+    a.set_xlim(-6, 6); a.set_ylim(0, 10)
+plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# **Figure 10: people stretch with distance.** The D435's depth noise grows as
+# `z^2 sigma_d / (f b)` (0.08 px, 383 px, 5 cm: 1.7 cm at 2 m, 6.7 cm at 4 m, 15 cm at 6 m),
+# so a person's visible front, a thin shell, smears along the line of sight.
+
+# %%
+found = []
+for s in samples:
+    d = PeopleDetector(s.intrinsics, keep_points=True).detect(s.depth)
+    for p in d.people:
+        r = float(np.hypot(*(S.floor_basis(d.floor) @ p.floor_position_m)[:2]))
+        found.append((r, p, d.floor))
+fig, ax = plt.subplots(1, 3, figsize=(10, 5))
+for a, target in zip(ax, (2.0, 4.0, 6.0)):
+    r, p, fl = min(found, key=lambda t: abs(t[0] - target) + (0 if t[1].points > 150 else 10))
+    vz.plot_person_profile(p.cloud, fl, ax=a, title=f"at {r:.1f} m")
+    print(f"person at {r:.1f} m: {p.points} voxels, {p.height_m:.2f} m tall, "
+          f"{100 * p.features['depth_m']:.0f} cm deep along the view")
+plt.suptitle("Figure 10: stretching of people at 2, 4 and 6 m (colour: along the view)")
+plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# ## Figures 13 to 15: why the floor goes first, floor segmentation, height filtering
+# Clustering before floor removal joins everything standing on the floor into one cluster.
+# The floor is the lowest well-supported plane within 30 degrees of horizontal (not simply
+# the largest, which can be a desk or a wall); height filtering keeps 0.15 to 2.5 m.
+
+# %%
+floor = S.fit_floor(vox)
+truth_floor = np.array(frame.truth["floor"])
+print("floor [a b c d]:", np.round(floor.coefficients, 4), " truth:", np.round(truth_floor, 4))
+print(f"angle to truth {np.degrees(np.arccos(min(1, floor.normal @ truth_floor[:3]))):.2f} deg, "
+      f"camera height error {100 * (floor.d - truth_floor[3]):.1f} cm")
+all_labels = S.grid_clusters(keys, 1, 10**9)
+sizes = np.bincount(all_labels)
+print(f"before floor removal: largest cluster holds {sizes.max()} of {len(vox)} voxels")
+h = floor.height(vox)
+inl = np.abs(h) < REPORT_PARAMS.floor_threshold_m
+kept = S.height_filter(vox, floor)
+print(f"floor inliers {inl.sum()}, kept by the height filter {len(kept)}")
+fig, ax = plt.subplots(1, 3, figsize=(15, 4.5))
+vz.plot_labels_top(vox, np.where(all_labels == np.argmax(sizes), 0, 1), ax=ax[0], title="Figure 13: clusters before floor removal")
+vz.plot_cloud_side(vox, ax=ax[1], color=np.where(inl, 0.0, 1.0), cmap="coolwarm", s=1, title="Figure 14: floor (blue) segmentation")
+vz.plot_cloud_top(kept, ax=ax[2], s=2, title="Figure 15: after height filtering")
+plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# ## Figures 16 to 21: Euclidean clusters, head sub-clusters, detections
+# Our chain first drops every 5 cm floor cell that holds a point above 2.4 m (walls, pillars,
+# shelves: no head is that high), then clusters the remaining floor-aligned 5 cm voxels: two
+# occupied voxels that touch (26-connectivity) join. Every pair of points closer than 5 cm is joined, as in PCL's Euclidean clustering;
+# on voxel centroids it acts as a tolerance between one and sqrt(3) voxel edges (tested in
+# `tests/test_humans.py`). Sub-clustering finds heads (local height maxima 1.3 to 2.3 m, 30 cm
+# apart) and gives each point to the nearest head, which splits groups that touch.
+
+# %%
+det = PeopleDetector(intr, keep_points=True, debug=True)
+res = det.detect(frame.depth, frame.color)
+kv = res.stage_data["voxels"]
+lab = res.stage_data["labels"]
+print(f"{int(res.stage_data['wall_cells'].sum())} floor cells (5 cm) dropped as walls or tall furniture before clustering")
+print(f"{res.clusters} clusters of at least 100 voxels; {len(res.people) + len(res.rejected)} head sub-clusters; "
+      f"{res.count} people accepted, {len(res.rejected)} rejected")
+for p in res.people:
+    print(f"  person at ({p.floor_position_m[0]:+.2f}, {p.floor_position_m[2]:.2f}) m, {p.height_m:.2f} m tall, "
+          f"{p.points} voxels, confidence {p.confidence:.2f}")
+for t, e in zip(frame.truth["people"], expected_people(frame.truth)):
+    print(f"  truth  at ({t['floor_position_m'][0]:+.2f}, {t['floor_position_m'][2]:.2f}) m, {t['height_m']:.2f} m tall"
+          + ("" if e else "  (not expected: hidden or beyond 6 m)"))
+sub_pts = np.vstack([p.cloud for p in res.people + res.rejected]) if res.people or res.rejected else np.zeros((0, 3))
+sub_lab = np.concatenate([np.full(len(p.cloud), i) for i, p in enumerate(res.people + res.rejected)]) if len(sub_pts) else np.zeros(0)
+fig, ax = plt.subplots(1, 3, figsize=(15, 4.5))
+vz.plot_labels_top(kv, lab, ax=ax[0], title="Figures 16-17: Euclidean clusters")
+vz.plot_labels_top(sub_pts, sub_lab, ax=ax[1], title="Figures 18-19: head sub-clusters", s=2)
+vz.plot_detections_image(frame.color, res.people, intr, ax=ax[2], truth=frame.truth["people"],
+                         title="Figures 20-21: people found (x = truth)")
+plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# ## Appendix 2: processing time per frame
+# `pointloc bench` runs this on more frames; here two frames, CPU time of one core (so other
+# processes on the machine do not inflate it), floor cached. The Open3D-built equivalent
+# (`create_from_depth_image`, `voxel_down_sample`, `cluster_dbscan`) runs on the same frames,
+# and the SDK's `rs.pointcloud` on the same frames fed through a `software_device`.
+
+# %%
+# NBVAL_IGNORE_OUTPUT
+from pointloc.bench_humans import bench_people
+from pointloc.bench import format_table
+rows = bench_people(samples[:2], repeats=3, memory_frames=0)
+print(format_table(rows))
+vz.plot_stage_times(rows, title="Appendix 2: ours, Open3D's and the report's times")
+plt.show()
+
+# %% [markdown]
+# ## Precision and recall, and what each addition buys
+# The rule, the same for every method: a truth person is expected when the head is visible,
+# at least 30 % of the silhouette is visible and the person stands within 6 m (horizontal
+# distance); people beyond 6 m or hidden may be found or not, freely. Detections and expected
+# people are matched one to one (Hungarian) on floor positions within **40 cm**; an unmatched
+# detection within 6.4 m is a false positive, a "distractor frame" has one on a coat rack,
+# pillar, door frame, cabinet, chair, plant or box. Variants, as a Dask sweep (local worker
+# processes):
+#
+# - *baseline*: the report's chain (3D voxel clustering, head sub-clusters), no checks;
+# - *+ shape checks*: the same with hand-set range checks (`classifier="rules"`);
+# - *+ shape model (1st)*: the first version's linear model on the same chain;
+# - *+ HOG*: that, averaged with OpenCV's HOG people detector on the colour image;
+# - *ours*: floor-grid chain (walls dropped early) and the quadratic shape model;
+# - *ours + HOG*: the model trained with the HOG score as one more input;
+# - *ours, 2 px steps*: ours on every 2nd row and column (what subsampling would cost).
+
+# %%
+def run_variant(args):
+    name, kw = args
+    from pointloc import datasets as ds
+    from pointloc.humans import PeopleDetector
+    from pointloc.humans.floorgrid import GridParams
+    from pointloc.humans.evaluate import score_frame, summarize
+    if kw.pop("step2", False):
+        kw["grid"] = GridParams(pixel_step=2)
+    hog = kw.get("use_hog", False)
+    scores, det, seq = [], None, object()
+    for s in ds.load("people-d435", check=False):
+        if s.truth["sequence"] != seq:  # one detector per sequence: the floor stays cached
+            det, seq = PeopleDetector(s.intrinsics, **kw), s.truth["sequence"]
+        r = det.detect(s.depth, s.color if hog else None)
+        scores.append(score_frame(r, s.truth))
+    return name, summarize(scores)
+
+variants = [("baseline (report)", {"method": "report", "classifier": "none"}),
+            ("+ shape checks", {"method": "report", "classifier": "rules"}),
+            ("+ shape model (1st)", {"method": "report"}),
+            ("+ HOG", {"method": "report", "use_hog": True}),
+            ("ours", {}),
+            ("ours + HOG", {"use_hog": True}),
+            ("ours, 2 px steps", {"step2": True})]
+results = dict(map_frames(run_variant, variants, workers=2))
+def table(results):
+    print(f"{'variant':<22}{'precision':>10}{'recall':>8}{'exact count':>13}{'distractor frames':>19}{'pos. error':>12}")
+    for name, r in results.items():
+        print(f"{name:<22}{r['precision']:>10.3f}{r['recall']:>8.3f}{r['count_exact']:>13.3f}"
+              f"{r['distractor_frames']:>19.3f}{100 * r['median_position_error_m']:>9.1f} cm")
+print("people-d435 (60 frames, 6 sequences)")
+table(results)
+
+# %% [markdown]
+# **Fresh seeds.** The same rule on single studio frames of seeds 400 to 423 (random rooms and
+# corridors, 0 to 8 people, random distractors), none of them used in training (seeds 300-369
+# and 1000-1257) nor in `people-d435` (seed 0). Their candidates were looked at when the
+# model's quadratic form was chosen, so the chapter also reports an untouched hold-out (seeds
+# 500-539), where ours gains precision over the first version (0.87 against 0.80) but not
+# recall (0.73 both): people in touching groups are still rejected or merged.
+
+# %%
+def run_fresh(seed):
+    from pointloc.studio.scenes import people
+    from pointloc.humans import PeopleDetector
+    from pointloc.humans.evaluate import score_frame, explain_misses
+    s = people.generate(seed, sensor="d435")
+    out = {}
+    for name, kw in (("baseline (report)", {"method": "report", "classifier": "none"}),
+                     ("+ shape model (1st)", {"method": "report"}), ("ours", {}), ("ours + HOG", {"use_hog": True})):
+        r = PeopleDetector(s.intrinsics, **kw).detect(s.depth, s.color if kw.get("use_hog") else None)
+        out[name] = (score_frame(r, s.truth), explain_misses(r, s.truth) if name == "ours" else [])
+    return out
+
+fresh = map_frames(run_fresh, list(range(400, 424)), workers=2)
+fresh_results = {name: summarize([f[name][0] for f in fresh]) for name in fresh[0]}
+print("fresh seeds 400-423 (24 frames)")
+table(fresh_results)
+
+# %% [markdown]
+# **Where ours still fails.** Each missed expected person, by cause: *rejected* (a candidate
+# was there but the shape model said no: mostly people less than half visible, hidden behind
+# another person or furniture), *merged* (one head for two people) or *no candidate*.
+
+# %%
+from collections import Counter
+misses = [m for f in fresh for m in f["ours"][1]]
+print("fresh seeds, ours:", dict(Counter(m["cause"] for m in misses)))
+for m in misses:
+    print(f"  {m['cause']:<13} at {m['range_m']:.1f} m, {100 * m['visible_fraction']:.0f} % visible"
+          + ("" if m["group"] is None else ", in a touching group"))
+
+# %%
+print("by distance (ours, people-d435):")
+for row in results["ours"]["by_range"]:
+    print(f"  {row['range_m'][0]}-{row['range_m'][1]} m: recall {row['recall']:.2f} ({row['tp']}/{row['tp'] + row['fn']}), "
+          f"precision {row['precision']:.2f}")
+fig, ax = plt.subplots(1, 2, figsize=(10, 3.5))
+vz.plot_recall_by_range(results["baseline (report)"]["by_range"], ax=ax[0], title="report's chain (no checks)")
+vz.plot_recall_by_range(results["ours"]["by_range"], ax=ax[1], title="ours")
+plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# ## Tracking over a sequence
+# The tracker predicts each person's floor position with a constant-velocity Kalman filter and
+# matches detections by the Hungarian algorithm; ids stay with people along a sequence.
+
+# %%
+seq = sorted({s.truth["sequence"] for s in samples}, key=lambda q: -max(len(s.truth["people"]) for s in samples if s.truth["sequence"] == q))[0]
+frames = [s for s in samples if s.truth["sequence"] == seq]
+det, tr = PeopleDetector(frames[0].intrinsics), Tracker(dt=3 / 30)
+for s in frames:
+    r = det.detect(s.depth)
+    tr.update(r)
+    ids = " ".join(f"#{p.id}@({p.floor_position_m[0]:+.1f},{p.floor_position_m[2]:.1f})" for p in r.people)
+    print(f"frame {s.truth['frame']:3d}: {r.count} people {ids}")
+
+# %% [markdown]
+# ## What we found
+# - The chain reproduces the report's stages on arrays; the report's order stays available as
+#   the baseline (`method="report"`).
+# - Ours drops walls and tall furniture as floor cells before clustering, and clusters
+#   floor-aligned voxels under one integer key; it finds the same candidates as the 3D chain
+#   (recall without checks 0.99 on `people-d435`). At about 8.1 ms a frame on one core
+#   (`pointloc bench people`) it is only about 12 % faster than the report's chain on these
+#   frames, 3.6 times faster than the Open3D-built chain, and still far from the issue's 4 ms:
+#   the per-candidate head search and shape measures cost about half of it.
+# - Subsampling the image (2 px steps) is not free: far people then hold too few voxels.
+# - The quadratic shape model lifts precision and recall from 0.79 and 0.79 (first version) to
+#   0.84 and 0.86 on `people-d435`, and from 0.76 and 0.69 to 0.88 and 0.86 on 40 fresh seeds
+#   (the chapter's table), with no distractor taken for a person in the dataset; on the
+#   untouched hold-out only precision improves (0.80 to 0.87, recall 0.73). The issue's 0.95
+#   is not reached: most misses left are people less than half visible (behind another person
+#   or furniture) or in touching groups, rejected by the shape model, and a few touching people
+#   share a head.

@@ -1,0 +1,281 @@
+"""Benchmark of chapter 6 (people from D435 depth frames) for ``pointloc bench``.
+
+:func:`bench_people` times the whole per-frame chain with the floor cached, stage by stage, on
+640x480 D435 frames (the bundled ``people-d435`` dataset, or studio frames when it is not
+built), beside the report's Appendix 2 times; in the same run it times an Open3D-built
+equivalent (``create_from_depth_image``, ``voxel_down_sample``, ``segment_plane`` once,
+``cluster_dbscan``) on the same frames, the RealSense SDK's conversion (``rs.pointcloud`` on the
+same frames fed through a ``software_device``) beside ours, and the process's memory over
+1,000 frames. Times are process CPU time (one core: the caller limits thread pools), so other
+processes sharing the machine do not inflate them; wall-clock medians are given too.
+
+Notebook: ``notebooks/06-human-detection.ipynb``.
+"""
+from __future__ import annotations
+
+import os
+import statistics
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+__all__ = ["REPORT_MS", "bench_people", "bench_section", "default_frames", "open3d_chain", "sdk_conversion_ms"]
+
+#: The report's Appendix 2 (C++ and PCL on the robot's computer), milliseconds per frame.
+REPORT_MS: dict[str, float] = {
+    "conversion (custom)": 5.45,
+    "conversion (SDK)": 16.66,
+    "voxel": 4.77,
+    "floor": 39.0,
+    "cluster": 17.91,
+    "subcluster": 0.54,
+    "total": 28.67,
+}
+
+
+def default_frames(n: int = 6) -> list[Any]:
+    """D435 frames for the benchmark: ``people-d435`` when built, else studio ``people`` frames."""
+    from .datasets import load
+    from .errors import DatasetError
+
+    try:
+        return list(load("people-d435", check=False, limit=n))
+    except DatasetError:
+        from .studio.scenes import people
+
+        return [people.generate(9000 + i, sensor="d435") for i in range(n)]
+
+
+def _rss_mb() -> float:
+    try:
+        with open("/proc/self/statm") as f:
+            pages = int(f.read().split()[1])
+        return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+    except (OSError, ValueError):  # pragma: no cover - not Linux
+        import resource
+
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def open3d_chain(depth: np.ndarray, intrinsics: Any, floor: Any, params: Any = None) -> dict[str, float]:
+    """One frame through the Open3D-built equivalent; returns per-stage CPU ms.
+
+    Conversion and cut-off by ``create_from_depth_image`` (``depth_trunc``), a 5 cm
+    ``voxel_down_sample``, the floor given (fitted once by ``segment_plane``), height filtering
+    with ``select_by_index``, Euclidean clustering as ``cluster_dbscan(eps=5 cm, min_points=1)``
+    then the 100-point minimum, and our head sub-clustering on each cluster.
+    """
+    import open3d as o3d
+
+    from .humans import stages as S
+
+    p = params or S.REPORT_PARAMS
+    t = time.process_time
+    out: dict[str, float] = {}
+    t0 = t()
+    d = np.nan_to_num(depth, nan=0.0).astype(np.float32)
+    img = o3d.geometry.Image(d)
+    h, w = d.shape
+    pin = o3d.camera.PinholeCameraIntrinsic(w, h, intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy)
+    pc = o3d.geometry.PointCloud.create_from_depth_image(img, pin, depth_scale=1.0, depth_trunc=p.cutoff_m)
+    t1 = t()
+    out["convert"] = (t1 - t0) * 1e3
+    v = pc.voxel_down_sample(p.voxel_m)
+    t2 = t()
+    out["voxel"] = (t2 - t1) * 1e3
+    pts = np.asarray(v.points)
+    hgt = pts @ floor.normal + floor.d
+    keep = np.flatnonzero((hgt >= p.min_height_m) & (hgt <= p.max_height_m))
+    v2 = v.select_by_index(keep.tolist())
+    t3 = t()
+    out["height"] = (t3 - t2) * 1e3
+    labels = np.asarray(v2.cluster_dbscan(eps=p.cluster_tolerance_m, min_points=1))
+    t4 = t()
+    out["cluster"] = (t4 - t3) * 1e3
+    q = np.asarray(v2.points)
+    if labels.size:
+        sizes = np.bincount(labels[labels >= 0]) if (labels >= 0).any() else np.zeros(0, int)
+        for c in np.flatnonzero((sizes >= p.min_cluster_points) & (sizes <= p.max_cluster_points)):
+            S.head_subclusters(q[labels == c], floor)
+    out["subcluster"] = (t() - t4) * 1e3
+    out["total"] = (t() - t0) * 1e3
+    return out
+
+
+def open3d_floor_ms(depth: np.ndarray, intrinsics: Any, params: Any = None) -> float:
+    """CPU ms of Open3D's ``segment_plane`` (RANSAC) on one frame's voxel cloud."""
+    import open3d as o3d
+
+    from .humans import stages as S
+
+    p = params or S.REPORT_PARAMS
+    d = np.nan_to_num(depth, nan=0.0).astype(np.float32)
+    h, w = d.shape
+    pin = o3d.camera.PinholeCameraIntrinsic(w, h, intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy)
+    pc = o3d.geometry.PointCloud.create_from_depth_image(o3d.geometry.Image(d), pin, depth_scale=1.0,
+                                                         depth_trunc=p.cutoff_m)
+    v = pc.voxel_down_sample(p.voxel_m)
+    t0 = time.process_time()
+    v.segment_plane(p.floor_threshold_m, 3, 256)
+    return (time.process_time() - t0) * 1e3
+
+
+def sdk_conversion_ms(frames: Sequence[Any], repeats: int = 10) -> float | None:
+    """Median CPU ms of pyrealsense2's ``rs.pointcloud().calculate`` (with the vertices copied
+    to numpy) on the frames, fed through a ``software_device``; None without pyrealsense2."""
+    try:
+        import pyrealsense2 as rs
+    except ImportError:  # pragma: no cover
+        return None
+    intr = frames[0].intrinsics
+    w, h = int(intr.width), int(intr.height)
+    dev = rs.software_device()
+    sensor = dev.add_sensor("Depth")
+    ri = rs.intrinsics()
+    ri.width, ri.height, ri.fx, ri.fy, ri.ppx, ri.ppy = w, h, intr.fx, intr.fy, intr.cx, intr.cy
+    ri.model = rs.distortion.brown_conrady
+    ri.coeffs = [0.0] * 5
+    vs = rs.video_stream()
+    vs.type, vs.width, vs.height, vs.fps, vs.bpp = rs.stream.depth, w, h, 30, 2
+    vs.fmt, vs.intrinsics, vs.index, vs.uid = rs.format.z16, ri, 0, 0
+    prof = sensor.add_video_stream(vs)
+    sensor.add_read_only_option(rs.option.depth_units, float(intr.depth_scale))
+    q = rs.frame_queue(len(frames) + 2, keep_frames=True)
+    sensor.open(prof)
+    sensor.start(q)
+    held = []
+    raws = []
+    try:
+        for i, s in enumerate(frames):
+            with np.errstate(invalid="ignore"):
+                u = np.where(np.isfinite(s.depth), np.round(s.depth / intr.depth_scale), 0)
+            raw = np.ascontiguousarray(np.clip(u, 0, 65535).astype(np.uint16))
+            raws.append(raw)
+            f = rs.software_video_frame()
+            f.pixels, f.stride, f.bpp = raw, w * 2, 2
+            f.timestamp, f.domain, f.frame_number = i * 33.3, rs.timestamp_domain.hardware_clock, i
+            f.profile = prof.as_video_stream_profile()
+            sensor.on_video_frame(f)
+            held.append(q.wait_for_frame(5000).as_depth_frame())
+        pc = rs.pointcloud()
+        ts = []
+        for _ in range(repeats):
+            for fr in held:
+                t0 = time.process_time()
+                pts = pc.calculate(fr)
+                np.asanyarray(pts.get_vertices()).view(np.float32).reshape(-1, 3).copy()
+                ts.append((time.process_time() - t0) * 1e3)
+        return statistics.median(ts)
+    finally:
+        del held
+        sensor.stop()
+        sensor.close()
+
+
+def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_frames: int = 1000) -> list[dict[str, Any]]:
+    """Rows for ``pointloc bench``: per-stage times of ours, Open3D's and the report's.
+
+    Parameters
+    ----------
+    frames : sequence of DepthSample, optional
+        640x480 D435 frames (default :func:`default_frames`).
+    repeats : int
+        Timed passes over the frames (the first, which fits the floor, is not timed).
+    memory_frames : int
+        Frames run for the memory check (0 to skip).
+
+    Returns
+    -------
+    list of dict
+        Rows with ``stage``, ``ours_ms`` (median CPU ms), ``ours_wall_ms``, ``open3d_ms``,
+        ``report_ms`` and ``note``.
+    """
+    from .humans import STAGES, PeopleDetector
+
+    frames = list(frames) if frames is not None else default_frames()
+    dets = [PeopleDetector(s.intrinsics, timer="cpu") for s in frames]
+    for d, s in zip(dets, frames):  # fit and cache each frame's floor (untimed)
+        d.detect(s.depth, s.color)
+    floor_ms = []
+    for s in frames:
+        d0 = PeopleDetector(s.intrinsics, timer="cpu")
+        r0 = d0.detect(s.depth)
+        floor_ms.append(r0.timing_ms["floor"])
+    cpu: dict[str, list[float]] = {k: [] for k in (*STAGES, "total")}
+    wall: list[float] = []
+    for _ in range(repeats):
+        for d, s in zip(dets, frames):
+            t0 = time.perf_counter()
+            r = d.detect(s.depth, s.color)
+            wall.append((time.perf_counter() - t0) * 1e3)
+            for k in cpu:
+                cpu[k].append(r.timing_ms.get(k, 0.0))
+    o3d_rows: dict[str, list[float]] = {}
+    o3d_reps = max(1, repeats // 4)
+    for _ in range(o3d_reps):
+        for d, s in zip(dets, frames):
+            for k, v in open3d_chain(s.depth, s.intrinsics, d.floor).items():
+                o3d_rows.setdefault(k, []).append(v)
+    o3d_floor = statistics.median(open3d_floor_ms(s.depth, s.intrinsics) for s in frames)
+    # our conversion of the whole frame (the report's custom conversion) and the SDK's
+    from .humans.stages import depth_to_points
+
+    conv = []
+    for _ in range(max(1, repeats // 2)):
+        for s in frames:
+            t0 = time.process_time()
+            depth_to_points(s.depth, s.intrinsics)
+            conv.append((time.process_time() - t0) * 1e3)
+    sdk = sdk_conversion_ms(frames, max(1, repeats // 2))
+    med = {k: statistics.median(v) for k, v in cpu.items()}
+    o3 = {k: statistics.median(v) for k, v in o3d_rows.items()}
+    rows: list[dict[str, Any]] = []
+
+    def row(stage: str, ours: float | None, o3d: float | None, report: float | None, note: str = "",
+            ours_wall: float | None = None) -> None:
+        rows.append({"stage": stage, "ours_ms": ours, "ours_wall_ms": ours_wall, "open3d_ms": o3d,
+                     "report_ms": report, "note": note})
+
+    row("conversion, whole frame", statistics.median(conv), None, REPORT_MS["conversion (custom)"],
+        "depth_to_points, 640x480")
+    row("conversion, RealSense SDK", sdk, None, REPORT_MS["conversion (SDK)"], "rs.pointcloud().calculate + vertices")
+    row("cut-off + height band", med["cutoff"], None, None, "per-pixel height z G + d (floor cached)")
+    row("conversion + voxel grid", med["convert"] + med["voxel"], o3.get("convert", 0) + o3.get("voxel", 0),
+        REPORT_MS["voxel"], "in-band pixels; one integer key, one sort")
+    row("floor check", med["floor"], None, None, "cached floor verified on a sparse grid")
+    row("floor RANSAC (first frame)", statistics.median(floor_ms), o3d_floor, REPORT_MS["floor"],
+        "once, then cached")
+    row("wall cells / height filter", med["height"], o3.get("height"), None,
+        "floor cells with a point above 2.4 m dropped")
+    row("Euclidean clustering", med["cluster"], o3.get("cluster"), REPORT_MS["cluster"],
+        "26-connected floor-aligned 5 cm voxels / cluster_dbscan")
+    row("head sub-clustering", med["subcluster"], o3.get("subcluster"), REPORT_MS["subcluster"], "")
+    row("shape classification", med["classify"], None, None, "not in the report")
+    row("total per frame", med["total"], o3.get("total"), REPORT_MS["total"],
+        f"{len(frames)} frames x {repeats}; Open3D / ours = {o3.get('total', float('nan')) / med['total']:.1f}x",
+        statistics.median(wall))
+    rdets = [PeopleDetector(s.intrinsics, timer="cpu", method="report") for s in frames]
+    for d, s in zip(rdets, frames):
+        d.detect(s.depth)
+    rep = [d.detect(s.depth).timing_ms["total"] for _ in range(max(1, repeats // 2)) for d, s in zip(rdets, frames)]
+    row("total, report's 3D chain", statistics.median(rep), None, REPORT_MS["total"], "method='report' (baseline)")
+    if memory_frames:
+        d = PeopleDetector(frames[0].intrinsics)
+        for i in range(50):
+            d.detect(frames[i % len(frames)].depth)
+        before = _rss_mb()
+        for i in range(memory_frames):
+            d.detect(frames[i % len(frames)].depth)
+        after = _rss_mb()
+        rows.append({"stage": f"memory over {memory_frames} frames", "ours_ms": None, "ours_wall_ms": None,
+                     "open3d_ms": None, "report_ms": None,
+                     "note": f"RSS {before:.0f} -> {after:.0f} MB ({after - before:+.1f} MB)"})
+    return rows
+
+
+def bench_section(quick: bool = False) -> list[dict[str, Any]]:
+    """The ``people`` section of ``pointloc bench`` (``quick``: fewer frames and passes)."""
+    frames = default_frames(2 if quick else 6)
+    return bench_people(frames, repeats=3 if quick else 20, memory_frames=100 if quick else 1000)

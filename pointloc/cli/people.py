@@ -1,0 +1,131 @@
+"""``pointloc people``: detect people in depth frames, clouds and RealSense recordings (ch. 6).
+
+::
+
+    pointloc people INPUT... [--intrinsics fx,fy,cx,cy] [--depth-scale S] [--floor a,b,c,d]
+                    [--repeat N] [--json] [--out DIR] [--scheduler ADDRESS] [--workers N]
+                    [--track] [--classifier model|rules|none] [--hog] [--method grid|report]
+                    [--backend B]
+
+INPUT: 16-bit depth PNGs (with ``--intrinsics`` or an ``intrinsics.json`` beside them), PCD/PLY
+clouds, ``.bag``/``.db3`` RealSense recordings, studio sample folders (or a dataset folder of
+them), or ``realsense`` for a live camera. With ``--json`` one JSON object per frame goes to
+stdout (``source``, ``frame``, ``status``, ``count``, ``people`` [``id``, ``position_m``,
+``height_m``, ``points``, ``confidence``...], ``floor`` [a, b, c, d], ``timing_ms``); otherwise a
+line per frame. Many files run in parallel on Dask (local processes, or ``--scheduler``).
+``--out DIR`` also writes ``DIR/detections.jsonl`` and ``DIR/summary.json``.
+
+Notebook: ``notebooks/06-human-detection.ipynb``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError
+
+__all__ = ["register", "run"]
+
+
+def _floats(text: str, n: int, name: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError(f"--{name} must be {n} comma-separated numbers, got {text!r}") from None
+    if len(vals) != n:
+        raise InputError(f"--{name} must be {n} comma-separated numbers, got {len(vals)}")
+    return vals
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``people`` subcommand."""
+    p = subparsers.add_parser(
+        "people",
+        help="detect people in depth frames, point clouds or RealSense recordings",
+        description="Detect people (position on the floor, height) in depth frames: conversion, "
+        "6 m cut-off, 5 cm voxel grid, RANSAC floor, height filter, Euclidean clustering, "
+        "head sub-clustering and shape checks.",
+    )
+    p.add_argument("inputs", nargs="+", metavar="INPUT",
+                   help="depth PNG, PCD/PLY cloud, .bag/.db3 recording, sample folder, or 'realsense'")
+    p.add_argument("--intrinsics", metavar="fx,fy,cx,cy", help="pinhole intrinsics of PNG frames (pixels)")
+    p.add_argument("--depth-scale", type=float, metavar="S", help="metres per depth unit of PNG frames")
+    p.add_argument("--floor", metavar="a,b,c,d", help="known floor plane (camera frame, metres); no RANSAC")
+    p.add_argument("--repeat", type=int, default=1, metavar="N", help="run each frame N times, report median timings")
+    p.add_argument("--json", action="store_true", help="one JSON object per frame on stdout")
+    p.add_argument("--out", metavar="DIR", help="also write DIR/detections.jsonl and DIR/summary.json")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="address of an existing Dask scheduler")
+    p.add_argument("--workers", type=int, metavar="N", help="local Dask worker processes (default: up to 2)")
+    p.add_argument("--track", action="store_true", help="track people across the list of input files")
+    p.add_argument("--classifier", choices=("model", "rules", "none"), default="model",
+                   help="how people are told from human-sized things (default: model)")
+    p.add_argument("--method", choices=("grid", "report"), default="grid",
+                   help="our floor-grid chain (default) or the report's 3D chain (baseline)")
+    p.add_argument("--hog", action="store_true", help="add OpenCV's HOG check on the colour image when present")
+    p.add_argument("--backend", choices=("auto", "pyrealsense2", "rosbags"), default="auto",
+                   help="RealSense recording reader")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def _line(d: dict[str, Any]) -> str:
+    t = d.get("timing_ms", {}).get("total")
+    head = f"{d['source']} [{d['frame']}]"
+    if d.get("status") != "ok":
+        return f"{head}: {d.get('status')}: {d.get('message', '')}"
+    ppl = "; ".join(
+        f"#{p['id']} at ({p['position_m'][0]:+.2f}, {p['position_m'][1]:+.2f}, {p['position_m'][2]:.2f}) m, "
+        f"{p['height_m']:.2f} m tall, conf {p['confidence']:.2f}"
+        for p in d["people"]
+    )
+    return f"{head}: {d['count']} people" + (f": {ppl}" if ppl else "") + (f" ({t:.1f} ms)" if t is not None else "")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Handler of ``pointloc people``; returns the exit status (0, or 2 for bad input)."""
+    from ..humans.batch import run_inputs
+    from ..humans.stages import Plane
+
+    if args.repeat < 1:
+        raise InputError(f"--repeat must be >= 1, got {args.repeat}")
+    intr = _floats(args.intrinsics, 4, "intrinsics") if args.intrinsics else None
+    if args.depth_scale is not None and not args.depth_scale > 0:
+        raise InputError(f"--depth-scale must be > 0, got {args.depth_scale}")
+    kw: dict[str, Any] = {"classifier": args.classifier, "use_hog": args.hog, "method": args.method}
+    if args.floor:
+        kw["floor"] = Plane.from_coefficients(_floats(args.floor, 4, "floor"))
+    out_dir = Path(args.out) if args.out else None
+    records: list[dict[str, Any]] = []
+    errors = 0
+    for d in run_inputs(args.inputs, kw, intrinsics=intr, depth_scale=args.depth_scale, repeat=args.repeat,
+                        track=args.track, scheduler=args.scheduler, workers=args.workers,
+                        progress=not args.no_progress, backend=args.backend):
+        if d.get("status") == "error":
+            errors += 1
+            print(f"pointloc people: error: {d.get('message')}", file=sys.stderr)
+        if args.json:
+            print(json.dumps(d), flush=True)
+        else:
+            print(_line(d), flush=True)
+        if out_dir is not None:
+            records.append(d)
+    if out_dir is not None:
+        from ..camera import atomic_write_text
+
+        out_dir.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(out_dir / "detections.jsonl", "".join(json.dumps(r) + "\n" for r in records))
+        ok = [r for r in records if r.get("status") == "ok"]
+        totals = sorted(r["timing_ms"]["total"] for r in ok if "total" in r.get("timing_ms", {}))
+        summary = {
+            "frames": len(records),
+            "ok": len(ok),
+            "no_floor": sum(r.get("status") == "no-floor" for r in records),
+            "errors": errors,
+            "people": sum(r["count"] for r in records),
+            "median_total_ms": totals[len(totals) // 2] if totals else None,
+        }
+        atomic_write_text(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+    return 2 if errors else 0

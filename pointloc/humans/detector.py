@@ -1,0 +1,701 @@
+"""The people detector: the whole depth chain with a cached floor (chapter 6).
+
+:class:`PeopleDetector` runs the stages of :mod:`pointloc.humans.stages` on a depth frame (or
+a point cloud) and returns a :class:`Detection`: the people found (floor position, centroid,
+height, point count, confidence, optionally their points), the floor, a status and the time
+each stage took.
+
+Two chains. ``method="grid"`` (default, ours): once the floor is known, the frame goes through
+:class:`pointloc.humans.floorgrid.FloorGrid` (cut-off and height band per pixel, floor-aligned
+voxels under one integer key, walls and tall furniture dropped as floor cells holding a point
+above 2.4 m, 26-connected clustering, head sub-clusters). ``method="report"``: the report's
+order on camera-aligned voxel centroids, kept as the baseline and described below.
+
+Speed of the report's chain. The floor is fitted once (RANSAC on the voxel centroids) and cached. With a cached
+floor and known intrinsics, a pixel's height above the floor is ``z G(u, v) + d`` with
+``G = a (u - cx)/fx + b (v - cy)/fy + c`` precomputed, so the cut-off and a height band
+``[min_h - sqrt(3) s, max_h + sqrt(3) s]`` (``s`` the voxel edge) become two per-pixel depth
+limits. A pixel outside that band lies in a voxel whose every point is outside
+``[min_h, max_h]``, so its voxel's centroid would be removed by the height filter anyway:
+dropping it before voxelising changes no output (checked by the tests against the full
+chain). Conversion and voxelisation run in one pass over the kept pixels
+(:func:`stages.voxel_grid_image`: one vectorised sort of 64-bit keys packing voxel index and
+point position), and clustering runs on the sorted voxel keys (26-connectivity,
+:func:`stages.grid_clusters`).
+Each frame also checks the cached floor on a sparse pixel grid and re-fits it when the floor
+no longer fits (the camera moved).
+
+Notebook: ``notebooks/06-human-detection.ipynb``.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import DegenerateError, InputError
+from . import stages as S
+from .floorgrid import FloorGrid, GridParams
+from .shape import DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, hog_box, hog_score, shape_features, shape_score
+
+__all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
+
+#: Stage names of ``Detection.timing_ms``, in chain order.
+STAGES = ("cutoff", "convert", "voxel", "floor", "height", "cluster", "subcluster", "classify")
+
+_SQRT3 = float(np.sqrt(3.0))
+
+
+@dataclass
+class Person:
+    """One detected person (or a rejected candidate).
+
+    Attributes
+    ----------
+    position_m : (3,) float64
+        Centroid of the person's points, camera frame, metres.
+    floor_position_m : (3,) float64
+        The centroid dropped onto the floor plane, camera frame, metres.
+    head_m : (3,) float64
+        Head-top point, camera frame, metres.
+    height_m : float
+        Head-top height above the floor, metres.
+    points : int
+        Voxel centroids in the person's sub-cluster.
+    confidence : float
+        0..1 (shape checks, and the HOG check when used); 1 when classification is off.
+    id : int or None
+        Track id (set by :class:`pointloc.humans.Tracker`).
+    features : dict
+        Shape measures and check scores.
+    cloud : (N, 3) float32 or None
+        The sub-cluster's points when the detector keeps them.
+    """
+
+    position_m: NDArray[np.float64]
+    floor_position_m: NDArray[np.float64]
+    head_m: NDArray[np.float64]
+    height_m: float
+    points: int
+    confidence: float = 1.0
+    id: int | None = None
+    features: dict[str, float] = field(default_factory=dict)
+    cloud: NDArray[np.float32] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: ``id``, ``position_m``, ``floor_position_m``, ``height_m``, ``points``, ``confidence``."""
+        return {
+            "id": self.id,
+            "position_m": [round(float(v), 4) for v in self.position_m],
+            "floor_position_m": [round(float(v), 4) for v in self.floor_position_m],
+            "height_m": round(float(self.height_m), 4),
+            "points": int(self.points),
+            "confidence": round(float(self.confidence), 4),
+        }
+
+
+@dataclass
+class Detection:
+    """Result of one frame.
+
+    Attributes
+    ----------
+    people : list of Person
+        Accepted people, nearest first.
+    status : str
+        ``"ok"``, ``"no-floor"`` (no floor in view and none cached or given) or ``"no-data"``
+        (no valid depth within the cut-off).
+    floor : Plane or None
+    timing_ms : dict
+        Milliseconds per stage (:data:`STAGES`) and ``total``.
+    rejected : list of Person
+        Candidates (a head was found) that failed the shape or colour checks.
+    clusters : int
+        Euclidean clusters kept (size limits applied).
+    message : str
+        Why the status is not ``"ok"``.
+    floor_refit : bool
+        The floor was (re-)fitted on this frame.
+    stage_data : dict
+        Intermediate arrays when the detector was asked to keep them (``debug=True``): for
+        ``method="report"`` ``voxels``, ``kept`` (height filter mask), ``labels``; for
+        ``"grid"`` ``voxels`` (non-wall in-band voxel centroids), ``labels``, ``wall_cells``,
+        ``x0``, ``y0``, ``cell_m`` (see :meth:`pointloc.humans.floorgrid.FloorGrid.candidates`).
+    """
+
+    people: list[Person]
+    status: str = "ok"
+    floor: S.Plane | None = None
+    timing_ms: dict[str, float] = field(default_factory=dict)
+    rejected: list[Person] = field(default_factory=list)
+    clusters: int = 0
+    message: str = ""
+    floor_refit: bool = False
+    stage_data: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def count(self) -> int:
+        """Number of people."""
+        return len(self.people)
+
+    def to_dict(self, source: str = "", frame: int = 0) -> dict[str, Any]:
+        """The CLI's JSON object for this frame."""
+        out: dict[str, Any] = {
+            "source": source,
+            "frame": int(frame),
+            "status": self.status,
+            "count": self.count,
+            "people": [p.to_dict() for p in self.people],
+            "floor": None if self.floor is None else [round(v, 6) for v in self.floor.to_list()],
+            "timing_ms": {k: round(float(v), 4) for k, v in self.timing_ms.items()},
+        }
+        if self.message:
+            out["message"] = self.message
+        return out
+
+
+class _Clock:
+    def __init__(self, timer: str = "wall") -> None:
+        self.now = time.thread_time if timer == "cpu" else time.perf_counter
+        self.t = self.now()
+        self.t0 = self.t
+        self.times: dict[str, float] = {k: 0.0 for k in STAGES}
+
+    def lap(self, name: str) -> None:
+        now = self.now()
+        self.times[name] = self.times.get(name, 0.0) + (now - self.t) * 1e3
+        self.t = now
+
+
+class PeopleDetector:
+    """Detect people in depth frames: conversion, cut-off, voxel grid, floor, height filter,
+    Euclidean clustering, head sub-clustering and shape classification.
+
+    Parameters
+    ----------
+    intrinsics : DepthIntrinsics or (fx, fy, cx, cy), optional
+        Needed for depth frames (not for point clouds).
+    params : Params
+        Chain parameters (the report's values by default).
+    floor : Plane or (4,), optional
+        A known floor; it is then never fitted nor checked.
+    classifier : {"model", "rules", "none"}
+        How candidates are told from human-sized things: ``"model"`` (default) the logistic
+        model on the shape measures (:data:`pointloc.humans.shape.DEFAULT_MODEL`), ``"rules"``
+        the hand-set range checks (:func:`~pointloc.humans.shape.shape_score`), ``"none"``
+        every head sub-cluster is a person (the report's behaviour).
+    use_hog : bool
+        Also run OpenCV's HOG people detector on each candidate's box in the colour image when
+        one is passed to :meth:`detect`; the confidence is then the mean of the shape and HOG
+        confidences.
+    hog_threshold : float
+        SVM score at which the HOG confidence is 0.5.
+    keep_points : bool
+        Keep each person's points (``Person.cloud``).
+    principal_point : {"camera", "center"}
+        See :func:`stages.depth_to_points`.
+    shape_limits : ShapeLimits
+        Ranges of the shape checks.
+    debug : bool
+        Keep the intermediate arrays in ``Detection.stage_data``.
+    seed : int
+        RANSAC seed.
+    timer : {"wall", "cpu"}
+        Stage timings in wall-clock time or in this thread's CPU time (the latter is not
+        inflated when other processes share the core).
+    method : {"grid", "report"}
+        ``"grid"`` (default): our chain on the top-down floor grid
+        (:mod:`pointloc.humans.floorgrid`) once the floor is known; ``"report"``: the report's
+        order (voxel grid, 3D Euclidean clustering, head sub-clustering) on voxel centroids.
+        Point clouds without pixel structure always use ``"report"``.
+    grid : GridParams
+        Parameters of the grid chain.
+    model : ShapeModel, optional
+        The ``"model"`` classifier's weights (default: :data:`~pointloc.humans.shape.DEFAULT_MODEL`
+        for ``method="grid"``, :data:`~pointloc.humans.shape.REPORT_MODEL` for ``"report"``).
+    hog_model : ShapeModel, optional
+        The model used with ``use_hog`` (shape measures plus the HOG score as inputs; default
+        :data:`~pointloc.humans.shape.HOG_MODEL` for ``"grid"``; for ``"report"``, or when
+        None, the shape and HOG confidences are averaged).
+    """
+
+    def __init__(
+        self,
+        intrinsics: Any = None,
+        params: S.Params = S.REPORT_PARAMS,
+        floor: S.Plane | ArrayLike | None = None,
+        classifier: str = "model",
+        use_hog: bool = False,
+        hog_threshold: float = 0.0,
+        keep_points: bool = False,
+        principal_point: str = "camera",
+        shape_limits: ShapeLimits = ShapeLimits(),
+        debug: bool = False,
+        seed: int = 0,
+        timer: str = "wall",
+        method: str = "grid",
+        grid: GridParams = GridParams(),
+        model: ShapeModel | None = None,
+        hog_model: ShapeModel | None = None,
+    ) -> None:
+        self.intrinsics = intrinsics
+        if intrinsics is not None:
+            S.as_intrinsics(intrinsics)
+        if principal_point not in ("camera", "center"):
+            raise InputError(f"principal_point must be 'camera' or 'center', got {principal_point!r}")
+        self.params = params
+        if classifier not in ("model", "rules", "none"):
+            raise InputError(f"classifier must be 'model', 'rules' or 'none', got {classifier!r}")
+        self.classifier = classifier
+        self.classify = classifier != "none"
+        self.model = model if model is not None else (DEFAULT_MODEL if method == "grid" else REPORT_MODEL)
+        self.hog_model = hog_model if hog_model is not None else (HOG_MODEL if method == "grid" else None)
+        self.use_hog = use_hog
+        self.hog_threshold = hog_threshold
+        self.keep_points = keep_points
+        self.principal_point = principal_point
+        self.shape_limits = shape_limits
+        self.debug = debug
+        self.seed = seed
+        if timer not in ("wall", "cpu"):
+            raise InputError(f"timer must be 'wall' or 'cpu', got {timer!r}")
+        self.timer = timer
+        if method not in ("grid", "report"):
+            raise InputError(f"method must be 'grid' or 'report', got {method!r}")
+        self.method = method
+        self.grid = grid
+        self._fg: FloorGrid | None = None
+        self._fg_key: Any = None
+        self.fixed_floor = floor is not None
+        self._floor: S.Plane | None = None
+        if floor is not None:
+            self._floor = floor if isinstance(floor, S.Plane) else S.Plane.from_coefficients(floor)
+        self._geom: dict[str, Any] = {}
+        self._z: NDArray[np.float32] | None = None
+        self._floor_ref_grid: float = 0.0
+        self._floor_ref_vox: float = 0.0
+        self.refits = 0
+
+    # ------------------------------------------------------------------ floor cache
+    @property
+    def floor(self) -> S.Plane | None:
+        """The cached (or given) floor."""
+        return self._floor
+
+    def reset_floor(self) -> None:
+        """Forget the cached floor (the next frame fits a new one)."""
+        if not self.fixed_floor:
+            self._floor = None
+            self._geom.pop("bounds", None)
+
+    def _pixel_geometry(self, shape: tuple[int, int]) -> dict[str, Any]:
+        g = self._geom
+        if g.get("shape") != shape:
+            fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
+            h, w = shape
+            if self.principal_point == "center":
+                cx, cy = w / 2.0, h / 2.0
+            g.clear()
+            g["shape"] = shape
+            g["ku"] = ((np.arange(w) - cx) / fx).astype(np.float32)
+            g["kv"] = ((np.arange(h) - cy) / fy).astype(np.float32)
+            g["ku_flat"] = np.ascontiguousarray(np.broadcast_to(g["ku"][None, :], (h, w))).ravel()
+            g["kv_flat"] = np.ascontiguousarray(np.broadcast_to(g["kv"][:, None], (h, w))).ravel()
+            sub = (slice(4, None, 8), slice(4, None, 8))
+            g["sub"] = sub
+        return g
+
+    def _bounds(self, shape: tuple[int, int]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+        """Per-pixel depth limits for the cut-off and the (widened) height band."""
+        g = self._pixel_geometry(shape)
+        key = (tuple(self._floor.coefficients), shape) if self._floor is not None else None
+        if g.get("bounds_key") == key and "bounds" in g:
+            return g["bounds"]
+        a, b, c, d = self._floor.coefficients
+        G = (a * g["ku"][None, :].astype(np.float64) + b * g["kv"][:, None] + c)
+        p = self.params
+        margin = _SQRT3 * p.voxel_m
+        lo_h, hi_h = p.min_height_m - margin, p.max_height_m + margin
+        with np.errstate(divide="ignore", invalid="ignore"):
+            za = (lo_h - d) / G
+            zb = (hi_h - d) / G
+        zmin = np.where(G > 0, za, np.where(G < 0, zb, 0.0))
+        zmax = np.where(G > 0, zb, np.where(G < 0, za, np.inf))
+        if not (lo_h <= d <= hi_h):  # G == 0 pixels see a constant height d
+            zmax = np.where(G == 0, -np.inf, zmax)
+        zmin = np.maximum(zmin, 1e-6)
+        zmax = np.minimum(zmax, p.cutoff_m)
+        bounds = (zmin.astype(np.float32), zmax.astype(np.float32))
+        g["bounds"] = bounds
+        g["bounds_key"] = key
+        g["G"] = G.astype(np.float32)
+        return bounds
+
+    def _floor_fit_fraction(self, depth: NDArray[np.float32]) -> tuple[float, float]:
+        """(inlier fraction, below fraction) of the cached floor on a sparse pixel grid."""
+        g = self._geom
+        sub = g["sub"]
+        z = depth[sub]
+        G = g["G"][sub]
+        ok = np.isfinite(z) & (z <= min(4.0, self.params.cutoff_m))
+        n = int(ok.sum())
+        if n == 0:
+            return 0.0, 0.0
+        h = z[ok] * G[ok] + np.float32(self._floor.d)
+        thr = 2.0 * self.params.floor_threshold_m
+        return float(np.mean(np.abs(h) < thr)), float(np.mean(h < -3.0 * thr))
+
+    # ------------------------------------------------------------------ main entry points
+    def detect(
+        self, depth: ArrayLike, color: NDArray[np.uint8] | None = None, depth_scale: float | None = None
+    ) -> Detection:
+        """Detect people in one depth frame.
+
+        Parameters
+        ----------
+        depth : (H, W) uint16 (with ``depth_scale``) or float (metres, NaN/0 unknown)
+            The frame.
+        color : (H, W, 3) uint8, optional
+            RGB registered to the depth frame (used by the HOG check).
+        depth_scale : float, optional
+            Metres per unit of a uint16 frame (default: the intrinsics' ``depth_scale``).
+
+        Returns
+        -------
+        Detection
+
+        Raises
+        ------
+        InputError
+            Bad frame, dtype or intrinsics (missing, or not fitting the frame).
+        """
+        clock = _Clock(self.timer)
+        t0 = clock.t
+        if self.intrinsics is None:
+            raise InputError("PeopleDetector needs intrinsics to convert depth frames to points")
+        if depth_scale is None:
+            depth_scale = getattr(self.intrinsics, "depth_scale", None)
+        d = np.asarray(depth)
+        if d.dtype == np.float32 and d.ndim == 2 and d.size:
+            z = d  # NaN / <= 0 are rejected by the masks below
+            S.check_depth(d[:1, :1], None)  # dtype/shape checks only
+            self._check_intrinsics(d.shape)
+        else:
+            z = S.check_depth(d, self.intrinsics, depth_scale)
+        if color is not None:
+            color = self._check_color(color, z.shape)
+        self._z = z
+        clock.lap("convert")
+        shape = z.shape
+        refit = False
+        if self._floor is not None and not self.fixed_floor:
+            self._bounds(shape)
+            inl, below = self._floor_fit_fraction(z)
+            if below > 0.03 or inl < 0.35 * self._floor_ref_grid:
+                self._floor = None
+                refit = True
+            clock.lap("floor")
+        if self._floor is None:
+            det = self._detect_full(z, color, clock, t0)
+            if self._floor is not None and not self.fixed_floor:
+                # reference inlier fraction on the sparse pixel grid of the per-frame check
+                self._bounds(shape)
+                self._floor_ref_grid = self._floor_fit_fraction(z)[0]
+            det.floor_refit = det.floor_refit or refit
+            return det
+        if self.method == "grid":
+            det = self._grid_chain(z, color, clock, t0)
+            det.floor_refit = refit
+            return det
+        zmin, zmax = self._bounds(shape)
+        with np.errstate(invalid="ignore"):
+            mask = (z >= zmin) & (z <= zmax)
+        idx = np.flatnonzero(mask)
+        clock.lap("cutoff")
+        g = self._geom
+        vox, keys, _, strides = S.voxel_grid_image(z.ravel(), idx, g["ku_flat"], g["kv_flat"], self.params.voxel_m)
+        clock.lap("voxel")
+        det = self._cluster_and_split(vox, keys, strides, color, clock, t0)
+        det.floor_refit = refit
+        return det
+
+    def detect_points(self, points: ArrayLike, color: NDArray[np.uint8] | None = None) -> Detection:
+        """Detect people in a point cloud (camera frame, metres).
+
+        Parameters
+        ----------
+        points : (H, W, 3) organised or (N, 3) float array
+            NaN rows are unknown points.
+        color : (H, W, 3) uint8, optional
+            Registered colour image (organised clouds only; needs intrinsics for HOG).
+        """
+        p = np.asarray(points)
+        if p.dtype.kind != "f":
+            raise InputError(f"points must be floating point metres, got dtype {p.dtype}")
+        if not ((p.ndim == 2 and p.shape[1] == 3) or (p.ndim == 3 and p.shape[2] == 3)) or p.size == 0:
+            raise InputError(f"points must be a non-empty (N, 3) or (H, W, 3) array, got {p.shape}")
+        if p.ndim == 3:
+            # an organised cloud is a depth frame: recover its intrinsics and use the fast path
+            intr = S.intrinsics_from_organized(p)
+            if intr is not None:
+                if self.intrinsics is None or S.as_intrinsics(self.intrinsics) != intr:
+                    self.intrinsics = intr
+                    self._geom.clear()
+                z = np.ascontiguousarray(p[..., 2], dtype=np.float32)
+                return self.detect(z, color)
+        clock = _Clock(self.timer)
+        t0 = clock.t
+        flat = p.reshape(-1, 3).astype(np.float32, copy=False)
+        ok = np.isfinite(flat).all(axis=1)
+        flat = flat[ok]
+        clock.lap("convert")
+        flat = S.cutoff(flat, self.params.cutoff_m)
+        clock.lap("cutoff")
+        self._z = None
+        return self._from_cloud(flat, False, color, clock, t0, refit_check=True)
+
+    # ------------------------------------------------------------------ internals
+    def _check_intrinsics(self, shape: tuple[int, ...]) -> None:
+        S.check_depth(np.zeros((1, 1), np.float32), None)
+        fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
+        h, w = shape
+        w_i, h_i = getattr(self.intrinsics, "width", None), getattr(self.intrinsics, "height", None)
+        if w_i is not None and h_i is not None and (int(w_i), int(h_i)) != (w, h):
+            raise InputError(f"intrinsics are for a {w_i}x{h_i} image but the depth frame is {w}x{h}")
+        if not (-0.5 <= cx <= w - 0.5 and -0.5 <= cy <= h - 0.5):
+            raise InputError(f"principal point ({cx:.1f}, {cy:.1f}) lies outside the {w}x{h} depth frame")
+
+    @staticmethod
+    def _check_color(color: Any, shape: tuple[int, int]) -> NDArray[np.uint8]:
+        c = np.asarray(color)
+        if c.dtype != np.uint8 or c.ndim != 3 or c.shape[2] != 3:
+            raise InputError(f"color must be (H, W, 3) uint8 RGB, got {c.dtype} {c.shape}")
+        if c.shape[:2] != tuple(shape):
+            raise InputError(f"color image is {c.shape[1]}x{c.shape[0]} but depth is {shape[1]}x{shape[0]}")
+        return c
+
+    def _detect_full(self, z: NDArray[np.float32], color: Any, clock: _Clock, t0: float) -> Detection:
+        """The report's order: convert all pixels, cut off, voxelise, fit the floor."""
+        g = self._pixel_geometry(z.shape)
+        with np.errstate(invalid="ignore"):
+            mask = (z > 0) & (z <= self.params.cutoff_m)
+        idx = np.flatnonzero(mask)
+        clock.lap("cutoff")
+        if idx.size == 0:
+            return self._finish([], [], 0, "no-data", f"no valid depth within the {self.params.cutoff_m:g} m cut-off",
+                                clock, t0, {})
+        vox, keys, _, strides = S.voxel_grid_image(z.ravel(), idx, g["ku_flat"], g["kv_flat"], self.params.voxel_m)
+        clock.lap("voxel")
+        return self._with_voxels(vox, keys, strides, color, clock, t0, refit_check=False)
+
+    def _from_cloud(
+        self, pts: NDArray[np.float32], raster: bool, color: Any, clock: _Clock, t0: float, refit_check: bool
+    ) -> Detection:
+        p = self.params
+        if len(pts) == 0:
+            clock.lap("voxel")
+            return self._finish([], [], 0, "no-data", f"no valid depth within the {p.cutoff_m:g} m cut-off",
+                                clock, t0, {})
+        vox, keys, _ = S.voxel_grid(pts, p.voxel_m, return_keys=True, raster_ordered=raster)
+        clock.lap("voxel")
+        return self._with_voxels(vox, keys, None, color, clock, t0, refit_check)
+
+    def _with_voxels(
+        self, vox: NDArray[np.float32], keys: NDArray[np.int64], strides: Any, color: Any, clock: _Clock,
+        t0: float, refit_check: bool,
+    ) -> Detection:
+        p = self.params
+        refit = False
+        if self._floor is not None and refit_check and not self.fixed_floor:
+            h = S.height_above(vox, self._floor)
+            inl = float(np.mean(np.abs(h) < 2 * p.floor_threshold_m))
+            below = float(np.mean(h < -6 * p.floor_threshold_m))
+            if below > 0.03 or inl < 0.35 * self._floor_ref_vox:
+                self._floor = None
+        if self._floor is None:
+            try:
+                floor = S.fit_floor(
+                    vox, p.floor_threshold_m, p.floor_max_angle_deg, p.floor_iterations,
+                    p.floor_min_support, p.floor_planes, seed=self.seed,
+                )
+            except DegenerateError as e:
+                clock.lap("floor")
+                return self._finish([], [], 0, "no-floor", str(e), clock, t0, {"voxels": vox})
+            self._floor = floor
+            self.refits += 1
+            refit = True
+            h = S.height_above(vox, floor)
+            self._floor_ref_vox = float(np.mean(np.abs(h) < 2 * p.floor_threshold_m))
+            clock.lap("floor")
+        if self.method == "grid" and self._z is not None:
+            det = self._grid_chain(self._z, color, clock, t0)
+        else:
+            det = self._cluster_and_split(vox, keys, strides, color, clock, t0)
+        det.floor_refit = refit
+        return det
+
+    def _grid_chain(self, z: NDArray[np.float32], color: Any, clock: _Clock, t0: float) -> Detection:
+        """Our chain (:class:`~pointloc.humans.floorgrid.FloorGrid`) on a frame, floor known."""
+        intr = S.as_intrinsics(self.intrinsics)
+        if self.principal_point == "center":
+            intr = (intr[0], intr[1], z.shape[1] / 2.0, z.shape[0] / 2.0)
+        key = (z.shape, intr, tuple(self._floor.coefficients), self.params, self.grid)
+        if self._fg is None or self._fg_key != key:
+            self._fg = FloorGrid(z.shape, intr, self._floor, self.params, self.grid)
+            self._fg_key = key
+        clock.t = clock.now()
+        cands, nclusters, data, laps = self._fg.candidates(z, keep_debug=self.debug, now=clock.now)
+        for k, v in laps.items():
+            clock.times[k] = clock.times.get(k, 0.0) + v * 1e3
+        clock.t = clock.now()
+        people: list[Person] = []
+        rejected: list[Person] = []
+        for pts, head in cands:
+            if len(pts) == 0:
+                continue
+            person = self._make_person(pts, head, color)
+            (people if person.confidence >= 0.5 else rejected).append(person)
+        people.sort(key=lambda q: float(np.linalg.norm(q.floor_position_m)))
+        clock.lap("classify")
+        return self._finish(people, rejected, nclusters, "ok", "", clock, t0, data)
+
+    def _cluster_and_split(
+        self, vox: NDArray[np.float32], keys: NDArray[np.int64], strides: Any, color: Any, clock: _Clock,
+        t0: float,
+    ) -> Detection:
+        p = self.params
+        floor = self._floor
+        h = S.height_above(vox, floor)
+        keep = (h >= p.min_height_m) & (h <= p.max_height_m)
+        kv, kk, kh = vox[keep], keys[keep], h[keep]
+        clock.lap("height")
+        labels = S.grid_clusters(kk, p.min_cluster_points, p.max_cluster_points, strides)
+        nclusters = int(labels.max() + 1) if labels.size else 0
+        clock.lap("cluster")
+        cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]] = []
+        if nclusters:
+            order = np.argsort(labels, kind="stable")
+            ls = labels[order]
+            bounds = np.searchsorted(ls, np.arange(nclusters + 1))
+            for c in range(nclusters):
+                members = order[bounds[c] : bounds[c + 1]]
+                if kh[members].max() < p.head_min_m:
+                    continue
+                cp = kv[members]
+                sub, heads = S.head_subclusters(
+                    cp, floor, p.head_min_m, p.head_max_m, p.subcluster_width_m, p.person_radius_m, p.voxel_m
+                )
+                for k in range(len(heads)):
+                    cands.append((cp[sub == k], heads[k]))
+        clock.lap("subcluster")
+        people: list[Person] = []
+        rejected: list[Person] = []
+        for pts, head in cands:
+            if len(pts) == 0:
+                continue
+            person = self._make_person(pts, head, color)
+            (people if person.confidence >= 0.5 else rejected).append(person)
+        people.sort(key=lambda q: float(np.linalg.norm(q.floor_position_m)))
+        clock.lap("classify")
+        data = {"voxels": vox, "kept": keep, "labels": labels} if self.debug else {}
+        return self._finish(people, rejected, nclusters, "ok", "", clock, t0, data)
+
+    def _make_person(self, pts: NDArray[np.float32], head: NDArray[np.float64], color: Any) -> Person:
+        floor = self._floor
+        c = pts.mean(axis=0).astype(np.float64)
+        hc = float(S.height_above(c[None], floor)[0])
+        fpos = c - hc * floor.normal
+        height = float(S.height_above(head[None], floor)[0])
+        conf = 1.0
+        gated = False
+        feats: dict[str, float] = {}
+        if self.classify:
+            feats = shape_features(pts, floor, head, self.params.voxel_m)
+            feats["support"] = self._support(pts, feats)
+            conf, checks = shape_score(feats, self.shape_limits)
+            feats.update({f"check_{k}": v for k, v in checks.items()})
+            if self.classifier == "model":
+                conf = self.model.probability(feats, self.shape_limits)
+                # hard gates: shapes no person has (floating, head wider than shoulders, a pole,
+                # a wide flat top, a flat top no narrower than the shoulders)
+                lim = self.shape_limits
+                if (feats["support"] < 0.5 or feats["head_ratio"] > lim.gate_head_ratio
+                        or feats["width_m"] < lim.gate_width_m
+                        or (feats["head_width_m"] > lim.gate_head_width_m and feats["head_ratio"] > 0.7)
+                        or (feats["top_ratio"] >= lim.gate_top_ratio and feats["head_ratio"] >= 1.0)):
+                    conf = min(conf, 0.25)
+                    gated = True
+        if self.use_hog and color is not None and self.intrinsics is not None:
+            box = hog_box(pts, self.intrinsics, color.shape[:2])
+            score = hog_score(color, box) if box is not None else float("-inf")
+            hog_conf = float(1.0 / (1.0 + np.exp(-(score - self.hog_threshold) / 0.5)))
+            feats["hog_score"] = score
+            feats["check_hog"] = hog_conf
+            if self.classifier == "model" and self.hog_model is not None:
+                # the model trained with the HOG score as one more input
+                conf = self.hog_model.probability(feats, self.shape_limits)
+                if gated:
+                    conf = min(conf, 0.25)
+            else:
+                conf = 0.5 * (conf + hog_conf) if self.classify else hog_conf
+        return Person(
+            position_m=c,
+            floor_position_m=fpos,
+            head_m=np.asarray(head, np.float64),
+            height_m=height,
+            points=int(len(pts)),
+            confidence=float(conf),
+            features=feats,
+            cloud=pts.copy() if self.keep_points else None,
+        )
+
+    def _support(self, pts: NDArray[np.float32], feats: dict[str, float]) -> float:
+        """1 when the candidate stands on the floor or its lower part is hidden, else 0.
+
+        A person's points reach down to the floor unless something in front hides the legs;
+        a candidate that floats (a window, a picture, a coat on a hook) has neither. The check
+        looks at the depth pixels just below the candidate's lowest image row: hidden when most
+        of them are clearly nearer than the candidate.
+        """
+        lim = self.shape_limits
+        if feats.get("low_m", 0.0) <= lim.support_height_m:
+            return 1.0
+        if self._z is None or "ku" not in self._geom:
+            return 0.0
+        fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
+        if self.principal_point == "center":
+            h, w = self._z.shape
+            cx, cy = w / 2.0, h / 2.0
+        z = self._z
+        H, W = z.shape
+        p = pts[pts[:, 2] > 1e-3]
+        u = fx * p[:, 0] / p[:, 2] + cx
+        v = fy * p[:, 1] / p[:, 2] + cy
+        zc = float(np.median(p[:, 2]))
+        u0, u1 = (int(round(q)) for q in percentiles(u, (25.0, 75.0)))
+        v0 = int(np.ceil(v.max())) + 1
+        v1 = v0 + int(np.ceil(0.3 * fy / max(zc, 0.1)))
+        u0, u1 = max(0, u0), min(W, u1 + 1)
+        v0, v1 = max(0, v0), min(H, v1)
+        if u1 <= u0 or v1 <= v0:
+            return 1.0  # the lower body is out of the image: not evidence against a person
+        strip = z[v0:v1, u0:u1]
+        fin = np.isfinite(strip)
+        if fin.sum() < 5:
+            return 1.0  # no depth there (holes, out of range): unknown, not evidence
+        hidden = float(np.mean(strip[fin] < zc - lim.occluder_gap_m))
+        return 1.0 if hidden >= 0.5 else 0.0
+
+    def _finish(
+        self, people: list[Person], rejected: list[Person], nclusters: int, status: str, message: str,
+        clock: _Clock, t0: float, data: dict[str, Any],
+    ) -> Detection:
+        times = dict(clock.times)
+        times["total"] = (clock.now() - clock.t0) * 1e3
+        return Detection(
+            people=people, status=status, floor=self._floor, timing_ms=times, rejected=rejected,
+            clusters=nclusters, message=message, stage_data=data if self.debug else {},
+        )

@@ -1,0 +1,255 @@
+"""Our chain once the floor is cached: straight from the depth image to people candidates (ch. 6).
+
+With the floor cached, every pixel's ray has fixed floor-frame components per metre of depth
+(precomputed tables ``R``, ``F``, ``G``: right, forward and up per unit ``z``), so a pixel's
+floor-frame point is ``(z R, z F, z G + d)``, one multiply per coordinate. The chain on one
+frame (:meth:`FloorGrid.candidates`):
+
+1. *cut-off and height band in image space*: keep pixels with ``z <= cutoff`` and height
+   ``z G + d`` in ``[min_h, max_h]`` (``pixel_step`` > 1 would take every ``pixel_step``-th
+   row and column first; the notebook measures what that costs);
+2. *floor cells*: the 5 cm floor-plane cell of each kept point;
+3. *walls and tall furniture removed early*: every cell holding a point higher than
+   ``wall_height_m`` (2.4 m, above any head: the head band ends at 2.3 m) is dropped with all
+   its points, before voxelising and clustering: walls, pillars, door frames, shelves;
+4. *voxels with one integer key*: ``(cell x ny + cell y) nh + height bin`` over a fixed
+   floor-aligned grid (one cell of margin on every side, so that +-1 neighbour steps never
+   wrap), packed with the point index and sorted once;
+5. *clusters*: 26-connected components of the occupied voxels
+   (:func:`~pointloc.humans.stages.grid_clusters` with the grid's strides), the report's
+   100-voxel minimum;
+6. *heads*: :func:`~pointloc.humans.stages.head_split` on the clusters' floor-frame voxel
+   centroids (highest points within a 30 cm window, 1.3 to 2.3 m, 30 cm apart; each voxel to
+   the nearest head within 45 cm); shares smaller than ``min_person_voxels`` are dropped.
+
+The candidates come back as voxel centroids per head, in the camera frame, ready for the same
+shape checks as the report's 3D chain.
+
+Notebook: ``notebooks/06-human-detection.ipynb``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .stages import Plane, floor_basis, grid_clusters, head_split
+
+__all__ = ["GridParams", "FloorGrid"]
+
+
+@dataclass(frozen=True)
+class GridParams:
+    """Parameters of the floor-grid chain that the report's chain does not have (ours).
+
+    Attributes
+    ----------
+    pixel_step : int
+        Use every ``pixel_step``-th row and column of the depth image.
+    wall_height_m : float
+        Floor cells holding a point higher than this (metres above the floor) are walls or
+        tall furniture (no head is higher than ``head_max_m``); dropped with their points.
+        Must lie below ``max_height_m``, the top of the height band.
+    min_person_voxels : int
+        Fewest voxels of one head's share of a cluster (smaller shares, noise on a flat top or
+        a fringe, are dropped).
+    """
+
+    pixel_step: int = 1
+    wall_height_m: float = 2.4
+    min_person_voxels: int = 30
+
+
+class FloorGrid:
+    """Precomputed ray tables for one image size, intrinsics and floor (see the module doc).
+
+    Parameters
+    ----------
+    shape : (H, W)
+        Depth image size.
+    intrinsics : (fx, fy, cx, cy)
+        Pixels.
+    floor : Plane
+        Cached floor.
+    params : Params
+        The chain's parameters (cut-off, voxel edge, height band, head limits, sub-cluster
+        width).
+    grid : GridParams
+    """
+
+    def __init__(self, shape: tuple[int, int], intrinsics: tuple[float, float, float, float], floor: Plane,
+                 params: Any, grid: GridParams = GridParams()) -> None:
+        h, w = shape
+        fx, fy, cx, cy = intrinsics
+        s = int(grid.pixel_step)
+        if s < 1:
+            from ..errors import InputError
+
+            raise InputError(f"pixel_step must be >= 1, got {grid.pixel_step}")
+        self.shape, self.step, self.params, self.grid, self.floor = shape, s, params, grid, floor
+        u = np.arange(0, w, s, dtype=np.float64)
+        v = np.arange(0, h, s, dtype=np.float64)
+        ku = (u - cx) / fx
+        kv = (v - cy) / fy
+        B = floor_basis(floor)
+        self.B = B
+        rays = np.stack(np.broadcast_arrays(ku[None, :], kv[:, None], np.ones((v.size, u.size))), -1)
+        f = rays @ B.T  # (h', w', 3): right, forward, up per unit depth
+        self.R = np.ascontiguousarray(f[..., 0], np.float32).ravel()
+        self.F = np.ascontiguousarray(f[..., 1], np.float32).ravel()
+        self.G = np.ascontiguousarray(f[..., 2], np.float32).ravel()
+        self.d = np.float32(floor.d)
+        vox = float(params.voxel_m)
+        self.inv = np.float32(1.0 / vox)
+        zc = float(params.cutoff_m)
+        # grid bounds: every point within the cut-off (z <= zc) lies inside
+        self.x0 = float(np.floor(min(0.0, zc * self.R.min()) / vox) - 1) * vox
+        self.y0 = float(np.floor(min(0.0, zc * self.F.min()) / vox) - 1) * vox
+        self.nx = int(np.ceil((max(0.0, zc * self.R.max()) - self.x0) / vox)) + 2
+        self.ny = int(np.ceil((max(0.0, zc * self.F.max()) - self.y0) / vox)) + 2
+        self.h0 = float(params.min_height_m)
+        self.nh = int(np.ceil((float(params.max_height_m) - self.h0) / vox)) + 3  # +1 margin each side
+        self.ncell = self.nx * self.ny
+
+    def candidates(self, depth: NDArray[np.float32], keep_debug: bool = False, now: Any = None) -> tuple[
+            list[tuple[NDArray[np.float32], NDArray[np.float64]]], int, dict[str, Any], dict[str, float]]:
+        """People candidates of one frame.
+
+        Parameters
+        ----------
+        depth : (H, W) float32
+            Metres, NaN unknown.
+        keep_debug : bool
+            Also return the intermediate arrays.
+        now : callable, optional
+            Clock for the stage times (default ``time.perf_counter``).
+
+        Returns
+        -------
+        candidates : list of (points (N, 3) float32, head (3,) float64)
+            Voxel centroids and head-top point of each head's sub-cluster, camera frame, metres.
+        clusters : int
+            Clusters kept (size limits).
+        debug : dict
+            When asked: ``voxels`` (M, 3) float32 centroids (camera frame) of the in-band
+            voxels outside wall cells, ``labels`` (M,) int64 cluster per voxel (-1 none),
+            ``wall_cells`` (nx, ny) bool map of the dropped cells, ``x0``, ``y0`` (m) its
+            origin and ``cell_m``.
+        laps : dict
+            Seconds spent in ``cutoff``, ``convert``, ``height`` (wall cells), ``voxel``,
+            ``cluster``, ``subcluster``.
+        """
+        import time
+
+        clock = now or time.perf_counter
+        laps: dict[str, float] = {}
+        t = clock()
+        p = self.params
+        s = self.step
+        z = depth[::s, ::s].ravel() if s > 1 else depth.ravel()
+        h = z * self.G
+        h += self.d
+        with np.errstate(invalid="ignore"):
+            keep = (h >= np.float32(p.min_height_m)) & (h <= np.float32(p.max_height_m)) & (z <= np.float32(p.cutoff_m))
+        idx = np.flatnonzero(keep)
+        t1 = clock(); laps["cutoff"] = t1 - t; t = t1
+        n = idx.size
+        if n == 0:
+            laps.update(convert=0.0, voxel=0.0, height=0.0, cluster=0.0, subcluster=0.0)
+            return [], 0, {}, laps
+        zk = z[idx]
+        hk = h[idx]
+        xk = zk * self.R[idx]
+        yk = zk * self.F[idx]
+        inv = self.inv
+        # floor cells (a one-cell margin on every side, so +-1 neighbour steps never wrap)
+        ix = ((xk - np.float32(self.x0)) * inv).astype(np.int32)
+        iy = ((yk - np.float32(self.y0)) * inv).astype(np.int32)
+        cell = ix * np.int32(self.ny) + iy
+        t1 = clock(); laps["convert"] = t1 - t; t = t1
+        # walls and tall furniture, removed before voxelising: cells holding a point above
+        # any head
+        tall = hk >= np.float32(self.grid.wall_height_m)
+        wall_cells = np.zeros(self.ncell, bool)
+        wall_cells[cell[tall]] = True
+        sel = np.flatnonzero(~wall_cells[cell])
+        n = sel.size
+        cell, xk, yk, hk = cell[sel], xk[sel], yk[sel], hk[sel]
+        t1 = clock(); laps["height"] = t1 - t; t = t1
+        if n == 0:
+            laps.update(voxel=0.0, cluster=0.0, subcluster=0.0)
+            return [], 0, {}, laps
+        ih = ((hk - np.float32(self.h0)) * inv).astype(np.int64) + 1
+        key = cell.astype(np.int64) * self.nh + ih
+        ib = max(1, int(n - 1).bit_length())
+        key <<= ib
+        key |= np.arange(n, dtype=np.int64)
+        key.sort()
+        order = key & ((1 << ib) - 1)
+        vk = key >> ib
+        first = np.empty(n, bool)
+        first[0] = True
+        np.not_equal(vk[1:], vk[:-1], out=first[1:])
+        starts = np.flatnonzero(first)
+        uniq = vk[starts]
+        t1 = clock(); laps["voxel"] = t1 - t; t = t1
+        labels = grid_clusters(uniq, p.min_cluster_points, p.max_cluster_points, (self.ny * self.nh, self.nh, 1))
+        ncl = int(labels.max() + 1) if labels.size else 0
+        t1 = clock(); laps["cluster"] = t1 - t; t = t1
+        cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]] = []
+        debug: dict[str, Any] = {}
+        if ncl or keep_debug:
+            cnt_all = np.diff(np.r_[starts, n])
+            member = np.flatnonzero(labels >= 0)
+            ls = labels[member]
+            # clusters without a voxel reaching the head band's height bin cannot hold a head:
+            # their centroids are not needed
+            topc = np.full(ncl, -1, np.int64)
+            np.maximum.at(topc, ls, uniq[member] % self.nh)
+            cl_ok = topc >= int(np.floor((p.head_min_m - self.h0) * float(inv))) + 1
+            vox_ok = np.ones(uniq.size, bool) if keep_debug else np.zeros(uniq.size, bool)
+            vox_ok[member[cl_ok[ls]]] = True
+            vsel = np.flatnonzero(vox_ok)
+            op = order[np.repeat(vox_ok, cnt_all)]
+            cnt = cnt_all[vsel]
+            st = np.zeros(vsel.size, np.int64)
+            if vsel.size > 1:
+                np.cumsum(cnt[:-1], out=st[1:])
+            f = np.zeros((uniq.size, 3), np.float32)
+            if vsel.size:
+                cf = cnt.astype(np.float32)
+                f[vsel, 0] = np.add.reduceat(xk[op], st) / cf
+                f[vsel, 1] = np.add.reduceat(yk[op], st) / cf
+                f[vsel, 2] = np.add.reduceat(hk[op], st) / cf
+            head_min = np.float32(p.head_min_m)
+            srt = np.argsort(ls, kind="stable")
+            member, ls = member[srt], ls[srt]
+            bounds = np.searchsorted(ls, np.arange(ncl + 1))
+            for c in range(ncl):
+                if not cl_ok[c]:
+                    continue
+                mem = member[bounds[c]: bounds[c + 1]]
+                fc = f[mem]
+                if fc[:, 2].max() < head_min:
+                    continue
+                fc64 = fc.astype(np.float64)
+                sub, heads = head_split(fc64[:, :2], fc64[:, 2], p.head_min_m, p.head_max_m,
+                                        p.subcluster_width_m, p.person_radius_m, p.voxel_m)
+                if not len(heads):
+                    continue
+                fc64[:, 2] -= float(self.d)
+                cp = fc64 @ self.B  # floor frame -> camera frame
+                for k in range(len(heads)):
+                    part = cp[sub == k]
+                    if len(part) >= self.grid.min_person_voxels:
+                        cands.append((part.astype(np.float32), cp[heads[k]]))
+            if keep_debug:
+                fd = f.astype(np.float64)
+                fd[:, 2] -= float(self.d)
+                debug = {"voxels": (fd @ self.B).astype(np.float32), "labels": labels,
+                         "wall_cells": wall_cells.reshape(self.nx, self.ny), "x0": self.x0, "y0": self.y0,
+                         "cell_m": float(p.voxel_m)}
+        laps["subcluster"] = clock() - t
+        return cands, ncl, debug, laps

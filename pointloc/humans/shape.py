@@ -1,0 +1,629 @@
+"""Telling people from human-sized things: shape checks on a cluster, and an RGB check (ch. 6).
+
+The report's weak point was that any human-sized object (a coat stand, a cabinet, a pillar)
+became a person. :func:`shape_features` measures a candidate sub-cluster in the floor frame
+and :func:`shape_score` turns the measures into a confidence in [0, 1] by soft range checks:
+
+- ``height_m``: top of the head, 1.3 to 2.3 m (already required by the head finder);
+- ``width_m``: torso width across the viewing direction, 0.25 to 0.85 m;
+- ``depth_m``: extent along the viewing direction of the visible surface; a person is a thin
+  shell seen from one side, so this is small, but the D435's depth noise stretches it (the
+  report's Figure 10), so the limit grows with the sensor's ``sigma_z(r)``;
+- ``head_ratio``: width of the top 18 cm (the head) over the width at shoulder level (28 to
+  45 cm below the top); people are about 0.3 to 0.7, boxes, cabinets and pillars about 1;
+- ``coverage``: fraction of 10 cm height slices from the knees to the head that hold points (a
+  person is continuous from legs to head unless occluded);
+- ``spread_m``: RMS horizontal distance of the points from their vertical axis;
+- ``fill``: occupied fraction of the torso's (across, height) grid cells (a person's front is a
+  solid surface; glass, railings and sparse clutter are not);
+- ``head_points``, ``head_offset_m``: the head is a solid blob of points above the torso's
+  middle, not a thin spike at its edge;
+- ``support`` (set by the detector, which has the depth image): the candidate reaches down to
+  ``support_height_m`` above the floor, or the pixels below it show something nearer that
+  hides its legs; floating things (windows, pictures, coats on hooks) fail.
+
+:func:`hog_score` is the optional colour check: OpenCV's HOG people detector (Dalal and
+Triggs' linear SVM) scored on the cluster's projected box in the colour image.
+
+Notebook: ``notebooks/06-human-detection.ipynb``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .stages import Plane, floor_basis, height_above
+
+__all__ = [
+    "ShapeLimits", "shape_features", "shape_score", "hog_box", "hog_score", "MODEL_INPUTS",
+    "model_inputs", "quadratic_terms", "HOG_INPUT", "ShapeModel", "train_shape_model", "DEFAULT_MODEL", "REPORT_MODEL", "HOG_MODEL",
+]
+
+
+@dataclass(frozen=True)
+class ShapeLimits:
+    """Ranges of the shape checks (ours; metres).
+
+    ``disparity_sigma_px`` and ``fb_px_m`` (focal length times baseline) model the depth noise
+    ``sigma_z = r^2 sigma_d / (f b)`` that stretches people along the view (D435: 0.08 px and
+    383 px x 0.05 m).
+    """
+
+    width_m: tuple[float, float] = (0.22, 0.85)
+    depth_m: float = 0.55
+    head_ratio: float = 0.78
+    head_width_m: tuple[float, float] = (0.10, 0.40)
+    coverage: float = 0.55
+    spread_m: float = 0.40
+    fill: float = 0.6
+    head_points: int = 6
+    head_offset_m: float = 0.2
+    min_points: int = 40
+    gate_head_ratio: float = 1.25
+    gate_width_m: float = 0.12
+    gate_head_width_m: float = 0.42
+    gate_top_ratio: float = 0.98
+    support_height_m: float = 0.5
+    occluder_gap_m: float = 0.25
+    softness: float = 0.04
+    disparity_sigma_px: float = 0.08
+    fb_px_m: float = 383.0 * 0.05
+
+    def sigma_z(self, r: float) -> float:
+        """Depth noise (m) at range ``r`` (m)."""
+        return r * r * self.disparity_sigma_px / self.fb_px_m
+
+
+def _median(x: NDArray[np.float64]) -> float:
+    """``np.median`` of a non-empty 1D array (the same value, without its overhead)."""
+    n = x.size
+    k = n // 2
+    if n % 2:
+        return float(np.partition(x, k)[k])
+    part = np.partition(x, (k - 1, k))
+    return float(np.mean(part[k - 1: k + 1]))
+
+
+def percentiles(x: NDArray[np.floating], qs: tuple[float, ...]) -> list[float]:
+    """``np.percentile(x, qs)`` (linear interpolation) of a non-empty 1D array: the same values,
+    computed with one sort and numpy's interpolation formula, without its per-call overhead."""
+    xs = np.sort(np.asarray(x, dtype=np.float64))
+    n = xs.size
+    out = []
+    for q in qs:
+        pos = q / 100.0 * (n - 1)
+        i = int(np.floor(pos))
+        i = min(max(i, 0), n - 1)
+        j = min(i + 1, n - 1)
+        t = pos - i
+        a, b = xs[i], xs[j]
+        d = b - a
+        out.append(float(b - d * (1.0 - t)) if t >= 0.5 else float(a + d * t))
+    return out
+
+
+def _extent(x: NDArray[np.float64], lo: float = 3.0, hi: float = 97.0) -> float:
+    """Spread between the ``lo`` and ``hi`` percentiles (nearest rank), metres."""
+    if x.size < 2:
+        return 0.0
+    n = x.size - 1
+    i, j = int(round(n * lo / 100.0)), int(round(n * hi / 100.0))
+    if i == 0 and j == n:
+        return float(x.max() - x.min())
+    part = np.partition(x, (i, j)) if i != j else np.partition(x, i)
+    return float(part[j] - part[i])
+
+
+def shape_features(
+    points: ArrayLike, floor: ArrayLike | Plane, head: ArrayLike | None = None, voxel_m: float = 0.05
+) -> dict[str, float]:
+    """Shape measures of one candidate person (a head sub-cluster).
+
+    Parameters
+    ----------
+    points : (N, 3) float array
+        The sub-cluster's points (voxel centroids), camera frame, metres.
+    floor : Plane or (4,)
+        The floor (unit normal up).
+    head : (3,), optional
+        Head-top point; the highest point when omitted.
+    voxel_m : float
+        Grid step of the points (sets the width resolution).
+
+    Returns
+    -------
+    dict
+        ``height_m``, ``width_m``, ``depth_m``, ``head_width_m``, ``shoulder_width_m``,
+        ``head_ratio``, ``coverage``, ``spread_m``, ``range_m`` (horizontal distance from the
+        camera), ``points``.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    B = floor_basis(floor)
+    f = p @ B.T
+    h = height_above(p, floor)
+    n = len(p)
+    if n == 0:
+        return {k: 0.0 for k in ("height_m", "width_m", "depth_m", "head_width_m", "shoulder_width_m",
+                                 "head_ratio", "coverage", "spread_m", "fill", "low_m",
+                                 "top_ratio", "leg_ratio", "leg_width_m", "head_points",
+                                 "head_offset_m", "range_m", "points")}
+    top = float(h.max()) if head is None else float(height_above(np.asarray(head, float)[None], floor)[0])
+    c2 = f[:, :2].mean(axis=0)
+    r = float(np.hypot(*c2))
+    v = c2 / r if r > 1e-6 else np.array([0.0, 1.0])
+    w = np.array([-v[1], v[0]])
+    across = f[:, :2] @ w
+    along = f[:, :2] @ v
+    torso = (h >= 0.45 * top) & (h <= 0.8 * top)
+    if torso.sum() < 5:
+        torso = np.ones(n, bool)
+    width = _extent(across[torso]) + voxel_m
+    depth = _extent(along[torso])
+    head_band = h >= top - 0.18
+    sh_band = (h >= top - 0.45) & (h <= top - 0.28)
+    head_w = _extent(across[head_band], 0, 100) + voxel_m
+    sh_w = _extent(across[sh_band], 0, 100) + voxel_m if sh_band.any() else head_w
+    lo = min(0.5, 0.3 * top)
+    slices = np.arange(lo, top, 0.10)
+    occ = np.zeros(slices.size, bool)
+    if slices.size:
+        k = np.floor((h[h >= lo] - lo) / 0.10).astype(np.int64)
+        k = k[(k >= 0) & (k < slices.size)]
+        occ[k] = True
+    # fill: occupied (across, height) cells of the torso's bounding rectangle
+    if torso.sum() >= 5:
+        a0, a1 = percentiles(across[torso], (10.0, 90.0))
+        tb = torso & (across >= a0) & (across <= a1)
+        ca = np.floor((across[tb] - a0) / voxel_m).astype(np.int64)
+        ch = np.floor((h[tb] - 0.45 * top) / voxel_m).astype(np.int64)
+        na = max(1, int(np.floor((a1 - a0) / voxel_m)) + 1)
+        nh = max(1, int(np.floor(0.35 * top / voxel_m)) + 1)
+        occ2 = np.zeros((na, nh), bool)
+        occ2[np.clip(ca, 0, na - 1), np.clip(ch, 0, nh - 1)] = True
+        fill = float(occ2.mean())
+    else:
+        fill = 0.0
+    def band_width(lo: float, hi: float) -> float:
+        sel = (h >= lo) & (h <= hi)
+        if sel.sum() < 2:
+            return float("nan")
+        return float(across[sel].max() - across[sel].min()) + voxel_m
+
+    top_w = band_width(top - 0.06, top)
+    cap_w = band_width(top - 0.22, top - 0.10)
+    leg_w = band_width(0.25, 0.55)
+    torso_w = band_width(0.45 * top, 0.8 * top)
+    head_pts = int(head_band.sum())
+    head_offset = abs(_median(across[head_band]) - _median(across[torso])) if head_pts else 1.0
+    axis = np.array([_median(across), _median(along)])
+    spread = float(np.sqrt(np.mean((across - axis[0]) ** 2)))
+    return {
+        "height_m": top,
+        "width_m": float(width),
+        "depth_m": float(depth),
+        "head_width_m": float(head_w),
+        "shoulder_width_m": float(sh_w),
+        "head_ratio": float(head_w / max(sh_w, 1e-6)),
+        "coverage": float(occ.mean()) if occ.size else 0.0,
+        "spread_m": spread,
+        "fill": fill,
+        "low_m": float(h.min()),
+        "top_ratio": float(top_w / cap_w) if np.isfinite(top_w) and np.isfinite(cap_w) else 1.0,
+        "leg_ratio": float(leg_w / torso_w) if np.isfinite(leg_w) and np.isfinite(torso_w) else 0.6,
+        "leg_width_m": float(leg_w) if np.isfinite(leg_w) else 0.2,
+        "head_points": float(head_pts),
+        "head_offset_m": head_offset,
+        "range_m": r,
+        "points": float(n),
+    }
+
+
+def _below(x: float, hi: float, soft: float) -> float:
+    return float(1.0 / (1.0 + np.exp(-(hi - x) / soft)))
+
+
+def _above(x: float, lo: float, soft: float) -> float:
+    return float(1.0 / (1.0 + np.exp(-(x - lo) / soft)))
+
+
+def shape_score(features: dict[str, float], limits: ShapeLimits = ShapeLimits()) -> tuple[float, dict[str, float]]:
+    """Confidence (0..1) that a sub-cluster is a person, and the score of each check.
+
+    Each check is a logistic step at its limit (``limits.softness`` wide); the confidence is
+    the smallest check score, so one clearly failed check rejects the candidate. A candidate is
+    a person when the confidence is at least 0.5.
+
+    Returns
+    -------
+    confidence : float
+    checks : dict
+        ``width``, ``depth``, ``head``, ``coverage``, ``spread``, ``points`` scores.
+    """
+    s = limits.softness
+    r = features["range_m"]
+    depth_lim = limits.depth_m + 3.0 * limits.sigma_z(r)
+    checks = {
+        "width": min(_above(features["width_m"], limits.width_m[0], s), _below(features["width_m"], limits.width_m[1], s)),
+        "depth": _below(features["depth_m"], depth_lim, 2 * s),
+        "head": min(
+            _below(features["head_ratio"], limits.head_ratio, 0.04),
+            _above(features["head_width_m"], limits.head_width_m[0], s / 2),
+            _below(features["head_width_m"], limits.head_width_m[1], s / 2),
+        ),
+        "coverage": _above(features["coverage"], limits.coverage, 0.05),
+        "spread": _below(features["spread_m"], limits.spread_m, s),
+        "fill": _above(features["fill"], limits.fill, 0.04),
+        "head_solid": min(
+            _above(features["head_points"], limits.head_points, 1.0),
+            _below(features["head_offset_m"], limits.head_offset_m, s),
+        ),
+        "points": _above(features["points"], limits.min_points, 5.0),
+    }
+    if "support" in features:
+        checks["support"] = float(features["support"])
+    return float(min(checks.values())), checks
+
+
+def hog_box(
+    points: ArrayLike, intrinsics: Any, shape: tuple[int, int], margin: float = 0.15
+) -> tuple[int, int, int, int] | None:
+    """Image box (x, y, w, h) of a cluster's projection, grown by ``margin`` on each side.
+
+    Parameters
+    ----------
+    points : (N, 3) float array
+        Camera frame, metres.
+    intrinsics : DepthIntrinsics or (fx, fy, cx, cy)
+        Of the (registered) colour image.
+    shape : (H, W)
+        Image size.
+
+    Returns
+    -------
+    tuple or None
+        None when the box is empty or outside the image.
+    """
+    from .stages import as_intrinsics
+
+    fx, fy, cx, cy = as_intrinsics(intrinsics)
+    p = np.asarray(points, dtype=np.float64)
+    p = p[p[:, 2] > 1e-3]
+    if len(p) == 0:
+        return None
+    u = fx * p[:, 0] / p[:, 2] + cx
+    v = fy * p[:, 1] / p[:, 2] + cy
+    x0, x1, y0, y1 = u.min(), u.max(), v.min(), v.max()
+    mw, mh = margin * (x1 - x0 + 1), margin * (y1 - y0 + 1)
+    h, w = shape
+    x0, x1 = max(0, int(np.floor(x0 - mw))), min(w, int(np.ceil(x1 + mw)) + 1)
+    y0, y1 = max(0, int(np.floor(y0 - mh))), min(h, int(np.ceil(y1 + mh)) + 1)
+    if x1 - x0 < 4 or y1 - y0 < 8:
+        return None
+    return x0, y0, x1 - x0, y1 - y0
+
+
+_HOG: dict[str, Any] = {}
+
+
+def _hog() -> Any:
+    import cv2
+
+    if "hog" not in _HOG:
+        hog = cv2.HOGDescriptor()
+        hog.setSVMDetector(cv2.HOGDescriptor_getDefaultPeopleDetector())
+        _HOG["hog"] = hog
+        _HOG["svm"] = np.asarray(cv2.HOGDescriptor_getDefaultPeopleDetector(), np.float64).ravel()
+    return _HOG["hog"]
+
+
+def hog_score(color: NDArray[np.uint8], box: tuple[int, int, int, int]) -> float:
+    """Best HOG people-detector SVM score over a few windows fitted to ``box``.
+
+    The crop is resized so that the box's height fills the 128-pixel detection window's
+    96-pixel person height (Dalal and Triggs' layout), padded to at least 64x128, and the
+    linear SVM's decision value is evaluated at window positions across it; positive values
+    mean "person" for OpenCV's default detector.
+
+    Parameters
+    ----------
+    color : (H, W, 3) uint8
+        RGB image registered to the depth frame.
+    box : (x, y, w, h)
+        Pixels.
+
+    Returns
+    -------
+    float
+        The largest SVM score (-inf when the box is empty).
+    """
+    import cv2
+
+    hog = _hog()
+    svm = _HOG["svm"]
+    x, y, w, h = box
+    crop = np.ascontiguousarray(color[y : y + h, x : x + w])
+    if crop.size == 0:
+        return float("-inf")
+    gray = cv2.cvtColor(crop, cv2.COLOR_RGB2GRAY)
+    scale = 112.0 / max(h, 1)
+    nw = max(64, int(round(w * scale)))
+    gray = cv2.resize(gray, (nw, 112), interpolation=cv2.INTER_AREA if scale < 1 else cv2.INTER_LINEAR)
+    pad_x = max(0, 64 + 16 - nw) // 2 + 8
+    gray = cv2.copyMakeBorder(gray, 8, 8, pad_x, pad_x, cv2.BORDER_REPLICATE)
+    hh, ww = gray.shape
+    best = float("-inf")
+    for x0 in range(0, max(1, ww - 64 + 1), 8):
+        for y0 in range(0, max(1, hh - 128 + 1), 8):
+            win = gray[y0 : y0 + 128, x0 : x0 + 64]
+            if win.shape != (128, 64):
+                continue
+            desc = hog.compute(win).ravel().astype(np.float64)
+            best = max(best, float(desc @ svm[:-1] + svm[-1]))
+    return best
+
+
+# --------------------------------------------------------------------------------------------
+# learned combination of the shape measures
+# --------------------------------------------------------------------------------------------
+#: Names of the model's inputs (derived from :func:`shape_features`), in order.
+MODEL_INPUTS: tuple[str, ...] = (
+    "head_ratio", "head_width_m", "shoulder_width_m", "width_m", "excess_depth_m", "coverage",
+    "spread_m", "fill", "head_offset_m", "low_m", "support", "height_m", "log_points",
+    "head_share", "range_m", "top_ratio", "leg_ratio", "leg_width_m",
+)
+
+
+#: Optional extra input: the HOG people detector's SVM score (clipped to [-3, 3]; -3 when the
+#: candidate has no image box), used by models trained with it.
+HOG_INPUT = "hog_score"
+
+
+def model_inputs(features: dict[str, float], limits: ShapeLimits = ShapeLimits(),
+                 inputs: tuple[str, ...] = MODEL_INPUTS) -> NDArray[np.float64]:
+    """The shape measures as a model's input vector, in the order of ``inputs``
+    (:data:`MODEL_INPUTS`, optionally followed by :data:`HOG_INPUT`)."""
+    f = features
+    r = f["range_m"]
+    hog = float(f.get("hog_score", -3.0))
+    vals = {
+        "head_ratio": min(f["head_ratio"], 3.0),
+        "head_width_m": f["head_width_m"],
+        "shoulder_width_m": f["shoulder_width_m"],
+        "width_m": f["width_m"],
+        "excess_depth_m": f["depth_m"] - 3.0 * limits.sigma_z(r),
+        "coverage": f["coverage"],
+        "spread_m": f["spread_m"],
+        "fill": f["fill"],
+        "head_offset_m": f["head_offset_m"],
+        "low_m": f["low_m"],
+        "support": f.get("support", 1.0),
+        "height_m": f["height_m"],
+        "log_points": float(np.log(max(f["points"], 1.0))),
+        "head_share": f["head_points"] / max(f["points"], 1.0),
+        "range_m": r,
+        "top_ratio": min(f["top_ratio"], 2.0),
+        "leg_ratio": min(f["leg_ratio"], 3.0),
+        "leg_width_m": f["leg_width_m"],
+        HOG_INPUT: float(np.clip(hog, -3.0, 3.0)) if np.isfinite(hog) else -3.0,
+    }
+    return np.array([vals[k] for k in inputs])
+
+
+@dataclass(frozen=True)
+class ShapeModel:
+    """Logistic model on standardised shape measures: ``p = 1 / (1 + exp(-(w . (x - mu) / s + b)))``.
+
+    Attributes
+    ----------
+    weights : tuple of float
+        One per :data:`MODEL_INPUTS` entry.
+    bias : float
+    mean, scale : tuple of float
+        Standardisation of the inputs.
+    inputs : tuple of str
+        Input names (:func:`model_inputs`).
+    quadratic : bool
+        The standardised inputs are followed by all their pairwise products and squares
+        (:func:`quadratic_terms`) before the weights apply.
+    """
+
+    weights: tuple[float, ...]
+    bias: float
+    mean: tuple[float, ...]
+    scale: tuple[float, ...]
+    inputs: tuple[str, ...] = MODEL_INPUTS
+    quadratic: bool = False
+
+    @property
+    def uses_hog(self) -> bool:
+        """The model takes the HOG score as an input."""
+        return HOG_INPUT in self.inputs
+
+    def probability(self, features: dict[str, float], limits: ShapeLimits = ShapeLimits()) -> float:
+        """Probability (0..1) that the candidate is a person."""
+        x = (model_inputs(features, limits, self.inputs) - np.asarray(self.mean)) / np.asarray(self.scale)
+        if self.quadratic:
+            x = quadratic_terms(x[None])[0]
+        z = float(x @ np.asarray(self.weights) + self.bias)
+        return float(1.0 / (1.0 + np.exp(-np.clip(z, -50, 50))))
+
+
+_TRIU: dict[int, tuple[NDArray[np.int64], NDArray[np.int64]]] = {}
+
+
+def quadratic_terms(Z: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``Z`` (N, K) followed by its K (K + 1) / 2 products ``Z_i Z_j`` (i <= j), (N, K + K(K+1)/2)."""
+    k = Z.shape[1]
+    iu = _TRIU.get(k)
+    if iu is None:
+        iu = _TRIU[k] = np.triu_indices(k)
+    return np.concatenate([Z, (Z[:, :, None] * Z[:, None, :])[:, iu[0], iu[1]]], axis=1)
+
+
+def train_shape_model(
+    features: list[dict[str, float]], labels: ArrayLike, l2: float = 1.0, limits: ShapeLimits = ShapeLimits(),
+    inputs: tuple[str, ...] = MODEL_INPUTS, quadratic: bool = False,
+) -> ShapeModel:
+    """Fit a :class:`ShapeModel` by L2-regularised logistic regression (scipy's L-BFGS).
+
+    Parameters
+    ----------
+    features : list of dict
+        :func:`shape_features` of candidates (with ``support`` from the detector).
+    labels : (N,) array of 0/1
+        1 = the candidate is a person.
+    l2 : float
+        Ridge penalty on the standardised weights.
+    inputs : tuple of str
+        Input names (add :data:`HOG_INPUT` for a model that uses the colour check).
+    quadratic : bool
+        Also use the pairwise products of the standardised inputs (:func:`quadratic_terms`).
+    """
+    from scipy.optimize import minimize
+
+    X = np.array([model_inputs(f, limits, inputs) for f in features], float)
+    y = np.asarray(labels, float).ravel()
+    if X.shape[0] != y.size or y.size < 4 or len(set(y.tolist())) < 2:
+        from ..errors import InputError
+
+        raise InputError("training needs at least 4 candidates of both classes")
+    mu = X.mean(axis=0)
+    sd = X.std(axis=0)
+    sd[sd < 1e-9] = 1.0
+    Z = (X - mu) / sd
+    if quadratic:
+        Z = quadratic_terms(Z)
+
+    def loss(theta: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
+        w, b = theta[:-1], theta[-1]
+        z = Z @ w + b
+        p = 1.0 / (1.0 + np.exp(-z))
+        eps = 1e-12
+        val = -np.mean(y * np.log(p + eps) + (1 - y) * np.log(1 - p + eps)) + l2 * (w @ w) / (2 * y.size)
+        g = p - y
+        grad = np.r_[Z.T @ g / y.size + l2 * w / y.size, g.mean()]
+        return float(val), grad
+
+    res = minimize(loss, np.zeros(Z.shape[1] + 1), jac=True, method="L-BFGS-B")
+    w = res.x
+    return ShapeModel(tuple(float(v) for v in w[:-1]), float(w[-1]), tuple(float(v) for v in mu),
+                      tuple(float(v) for v in sd), tuple(inputs), bool(quadratic))
+
+
+#: The first engineer's model for the report's 3D chain (``method="report"``), trained by :func:`train_shape_model` (``l2=1``) on the candidates of
+#: studio ``people`` frames of seeds 100 to 199 (labels from the scenes' truth: a candidate is a
+#: person when it is the nearest candidate to a true person, within 0.4 m). The bundled
+#: ``people-d435`` dataset and the tests use other seeds.
+REPORT_MODEL = ShapeModel(
+    weights=(
+        0.49021, -3.0077, 0.68877, 0.36486, 0.60665, 0.56403, 0.37113, -0.20215, 0.40373,
+        0.73186, 0.91318, -0.56851, 0.68787, 0.085895, -0.12148, -0.20901, -0.12537, 0.54214
+    ),
+    bias=-0.10255,
+    mean=(
+        0.89777, 0.32364, 0.40713, 0.40376, 0.20365, 0.94036, 0.10982, 0.76308, 0.052168,
+        0.28683, 0.92857, 1.73, 6.1988, 0.14342, 3.8226, 0.86927, 0.77769, 0.34092
+    ),
+    scale=(
+        0.5455, 0.15943, 0.17352, 0.15952, 0.22072, 0.15986, 0.041436, 0.25682, 0.054968,
+        0.29884, 0.25754, 0.18484, 0.82404, 0.15132, 1.662, 0.32022, 0.30401, 0.17534
+    ),
+)
+
+#: The default model (``method="grid"``): :func:`train_shape_model` with ``quadratic=True``
+#: and ``l2=10`` (chosen by two-fold cross-validation on the training frames, split by seed
+#: parity) on the 2,608 candidates (856 people) of the grid chain in 328 single studio
+#: ``people`` D435 frames, seeds 300-369 and 1000-1257 (labels from the scenes' truth: a
+#: candidate is a person when it is the nearest candidate to a true person, within 0.4 m). The
+#: bundled ``people-d435`` dataset (seed 0 sequences) and the fresh-seed test sets of the
+#: notebook and the chapter (seeds 400-439) are disjoint from these.
+DEFAULT_MODEL = ShapeModel(
+    weights=(
+        -0.914266, -1.19024, 0.16796, 0.425696, 0.533302, 0.0408261, -0.0282153, -0.250205,
+        0.646864, 0.114912, 0.0414921, -1.3537, 0.267849, -0.356445, -0.284188, 0.0789819,
+        -0.353003, 0.555419, 0.0872795, 0.162397, -0.125097, 0.103782, -0.0185802, 0.142648,
+        -0.0839989, -0.167786, -0.266206, -0.011703, 0.00186665, -0.165226, -0.0208275, 0.00225921,
+        0.0208452, 0.0417095, 0.145101, -0.206487, -0.18155, -0.0739592, 0.253498, -0.12204,
+        0.177644, -0.0441811, 0.125097, 0.63674, 0.187986, 0.231594, 0.0668111, -0.651698,
+        -0.495333, 0.152305, -0.556844, 0.0509429, 0.0762207, -0.0782785, 0.100283, -0.500451,
+        0.133974, 0.0407735, -0.0366102, -0.231823, 0.0261721, -0.0310614, 0.366047, -0.221428,
+        -0.434931, 0.0793773, 0.0790954, 0.0122825, 0.189514, 0.0725458, -0.0239723, -0.0267884,
+        0.00635929, -0.0962643, -0.379256, 0.12958, -0.284246, 0.167592, 0.228244, 0.119598,
+        -0.0686888, 0.106951, 0.0405934, 0.0252675, -0.155631, -0.00801737, 0.340571, 0.302046,
+        0.0214522, 0.150425, 0.00690259, 0.0900217, 0.317838, -0.103755, -0.075542, 0.0516451,
+        -0.100342, 0.137051, 0.0274043, 0.0945219, -0.0318519, -0.0318903, -0.145978, -0.11309,
+        0.0348276, 0.223449, -0.0293971, -0.183685, -0.0942851, -0.110897, 0.13102, -0.0806957,
+        0.136084, -0.451636, 0.125461, 0.0373078, 0.072182, 0.0718296, 0.0744604, 0.121646,
+        -0.00153577, 0.0879148, 0.0465416, 0.240414, -0.148899, 0.229179, 0.0506917, -0.250996,
+        -0.353107, -0.203046, 0.489558, 0.0796948, -0.112944, 0.098585, -0.134285, -0.0638492,
+        0.0993425, 0.0117318, -0.0506249, 0.309578, -0.112934, 0.236132, -0.0636736, 0.268373,
+        -0.266301, 0.309213, -0.204967, -0.186444, 0.187869, -0.364716, -0.0982568, 0.0227206,
+        -0.257121, -0.083234, 0.0533938, 0.311075, -0.212744, -0.109246, -0.0358086, -0.226829,
+        -0.0432415, -0.762239, -0.496186, 0.0373803, 0.327924, 0.0491935, 0.0683681, 0.326418,
+        -0.703825, -0.264691, 0.219053, -0.0814145, 0.138077, -0.0971782, -0.335459, 0.31283,
+        -0.111603, -0.0677824, -0.271286, 0.0657326, 0.312199, -0.116218, -0.110864, -0.15076,
+        0.0565994, -0.0688271, 0.10508, -0.107286, -0.174432,
+    ),
+    bias=-0.184242,
+    mean=(
+        1.00896, 0.275012, 0.320215, 0.334811, 0.118026, 0.883765, 0.0939872, 0.667003,
+        0.0491992, 0.41801, 0.851227, 1.79692, 5.66789, 0.173415, 4.17399, 0.904194,
+        0.793523, 0.285822,
+    ),
+    scale=(
+        0.592503, 0.140284, 0.167748, 0.154604, 0.217484, 0.212692, 0.0416354, 0.290634,
+        0.0536861, 0.439064, 0.355865, 0.24156, 0.87716, 0.172177, 1.70321, 0.371159,
+        0.352439, 0.146341,
+    ),
+    inputs=MODEL_INPUTS,
+    quadratic=True,
+)
+
+#: The same training with the HOG score as one more input (``use_hog=True``).
+HOG_MODEL = ShapeModel(
+    weights=(
+        -0.939222, -1.18774, 0.190345, 0.322879, 0.479533, 0.0187729, -0.0588253, -0.23292,
+        0.615777, 0.0747721, 0.0448908, -1.25136, 0.249282, -0.267214, -0.333906, 0.0454074,
+        -0.331726, 0.433429, 0.498401, 0.0872496, 0.168967, -0.129828, 0.116125, 0.029932,
+        0.14814, -0.0729905, -0.159469, -0.268163, -0.027346, -0.034207, -0.106648, -0.0525927,
+        0.00965703, 0.0207816, 0.0242178, 0.154635, -0.190003, 0.0763055, -0.166933, -0.12745,
+        0.24341, -0.158203, 0.141907, -0.00785693, 0.148384, 0.608179, 0.185858, 0.229585,
+        0.104929, -0.627491, -0.397587, 0.12549, -0.575742, 0.0649005, -0.000856592, 0.0675046,
+        -0.10465, 0.177375, -0.486804, 0.129504, 0.0867386, -0.0219804, -0.229847, -0.0144849,
+        -0.0131534, 0.363693, -0.161971, -0.403669, 0.073324, 0.0437826, 0.00695349, 0.134663,
+        -0.093191, 0.0151207, -0.0134657, -0.0483075, 0.0115851, -0.0641285, -0.353256, 0.161019,
+        -0.329987, 0.208295, 0.206378, 0.13235, -0.122874, 0.0707441, 0.0869142, -0.00478385,
+        0.160924, -0.141782, 0.0018676, 0.358701, 0.284354, 0.0309479, 0.14858, -0.00683909,
+        0.0970014, 0.29616, -0.0935241, -0.0958458, 0.0210767, -0.11468, 0.115631, -0.0396883,
+        0.0165745, 0.108585, -0.0273205, -0.0113073, -0.0861754, -0.0793566, 0.0415341, 0.202935,
+        -0.0135693, -0.168563, -0.147161, -0.0287787, 0.0838803, -0.0271643, -0.0775122, 0.237227,
+        -0.523147, 0.145224, 0.00132723, 0.108193, 0.0369445, 0.045779, 0.030648, 0.0178497,
+        0.0995028, 0.00574108, -0.193188, 0.275918, -0.17766, 0.236105, 0.0281762, -0.301411,
+        -0.358722, -0.193266, 0.470001, 0.106343, -0.120401, 0.102884, -0.197666, -0.120713,
+        -0.0539141, 0.112707, -0.0445432, -0.0547598, 0.30873, -0.119781, 0.17986, -0.0649858,
+        0.315682, 0.150312, -0.272934, 0.26409, -0.160962, -0.185929, 0.169995, -0.38371,
+        -0.134219, 0.0109923, -0.194185, -0.121639, -0.0915469, 0.0496527, 0.310782, -0.165085,
+        -0.139842, -0.0521729, -0.185666, -0.0485938, 0.250335, -0.774068, -0.454542, -0.0152281,
+        0.351078, 0.101758, 0.093755, 0.352624, -0.153173, -0.632023, -0.230833, 0.178429,
+        -0.183538, 0.12868, -0.117764, -0.243953, -0.283636, 0.298678, -0.13947, -0.0765882,
+        -0.226459, -0.137131, 0.082473, 0.287253, -0.133405, -0.165277, 0.297717, -0.157641,
+        0.0486078, -0.0451225, 0.160192, 0.093091, -0.143177, -0.124828, -0.206313, 0.561433,
+        -0.0119654,
+    ),
+    bias=-0.175311,
+    mean=(
+        1.00896, 0.275012, 0.320215, 0.334811, 0.118026, 0.883765, 0.0939872, 0.667003,
+        0.0491992, 0.41801, 0.851227, 1.79692, 5.66789, 0.173415, 4.17399, 0.904194,
+        0.793523, 0.285822, -1.47066,
+    ),
+    scale=(
+        0.592503, 0.140284, 0.167748, 0.154604, 0.217484, 0.212692, 0.0416354, 0.290634,
+        0.0536861, 0.439064, 0.355865, 0.24156, 0.87716, 0.172177, 1.70321, 0.371159,
+        0.352439, 0.146341, 0.940568,
+    ),
+    inputs=MODEL_INPUTS + (HOG_INPUT,),
+    quadratic=True,
+)

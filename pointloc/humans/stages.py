@@ -1,0 +1,1171 @@
+"""The stages of the depth people-detection chain, each a function on arrays (chapter 6).
+
+The report's chain (a RealSense D435 at 640x480, C++ and PCL) is, in order: depth to points,
+a 6 m cut-off, a 5 cm voxel grid, a RANSAC floor, height filtering against the floor,
+Euclidean clustering (5 cm tolerance, at least 100 points) and head-based sub-clustering.
+Every stage here takes and returns plain numpy arrays, so each can be used, tested and timed
+alone; :class:`pointloc.humans.PeopleDetector` chains them. The defaults are the report's
+Appendix 1 values where the report gives one, and ours (marked so in :class:`Params`) where it
+does not.
+
+Conventions: camera frame x right, y down, z forward, metres; the floor is a plane
+``a x + b y + c z + d = 0`` with a unit normal ``(a, b, c)`` pointing up (toward the camera's
+-y), so ``n . p + d`` is a point's height above the floor and ``d`` is the camera's height.
+
+Notebook: ``notebooks/06-human-detection.ipynb``.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from scipy.ndimage import maximum_filter1d
+from scipy.sparse import coo_matrix, csr_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from ..errors import DegenerateError, InputError
+
+__all__ = [
+    "Params",
+    "REPORT_PARAMS",
+    "as_intrinsics",
+    "check_depth",
+    "depth_to_points",
+    "cutoff",
+    "voxel_grid",
+    "voxel_keys",
+    "voxel_grid_image",
+    "Plane",
+    "fit_floor",
+    "refine_floor",
+    "floor_planes",
+    "height_above",
+    "height_filter",
+    "floor_basis",
+    "euclidean_clusters",
+    "grid_clusters",
+    "head_subclusters",
+    "head_split",
+    "head_subclusters_bins",
+    "intrinsics_from_organized",
+]
+
+#: Bits per voxel axis in the packed int64 key (indices are offset by half the range).
+_KEY_BITS = 20
+_KEY_HALF = 1 << (_KEY_BITS - 1)
+_KEY_MASK = (1 << _KEY_BITS) - 1
+
+
+@dataclass(frozen=True)
+class Params:
+    """Parameters of the chain (the report's Appendix 1 where it gives a value).
+
+    Attributes
+    ----------
+    cutoff_m : float
+        Report: 6 m. Points farther than this along the optical axis (z) are dropped.
+    voxel_m : float
+        Report: 5 cm voxel grid (one centroid per occupied voxel).
+    floor_threshold_m : float
+        Ours: RANSAC inlier distance to the floor plane (report: not stated; 3 cm).
+    floor_iterations : int
+        Ours: RANSAC hypotheses per plane.
+    floor_max_angle_deg : float
+        Report: 30 degrees; only planes whose normal is within this of the camera's up (-y)
+        are floor candidates.
+    floor_min_support : int
+        Ours: a floor candidate needs at least this many voxel centroids (about 0.4 m2 of
+        floor at the 5 cm grid).
+    floor_planes : int
+        Ours: near-horizontal planes extracted one after the other; the lowest well-supported
+        one is the floor (the largest one may be a desk or a wall).
+    min_height_m, max_height_m : float
+        Height filtering against the floor: voxels lower than ``min_height_m`` (the floor and
+        what lies on it) or higher than ``max_height_m`` (ceiling, lamps) are dropped.
+    cluster_tolerance_m : float
+        Report: 5 cm Euclidean-clustering tolerance.
+    min_cluster_points : int
+        Report: at least 100 points (voxel centroids) per cluster.
+    max_cluster_points : int
+        Ours: clusters larger than this (walls, furniture runs) are not people.
+    head_bin_points : int
+        Report: the height profile of a cluster is taken in bins of 100 points.
+    head_min_m, head_max_m : float
+        Report: a head is a local height maximum between 1.3 and 2.3 m.
+    subcluster_width_m : float
+        Report: 30 cm wide sub-clusters (two heads are at least this far apart).
+    person_radius_m : float
+        Ours: cluster points farther than this (horizontally) from every head are left out of
+        the sub-clusters.
+    """
+
+    cutoff_m: float = 6.0
+    voxel_m: float = 0.05
+    floor_threshold_m: float = 0.03
+    floor_iterations: int = 256
+    floor_max_angle_deg: float = 30.0
+    floor_min_support: int = 150
+    floor_planes: int = 5
+    min_height_m: float = 0.15
+    max_height_m: float = 2.5
+    cluster_tolerance_m: float = 0.05
+    min_cluster_points: int = 100
+    max_cluster_points: int = 25000
+    head_bin_points: int = 100
+    head_min_m: float = 1.3
+    head_max_m: float = 2.3
+    subcluster_width_m: float = 0.30
+    person_radius_m: float = 0.45
+
+    def to_dict(self) -> dict[str, Any]:
+        """The parameters as a plain dict."""
+        return asdict(self)
+
+
+#: The report's values (and ours where it gives none); the detector's defaults.
+REPORT_PARAMS = Params()
+
+
+# --------------------------------------------------------------------------------------------
+# input checks
+# --------------------------------------------------------------------------------------------
+def as_intrinsics(intrinsics: Any) -> tuple[float, float, float, float]:
+    """(fx, fy, cx, cy) from a :class:`pointloc.io.DepthIntrinsics`, a camera or a 4-sequence.
+
+    Raises
+    ------
+    InputError
+        When the values are not finite or a focal length is not positive.
+    """
+    if intrinsics is None:
+        raise InputError("intrinsics are required (fx, fy, cx, cy in pixels)")
+    if all(hasattr(intrinsics, k) for k in ("fx", "fy", "cx", "cy")):
+        vals = [intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy]
+    else:
+        try:
+            vals = [float(v) for v in intrinsics]
+        except (TypeError, ValueError):
+            raise InputError(f"intrinsics must be fx, fy, cx, cy, got {intrinsics!r}") from None
+        if len(vals) != 4:
+            raise InputError(f"intrinsics must be 4 numbers fx, fy, cx, cy, got {len(vals)}")
+    fx, fy, cx, cy = (float(v) for v in vals)
+    if not all(np.isfinite([fx, fy, cx, cy])) or fx <= 0 or fy <= 0:
+        raise InputError(f"intrinsics need finite fx, fy > 0, got fx={fx} fy={fy} cx={cx} cy={cy}")
+    return fx, fy, cx, cy
+
+
+def check_depth(
+    depth: ArrayLike, intrinsics: Any = None, depth_scale: float | None = None
+) -> NDArray[np.float32]:
+    """Validate a depth frame and return it as float32 metres, NaN where unknown.
+
+    Parameters
+    ----------
+    depth : (H, W) uint16 or float array
+        Raw sensor units (uint16, needs ``depth_scale``; 0 = unknown) or metres (float; 0, NaN
+        and negative values are unknown).
+    intrinsics : optional
+        When given, checked against the frame: the principal point must lie inside the image
+        and, for a :class:`~pointloc.io.DepthIntrinsics`, its size must match the frame.
+    depth_scale : float, optional
+        Metres per unit of a uint16 frame.
+
+    Raises
+    ------
+    InputError
+        Wrong dimensionality, dtype, an empty frame, or intrinsics that do not fit the frame.
+    """
+    d = np.asarray(depth)
+    if d.ndim != 2 or d.size == 0:
+        raise InputError(f"depth must be a non-empty (H, W) array, got shape {d.shape}")
+    if d.dtype == np.uint16:
+        if depth_scale is None:
+            raise InputError("a uint16 depth frame needs depth_scale (metres per unit)")
+        if not np.isfinite(depth_scale) or depth_scale <= 0:
+            raise InputError(f"depth_scale must be > 0, got {depth_scale}")
+        out = d.astype(np.float32) * np.float32(depth_scale)
+        out[d == 0] = np.nan
+    elif d.dtype.kind == "f":
+        out = d.astype(np.float32, copy=True)
+        with np.errstate(invalid="ignore"):
+            out[~(out > 0) | ~np.isfinite(out)] = np.nan
+    else:
+        raise InputError(
+            f"depth must be uint16 (sensor units) or float (metres), got dtype {d.dtype}"
+        )
+    if intrinsics is not None:
+        fx, fy, cx, cy = as_intrinsics(intrinsics)
+        h, w = d.shape
+        w_i, h_i = getattr(intrinsics, "width", None), getattr(intrinsics, "height", None)
+        if w_i is not None and h_i is not None and (int(w_i), int(h_i)) != (w, h):
+            raise InputError(
+                f"intrinsics are for a {w_i}x{h_i} image but the depth frame is {w}x{h}"
+            )
+        if not (-0.5 <= cx <= w - 0.5 and -0.5 <= cy <= h - 0.5):
+            raise InputError(
+                f"principal point ({cx:.1f}, {cy:.1f}) lies outside the {w}x{h} depth frame"
+            )
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# 1. depth to points, 2. cut-off
+# --------------------------------------------------------------------------------------------
+def depth_to_points(
+    depth: ArrayLike,
+    intrinsics: Any,
+    depth_scale: float | None = None,
+    principal_point: str = "camera",
+    organized: bool = False,
+) -> NDArray[np.float32]:
+    """Back-project a depth frame to 3D points in the camera frame.
+
+    ``X = (u - cx) z / fx``, ``Y = (v - cy) z / fy``, ``Z = z`` for pixel ``(u, v)``.
+
+    Parameters
+    ----------
+    depth : (H, W) uint16 or float array
+        Depth (sensor units with ``depth_scale``, or metres).
+    intrinsics : DepthIntrinsics or (fx, fy, cx, cy)
+        Pinhole intrinsics in pixels.
+    depth_scale : float, optional
+        Metres per unit for a uint16 frame (defaults to ``intrinsics.depth_scale``).
+    principal_point : {"camera", "center"}
+        ``"camera"`` uses the camera's real principal point; ``"center"`` the report's
+        variant, the image centre ``(W / 2, H / 2)``.
+    organized : bool
+        False: (N, 3) of the valid pixels in raster order; True: (H, W, 3) with NaN rows for
+        unknown depth.
+
+    Returns
+    -------
+    (N, 3) or (H, W, 3) float32
+        Points in metres.
+    """
+    if depth_scale is None:
+        depth_scale = getattr(intrinsics, "depth_scale", None)
+    z = check_depth(depth, None, depth_scale)
+    fx, fy, cx, cy = as_intrinsics(intrinsics)
+    h, w = z.shape
+    if principal_point == "center":
+        cx, cy = w / 2.0, h / 2.0
+    elif principal_point != "camera":
+        raise InputError(f"principal_point must be 'camera' or 'center', got {principal_point!r}")
+    ku = ((np.arange(w, dtype=np.float64) - cx) / fx).astype(np.float32)
+    kv = ((np.arange(h, dtype=np.float64) - cy) / fy).astype(np.float32)
+    if organized:
+        out = np.empty((h, w, 3), np.float32)
+        out[..., 0] = z * ku[None, :]
+        out[..., 1] = z * kv[:, None]
+        out[..., 2] = z
+        return out
+    idx = np.flatnonzero(np.isfinite(z))
+    zz = z.ravel()[idx]
+    out = np.empty((idx.size, 3), np.float32)
+    out[:, 0] = zz * ku[idx % w]
+    out[:, 1] = zz * kv[idx // w]
+    out[:, 2] = zz
+    return out
+
+
+def _as_cloud(points: ArrayLike, name: str = "points") -> NDArray[np.float32]:
+    p = np.asarray(points)
+    if p.ndim == 3 and p.shape[-1] == 3:
+        p = p.reshape(-1, 3)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise InputError(f"{name} must be (N, 3) or (H, W, 3), got shape {p.shape}")
+    if p.dtype.kind != "f":
+        raise InputError(f"{name} must be floating point metres, got dtype {p.dtype}")
+    p = p.astype(np.float32, copy=False)
+    ok = np.isfinite(p).all(axis=1)
+    return p if ok.all() else p[ok]
+
+
+def cutoff(points: ArrayLike, max_z_m: float = REPORT_PARAMS.cutoff_m, min_z_m: float = 0.0) -> NDArray[np.float32]:
+    """Keep points with ``min_z_m < z <= max_z_m`` (the report's 6 m pass-through).
+
+    Parameters
+    ----------
+    points : (N, 3) or (H, W, 3) float array
+        Camera-frame points, metres; non-finite rows are dropped.
+    max_z_m, min_z_m : float
+        Depth limits along the optical axis, metres.
+
+    Returns
+    -------
+    (M, 3) float32
+    """
+    p = _as_cloud(points)
+    keep = (p[:, 2] > min_z_m) & (p[:, 2] <= max_z_m)
+    return p[keep]
+
+
+# --------------------------------------------------------------------------------------------
+# 3. voxel grid
+# --------------------------------------------------------------------------------------------
+def voxel_keys(points: NDArray[np.floating], voxel_m: float) -> NDArray[np.int64]:
+    """Packed int64 keys of the voxels holding ``points``, (N,), ordered as (ix, iy, iz).
+
+    Each axis index ``floor(coord / voxel_m)`` is offset by 2**19 and packed in 20 bits, so the
+    key of the voxel ``(ix + dx, iy + dy, iz + dz)`` is ``key + dx 2**40 + dy 2**20 + dz``
+    (indices stay within +-2**19 voxels, i.e. +-26 km at 5 cm).
+    """
+    # float32 arithmetic, as in voxel_grid_image, so both assign boundary points alike
+    q = np.floor(np.asarray(points, dtype=np.float32) * np.float32(1.0 / voxel_m)).astype(np.int64) + _KEY_HALF
+    if q.size and (q.min() < 0 or q.max() > _KEY_MASK):
+        raise InputError("points are too far from the camera for the voxel grid")
+    return (q[:, 0] << (2 * _KEY_BITS)) | (q[:, 1] << _KEY_BITS) | q[:, 2]
+
+
+def _keys_to_index(keys: NDArray[np.int64]) -> NDArray[np.int64]:
+    out = np.empty((keys.size, 3), np.int64)
+    out[:, 0] = (keys >> (2 * _KEY_BITS)) & _KEY_MASK
+    out[:, 1] = (keys >> _KEY_BITS) & _KEY_MASK
+    out[:, 2] = keys & _KEY_MASK
+    return out - _KEY_HALF
+
+
+def _group_sums(
+    keys: NDArray[np.int64], xyz: NDArray[np.float32], weights: NDArray[np.int64] | None = None
+) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.int64]]:
+    """Sum rows of ``xyz`` (and weights) per key; returns sorted unique keys, sums, counts."""
+    if keys.size == 0:
+        return keys, np.zeros((0, 3)), np.zeros(0, np.int64)
+    order = np.argsort(keys, kind="quicksort")
+    ks = keys[order]
+    starts = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]])
+    sums = np.add.reduceat(xyz[order].astype(np.float64, copy=False), starts, axis=0)
+    if weights is None:
+        counts = np.diff(np.r_[starts, ks.size])
+    else:
+        counts = np.add.reduceat(weights[order], starts)
+    return ks[starts], sums, counts
+
+
+def voxel_grid(
+    points: ArrayLike,
+    voxel_m: float = REPORT_PARAMS.voxel_m,
+    return_keys: bool = False,
+    raster_ordered: bool = False,
+) -> Any:
+    """Down-sample to one centroid per occupied voxel (PCL's VoxelGrid).
+
+    Parameters
+    ----------
+    points : (N, 3) float array
+        Metres; non-finite rows are dropped.
+    voxel_m : float
+        Voxel edge, metres (report: 5 cm).
+    return_keys : bool
+        Also return the voxel keys (sorted, see :func:`voxel_keys`) and point counts.
+    raster_ordered : bool
+        The points come from an image in raster order (as :func:`depth_to_points` returns
+        them): runs of consecutive points in one voxel are summed first, which gives the same
+        centroids with far less sorting.
+
+    Returns
+    -------
+    centroids : (M, 3) float32
+        Voxel centroids sorted by key.
+    keys : (M,) int64, counts : (M,) int64
+        Only with ``return_keys``.
+    """
+    if not np.isfinite(voxel_m) or voxel_m <= 0:
+        raise InputError(f"voxel_m must be > 0, got {voxel_m}")
+    p = _as_cloud(points)
+    keys = voxel_keys(p, voxel_m)
+    if raster_ordered and keys.size:
+        starts = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
+        run_sums = np.add.reduceat(p.astype(np.float64), starts, axis=0)
+        run_counts = np.diff(np.r_[starts, keys.size])
+        ukeys, sums, counts = _group_sums(keys[starts], run_sums, run_counts)
+    else:
+        ukeys, sums, counts = _group_sums(keys, p)
+    cent = (sums / np.maximum(counts, 1)[:, None]).astype(np.float32)
+    if return_keys:
+        return cent, ukeys, counts
+    return cent
+
+
+# --------------------------------------------------------------------------------------------
+# 4. floor by RANSAC, 5. height filtering
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Plane:
+    """A plane ``n . p + d = 0`` with unit normal ``n`` pointing up (toward the camera's -y).
+
+    Attributes
+    ----------
+    coefficients : (4,) float64
+        ``[a, b, c, d]``; ``d`` is the camera's height above the plane, metres.
+    inliers : int
+        Points within the RANSAC threshold when it was fitted.
+    angle_deg : float
+        Angle between the normal and the camera's up axis (-y), degrees.
+    rms_m : float
+        RMS distance of the inliers to the plane, metres.
+    below_fraction : float
+        Fraction of the fitted points lying clearly below the plane (a real floor has none).
+    below : int
+        Number of those points.
+    """
+
+    coefficients: NDArray[np.float64]
+    inliers: int = 0
+    angle_deg: float = 0.0
+    rms_m: float = 0.0
+    below_fraction: float = 0.0
+    below: int = 0
+
+    @property
+    def normal(self) -> NDArray[np.float64]:
+        """Unit normal (3,), pointing up."""
+        return np.asarray(self.coefficients[:3], dtype=np.float64)
+
+    @property
+    def d(self) -> float:
+        """Offset: the camera's height above the plane, metres."""
+        return float(self.coefficients[3])
+
+    def height(self, points: ArrayLike) -> NDArray[np.float64]:
+        """Signed heights (N,) of ``points`` (N, 3) above the plane, metres."""
+        return height_above(points, self.coefficients)
+
+    def to_list(self) -> list[float]:
+        """``[a, b, c, d]`` as floats (JSON-ready)."""
+        return [float(v) for v in self.coefficients]
+
+    @classmethod
+    def from_coefficients(cls, coeffs: ArrayLike) -> "Plane":
+        """A plane from ``[a, b, c, d]``; the normal is normalised and turned to point up.
+
+        Raises
+        ------
+        InputError
+            When there are not 4 finite numbers or the normal is zero.
+        """
+        c = np.asarray(coeffs, dtype=np.float64).ravel()
+        if c.size != 4 or not np.isfinite(c).all():
+            raise InputError(f"a plane needs 4 finite numbers a, b, c, d, got {coeffs!r}")
+        norm = np.linalg.norm(c[:3])
+        if norm < 1e-12:
+            raise InputError(f"plane normal (a, b, c) must be non-zero, got {coeffs!r}")
+        c = c / norm
+        if c[1] > 0:  # point the normal toward the camera's -y (up)
+            c = -c
+        angle = float(np.degrees(np.arccos(np.clip(-c[1], -1.0, 1.0))))
+        return cls(c, angle_deg=angle)
+
+
+def height_above(points: ArrayLike, plane: ArrayLike | Plane) -> NDArray[np.float64]:
+    """Signed height (N,) of ``points`` (N, 3) above ``plane`` ([a, b, c, d], unit normal up)."""
+    c = plane.coefficients if isinstance(plane, Plane) else np.asarray(plane, dtype=np.float64)
+    p = np.asarray(points)
+    return p @ c[:3] + c[3]
+
+
+def _plane_from_triplets(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Normals (K, 3), unit, up, and offsets (K,) of planes through triplets p (K, 3, 3)."""
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    norm = np.linalg.norm(n, axis=1)
+    good = norm > 1e-9
+    n = n / np.where(good, norm, 1.0)[:, None]
+    n[n[:, 1] > 0] *= -1.0
+    n[~good] = 0.0
+    d = -np.einsum("ij,ij->i", n, p[:, 0])
+    return n, d
+
+
+def _refine(points: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Least-squares plane (4,) through ``points`` (N, 3), normal up."""
+    c = points.mean(axis=0)
+    _, _, vt = np.linalg.svd(points - c, full_matrices=False)
+    n = vt[-1]
+    if n[1] > 0:
+        n = -n
+    return np.r_[n, -n @ c]
+
+
+def floor_planes(
+    points: ArrayLike,
+    threshold_m: float = REPORT_PARAMS.floor_threshold_m,
+    max_angle_deg: float = REPORT_PARAMS.floor_max_angle_deg,
+    iterations: int = REPORT_PARAMS.floor_iterations,
+    min_support: int = REPORT_PARAMS.floor_min_support,
+    max_planes: int = REPORT_PARAMS.floor_planes,
+    seed: int | np.random.Generator | None = 0,
+    score_points: int = 6000,
+) -> list[Plane]:
+    """Near-horizontal planes found one after the other by RANSAC, largest first.
+
+    Each round draws ``iterations`` random triplets, keeps the planes whose normal is within
+    ``max_angle_deg`` of the camera's up (-y), scores them on a random subset of the remaining
+    points, refines the best on all its inliers by least squares, then removes those inliers.
+    Rounds stop when the best plane has fewer than ``min_support`` inliers.
+
+    Parameters
+    ----------
+    points : (N, 3) float array
+        Metres (voxel centroids in the detector).
+    threshold_m : float
+        Inlier distance, metres.
+    max_angle_deg : float
+        Largest angle between a candidate's normal and -y, degrees.
+    iterations : int
+        Hypotheses per round.
+    min_support : int
+        Fewest inliers of an accepted plane.
+    max_planes : int
+        Most planes returned.
+    seed : int or Generator
+        Random source (deterministic by default).
+    score_points : int
+        Points used to score hypotheses (all are used to refine).
+
+    Returns
+    -------
+    list of Plane
+        Possibly empty.
+    """
+    p = _as_cloud(points).astype(np.float64)
+    rng = np.random.default_rng(seed)
+    cos_max = np.cos(np.radians(max_angle_deg))
+    remaining = p
+    total = len(p)
+    planes: list[Plane] = []
+    for _ in range(max_planes):
+        m = len(remaining)
+        if m < max(3, min_support):
+            break
+        tri = rng.integers(0, m, size=(iterations, 3))
+        n, d = _plane_from_triplets(remaining[tri])
+        ok = -n[:, 1] >= cos_max
+        if not ok.any():
+            break
+        n, d = n[ok], d[ok]
+        sub = remaining if m <= score_points else remaining[rng.choice(m, score_points, replace=False)]
+        counts = (np.abs(sub @ n.T + d) < threshold_m).sum(axis=0)
+        best = int(np.argmax(counts))
+        coeffs = np.r_[n[best], d[best]]
+        for _refit in range(2):
+            inl = np.abs(remaining @ coeffs[:3] + coeffs[3]) < threshold_m
+            if inl.sum() < 3:
+                break
+            coeffs = _refine(remaining[inl])
+        dist = remaining @ coeffs[:3] + coeffs[3]
+        inl = np.abs(dist) < threshold_m
+        ninl = int(inl.sum())
+        angle = float(np.degrees(np.arccos(np.clip(-coeffs[1], -1.0, 1.0))))
+        if ninl < min_support:
+            break
+        if angle <= max_angle_deg:
+            nbelow = int(np.count_nonzero(p @ coeffs[:3] + coeffs[3] < -3 * threshold_m))
+            planes.append(
+                Plane(
+                    coeffs,
+                    inliers=ninl,
+                    angle_deg=angle,
+                    rms_m=float(np.sqrt(np.mean(dist[inl] ** 2))),
+                    below_fraction=nbelow / total if total else 0.0,
+                    below=nbelow,
+                )
+            )
+        remaining = remaining[~inl]
+    return planes
+
+
+def fit_floor(
+    points: ArrayLike,
+    threshold_m: float = REPORT_PARAMS.floor_threshold_m,
+    max_angle_deg: float = REPORT_PARAMS.floor_max_angle_deg,
+    iterations: int = REPORT_PARAMS.floor_iterations,
+    min_support: int = REPORT_PARAMS.floor_min_support,
+    max_planes: int = REPORT_PARAMS.floor_planes,
+    seed: int | np.random.Generator | None = 0,
+    rule: str = "lowest",
+    max_below_fraction: float = 0.05,
+    max_below_ratio: float = 0.1,
+) -> Plane:
+    """The floor: the lowest well-supported near-horizontal plane.
+
+    The report took the largest plane within 30 degrees of horizontal, which fails when a desk
+    or a wall is the largest such plane (PCL's ``office1`` frame). Here several planes are
+    extracted (:func:`floor_planes`) and the one farthest below the camera (largest ``d``) is
+    kept among those with at least ``min_support`` inliers; ``rule="largest"`` gives the
+    report's choice.
+
+    Parameters
+    ----------
+    points : (N, 3) float array
+        Metres.
+    rule : {"lowest", "largest"}
+        Which candidate is the floor.
+    max_below_fraction : float
+        A "lowest" candidate may have at most this fraction of the points more than three
+        thresholds below it (walls and furniture seen through a slanted plane fail this).
+    max_below_ratio : float
+        ... and at most this many points below it per inlier (a plane cutting through the floor
+        at a small angle has the floor on one side below it). Among the candidates left, a
+        plane within 5 degrees and 10 cm of a better-supported one is taken for its remnant.
+    threshold_m, max_angle_deg, iterations, min_support, max_planes, seed
+        As for :func:`floor_planes`.
+
+    Returns
+    -------
+    Plane
+
+    Raises
+    ------
+    DegenerateError
+        No near-horizontal plane has enough support (no floor in view); the message says so.
+    """
+    if rule not in ("lowest", "largest"):
+        raise InputError(f"rule must be 'lowest' or 'largest', got {rule!r}")
+    planes = floor_planes(
+        points, threshold_m, max_angle_deg, iterations, min_support, max_planes, seed
+    )
+    if not planes:
+        raise DegenerateError(
+            f"no floor in view: no plane within {max_angle_deg:g} deg of horizontal has "
+            f"{min_support} supporting points"
+        )
+    if rule == "largest":
+        return max(planes, key=lambda pl: pl.inliers)
+    # a floor has (almost) nothing below it; among such planes the lowest is the floor
+    clean = [pl for pl in planes
+             if pl.below_fraction <= max_below_fraction and pl.below <= max_below_ratio * pl.inliers]
+    if not clean:
+        raise DegenerateError(
+            f"no floor in view: every near-horizontal plane has more than "
+            f"{100 * max_below_fraction:g} % of the points below it"
+        )
+    # a weaker plane within a few degrees and centimetres of a stronger one is a remnant of the
+    # same surface (its fringe inliers), not another floor
+    kept: list[Plane] = []
+    for pl in sorted(clean, key=lambda q: -q.inliers):
+        if not any(float(np.degrees(np.arccos(min(1.0, abs(float(pl.normal @ k.normal)))))) < 5.0
+                   and abs(pl.d - k.d) < 0.1 for k in kept):
+            kept.append(pl)
+    return refine_floor(points, max(kept, key=lambda pl: pl.d), threshold_m)
+
+
+def refine_floor(
+    points: ArrayLike, plane: Plane, threshold_m: float = REPORT_PARAMS.floor_threshold_m,
+    bands_m: tuple[float, ...] = (0.12, 0.08, 0.05, 0.03),
+) -> Plane:
+    """Least-squares re-fit of a floor on the points within shrinking bands around it.
+
+    Depth noise grows with range (15 cm at 6 m for the D435), so RANSAC at a few centimetres
+    may split one floor into two slightly tilted planes, one fitting the near floor and one the
+    far floor. Re-fitting on every point within ``bands_m`` (widest first) of the chosen plane
+    recovers the plane through the whole floor.
+
+    Returns
+    -------
+    Plane
+        With inliers, rms and below counts recomputed at ``threshold_m``.
+    """
+    p = _as_cloud(points).astype(np.float64)
+    coeffs = plane.coefficients.copy()
+    for band in bands_m:
+        sel = np.abs(p @ coeffs[:3] + coeffs[3]) < band
+        if sel.sum() < 3:
+            break
+        coeffs = _refine(p[sel])
+    dist = p @ coeffs[:3] + coeffs[3]
+    inl = np.abs(dist) < threshold_m
+    nbelow = int(np.count_nonzero(dist < -3 * threshold_m))
+    return Plane(
+        coeffs,
+        inliers=int(inl.sum()),
+        angle_deg=float(np.degrees(np.arccos(np.clip(-coeffs[1], -1.0, 1.0)))),
+        rms_m=float(np.sqrt(np.mean(dist[inl] ** 2))) if inl.any() else 0.0,
+        below_fraction=nbelow / len(p) if len(p) else 0.0,
+        below=nbelow,
+    )
+
+
+def height_filter(
+    points: ArrayLike,
+    floor: ArrayLike | Plane,
+    min_height_m: float = REPORT_PARAMS.min_height_m,
+    max_height_m: float = REPORT_PARAMS.max_height_m,
+    return_mask: bool = False,
+) -> Any:
+    """Keep points whose height above the floor is within ``[min_height_m, max_height_m]``.
+
+    Parameters
+    ----------
+    points : (N, 3) float array
+        Metres.
+    floor : Plane or (4,) [a, b, c, d]
+        Unit normal pointing up.
+    min_height_m, max_height_m : float
+        Height band, metres.
+    return_mask : bool
+        Return the boolean mask (N,) instead of the kept points.
+
+    Returns
+    -------
+    (M, 3) float32 or (N,) bool
+    """
+    p = np.asarray(points)
+    h = height_above(p, floor)
+    keep = (h >= min_height_m) & (h <= max_height_m)
+    return keep if return_mask else p[keep]
+
+
+def floor_basis(floor: ArrayLike | Plane) -> NDArray[np.float64]:
+    """Rotation (3, 3) whose rows are the floor frame's axes in the camera frame.
+
+    Row 0 is the camera's x projected on the floor, row 1 the floor's forward axis (the
+    camera's z projected on the floor), row 2 the up normal; ``points @ B.T`` gives (right,
+    forward, up) coordinates, the last one being height minus ``d``.
+    """
+    c = floor.coefficients if isinstance(floor, Plane) else np.asarray(floor, dtype=np.float64)
+    key = tuple(float(v) for v in c[:3])
+    B = _BASIS_CACHE.get(key)
+    if B is None:
+        n = np.asarray(key) / np.linalg.norm(key)
+        ex = np.array([1.0, 0.0, 0.0]) - n[0] * n
+        if np.linalg.norm(ex) < 1e-6:
+            ex = np.array([0.0, 0.0, 1.0]) - n[2] * n
+        ex /= np.linalg.norm(ex)
+        ey = np.array([n[1] * ex[2] - n[2] * ex[1], n[2] * ex[0] - n[0] * ex[2], n[0] * ex[1] - n[1] * ex[0]])
+        B = np.stack([ex, ey, n])  # forward = up x right
+        B.setflags(write=False)
+        if len(_BASIS_CACHE) > 64:
+            _BASIS_CACHE.clear()
+        _BASIS_CACHE[key] = B
+    return B
+
+
+_BASIS_CACHE: dict[tuple[float, ...], NDArray[np.float64]] = {}
+
+
+# --------------------------------------------------------------------------------------------
+# 6. Euclidean clustering
+# --------------------------------------------------------------------------------------------
+_FORWARD_OFFSETS = np.array(
+    [
+        (dx, dy, dz)
+        for dx in (-1, 0, 1)
+        for dy in (-1, 0, 1)
+        for dz in (-1, 0, 1)
+        if (dx, dy, dz) > (0, 0, 0)
+    ],
+    dtype=np.int64,
+)
+
+
+def _components(n: int, a: NDArray[np.int64], b: NDArray[np.int64]) -> NDArray[np.int64]:
+    g = coo_matrix((np.ones(a.size, np.int8), (a, b)), shape=(n, n)).tocsr()
+    _, labels = connected_components(g, directed=False)
+    return labels.astype(np.int64)
+
+
+def _filter_sizes(labels: NDArray[np.int64], min_points: int, max_points: int) -> NDArray[np.int64]:
+    """Relabel components by decreasing size; -1 for those outside [min, max]."""
+    if labels.size == 0:
+        return labels
+    sizes = np.bincount(labels)
+    keep = (sizes >= min_points) & (sizes <= max_points)
+    order = np.argsort(-sizes, kind="stable")
+    order = order[keep[order]]
+    remap = np.full(sizes.size, -1, np.int64)
+    remap[order] = np.arange(order.size)
+    return remap[labels]
+
+
+def grid_clusters(
+    keys: NDArray[np.int64],
+    min_points: int = REPORT_PARAMS.min_cluster_points,
+    max_points: int = REPORT_PARAMS.max_cluster_points,
+    strides: tuple[int, int, int] | None = None,
+) -> NDArray[np.int64]:
+    """Connected components of occupied voxels under 26-connectivity.
+
+    Each voxel looks up its 13 "forward" neighbours (the other 13 are symmetric) by binary
+    search in the sorted keys; the neighbour pairs go to scipy's connected components.
+
+    Parameters
+    ----------
+    keys : (M,) int64
+        Sorted unique voxel keys (:func:`voxel_grid` with ``return_keys``, or
+        :func:`voxel_grid_image`).
+    min_points, max_points : int
+        Cluster size limits, in voxels.
+    strides : (3,) int, optional
+        Key increments of one voxel step along x, y, z (default: :func:`voxel_keys`' packing
+        ``(2**40, 2**20, 1)``); keys must leave room for +-1 steps without wrapping.
+
+    Returns
+    -------
+    (M,) int64
+        Cluster label per voxel, 0 = largest kept cluster, -1 = not in a kept cluster.
+    """
+    m = keys.size
+    if m == 0:
+        return np.zeros(0, np.int64)
+    sx, sy, sz = strides if strides is not None else (1 << (2 * _KEY_BITS), 1 << _KEY_BITS, 1)
+    offs = _FORWARD_OFFSETS[:, 0] * sx + _FORWARD_OFFSETS[:, 1] * sy + _FORWARD_OFFSETS[:, 2] * sz
+    span = int(keys[-1] - keys[0]) + int(offs.max()) + 1
+    nbr = np.empty((m, offs.size), np.int32)
+    if span <= _DENSE_TABLE_MAX:
+        # dense lookup table over the key span (reused between calls, reset after use)
+        table = _lookup_table(span)
+        rel = keys - keys[0]
+        table[rel] = np.arange(m, dtype=np.int32)
+        for c, o in enumerate(offs):
+            nbr[:, c] = table[rel + o]
+        table[rel] = -1
+    else:
+        for c, o in enumerate(offs):
+            q = keys + o
+            j = np.searchsorted(keys, q)
+            np.minimum(j, m - 1, out=j)
+            nbr[:, c] = np.where(keys[j] == q, j, -1)
+    valid = nbr >= 0
+    indptr = np.zeros(m + 1, np.int32)
+    np.cumsum(valid.sum(axis=1, dtype=np.int32), out=indptr[1:])
+    g = csr_matrix((np.ones(int(indptr[-1]), np.int8), nbr[valid], indptr), shape=(m, m))
+    _, labels = connected_components(g, directed=False)
+    return _filter_sizes(labels.astype(np.int64), min_points, max_points)
+
+
+#: Largest key span (cells) for which :func:`grid_clusters` uses a dense lookup table.
+_DENSE_TABLE_MAX = 1 << 24
+_TABLE: list[NDArray[np.int32]] = []
+
+
+def _lookup_table(size: int) -> NDArray[np.int32]:
+    """A reusable array of at least ``size`` entries, all -1 (callers restore the -1s)."""
+    if not _TABLE or _TABLE[0].size < size:
+        _TABLE[:] = [np.full(max(size, 1 << 20), -1, np.int32)]
+    return _TABLE[0]
+
+
+def voxel_grid_image(
+    depth_flat: NDArray[np.float32],
+    pixels: NDArray[np.int64],
+    ku_flat: NDArray[np.float32],
+    kv_flat: NDArray[np.float32],
+    voxel_m: float = REPORT_PARAMS.voxel_m,
+) -> tuple[NDArray[np.float32], NDArray[np.int64], NDArray[np.int64], tuple[int, int, int]]:
+    """Depth to points and voxel grid in one pass over selected pixels (the detector's path).
+
+    Computes ``X = z ku``, ``Y = z kv``, ``Z = z`` for the chosen pixels and their voxel
+    centroids, exactly as :func:`depth_to_points` then :func:`voxel_grid`, but packs each
+    point's voxel index (over the frame's bounding box) with its position in one 64-bit key
+    and sorts those keys with numpy's vectorised sort, which is much faster than an argsort.
+
+    Parameters
+    ----------
+    depth_flat : (H*W,) float32
+        Depth, metres (the frame raveled).
+    pixels : (N,) int64
+        Flat indices of the pixels to use (finite depth), increasing.
+    ku_flat, kv_flat : (H*W,) float32
+        ``(u - cx) / fx`` and ``(v - cy) / fy`` per pixel.
+    voxel_m : float
+        Voxel edge, metres.
+
+    Returns
+    -------
+    centroids : (M, 3) float32
+        Sorted by voxel (x index, then y, then z).
+    keys : (M,) int64
+        Voxel keys, increasing.
+    counts : (M,) int64
+        Points per voxel.
+    strides : (3,) int
+        Key steps along x, y, z (for :func:`grid_clusters`).
+    """
+    n = pixels.size
+    if n == 0:
+        return np.zeros((0, 3), np.float32), np.zeros(0, np.int64), np.zeros(0, np.int64), (1, 1, 1)
+    z = depth_flat[pixels]
+    x = z * ku_flat[pixels]
+    y = z * kv_flat[pixels]
+    inv = np.float32(1.0 / voxel_m)
+    qx = np.floor(x * inv).astype(np.int32)
+    qy = np.floor(y * inv).astype(np.int32)
+    qz = np.floor(z * inv).astype(np.int32)
+    lo = (int(qx.min()) - 1, int(qy.min()) - 1, int(qz.min()) - 1)
+    ny = int(qy.max()) - lo[1] + 2
+    nz = int(qz.max()) - lo[2] + 2
+    nx = int(qx.max()) - lo[0] + 2
+    ib = max(1, int(n - 1).bit_length())
+    if (nx * ny * nz).bit_length() + ib > 62:
+        raise InputError("points span too large a volume for the voxel grid")
+    wide = nx * ny * nz >= 2**31
+    it = np.int64 if wide else np.int32
+    key = ((qx.astype(it) - it(lo[0])) * it(ny) + (qy - it(lo[1]))) * it(nz) + (qz - it(lo[2]))
+    packed = key.astype(np.int64)
+    packed <<= ib
+    packed |= np.arange(n, dtype=np.int64)
+    packed.sort()
+    order = packed & ((1 << ib) - 1)
+    vk = packed >> ib
+    starts = np.flatnonzero(np.r_[True, vk[1:] != vk[:-1]])
+    counts = np.diff(np.r_[starts, n])
+    cent = np.empty((starts.size, 3), np.float32)
+    for i, c in enumerate((x, y, z)):
+        cent[:, i] = np.add.reduceat(c[order], starts) / counts
+    return cent, vk[starts], counts, (ny * nz, nz, 1)
+
+
+def euclidean_clusters(
+    points: ArrayLike,
+    tolerance_m: float = REPORT_PARAMS.cluster_tolerance_m,
+    min_points: int = REPORT_PARAMS.min_cluster_points,
+    max_points: int = REPORT_PARAMS.max_cluster_points,
+    method: str = "exact",
+) -> NDArray[np.int64]:
+    """Euclidean clustering: points closer than ``tolerance_m`` are in one cluster.
+
+    Parameters
+    ----------
+    points : (N, 3) float array
+        Metres.
+    tolerance_m : float
+        Report: 5 cm.
+    min_points, max_points : int
+        Cluster size limits (report: at least 100).
+    method : {"exact", "grid"}
+        ``"exact"``: PCL's definition (neighbour pairs within the tolerance from a k-d tree,
+        then connected components). ``"grid"``: 26-connected components of a voxel grid of
+        edge ``tolerance_m`` (what the detector uses on its 5 cm voxel centroids): two points in
+        face-, edge- or corner-adjacent cells are joined, so every pair closer than the
+        tolerance is joined (as in the exact method) and pairs up to ``2 sqrt(3)`` tolerances
+        apart may be; on voxel-grid centroids it behaves as a tolerance between one and
+        ``sqrt(3)`` voxel edges.
+
+    Returns
+    -------
+    (N,) int64
+        Cluster label per point (0 = largest), -1 = noise or too-large/too-small cluster.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise InputError(f"points must be (N, 3), got shape {p.shape}")
+    if not np.isfinite(tolerance_m) or tolerance_m <= 0:
+        raise InputError(f"tolerance_m must be > 0, got {tolerance_m}")
+    n = len(p)
+    if n == 0:
+        return np.zeros(0, np.int64)
+    if method == "exact":
+        pairs = cKDTree(p).query_pairs(tolerance_m, output_type="ndarray")
+        labels = _components(n, pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64))
+        return _filter_sizes(labels, min_points, max_points)
+    if method == "grid":
+        keys = voxel_keys(p, tolerance_m)
+        ukeys, inv = np.unique(keys, return_inverse=True)
+        vox_labels = grid_clusters(ukeys, 1, n)
+        labels = vox_labels[inv.ravel()]
+        return _filter_sizes(np.where(labels < 0, 0, labels), min_points, max_points)
+    raise InputError(f"method must be 'exact' or 'grid', got {method!r}")
+
+
+# --------------------------------------------------------------------------------------------
+# 7. head-based sub-clustering
+# --------------------------------------------------------------------------------------------
+def _local_peaks_2d(
+    uv: NDArray[np.float64], h: NDArray[np.float64], cell: float, radius: float
+) -> NDArray[np.int64]:
+    """Indices of points that are the highest of their grid cell and of the
+    ``(2 ceil(radius / cell) + 1)``-cell square window around it."""
+    g = np.floor((uv - uv.min(axis=0)) / cell).astype(np.int64)
+    shape = tuple(int(v) for v in g.max(axis=0) + 1)
+    flat = g[:, 0] * shape[1] + g[:, 1]
+    hmap = np.full(shape[0] * shape[1], -np.inf)
+    np.maximum.at(hmap, flat, h)  # highest point per cell
+    top_in_cell = h == hmap[flat]
+    hmap = hmap.reshape(shape)
+    r = int(np.ceil(radius / cell))
+    # separable (square) maximum filter of half-width r: the 2r+1 cell window holds the disc
+    mx = maximum_filter1d(maximum_filter1d(hmap, 2 * r + 1, axis=0, mode="constant", cval=-np.inf),
+                          2 * r + 1, axis=1, mode="constant", cval=-np.inf)
+    is_peak_cell = (hmap == mx) & np.isfinite(hmap)
+    cand = is_peak_cell.ravel()[flat] & top_in_cell
+    return np.flatnonzero(cand)
+
+
+def head_subclusters(
+    points: ArrayLike,
+    floor: ArrayLike | Plane,
+    head_min_m: float = REPORT_PARAMS.head_min_m,
+    head_max_m: float = REPORT_PARAMS.head_max_m,
+    width_m: float = REPORT_PARAMS.subcluster_width_m,
+    radius_m: float = REPORT_PARAMS.person_radius_m,
+    cell_m: float = REPORT_PARAMS.voxel_m,
+) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """Split one cluster into people, one per head (our floor-plane variant).
+
+    A head is a point that is the highest of the cluster within a square window of half-width
+    ``width_m`` (on a floor-plane grid of ``cell_m``) and whose height is in ``[head_min_m, head_max_m]``; heads
+    closer than ``width_m`` are merged (the higher kept). Every point then goes to the nearest
+    head, if within ``radius_m`` horizontally. Unlike the report's 1D bins
+    (:func:`head_subclusters_bins`), this also separates people standing one behind the other.
+
+    Parameters
+    ----------
+    points : (N, 3) float array
+        One cluster, camera frame, metres.
+    floor : Plane or (4,)
+        The floor.
+
+    Returns
+    -------
+    labels : (N,) int64
+        Sub-cluster per point (0..K-1), -1 = assigned to no head.
+    heads : (K, 3) float64
+        Head-top points, camera frame, metres, highest first.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if len(p) == 0:
+        return np.zeros(0, np.int64), np.zeros((0, 3))
+    basis = floor_basis(floor)
+    f = p @ basis.T
+    h = height_above(p, floor)
+    labels, heads = head_split(f[:, :2], h, head_min_m, head_max_m, width_m, radius_m, cell_m)
+    return labels, p[heads]
+
+
+def head_split(
+    uv: NDArray[np.float64],
+    h: NDArray[np.float64],
+    head_min_m: float = REPORT_PARAMS.head_min_m,
+    head_max_m: float = REPORT_PARAMS.head_max_m,
+    width_m: float = REPORT_PARAMS.subcluster_width_m,
+    radius_m: float = REPORT_PARAMS.person_radius_m,
+    cell_m: float = REPORT_PARAMS.voxel_m,
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The core of :func:`head_subclusters` on floor-frame coordinates.
+
+    Parameters
+    ----------
+    uv : (N, 2) float64
+        Floor-plane coordinates (right, forward), metres.
+    h : (N,) float64
+        Heights above the floor, metres.
+
+    Returns
+    -------
+    labels : (N,) int64
+        Head per point (0..K-1), -1 = none within ``radius_m``.
+    heads : (K,) int64
+        Indices of the head-top points, highest first.
+    """
+    n = len(h)
+    if n == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    cand = _local_peaks_2d(uv, h, cell_m, width_m / 2)
+    cand = cand[(h[cand] >= head_min_m) & (h[cand] <= head_max_m)]
+    cand = cand[np.argsort(-h[cand], kind="stable")]
+    heads: list[int] = []
+    for i in cand:
+        if all(np.hypot(*(uv[i] - uv[j])) >= width_m for j in heads):
+            heads.append(int(i))
+    if not heads:
+        return np.full(n, -1, np.int64), np.zeros(0, np.int64)
+    hv = uv[heads]
+    dist = np.sqrt(((uv[:, None, :] - hv[None, :, :]) ** 2).sum(-1))
+    labels = np.argmin(dist, axis=1).astype(np.int64)
+    labels[dist[np.arange(n), labels] > radius_m] = -1
+    return labels, np.asarray(heads, np.int64)
+
+
+def head_subclusters_bins(
+    points: ArrayLike,
+    floor: ArrayLike | Plane,
+    bin_points: int = REPORT_PARAMS.head_bin_points,
+    head_min_m: float = REPORT_PARAMS.head_min_m,
+    head_max_m: float = REPORT_PARAMS.head_max_m,
+    width_m: float = REPORT_PARAMS.subcluster_width_m,
+) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
+    """The report's head-based sub-clustering: a 1D height profile in bins of points.
+
+    The cluster's points are sorted along the floor's right axis (the camera's x on the
+    floor) and cut into bins of ``bin_points``; the highest point of each bin gives a profile;
+    its local maxima with heights in ``[head_min_m, head_max_m]`` are heads, merged when closer
+    than ``width_m``; each head's sub-cluster is the points within ``width_m / 2`` of it along
+    that axis.
+
+    Returns
+    -------
+    labels : (N,) int64
+        Sub-cluster per point, -1 = in no sub-cluster.
+    heads : (K, 3) float64
+        Head-top points, camera frame, metres.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    n = len(p)
+    if n == 0:
+        return np.zeros(0, np.int64), np.zeros((0, 3))
+    basis = floor_basis(floor)
+    s = p @ basis[0]
+    h = height_above(p, floor)
+    order = np.argsort(s, kind="stable")
+    nb = max(1, int(np.ceil(n / bin_points)))
+    tops = []
+    for b in range(nb):
+        idx = order[b * bin_points : (b + 1) * bin_points]
+        tops.append(idx[np.argmax(h[idx])])
+    tops_arr = np.array(tops)
+    prof = h[tops_arr]
+    padded = np.r_[-np.inf, prof, -np.inf]
+    is_max = (prof >= padded[:-2]) & (prof >= padded[2:])
+    is_max &= (prof >= head_min_m) & (prof <= head_max_m)
+    cand = tops_arr[is_max]
+    cand = cand[np.argsort(-h[cand], kind="stable")]
+    heads: list[int] = []
+    for i in cand:
+        if all(abs(s[i] - s[j]) >= width_m for j in heads):
+            heads.append(int(i))
+    labels = np.full(n, -1, np.int64)
+    if not heads:
+        return labels, np.zeros((0, 3))
+    hs = s[heads]
+    d = np.abs(s[:, None] - hs[None, :])
+    best = np.argmin(d, axis=1)
+    ok = d[np.arange(n), best] <= width_m / 2
+    labels[ok] = best[ok]
+    return labels, p[heads]
+
+
+def intrinsics_from_organized(
+    points: ArrayLike, max_rms_px: float = 0.5
+) -> tuple[float, float, float, float] | None:
+    """Pinhole intrinsics (fx, fy, cx, cy) that produced an organised cloud, or None.
+
+    Fits ``u = fx X / Z + cx`` and ``v = fy Y / Z + cy`` by least squares over the valid
+    pixels of an (H, W, 3) cloud; None when fewer than 100 pixels are valid or the fit's RMS
+    residual exceeds ``max_rms_px`` (the cloud is not a plain pinhole back-projection).
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 3 or p.shape[2] != 3:
+        return None
+    h, w = p.shape[:2]
+    v, u = np.mgrid[0:h, 0:w]
+    ok = np.isfinite(p).all(axis=2) & (p[..., 2] > 1e-6)
+    if ok.sum() < 100:
+        return None
+    sel = np.flatnonzero(ok.ravel())
+    if sel.size > 20000:
+        sel = sel[:: sel.size // 20000]
+    X = p.reshape(-1, 3)[sel]
+    uu, vv = u.ravel()[sel].astype(float), v.ravel()[sel].astype(float)
+    out = []
+    for coord, pix in ((X[:, 0] / X[:, 2], uu), (X[:, 1] / X[:, 2], vv)):
+        A = np.stack([coord, np.ones_like(coord)], axis=1)
+        sol, *_ = np.linalg.lstsq(A, pix, rcond=None)
+        rms = float(np.sqrt(np.mean((A @ sol - pix) ** 2)))
+        if not np.isfinite(rms) or rms > max_rms_px or sol[0] <= 0:
+            return None
+        out.append(sol)
+    return float(out[0][0]), float(out[1][0]), float(out[0][1]), float(out[1][1])
