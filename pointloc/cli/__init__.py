@@ -22,8 +22,16 @@ __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: Subcommand modules, relative to this package, in help order.
 COMMANDS: list[str] = [
-    "data",
     "demo",
+    "run",
+    "data",
+    "calibrate",
+    "locate",
+    "fmatrix",
+    "disparity",
+    "people",
+    "drive",
+    "bench",
 ]
 
 
