@@ -33,14 +33,13 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .camera import PinholeCamera, StereoRig, save_rig
-from .errors import DataFileError, DegenerateError, InputError
+from .errors import DegenerateError, InputError
 from .transforms import Transform, as_points, rotation_from_rotvec, rotvec_from_rotation
 
 __all__ = [
@@ -694,32 +693,9 @@ def read_points_file(path: str | os.PathLike[str]) -> tuple[NDArray[np.float64],
     DataFileError
         Missing or unreadable file, a line without exactly 7 numbers, or no points at all.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise DataFileError(p, "no such file")
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise DataFileError(p, f"cannot read ({e})") from None
-    rows: list[list[float]] = []
-    for lineno, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split("#", 1)[0].replace(",", " ").strip()
-        if not line:
-            continue
-        parts = line.split()
-        if len(parts) != 7:
-            raise DataFileError(p, f"line {lineno}: expected 7 numbers "
-                                   f"(X Y Z u_left v_left u_right v_right), got {len(parts)}")
-        try:
-            vals = [float(v) for v in parts]
-        except ValueError:
-            raise DataFileError(p, f"line {lineno}: not a number in {line!r}") from None
-        if not all(np.isfinite(vals)):
-            raise DataFileError(p, f"line {lineno}: non-finite value")
-        rows.append(vals)
-    if not rows:
-        raise DataFileError(p, "no points in file")
-    a = np.asarray(rows, dtype=np.float64)
+    from .io import read_number_rows
+
+    a = read_number_rows(path, 7, "X Y Z u_left v_left u_right v_right", "points")
     return a[:, :3], a[:, 3:5], a[:, 5:7]
 
 

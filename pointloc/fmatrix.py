@@ -506,29 +506,9 @@ def load_matches(path: str | os.PathLike[str]) -> tuple[NDArray[np.float64], NDA
     DataFileError
         Missing or unreadable file, or a line that is not four numbers.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise DataFileError(p, "no such file")
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise DataFileError(p, f"cannot read it as text ({e.__class__.__name__})") from None
-    rows = []
-    for lineno, line in enumerate(text.splitlines(), 1):
-        body = line.split("#", 1)[0].strip()
-        if not body:
-            continue
-        parts = body.replace(",", " ").split()
-        try:
-            vals = [float(v) for v in parts]
-        except ValueError:
-            raise DataFileError(p, f"line {lineno}: not numbers: {body[:40]!r}") from None
-        if len(vals) != 4 or not all(np.isfinite(vals)):
-            raise DataFileError(p, f"line {lineno}: expected 4 finite numbers 'x1 y1 x2 y2', got {len(vals)}")
-        rows.append(vals)
-    if not rows:
-        raise DataFileError(p, "no matches in the file")
-    arr = np.array(rows, dtype=np.float64)
+    from .io import read_number_rows
+
+    arr = read_number_rows(path, 4, "x1 y1 x2 y2", "matches")
     return arr[:, :2].copy(), arr[:, 2:].copy()
 
 

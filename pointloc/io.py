@@ -39,6 +39,7 @@ __all__ = [
     "PointCloud",
     "read_point_cloud",
     "read_pcd_header",
+    "read_number_rows",
 ]
 
 PathLike = str | os.PathLike[str]
@@ -125,6 +126,57 @@ def write_image(path: PathLike, image: NDArray[Any], jpeg_quality: int = 92) -> 
     if not ok:
         raise DataFileError(p, f"could not encode image as {ext}")
     atomic_write_bytes(p, buf.tobytes())
+
+
+def read_number_rows(path: PathLike, columns: int, layout: str, what: str = "rows") -> NDArray[np.float64]:
+    """Read a plain text table of numbers: one row per line, ``#`` starts a comment.
+
+    Numbers are separated by white space or commas; blank lines are skipped.
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    columns : int
+        Numbers each row must have.
+    layout : str
+        The row's meaning for error messages, e.g. ``"x1 y1 x2 y2"``.
+    what : str
+        What the rows are, for the empty-file message (``"matches"``, ``"points"``).
+
+    Returns
+    -------
+    ndarray, shape (N, columns)
+
+    Raises
+    ------
+    DataFileError
+        Missing or unreadable file, a row that is not ``columns`` finite numbers (the message
+        names the line), or no rows at all.
+    """
+    p = _existing_file(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise DataFileError(p, f"cannot read it as text ({e.__class__.__name__})") from None
+    rows: list[list[float]] = []
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split("#", 1)[0].replace(",", " ").strip()
+        if not line:
+            continue
+        parts = line.split()
+        if len(parts) != columns:
+            raise DataFileError(p, f"line {lineno}: expected {columns} numbers ({layout}), got {len(parts)}")
+        try:
+            vals = [float(v) for v in parts]
+        except ValueError:
+            raise DataFileError(p, f"line {lineno}: not a number in {line[:40]!r}") from None
+        if not all(np.isfinite(vals)):
+            raise DataFileError(p, f"line {lineno}: non-finite value")
+        rows.append(vals)
+    if not rows:
+        raise DataFileError(p, f"no {what} in the file")
+    return np.asarray(rows, dtype=np.float64)
 
 
 @dataclass(frozen=True)

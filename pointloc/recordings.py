@@ -19,7 +19,6 @@ studio frames into a recording).
 """
 from __future__ import annotations
 
-import json
 import os
 import sqlite3
 from collections.abc import Iterator, Sequence

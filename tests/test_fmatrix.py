@@ -213,7 +213,7 @@ def test_load_matches_errors(tmp_path) -> None:
     with pytest.raises(DataFileError, match="line 1"):
         fm.load_matches(p)
     p.write_text("1 2 a 4\n")
-    with pytest.raises(DataFileError, match="not numbers"):
+    with pytest.raises(DataFileError, match="line 1: not a number"):
         fm.load_matches(p)
     p.write_text("# only a comment\n")
     with pytest.raises(DataFileError, match="no matches"):

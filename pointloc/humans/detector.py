@@ -30,7 +30,7 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np

@@ -16,7 +16,7 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
