@@ -10,7 +10,11 @@ a ``floor`` entry ``[a, b, c, d]`` of the rig file (:func:`floor_from_rig_file`)
 from the webcam pair itself is not done: on the studio's pointing scenes SGBM finds too little
 of the floor and the lowest plane found is the table top, which would send the robot to the
 wrong place. Obstacles are the other objects the locate step found near the line of sight and
-the pointing person (a circle under the triangulated eye).
+the pointing person (a circle under the triangulated eye). Objects that the locate step did not
+segment are NOT in the map: a map built from dense stereo points
+(:func:`pointloc.robot.obstacles_from_points`) was tried on ``pointing-30`` and is not yet
+reliable (it misses table legs and sometimes blocks every course), so it is not the default.
+Pass ``obstacles=`` to add a known map.
 
 Used by ``pointloc run`` and ``pointloc demo``. Notebook: ``notebooks/07-robot-motion.ipynb``.
 """
@@ -97,6 +101,7 @@ def run_mission(
     standoff_m: float = 0.25,
     straight: bool = False,
     seed: int = 0,
+    obstacles: FloorMap | None = None,
     **locate_kwargs: Any,
 ) -> MissionResult:
     """Locate the object pointed at, plan a course to it and drive there.
@@ -120,6 +125,8 @@ def run_mission(
         The report's baseline (drive straight ahead by the depth) instead of a planned course.
     seed : int
         Seed of the simulator.
+    obstacles : FloorMap, optional
+        Known obstacles (floor frame of :class:`~pointloc.robot.FloorFrame`), added to the map.
     **locate_kwargs
         Passed to :func:`pointloc.pipeline.locate`.
 
@@ -155,6 +162,8 @@ def run_mission(
     if res.eye_m is not None:
         person = object_obstacles(np.asarray(res.eye_m, dtype=np.float64)[None], frame, PERSON_RADIUS_M)
         fmap = FloorMap(np.vstack([fmap.circles.reshape(-1, 3), person.circles]), fmap.points)
+    if obstacles is not None:
+        fmap = fmap + obstacles
     plan, fmap = plan_from_scene(target, frame, obstacles=fmap, car=car, standoff_m=standoff_m,
                                  straight=straight)
     out.plan, out.floor_map = plan, fmap
