@@ -27,7 +27,7 @@ pixel; boxes are ``[x, y, w, h]`` integers (top-left corner and size, pixels). I
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import cv2
@@ -55,6 +55,7 @@ __all__ = [
     "fit_skin_model",
     "skin_mask_adaptive",
     "boundary_check",
+    "complete_hand_mask",
     "find_hand",
     "fingertip_boundary",
     "fingertip_axis",
@@ -1317,6 +1318,56 @@ def skin_in_roi(
     return out
 
 
+def complete_hand_mask(
+    rgb: NDArray[np.uint8],
+    hand_mask: NDArray[np.bool_],
+    model: SkinModel,
+    roi: tuple[int, int, int, int],
+    loose: float = 1.3,
+    max_grow_px: int = 12,
+) -> NDArray[np.bool_]:
+    """Grow the hand blob back into the thin finger that the mask's opening removed.
+
+    A finger a few pixels wide, seen at an angle, does not survive the 3x3 opening of
+    :func:`skin_in_roi`, and the blob loses its tip. The blob is grown by geodesic dilation
+    (3x3 steps, at most ``max_grow_px``) into the pixels of ``roi`` that the skin model accepts
+    at ``loose`` times its threshold (hysteresis: only skin connected to the hand is added).
+
+    Parameters
+    ----------
+    rgb : (H, W, 3) uint8
+    hand_mask : (H, W) bool
+        The hand blob.
+    model : SkinModel
+    roi : (x0, y0, x1, y1) pixels
+        Where the blob may grow.
+    loose : float
+        Multiple of ``model.threshold`` accepted while growing.
+    max_grow_px : int
+        Largest growth from the blob, pixels.
+
+    Returns
+    -------
+    (H, W) bool, the completed blob (a superset of ``hand_mask``).
+    """
+    x0, y0, x1, y1 = roi
+    sub = np.ascontiguousarray(rgb[y0:y1, x0:x1])
+    if sub.size == 0:
+        return hand_mask
+    allowed = (model.mahalanobis(sub) <= loose * model.threshold).astype(np.uint8)
+    cur = np.ascontiguousarray(hand_mask[y0:y1, x0:x1]).astype(np.uint8)
+    allowed |= cur
+    k = np.ones((3, 3), np.uint8)
+    for _ in range(int(max_grow_px)):
+        nxt = cv2.dilate(cur, k) & allowed
+        if np.array_equal(nxt, cur):
+            break
+        cur = nxt
+    out = hand_mask.copy()
+    out[y0:y1, x0:x1] |= cur.astype(bool)
+    return out
+
+
 def detect_hand_and_fingertip(
     image: ArrayLike,
     face_box: ArrayLike,
@@ -1325,6 +1376,9 @@ def detect_hand_and_fingertip(
     fingertip_method: Literal["axis", "boundary"] = "axis",
     radius_faces: float = 6.5,
     coarse: bool = True,
+    complete_px: int = 12,
+    tight_skin: float = 0.7,
+    wall_skin_frac: float = 0.08,
 ) -> tuple[Hand, NDArray[np.float64], SkinModel | None, NDArray[np.bool_]] | None:
     """Skin, the pointing hand and its fingertip, given the face and the eye.
 
@@ -1340,6 +1394,21 @@ def detect_hand_and_fingertip(
     coarse : bool
         Search the hand on a half-size image and segment only its neighbourhood at full size
         (4x less work; the fingertip is still found at full resolution).
+    complete_px : int
+        With the adaptive model and ``coarse``, the blob is completed by
+        :func:`complete_hand_mask` growing at most this many pixels; the completion is kept when
+        its largest connected part (alone added) holds at least 60 % of the growth and 2 % of
+        the squared face width, adds at most half the blob's area and gives the blob a clear
+        finger end (:func:`end_taper` >= 0.5), more tapered than before (0: never completed).
+    tight_skin : float
+        With the adaptive model and ``coarse``, when no hand is found or skin covers more than
+        ``wall_skin_frac`` of the (half-size) search area, the search is repeated with the
+        model's threshold times this (a skin-coloured wall, accepted near the threshold, merges
+        with the hand or breaks into hand-sized blobs; the hand is nearer the face's colour);
+        when it finds a hand, the tighter model is the one used and returned (1: no retry).
+    wall_skin_frac : float
+        Share of the search area above which the background is taken as skin-coloured (a hand
+        and a neck cover 1-7 % of it on the studio trials).
 
     Returns
     -------
@@ -1355,8 +1424,19 @@ def detect_hand_and_fingertip(
         # find the hand on a half-size image (4x fewer pixels), then redo its blob at full size
         small = cv2.resize(rgb, (rgb.shape[1] // 2, rgb.shape[0] // 2), interpolation=cv2.INTER_AREA)
         fs = np.round(fb / 2).astype(int)
-        mask_s = skin_in_roi(small, _skin_roi(small, fs, radius_faces), model, int(fs[2]))
+        roi_s = _skin_roi(small, fs, radius_faces)
+        mask_s = skin_in_roi(small, roi_s, model, int(fs[2]))
         hs = find_hand(mask_s, fs, radius_faces=radius_faces, eye=np.asarray(eye, float) / 2)
+        wall = float(mask_s[roi_s[1]:roi_s[3], roi_s[0]:roi_s[2]].mean()) > wall_skin_frac
+        if (hs is None or wall) and model is not None and tight_skin < 1.0:
+            # a skin-coloured wall merges with the hand or breaks into blobs the size of one
+            # (a hand and a neck cover a few % of the search area): the skin model's tighter
+            # core, the hand being nearer the face's colour than the wall
+            tight = replace(model, threshold=tight_skin * model.threshold)
+            mask_t = skin_in_roi(small, roi_s, tight, int(fs[2]))
+            ht = find_hand(mask_t, fs, radius_faces=radius_faces, eye=np.asarray(eye, float) / 2)
+            if ht is not None:
+                hs, model = ht, tight
         if hs is None:
             return None
         H, W = rgb.shape[:2]
@@ -1370,7 +1450,7 @@ def detect_hand_and_fingertip(
         coarse_m[:up.shape[0], :up.shape[1]] = up
         # the full-size blob overlapping the coarse hand most (components of the ROI only)
         x0, y0, x1, y1 = roi
-        n, lab, stats, cents = cv2.connectedComponentsWithStats(
+        n, lab, _, _ = cv2.connectedComponentsWithStats(
             np.ascontiguousarray(mask[y0:y1, x0:x1]).view(np.uint8), connectivity=8)
         ov = np.bincount(lab[coarse_m[y0:y1, x0:x1] > 0], minlength=n)
         ov[0] = 0
@@ -1379,11 +1459,29 @@ def detect_hand_and_fingertip(
             return None
         hm = np.zeros((H, W), bool)
         hm[y0:y1, x0:x1] = lab == best
-        x, y, ww, hh = [int(v) for v in stats[best, :4]]
-        x, y = x + x0, y + y0
-        cents = cents + np.array([x0, y0], float)
-        hand = Hand(hm, np.asarray(cents[best], float), int(stats[best, 4]), hs.side,
-                    np.array([x, y, ww, hh], np.int64))
+        if model is not None and complete_px > 0:
+            # kept only when it reveals a finger: a clear finger end (end_taper >= 0.5), more
+            # tapered than the blob's, from a small addition (a finger, not the arm or the
+            # background)
+            hc = complete_hand_mask(rgb, hm, model, roi, max_grow_px=complete_px)
+            # the addition must be one piece (a finger), not speckle along the outline: its
+            # largest connected part alone is added, when it holds most of the growth
+            add = (hc & ~hm)[y0:y1, x0:x1].astype(np.uint8)
+            na, alab, ast, _ = cv2.connectedComponentsWithStats(add, connectivity=8)
+            hc = hm
+            if na > 1:
+                k = 1 + int(np.argmax(ast[1:, 4]))
+                if ast[k, 4] >= max(0.6 * int(add.sum()), 0.02 * w * w):
+                    hc = hm.copy()
+                    hc[y0:y1, x0:x1] |= alab == k
+            n0, n1 = int(hm.sum()), int(hc.sum())
+            if n0 < n1 <= 1.5 * n0:
+                t1 = end_taper(hc)
+                if t1 >= 0.5 and t1 > end_taper(hm):
+                    hm = hc
+        ys_, xs_ = np.nonzero(hm)
+        hand = Hand(hm, np.array([xs_.mean(), ys_.mean()], float), len(xs_), hs.side,
+                    np.array([xs_.min(), ys_.min(), xs_.max() - xs_.min() + 1, ys_.max() - ys_.min() + 1], np.int64))
     else:
         mask = skin_in_roi(rgb, _skin_roi(rgb, face_box, radius_faces), model, w)
         found = find_hand(mask, face_box, radius_faces=radius_faces, eye=eye)

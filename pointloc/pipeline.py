@@ -362,11 +362,12 @@ def locate(
     max_depth_m: float = 6.0,
     window: int = 9,
     reach_m: tuple[float, float] = (0.35, 1.1),
-    stereo_tip_m: float = 0.08,
+    stereo_tip_m: float = 0.06,
     color_names: tuple[str, ...] | None = los.OBJECT_COLOR_NAMES,
     exclude_hand: bool = True,
     stereo_center_cos: float = 0.6,
     stereo_center_max_m: float = 0.2,
+    same_finger_m: float = 0.1,
 ) -> LocateResult:
     """Find the pointing person's eye and fingertip, the object pointed at and its 3D position.
 
@@ -399,6 +400,11 @@ def locate(
         (:func:`fingertip_by_depth`) when the hand's farthest point from the eye is this much
         farther than the 2D tip (a finger pointing toward the cameras) and the blob has no clear
         finger end (:func:`pointloc.features.end_taper` < 0.5), metres; 0 disables it.
+    same_finger_m : float
+        The 2D tip is kept against the depth tip when, triangulated from the hand segmented
+        again in the right image, it is at least as far from the eye as the depth tip's reach
+        and within this distance of the depth tip in 3D (the same finger: SGBM is unreliable
+        at the silhouette's tip, where the background shows behind the finger), metres.
     color_names : tuple of str or None
         Vocabulary of the target's colour name (default: the studio objects' colours,
         :data:`pointloc.los.OBJECT_COLOR_NAMES`, where an unsaturated object is black or white);
@@ -467,6 +473,7 @@ def locate(
     by_reach = None
     by_depth = None
     sgbm_cand: NDArray[np.float64] | None = None  # the 2D tip's disparity in the hand's SGBM
+    confirmed = False  # the 2D tip confirmed at the hand's far end in 3D
     taper = feat.end_taper(hand.mask) if fingertip_method == "axis" else 1.0
     if fingertip_method == "axis" and stereo_tip_m > 0 and taper < 0.5:
         # no clear finger end in 2D; a finger pointing at the cameras has its tip inside the
@@ -476,6 +483,16 @@ def locate(
             r2 = dep[3](tip)
             if not np.isfinite(r2) or dep[2] - r2 > stereo_tip_m:
                 by_depth = dep
+                # SGBM is unreliable at the silhouette's tip (the background behind the finger):
+                # the 2D tip stands when the right image's hand, segmented again, puts it on the
+                # same finger as the depth tip (within same_finger_m in 3D) and not nearer the eye
+                c2 = feat.fingertip_in_rectified_right(view.right, model, tl, er, (d_min, d_max),
+                                                       int(fe.face[2]), hand.area_px, guess_d)
+                if c2 is not None and np.all(np.isfinite(c2)) and tl[0] - c2[0] > 0:
+                    T2 = view.point(tl, tl[0] - c2[0])[0]
+                    if (float(np.linalg.norm(T2 - E)) >= dep[2]
+                            and float(np.linalg.norm(T2 - dep[1])) <= same_finger_m):
+                        by_depth, confirmed = None, True
             else:
                 d2 = dep[4](tip)
                 sgbm_cand = None if not np.isfinite(d2) else np.array([tl[0] - d2, tl[1]])
@@ -485,7 +502,7 @@ def locate(
         tl = view.to_rect(tip[None])[0]
         Tp = by_depth[1]
         cands.append(np.array([tl[0] - fB / Tp[2], tl[1]]))
-    elif fingertip_method == "axis" and taper < 0.4:  # no clear finger end in 2D
+    elif fingertip_method == "axis" and taper < 0.4 and not confirmed:  # no clear finger end in 2D
         by_reach = _fingertip_by_reach(view, hand, model, tl, E, (d_min, d_max), int(fe.face[2]), guess_d, reach_m)
     if by_reach is not None:
         tip_raw, tl_new, tr_new = by_reach

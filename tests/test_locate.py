@@ -191,3 +191,51 @@ def test_bench_section_quick_runs_the_bundled_trials():
     assert rows[-1]["samples"] == 6 and rows[-1]["repeats"] == 1
     total = next(r for r in rows if r["stage"] == "total")
     assert total["runs"] == 6 and total["median_ms"] > 0
+
+
+def test_thin_finger_lost_by_the_mask_is_grown_back():
+    # pointing-30 trial 5: the 3-4 px wide finger, seen at an angle, does not survive the skin
+    # mask's opening; the blob is completed by hysteresis growth into the looser skin threshold
+    s = datasets.load("pointing-30")[5]
+    t = s.truth
+    fe = F.detect_face_and_eye(s.left)
+    hand0, tip0, _, _ = F.detect_hand_and_fingertip(s.left, fe.face, fe.eye, complete_px=0)
+    hand1, tip1, model, _ = F.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
+    assert np.hypot(*(tip0 - t["fingertip_px"])) > 10.0
+    assert np.hypot(*(tip1 - t["fingertip_px"])) <= 5.0
+    assert hand1.mask[hand0.mask].all() and hand0.area_px < hand1.area_px <= 1.5 * hand0.area_px
+    assert F.end_taper(hand1.mask) >= 0.5 and F.end_taper(hand1.mask) > F.end_taper(hand0.mask)
+    # growth is only into skin connected to the blob: a blob alone in a skinless ROI stays
+    blank = np.zeros_like(s.left)
+    m = np.zeros(s.left.shape[:2], bool)
+    m[100:110, 100:110] = True
+    assert F.complete_hand_mask(blank, m, model, (80, 80, 130, 130)).sum() == 100
+
+
+def test_correct_2d_tip_is_not_overridden_by_depth():
+    # pointing-30 trial 12: the 2D tip is right, but SGBM on the silhouette's tip (background
+    # behind the finger) puts the hand's farthest point elsewhere; the right image's hand,
+    # segmented again, puts the 2D tip on the same finger and at least as far from the eye
+    s = datasets.load("pointing-30")[12]
+    t = s.truth
+    r = locate(s.left, s.right, s.rig)
+    assert np.hypot(*(r.fingertip - t["fingertip_px"])) <= 5.0
+    assert evaluate_locate(r, t)["correct"]
+    r0 = locate(s.left, s.right, s.rig, same_finger_m=0.0)  # no guard: the depth tip wins
+    assert np.hypot(*(r0.fingertip - t["fingertip_px"])) > 8.0
+
+
+def test_hand_in_front_of_a_skin_coloured_wall():
+    # studio seed 9322: a beige wall within the skin model's threshold breaks into blobs; the
+    # tighter core of the model (0.7 x the threshold) separates the hand from it
+    from pointloc.studio import generate
+
+    s = generate("pointing", seed=9322)
+    t = s.truth
+    fe = F.detect_face_and_eye(s.left)
+    assert F.detect_hand_and_fingertip(s.left, fe.face, fe.eye, tight_skin=1.0) is None
+    _, tip, model, _ = F.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
+    assert np.hypot(*(tip - t["fingertip_px"])) <= 5.0
+    assert model.threshold == pytest.approx(0.7 * F.fit_skin_model(s.left, fe.face).threshold)
+    r = locate(s.left, s.right, s.rig)
+    assert r.status == "ok" and evaluate_locate(r, t)["correct"]
