@@ -217,3 +217,37 @@ for name, kw in cases.items():
     sim = (lambda i: SimRobot(car, seed=i)) if kw is None else (lambda i, kw=kw: SimRobot(car, seed=i, **{**quiet, **kw}))
     e = np.array([sim(i).execute(p).arrival_error_m for i, p in enumerate(plans)])
     print(f"{name:>34}: median {np.median(e) * 1000:5.1f} mm, 90th percentile {np.percentile(e, 90) * 1000:5.1f} mm")
+
+# %% [markdown]
+# ## End to end from images: locate, plan, simulated drive
+# The whole mission (`pointloc.mission.run_mission`, what `pointloc run` does) on every
+# `pointing-30` trial: the target is located from the stereo pair (chapters 2-5), the course is
+# planned around the person and the other objects the locate step found, and the simulated
+# car drives it. The arrival error is measured against the goal of the TRUE target (25 cm
+# short of it), so it includes the location error; the clearance is checked against the TRUE
+# obstacles of the scene (the truth map), which the robot did not know.
+
+# %%
+from pointloc.mission import run_mission
+
+samples = datasets.load("pointing-30")
+truths = [s.truth for s in samples]
+e2e = []
+for i, (s, t) in enumerate(zip(samples, truths)):
+    m = run_mission(s.left, s.right, s.rig, t["floor"], seed=i)
+    fr, txz, truth_map = floor_map_from_truth(t)
+    if m.execution is None:
+        e2e.append(dict(trial=i, status=m.status, loc_cm=np.nan, err=np.inf, clear=np.nan))
+        continue
+    loc = np.linalg.norm(np.asarray(m.located.target["position_m"]) - np.asarray(t["target_position_m"]))
+    e2e.append(dict(trial=i, status=m.status, loc_cm=loc * 100, err=m.execution.arrival_error_to(txz),
+                    clear=truth_map.path_distance(m.plan.waypoints)))
+print(f"{'trial':>5} {'status':>7} {'target error cm':>15} {'arrival error cm':>16} {'true clearance m':>16}")
+for r in e2e:
+    print(f"{r['trial']:>5} {r['status']:>7} {r['loc_cm']:>15.1f} {r['err'] * 100:>16.1f} {r['clear']:>16.3f}")
+err_e2e = np.array([r["err"] for r in e2e])
+clear_e2e = np.array([r["clear"] for r in e2e])
+print(f"end to end: within 5 cm of the true goal in {int(np.sum(err_e2e <= 0.05))} of {len(e2e)} trials "
+      f"({np.mean(err_e2e <= 0.05) * 100:.0f} %; bar 90 %), median {np.median(err_e2e) * 100:.1f} cm")
+print(f"courses keeping radius + 2 cm ({car.radius_m + 0.02:.2f} m) from the true obstacles: "
+      f"{int(np.sum(clear_e2e >= car.radius_m + 0.02))} of {len(e2e)}")
