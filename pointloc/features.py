@@ -1108,17 +1108,24 @@ def fingertip_ends(hand_mask: ArrayLike) -> tuple[NDArray[np.float64], NDArray[n
     return (fingertip_axis(m, toward=axis, cues=False), fingertip_axis(m, toward=-axis, cues=False), axis)
 
 
-def hand_blob_in_rectified_right(
+def _right_hand_blob(
     right_rect: ArrayLike,
     model: SkinModel | None,
     tip_left: ArrayLike,
     disparity_range: tuple[float, float],
     face_w: int,
     hand_area_px: int,
-    guess_disparity: float | None = None,
-) -> NDArray[np.bool_] | None:
-    """The hand's skin blob in the right image of a rectified pair (see
-    :func:`fingertip_in_rectified_right`), or None."""
+    guess_disparity: float | None,
+    row_must_cross: bool,
+) -> tuple[NDArray[np.bool_], float] | None:
+    """The right-image skin blob most like the left hand, and the left fingertip's row.
+
+    The search region spans the rows around the left fingertip and the columns its disparity
+    range allows; blobs of 0.25 to 4 times the left hand's area qualify, the one of most
+    similar area (nearest ``guess_disparity`` when given) wins. ``row_must_cross`` demands
+    that the fingertip's row crosses the blob (else a band of half a blob above to 1.5 blobs
+    below will do).
+    """
     rgb = as_rgb(right_rect, "right")
     H, W = rgb.shape[:2]
     u, v = [float(x) for x in np.asarray(tip_left, float).reshape(2)]
@@ -1134,15 +1141,34 @@ def hand_blob_in_rectified_right(
         a = stats[i, 4]
         if a < 0.25 * hand_area_px or a > 4.0 * hand_area_px:
             continue
-        bx, by, bw, bh = stats[i, :4]
-        if not (by - 0.5 * bh <= v <= by + 1.5 * bh):
+        by, bh = stats[i, 1], stats[i, 3]
+        inside = (by - 2 <= v <= by + bh + 2) if row_must_cross else (by - 0.5 * bh <= v <= by + 1.5 * bh)
+        if not inside:
             continue
         cost = abs(np.log(a / hand_area_px))
         if guess_disparity is not None and np.isfinite(guess_disparity):
             cost += abs((u - guess_disparity) - cents[i][0]) / face_w
         if cost < best_cost:
             best, best_cost = i, cost
-    return None if best < 0 else _roi_label_mask((H, W), lab, (x0, y0, x1, y1), best)
+    if best < 0:
+        return None
+    return _roi_label_mask((H, W), lab, (x0, y0, x1, y1), best), v
+
+
+def hand_blob_in_rectified_right(
+    right_rect: ArrayLike,
+    model: SkinModel | None,
+    tip_left: ArrayLike,
+    disparity_range: tuple[float, float],
+    face_w: int,
+    hand_area_px: int,
+    guess_disparity: float | None = None,
+) -> NDArray[np.bool_] | None:
+    """The hand's skin blob in the right image of a rectified pair (see
+    :func:`fingertip_in_rectified_right`), or None."""
+    found = _right_hand_blob(right_rect, model, tip_left, disparity_range, face_w, hand_area_px,
+                             guess_disparity, row_must_cross=False)
+    return None if found is None else found[0]
 
 
 def find_fingertip(
@@ -1528,33 +1554,12 @@ def fingertip_in_rectified_right(
     -------
     (2,) float (u, v) rectified right pixels, or None when no similar blob is found.
     """
-    rgb = as_rgb(right_rect, "right")
-    H, W = rgb.shape[:2]
-    u, v = [float(x) for x in np.asarray(tip_left, float).reshape(2)]
-    r = int(1.5 * face_w)
-    x0, x1 = int(max(0, u - disparity_range[1] - r)), int(min(W, u - disparity_range[0] + r))
-    y0, y1 = int(max(0, v - r)), int(min(H, v + r))
-    if x1 - x0 < 4 or y1 - y0 < 4:
+    found = _right_hand_blob(right_rect, model, tip_left, disparity_range, face_w, hand_area_px,
+                             guess_disparity, row_must_cross=True)
+    if found is None:
         return None
-    mask = skin_in_roi(rgb, (x0, y0, x1, y1), model, face_w)
-    n, lab, stats, cents = _roi_components(mask, (x0, y0, x1, y1))
-    best, best_cost = -1, np.inf
-    for i in range(1, n):
-        a = stats[i, 4]
-        if a < 0.25 * hand_area_px or a > 4.0 * hand_area_px:
-            continue
-        bx, by, bw, bh = stats[i, :4]
-        if not (by - 2 <= v <= by + bh + 2):
-            continue  # the fingertip's row must cross the blob
-        cost = abs(np.log(a / hand_area_px))
-        if guess_disparity is not None and np.isfinite(guess_disparity):
-            cost += abs((u - guess_disparity) - cents[i][0]) / face_w
-        if cost < best_cost:
-            best, best_cost = i, cost
-    if best < 0:
-        return None
-    tip = fingertip_axis(_roi_label_mask((H, W), lab, (x0, y0, x1, y1), best), origin=eye_right)
-    return np.array([tip[0], v])
+    tip = fingertip_axis(found[0], origin=eye_right)
+    return np.array([tip[0], found[1]])
 
 
 def detect_features(
