@@ -3,7 +3,9 @@
 # offscreen VTK/pyvista needs EGL and Mesa; a venv needs python3-venv on Debian's Python).
 set -euo pipefail
 PKGS=(libusb-1.0-0 libgl1 libegl1 libegl-mesa0 libgl1-mesa-dri)
-if ! python3 -c 'import venv, ensurepip' >/dev/null 2>&1; then
+if ! command -v python3 >/dev/null 2>&1; then
+    PKGS+=(python3 python3-venv)
+elif ! python3 -c 'import venv, ensurepip' >/dev/null 2>&1; then
     PKGS+=(python3-venv)
 fi
 missing=()
