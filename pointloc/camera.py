@@ -33,6 +33,8 @@ __all__ = [
     "save_rig",
     "load_rig",
     "atomic_write_text",
+    "atomic_write_bytes",
+    "read_json_object",
 ]
 
 FORMAT_VERSION = 1
@@ -44,17 +46,23 @@ def skew(v: ArrayLike) -> NDArray[np.float64]:
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     try:
-        tmp.write_text(text, encoding="utf-8")
+        with open(tmp, "wb") as f:
+            f.write(data)
         os.replace(tmp, path)
     finally:
         if tmp.exists():
             tmp.unlink()
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically (see :func:`atomic_write_bytes`)."""
+    atomic_write_bytes(path, text.encode("utf-8"))
 
 
 @dataclass(frozen=True)
@@ -452,7 +460,14 @@ class StereoRig:
             raise InputError(f"stereo rig dict lacks key {e}") from None
 
 
-def _read_json(path: str | os.PathLike[str]) -> dict[str, Any]:
+def read_json_object(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Read a JSON file whose top level is an object.
+
+    Raises
+    ------
+    DataFileError
+        Missing file, invalid JSON, or a top level that is not an object.
+    """
     p = Path(path)
     if not p.is_file():
         raise DataFileError(p, "no such file")
@@ -472,7 +487,7 @@ def save_camera(path: str | os.PathLike[str], camera: PinholeCamera) -> None:
 
 def load_camera(path: str | os.PathLike[str]) -> PinholeCamera:
     """Read a camera written by :func:`save_camera`."""
-    d = _read_json(path)
+    d = read_json_object(path)
     try:
         return PinholeCamera.from_dict(d)
     except InputError as e:
@@ -488,7 +503,7 @@ def save_rig(path: str | os.PathLike[str], rig: StereoRig, **extra: Any) -> None
 
 def load_rig(path: str | os.PathLike[str]) -> StereoRig:
     """Read a stereo rig written by :func:`save_rig` (or ``pointloc calibrate``)."""
-    d = _read_json(path)
+    d = read_json_object(path)
     try:
         return StereoRig.from_dict(d)
     except InputError as e:

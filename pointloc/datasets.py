@@ -40,7 +40,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from .camera import PinholeCamera, StereoRig, atomic_write_text, load_rig, save_rig
+from .camera import PinholeCamera, StereoRig, atomic_write_text, load_rig, read_json_object, save_rig
 from .errors import DataFileError, DatasetError, InputError
 from .io import (
     DepthIntrinsics,
@@ -159,18 +159,6 @@ def _write_json(path: Path, data: dict[str, Any]) -> None:
     atomic_write_text(path, json.dumps(_to_jsonable(data), indent=1, sort_keys=True) + "\n")
 
 
-def _read_json(path: Path) -> dict[str, Any]:
-    if not path.is_file():
-        raise DataFileError(path, "no such file")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise DataFileError(path, f"not valid JSON ({e})") from None
-    if not isinstance(data, dict):
-        raise DataFileError(path, "JSON top level must be an object")
-    return data
-
-
 def _image_in(folder: Path, stem: str, required: bool = True) -> Path | None:
     for ext in (".png", ".jpg", ".jpeg"):
         p = folder / f"{stem}{ext}"
@@ -218,7 +206,7 @@ def read_stereo_sample(folder: PathLike, name: str | None = None) -> StereoSampl
     left = read_image(_image_in(folder, "left"))  # type: ignore[arg-type]
     right = read_image(_image_in(folder, "right"))  # type: ignore[arg-type]
     rig = load_rig(folder / "rig.json")
-    truth = _read_json(folder / "truth.json") if (folder / "truth.json").exists() else {}
+    truth = read_json_object(folder / "truth.json") if (folder / "truth.json").exists() else {}
     return StereoSample(name or folder.name, folder, left, right, rig, truth)
 
 
@@ -256,7 +244,7 @@ def read_depth_sample(folder: PathLike, name: str | None = None) -> DepthSample:
         raise DataFileError(folder / "depth.png", f"size {depth.shape[::-1]} does not match intrinsics {intr.width}x{intr.height}")
     cpath = _image_in(folder, "color", required=False)
     color = read_image(cpath) if cpath else None
-    truth = _read_json(folder / "truth.json") if (folder / "truth.json").exists() else {}
+    truth = read_json_object(folder / "truth.json") if (folder / "truth.json").exists() else {}
     return DepthSample(name or folder.name, folder, depth, color, intr, truth)
 
 

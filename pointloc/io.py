@@ -24,7 +24,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from .camera import PinholeCamera, atomic_write_text
+from .camera import PinholeCamera, atomic_write_bytes, atomic_write_text
 from .errors import DataFileError, InputError
 
 __all__ = [
@@ -43,20 +43,6 @@ __all__ = [
 ]
 
 PathLike = str | os.PathLike[str]
-
-
-def atomic_write_bytes(path: PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        with open(tmp, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 def _existing_file(path: PathLike) -> Path:

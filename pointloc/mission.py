@@ -6,7 +6,7 @@ the rig, an obstacle map, :func:`pointloc.robot.plan_from_scene`, a simulated or
 
 The floor plane under the rig is part of the set-up's calibration (the cameras' height and
 tilt, measured once, like the report's calibration): it is given as an argument, or read from
-a ``floor`` entry ``[a, b, c, d]`` of the rig file (:func:`floor_from_rig_file`). Estimating it
+a ``floor`` entry ``[a, b, c, d]`` of the rig file (:func:`pointloc.robot.load_floor`). Estimating it
 from the webcam pair itself is not done: on the studio's pointing scenes SGBM finds too little
 of the floor and the lowest plane found is the table top, which would send the robot to the
 wrong place. Obstacles are the other objects the locate step found near the line of sight and
@@ -28,11 +28,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .camera import StereoRig
-from .errors import DataFileError, InputError
+from .errors import InputError
 from .pipeline import LocateResult, locate
 from .robot import Execution, FloorFrame, FloorMap, NxtCar, Plan, Robot, SimRobot, object_obstacles, plan_from_scene
 
-__all__ = ["MissionResult", "run_mission", "floor_from_rig_file", "PERSON_RADIUS_M"]
+__all__ = ["MissionResult", "run_mission", "PERSON_RADIUS_M"]
 
 #: Radius of the floor circle the pointing person occupies, metres.
 PERSON_RADIUS_M = 0.3
@@ -160,8 +160,7 @@ def run_mission(
               and np.linalg.norm(np.asarray(c["position_m"], dtype=np.float64) - target) > 0.05]
     fmap = object_obstacles(np.array(others), frame) if others else FloorMap()
     if res.eye_m is not None:
-        person = object_obstacles(np.asarray(res.eye_m, dtype=np.float64)[None], frame, PERSON_RADIUS_M)
-        fmap = FloorMap(np.vstack([fmap.circles.reshape(-1, 3), person.circles]), fmap.points)
+        fmap = fmap + object_obstacles(np.asarray(res.eye_m, dtype=np.float64)[None], frame, PERSON_RADIUS_M)
     if obstacles is not None:
         fmap = fmap + obstacles
     plan, fmap = plan_from_scene(target, frame, obstacles=fmap, car=car, standoff_m=standoff_m,
@@ -176,20 +175,3 @@ def run_mission(
     timing["total"] = (time.perf_counter() - t_all) * 1e3
     return out
 
-
-def floor_from_rig_file(path: Any) -> NDArray[np.float64] | None:
-    """The ``floor`` entry ``[a, b, c, d]`` of a rig (or truth) JSON file, or None when absent."""
-    import json
-    from pathlib import Path
-
-    p = Path(path)
-    try:
-        d = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as e:
-        raise DataFileError(p, f"cannot read JSON ({e})") from None
-    if not isinstance(d, dict) or d.get("floor") is None:
-        return None
-    plane = np.asarray(d["floor"], dtype=np.float64).reshape(-1)
-    if plane.shape != (4,) or not np.all(np.isfinite(plane)):
-        raise DataFileError(p, "floor must be 4 finite numbers [a, b, c, d]")
-    return plane

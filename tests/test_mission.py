@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from pointloc import datasets
-from pointloc.mission import floor_from_rig_file, run_mission
-from pointloc.robot import FloorFrame
+from pointloc.mission import run_mission
+from pointloc.robot import FloorFrame, load_floor
 
 
 @pytest.fixture(scope="module")
@@ -17,7 +17,7 @@ def trial():
 
 
 def test_bundled_rig_files_carry_the_floor(trial):
-    plane = floor_from_rig_file(trial.path / "rig.json")
+    plane = load_floor(trial.path / "rig.json").plane_up
     np.testing.assert_allclose(plane, trial.truth["floor"], atol=1e-12)
     # the floor is 1.45 m below the rig, normal up (toward the camera's -y)
     assert plane[1] < -0.9 and plane[3] == pytest.approx(1.45, abs=0.05)
@@ -65,7 +65,7 @@ def test_cli_run_json_and_errors(trial, tmp_path):
     rig.pop("floor")
     (tmp_path / "rig.json").write_text(json.dumps(rig))
     r = _run("--left", str(left), "--right", str(right), "--rig", str(tmp_path / "rig.json"))
-    assert r.returncode == 2 and "no floor plane" in r.stderr and "Traceback" not in r.stderr
+    assert r.returncode == 2 and "rig.json: no floor plane found" in r.stderr and "Traceback" not in r.stderr
     (tmp_path / "bad.png").write_bytes(b"nope")
     r = _run("--left", str(tmp_path / "bad.png"), "--right", str(right), "--rig", str(p / "rig.json"))
     assert r.returncode == 2 and "bad.png" in r.stderr and "Traceback" not in r.stderr

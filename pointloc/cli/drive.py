@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import DataFileError, InputError
+from ._args import parse_numbers
 from ..robot import (
     Execution,
     FloorMap,
@@ -70,17 +71,6 @@ def register(sub: Any) -> None:
     p.set_defaults(func=_drive)
 
 
-def _numbers(text: str, name: str, counts: tuple[int, ...]) -> list[float]:
-    try:
-        vals = [float(v) for v in text.replace(" ", "").split(",")]
-    except ValueError:
-        raise InputError(f"{name} must be numbers separated by commas, got {text!r}") from None
-    if len(vals) not in counts or not all(math.isfinite(v) for v in vals):
-        want = " or ".join(str(c) for c in counts)
-        raise InputError(f"{name} needs {want} finite numbers, got {text!r}")
-    return vals
-
-
 def _load_car(path: Path | None) -> NxtCar:
     if path is None:
         return NxtCar()
@@ -122,14 +112,14 @@ def run_drive(
 
 
 def _drive(args: argparse.Namespace) -> int:
-    target = np.array(_numbers(args.target, "--target", (2,)))
+    target = np.array(parse_numbers(args.target, "--target", (2,)))
     if not (math.isfinite(args.standoff) and args.standoff >= 0):
         raise InputError(f"--standoff must be >= 0, got {args.standoff}")
     if not (math.isfinite(args.margin) and args.margin >= 0):
         raise InputError(f"--margin must be >= 0, got {args.margin}")
     start = Pose2D()
     if args.start:
-        s = _numbers(args.start, "--start", (2, 3))
+        s = parse_numbers(args.start, "--start", (2, 3))
         start = Pose2D.from_deg(s[0], s[1], s[2] if len(s) == 3 else 90.0)
     car = _load_car(args.car)
     fmap = load_obstacles(args.obstacles) if args.obstacles else FloorMap()

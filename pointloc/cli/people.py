@@ -26,18 +26,9 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ._args import parse_numbers
 
 __all__ = ["register", "run"]
-
-
-def _floats(text: str, n: int, name: str) -> list[float]:
-    try:
-        vals = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise InputError(f"--{name} must be {n} comma-separated numbers, got {text!r}") from None
-    if len(vals) != n:
-        raise InputError(f"--{name} must be {n} comma-separated numbers, got {len(vals)}")
-    return vals
 
 
 def register(subparsers: Any) -> None:
@@ -91,12 +82,12 @@ def run(args: argparse.Namespace) -> int:
 
     if args.repeat < 1:
         raise InputError(f"--repeat must be >= 1, got {args.repeat}")
-    intr = _floats(args.intrinsics, 4, "intrinsics") if args.intrinsics else None
+    intr = parse_numbers(args.intrinsics, "--intrinsics", (4,)) if args.intrinsics else None
     if args.depth_scale is not None and not args.depth_scale > 0:
         raise InputError(f"--depth-scale must be > 0, got {args.depth_scale}")
     kw: dict[str, Any] = {"classifier": args.classifier, "use_hog": args.hog, "method": args.method}
     if args.floor:
-        kw["floor"] = Plane.from_coefficients(_floats(args.floor, 4, "floor"))
+        kw["floor"] = Plane.from_coefficients(parse_numbers(args.floor, "--floor", (4,)))
     out_dir = Path(args.out) if args.out else None
     records: list[dict[str, Any]] = []
     errors = 0

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ..errors import InputError
+from ._args import parse_numbers
 
 
 def register(sub: Any) -> None:
@@ -34,22 +34,13 @@ def register(sub: Any) -> None:
 def _run(args: argparse.Namespace) -> int:
     from ..camera import load_rig
     from ..io import read_image
-    from ..mission import floor_from_rig_file, run_mission
-    from ..robot import NxtRobot
+    from ..mission import run_mission
+    from ..robot import NxtRobot, load_floor
 
     left, right = read_image(args.left), read_image(args.right)
     rig = load_rig(args.rig)
-    if args.floor:
-        try:
-            floor = [float(v) for v in args.floor.split(",")]
-        except ValueError:
-            raise InputError(f"--floor must be four numbers a,b,c,d, got {args.floor!r}") from None
-        if len(floor) != 4:
-            raise InputError(f"--floor must be four numbers a,b,c,d, got {args.floor!r}")
-    else:
-        floor = floor_from_rig_file(args.rig)
-        if floor is None:
-            raise InputError(f"no floor plane: {args.rig} has no 'floor' entry; pass --floor a,b,c,d")
+    # the floor under the rig: --floor, else the rig file's 'floor' entry
+    floor = parse_numbers(args.floor, "--floor", (4,)) if args.floor else load_floor(args.rig).plane_up
     if args.robot == "nxt":
         with NxtRobot.connect() as robot:
             res = run_mission(left, right, rig, floor, robot=robot, standoff_m=args.standoff,

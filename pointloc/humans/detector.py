@@ -551,6 +551,14 @@ class PeopleDetector:
         for k, v in laps.items():
             clock.times[k] = clock.times.get(k, 0.0) + v * 1e3
         clock.t = clock.now()
+        people, rejected = self._classify(cands, color)
+        clock.lap("classify")
+        return self._finish(people, rejected, nclusters, "ok", "", clock, t0, data)
+
+    def _classify(
+        self, cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]], color: Any
+    ) -> tuple[list[Person], list[Person]]:
+        """Candidates (points, head) -> accepted people (nearest first) and rejected ones."""
         people: list[Person] = []
         rejected: list[Person] = []
         for pts, head in cands:
@@ -559,8 +567,7 @@ class PeopleDetector:
             person = self._make_person(pts, head, color)
             (people if person.confidence >= 0.5 else rejected).append(person)
         people.sort(key=lambda q: float(np.linalg.norm(q.floor_position_m)))
-        clock.lap("classify")
-        return self._finish(people, rejected, nclusters, "ok", "", clock, t0, data)
+        return people, rejected
 
     def _cluster_and_split(
         self, vox: NDArray[np.float32], keys: NDArray[np.int64], strides: Any, color: Any, clock: _Clock,
@@ -591,14 +598,7 @@ class PeopleDetector:
                 for k in range(len(heads)):
                     cands.append((cp[sub == k], heads[k]))
         clock.lap("subcluster")
-        people: list[Person] = []
-        rejected: list[Person] = []
-        for pts, head in cands:
-            if len(pts) == 0:
-                continue
-            person = self._make_person(pts, head, color)
-            (people if person.confidence >= 0.5 else rejected).append(person)
-        people.sort(key=lambda q: float(np.linalg.norm(q.floor_position_m)))
+        people, rejected = self._classify(cands, color)
         clock.lap("classify")
         data = {"voxels": vox, "kept": keep, "labels": labels} if self.debug else {}
         return self._finish(people, rejected, nclusters, "ok", "", clock, t0, data)

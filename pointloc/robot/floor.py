@@ -116,6 +116,12 @@ class FloorFrame:
         return np.r_[n, -self.camera_height_m]
 
     @property
+    def plane_up(self) -> NDArray[np.float64]:
+        """The same plane with the unit normal pointing up (toward the camera's -y) and ``d`` the
+        camera height: the convention of the studio's truth, ``rig.json`` and :mod:`pointloc.humans`."""
+        return -self.plane
+
+    @property
     def camera_height_m(self) -> float:
         """Height of the left camera's optical centre above the floor, metres."""
         return float(-self.cam2floor.t[1])

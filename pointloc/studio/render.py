@@ -427,6 +427,23 @@ def _quadratic_first(a: NDArray[np.float64], b: NDArray[np.float64], c: NDArray[
     return t0, t1
 
 
+
+
+def _tube_hits(o: NDArray[np.float64], d: NDArray[np.float64], r: float,
+               half: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Ray parameters (near, far) where rays (N, 3) meet the open tube x^2 + z^2 = r^2,
+    |y| <= half (local frame); NaN where they miss it."""
+    ox, oy, oz = o[:, 0], o[:, 1], o[:, 2]
+    dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+    a = dx * dx + dz * dz
+    b = ox * dx + oz * dz
+    c = ox * ox + oz * oz - r * r
+    t0, t1 = _quadratic_first(a, b, np.broadcast_to(c, a.shape))
+    with np.errstate(invalid="ignore"):
+        t0 = np.where(np.abs(oy + t0 * dy) <= half, t0, np.nan)
+        t1 = np.where(np.abs(oy + t1 * dy) <= half, t1, np.nan)
+    return t0, t1
+
 def _pick(*cands: NDArray[np.float64], eps: float = _EPS_T) -> NDArray[np.float64]:
     """Smallest candidate > eps per ray (inf when none)."""
     best = np.full(cands[0].shape, np.inf)
@@ -681,13 +698,8 @@ class Cylinder(Primitive):
         r, hh = self.radius, self.height / 2
         ox, oy, oz = o[:, 0], o[:, 1], o[:, 2]
         dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
-        a = dx * dx + dz * dz
-        b = ox * dx + oz * dz
-        c = ox * ox + oz * oz - r * r
-        t0, t1 = _quadratic_first(a, b, np.broadcast_to(c, a.shape))
+        t0, t1 = _tube_hits(o, d, r, hh)
         with np.errstate(invalid="ignore", divide="ignore"):
-            t0 = np.where(np.abs(oy + t0 * dy) <= hh, t0, np.nan)
-            t1 = np.where(np.abs(oy + t1 * dy) <= hh, t1, np.nan)
             tc = []
             for ycap in (-hh, hh):
                 tt = (ycap - oy) / dy
@@ -737,16 +749,8 @@ class Capsule(Primitive):
 
     def _t_local(self, o: NDArray[np.float64], d: NDArray[np.float64]) -> NDArray[np.float64]:
         r, hl = self.radius, self.length / 2
-        ox, oy, oz = o[:, 0], o[:, 1], o[:, 2]
-        dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
-        a = dx * dx + dz * dz
-        b = ox * dx + oz * dz
-        c = ox * ox + oz * oz - r * r
-        t0, t1 = _quadratic_first(a, b, np.broadcast_to(c, a.shape))
-        with np.errstate(invalid="ignore"):
-            t0 = np.where(np.abs(oy + t0 * dy) <= hl, t0, np.nan)
-            t1 = np.where(np.abs(oy + t1 * dy) <= hl, t1, np.nan)
-        cands = [t0, t1]
+        oy, dy = o[:, 1], d[:, 1]
+        cands = list(_tube_hits(o, d, r, hl))
         aa = np.einsum("ij,ij->i", d, d)
         for yc in (-hl, hl):
             oc = o - np.array([0.0, yc, 0.0])
