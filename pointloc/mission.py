@@ -9,12 +9,16 @@ tilt, measured once, like the report's calibration): it is given as an argument,
 a ``floor`` entry ``[a, b, c, d]`` of the rig file (:func:`pointloc.robot.load_floor`). Estimating it
 from the webcam pair itself is not done: on the studio's pointing scenes SGBM finds too little
 of the floor and the lowest plane found is the table top, which would send the robot to the
-wrong place. Obstacles are the other objects the locate step found near the line of sight and
-the pointing person (a circle under the triangulated eye). Objects that the locate step did not
-segment are NOT in the map: a map built from dense stereo points
-(:func:`pointloc.robot.obstacles_from_points`) was tried on ``pointing-30`` and is not yet
-reliable (it misses table legs and sometimes blocks every course), so it is not the default.
-Pass ``obstacles=`` to add a known map.
+wrong place.
+
+The obstacle map comes from the two images and the rig only
+(:func:`pointloc.robot.map_scene`): dense stereo points projected to the floor, the table top
+found and taken off (the car passes under it; its legs are circles at its corners), every
+other thing seen taken to reach the floor, clustered, and each cluster a footprint circle from
+its width and depth; coloured blobs matched in both images add stand-sized circles; the
+pointing person is also a circle under the triangulated eye. The target is taken off the map.
+Pass ``obstacles=`` to add a known map. :func:`true_floor_map` is the evaluation's map of the
+true obstacles of a studio pointing trial (never used to plan).
 
 Used by ``pointloc run`` and ``pointloc demo``. Notebook: ``notebooks/07-robot-motion.ipynb``.
 """
@@ -30,9 +34,22 @@ from numpy.typing import ArrayLike, NDArray
 from .camera import StereoRig
 from .errors import InputError
 from .pipeline import LocateResult, locate
-from .robot import Execution, FloorFrame, FloorMap, NxtCar, Plan, Robot, SimRobot, object_obstacles, plan_from_scene
+from .robot import (
+    Execution,
+    FloorFrame,
+    FloorMap,
+    NxtCar,
+    Plan,
+    Robot,
+    SceneMap,
+    SimRobot,
+    floor_map_from_truth,
+    map_scene,
+    object_obstacles,
+    plan_from_scene,
+)
 
-__all__ = ["MissionResult", "run_mission", "PERSON_RADIUS_M"]
+__all__ = ["MissionResult", "run_mission", "true_floor_map", "PERSON_RADIUS_M"]
 
 #: Radius of the floor circle the pointing person occupies, metres.
 PERSON_RADIUS_M = 0.3
@@ -55,8 +72,11 @@ class MissionResult:
     plan : Plan or None
     floor_map : FloorMap or None
     execution : Execution or None
+    scene_map : SceneMap or None
+        The obstacle map built from the images (footprints, table top), before the person
+        circle and any known obstacles were added.
     timing_ms : dict
-        Milliseconds per stage (``locate``, ``floor``, ``plan``, ``drive``, ``total``).
+        Milliseconds per stage (``locate``, ``floor``, ``map``, ``plan``, ``drive``, ``total``).
     """
 
     status: str
@@ -66,6 +86,7 @@ class MissionResult:
     plan: Plan | None = None
     floor_map: FloorMap | None = None
     execution: Execution | None = None
+    scene_map: SceneMap | None = None
     timing_ms: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -88,6 +109,8 @@ class MissionResult:
             out["final_pose"] = ed["final_pose"]
             out["arrival_error_m"] = ed["arrival_error_m"]
             out["drive"] = ed
+        if self.scene_map is not None:
+            out["scene_map"] = self.scene_map.to_dict()
         return out
 
 
@@ -102,6 +125,8 @@ def run_mission(
     straight: bool = False,
     seed: int = 0,
     obstacles: FloorMap | None = None,
+    map_obstacles: bool = True,
+    allow_nearer: bool = True,
     **locate_kwargs: Any,
 ) -> MissionResult:
     """Locate the object pointed at, plan a course to it and drive there.
@@ -127,6 +152,12 @@ def run_mission(
         Seed of the simulator.
     obstacles : FloorMap, optional
         Known obstacles (floor frame of :class:`~pointloc.robot.FloorFrame`), added to the map.
+    map_obstacles : bool
+        Build the obstacle map from the images (:func:`pointloc.robot.map_scene`); False keeps
+        only the person circle and ``obstacles``.
+    allow_nearer : bool
+        When the stand-off circle cannot be reached, stop at the reachable point nearest the
+        target (:func:`pointloc.robot.plan_course`) instead of raising DegenerateError.
     **locate_kwargs
         Passed to :func:`pointloc.pipeline.locate`.
 
@@ -155,16 +186,23 @@ def run_mission(
 
     t0 = time.perf_counter()
     target = np.asarray(res.target["position_m"], dtype=np.float64)
+    fmap = FloorMap()
+    if map_obstacles:
+        out.scene_map = map_scene(left, right, rig, frame, target_m=target)
+        fmap = out.scene_map.floor_map
+    timing["map"] = (time.perf_counter() - t0) * 1e3
+    t0 = time.perf_counter()
     others = [np.asarray(c["position_m"], dtype=np.float64) for c in res.candidates
               if c.get("position_m") is not None
               and np.linalg.norm(np.asarray(c["position_m"], dtype=np.float64) - target) > 0.05]
-    fmap = object_obstacles(np.array(others), frame) if others else FloorMap()
+    if others:
+        fmap = fmap + object_obstacles(np.array(others), frame)
     if res.eye_m is not None:
         fmap = fmap + object_obstacles(np.asarray(res.eye_m, dtype=np.float64)[None], frame, PERSON_RADIUS_M)
     if obstacles is not None:
         fmap = fmap + obstacles
     plan, fmap = plan_from_scene(target, frame, obstacles=fmap, car=car, standoff_m=standoff_m,
-                                 straight=straight)
+                                 straight=straight, **({} if straight else {"allow_nearer": allow_nearer}))
     out.plan, out.floor_map = plan, fmap
     timing["plan"] = (time.perf_counter() - t0) * 1e3
 
@@ -175,3 +213,36 @@ def run_mission(
     timing["total"] = (time.perf_counter() - t_all) * 1e3
     return out
 
+
+
+def true_floor_map(truth: dict[str, Any], table_legs: bool = True) -> tuple[FloorFrame, NDArray[np.float64], FloorMap]:
+    """The TRUE obstacles of a studio pointing trial, for evaluation only (never to plan).
+
+    :func:`pointloc.robot.floor_map_from_truth` (the objects that reach the floor, with their
+    stands, and the person) plus, with ``table_legs``, the table's legs, which the truth does
+    not list: the scene is rebuilt, without rendering, from the seed and parameters in the
+    truth's ``studio`` entry (:func:`pointloc.studio.scenes.pointing.build_scene`), and each leg
+    is a circle of its half diagonal.
+
+    Returns
+    -------
+    floor : FloorFrame
+    target_xz : ndarray, shape (2,)
+        Floor position of the true target, metres.
+    floor_map : FloorMap
+        The true obstacles, floor frame, metres.
+    """
+    floor, target_xz, fmap = floor_map_from_truth(truth)
+    studio = truth.get("studio")
+    if table_legs and studio and studio.get("family") == "pointing":
+        from .studio.scenes.pointing import build_scene
+
+        ps = build_scene(int(studio["seed"]), **studio.get("params", {}))
+        legs = []
+        for p in ps.scene.objects:
+            size = getattr(p, "size", None)
+            if p.label == "table" and size is not None and size[1] > 0.1:  # a leg, not the top
+                xz = floor.floor_xz(ps.world2left.apply(p.pose.t)[None])[0]
+                legs.append([xz[0], xz[1], float(np.hypot(size[0], size[2]) / 2)])
+        fmap = fmap + FloorMap(np.asarray(legs).reshape(-1, 3))
+    return floor, target_xz, fmap

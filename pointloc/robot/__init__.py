@@ -9,6 +9,8 @@ was to turn toward the object first and chart a course. This package does that:
   the floor and to the car's start pose (:class:`FloorFrame`);
 - :mod:`~pointloc.robot.obstacles` -- floor maps of obstacles (:class:`FloorMap`) from a file or
   from the scene's 3D points;
+- :mod:`~pointloc.robot.scene_map` -- the obstacle map of a stereo pair (:func:`map_scene`:
+  dense stereo, the table top, footprints of everything else, coloured blobs);
 - :mod:`~pointloc.robot.planner` -- the report's straight drive (:func:`plan_straight`) and a
   course around obstacles (:func:`plan_course`, A* with the car's radius as clearance,
   smoothed), as :class:`Step` lists of turns, drives and motor degrees;
@@ -47,6 +49,7 @@ from .planner import (
     steps_from_waypoints,
 )
 from .robots import Execution, Motion, NxtRobot, Robot, SimRobot
+from .scene_map import Footprint, SceneMap, TableTop, find_table, map_scene, scene_points
 
 __all__ = [
     "NxtCar",
@@ -77,4 +80,10 @@ __all__ = [
     "NxtRobot",
     "Robot",
     "SimRobot",
+    "Footprint",
+    "SceneMap",
+    "TableTop",
+    "find_table",
+    "map_scene",
+    "scene_points",
 ]

@@ -14,9 +14,10 @@ drives, and stops ``standoff_m`` short of it, going around the obstacles of a
    centres keeps the clearance exactly (the distance to the obstacles is 1-Lipschitz);
 3. the grid path is smoothed by shortcutting: from each kept vertex the farthest later vertex
    whose straight segment keeps the clearance (checked exactly against the circles and points,
-   not on the grid) is the next one; the last segment is redirected toward the target when
-   that keeps the clearance, so the car arrives facing the target, or a final turn in place
-   makes it face the target.
+   not on the grid) is the next one; the last segment is redirected toward the target, ending
+   the stand-off short of it, when that keeps the clearance (from the smoothed course's last
+   corner, else from the latest vertex of the grid path from which it does), so the car
+   arrives facing the target; otherwise a final turn in place makes it face the target.
 
 The clearance is the car's radius plus ``margin_m`` (3 cm by default). The course becomes a
 list of :class:`Step` (turn in place, then straight drive) with the motor degrees of each.
@@ -351,6 +352,17 @@ def _shortcut(points: NDArray[np.float64], fmap: FloorMap, required: float) -> N
     return np.asarray(out)
 
 
+def _aimed_leg(prev: NDArray[np.float64], target: NDArray[np.float64], standoff: float, fmap: FloorMap,
+               required: float) -> NDArray[np.float64] | None:
+    """The point ``standoff`` short of ``target`` on the line from ``prev`` when the leg from
+    ``prev`` to it keeps ``required`` clearance, else None."""
+    d = float(np.hypot(*(target - prev)))
+    if d <= standoff + 1e-9:
+        return None
+    g = target - standoff * (target - prev) / d
+    return g if fmap.segment_distance(prev, g) >= required else None
+
+
 def plan_course(
     target_xz: ArrayLike,
     obstacles: FloorMap | None = None,
@@ -436,14 +448,19 @@ def plan_course(
         raise DegenerateError(
             f"no collision-free course to {standoff_m:.2f} m of the target keeps {required:.3f} m of clearance")
     wp = _shortcut(path, fmap, required)
-    # Redirect the last segment towards the target so the car arrives facing it.
-    if len(wp) >= 2:
-        prev = wp[-2]
-        d_prev = float(np.hypot(*(target - prev)))
-        if d_prev > standoff_m:
-            g2 = target - standoff_m * (target - prev) / d_prev
-            if fmap.segment_distance(prev, g2) >= required:
-                wp = np.vstack([wp[:-1], g2])
+    # Redirect the last segment towards the target so the car arrives facing it, stopping the
+    # stand-off short of it on that line: from the smoothed course's last corner, else from the
+    # latest vertex of the grid path whose aimed leg keeps the clearance.
+    if len(wp) >= 2 and reached:
+        aimed = _aimed_leg(wp[-2], target, standoff_m, fmap, required)
+        if aimed is not None:
+            wp = np.vstack([wp[:-1], aimed])
+        else:
+            for k in range(len(path) - 2, 0, -1):
+                aimed = _aimed_leg(path[k], target, standoff_m, fmap, required)
+                if aimed is not None:
+                    wp = np.vstack([_shortcut(path[:k + 1], fmap, required), aimed])
+                    break
     goal = wp[-1].copy()
     clearance = fmap.path_distance(wp)
     if clearance < required:  # cannot happen by construction; never hand out an unsafe course
