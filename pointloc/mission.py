@@ -24,6 +24,7 @@ Used by ``pointloc run`` and ``pointloc demo``. Notebook: ``notebooks/07-robot-m
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -49,7 +50,7 @@ from .robot import (
     plan_from_scene,
 )
 
-__all__ = ["MissionResult", "run_mission", "true_floor_map", "PERSON_RADIUS_M"]
+__all__ = ["MissionResult", "run_mission", "true_floor_map", "evaluate_scene_map", "PERSON_RADIUS_M"]
 
 #: Radius of the floor circle the pointing person occupies, metres.
 PERSON_RADIUS_M = 0.3
@@ -246,3 +247,62 @@ def true_floor_map(truth: dict[str, Any], table_legs: bool = True) -> tuple[Floo
                 legs.append([xz[0], xz[1], float(np.hypot(size[0], size[2]) / 2)])
         fmap = fmap + FloorMap(np.asarray(legs).reshape(-1, 3))
     return floor, target_xz, fmap
+
+
+def evaluate_scene_map(floor_map: FloorMap | SceneMap, truth: dict[str, Any], tolerance_m: float = 0.03,
+                       target_xz: ArrayLike | None = None) -> list[dict[str, Any]]:
+    """Check an image-built obstacle map against a pointing trial's truth (evaluation only).
+
+    Every true obstacle of :func:`true_floor_map` except the target -- the objects that reach
+    the floor (on stands), the table legs and the person -- is ``found`` when its true floor
+    position lies within ``tolerance_m`` of a circle of the map (it is on the map), and its
+    floor position error is the distance from its true floor position to the nearest circle
+    centre.
+
+    Parameters
+    ----------
+    floor_map : FloorMap or SceneMap
+        The map the course was planned on (``MissionResult.floor_map``: the image map, the
+        person circle and any known obstacles) or the image map alone
+        (``MissionResult.scene_map``).
+    truth : dict
+        The trial's ground truth.
+    tolerance_m : float
+        Slack of the coverage test, metres.
+    target_xz : array_like, shape (2,), optional
+        The located target's floor position: a true obstacle within 0.11 m of it is the
+        object the car was sent to (a location error), marked ``"located-target"`` and not
+        counted.
+
+    Returns
+    -------
+    list of dict
+        One per true obstacle: ``kind`` (``"object"``, ``"leg"``, ``"person"``,
+        ``"located-target"``), ``label``, ``xz_m``, ``found`` (bool), ``error_m`` (float; inf on
+        an empty map).
+    """
+    floor = FloorFrame.from_plane(truth["floor"])
+    rows: list[tuple[str, str, NDArray[np.float64]]] = []
+    for o in truth["objects"]:
+        if o["id"] != truth["target_id"] and o.get("support", "stand") == "stand":
+            rows.append(("object", f"{o['color_name']} {o['label']}", floor.floor_xz(np.asarray(o["position_m"])[None])[0]))
+    person = truth.get("person", {}).get("floor_position_m")
+    if person is not None:
+        rows.append(("person", "person", floor.floor_xz(np.asarray(person, dtype=np.float64)[None])[0]))
+    _, _, full = true_floor_map(truth)
+    _, _, no_legs = true_floor_map(truth, table_legs=False)
+    for c in full.circles[len(no_legs.circles):]:
+        rows.append(("leg", "table leg", c[:2].copy()))
+    circles = floor_map.floor_map.circles if isinstance(floor_map, SceneMap) else floor_map.circles
+    txz = None if target_xz is None else np.asarray(target_xz, dtype=np.float64).reshape(2)
+    out = []
+    for kind, label, xz in rows:
+        if txz is not None and kind == "object" and float(np.hypot(*(xz - txz))) < 0.11:
+            kind = "located-target"
+        if len(circles):
+            d = np.hypot(circles[:, 0] - xz[0], circles[:, 1] - xz[1])
+            found, err = bool(np.any(d - circles[:, 2] <= tolerance_m)), float(d.min())
+        else:
+            found, err = False, math.inf
+        out.append({"kind": kind, "label": label, "xz_m": [float(v) for v in xz], "found": found, "error_m": err})
+    return out

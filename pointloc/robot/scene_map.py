@@ -25,11 +25,14 @@ The course planner needs every thing the car can run into, not only the object p
    8-connected clusters of cells (after closing ``gap_m`` gaps), and clusters with fewer
    than ``min_cluster_points`` points (stereo outliers) are dropped.
 4. **Footprints.** The cameras see a cluster's front; its back is hidden. A cluster at most
-   ``max_footprint_m`` wide becomes a circle: the cluster's width ``w`` (2nd to 98th
-   percentile of X) from its image extent and depth, taken to be as deep as it is wide, so
-   the circle is centred ``w / 2`` behind its front (the 2nd percentile of its distance
-   along the viewing direction) and has the radius ``w / sqrt(2)`` of a ``w`` x ``w`` square
-   (at least ``min_radius_m``). Wider clusters (walls) stay as their cells (point
+   ``max_footprint_m`` wide is cut across the viewing direction into equal pieces at most
+   ``piece_m`` wide (two stands side by side, a person), and each piece becomes a circle: its
+   width ``w`` across the viewing direction (the cluster's 2nd to 98th percentile, cut
+   equally) and its depth ``d`` along it (2nd to 98th percentile) come from the image extent
+   and depth; the hidden back is taken to reach at least as deep as the piece is wide
+   (``d >= w``), so the circle is centred ``d / 2`` behind the piece's front and is the circle
+   around the ``w`` x ``d`` rectangle, radius ``hypot(w, d) / 2`` (``w / sqrt(2)`` for a
+   square; at least ``min_radius_m``). Wider clusters (walls) stay as their cells (point
    obstacles). The planner then keeps the car's radius plus its margin from every footprint.
 5. **Coloured objects.** Independently of the dense depth, every saturated colour blob of the
    left image (:func:`pointloc.los.segment_objects`) is matched to the right image on its
@@ -39,9 +42,9 @@ The course planner needs every thing the car can run into, not only the object p
    footprint and :data:`~pointloc.robot.obstacles.STAND_RADIUS_M`). This catches an object
    whose depth SGBM missed.
 
-The target (given by the caller) is taken off the map: every footprint whose centre lies
-within ``target_clear_m`` of its floor position and, when the target does not rest on a
-table, the cluster holding it.
+The target (given by the caller) is taken off the map: the points within ``target_clear_m``
+of its floor position (the target and what it stands on) before the clustering, and the
+blobs whose centres lie that close.
 
 Notebook: ``notebooks/07-robot-motion.ipynb``.
 """
@@ -237,9 +240,9 @@ def find_table(
     points_floor: ArrayLike,
     table_height_m: tuple[float, float] = (0.45, 1.3),
     band_m: float = 0.02,
-    min_table_area_m2: float = 0.08,
+    min_table_area_m2: float = 0.05,
     min_part_area_m2: float = 0.03,
-    min_band_fraction: float = 0.6,
+    min_band_fraction: float = 0.5,
     cell_m: float = 0.02,
 ) -> TableTop | None:
     """The largest horizontal surface above the car among floor-frame points.
@@ -289,9 +292,9 @@ def find_table(
     sm = np.convolve(hist, np.ones(3), mode="same")
     best: TableTop | None = None
     tried: list[float] = []
-    for k in np.argsort(-sm)[:8]:
-        if sm[k] < 50:
-            break
+    padded = np.r_[-1.0, sm, -1.0]
+    peaks = [k for k in range(len(sm)) if sm[k] >= 50 and padded[k + 1] >= padded[k] and padded[k + 1] > padded[k + 2]]
+    for k in sorted(peaks, key=lambda q: -sm[q])[:8]:
         centre = float(0.5 * (edges[k] + edges[k + 1]))
         if any(abs(centre - t) < 2 * band_m for t in tried):
             continue
@@ -340,6 +343,7 @@ def map_scene(
     gap_m: float = 0.04,
     min_cluster_points: int = 40,
     max_footprint_m: float = 0.8,
+    piece_m: float = 0.15,
     min_radius_m: float = 0.05,
     leg_radius_m: float = 0.1,
     table_margin_m: float = 0.03,
@@ -373,6 +377,9 @@ def map_scene(
         Gaps up to this wide inside a cluster are closed, metres.
     max_footprint_m : float
         Clusters wider than this stay as cells (point obstacles), metres.
+    piece_m : float
+        Clusters wider than this are cut across the viewing direction into equal pieces at
+        most this wide, each with its own circle, metres.
     min_radius_m : float
         Smallest footprint radius, metres.
     leg_radius_m : float
@@ -451,14 +458,24 @@ def map_scene(
             a = q @ across
             r = q @ view_dir
             a0, a1 = np.percentile(a, [2, 98])
-            r0 = float(np.percentile(r, 2))
             width = float(a1 - a0)
             hh = hz[mine]
             if width <= max_footprint_m:
-                mid_a = 0.5 * (a0 + a1)
-                cxz = mid_a * across + (r0 + 0.5 * width) * view_dir
-                footprints.append(Footprint(cxz, max(min_radius_m, width / math.sqrt(2)), "depth", int(mine.sum()),
-                                            (float(hh.min()), float(hh.max())), "object"))
+                # pieces at most piece_m wide, each with its own circle
+                k_pieces = max(1, int(math.ceil(width / piece_m - 1e-9)))
+                edges = np.linspace(a0, a1, k_pieces + 1)
+                for kp in range(k_pieces):
+                    lo_a = -np.inf if kp == 0 else edges[kp]
+                    hi_a = np.inf if kp == k_pieces - 1 else edges[kp + 1]
+                    sub = (a >= lo_a) & (a <= hi_a)
+                    if not sub.any():
+                        continue
+                    w_k = float(edges[kp + 1] - edges[kp])
+                    rr0, rr1 = (float(v) for v in np.percentile(r[sub], [2, 98]))
+                    d_k = max(w_k, rr1 - rr0)
+                    cxz = 0.5 * (edges[kp] + edges[kp + 1]) * across + (rr0 + 0.5 * d_k) * view_dir
+                    footprints.append(Footprint(cxz, max(min_radius_m, 0.5 * math.hypot(w_k, d_k)), "depth",
+                                                int(sub.sum()), (float(hh[sub].min()), float(hh[sub].max())), "object"))
             else:
                 ci, cj = np.nonzero((lab == c) & occ)
                 cells_out.append(np.column_stack([lo[0] + (cj + 0.5) * cell_m, lo[1] + (ci + 0.5) * cell_m]))
@@ -474,8 +491,9 @@ def map_scene(
         footprints += _blob_footprints(left, right, rig, floor, table, table_margin_m)
         timing["blobs"] = (time.perf_counter() - t0) * 1e3
     if target_xz is not None:
+        # (the depth clusters lost the target's points above; a blob at the target is the target)
         footprints = [fp for fp in footprints
-                      if fp.source == "leg" or float(np.hypot(*(fp.xz - target_xz))) > target_clear_m]
+                      if fp.source != "blob" or float(np.hypot(*(fp.xz - target_xz))) > target_clear_m]
         if len(cell_points):
             cell_points = cell_points[np.hypot(*(cell_points - target_xz).T) > target_clear_m]
     circles = np.array([[*fp.xz, fp.radius_m] for fp in footprints]).reshape(-1, 3)
