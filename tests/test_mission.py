@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pointloc import datasets
-from pointloc.mission import run_mission
+from pointloc.mission import evaluate_scene_map, run_mission, true_floor_map
 from pointloc.robot import FloorFrame, load_floor
 
 
@@ -69,3 +69,82 @@ def test_cli_run_json_and_errors(trial, tmp_path):
     (tmp_path / "bad.png").write_bytes(b"nope")
     r = _run("--left", str(tmp_path / "bad.png"), "--right", str(right), "--rig", str(p / "rig.json"))
     assert r.returncode == 2 and "bad.png" in r.stderr and "Traceback" not in r.stderr
+
+
+# --- the obstacle map from the images, against the true obstacles ---------------------------
+# Trials 6, 9 and 21 are those whose courses cut a true stand when the map held only the person
+# and the located target; 5, 8, 24 and 27 have two stands each (8 and 27 with the target on a
+# stand next to another one; 24 with a dark table top).
+MAP_TRIALS = (5, 6, 8, 9, 21, 24, 27)
+
+
+@pytest.fixture(scope="module")
+def mapped():
+    samples = datasets.load("pointing-30")
+    out = {}
+    for i in MAP_TRIALS:
+        s = samples[i]
+        out[i] = (s, run_mission(s.left, s.right, s.rig, s.truth["floor"], seed=i))
+    return out
+
+
+def test_true_floor_map_adds_the_four_table_legs(trial):
+    _, _, no_legs = true_floor_map(trial.truth, table_legs=False)
+    frame, target_xz, full = true_floor_map(trial.truth)
+    legs = full.circles[len(no_legs.circles):]
+    assert len(legs) == 4
+    np.testing.assert_allclose(legs[:, 2], np.hypot(0.04, 0.04) / 2)
+    # the legs stand at the corners of a table in front of the person, beyond the cameras' feet
+    person = frame.floor_xz(np.asarray(trial.truth["person"]["floor_position_m"])[None])[0]
+    assert np.all(legs[:, 1] > 1.3) and legs[:, 1].max() < person[1]
+
+
+@pytest.mark.parametrize("i", MAP_TRIALS)
+def test_courses_keep_radius_plus_2cm_from_every_true_obstacle(mapped, i):
+    s, m = mapped[i]
+    assert m.status == "ok" and m.scene_map is not None
+    _, _, truth_map = true_floor_map(s.truth)  # stands, person, table legs: unknown to the robot
+    assert truth_map.path_distance(m.plan.waypoints) >= m.plan.car.radius_m + 0.02
+
+
+# (not 21: its blue mug's stand stands right behind the white mug's and is hidden from both
+# cameras; the course keeps its clearance all the same, test above)
+@pytest.mark.parametrize("i", (5, 6, 8, 9, 24, 27))
+def test_the_map_holds_every_stand_and_the_person(mapped, i):
+    s, m = mapped[i]
+    rows = evaluate_scene_map(m.floor_map, s.truth, target_xz=m.plan.target_xz)
+    needed = [r for r in rows if r["kind"] in ("object", "person")]
+    assert needed and all(r["found"] for r in needed), needed
+    # a stand the map holds is within 16 cm of a circle centre (one circle per stand-sized piece)
+    assert max(r["error_m"] for r in needed if r["kind"] == "object") < 0.16
+
+
+@pytest.mark.parametrize("i", MAP_TRIALS)
+def test_planning_and_drive_reach_the_located_goal(mapped, i):
+    _, m = mapped[i]
+    # the car stops within 5 cm of the goal of the located target (its own share of the error)
+    assert m.plan.method in ("direct", "astar")
+    assert m.execution.arrival_error_to(m.plan.target_xz) < 0.05
+
+
+@pytest.mark.parametrize("i", (5, 6, 8, 24, 27))
+def test_end_to_end_arrival_at_the_true_goal_where_the_target_is_located_well(mapped, i):
+    s, m = mapped[i]
+    frame, target_xz, _ = true_floor_map(s.truth, table_legs=False)
+    assert np.hypot(*(m.plan.target_xz - target_xz)) < 0.1
+    assert m.execution.arrival_error_to(target_xz) < 0.05
+
+
+@pytest.mark.parametrize("i", (5, 9, 24))
+def test_table_top_is_found_and_what_rests_on_it_is_no_obstacle(mapped, i):
+    s, m = mapped[i]
+    (table,) = m.scene_map.tables
+    assert 0.86 - 0.02 <= table.height_m <= 0.92 + 0.02  # the studio's counter-height tables
+    frame = FloorFrame.from_plane(s.truth["floor"])
+    on_table = [o for o in s.truth["objects"] if o["support"] == "table"]
+    xz = frame.floor_xz(np.array([o["position_m"] for o in on_table]))
+    assert np.mean(table.contains(xz, 0.05)) >= 0.5  # the top's rectangle (a part may be hidden)
+    # the car passes under the top: nothing resting on it is inside a footprint (legs aside)
+    circles = np.array([[*f.xz, f.radius_m] for f in m.scene_map.footprints if f.source != "leg"])
+    for p in xz:
+        assert np.all(np.hypot(*(circles[:, :2] - p).T) > circles[:, 2] - 0.02)

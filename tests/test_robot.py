@@ -239,6 +239,20 @@ def test_course_goes_round_an_obstacle_and_arrives_facing_the_target():
     assert straight.collides and plan.path_length_m > 1.75
 
 
+def test_course_round_obstacles_ends_the_standoff_short_on_a_leg_aimed_at_the_target():
+    # obstacles on the direct line and beside the stand-off point
+    fmap = FloorMap(circles=[[0.0, 1.0, 0.12], [0.22, 1.55, 0.06], [-0.22, 1.55, 0.06]])
+    target = np.array([0.0, 2.0])
+    plan = plan_course(target, fmap, CAR, standoff_m=0.25)
+    assert plan.method == "astar" and plan.clearance_m >= CAR.radius_m + 0.03 - 1e-9
+    assert _dense_clearance(plan, fmap) >= CAR.radius_m + 0.03 - 1e-6
+    prev, goal = plan.waypoints[-2], plan.waypoints[-1]
+    assert np.hypot(*(goal - target)) == pytest.approx(0.25, abs=1e-9)
+    # the last leg points at the target: goal, prev and target on one line
+    u, v = goal - prev, target - prev
+    assert abs(u[0] * v[1] - u[1] * v[0]) / (np.hypot(*u) * np.hypot(*v)) < 1e-9
+
+
 def test_every_planned_path_keeps_the_radius_plus_2cm():
     worst, n_astar = np.inf, 0
     for seed in range(25):

@@ -11,9 +11,10 @@ The course planner needs every thing the car can run into, not only the object p
    (floor X, Z and height above the floor, :class:`~pointloc.robot.floor.FloorFrame`).
 2. **Table tops.** A table top is a horizontal surface above the car: the heights of the
    points between ``table_height_m`` bounds are histogrammed in 1 cm bins and the strongest
-   peak whose points cover at least ``min_table_area_m2`` of floor (2 cm cells) is the top;
-   its floor outline is the convex hull of the largest connected group of those cells, and
-   its minimum-area rectangle gives the table's corners. The car passes under the top (it is
+   peak whose points cover the largest floor area (2 cm cells where those points dominate,
+   gaps closed, at least ``min_table_area_m2``; :func:`find_table`) is the top, and the
+   rectangle around its cells gives the table's corners (square to the cameras' view, as the
+   set-up places the table). The car passes under the top (it is
    far higher than the car), so points above the top's outline -- the top itself, the
    objects standing on it, an arm reaching over it -- are not obstacles. A table stands on
    legs the cameras do not see (they are below the image, under the top): each corner of the
@@ -116,7 +117,7 @@ class TableTop:
     cell_m : float
         Cell size, metres.
     corners_xz : ndarray, shape (4, 2)
-        Corners of the minimum-area rectangle around the cells, metres.
+        Corners of the rectangle around the cells (see :func:`find_table`), metres.
     area_m2 : float
         Area of the cells, square metres.
     """
@@ -244,6 +245,8 @@ def find_table(
     min_part_area_m2: float = 0.03,
     min_band_fraction: float = 0.5,
     cell_m: float = 0.02,
+    close_m: float = 0.16,
+    square: bool = True,
 ) -> TableTop | None:
     """The largest horizontal surface above the car among floor-frame points.
 
@@ -267,6 +270,13 @@ def find_table(
         Share of a cell's points that must be in the band.
     cell_m : float
         Cell size, metres.
+    close_m : float
+        Gaps in the top's cells up to this wide are closed (where objects on the table hide
+        the top, or the top is too plain to match), metres.
+    square : bool
+        The table stands square to the cameras' view, as the set-up places it: its rectangle
+        is the bounding box of the cells along the floor frame's X and Z (a partly hidden top
+        gives a minimum-area rectangle of arbitrary turn). False: the minimum-area rectangle.
 
     Returns
     -------
@@ -307,7 +317,8 @@ def find_table(
         n_band = np.zeros(shape, np.int32)
         np.add.at(n_band, (i_all[band], j_all[band]), 1)
         occ = (n_band >= 2) & (n_band >= min_band_fraction * n_all)
-        occ = ndimage.binary_closing(occ, structure=np.ones((3, 3)), iterations=2) | occ
+        k_close = max(1, int(round(close_m / cell_m / 2)))
+        occ = ndimage.binary_closing(occ, structure=np.ones((3, 3)), iterations=k_close) | occ
         lab, n = ndimage.label(occ, structure=np.ones((3, 3)))
         if n == 0:
             continue
@@ -322,7 +333,11 @@ def find_table(
         cz = lo[1] + (ci + 0.5) * cell_m
         pts = np.concatenate([np.column_stack([cx + dx, cz + dz]) for dx in (-cell_m / 2, cell_m / 2)
                               for dz in (-cell_m / 2, cell_m / 2)]).astype(np.float32)
-        corners = cv2.boxPoints(cv2.minAreaRect(pts)).astype(np.float64)
+        if square:
+            (x0, z0), (x1, z1) = pts.min(axis=0), pts.max(axis=0)
+            corners = np.array([[x0, z0], [x1, z0], [x1, z1], [x0, z1]], dtype=np.float64)
+        else:
+            corners = cv2.boxPoints(cv2.minAreaRect(pts)).astype(np.float64)
         best = TableTop(centre, mask, lo.copy(), float(cell_m), corners, float(mask.sum()) * cell_m * cell_m)
     return best
 
