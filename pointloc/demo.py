@@ -131,7 +131,9 @@ def run_demo(out_dir: str | os.PathLike[str] = "pointloc-demo", trial: int = 1, 
 def _demo_mission(res: DemoResult, plt: Any, trial: int) -> None:
     """Locate, plan and drive on one bundled pointing trial; three figures."""
     from .fmatrix import fundamental_from_rig
-    from .mission import run_mission
+    from matplotlib.patches import Circle
+
+    from .mission import run_mission, true_floor_map
     from .robot import FloorFrame
     from .viz.overview import save_figure
     from .viz.pointing import show_locate
@@ -171,8 +173,17 @@ def _demo_mission(res: DemoResult, plt: Any, trial: int) -> None:
     if m.plan is not None and m.execution is not None:
         frame = FloorFrame.from_plane(floor)
         true_xz = frame.floor_xz(true_c[None])[0]
+        _, _, true_map = true_floor_map(truth)
         fig, ax = plt.subplots(figsize=(6, 6))
         plot_floor_map(m.floor_map, ax=ax, clearance_m=m.plan.required_clearance_m, target_xz=m.plan.target_xz)
+        ax.plot([], [], "o", color="0.45", label="obstacles from the images (dashed: + clearance)")
+        if m.scene_map is not None:
+            for k, table in enumerate(m.scene_map.tables):
+                ax.plot(*np.vstack([table.corners_xz, table.corners_xz[:1]]).T, "-", color="tab:green", lw=1.2,
+                        label=f"table top {table.height_m:.2f} m up (legs at its corners)" if k == 0 else None)
+        for k, (x, z, r) in enumerate(true_map.circles):
+            ax.add_patch(Circle((x, z), r, fill=False, color="k", lw=1.0,
+                                label="true obstacles (not known to the robot)" if k == 0 else None))
         plot_course(m.plan, m.execution, ax=ax)
         ax.plot(*true_xz, "*", color="gold", ms=14, mec="k", label="true target")
         ax.set_xlabel("x on the floor (m)")
@@ -186,6 +197,10 @@ def _demo_mission(res: DemoResult, plt: Any, trial: int) -> None:
         res.rows.append(("course", f"{m.plan.method}: {steps}"))
         res.rows.append(("arrival error to planned goal (cm)", f"{m.execution.arrival_error_m * 100:.2f}"))
         res.rows.append(("arrival error to true goal (cm)", f"{m.execution.arrival_error_to(true_xz) * 100:.2f}"))
+        n_fp = 0 if m.scene_map is None else len(m.scene_map.footprints)
+        res.rows.append(("obstacle map from the images", f"{n_fp} footprints, {len(m.floor_map.circles)} circles planned on"))
+        res.rows.append(("course clearance from true obstacles (m)",
+                         f"{true_map.path_distance(m.plan.waypoints):.3f} (needs radius + 2 cm = {m.plan.car.radius_m + 0.02:.2f})"))
     res.rows.append(("locate time (ms)", f"{loc.timing_ms.get('total', float('nan')):.0f}"))
 
 

@@ -24,9 +24,11 @@ Used by ``pointloc run`` and ``pointloc demo``. Notebook: ``notebooks/07-robot-m
 """
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -236,17 +238,26 @@ def true_floor_map(truth: dict[str, Any], table_legs: bool = True) -> tuple[Floo
     floor, target_xz, fmap = floor_map_from_truth(truth)
     studio = truth.get("studio")
     if table_legs and studio and studio.get("family") == "pointing":
-        from .studio.scenes.pointing import build_scene
-
-        ps = build_scene(int(studio["seed"]), **studio.get("params", {}))
-        legs = []
-        for p in ps.scene.objects:
-            size = getattr(p, "size", None)
-            if p.label == "table" and size is not None and size[1] > 0.1:  # a leg, not the top
-                xz = floor.floor_xz(ps.world2left.apply(p.pose.t)[None])[0]
-                legs.append([xz[0], xz[1], float(np.hypot(size[0], size[2]) / 2)])
-        fmap = fmap + FloorMap(np.asarray(legs).reshape(-1, 3))
+        legs = _table_legs(int(studio["seed"]), json.dumps(studio.get("params", {}), sort_keys=True))
+        if len(legs):
+            xz = floor.floor_xz(legs[:, :3])
+            fmap = fmap + FloorMap(np.column_stack([xz, legs[:, 3]]))
     return floor, target_xz, fmap
+
+
+@lru_cache(maxsize=64)
+def _table_legs(seed: int, params_json: str) -> NDArray[np.float64]:
+    """Table legs (K, 4) of a rebuilt pointing scene: centre in the left camera frame (m) and
+    the leg's half diagonal (m)."""
+    from .studio.scenes.pointing import build_scene
+
+    ps = build_scene(seed, **json.loads(params_json))
+    legs = []
+    for p in ps.scene.objects:
+        size = getattr(p, "size", None)
+        if p.label == "table" and size is not None and size[1] > 0.1:  # a leg, not the top
+            legs.append([*ps.world2left.apply(p.pose.t), float(np.hypot(size[0], size[2]) / 2)])
+    return np.asarray(legs, dtype=np.float64).reshape(-1, 4)
 
 
 def evaluate_scene_map(floor_map: FloorMap | SceneMap, truth: dict[str, Any], tolerance_m: float = 0.03,

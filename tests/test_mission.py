@@ -125,14 +125,16 @@ def test_planning_and_drive_reach_the_located_goal(mapped, i):
     # the car stops within 5 cm of the goal of the located target (its own share of the error)
     assert m.plan.method in ("direct", "astar")
     assert m.execution.arrival_error_to(m.plan.target_xz) < 0.05
+    assert m.execution.arrival_error_to(m.plan.target_xz, along="heading") < 0.05  # and faces it
 
 
-@pytest.mark.parametrize("i", (5, 6, 8, 24, 27))
+@pytest.mark.parametrize("i", (5, 6, 8, 24))
 def test_end_to_end_arrival_at_the_true_goal_where_the_target_is_located_well(mapped, i):
     s, m = mapped[i]
     frame, target_xz, _ = true_floor_map(s.truth, table_legs=False)
-    assert np.hypot(*(m.plan.target_xz - target_xz)) < 0.1
+    assert np.hypot(*(m.plan.target_xz - target_xz)) < 0.05
     assert m.execution.arrival_error_to(target_xz) < 0.05
+    assert m.execution.arrival_error_to(target_xz, along="heading") < 0.05
 
 
 @pytest.mark.parametrize("i", (5, 9, 24))

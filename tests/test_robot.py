@@ -480,3 +480,16 @@ def test_figures_label_their_axes_in_metres():
     ax2 = plot_arrival_errors([0.01, 0.02], series={"straight": [0.1, 0.2]})
     assert ax2.get_ylabel() == "arrival error (cm)" and len(ax2.patches) == 4
     plt.close("all")
+
+
+def test_arrival_error_along_the_final_heading_counts_facing_the_wrong_way():
+    plan = plan_course((0.0, 2.0), FloorMap(), CAR, standoff_m=0.25)
+    ex = SimRobot(CAR, seed=0, **QUIET).execute(plan)
+    assert ex.arrival_error_to((0.0, 2.0), along="heading") < RESOLUTION_M
+    assert ex.arrival_error_to((0.0, 2.0), along="start") < RESOLUTION_M
+    # a true target 25 cm from where the car stands but 10 cm to the side of its heading: the
+    # car is the stand-off from it, but does not face it; the heading goal is 10 cm away
+    t = np.array([0.1, 1.75 + np.sqrt(0.25 ** 2 - 0.1 ** 2)])
+    assert ex.arrival_error_to(t, along="heading") == pytest.approx(0.1, abs=RESOLUTION_M)
+    with pytest.raises(InputError):
+        ex.arrival_error_to(t, along="sideways")

@@ -221,33 +221,98 @@ for name, kw in cases.items():
 # %% [markdown]
 # ## End to end from images: locate, plan, simulated drive
 # The whole mission (`pointloc.mission.run_mission`, what `pointloc run` does) on every
-# `pointing-30` trial: the target is located from the stereo pair (chapters 2-5), the course is
-# planned around the person and the other objects the locate step found, and the simulated
-# car drives it. The arrival error is measured against the goal of the TRUE target (25 cm
-# short of it), so it includes the location error; the clearance is checked against the TRUE
-# obstacles of the scene (the truth map), which the robot did not know.
+# `pointing-30` trial: the target is located from the stereo pair (chapters 2-5), the floor
+# obstacle map is built from the same two images and the rig (`pointloc.robot.map_scene`: dense
+# stereo points on the floor, the table top found and taken off -- the car passes under it --
+# with a leg circle at each corner of its rectangle, everything else taken to reach the floor,
+# clustered and cut into stand-sized pieces, each a footprint circle from its width and depth;
+# coloured blobs matched on their epipolar lines add stand-sized circles; the person is also a
+# circle under the triangulated eye), the course is planned on that map and the simulated car
+# drives it.
+#
+# The **true** obstacles, which the robot never sees, are those of `floor_map_from_truth` (the
+# objects on stands with their stands, the person) plus the table's four legs, which the truth
+# does not list: `pointloc.mission.true_floor_map` rebuilds the studio scene from the seed in
+# the truth to read them.
+#
+# The arrival error is measured against the goal of the TRUE target, so it includes the
+# location error, and separately against the goal of the LOCATED target (the share of
+# planning and driving). Around obstacles the car may come to the target from any side, so
+# the goal point is 25 cm short of the target on the line of the car's final heading
+# (`Execution.arrival_error_to(..., along="heading")`): the car must stand the stand-off from
+# the target AND face it. The course's last-leg line (`along="last-leg"`, the default) is
+# printed too; it is lenient when the car was sent to the wrong object and happens to stop
+# 25 cm from the true one (trials 7, 13, 16 below).
 
 # %%
-from pointloc.mission import run_mission
+from pointloc.mission import evaluate_scene_map, run_mission, true_floor_map
 
 samples = datasets.load("pointing-30")
 truths = [s.truth for s in samples]
-e2e = []
+e2e, found = [], []
 for i, (s, t) in enumerate(zip(samples, truths)):
     m = run_mission(s.left, s.right, s.rig, t["floor"], seed=i)
-    fr, txz, truth_map = floor_map_from_truth(t)
+    fr, txz, truth_map = true_floor_map(t)
     if m.execution is None:
-        e2e.append(dict(trial=i, status=m.status, loc_cm=np.nan, err=np.inf, clear=np.nan))
+        e2e.append(dict(trial=i, status=m.status, method="-", loc_cm=np.nan, err=np.inf, err_leg=np.inf,
+                        err_loc=np.inf, clear=np.nan, table=0))
         continue
     loc = np.linalg.norm(np.asarray(m.located.target["position_m"]) - np.asarray(t["target_position_m"]))
-    e2e.append(dict(trial=i, status=m.status, loc_cm=loc * 100, err=m.execution.arrival_error_to(txz),
-                    clear=truth_map.path_distance(m.plan.waypoints)))
-print(f"{'trial':>5} {'status':>7} {'target error cm':>15} {'arrival error cm':>16} {'true clearance m':>16}")
+    ex = m.execution
+    e2e.append(dict(trial=i, status=m.status, method=m.plan.method, loc_cm=loc * 100,
+                    err=ex.arrival_error_to(txz, along="heading"), err_leg=ex.arrival_error_to(txz),
+                    err_loc=ex.arrival_error_to(m.plan.target_xz, along="heading"),
+                    clear=truth_map.path_distance(m.plan.waypoints), table=len(m.scene_map.tables)))
+    found += [dict(r, trial=i) for r in evaluate_scene_map(m.floor_map, t, target_xz=m.plan.target_xz)]
+    if i == 5:
+        m5, map5 = m, truth_map
+print(f"{'trial':>5} {'method':>8} {'target error cm':>15} {'arrival cm':>10} {'(last leg) cm':>13} "
+      f"{'to located goal cm':>18} {'true clearance m':>16}")
 for r in e2e:
-    print(f"{r['trial']:>5} {r['status']:>7} {r['loc_cm']:>15.1f} {r['err'] * 100:>16.1f} {r['clear']:>16.3f}")
+    print(f"{r['trial']:>5} {r['method']:>8} {r['loc_cm']:>15.1f} {r['err'] * 100:>10.1f} {r['err_leg'] * 100:>13.1f} "
+          f"{r['err_loc'] * 100:>18.1f} {r['clear']:>16.3f}")
 err_e2e = np.array([r["err"] for r in e2e])
+err_leg = np.array([r["err_leg"] for r in e2e])
+err_loc = np.array([r["err_loc"] for r in e2e])
 clear_e2e = np.array([r["clear"] for r in e2e])
 print(f"end to end: within 5 cm of the true goal in {int(np.sum(err_e2e <= 0.05))} of {len(e2e)} trials "
-      f"({np.mean(err_e2e <= 0.05) * 100:.0f} %; bar 90 %), median {np.median(err_e2e) * 100:.1f} cm")
-print(f"courses keeping radius + 2 cm ({car.radius_m + 0.02:.2f} m) from the true obstacles: "
-      f"{int(np.sum(clear_e2e >= car.radius_m + 0.02))} of {len(e2e)}")
+      f"({np.mean(err_e2e <= 0.05) * 100:.0f} %; bar 90 %), median {np.median(err_e2e) * 100:.1f} cm; "
+      f"on the last-leg line {int(np.sum(err_leg <= 0.05))} of {len(e2e)}")
+print(f"target located within 5 cm in {int(np.sum(np.array([r['loc_cm'] for r in e2e]) <= 5))} of {len(e2e)}")
+print(f"planning + drive: within 5 cm of the located goal in {int(np.sum(err_loc <= 0.05))} of {len(e2e)}, "
+      f"max {err_loc.max() * 100:.1f} cm")
+print(f"courses keeping radius + 2 cm ({car.radius_m + 0.02:.2f} m) from every true obstacle: "
+      f"{int(np.sum(clear_e2e >= car.radius_m + 0.02))} of {len(e2e)}; smallest clearance {np.nanmin(clear_e2e):.3f} m")
+
+# %% [markdown]
+# ## The obstacle map against the truth
+# Every true obstacle except the target, per kind: on the map when its true floor position lies
+# within 3 cm of a circle of the map the course was planned on; the floor position error is the
+# distance to the nearest circle centre (a stand-sized piece of a cluster). The table top is
+# found when the map has one; the studio's tables are 0.86 to 0.92 m high.
+
+# %%
+for kind in ("object", "person", "leg"):
+    rows = [r for r in found if r["kind"] == kind]
+    e = np.array([r["error_m"] for r in rows if r["found"]])
+    print(f"{kind:>6}: on the map {sum(r['found'] for r in rows)} of {len(rows)}; floor position error median "
+          f"{np.median(e) * 100:.1f} cm, 90th percentile {np.percentile(e, 90) * 100:.1f} cm")
+missed = [(r["trial"], r["label"]) for r in found if r["kind"] in ("object", "person") and not r["found"]]
+print("objects and people not on the map:", missed)
+print("objects that were the located target instead of the true one:",
+      [(r["trial"], r["label"]) for r in found if r["kind"] == "located-target"])
+print(f"table top found in {sum(r.get('table', 0) for r in e2e)} of {len(e2e)} trials")
+
+# %%
+fig, ax = plt.subplots(figsize=(6, 6))
+plot_floor_map(m5.floor_map, ax=ax, clearance_m=m5.plan.required_clearance_m, target_xz=m5.plan.target_xz)
+for table in m5.scene_map.tables:
+    ax.plot(*np.vstack([table.corners_xz, table.corners_xz[:1]]).T, "-", color="tab:green", lw=1.2,
+            label=f"table top, {table.height_m:.2f} m up")
+for k, (x, z, r) in enumerate(map5.circles):
+    ax.add_patch(plt.Circle((x, z), r, fill=False, color="k", lw=1.2, label="true obstacles" if k == 0 else None))
+plot_course(m5.plan, m5.execution, ax=ax, color="tab:blue", label="planned course (from the images)")
+ax.set_xlim(-1.5, 1.5); ax.set_ylim(-0.2, 3.0)
+ax.legend(fontsize=7, loc="lower right")
+ax.set_title("trial 0005: obstacle map from the images (grey) and the true obstacles (black)")
+plt.show()

@@ -89,17 +89,37 @@ class Execution:
         """Distance from the final position to the plan's goal point, metres."""
         return float(np.hypot(*(self.final_pose.xz - self.plan.goal_xz)))
 
-    def arrival_error_to(self, true_target_xz: Any) -> float:
+    def arrival_error_to(self, true_target_xz: Any, along: str = "last-leg") -> float:
         """Distance from the final position to the goal point of the **true** target, metres.
 
         When the plan was made from a located (estimated) target, its goal point inherits the
         location error. The true goal is ``plan.standoff_m`` short of ``true_target_xz`` (2,)
-        on the line from the course's last corner before the goal (the start for a one-leg
-        course), i.e. where the car should have stopped had it known the true position.
+        on a line through the true target:
+
+        - ``"last-leg"``: the line from the course's last corner before the goal (the start
+          for a one-leg course), i.e. where the car should have stopped had it known the true
+          position and come the same way;
+        - ``"heading"``: the line of the car's final heading, i.e. where it should stand to
+          face the true target from the stand-off. This one also counts a final heading that
+          is off the true target (a car that stops the stand-off from the true target but
+          faces something else is not there);
+        - ``"start"``: the line from the start pose (the goal point of a direct course).
+
+        Raises
+        ------
+        InputError
+            For an unknown ``along``.
         """
         t = np.asarray(true_target_xz, dtype=np.float64).reshape(2)
+        if along == "heading":
+            goal = t - self.plan.standoff_m * self.final_pose.direction
+            return float(np.hypot(*(self.final_pose.xz - goal)))
+        if along not in ("last-leg", "start"):
+            raise InputError(f"along must be 'last-leg', 'heading' or 'start', got {along!r}")
         w = self.plan.waypoints
         prev = w[-2] if len(w) >= 2 else w[0]
+        if along == "start":
+            prev = self.plan.start_pose.xz
         d = t - prev
         n = float(np.hypot(*d))
         goal = prev.copy() if n <= self.plan.standoff_m else t - self.plan.standoff_m * d / n
