@@ -10,15 +10,16 @@ The course planner needs every thing the car can run into, not only the object p
    with a disparity becomes a 3D point in the left camera frame, then a floor-frame point
    (floor X, Z and height above the floor, :class:`~pointloc.robot.floor.FloorFrame`).
 2. **Table tops.** A table top is a horizontal surface above the car: the heights of the
-   points between ``table_height_m`` bounds are histogrammed in 1 cm bins and the strongest
-   peak whose points cover the largest floor area (2 cm cells where those points dominate,
-   gaps closed, at least ``min_table_area_m2``; :func:`find_table`) is the top, and the
-   rectangle around its cells gives the table's corners (square to the cameras' view, as the
-   set-up places the table). The car passes under the top (it is
-   far higher than the car), so points above the top's outline -- the top itself, the
-   objects standing on it, an arm reaching over it -- are not obstacles. A table stands on
-   legs the cameras do not see (they are below the image, under the top): each corner of the
-   rectangle gets a leg circle of ``leg_radius_m``.
+   points between ``table_height_m`` bounds are histogrammed in 1 cm bins, and of the peaks
+   the one whose points cover the largest floor area (2 cm cells where those points are at
+   least half of the cell's points, gaps closed, at least ``min_table_area_m2``;
+   :func:`find_table`) is the top; the rectangle around its cells (square to the cameras'
+   view, as the set-up places the table) gives the table's corners. The car passes under the
+   top (it is far higher than the car), so points over the rectangle and above the top less
+   ``table_edge_m`` -- the top itself and its front edge, the objects standing on it, an arm
+   reaching over it -- are not obstacles. A table stands on legs the cameras do not see
+   (they are below the image, under the top): each corner of the rectangle gets a leg circle
+   of ``leg_radius_m``.
 3. **Everything else reaches the floor.** A camera 1.45 m up sees the tops of things, not what
    is under them, so every other point between ``min_height_m`` and ``max_height_m`` is taken
    to stand on the floor (an object on a stand, the stand, the person). These points are
