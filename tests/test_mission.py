@@ -150,3 +150,15 @@ def test_table_top_is_found_and_what_rests_on_it_is_no_obstacle(mapped, i):
     circles = np.array([[*f.xz, f.radius_m] for f in m.scene_map.footprints if f.source != "leg"])
     for p in xz:
         assert np.all(np.hypot(*(circles[:, :2] - p).T) > circles[:, 2] - 0.02)
+
+
+def test_scene_map_of_blank_images_is_empty_and_bad_target_is_an_input_error(trial):
+    from pointloc.errors import InputError
+    from pointloc.robot import map_scene
+
+    frame = FloorFrame.from_plane(trial.truth["floor"])
+    blank = np.zeros_like(trial.left)
+    sm = map_scene(blank, blank, trial.rig, frame)
+    assert sm.floor_map.empty and sm.footprints == [] and sm.tables == []
+    with pytest.raises(InputError, match="target_m"):
+        map_scene(trial.left, trial.right, trial.rig, frame, target_m=[np.nan, 0.0, 1.0])

@@ -493,3 +493,25 @@ def test_arrival_error_along_the_final_heading_counts_facing_the_wrong_way():
     assert ex.arrival_error_to(t, along="heading") == pytest.approx(0.1, abs=RESOLUTION_M)
     with pytest.raises(InputError):
         ex.arrival_error_to(t, along="sideways")
+
+
+def test_find_table_picks_the_wide_horizontal_surface_not_a_stand_or_a_person():
+    from pointloc.robot import find_table
+
+    g = np.arange(0.0, 1.0, 0.01)
+    X, Z = np.meshgrid(g - 0.5, 1.5 + 0.5 * g)
+    top = np.column_stack([X.ravel(), np.full(X.size, 0.9), Z.ravel()])  # 1 m x 0.5 m at 0.9 m
+    s = np.arange(0.0, 0.14, 0.005)
+    SX, SZ = np.meshgrid(s + 0.4, s + 1.0)  # a stand's top, many more points per area, nearer
+    stand = np.column_stack([SX.ravel(), np.full(SX.size, 1.1), SZ.ravel()])
+    stand = np.repeat(stand, 8, axis=0)
+    H, PX = np.meshgrid(np.arange(0.3, 1.6, 0.01), np.arange(-0.2, 0.2, 0.01))  # a person's front
+    person = np.column_stack([PX.ravel(), H.ravel(), np.full(H.size, 2.2)])
+    t = find_table(np.vstack([top, stand, person]))
+    assert t is not None and t.height_m == pytest.approx(0.9, abs=0.005)
+    lo, hi = t.corners_xz.min(axis=0), t.corners_xz.max(axis=0)
+    np.testing.assert_allclose(lo, [-0.5, 1.5], atol=0.03)
+    np.testing.assert_allclose(hi, [0.5, 2.0], atol=0.03)
+    assert t.contains([[0.0, 1.7], [0.47, 1.52]]).tolist() == [True, True]
+    assert t.contains([[0.45, 1.05], [0.0, 2.2]]).tolist() == [False, False]
+    assert find_table(np.vstack([stand, person])) is None  # a stand's top is not a table
