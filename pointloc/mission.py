@@ -94,7 +94,8 @@ class MissionResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: ``status``, ``locate``, ``floor``, ``plan`` (with ``steps``),
-        ``goal_m``, ``final_pose``, ``arrival_error_m``, ``timing_ms``."""
+        ``goal_m``, ``final_pose``, ``arrival_error_m``, ``scene_map`` (footprints and table
+        tops of the image map), ``timing_ms``."""
         out: dict[str, Any] = {
             "status": self.status,
             "locate": self.located.to_dict(),

@@ -98,9 +98,9 @@ class Footprint:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
-        return {"xz_m": [float(v) for v in self.xz], "radius_m": float(self.radius_m), "source": self.source,
-                "n_points": int(self.n_points), "height_m": [float(v) for v in self.height_m],
-                "label": self.label}
+        return {"xz_m": [round(float(v), 4) for v in self.xz], "radius_m": round(float(self.radius_m), 4),
+                "source": self.source, "n_points": int(self.n_points),
+                "height_m": [round(float(v), 4) for v in self.height_m], "label": self.label}
 
 
 @dataclass(frozen=True)
@@ -175,9 +175,10 @@ class SceneMap:
     timing_ms: dict[str, float] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict: ``footprints``, ``tables``, ``floor_map``, ``timing_ms``."""
+        """JSON-ready dict: ``footprints``, ``tables``, ``n_cell_points`` (the cells of wide
+        clusters, walls, kept as point obstacles: only their number) and ``timing_ms``."""
         return {"footprints": [f.to_dict() for f in self.footprints], "tables": [t.to_dict() for t in self.tables],
-                "floor_map": self.floor_map.to_dict(),
+                "n_cell_points": int(len(self.floor_map.points)),
                 "timing_ms": {k: round(float(v), 3) for k, v in self.timing_ms.items()}}
 
 
