@@ -25,6 +25,7 @@ __all__ = [
     "eight_point",
     "seven_point",
     "ransac",
+    "refine_sampson",
     "RansacResult",
     "hartley_normalization",
     "epipolar_lines",
@@ -185,8 +186,9 @@ def eight_point(x1: ArrayLike, x2: ArrayLike, normalize: bool = True) -> NDArray
         h1 = h1 @ T1.T
         h2 = h2 @ T2.T
     A = _design_matrix(h1, h2)
-    # A^T A has the same right singular vectors; its 9 eigenvalues always exist (also for N = 8)
-    _, s, Vt = np.linalg.svd(A, full_matrices=True)
+    # all 9 right singular vectors (for N = 8 the full decomposition; beyond, the thin one,
+    # which has them too without building an N x N left factor)
+    _, s, Vt = np.linalg.svd(A, full_matrices=len(A) < 9)
     s_full = np.zeros(9)
     s_full[: len(s)] = s
     if s_full[7] <= _RANK_TOL * s_full[0]:
@@ -364,14 +366,114 @@ def fundamental_from_rig(rig: StereoRig) -> NDArray[np.float64]:
 # --------------------------------------------------------------------------------------------
 # RANSAC
 # --------------------------------------------------------------------------------------------
+def _max_distance(F: NDArray[np.float64], h1: NDArray[np.float64], h2: NDArray[np.float64]) -> NDArray[np.float64]:
+    """max(d_left, d_right) (N,) in pixels for homogeneous points (N, 3); the RANSAC error."""
+    l2 = h1 @ F.T
+    l1 = h2 @ F
+    r = np.abs(np.sum(h2 * l2, axis=1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d2 = r / np.hypot(l2[:, 0], l2[:, 1])
+        d1 = r / np.hypot(l1[:, 0], l1[:, 1])
+    d = np.maximum(d1, d2)
+    return np.where(np.isfinite(d), d, np.inf)
+
+
+def _sampson_signed(F: NDArray[np.float64], h1: NDArray[np.float64], h2: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Signed Sampson error (N,) in pixels for homogeneous points (N, 3)."""
+    Fx1 = h1 @ F.T
+    Ftx2 = h2 @ F
+    r = np.sum(h2 * Fx1, axis=1)
+    den = Fx1[:, 0] ** 2 + Fx1[:, 1] ** 2 + Ftx2[:, 0] ** 2 + Ftx2[:, 1] ** 2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = r / np.sqrt(den)
+    return np.where(np.isfinite(e), e, 0.0)
+
+
+def refine_sampson(
+    F: ArrayLike, x1: ArrayLike, x2: ArrayLike, scale_px: float | None = None, max_evaluations: int = 200
+) -> NDArray[np.float64]:
+    """Non-linear least-squares refinement of F minimising the Sampson error, rank 2 kept.
+
+    F is written as ``U diag(1, s, 0) V^T`` (in Hartley-normalised coordinates) with U and V
+    rotations, so every iterate has rank 2 exactly; the 7 parameters (two rotation vectors
+    updating U and V, and ``s``) are fitted by Levenberg-Marquardt
+    (``scipy.optimize.least_squares``) to the signed Sampson errors of all the given matches,
+    the first-order approximation of the gold-standard (reprojection) error.
+
+    Parameters
+    ----------
+    F : array_like, shape (3, 3)
+        Starting fundamental matrix, ``x2^T F x1 = 0`` (e.g. from :func:`eight_point`).
+    x1, x2 : array_like, shape (N, 2)
+        Matching pixels, N >= 8: inliers only for the plain least-squares cost.
+    scale_px : float or None
+        None: least squares (Levenberg-Marquardt). A positive number: the robust Cauchy cost
+        ``sum(s^2 log(1 + (e / s)^2))`` with s = ``scale_px`` (Sampson pixels), whose influence
+        falls to zero for large errors, so the matches may include outliers.
+    max_evaluations : int
+        Bound on the cost evaluations of the optimiser.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        Refined rank-2 F in :func:`canonical` form (the start when the optimiser cannot lower
+        the cost).
+    """
+    from scipy.optimize import least_squares
+
+    from .transforms import rotation_from_rotvec
+
+    a, b = _as_matches(x1, x2, 8)
+    F0 = canonical(F)
+    h1, h2 = _homog(a), _homog(b)
+    T1, T2 = hartley_normalization(a), hartley_normalization(b)
+    Fn = np.linalg.inv(T2).T @ F0 @ np.linalg.inv(T1)
+    U, S, Vt = np.linalg.svd(Fn)
+    if S[0] <= 0:
+        raise DegenerateError("F is zero in normalised coordinates")
+    if np.linalg.det(U) < 0:
+        U = -U
+    if np.linalg.det(Vt) < 0:
+        Vt = -Vt
+
+    def build(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        Un = U @ rotation_from_rotvec(p[:3])
+        Vn = rotation_from_rotvec(p[3:6]).T @ Vt
+        return T2.T @ (Un @ np.diag([1.0, p[6], 0.0]) @ Vn) @ T1
+
+    if scale_px is None:
+        def cost(e: NDArray[np.float64]) -> float:
+            return float(np.sum(e**2))
+        options = {"method": "lm"}
+    else:
+        if not scale_px > 0:
+            raise InputError(f"scale_px must be positive, got {scale_px}")
+        def cost(e: NDArray[np.float64]) -> float:
+            return float(np.sum(scale_px**2 * np.log1p((e / scale_px) ** 2)))
+        options = {"method": "trf", "loss": "cauchy", "f_scale": float(scale_px)}
+    p0 = np.r_[np.zeros(6), S[1] / S[0]]
+    start = cost(_sampson_signed(build(p0), h1, h2))
+    sol = least_squares(lambda p: _sampson_signed(build(p), h1, h2), p0, max_nfev=max_evaluations, **options)
+    F_new = build(sol.x)
+    if not np.all(np.isfinite(F_new)) or cost(_sampson_signed(F_new, h1, h2)) > start:
+        return F0
+    return canonical(F_new)
+
+
 class RansacResult(tuple):
-    """``(F, inliers)`` returned by :func:`ransac`, with ``iterations`` as an attribute."""
+    """``(F, inliers)`` returned by :func:`ransac`, with ``iterations`` (samples drawn) and
+    ``degenerate_samples`` (samples found with 5 or more points on one homography) as
+    attributes."""
 
     iterations: int
+    degenerate_samples: int
 
-    def __new__(cls, F: NDArray[np.float64], inliers: NDArray[np.bool_], iterations: int) -> "RansacResult":
+    def __new__(
+        cls, F: NDArray[np.float64], inliers: NDArray[np.bool_], iterations: int, degenerate_samples: int = 0
+    ) -> "RansacResult":
         obj = super().__new__(cls, (F, inliers))
         obj.iterations = iterations
+        obj.degenerate_samples = degenerate_samples
         return obj
 
     @property
@@ -385,16 +487,144 @@ class RansacResult(tuple):
         return self[1]
 
 
-def _max_distance(F: NDArray[np.float64], h1: NDArray[np.float64], h2: NDArray[np.float64]) -> NDArray[np.float64]:
-    """max(d_left, d_right) for homogeneous points; the RANSAC inlier test."""
-    l2 = h1 @ F.T
-    l1 = h2 @ F
-    r = np.abs(np.sum(h2 * l2, axis=1))
+#: Cauchy scale / sigma giving 95 % efficiency for Gaussian errors (Holland & Welsch 1977).
+_CAUCHY_95 = 2.3849
+
+#: Triples of a 7-point sample, one of which lies within any 5 of the 7 (DEGENSAC, Chum 2005).
+_TRIPLES = ((0, 1, 2), (3, 4, 5), (0, 1, 6), (3, 4, 6), (2, 5, 6))
+
+
+def _homography_from_f(
+    F: NDArray[np.float64], e2: NDArray[np.float64], s1: NDArray[np.float64], s2: NDArray[np.float64]
+) -> NDArray[np.float64] | None:
+    """Homography (3, 3) compatible with F through 3 matches (homogeneous, (3, 3)): Hartley &
+    Zisserman, Result 13.6, ``H = [e2]x F - e2 (M^-1 b)^T``; None when the three are collinear."""
+    A = skew(e2) @ F
+    c = np.cross(s2, s1 @ A.T)
+    d = np.cross(s2, e2[None, :])
+    nd = np.sum(d * d, axis=1)
+    if np.any(nd <= 1e-30):
+        return None
+    bvec = np.sum(c * d, axis=1) / nd
+    try:
+        if abs(np.linalg.det(s1)) < 1e-12 * np.prod(np.linalg.norm(s1, axis=1)):
+            return None
+        m = np.linalg.solve(s1, bvec)
+    except np.linalg.LinAlgError:
+        return None
+    return A - np.outer(e2, m)
+
+
+def _transfer_error(H: NDArray[np.float64], h1: NDArray[np.float64], h2: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Distance (N,) in pixels between each right point and its left point mapped by H."""
+    p = h1 @ H.T
     with np.errstate(divide="ignore", invalid="ignore"):
-        d2 = r / np.hypot(l2[:, 0], l2[:, 1])
-        d1 = r / np.hypot(l1[:, 0], l1[:, 1])
-    d = np.maximum(d1, d2)
-    return np.where(np.isfinite(d), d, np.inf)
+        e = np.hypot(p[:, 0] / p[:, 2] - h2[:, 0], p[:, 1] / p[:, 2] - h2[:, 1])
+    return np.where(np.isfinite(e), e, np.inf)
+
+
+def _iterations_needed(inliers: int, n: int, confidence: float, sample: int) -> int:
+    """Samples needed to draw one all-inlier sample of ``sample`` matches with ``confidence``."""
+    p_good = (inliers / n) ** sample
+    if p_good >= 1.0:
+        return 0
+    if p_good <= 0.0:
+        return np.iinfo(np.int64).max
+    return int(np.ceil(np.log(1.0 - confidence) / np.log1p(-p_good)))
+
+
+class _Msac:
+    """MSAC cost of a model over fixed matches: ``sum(min(d, t)^2)`` with d the larger of the two
+    point-to-line distances (pixels); lower is better."""
+
+    def __init__(self, a: NDArray[np.float64], b: NDArray[np.float64], threshold: float) -> None:
+        self.a, self.b = a, b
+        self.h1, self.h2 = _homog(a), _homog(b)
+        self.t = threshold
+
+    def __call__(self, F: NDArray[np.float64]) -> tuple[float, NDArray[np.bool_]]:
+        d = _max_distance(F, self.h1, self.h2)
+        return float(np.sum(np.minimum(d, self.t) ** 2)), d <= self.t
+
+    def fit(self, mask: NDArray[np.bool_]) -> NDArray[np.float64] | None:
+        """Normalised eight-point on the masked matches (None if too few or degenerate)."""
+        if mask.sum() < 8:
+            return None
+        try:
+            return eight_point(self.a[mask], self.b[mask])
+        except DegenerateError:
+            return None
+
+
+def _local_optimization(
+    F: NDArray[np.float64], cost: float, msac: _Msac, rng: np.random.Generator, repeats: int = 10
+) -> tuple[NDArray[np.float64], float]:
+    """LO-RANSAC (Chum et al. 2003; Lebeda et al. 2012): from a new best model, an inner RANSAC
+    of non-minimal samples drawn from its inliers, each followed by least-squares re-fits on the
+    inliers at a threshold shrinking from 3 t to t. Returns the best (F, cost) seen."""
+    best_F, best_cost = F, cost
+    _, mask = msac(F)
+    pool = np.flatnonzero(mask)
+    if len(pool) < 8:
+        return best_F, best_cost
+    size = min(len(pool), max(8, len(pool) // 2), 14)
+    starts: list[NDArray[np.float64] | None] = [msac.fit(mask)]
+    for _ in range(repeats):
+        sub = np.zeros(len(mask), dtype=bool)
+        sub[rng.choice(pool, size, replace=False)] = True
+        starts.append(msac.fit(sub))
+    for G in starts:
+        for mult in (3.0, 2.0, 1.5, 1.0):
+            if G is None:
+                break
+            d = _max_distance(G, msac.h1, msac.h2)
+            G = msac.fit(d <= mult * msac.t)
+            if G is None:
+                break
+            c, _ = msac(G)
+            if c < best_cost:
+                best_F, best_cost = G, c
+    return best_F, best_cost
+
+
+def _plane_and_parallax(
+    H: NDArray[np.float64], msac: _Msac, confidence: float, rng: np.random.Generator, limit: int = 500
+) -> tuple[NDArray[np.float64] | None, float]:
+    """DEGENSAC's repair of an H-degenerate sample: F = [e2]x H with the epipole e2 found by a
+    2-point RANSAC over the matches off the plane (e2 is where their lines ``(H x1) x x2``
+    meet). Returns the best (F, cost), (None, inf) when too few matches are off the plane."""
+    off = np.flatnonzero(_transfer_error(H, msac.h1, msac.h2) > msac.t)
+    if len(off) < 2:
+        return None, np.inf
+    lines = np.cross(msac.h1[off] @ H.T, msac.h2[off])
+    best_F, best_cost, best_count = None, np.inf, 0
+    needed, it = limit, 0
+    while it < min(needed, limit):
+        it += 1
+        j, k = rng.choice(len(off), 2, replace=False)
+        e2 = np.cross(lines[j], lines[k])
+        if not np.linalg.norm(e2) > 0:
+            continue
+        F = skew(e2 / np.linalg.norm(e2)) @ H
+        if not np.linalg.norm(F) > 0:
+            continue
+        F = canonical(F)
+        c, mask = msac(F)
+        if c < best_cost:
+            best_F, best_cost = F, c
+            best_count = int(mask[off].sum())
+            needed = _iterations_needed(best_count, len(off), confidence, 2)
+    return best_F, best_cost
+
+
+def _unique_matches(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Indices (M,) of the first occurrence of each distinct match (in input order) and, for
+    every input match (N,), the position of its distinct match in that list."""
+    _, first, inverse = np.unique(np.hstack([a, b]), axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first)
+    position = np.empty(len(first), dtype=np.intp)
+    position[order] = np.arange(len(first))
+    return first[order], position[inverse.reshape(-1)]
 
 
 def ransac(
@@ -404,13 +634,29 @@ def ransac(
     confidence: float = 0.999,
     max_iterations: int = 5000,
     seed: int | np.random.Generator | None = 0,
+    *,
+    local_optimization: bool = True,
+    degeneracy_check: bool = True,
+    refine: bool = True,
+    robust_refine: bool = True,
 ) -> RansacResult:
-    """Robust F from matches containing outliers (RANSAC with the 7-point solver).
+    """Robust F from matches containing outliers: MSAC with the 7-point solver, LO-RANSAC,
+    the DEGENSAC plane test and a final Sampson-error refinement.
 
-    Random minimal samples of 7 matches give candidate F's; the one with most inliers
-    (matches whose larger point-to-line distance is at most ``threshold_px``) wins, the
-    iteration count adapts to the inlier ratio found so far, and the result is refitted with
-    the normalised :func:`eight_point` on its inliers until the inlier set stops changing.
+    1. Identical matches (the same pixel pair listed twice) are counted once.
+    2. Random samples of 7 matches give 1 to 3 candidates each (:func:`seven_point`), scored by
+       the MSAC cost ``sum(min(d, t)^2)``, d being the larger of a match's two point-to-line
+       distances and t = ``threshold_px`` (inliers: d <= t).
+    3. For each sample that improves the best cost: if 5 or more of its 7 matches lie on one
+       homography compatible with the candidate (a dominant plane, DEGENSAC), the model is
+       also re-estimated by plane-and-parallax, F = [e2]x H with the epipole from two matches
+       off the plane; then local optimisation (inner RANSAC of non-minimal samples from the
+       inliers plus least-squares re-fits with the threshold shrinking from 3 t to t) keeps
+       whichever model has the lowest cost.
+    4. The number of samples is the usual ``log(1 - confidence) / log(1 - w^7)`` for the best
+       inlier ratio w found so far (at most ``max_iterations``).
+    5. The best model is refined on its inliers by :func:`refine_sampson` (rank 2 kept) and the
+       inliers re-selected, until the inlier set stops changing (at most 10 rounds).
 
     Parameters
     ----------
@@ -424,6 +670,9 @@ def ransac(
         Upper bound on the number of samples.
     seed : int, Generator or None
         Randomness of the samples (same seed, same result).
+    local_optimization, degeneracy_check, refine : bool
+        Steps 3 (LO), 3 (DEGENSAC) and 5 (refinement), all on by default; off gives plain MSAC
+        with a least-squares re-fit on the inliers.
 
     Returns
     -------
@@ -435,7 +684,7 @@ def ransac(
     InputError
         Bad shapes, fewer than 8 matches, non-positive threshold.
     DegenerateError
-        No sample gave a model with at least 8 inliers.
+        Fewer than 8 distinct matches, or no sample gave a model with at least 8 inliers.
     """
     a, b = _as_matches(x1, x2, 8)
     if not threshold_px > 0:
@@ -443,51 +692,76 @@ def ransac(
     if not 0 < confidence < 1:
         raise InputError(f"confidence must be in (0, 1), got {confidence}")
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    h1, h2 = _homog(a), _homog(b)
-    n = len(a)
-    best_count, best_F, best_mask = 0, None, None
-    best_cost = np.inf
-    needed = max_iterations
-    it = 0
+    keep, position = _unique_matches(a, b)
+    n = len(keep)
+    if n < 8:
+        raise DegenerateError(f"only {n} distinct matches among {len(a)}: F needs 8")
+    msac = _Msac(a[keep], b[keep], float(threshold_px))
+    best_F, best_cost, best_count, best_raw = None, np.inf, 0, np.inf
+    needed, it, degenerate = max_iterations, 0, 0
     while it < min(needed, max_iterations):
         it += 1
         idx = rng.choice(n, 7, replace=False)
         try:
-            cands = seven_point(a[idx], b[idx])
+            cands = seven_point(msac.a[idx], msac.b[idx])
         except DegenerateError:
             continue
         for F in cands:
-            d = _max_distance(F, h1, h2)
-            mask = d <= threshold_px
-            count = int(mask.sum())
-            cost = float(np.sum(np.minimum(d, threshold_px) ** 2))
-            if cost < best_cost:
-                best_cost, best_count, best_F, best_mask = cost, count, F, mask
-                w = count / n
-                p_good = w ** 7
-                if p_good >= 1.0:
-                    needed = it
-                elif p_good > 0:
-                    needed = int(np.ceil(np.log(1 - confidence) / np.log1p(-p_good)))
+            cost, _ = msac(F)
+            # a polished model costs less than almost any raw minimal-sample model, so a
+            # sample is examined further when it beats the best raw sample so far
+            if cost >= best_raw:
+                continue
+            best_raw = cost
+            if degeneracy_check:
+                e2 = np.linalg.svd(F)[0][:, -1]
+                s1, s2 = msac.h1[idx], msac.h2[idx]
+                for tri in _TRIPLES:
+                    H = _homography_from_f(F, e2, s1[list(tri)], s2[list(tri)])
+                    if H is not None and np.sum(_transfer_error(H, s1, s2) <= msac.t) >= 5:
+                        degenerate += 1
+                        F_pp, cost_pp = _plane_and_parallax(H, msac, confidence, rng)
+                        if F_pp is not None and cost_pp < cost:
+                            F, cost = F_pp, cost_pp
+                        break
+            if local_optimization:
+                F, cost = _local_optimization(F, cost, msac, rng)
+            if cost >= best_cost:
+                continue
+            best_F, best_cost = F, cost
+            best_count = int(msac(F)[1].sum())
+            needed = _iterations_needed(best_count, n, confidence, 7)
     if best_F is None or best_count < 8:
         raise DegenerateError(
-            f"RANSAC found no fundamental matrix with 8 or more inliers among {n} matches "
-            f"(threshold {threshold_px} px)"
+            f"RANSAC found no fundamental matrix with 8 or more inliers among {n} distinct "
+            f"matches (threshold {threshold_px} px)"
         )
-    F, mask = best_F, best_mask
-    for _ in range(10):  # local optimisation: refit on the inliers until stable
-        try:
-            F_new = eight_point(a[mask], b[mask])
-        except DegenerateError:
+    F = best_F
+    _, mask = msac(F)
+    for _ in range(10):  # refit on the inliers until the inlier set is stable
+        F_new = msac.fit(mask)
+        if F_new is None:
             break
-        mask_new = _max_distance(F_new, h1, h2) <= threshold_px
-        if mask_new.sum() < mask.sum():
+        if refine:
+            F_new = refine_sampson(F_new, msac.a[mask], msac.b[mask])
+        _, mask_new = msac(F_new)
+        if mask_new.sum() < 8:
             break
         F = F_new
         if np.array_equal(mask_new, mask):
             break
         mask = mask_new
-    return RansacResult(F, mask, it)
+    if refine and robust_refine:
+        # noise scale of the inliers' Sampson errors (MAD), then the robust Cauchy cost with the
+        # 95 %-efficiency constant over all distinct matches, and the inliers re-selected
+        e = _sampson_signed(F, msac.h1[mask], msac.h2[mask])
+        sigma = 1.4826 * float(np.median(np.abs(e)))
+        if sigma > 0:
+            F_rob = refine_sampson(F, msac.a, msac.b, scale_px=_CAUCHY_95 * sigma)
+            if msac(F_rob)[1].sum() >= 8:
+                F = F_rob
+    _, mask = msac(F)
+    return RansacResult(F, mask[position], it, degenerate)
 
 
 # --------------------------------------------------------------------------------------------

@@ -142,6 +142,50 @@ def test_ransac_with_outliers() -> None:
         fm.ransac(x1, x2, threshold_px=0)
 
 
+def test_refine_sampson_lowers_error_and_keeps_rank_2() -> None:
+    x1, x2, rig = matches(60, 21, noise_px=0.5)
+    F0 = fm.eight_point(x1, x2)
+    F = fm.refine_sampson(F0, x1, x2)
+    assert np.linalg.matrix_rank(F, tol=1e-10) == 2 and abs(np.linalg.norm(F) - 1) < 1e-12
+    assert np.sum(fm.sampson_distance(F, x1, x2) ** 2) < np.sum(fm.sampson_distance(F0, x1, x2) ** 2)
+    # closer to the true F on noise-free held-out matches, on average over 20 noisy sets
+    h1, h2, _ = matches(200, 999)
+    err = lambda G: np.median(fm.symmetric_epipolar_distance(G, h1, h2))  # noqa: E731
+    e_lin, e_ref = [], []
+    for k in range(20):
+        a, b, _ = matches(60, 100 + k, noise_px=0.5)
+        G = fm.eight_point(a, b)
+        e_lin.append(err(G))
+        e_ref.append(err(fm.refine_sampson(G, a, b)))
+    assert np.mean(e_ref) < np.mean(e_lin)
+    # the robust (Cauchy) form ignores gross outliers that wreck least squares
+    y2 = x2.copy()
+    y2[:12] += np.random.default_rng(3).uniform(20, 60, (12, 2))
+    F_rob = fm.refine_sampson(F0, x1, y2, scale_px=0.5)
+    assert err(F_rob) < 0.3 and err(fm.refine_sampson(fm.eight_point(x1, y2), x1, y2)) > 1.0
+    with pytest.raises(InputError):
+        fm.refine_sampson(F0, x1, x2, scale_px=0.0)
+
+
+def test_ransac_dominant_plane_degensac() -> None:
+    # 70 of 100 true matches on one wall: many all-inlier samples have 5+ points on its
+    # homography; DEGENSAC flags them and the result still recovers F
+    rig = make_rig()
+    rng = np.random.default_rng(12)
+    u, v = rng.uniform(-1, 1, 70), rng.uniform(-0.7, 0.7, 70)
+    wall = np.column_stack([u, v, 3.0 + 0.4 * u])
+    P = np.vstack([wall, scene_points(30, 13)])
+    x1, x2 = rig.project(P)
+    x1 = x1 + rng.normal(0, 0.3, x1.shape)
+    x2 = x2 + rng.normal(0, 0.3, x2.shape)
+    o1, o2 = rng.uniform([0, 0], [640, 480], (40, 2)), rng.uniform([0, 0], [640, 480], (40, 2))
+    r = fm.ransac(np.vstack([x1, o1]), np.vstack([x2, o2]), 1.0, seed=0)
+    assert r.degenerate_samples > 0
+    h1, h2, _ = matches(200, 14)
+    assert np.median(fm.symmetric_epipolar_distance(r.F, h1, h2)) < 0.5
+    assert r.inliers[:100].sum() >= 90
+
+
 def test_epipolar_lines_pass_through_matches() -> None:
     x1, x2, rig = matches(10, 2)
     F = fm.fundamental_from_rig(rig)
@@ -172,22 +216,40 @@ def test_vgg_labelled_matches_reproduce_published_medians(shared_data, name: str
     assert fm.f_difference(F32, F_cv) < 1e-6
 
 
-def test_vgg_ransac_against_opencv(shared_data) -> None:
-    ours, theirs = {}, {}
-    for name in VGG_NORMALISED:
-        s = fm.load_vgg_pairs(shared_data / "vgg-fundamental", name)
-        lab = s["labels"]
-        F, inl = fm.ransac(s["x1"], s["x2"], 1.0, seed=0)
-        cv2.setRNGSeed(0)
-        F_cv, _ = cv2.findFundamentalMat(s["x1"], s["x2"], cv2.FM_RANSAC, 1.0, 0.999)
-        ours[name] = np.median(fm.symmetric_epipolar_distance(F, s["x1"][lab], s["x2"][lab]))
-        theirs[name] = np.median(fm.symmetric_epipolar_distance(F_cv, s["x1"][lab], s["x2"][lab]))
-    # castle, kampa, corr: ours within 10 % of OpenCV's (in fact clearly better). booksh, a
-    # nearly planar scene, is left out here: both results depend on the random draw there
-    # (see docs/chapters/04-fundamental-matrix.md for the measured spread)
-    for name in ("castle", "kampa", "corr"):
-        assert ours[name] <= 1.1 * theirs[name], (name, ours[name], theirs[name])
-    assert np.mean(list(ours.values())) <= 1.1 * np.mean(list(theirs.values()))
+def vgg_ransac_medians(s: dict, seed: int) -> tuple[float, float, np.ndarray]:
+    """Median symmetric distance on the labelled matches of ours and of OpenCV's FM_RANSAC,
+    both run over all putative matches (1 px, confidence 0.999); and our inlier mask."""
+    lab = s["labels"]
+    F, inl = fm.ransac(s["x1"], s["x2"], 1.0, seed=seed)
+    cv2.setRNGSeed(seed)
+    F_cv, _ = cv2.findFundamentalMat(s["x1"], s["x2"], cv2.FM_RANSAC, 1.0, 0.999)
+    ours = float(np.median(fm.symmetric_epipolar_distance(F, s["x1"][lab], s["x2"][lab])))
+    theirs = float(np.median(fm.symmetric_epipolar_distance(F_cv, s["x1"][lab], s["x2"][lab])))
+    return ours, theirs, inl
+
+
+@pytest.mark.parametrize("name", sorted(VGG_NORMALISED))
+def test_vgg_ransac_against_opencv(shared_data, name: str) -> None:
+    # the bar: RANSAC over the putative matches within 10 % of OpenCV's FM_RANSAC, every pair
+    s = fm.load_vgg_pairs(shared_data / "vgg-fundamental", name)
+    ours, theirs, inl = vgg_ransac_medians(s, 0)
+    assert ours <= 1.10 * theirs, (name, ours, theirs)
+    # the labelled (hand-checked) matches are nearly all found as inliers
+    assert np.sum(inl & s["labels"]) >= s["labels"].sum() - 2
+
+
+def test_ransac_identical_matches_counted_once_and_deterministic(shared_data) -> None:
+    s = fm.load_vgg_pairs(shared_data / "vgg-fundamental", "booksh")
+    x1, x2 = s["x1"], s["x2"]
+    assert len(np.unique(np.hstack([x1, x2]), axis=0)) < len(x1)  # booksh lists some twice
+    r1 = fm.ransac(x1, x2, 1.0, seed=3)
+    r2 = fm.ransac(x1, x2, 1.0, seed=3)
+    assert np.array_equal(r1.F, r2.F) and np.array_equal(r1.inliers, r2.inliers)
+    # a repeated match gets the same inlier flag as its first copy
+    key = [tuple(r) for r in np.hstack([x1, x2])]
+    first = {k: i for i, k in reversed(list(enumerate(key)))}
+    assert all(r1.inliers[i] == r1.inliers[first[k]] for i, k in enumerate(key))
+    assert np.linalg.matrix_rank(r1.F, tol=1e-10) == 2
 
 
 def test_vgg_reference_model_is_transposed(shared_data) -> None:

@@ -86,30 +86,61 @@ plt.tight_layout(); plt.show()
 # %% [markdown]
 # ## Matches with outliers: RANSAC
 #
-# All putative matches of each pair (most of them wrong), 1 px threshold, against OpenCV's
-# `FM_RANSAC` with the same threshold. Scored on the labelled matches, which neither method
-# is told about. Ours: 7-point samples, MSAC scoring, re-fit on the inliers; seed 0, and the
-# spread over seeds 0-9.
+# All putative matches of each pair (many of them wrong), 1 px threshold, against OpenCV's
+# `FM_RANSAC` with the same threshold and confidence 0.999. Scored on the labelled matches,
+# which neither method is told about: the median symmetric epipolar distance (px). Ours
+# (`fm.ransac`): identical matches counted once, 7-point samples scored by MSAC (truncated
+# quadratic), the DEGENSAC plane test, local optimisation (LO-RANSAC) on each new best
+# sample, a Sampson-error refinement on the inliers with rank 2 kept, then a robust (Cauchy)
+# Sampson refinement over all matches with the scale measured from the inliers. Seed 0, and
+# the median and worst over seeds 0-4 (OpenCV's own RANSAC draws from a fixed internal
+# generator: its result does not change with `cv2.setRNGSeed`).
 
 # %%
 # needs: shared-data
-print(f"{'pair':8} {'N':>4} {'ours seed 0':>12} {'inliers':>8} {'ours 10 seeds (min/med/max)':>28} {'OpenCV':>8} {'inliers':>8}")
+SEEDS = range(5)
+print(f"{'pair':8} {'N':>4} {'ours seed 0':>12} {'inliers':>8} {'ours seeds 0-4 median / worst':>30} "
+      f"{'OpenCV':>8} {'inliers':>8} {'worst / OpenCV':>15}")
 for p, s in pairs.items():
     lab = s["labels"]
-    F, inl = fm.ransac(s["x1"], s["x2"], 1.0, seed=0)
-    d0 = np.median(fm.symmetric_epipolar_distance(F, s["x1"][lab], s["x2"][lab]))
-    many = [np.median(fm.symmetric_epipolar_distance(fm.ransac(s["x1"], s["x2"], 1.0, seed=k).F, s["x1"][lab], s["x2"][lab]))
-            for k in range(10)]
-    cv2.setRNGSeed(0)
-    F_cv, m_cv = cv2.findFundamentalMat(s["x1"], s["x2"], cv2.FM_RANSAC, 1.0, 0.999)
-    dcv = np.median(fm.symmetric_epipolar_distance(F_cv, s["x1"][lab], s["x2"][lab]))
-    print(f"{p:8} {len(lab):4d} {d0:12.3f} {inl.sum():8d} {min(many):9.3f} {np.median(many):8.3f} {max(many):8.3f} {dcv:9.3f} {int(m_cv.sum()):8d}")
+    runs = [fm.ransac(s["x1"], s["x2"], 1.0, seed=k) for k in SEEDS]
+    meds = [np.median(fm.symmetric_epipolar_distance(r.F, s["x1"][lab], s["x2"][lab])) for r in runs]
+    cv_meds = []
+    for k in SEEDS:
+        cv2.setRNGSeed(k)
+        F_cv, m_cv = cv2.findFundamentalMat(s["x1"], s["x2"], cv2.FM_RANSAC, 1.0, 0.999)
+        cv_meds.append(np.median(fm.symmetric_epipolar_distance(F_cv, s["x1"][lab], s["x2"][lab])))
+    assert max(cv_meds) == min(cv_meds)  # OpenCV ignores the seed
+    print(f"{p:8} {len(lab):4d} {meds[0]:12.3f} {runs[0].inliers.sum():8d} {np.median(meds):15.3f} / {max(meds):6.3f}"
+          f"       {cv_meds[0]:8.3f} {int(m_cv.sum()):8d} {max(meds) / cv_meds[0]:15.2f}")
 
 # %% [markdown]
-# `booksh` is a bookshelf: most putative inliers lie near one plane, for which F is not
-# determined, so every RANSAC result there depends on the draw (ours over seeds: see the
-# spread; OpenCV's own result changes as much with the threshold). On the three other pairs
-# ours is 3 to 4 times closer to the labelled geometry than OpenCV's.
+# What each step does, seed 0 (labelled-match median, px): plain MSAC with a least-squares
+# re-fit, then the steps added one at a time.
+
+# %%
+# needs: shared-data
+STEPS = {"MSAC + re-fit": dict(local_optimization=False, degeneracy_check=False, refine=False, robust_refine=False),
+         "+ LO": dict(degeneracy_check=False, refine=False, robust_refine=False),
+         "+ DEGENSAC": dict(refine=False, robust_refine=False),
+         "+ Sampson refine": dict(robust_refine=False),
+         "+ robust refine (default)": {}}
+print(f"{'pair':8}" + "".join(f"{k:>27}" for k in STEPS))
+for p, s in pairs.items():
+    lab = s["labels"]
+    row = [np.median(fm.symmetric_epipolar_distance(fm.ransac(s["x1"], s["x2"], 1.0, seed=0, **kw).F, s["x1"][lab], s["x2"][lab]))
+           for kw in STEPS.values()]
+    print(f"{p:8}" + "".join(f"{v:27.3f}" for v in row))
+
+# %% [markdown]
+# `booksh` (a bookshelf) is the hard pair: its 40 distinct putative matches crowd the middle
+# of the image while the labelled ones reach its edges, so models that fit the putative
+# matches about equally well differ at the labelled points, and with inlier counting or MSAC
+# alone the answer depends on the draw. It is not degenerate in DEGENSAC's sense (no best
+# sample has 5 of its 7 matches on one homography). What makes the result stable is the
+# final robust refinement: the residuals of real matches are heavy-tailed (on the four pairs,
+# 8 to 17 % of the matches within 2 px of the model lie beyond 2.5 sigma, against 1 % for
+# Gaussian noise), which least squares on a hard inlier set handles badly.
 #
 # ## The studio rig: number of points and noise
 #
