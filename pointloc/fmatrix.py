@@ -389,8 +389,24 @@ def _sampson_signed(F: NDArray[np.float64], h1: NDArray[np.float64], h2: NDArray
     return np.where(np.isfinite(e), e, 0.0)
 
 
+def _tukey(z: NDArray[np.float64], c2: float) -> NDArray[np.float64]:
+    """Tukey's biweight of squared errors z (N,) for scale^2 c2, in scipy's ``least_squares``
+    loss convention: rows rho(z), rho'(z), rho''(z), with rho(z) ~ z near 0 (so 2 * rho)."""
+    inside = z < c2
+    u = np.where(inside, 1.0 - z / c2, 0.0)
+    rho = np.where(inside, c2 / 3.0 * (1.0 - u**3), c2 / 3.0)
+    d1 = u**2
+    d2 = np.where(inside, -2.0 * u / c2, 0.0)
+    return np.vstack([rho, d1, d2])
+
+
 def refine_sampson(
-    F: ArrayLike, x1: ArrayLike, x2: ArrayLike, scale_px: float | None = None, max_evaluations: int = 200
+    F: ArrayLike,
+    x1: ArrayLike,
+    x2: ArrayLike,
+    scale_px: float | None = None,
+    loss: str = "cauchy",
+    max_evaluations: int = 200,
 ) -> NDArray[np.float64]:
     """Non-linear least-squares refinement of F minimising the Sampson error, rank 2 kept.
 
@@ -407,9 +423,12 @@ def refine_sampson(
     x1, x2 : array_like, shape (N, 2)
         Matching pixels, N >= 8: inliers only for the plain least-squares cost.
     scale_px : float or None
-        None: least squares (Levenberg-Marquardt). A positive number: the robust Cauchy cost
-        ``sum(s^2 log(1 + (e / s)^2))`` with s = ``scale_px`` (Sampson pixels), whose influence
-        falls to zero for large errors, so the matches may include outliers.
+        None: least squares (Levenberg-Marquardt). A positive number c (Sampson pixels): a
+        robust cost, so the matches may include outliers (see ``loss``).
+    loss : {"cauchy", "tukey"}
+        With ``scale_px``: Cauchy ``sum(c^2 log(1 + (e / c)^2))``, whose influence falls
+        slowly towards zero, or Tukey's biweight ``sum(c^2 / 6 (1 - (1 - (e / c)^2)^3))``
+        (constant beyond c), which ignores every match with ``|e| > c``.
     max_evaluations : int
         Bound on the cost evaluations of the optimiser.
 
@@ -448,9 +467,17 @@ def refine_sampson(
     else:
         if not scale_px > 0:
             raise InputError(f"scale_px must be positive, got {scale_px}")
-        def cost(e: NDArray[np.float64]) -> float:
-            return float(np.sum(scale_px**2 * np.log1p((e / scale_px) ** 2)))
-        options = {"method": "trf", "loss": "cauchy", "f_scale": float(scale_px)}
+        c2 = float(scale_px) ** 2
+        if loss == "cauchy":
+            def cost(e: NDArray[np.float64]) -> float:
+                return float(np.sum(c2 * np.log1p(e**2 / c2)))
+            options = {"method": "trf", "loss": "cauchy", "f_scale": float(scale_px)}
+        elif loss == "tukey":
+            def cost(e: NDArray[np.float64]) -> float:
+                return float(np.sum(_tukey(e**2, c2)[0]))
+            options = {"method": "trf", "loss": lambda z: _tukey(z, c2)}
+        else:
+            raise InputError(f"loss must be 'cauchy' or 'tukey', got {loss!r}")
     p0 = np.r_[np.zeros(6), S[1] / S[0]]
     start = cost(_sampson_signed(build(p0), h1, h2))
     sol = least_squares(lambda p: _sampson_signed(build(p), h1, h2), p0, max_nfev=max_evaluations, **options)
@@ -489,6 +516,8 @@ class RansacResult(tuple):
 
 #: Cauchy scale / sigma giving 95 % efficiency for Gaussian errors (Holland & Welsch 1977).
 _CAUCHY_95 = 2.3849
+#: Tukey biweight scale / sigma giving 95 % efficiency for Gaussian errors.
+_TUKEY_95 = 4.6851
 
 #: Triples of a 7-point sample, one of which lies within any 5 of the 7 (DEGENSAC, Chum 2005).
 _TRIPLES = ((0, 1, 2), (3, 4, 5), (0, 1, 6), (3, 4, 6), (2, 5, 6))
@@ -615,6 +644,43 @@ def _plane_and_parallax(
             best_count = int(mask[off].sum())
             needed = _iterations_needed(best_count, len(off), confidence, 2)
     return best_F, best_cost
+
+
+def _robust_polish(F: NDArray[np.float64], mask: NDArray[np.bool_], msac: _Msac) -> NDArray[np.float64]:
+    """Robust Sampson refinement of F over all (distinct) matches, by graduated non-convexity.
+
+    1. The Cauchy cost at 2.385 sigma0 (95 % Gaussian efficiency; sigma0 = 1.4826 MAD of the
+       Sampson errors of F's inliers): its slowly falling influence gives a wide basin, so the
+       result hardly depends on which RANSAC model it starts from.
+    2. sigma is measured again (MAD) on the inliers of that model, and Tukey's biweight at
+       4.685 sigma (95 % efficiency, every match beyond it ignored) is minimised from both F
+       and the Cauchy model; the lower Tukey cost wins.
+
+    F is kept when neither lowers its Tukey cost or when fewer than 8 inliers would remain.
+    """
+    def mad_sigma(G: NDArray[np.float64], m: NDArray[np.bool_]) -> float:
+        return 1.4826 * float(np.median(np.abs(_sampson_signed(G, msac.h1[m], msac.h2[m]))))
+
+    sigma0 = mad_sigma(F, mask)
+    if not sigma0 > 0:
+        return F
+    F_wide = refine_sampson(F, msac.a, msac.b, scale_px=_CAUCHY_95 * sigma0, loss="cauchy")
+    mask_wide = msac(F_wide)[1]
+    sigma = mad_sigma(F_wide, mask_wide) if mask_wide.sum() >= 8 else sigma0
+    if not sigma > 0:
+        return F
+    c = _TUKEY_95 * sigma
+
+    def tukey_cost(G: NDArray[np.float64]) -> float:
+        return float(np.sum(_tukey(_sampson_signed(G, msac.h1, msac.h2) ** 2, c * c)[0]))
+
+    best, best_cost = F, tukey_cost(F)
+    for start in (F, F_wide):
+        G = refine_sampson(start, msac.a, msac.b, scale_px=c, loss="tukey")
+        g_cost = tukey_cost(G)
+        if g_cost < best_cost and msac(G)[1].sum() >= 8:
+            best, best_cost = G, g_cost
+    return best
 
 
 def _unique_matches(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
@@ -752,14 +818,7 @@ def ransac(
             break
         mask = mask_new
     if refine and robust_refine:
-        # noise scale of the inliers' Sampson errors (MAD), then the robust Cauchy cost with the
-        # 95 %-efficiency constant over all distinct matches, and the inliers re-selected
-        e = _sampson_signed(F, msac.h1[mask], msac.h2[mask])
-        sigma = 1.4826 * float(np.median(np.abs(e)))
-        if sigma > 0:
-            F_rob = refine_sampson(F, msac.a, msac.b, scale_px=_CAUCHY_95 * sigma)
-            if msac(F_rob)[1].sum() >= 8:
-                F = F_rob
+        F = _robust_polish(F, mask, msac)
     _, mask = msac(F)
     return RansacResult(F, mask[position], it, degenerate)
 
