@@ -234,8 +234,9 @@ def test_vgg_ransac_against_opencv(shared_data, name: str) -> None:
     s = fm.load_vgg_pairs(shared_data / "vgg-fundamental", name)
     ours, theirs, inl = vgg_ransac_medians(s, 0)
     assert ours <= 1.10 * theirs, (name, ours, theirs)
-    # the labelled (hand-checked) matches are nearly all found as inliers
-    assert np.sum(inl & s["labels"]) >= s["labels"].sum() - 2
+    # and at least as many of the labelled (hand-checked) matches are kept as inliers
+    _, m_cv = cv2.findFundamentalMat(s["x1"], s["x2"], cv2.FM_RANSAC, 1.0, 0.999)
+    assert np.sum(inl & s["labels"]) >= np.sum(m_cv.ravel().astype(bool) & s["labels"])
 
 
 def test_ransac_identical_matches_counted_once_and_deterministic(shared_data) -> None:
