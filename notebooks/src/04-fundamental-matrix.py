@@ -91,8 +91,9 @@ plt.tight_layout(); plt.show()
 # which neither method is told about: the median symmetric epipolar distance (px). Ours
 # (`fm.ransac`): identical matches counted once, 7-point samples scored by MSAC (truncated
 # quadratic), the DEGENSAC plane test, local optimisation (LO-RANSAC) on each new best
-# sample, a Sampson-error refinement on the inliers with rank 2 kept, then a robust (Cauchy)
-# Sampson refinement over all matches with the scale measured from the inliers. Seed 0, and
+# sample, a Sampson-error refinement on the inliers with rank 2 kept, then a robust polish
+# over all matches (Cauchy cost, then Tukey's biweight, with the noise scale measured from the
+# inliers: graduated non-convexity). Seed 0, and
 # the median and worst over seeds 0-4 (OpenCV's own RANSAC draws from a fixed internal
 # generator: its result does not change with `cv2.setRNGSeed`).
 
@@ -124,7 +125,7 @@ STEPS = {"MSAC + re-fit": dict(local_optimization=False, degeneracy_check=False,
          "+ LO": dict(degeneracy_check=False, refine=False, robust_refine=False),
          "+ DEGENSAC": dict(refine=False, robust_refine=False),
          "+ Sampson refine": dict(robust_refine=False),
-         "+ robust refine (default)": {}}
+         "+ robust polish (default)": {}}
 print(f"{'pair':8}" + "".join(f"{k:>27}" for k in STEPS))
 for p, s in pairs.items():
     lab = s["labels"]
@@ -138,9 +139,13 @@ for p, s in pairs.items():
 # matches about equally well differ at the labelled points, and with inlier counting or MSAC
 # alone the answer depends on the draw. It is not degenerate in DEGENSAC's sense (no best
 # sample has 5 of its 7 matches on one homography). What makes the result stable is the
-# final robust refinement: the residuals of real matches are heavy-tailed (on the four pairs,
+# final robust polish: the residuals of real matches are heavy-tailed (on the four pairs,
 # 8 to 17 % of the matches within 2 px of the model lie beyond 2.5 sigma, against 1 % for
-# Gaussian noise), which least squares on a hard inlier set handles badly.
+# Gaussian noise), which least squares on a hard inlier set handles badly, and the wide
+# Cauchy stage reaches the same model from every RANSAC start, which the hard-cut Tukey
+# stage then sharpens. On booksh this only brings ours level with OpenCV; the labelled
+# median of any fit there spreads widely (0.20 to 0.50 px, 10th to 90th percentile, when the
+# consensus set is bootstrapped).
 #
 # ## The studio rig: number of points and noise
 #
