@@ -497,7 +497,7 @@ class RansacResult(tuple):
 
     def __new__(
         cls, F: NDArray[np.float64], inliers: NDArray[np.bool_], iterations: int, degenerate_samples: int = 0
-    ) -> "RansacResult":
+    ) -> RansacResult:
         obj = super().__new__(cls, (F, inliers))
         obj.iterations = iterations
         obj.degenerate_samples = degenerate_samples
@@ -707,13 +707,13 @@ def ransac(
     robust_refine: bool = True,
 ) -> RansacResult:
     """Robust F from matches containing outliers: MSAC with the 7-point solver, LO-RANSAC,
-    the DEGENSAC plane test and a final Sampson-error refinement.
+    the DEGENSAC plane test, a Sampson-error refinement and a robust polish.
 
     1. Identical matches (the same pixel pair listed twice) are counted once.
     2. Random samples of 7 matches give 1 to 3 candidates each (:func:`seven_point`), scored by
        the MSAC cost ``sum(min(d, t)^2)``, d being the larger of a match's two point-to-line
        distances and t = ``threshold_px`` (inliers: d <= t).
-    3. For each sample that improves the best cost: if 5 or more of its 7 matches lie on one
+    3. For each sample whose cost beats the best raw (unpolished) sample so far: if 5 or more of its 7 matches lie on one
        homography compatible with the candidate (a dominant plane, DEGENSAC), the model is
        also re-estimated by plane-and-parallax, F = [e2]x H with the epipole from two matches
        off the plane; then local optimisation (inner RANSAC of non-minimal samples from the
@@ -723,6 +723,13 @@ def ransac(
        inlier ratio w found so far (at most ``max_iterations``).
     5. The best model is refined on its inliers by :func:`refine_sampson` (rank 2 kept) and the
        inliers re-selected, until the inlier set stops changing (at most 10 rounds).
+    6. A robust polish over all distinct matches by graduated non-convexity: the Cauchy
+       Sampson cost at 2.385 sigma, sigma measured again on the new inliers, then Tukey's
+       biweight at 4.685 sigma from both models, the lower Tukey cost winning (sigma = 1.4826
+       x the median absolute Sampson error of the inliers; both constants give 95 %
+       efficiency under Gaussian noise). The heavy tails of real match errors make a hard
+       inlier set and least squares a poor last step; the wide Cauchy stage makes the result
+       nearly independent of the RANSAC draw.
 
     Parameters
     ----------
@@ -736,9 +743,10 @@ def ransac(
         Upper bound on the number of samples.
     seed : int, Generator or None
         Randomness of the samples (same seed, same result).
-    local_optimization, degeneracy_check, refine : bool
-        Steps 3 (LO), 3 (DEGENSAC) and 5 (refinement), all on by default; off gives plain MSAC
-        with a least-squares re-fit on the inliers.
+    local_optimization, degeneracy_check, refine, robust_refine : bool
+        Steps 3 (LO), 3 (DEGENSAC), 5 (Sampson refinement) and 6 (robust polish, only with
+        ``refine``), all on by default; all off gives plain MSAC with an eight-point re-fit
+        on the inliers.
 
     Returns
     -------

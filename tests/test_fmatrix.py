@@ -143,14 +143,17 @@ def test_ransac_with_outliers() -> None:
 
 
 def test_refine_sampson_lowers_error_and_keeps_rank_2() -> None:
-    x1, x2, rig = matches(60, 21, noise_px=0.5)
+    x1, x2, _ = matches(60, 21, noise_px=0.5)
     F0 = fm.eight_point(x1, x2)
     F = fm.refine_sampson(F0, x1, x2)
     assert np.linalg.matrix_rank(F, tol=1e-10) == 2 and abs(np.linalg.norm(F) - 1) < 1e-12
     assert np.sum(fm.sampson_distance(F, x1, x2) ** 2) < np.sum(fm.sampson_distance(F0, x1, x2) ** 2)
     # closer to the true F on noise-free held-out matches, on average over 20 noisy sets
     h1, h2, _ = matches(200, 999)
-    err = lambda G: np.median(fm.symmetric_epipolar_distance(G, h1, h2))  # noqa: E731
+
+    def err(G: np.ndarray) -> float:
+        return float(np.median(fm.symmetric_epipolar_distance(G, h1, h2)))
+
     e_lin, e_ref = [], []
     for k in range(20):
         a, b, _ = matches(60, 100 + k, noise_px=0.5)
