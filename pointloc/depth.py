@@ -36,6 +36,7 @@ from .transforms import as_points
 
 __all__ = [
     "to_gray",
+    "to_lab",
     "match_along_epipolar",
     "left_right_check",
     "depth_from_disparity",
@@ -53,11 +54,15 @@ __all__ = [
 ]
 
 Score = Literal["ncc", "ssd"]
+Support = Literal["box", "adaptive"]
 
 #: Window sizes tried, in order, by ``window="auto"`` (odd, pixels).
 AUTO_WINDOWS = (11, 21, 41, 81)
 #: Minimum grey-level standard deviation (0..255 scale) of a left window for ``window="auto"``.
 AUTO_MIN_STD = 6.0
+#: Adaptive-support windows of ``support="adaptive"``: (odd size px, colour gamma in CIELab
+#: units, distance gamma px) of each Yoon & Kweon (2006) weighted window added to the box score.
+ADAPTIVE_WINDOWS: tuple[tuple[int, float, float], ...] = ((11, 7.0, 10.0), (35, 5.0, 17.5))
 
 
 # --------------------------------------------------------------------------------------------
@@ -135,6 +140,84 @@ def _scores(P: NDArray[np.float32], q: NDArray[np.float32], score: str) -> NDArr
     with np.errstate(divide="ignore", invalid="ignore"):
         s = (Pc @ qc) / den
     return np.where(den > 1e-9, s, np.nan)
+
+
+def to_lab(image: ArrayLike, name: str = "image") -> NDArray[np.float32]:
+    """CIELab float32 image (H, W, 3) (L in 0..100) of an RGB image, or (H, W, 1) lightness
+    ``L = 100 g / 255`` of a grey one (same value scaling as :func:`to_gray`)."""
+    import cv2
+
+    img = np.asarray(image)
+    if img.ndim == 3 and img.shape[2] in (3, 4):
+        rgb = img[..., :3].astype(np.float32)
+        if img.dtype == np.uint16:
+            rgb = rgb / 65535.0
+        elif not (np.issubdtype(img.dtype, np.floating) and rgb.size and np.nanmax(rgb) <= 1.0):
+            rgb = rgb / 255.0
+        return np.ascontiguousarray(cv2.cvtColor(np.clip(rgb, 0.0, 1.0), cv2.COLOR_RGB2Lab))
+    return np.ascontiguousarray((to_gray(img, name) * (100.0 / 255.0))[..., None])
+
+
+class _Support:
+    """Colour images and window specs of the adaptive support weights (``support="adaptive"``)."""
+
+    def __init__(self, lab_left: NDArray[np.float32], lab_right: NDArray[np.float32],
+                 specs: tuple[tuple[int, float, float], ...]) -> None:
+        self.lab_left, self.lab_right, self.specs = lab_left, lab_right, specs
+
+    def swapped(self) -> _Support:
+        return _Support(self.lab_right, self.lab_left, self.specs)
+
+
+def _lab_patches(lab: NDArray[np.float32], centers: NDArray[np.float64], offs: NDArray[np.float32]) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
+    """Colour windows (K, M, C) of a Lab image around ``centers`` (K, 2), and which samples
+    lie inside the image (K, M)."""
+    h, w = lab.shape[:2]
+    c = centers.astype(np.float32)
+    mx = c[:, 0:1] + offs[None, :, 0]
+    my = c[:, 1:2] + offs[None, :, 1]
+    inside = (mx >= 0) & (mx <= w - 1) & (my >= 0) & (my <= h - 1)
+    chans = [_patches(np.ascontiguousarray(lab[..., k]), centers, offs) for k in range(lab.shape[2])]
+    return np.stack(chans, axis=-1), inside
+
+
+def _adaptive_scores(
+    L: NDArray[np.float32], R: NDArray[np.float32], sup: _Support, p: NDArray[np.float64],
+    cands: NDArray[np.float64], w: int, gamma_c: float, gamma_p: float, score: str,
+) -> NDArray[np.float64]:
+    """Adaptive-support-weight score (K,) of the candidates (Yoon & Kweon 2006).
+
+    Each window pixel q gets the weight ``exp(-dE(q, p) / gamma_c - |q - p| / gamma_p)`` in
+    the left window times ``exp(-dE(q', c) / gamma_c)`` in the candidate's window (dE the
+    CIELab distance to the window's centre pixel), so that pixels unlike the centre - most
+    often on another surface - hardly count; samples outside the image get weight 0.
+    ``score="ncc"``: weighted zero-mean NCC; ``"ssd"``: weighted mean squared difference.
+    """
+    offs = _offsets(w)
+    q = _patches(L, p[None, :], offs)[0].astype(np.float64)
+    P = _patches(R, cands, offs).astype(np.float64)
+    lab_q, in_q = _lab_patches(sup.lab_left, p[None, :], offs)
+    lab_P, in_P = _lab_patches(sup.lab_right, cands, offs)
+    r = w // 2
+    centre = r * w + r  # index of the (0, 0) offset
+    dist = np.hypot(offs[:, 0], offs[:, 1]).astype(np.float64)
+    dq = np.linalg.norm(lab_q[0] - lab_q[0, centre], axis=1)
+    wq = np.exp(-dq / gamma_c - dist / gamma_p) * in_q[0]
+    dP = np.linalg.norm(lab_P - lab_P[:, centre : centre + 1, :], axis=2)
+    W = wq[None, :] * np.exp(-dP / gamma_c) * in_P
+    sw = W.sum(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if score == "ssd":
+            return np.where(sw > 0, (W * (P - q[None, :]) ** 2).sum(axis=1) / sw, np.nan)
+        mp = (W * P).sum(axis=1) / sw
+        mq = (W * q[None, :]).sum(axis=1) / sw
+        a = P - mp[:, None]
+        b = q[None, :] - mq[:, None]
+        vp = (W * a * a).sum(axis=1) / sw
+        vq = (W * b * b).sum(axis=1) / sw
+        den = np.sqrt(vp * vq)
+        s = (W * a * b).sum(axis=1) / sw / den
+    return np.where((sw > 0) & (den > 1e-6), s, np.nan)
 
 
 def _parabola(s_m: float, s_0: float, s_p: float) -> float:
@@ -246,7 +329,7 @@ def _check_window(window: int | str | Sequence[int]) -> tuple[str, tuple[int, ..
 
 def _stage_scores(
     L: NDArray[np.float32], R: NDArray[np.float32], p: NDArray[np.float64], cands: NDArray[np.float64],
-    w: int, score: str, shift: int,
+    w: int, score: str, shift: int, sup: _Support | None = None,
 ) -> NDArray[np.float64]:
     offs = _offsets(w)
     placements = [(0, 0)] if shift <= 0 else [(du, dv) for dv in (-shift, 0, shift) for du in (-shift, 0, shift)]
@@ -257,12 +340,19 @@ def _stage_scores(
     S = np.array(per_shift)
     with np.errstate(all="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        return np.nanmin(S, axis=0) if score == "ssd" else np.nanmax(S, axis=0)
+        box = np.nanmin(S, axis=0) if score == "ssd" else np.nanmax(S, axis=0)
+        if sup is None:
+            return box
+        # multiple windows: the box (or shiftable) window and the adaptive-support windows
+        members = [box / len(offs) if score == "ssd" else box]
+        members += [_adaptive_scores(L, R, sup, p, cands, ws, gc, gp, score) for ws, gc, gp in sup.specs]
+        return np.nanmean(np.array(members), axis=0)
 
 
 def _match_one(
     L: NDArray[np.float32], R: NDArray[np.float32], p: NDArray[np.float64],
     cands_for: Any, windows: tuple[str, tuple[int, ...]], score: str, subpixel: bool, shift: int = 0,
+    sup: _Support | None = None,
 ) -> tuple[NDArray[np.float64], float]:
     """Best match of left pixel p among candidate right positions; (uv (2,), confidence)."""
     nan = np.array([np.nan, np.nan])
@@ -294,7 +384,7 @@ def _match_one(
     for i, w in enumerate(stages):
         if i > 0:  # refine around the previous stage's best candidate
             lo, hi = max(0, lo + k - REFINE_RADIUS), min(len(cands), lo + k + REFINE_RADIUS + 1)
-        s = _stage_scores(L, R, p, cands[lo:hi], w, score, shift)
+        s = _stage_scores(L, R, p, cands[lo:hi], w, score, shift, sup)
         if not np.isfinite(s).any():
             return nan, 0.0
         k = int(np.nanargmin(s)) if score == "ssd" else int(np.nanargmax(s))
@@ -350,6 +440,7 @@ def match_along_epipolar(
     shift: int = 0,
     lr_check: bool = False,
     lr_tolerance_px: float = 1.0,
+    support: Support = "box",
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Find the match of each left pixel on its epipolar line in the right image.
 
@@ -427,6 +518,8 @@ def match_along_epipolar(
     modes = int(bool(rectified)) + int(F is not None) + int(rig is not None)
     if modes != 1:
         raise InputError("give exactly one geometry: rectified=True, F=... or rig=...")
+    if support not in ("box", "adaptive"):
+        raise InputError(f"support must be 'box' or 'adaptive', got {support!r}")
     if int(shift) != shift or shift < 0:
         raise InputError(f"shift must be a non-negative integer (pixels), got {shift!r}")
     if shift > min(windows[1]) // 2:
@@ -447,6 +540,11 @@ def match_along_epipolar(
         if Fm.shape != (3, 3) or not np.all(np.isfinite(Fm)):
             raise InputError(f"F must be a finite (3, 3) matrix, got shape {Fm.shape}")
 
+    sup = None
+    if support == "adaptive":
+        sup = _Support(to_lab(left, "left"), to_lab(right, "right"), ADAPTIVE_WINDOWS)
+        if sup.lab_left.shape[2] != sup.lab_right.shape[2]:  # one colour, one grey image: grey both
+            sup = _Support(to_lab(L, "left"), to_lab(R, "right"), ADAPTIVE_WINDOWS)
     matches = np.full((len(pts), 2), np.nan)
     conf = np.zeros(len(pts))
     for i, p in enumerate(pts):
@@ -466,7 +564,7 @@ def match_along_epipolar(
 
             def cands_for(r: int, p: NDArray[np.float64] = p) -> NDArray[np.float64]:
                 return _candidates_curve(rig, p, R.shape, r, (zmin, zmax))
-        matches[i], conf[i] = _match_one(L, R, p, cands_for, windows, score, subpixel, int(shift))
+        matches[i], conf[i] = _match_one(L, R, p, cands_for, windows, score, subpixel, int(shift), sup)
 
     if lr_check:
         ok = np.isfinite(matches).all(axis=1)
@@ -474,20 +572,21 @@ def match_along_epipolar(
         if ok.any():
             if rectified:
                 back[ok] = _match_back_rectified(L, R, matches[ok], windows, score, subpixel,
-                                                 min_disparity, max_disparity, int(shift))
+                                                 min_disparity, max_disparity, int(shift),
+                                                 None if sup is None else sup.swapped())
             elif Fm is not None:
                 back_range: dict[str, Any] = {}
                 if max_disparity is not None:  # back along the line, toward larger u
                     back_range = {"min_disparity": -max_disparity, "max_disparity": -min_disparity}
                 back[ok], _ = match_along_epipolar(
-                    R, L, matches[ok], F=Fm.T, window=window, score=score, subpixel=subpixel,
-                    shift=shift, **back_range)
+                    right, left, matches[ok], F=Fm.T, window=window, score=score, subpixel=subpixel,
+                    shift=shift, support=support, **back_range)
             else:
                 assert rig is not None
                 inv = StereoRig(rig.right, rig.left, rig.left2right.inverse())
                 back[ok], _ = match_along_epipolar(
-                    R, L, matches[ok], rig=inv, window=window, score=score, subpixel=subpixel,
-                    shift=shift, depth_range=(max(zmin - rig.baseline, 1e-3), zmax + rig.baseline))
+                    right, left, matches[ok], rig=inv, window=window, score=score, subpixel=subpixel,
+                    shift=shift, support=support, depth_range=(max(zmin - rig.baseline, 1e-3), zmax + rig.baseline))
         good = left_right_check(pts, back, lr_tolerance_px)
         matches[~good] = np.nan
         conf[~good] = 0.0
@@ -497,7 +596,7 @@ def match_along_epipolar(
 def _match_back_rectified(
     L: NDArray[np.float32], R: NDArray[np.float32], pts_r: NDArray[np.float64],
     windows: tuple[str, tuple[int, ...]], score: str, subpixel: bool, dmin: float, dmax: float | None,
-    shift: int = 0,
+    shift: int = 0, sup: _Support | None = None,
 ) -> NDArray[np.float64]:
     out = np.full_like(pts_r, np.nan)
     for i, p in enumerate(pts_r):
@@ -506,7 +605,7 @@ def _match_back_rectified(
         def cands_for(r: int, p: NDArray[np.float64] = p, hi: float = hi) -> NDArray[np.float64]:
             c = _candidates_rectified(p, dmin, hi, -1.0)
             return c[_inside(c, L.shape, r)]
-        out[i], _ = _match_one(R, L, p, cands_for, windows, score, subpixel, shift)
+        out[i], _ = _match_one(R, L, p, cands_for, windows, score, subpixel, shift, sup)
     return out
 
 
