@@ -159,64 +159,82 @@ def to_lab(image: ArrayLike, name: str = "image") -> NDArray[np.float32]:
 
 
 class _Support:
-    """Colour images and window specs of the adaptive support weights (``support="adaptive"``)."""
+    """Images and window specs of the adaptive support weights (``support="adaptive"``): per
+    image one float32 stack (H, W, 1 + C) of the grey level (0..255) and the C CIELab channels
+    (:func:`to_lab`), sampled with a single ``cv2.remap`` per window set."""
 
-    def __init__(self, lab_left: NDArray[np.float32], lab_right: NDArray[np.float32],
+    def __init__(self, stack_left: NDArray[np.float32], stack_right: NDArray[np.float32],
                  specs: tuple[tuple[int, float, float], ...]) -> None:
-        self.lab_left, self.lab_right, self.specs = lab_left, lab_right, specs
+        self.stack_left, self.stack_right, self.specs = stack_left, stack_right, specs
+
+    @classmethod
+    def from_images(cls, L: NDArray[np.float32], R: NDArray[np.float32], left: ArrayLike, right: ArrayLike,
+                    specs: tuple[tuple[int, float, float], ...]) -> _Support:
+        lab_l, lab_r = to_lab(left, "left"), to_lab(right, "right")
+        if lab_l.shape[2] != lab_r.shape[2]:  # one colour, one grey image: grey both
+            lab_l, lab_r = to_lab(L, "left"), to_lab(R, "right")
+        return cls(np.ascontiguousarray(np.dstack([L, lab_l]), dtype=np.float32),
+                   np.ascontiguousarray(np.dstack([R, lab_r]), dtype=np.float32), specs)
 
     def swapped(self) -> _Support:
-        return _Support(self.lab_right, self.lab_left, self.specs)
+        return _Support(self.stack_right, self.stack_left, self.specs)
 
 
-def _lab_patches(lab: NDArray[np.float32], centers: NDArray[np.float64], offs: NDArray[np.float32]) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
-    """Colour windows (K, M, C) of a Lab image around ``centers`` (K, 2), and which samples
-    lie inside the image (K, M)."""
-    h, w = lab.shape[:2]
+def _stack_patches(stack: NDArray[np.float32], centers: NDArray[np.float64], offs: NDArray[np.float32]) -> tuple[NDArray[np.float32], NDArray[np.bool_]]:
+    """Windows (K, M, 1 + C) of a grey + Lab stack around sub-pixel ``centers`` (K, 2),
+    bilinearly sampled, and which samples lie inside the image (K, M)."""
+    import cv2
+
+    h, w = stack.shape[:2]
     c = centers.astype(np.float32)
-    mx = c[:, 0:1] + offs[None, :, 0]
-    my = c[:, 1:2] + offs[None, :, 1]
+    mx = np.ascontiguousarray(c[:, 0:1] + offs[None, :, 0])
+    my = np.ascontiguousarray(c[:, 1:2] + offs[None, :, 1])
     inside = (mx >= 0) & (mx <= w - 1) & (my >= 0) & (my <= h - 1)
-    chans = [_patches(np.ascontiguousarray(lab[..., k]), centers, offs) for k in range(lab.shape[2])]
-    return np.stack(chans, axis=-1), inside
+    out = np.empty(mx.shape + (stack.shape[2],), dtype=np.float32)
+    step = 32000  # cv2.remap limits each map dimension to 32767
+    for i in range(0, len(c), step):
+        r = cv2.remap(stack, mx[i : i + step], my[i : i + step], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        out[i : i + step] = r.reshape(out[i : i + step].shape)
+    return out, inside
 
 
 def _adaptive_scores(
-    L: NDArray[np.float32], R: NDArray[np.float32], sup: _Support, p: NDArray[np.float64],
-    cands: NDArray[np.float64], w: int, gamma_c: float, gamma_p: float, score: str,
+    sup: _Support, p: NDArray[np.float64], cands: NDArray[np.float64], w: int, gamma_c: float,
+    gamma_p: float, score: str,
 ) -> NDArray[np.float64]:
     """Adaptive-support-weight score (K,) of the candidates (Yoon & Kweon 2006).
 
     Each window pixel q gets the weight ``exp(-dE(q, p) / gamma_c - |q - p| / gamma_p)`` in
     the left window times ``exp(-dE(q', c) / gamma_c)`` in the candidate's window (dE the
-    CIELab distance to the window's centre pixel), so that pixels unlike the centre - most
-    often on another surface - hardly count; samples outside the image get weight 0.
-    ``score="ncc"``: weighted zero-mean NCC; ``"ssd"``: weighted mean squared difference.
+    CIELab distance to the window's centre pixel, |q - p| in pixels), so that pixels unlike
+    the centre - most often on another surface - hardly count; samples outside the image get
+    weight 0. ``score="ncc"``: weighted zero-mean NCC of the grey levels; ``"ssd"``: their
+    weighted mean squared difference.
     """
     offs = _offsets(w)
-    q = _patches(L, p[None, :], offs)[0].astype(np.float64)
-    P = _patches(R, cands, offs).astype(np.float64)
-    lab_q, in_q = _lab_patches(sup.lab_left, p[None, :], offs)
-    lab_P, in_P = _lab_patches(sup.lab_right, cands, offs)
+    Q, in_q = _stack_patches(sup.stack_left, p[None, :], offs)
+    P, in_P = _stack_patches(sup.stack_right, cands, offs)
     r = w // 2
     centre = r * w + r  # index of the (0, 0) offset
-    dist = np.hypot(offs[:, 0], offs[:, 1]).astype(np.float64)
-    dq = np.linalg.norm(lab_q[0] - lab_q[0, centre], axis=1)
-    wq = np.exp(-dq / gamma_c - dist / gamma_p) * in_q[0]
-    dP = np.linalg.norm(lab_P - lab_P[:, centre : centre + 1, :], axis=2)
-    W = wq[None, :] * np.exp(-dP / gamma_c) * in_P
-    sw = W.sum(axis=1)
+    dist = np.hypot(offs[:, 0], offs[:, 1])
+    lab_q, lab_P = Q[0, :, 1:], P[:, :, 1:]
+    dq = np.sqrt(np.sum((lab_q - lab_q[centre]) ** 2, axis=1))
+    wq = np.exp(-dq / np.float32(gamma_c) - dist / np.float32(gamma_p)) * in_q[0]
+    dP = np.sqrt(np.sum((lab_P - lab_P[:, centre : centre + 1, :]) ** 2, axis=2))
+    W = wq[None, :] * np.exp(-dP / np.float32(gamma_c)) * in_P
+    g = P[:, :, 0]
+    gq = Q[0, :, 0][None, :]
+    sw = W.sum(axis=1, dtype=np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
         if score == "ssd":
-            return np.where(sw > 0, (W * (P - q[None, :]) ** 2).sum(axis=1) / sw, np.nan)
-        mp = (W * P).sum(axis=1) / sw
-        mq = (W * q[None, :]).sum(axis=1) / sw
-        a = P - mp[:, None]
-        b = q[None, :] - mq[:, None]
-        vp = (W * a * a).sum(axis=1) / sw
-        vq = (W * b * b).sum(axis=1) / sw
+            return np.where(sw > 0, (W * (g - gq) ** 2).sum(axis=1, dtype=np.float64) / sw, np.nan)
+        a = g - ((W * g).sum(axis=1, dtype=np.float64) / sw).astype(np.float32)[:, None]
+        b = gq - ((W * gq).sum(axis=1, dtype=np.float64) / sw).astype(np.float32)[:, None]
+        Wa = W * a
+        vp = (Wa * a).sum(axis=1, dtype=np.float64) / sw
+        vq = (W * b * b).sum(axis=1, dtype=np.float64) / sw
         den = np.sqrt(vp * vq)
-        s = (W * a * b).sum(axis=1) / sw / den
+        s = (Wa * b).sum(axis=1, dtype=np.float64) / sw / den
     return np.where((sw > 0) & (den > 1e-6), s, np.nan)
 
 
@@ -345,7 +363,7 @@ def _stage_scores(
             return box
         # multiple windows: the box (or shiftable) window and the adaptive-support windows
         members = [box / len(offs) if score == "ssd" else box]
-        members += [_adaptive_scores(L, R, sup, p, cands, ws, gc, gp, score) for ws, gc, gp in sup.specs]
+        members += [_adaptive_scores(sup, p, cands, ws, gc, gp, score) for ws, gc, gp in sup.specs]
         return np.nanmean(np.array(members), axis=0)
 
 
@@ -542,9 +560,7 @@ def match_along_epipolar(
 
     sup = None
     if support == "adaptive":
-        sup = _Support(to_lab(left, "left"), to_lab(right, "right"), ADAPTIVE_WINDOWS)
-        if sup.lab_left.shape[2] != sup.lab_right.shape[2]:  # one colour, one grey image: grey both
-            sup = _Support(to_lab(L, "left"), to_lab(R, "right"), ADAPTIVE_WINDOWS)
+        sup = _Support.from_images(L, R, left, right, ADAPTIVE_WINDOWS)
     matches = np.full((len(pts), 2), np.nan)
     conf = np.zeros(len(pts))
     for i, p in enumerate(pts):

@@ -200,7 +200,77 @@ def test_matching_bad_input() -> None:
     assert np.isnan(m).all() and c[0] == 0
 
 
+def edge_pair(d_bg: int = 10, d_fg: int = 24):
+    """Fronto-parallel colour pair with a depth edge: an orange textured background at
+    disparity ``d_bg`` and a blue textured square (left columns 140..219, rows 70..169) at
+    ``d_fg`` in front of it. Returns (left, right, true left disparity (H, W))."""
+    bg = texture(5, 512)[:H, : W + 64]
+    fg = texture(6, 512)[:H, : W + 64]
+    col_bg, col_fg = np.array([1.0, 0.55, 0.35]), np.array([0.35, 0.6, 1.0])
+    u = np.arange(W)
+
+    def render(d_b: int, d_f: int) -> tuple[np.ndarray, np.ndarray]:
+        img = bg[:, u + 32 + d_b][..., None] * col_bg  # column u shows left column u + d
+        cols = u + d_f
+        square = np.zeros((H, W), bool)
+        square[70:170, :] = ((cols >= 140) & (cols < 220))[None, :]
+        img[square] = (fg[:, cols][..., None] * col_fg)[square]
+        return np.clip(np.round(img), 0, 255).astype(np.uint8), square
+
+    left, square = render(0, 0)
+    right, _ = render(d_bg, d_fg)
+    return left, right, np.where(square, float(d_fg), float(d_bg))
+
+
+def test_adaptive_support_holds_at_a_depth_edge() -> None:
+    left, right, D = edge_pair()
+    # background pixels 1-5 px from the square, all visible in both images (right of it and
+    # above/below it; the strip left of it is hidden in the right image)
+    pts = np.array([[u, v] for v in range(80, 160, 8) for u in (221, 222, 223, 224, 225)]
+                   + [[u, v] for u in range(150, 211, 12) for v in (65, 66, 67, 172, 173, 174)], float)
+    dt = D[pts[:, 1].astype(int), pts[:, 0].astype(int)]
+    err = {}
+    for support in ("box", "adaptive"):
+        m, _ = dp.match_along_epipolar(left, right, pts, rectified=True, window=15, max_disparity=40, support=support)
+        err[support] = np.abs(pts[:, 0] - m[:, 0] - dt)
+    # the 15 px box window is pulled to the square (fattening), the adaptive weights are not
+    assert np.mean(err["adaptive"] <= 1.0) == 1.0, err["adaptive"]
+    assert np.mean(err["box"] <= 1.0) < np.mean(err["adaptive"] <= 1.0) - 0.1, err["box"]
+    assert np.median(err["adaptive"]) < 0.05
+    # grey images work too (lightness weights); a grey and a colour image are both used as grey
+    gl, gr = (cv2.cvtColor(x, cv2.COLOR_RGB2GRAY) for x in (left, right))
+    for a, b in ((gl, gr), (left, gr)):
+        m, _ = dp.match_along_epipolar(a, b, pts[:5], rectified=True, window=15, max_disparity=40, support="adaptive")
+        assert np.all(np.abs(pts[:5, 0] - m[:, 0] - dt[:5]) <= 1.0)
+    with pytest.raises(InputError, match="support"):
+        dp.match_along_epipolar(left, right, pts, rectified=True, support="bilateral")
+
+
+def test_adaptive_support_on_every_geometry() -> None:
+    rig = StereoRig(small_rig().left, small_rig().left, Transform(np.eye(3), [-0.1, 0, 0]))
+    left, right, hit = plane_pair(rig, normal=(0.0, 0.1, 1.0), dist_m=1.5)
+    pts = grid_points()
+    d_true = 30.0 / hit(pts)[:, 2]
+    for kw in ({}, {"score": "ssd"}, {"lr_check": True, "window": (41, 11)}):
+        m, c = dp.match_along_epipolar(left, right, pts, rectified=True, max_disparity=60, support="adaptive", **kw)
+        err = np.abs(pts[:, 0] - m[:, 0] - d_true)
+        assert np.median(err) < 0.1 and np.max(err) < 0.5, kw
+        assert np.all((c > 0) & (c <= 1))
+    rig = small_rig(dist=[-0.25, 0.08, 0.0, 0.0, 0.0], rot=(0.0, -0.03, 0.01))
+    left, right, hit = plane_pair(rig, normal=(0.1, 0.1, 1.0), dist_m=1.2, seed=3)
+    truth = rig.right.project(hit(pts), rig.left2right)
+    ok = rig.right.in_image(truth, margin=8)
+    m, _ = dp.match_along_epipolar(left, right, pts[ok], rig=rig, window=11, depth_range=(0.3, 10.0),
+                                   support="adaptive", lr_check=True)
+    assert np.isfinite(m).all() and np.median(np.linalg.norm(m - truth[ok], axis=1)) < 0.1
+
+
 # --- Motorcycle (scikit-image's Middlebury 2014 pair, real) -------------------------------------
+#: The reported matcher on Motorcycle: NCC, 9 px window shiftable by 4 px, averaged with the
+#: 11 and 35 px adaptive-support-weight windows.
+OURS = {"window": 9, "shift": 4, "support": "adaptive"}
+
+
 def motorcycle_points(n: int, window: int, seed: int = 0):
     mc = datasets.motorcycle()
     disp = np.where(np.isfinite(mc.disparity), mc.disparity, np.nan).astype(np.float64)
@@ -208,20 +278,38 @@ def motorcycle_points(n: int, window: int, seed: int = 0):
     return mc, disp, {k: dp.sample_pixels(v, n, seed=seed, margin=20) for k, v in sets.items()}
 
 
-def test_motorcycle_ncc_within_1px_and_vs_sgbm() -> None:
+@pytest.fixture(scope="module")
+def motorcycle_within_1px() -> dict:
+    """Share within 1 px of the truth at 300 textured / continuous pixels (seed 0) of the
+    adaptive NCC, the box NCC (9 px, shift 4), the report's SSD (11 px) and SGBM."""
     mc, disp, sets = motorcycle_points(300, 11)
     sgbm = dp.dense_disparity(mc.left, mc.right, max_disparity=80)
-    res = {}
+    methods = {"ours": OURS, "box": {"window": 9, "shift": 4}, "ssd": {"window": 11, "score": "ssd"}}
+    res: dict = {}
     for name, pts in sets.items():
-        dt = disp[pts[:, 1].astype(int), pts[:, 0].astype(int)]
-        m, _ = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, window=9, shift=4, max_disparity=80)
-        ours = np.mean(np.abs(pts[:, 0] - m[:, 0] - dt) <= 1.0)
-        ds = sgbm[pts[:, 1].astype(int), pts[:, 0].astype(int)]
-        theirs = np.mean(np.abs(ds - dt) <= 1.0)
-        res[name] = (ours, theirs)
-    assert res["continuous"][0] >= 0.95, res
-    for name, (ours, theirs) in res.items():
-        assert ours >= theirs, (name, res)
+        iu, iv = pts[:, 0].astype(int), pts[:, 1].astype(int)
+        dt = disp[iv, iu]
+        for label, kw in methods.items():
+            m, _ = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, **kw)
+            res[name, label] = float(np.mean(np.abs(pts[:, 0] - m[:, 0] - dt) <= 1.0))
+        res[name, "sgbm"] = float(np.mean(np.abs(sgbm[iv, iu] - dt) <= 1.0))
+    return res
+
+
+def test_motorcycle_ncc_within_1px_and_vs_sgbm(motorcycle_within_1px) -> None:
+    res = motorcycle_within_1px
+    assert res["continuous", "ours"] >= 0.95, res
+    for name in ("textured", "continuous"):
+        assert res[name, "ours"] >= res[name, "sgbm"], (name, res)  # no worse than SGBM there
+        assert res[name, "ours"] >= res[name, "ssd"], (name, res)
+    # the adaptive support weights gain over the box window where windows cross depth edges
+    assert res["textured", "ours"] >= res["textured", "box"] + 0.03, res
+
+
+@pytest.mark.xfail(strict=True, reason="issue 4 bar not met: 93.0 % of all textured Motorcycle pixels "
+                                       "within 1 px (continuous set 99.0 %), see docs/chapters/05-depth.md")
+def test_motorcycle_textured_95_percent_bar(motorcycle_within_1px) -> None:
+    assert motorcycle_within_1px["textured", "ours"] >= 0.95, motorcycle_within_1px
 
 
 # --- dense disparity and the CLI ---------------------------------------------------------------
