@@ -312,6 +312,17 @@ def test_motorcycle_textured_95_percent_bar(motorcycle_within_1px) -> None:
     assert motorcycle_within_1px["textured", "ours"] >= 0.95, motorcycle_within_1px
 
 
+def test_bench_matching_rows() -> None:
+    from pointloc.bench_depth import bench_matching
+
+    rows = bench_matching(20, methods={"box NCC 11 px": {"window": 11}})
+    assert [r["method"] for r in rows] == ["box NCC 11 px", "OpenCV SGBM (dense map)"]
+    assert all(r["points"] == 20 and 0 <= r["within_1px"] <= r["within_2px"] <= 1 for r in rows)
+    assert rows[0]["ms_per_1000_points"] > 0 and rows[1]["ms_per_pair"] > 0
+    with pytest.raises(InputError):
+        bench_matching(0)
+
+
 # --- dense disparity and the CLI ---------------------------------------------------------------
 def fronto_pair(d: int = 20):
     tex = texture(1, 512)[:H, : W + d]

@@ -117,11 +117,18 @@ plt.tight_layout(); plt.show()
 #
 # scikit-image's Middlebury 2014 Motorcycle pair (real photographs, rectified, ground-truth
 # disparity). Points are sampled with seed 0 among *textured* pixels (11 px window with a grey
-# standard deviation of at least 8, known and non-occluded disparity) and, as a second set,
-# among those whose window lies on one surface (*continuous*: ground-truth disparity spans
-# at most 3 px in the window). Every method is read at the same points: our NCC (9 px window,
-# shiftable by 4 px), plain NCC and the report's SSD with an 11 px window, and OpenCV's SGBM
-# (with and without the WLS filter) computed densely in the same run.
+# standard deviation of at least 8, known and non-occluded disparity), depth edges included,
+# and, as a second set, among those whose window lies on one surface (*continuous*:
+# ground-truth disparity spans at most 3 px in the window). Every method is read at the same
+# points:
+#
+# * **ours**: `support="adaptive"`: the NCC of a 9 px window shiftable by 4 px, averaged per
+#   candidate with adaptive-support-weight NCC over 11 and 35 px windows (Yoon & Kweon 2006:
+#   each window pixel weighted by its CIELab colour distance to the centre pixel, in both
+#   images, and its distance to the centre), parabolic sub-pixel refinement;
+# * the same shiftable 9 px window alone (`support="box"`, the default), plain NCC 11 px, and
+#   the report's SSD 11 px;
+# * OpenCV's SGBM (with and without the WLS filter) computed densely in the same run.
 
 # %%
 mc = datasets.motorcycle()
@@ -129,28 +136,62 @@ gt = np.where(np.isfinite(mc.disparity), mc.disparity, np.nan).astype(np.float64
 masks = dp.disparity_eval_masks(mc.left, gt, window=11)
 sgbm = dp.dense_disparity(mc.left, mc.right, max_disparity=80)
 sgbm_wls = dp.dense_disparity(mc.left, mc.right, max_disparity=80, wls=True)
+OURS = dict(window=9, shift=4, support="adaptive")
 methods = {
-    "ours: NCC 9 px, shift 4": dict(window=9, shift=4, score="ncc"),
-    "NCC 11 px": dict(window=11, score="ncc"),
+    "ours: adaptive NCC": OURS,
+    "NCC 9 px, shift 4 (box)": dict(window=9, shift=4),
+    "NCC 11 px": dict(window=11),
     "report: SSD 11 px": dict(window=11, score="ssd"),
 }
-print(f"{'set':>10} {'method':>24} {'within 1 px':>12} {'median |err| px':>16}")
+points = {name: dp.sample_pixels(mask, 500, seed=0, margin=20) for name, mask in masks.items()}
+print(f"{'set':>10} {'method':>24} {'within 1 px':>12} {'within 2 px':>12} {'median |err| px':>16}")
 results = {}
-for name, mask in masks.items():
-    pts = dp.sample_pixels(mask, 500, seed=0, margin=20)
+for name, pts in points.items():
     iu, iv = pts[:, 0].astype(int), pts[:, 1].astype(int)
     truth = gt[iv, iu]
     for label, kw in methods.items():
         m, c = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, **kw)
-        err = np.abs(pts[:, 0] - m[:, 0] - truth)
-        results[name, label] = err
+        results[name, label] = np.abs(pts[:, 0] - m[:, 0] - truth)
     results[name, "OpenCV SGBM"] = np.abs(sgbm[iv, iu] - truth)
     results[name, "OpenCV SGBM + WLS"] = np.abs(sgbm_wls[iv, iu] - truth)
     for label in list(methods) + ["OpenCV SGBM", "OpenCV SGBM + WLS"]:
         e = results[name, label]
-        print(f"{name:>10} {label:>24} {100 * np.mean(e <= 1.0):11.1f}% {np.nanmedian(e):16.3f}")
+        print(f"{name:>10} {label:>24} {100 * np.mean(e <= 1.0):11.1f}% {100 * np.mean(e <= 2.0):11.1f}% "
+              f"{np.nanmedian(e):16.3f}")
 print(f"pixels in the sets: textured {masks['textured'].mean():.1%}, continuous {masks['continuous'].mean():.1%} of the image "
       f"(SGBM leaves {np.isnan(sgbm).mean():.1%} unknown, counted as misses)")
+
+# %% [markdown]
+# The bar asks for 95 % within 1 px over all textured pixels. Ours reaches it on windows that
+# lie on one surface but not over the whole textured set, where the misses are pixels within
+# a window of a depth edge, weak texture and slanted surfaces (the windows are
+# fronto-parallel). The left-right check (`lr_check=True`) flags many of the misses; it is
+# reported separately, the bar counts every sampled pixel:
+
+# %%
+for name, pts in points.items():
+    truth = gt[pts[:, 1].astype(int), pts[:, 0].astype(int)]
+    m, c = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, lr_check=True, **OURS)
+    kept = np.isfinite(m[:, 0])
+    e = np.abs(pts[:, 0] - m[:, 0] - truth)
+    print(f"{name:>10}: {kept.mean():.1%} pass the left-right check, {np.mean(e[kept] <= 1.0):.1%} of those within 1 px; "
+          f"{np.mean(results[name, 'ours: adaptive NCC'][~kept] <= 1.0):.1%} of the rejected were within 1 px")
+
+# %% [markdown]
+# Run time on this machine (one call per method over the 500 textured points; SGBM is one
+# dense map of the whole 741x500 pair):
+
+# %%
+# NBVAL_IGNORE_OUTPUT
+import time
+pts = points["textured"]
+for label, kw in methods.items():
+    t0 = time.perf_counter()
+    dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, **kw)
+    print(f"{label:>24}: {1000 * (time.perf_counter() - t0) / len(pts):7.2f} ms per point")
+t0 = time.perf_counter()
+dp.dense_disparity(mc.left, mc.right, max_disparity=80)
+print(f"{'OpenCV SGBM (dense)':>24}: {1000 * (time.perf_counter() - t0):7.1f} ms per pair")
 
 # %%
 fig, axes = plt.subplots(1, 3, figsize=(14, 3.6))
@@ -166,7 +207,7 @@ plt.tight_layout(); plt.show()
 # %%
 pts = dp.sample_pixels(masks["continuous"], 500, seed=0, margin=20)
 iu, iv = pts[:, 0].astype(int), pts[:, 1].astype(int)
-m, _ = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, window=9, shift=4)
+m, _ = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, **OURS)
 z_est = dp.depth_from_disparity(pts[:, 0] - m[:, 0], mc.focal_px, mc.baseline_m, doffs=mc.doffs_px)
 z_gt = dp.depth_from_disparity(gt[iv, iu], mc.focal_px, mc.baseline_m, doffs=mc.doffs_px)
 rel = np.abs(z_est - z_gt) / z_gt
