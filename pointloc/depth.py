@@ -7,7 +7,8 @@ disparity ``d`` into depth with ``Z = f T / d``. Here:
 - :func:`match_along_epipolar` searches the epipolar line (a row of a rectified pair, the line
   ``F x1`` of an unrectified pair, or, given a calibrated :class:`~pointloc.camera.StereoRig`,
   the exact epipolar *curve* of the distorted right image) with zero-mean normalised
-  cross-correlation (NCC, default) or the report's SSD, refines the best match to sub-pixel
+  cross-correlation (NCC, default) or the report's SSD over a square, shiftable or
+  adaptive-support-weight window (``support="adaptive"``), refines the best match to sub-pixel
   precision with a parabola, returns a confidence and optionally applies the left-right
   consistency check;
 - :func:`depth_from_disparity` (``Z = f T / (d + doffs)``), :func:`triangulate` (full (X, Y, Z)
@@ -514,15 +515,25 @@ def match_along_epipolar(
         lands within ``lr_tolerance_px`` of the starting pixel.
     lr_tolerance_px : float
         Tolerance of the left-right check, pixels.
+    support : {"box", "adaptive"}
+        ``"box"`` (default): the square (or shiftable) window alone. ``"adaptive"``: multiple
+        windows; each candidate's score is the mean of that box score and of
+        adaptive-support-weight scores (Yoon & Kweon 2006) over the windows of
+        :data:`ADAPTIVE_WINDOWS` (11 and 35 px), in which every pixel is weighted by its
+        CIELab colour distance to the window's centre pixel, in both images, and by its
+        distance to the centre, so that pixels of another surface hardly count near a depth
+        edge. Colour images give the weights their colour; grey ones use lightness only.
+        About 5 to 10 times slower than ``"box"`` (a few ms per point on a 741x500 pair with
+        80 disparities); the pipeline keeps ``"box"``.
 
     Returns
     -------
     matches : ndarray, shape (N, 2)
         Right pixels (u, v); NaN where no candidate lay inside the image or the check failed.
     confidence : ndarray, shape (N,)
-        0..1: the NCC peak value of the last window (``"ncc"``) or ``1 - best / second best``
-        SSD more than 2 candidates from the peak, over the first window's whole search
-        (``"ssd"``); 0 for failed points.
+        0..1: the NCC peak value of the last window (``"ncc"``; with ``support="adaptive"``
+        the peak of the mean score) or ``1 - best / second best`` SSD more than 2 candidates
+        from the peak, over the first window's whole search (``"ssd"``); 0 for failed points.
 
     Raises
     ------
