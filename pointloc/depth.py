@@ -219,24 +219,30 @@ def _adaptive_scores(
     centre = r * w + r  # index of the (0, 0) offset
     dist = np.hypot(offs[:, 0], offs[:, 1])
     lab_q, lab_P = Q[0, :, 1:], P[:, :, 1:]
-    dq = np.sqrt(np.sum((lab_q - lab_q[centre]) ** 2, axis=1))
+    eq = lab_q - lab_q[centre]
+    dq = np.sqrt(np.einsum("mc,mc->m", eq, eq))
     wq = np.exp(-dq / np.float32(gamma_c) - dist / np.float32(gamma_p)) * in_q[0]
-    dP = np.sqrt(np.sum((lab_P - lab_P[:, centre : centre + 1, :]) ** 2, axis=2))
+    eP = lab_P - lab_P[:, centre : centre + 1, :]
+    dP = np.sqrt(np.einsum("kmc,kmc->km", eP, eP))
     W = wq[None, :] * np.exp(-dP / np.float32(gamma_c)) * in_P
-    g = P[:, :, 0]
-    gq = Q[0, :, 0][None, :]
-    sw = W.sum(axis=1, dtype=np.float64)
+    g = P[:, :, 0].astype(np.float64)
+    gq = Q[0, :, 0].astype(np.float64)
+    W = W.astype(np.float64)
+    sw = W.sum(axis=1)
+    Wg = W * g
     with np.errstate(divide="ignore", invalid="ignore"):
-        if score == "ssd":
-            return np.where(sw > 0, (W * (g - gq) ** 2).sum(axis=1, dtype=np.float64) / sw, np.nan)
-        a = g - ((W * g).sum(axis=1, dtype=np.float64) / sw).astype(np.float32)[:, None]
-        b = gq - ((W * gq).sum(axis=1, dtype=np.float64) / sw).astype(np.float32)[:, None]
-        Wa = W * a
-        vp = (Wa * a).sum(axis=1, dtype=np.float64) / sw
-        vq = (W * b * b).sum(axis=1, dtype=np.float64) / sw
-        den = np.sqrt(vp * vq)
-        s = (Wa * b).sum(axis=1, dtype=np.float64) / sw / den
-    return np.where((sw > 0) & (den > 1e-6), s, np.nan)
+        if score == "ssd":  # sum w (g - q)^2 / sum w
+            ssd = np.einsum("km,km->k", Wg, g) - 2.0 * (Wg @ gq) + W @ (gq * gq)
+            return np.where(sw > 0, np.maximum(ssd, 0.0) / sw, np.nan)
+        # weighted moments: means, variances and covariance of the two windows
+        mp = Wg.sum(axis=1) / sw
+        mq = (W @ gq) / sw
+        vp = np.einsum("km,km->k", Wg, g) / sw - mp * mp
+        vq = (W @ (gq * gq)) / sw - mq * mq
+        cov = (Wg @ gq) / sw - mp * mq
+        den = np.sqrt(np.maximum(vp, 0.0) * np.maximum(vq, 0.0))
+        s = cov / den
+    return np.where((sw > 0) & (den > 1e-6), np.clip(s, -1.0, 1.0), np.nan)
 
 
 def _parabola(s_m: float, s_0: float, s_p: float) -> float:
