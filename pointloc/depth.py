@@ -16,6 +16,9 @@ disparity ``d`` into depth with ``Z = f T / d``. Here:
   (``sigma_Z = Z^2 sigma_d / (f T)``);
 - :func:`dense_disparity`: OpenCV's semi-global matcher (optionally with the contrib WLS filter)
   for rectified pairs, float32 with NaN where unknown;
+- :func:`sgm_disparity`: our own semi-global matcher (Hirschmuller 2008) of a census + NCC cost
+  volume (:func:`sgm_cost_volume`, :func:`sgm_aggregate`), also behind
+  ``match_along_epipolar(..., rectified=True, support="sgm")``;
 - evaluation helpers: :func:`textured_mask`, :func:`nonoccluded_mask`,
   :func:`sample_pixels`, :func:`target_depth_errors` (the ``pointing-sweep`` accuracy study).
 
@@ -46,6 +49,9 @@ __all__ = [
     "points_from_disparity",
     "triangulate",
     "dense_disparity",
+    "sgm_cost_volume",
+    "sgm_aggregate",
+    "sgm_disparity",
     "textured_mask",
     "nonoccluded_mask",
     "sample_pixels",
@@ -55,7 +61,7 @@ __all__ = [
 ]
 
 Score = Literal["ncc", "ssd"]
-Support = Literal["box", "adaptive"]
+Support = Literal["box", "adaptive", "sgm"]
 
 #: Window sizes tried, in order, by ``window="auto"`` (odd, pixels).
 AUTO_WINDOWS = (11, 21, 41, 81)
@@ -530,7 +536,13 @@ def match_along_epipolar(
         distance to the centre, so that pixels of another surface hardly count near a depth
         edge. Colour images give the weights their colour; grey ones use lightness only.
         About 5 to 10 times slower than ``"box"`` (a few ms per point on a 741x500 pair with
-        80 disparities); the pipeline keeps ``"box"``.
+        80 disparities); the pipeline keeps ``"box"``. ``"sgm"`` (rectified pairs with
+        ``max_disparity`` only; ``window`` is not used, ``score`` must stay ``"ncc"`` and
+        ``shift`` 0): semi-global matching, the whole pair's census + NCC cost volume for the
+        integer disparities of the range aggregated along 8 scanline directions
+        (:func:`sgm_disparity`, Hirschmuller 2008), read at each point's nearest pixel; the
+        match keeps the point's v and its sub-pixel u minus the refined disparity. Costs one
+        dense computation (a few seconds for 741x500 px and 81 disparities) whatever N.
 
     Returns
     -------
@@ -539,7 +551,8 @@ def match_along_epipolar(
     confidence : ndarray, shape (N,)
         0..1: the NCC peak value of the last window (``"ncc"``; with ``support="adaptive"``
         the peak of the mean score) or ``1 - best / second best`` SSD more than 2 candidates
-        from the peak, over the first window's whole search (``"ssd"``); 0 for failed points.
+        from the peak, over the first window's whole search (``"ssd"``; with ``support="sgm"``
+        the same ratio of aggregated costs); 0 for failed points.
 
     Raises
     ------
@@ -553,8 +566,15 @@ def match_along_epipolar(
     modes = int(bool(rectified)) + int(F is not None) + int(rig is not None)
     if modes != 1:
         raise InputError("give exactly one geometry: rectified=True, F=... or rig=...")
-    if support not in ("box", "adaptive"):
-        raise InputError(f"support must be 'box' or 'adaptive', got {support!r}")
+    if support not in ("box", "adaptive", "sgm"):
+        raise InputError(f"support must be 'box', 'adaptive' or 'sgm', got {support!r}")
+    if support == "sgm":
+        if not rectified:
+            raise InputError("support='sgm' needs a rectified pair (rectified=True)")
+        if max_disparity is None:
+            raise InputError("support='sgm' needs max_disparity (the cost volume spans the whole range)")
+        if score != "ncc" or shift != 0:
+            raise InputError("support='sgm' uses its own census + NCC cost: leave score='ncc' and shift=0")
     if int(shift) != shift or shift < 0:
         raise InputError(f"shift must be a non-negative integer (pixels), got {shift!r}")
     if shift > min(windows[1]) // 2:
@@ -575,6 +595,9 @@ def match_along_epipolar(
         if Fm.shape != (3, 3) or not np.all(np.isfinite(Fm)):
             raise InputError(f"F must be a finite (3, 3) matrix, got shape {Fm.shape}")
 
+    if support == "sgm":
+        assert max_disparity is not None
+        return _sgm_match_points(left, right, pts, min_disparity, max_disparity, subpixel, lr_check, lr_tolerance_px)
     sup = None
     if support == "adaptive":
         sup = _Support.from_images(L, R, left, right, ADAPTIVE_WINDOWS)
@@ -849,6 +872,379 @@ def dense_disparity(
     disp = raw.astype(np.float32) / 16.0
     disp[raw < min_disparity * 16] = np.nan
     return disp
+
+
+# --------------------------------------------------------------------------------------------
+# semi-global matching with our census + NCC cost (Hirschmuller 2008)
+# --------------------------------------------------------------------------------------------
+#: Largest cost volume (H x W x number of disparities, float32 elements) that
+#: :func:`sgm_disparity` builds: 100 million elements, 400 MB.
+SGM_MAX_VOLUME = 100_000_000
+#: Cost of a disparity whose right window lies outside the image (the costs are in 0..0.75).
+_SGM_INVALID = 1.0
+#: Default SGM penalties (cost units) and the grey-level difference that halves P2, chosen on
+#: Motorcycle samples with seeds 1 to 3 (see :func:`sgm_aggregate`).
+SGM_P1, SGM_P2, SGM_P2_GRADIENT = 0.3, 3.0, 10.0
+
+
+def _shift_cols(a: NDArray[Any], d: int) -> NDArray[Any]:
+    """``out[:, u] = a[:, u - d]`` for d >= 0, the first ``d`` columns copied from column 0."""
+    if d == 0:
+        return a
+    out = np.empty_like(a)
+    out[:, d:] = a[:, : a.shape[1] - d]
+    out[:, :d] = a[:, :1]
+    return out
+
+
+def _census_codes(g: NDArray[np.float32], window: int) -> NDArray[np.uint64]:
+    """Census transform (H, W) uint64: bit k set where the k-th neighbour of the window
+    (``window`` <= 7 px, centre excluded) is brighter than the centre pixel."""
+    h, w = g.shape
+    r = window // 2
+    p = np.pad(g, r, mode="edge")
+    code = np.zeros((h, w), dtype=np.uint64)
+    bit = 0
+    for dv in range(-r, r + 1):
+        for du in range(-r, r + 1):
+            if dv == 0 and du == 0:
+                continue
+            code |= (p[r + dv : r + dv + h, r + du : r + du + w] > g).astype(np.uint64) << np.uint64(bit)
+            bit += 1
+    return code
+
+
+def sgm_cost_volume(
+    left: ArrayLike, right: ArrayLike, max_disparity: int, min_disparity: int = 0,
+    census_window: int = 7, ncc_window: int = 3, census_weight: float = 0.5, ncc_weight: float = 0.25,
+) -> NDArray[np.float32]:
+    """Matching cost volume of a rectified pair: census Hamming distance plus ``1 - NCC``.
+
+    ``C[v, u, j] = census_weight * hamming(u, u - d) / (census_window^2 - 1)
+    + ncc_weight * (1 - ncc(u, u - d))`` for ``d = min_disparity + j``, with the zero-mean NCC
+    of ``ncc_window`` x ``ncc_window`` grey-level windows computed with box filters. Disparities
+    whose right pixel ``u - d`` lies outside the image get the cost 1 (above any valid cost).
+
+    Parameters
+    ----------
+    left, right : array_like, shape (H, W) or (H, W, 3)
+        Rectified images (uint8 RGB or grey), the same size.
+    max_disparity, min_disparity : int
+        Disparity range, pixels (``u_left - u_right``), inclusive.
+    census_window, ncc_window : int
+        Odd window sizes, pixels (census at most 7 px: 48 bits).
+    census_weight, ncc_weight : float
+        Weights of the two costs.
+
+    Returns
+    -------
+    ndarray, shape (H, W, max_disparity - min_disparity + 1), float32
+        Costs, lower is better, 0..``census_weight + 2 ncc_weight`` where valid.
+    """
+    import cv2
+
+    L = to_gray(left, "left")
+    R = to_gray(right, "right")
+    if L.shape != R.shape:
+        raise InputError(
+            f"left and right images differ in size: {L.shape[1]}x{L.shape[0]} vs {R.shape[1]}x{R.shape[0]} px"
+        )
+    if int(max_disparity) != max_disparity or int(min_disparity) != min_disparity:
+        raise InputError("max_disparity and min_disparity must be integers (pixels)")
+    dmin, dmax = int(min_disparity), int(max_disparity)
+    h, w = L.shape
+    if dmin < 0 or dmax < dmin or dmax >= w:
+        raise InputError(f"disparity range must satisfy 0 <= min_disparity <= max_disparity < image width ({w} px), "
+                         f"got {dmin}..{dmax}")
+    for name, win, top in (("census_window", census_window, 7), ("ncc_window", ncc_window, 99)):
+        if isinstance(win, bool) or int(win) != win or win < 3 or win % 2 == 0 or win > top:
+            raise InputError(f"{name} must be an odd integer in 3..{top}, got {win!r}")
+    n_d = dmax - dmin + 1
+    if h * w * n_d > SGM_MAX_VOLUME:
+        raise InputError(f"cost volume of {w}x{h} px x {n_d} disparities exceeds {SGM_MAX_VOLUME} elements; "
+                         "narrow the disparity range or downsample")
+    k = (int(ncc_window), int(ncc_window))
+
+    def box(x: NDArray[np.float32]) -> NDArray[np.float32]:
+        return cv2.boxFilter(x, cv2.CV_32F, k, normalize=True, borderType=cv2.BORDER_REFLECT)
+
+    mL, mR = box(L), box(R)
+    vL = np.maximum(box(L * L) - mL * mL, 0.0)
+    vR = np.maximum(box(R * R) - mR * mR, 0.0)
+    cl, cr = _census_codes(L, int(census_window)), _census_codes(R, int(census_window))
+    cw = np.float32(census_weight / (census_window * census_window - 1))
+    nw = np.float32(ncc_weight)
+    C = np.empty((h, w, n_d), dtype=np.float32)
+    for j, d in enumerate(range(dmin, dmax + 1)):
+        Rs = _shift_cols(R, d)
+        cov = box(L * Rs) - mL * _shift_cols(mR, d)
+        ncc = cov / np.sqrt(vL * _shift_cols(vR, d) + np.float32(1e-2))
+        c = cw * np.bitwise_count(cl ^ _shift_cols(cr, d)).astype(np.float32) + nw * (1.0 - ncc)
+        c[:, :d] = _SGM_INVALID
+        C[:, :, j] = c
+    return C
+
+
+def _sgm_step(prev: NDArray[np.float32], cost: NDArray[np.float32], p1: float,
+              p2: NDArray[np.float32]) -> NDArray[np.float32]:
+    """One SGM recursion step over a whole line of pixels: ``prev`` and ``cost`` (N, D), ``p2``
+    (N, 1); returns ``cost + min(prev_d, prev_d-1 + P1, prev_d+1 + P1, min prev + P2) - min prev``."""
+    m = prev.min(axis=1, keepdims=True)
+    t = np.minimum(prev, m + p2)
+    np.minimum(t[:, 1:], prev[:, :-1] + np.float32(p1), out=t[:, 1:])
+    np.minimum(t[:, :-1], prev[:, 1:] + np.float32(p1), out=t[:, :-1])
+    t -= m
+    t += cost
+    return t
+
+
+def sgm_aggregate(
+    cost: NDArray[np.float32], guide: ArrayLike, p1: float = SGM_P1, p2: float = SGM_P2,
+    p2_gradient: float = SGM_P2_GRADIENT, paths: int = 8,
+) -> NDArray[np.float32]:
+    """Semi-global aggregation of a cost volume along 8 (or 4) scanline directions.
+
+    For each direction r, ``L_r(p, d) = C(p, d) + min(L_r(p - r, d), L_r(p - r, d +- 1) + P1,
+    min_k L_r(p - r, k) + P2(p)) - min_k L_r(p - r, k)`` (Hirschmuller 2008), with
+    ``P2(p) = max(P1, p2 / (1 + |I(p) - I(p - r)| / p2_gradient))``, so that disparity jumps
+    cost less across intensity edges; the result is ``sum_r L_r``. Each recursion step runs
+    vectorised over a whole column (horizontal paths) or row (vertical and diagonal paths).
+
+    Parameters
+    ----------
+    cost : ndarray, shape (H, W, D), float32
+        Matching costs (lower is better), e.g. :func:`sgm_cost_volume`.
+    guide : array_like, shape (H, W) or (H, W, 3)
+        The reference image of the volume (grey levels set ``P2``).
+    p1, p2 : float
+        Penalties of a 1 px disparity change and of a larger jump, in cost units.
+    p2_gradient : float
+        Grey-level difference (0..255) that halves ``P2``; 0 keeps ``P2`` constant.
+    paths : {8, 4}
+        Horizontal and vertical paths, plus the four diagonals for 8.
+
+    Returns
+    -------
+    ndarray, shape (H, W, D), float32
+        Aggregated costs.
+
+    References
+    ----------
+    H. Hirschmuller, "Stereo processing by semiglobal matching and mutual information",
+    IEEE TPAMI 30(2), 328-341, 2008.
+    """
+    C = np.asarray(cost, dtype=np.float32)
+    if C.ndim != 3:
+        raise InputError(f"cost must be an (H, W, D) volume, got shape {C.shape}")
+    if paths not in (4, 8):
+        raise InputError(f"paths must be 4 or 8, got {paths!r}")
+    if not 0 <= p1 <= p2:
+        raise InputError(f"penalties must satisfy 0 <= p1 <= p2, got {p1} and {p2}")
+    h, w, _ = C.shape
+    I = to_gray(guide, "guide")
+    if I.shape != (h, w):
+        raise InputError(f"guide is {I.shape[1]}x{I.shape[0]} px but the volume is {w}x{h} px")
+    f1 = np.float32(p1)
+
+    def pen(a: NDArray[np.float32], b: NDArray[np.float32]) -> NDArray[np.float32]:
+        if p2_gradient <= 0:
+            return np.full((len(a), 1), p2, dtype=np.float32)
+        return np.maximum(np.float32(p2) / (1.0 + np.abs(a - b) / np.float32(p2_gradient)), f1)[:, None]
+
+    S = np.zeros_like(C)
+    for sgn in (1, -1):  # along rows, all rows at once
+        cols = range(w) if sgn > 0 else range(w - 1, -1, -1)
+        prev = None
+        for u in cols:
+            prev = C[:, u, :].copy() if prev is None else _sgm_step(prev, C[:, u, :], f1, pen(I[:, u], I[:, u - sgn]))
+            S[:, u, :] += prev
+    col_steps = (0, 1, -1) if paths == 8 else (0,)
+    for sv in (1, -1):  # along columns and diagonals, all columns at once
+        rows = range(h) if sv > 0 else range(h - 1, -1, -1)
+        for du in col_steps:
+            prev = None
+            for v in rows:
+                if prev is None:
+                    prev = C[v].copy()
+                else:
+                    # predecessor of (v, u) is (v - sv, u - du); a path entering the image starts at 0
+                    q, Iq = prev, I[v - sv]
+                    if du != 0:
+                        q = np.zeros_like(prev)
+                        Iq = I[v].copy()
+                        if du > 0:
+                            q[1:], Iq[1:] = prev[:-1], I[v - sv, :-1]
+                        else:
+                            q[:-1], Iq[:-1] = prev[1:], I[v - sv, 1:]
+                    prev = _sgm_step(q, C[v], f1, pen(I[v], Iq))
+                S[v] += prev
+    return S
+
+
+def _wta(S: NDArray[np.float32], subpixel: bool, confidence: bool = True) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """Winner-take-all index (...) of aggregated costs (..., D) with a parabolic sub-pixel
+    offset, and (``confidence``) ``1 - best / second best`` with the second best more than 2
+    disparities from the best, 0..1."""
+    D = S.shape[-1]
+    k = S.argmin(axis=-1)
+    conf = None
+    if confidence:
+        best = np.take_along_axis(S, k[..., None], -1)[..., 0].astype(np.float64)
+        far = np.abs(np.arange(D) - k[..., None]) > 2
+        second = np.where(far, S, np.inf).min(axis=-1).astype(np.float64)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            conf = np.clip(np.where(np.isfinite(second) & (second > 0), 1.0 - best / second, 1.0), 0.0, 1.0)
+    d = k.astype(np.float64)
+    if subpixel and D >= 3:
+        kk = np.clip(k, 1, D - 2)
+        a = np.take_along_axis(S, (kk - 1)[..., None], -1)[..., 0].astype(np.float64)
+        b = np.take_along_axis(S, kk[..., None], -1)[..., 0].astype(np.float64)
+        c = np.take_along_axis(S, (kk + 1)[..., None], -1)[..., 0].astype(np.float64)
+        den = a - 2.0 * b + c
+        ok = (k == kk) & (den > 0)
+        d = d + np.where(ok, 0.5 * (a - c) / np.where(ok, den, 1.0), 0.0)
+    return d, conf
+
+
+def _right_view(C: NDArray[np.float32], dmin: int) -> NDArray[np.float32]:
+    """The cost volume referenced to the right image: ``CR[v, x, j] = C[v, x + d, j]``."""
+    _, w, D = C.shape
+    CR = np.full_like(C, _SGM_INVALID)
+    for j in range(D):
+        d = j + dmin
+        CR[:, : w - d, j] = C[:, d:, j]
+    return CR
+
+
+def sgm_disparity(
+    left: ArrayLike, right: ArrayLike, max_disparity: int, min_disparity: int = 0, *,
+    census_window: int = 7, ncc_window: int = 3, p1: float = SGM_P1, p2: float = SGM_P2,
+    p2_gradient: float = SGM_P2_GRADIENT, paths: int = 8, subpixel: bool = True, lr_check: bool = False,
+    lr_tolerance_px: float = 1.0, return_confidence: bool = False,
+) -> NDArray[np.float32] | tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """Dense disparity of a rectified pair by semi-global matching of our census + NCC cost.
+
+    :func:`sgm_cost_volume` (census over ``census_window`` px plus ``1 - NCC`` over
+    ``ncc_window`` px) is aggregated by :func:`sgm_aggregate` (Hirschmuller 2008, ``paths``
+    directions, intensity-adapted ``P2``), each pixel takes the disparity of least aggregated
+    cost (winner-take-all) refined with a parabola. ``lr_check`` aggregates the volume seen
+    from the right image too and sets NaN where the two disparity maps disagree by more than
+    ``lr_tolerance_px``. On the 741x500 Motorcycle pair with 81 disparities: a 120 MB volume,
+    a few seconds on one core (twice that with ``lr_check``).
+
+    Parameters
+    ----------
+    left, right : array_like, shape (H, W) or (H, W, 3)
+        Rectified images (uint8 RGB or grey), the same size.
+    max_disparity, min_disparity : int
+        Disparity range searched, pixels (``u_left - u_right``), inclusive.
+    census_window, ncc_window, p1, p2, p2_gradient, paths
+        See :func:`sgm_cost_volume` and :func:`sgm_aggregate`. The defaults were chosen on
+        Motorcycle samples with seeds 1 to 3 (costs in 0..1, penalties in the same units).
+    subpixel : bool
+        Parabolic sub-pixel refinement.
+    lr_check : bool
+        Left-right consistency check (NaN where it fails).
+    lr_tolerance_px : float
+        Its tolerance, pixels.
+    return_confidence : bool
+        Also return the confidence ``1 - best / second best`` aggregated cost (second best
+        more than 2 disparities away), 0..1.
+
+    Returns
+    -------
+    disparity : ndarray, shape (H, W), float32
+        Pixels; NaN where no disparity of the range fits in the right image or the check
+        failed.
+    confidence : ndarray, shape (H, W), float32
+        Only with ``return_confidence``.
+
+    References
+    ----------
+    H. Hirschmuller, "Stereo processing by semiglobal matching and mutual information",
+    IEEE TPAMI 30(2), 328-341, 2008.
+    """
+    C = sgm_cost_volume(left, right, max_disparity, min_disparity, census_window, ncc_window)
+    dmin = int(min_disparity)
+    S = sgm_aggregate(C, left, p1, p2, p2_gradient, paths)
+    k, conf = _wta(S, subpixel, return_confidence)
+    del S
+    disp = (k + dmin).astype(np.float32)
+    disp[:, : min(dmin, disp.shape[1])] = np.nan  # no candidate inside the right image
+    if lr_check:
+        disp_r = _sgm_right_disparity(C, right, dmin, subpixel, p1, p2, p2_gradient, paths)
+        del C
+        x = np.arange(disp.shape[1], dtype=np.float64)[None, :] - disp
+        back = _read_rows(disp_r, x, np.arange(disp.shape[0])[:, None].repeat(disp.shape[1], 1))
+        with np.errstate(invalid="ignore"):
+            disp[~(np.abs(disp - back) <= lr_tolerance_px)] = np.nan
+    if return_confidence:
+        assert conf is not None
+        conf = conf.astype(np.float32)
+        conf[np.isnan(disp)] = 0.0
+        return disp, conf
+    return disp
+
+
+def _sgm_right_disparity(C: NDArray[np.float32], right: ArrayLike, dmin: int, subpixel: bool, p1: float,
+                         p2: float, p2_gradient: float, paths: int) -> NDArray[np.float64]:
+    """Disparity map (H, W) of the right image from the same cost volume, for the left-right
+    check (``u_left = x_right + d``)."""
+    SR = sgm_aggregate(_right_view(C, dmin), right, p1, p2, p2_gradient, paths)
+    kr, _ = _wta(SR, subpixel, False)
+    disp_r = kr + dmin
+    w = disp_r.shape[1]
+    disp_r[np.arange(w)[None, :].repeat(disp_r.shape[0], 0) + dmin > w - 1] = np.nan
+    return disp_r
+
+
+def _read_rows(img: NDArray[np.float64], u: NDArray[np.float64], v: NDArray[np.int64]) -> NDArray[np.float64]:
+    """``img[v, round(u)]`` (same shape as ``u``), NaN where ``u`` is NaN or outside the image."""
+    w = img.shape[1]
+    with np.errstate(invalid="ignore"):
+        ui = np.round(np.nan_to_num(u, nan=-1.0)).astype(np.int64)
+    ok = np.isfinite(u) & (ui >= 0) & (ui < w)
+    out = np.full(u.shape, np.nan)
+    out[ok] = img[v[ok], ui[ok]]
+    return out
+
+
+def _sgm_match_points(
+    left: ArrayLike, right: ArrayLike, pts: NDArray[np.float64], min_disparity: float, max_disparity: float,
+    subpixel: bool, lr_check: bool, lr_tolerance_px: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``match_along_epipolar(..., rectified=True, support="sgm")``: the aggregated volume of
+    :func:`sgm_disparity` (default parameters) read at the points' nearest pixels."""
+    h, w = to_gray(left, "left").shape
+    dmin, dmax = int(np.ceil(min_disparity)), int(np.floor(max_disparity))
+    if dmin < 0:
+        raise InputError(f"support='sgm' needs min_disparity >= 0, got {min_disparity}")
+    dmax = min(dmax, w - 1)
+    if dmax < dmin:
+        raise InputError(f"no integer disparity in [{min_disparity}, {max_disparity}] for support='sgm'")
+    C = sgm_cost_volume(left, right, dmax, dmin)
+    S = sgm_aggregate(C, left)
+    iu = np.round(pts[:, 0]).astype(np.int64)
+    iv = np.round(pts[:, 1]).astype(np.int64)
+    ok = (iu >= dmin) & (iu < w) & (iv >= 0) & (iv < h)
+    matches = np.full((len(pts), 2), np.nan)
+    conf = np.zeros(len(pts))
+    if ok.any():
+        k, c = _wta(S[iv[ok], iu[ok]], subpixel, True)
+        assert c is not None
+        matches[ok, 0] = pts[ok, 0] - (k + dmin)
+        matches[ok, 1] = pts[ok, 1]
+        conf[ok] = c
+    del S
+    if lr_check:
+        disp_r = _sgm_right_disparity(C, right, dmin, subpixel, SGM_P1, SGM_P2, SGM_P2_GRADIENT, 8)
+        vv = np.clip(iv, 0, h - 1)
+        back = matches.copy()
+        back[:, 0] = matches[:, 0] + _read_rows(disp_r, matches[:, 0], vv)
+        good = left_right_check(pts, back, lr_tolerance_px)
+        matches[~good] = np.nan
+        conf[~good] = 0.0
+    return matches, conf
 
 
 # --------------------------------------------------------------------------------------------

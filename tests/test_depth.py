@@ -265,6 +265,54 @@ def test_adaptive_support_on_every_geometry() -> None:
     assert np.isfinite(m).all() and np.median(np.linalg.norm(m - truth[ok], axis=1)) < 0.1
 
 
+def test_sgm_at_a_depth_edge_and_its_left_right_check() -> None:
+    left, right, D = edge_pair()
+    visible = np.ones(D.shape, bool)
+    visible[:, :10] = False  # no match inside the right image
+    visible[70:170, 126:140] = False  # background strip hidden behind the square in the right image
+    hidden = ~visible
+    hidden[:, :10] = False
+    for paths in (8, 4):
+        err = np.abs(dp.sgm_disparity(left, right, 40, paths=paths) - D)
+        assert np.mean(err[visible] <= 1.0) >= 0.99 and np.median(err[visible]) < 0.05, paths
+    checked = dp.sgm_disparity(left, right, 40, lr_check=True)
+    assert np.isnan(checked[hidden]).mean() >= 0.9  # the occlusion is found
+    kept = visible & np.isfinite(checked)
+    assert kept.sum() >= 0.97 * visible.sum() and np.mean(np.abs(checked - D)[kept] <= 1.0) >= 0.99
+    disp, conf = dp.sgm_disparity(left, right, 40, min_disparity=5, return_confidence=True)
+    assert np.isnan(disp[:, :5]).all() and np.all(conf[:, :5] == 0) and np.all((conf >= 0) & (conf <= 1))
+
+
+def test_sgm_through_match_along_epipolar_on_a_slanted_plane() -> None:
+    rig = StereoRig(small_rig().left, small_rig().left, Transform(np.eye(3), [-0.1, 0, 0]))
+    left, right, hit = plane_pair(rig, normal=(0.0, 0.1, 1.0), dist_m=1.5)
+    pts = grid_points()
+    d_true = 30.0 / hit(pts)[:, 2]
+    m, c = dp.match_along_epipolar(left, right, pts, rectified=True, max_disparity=60, support="sgm")
+    err = np.abs(pts[:, 0] - m[:, 0] - d_true)
+    assert np.median(err) < 0.25 and np.max(err) < 0.5  # SGM's parabola is coarser than the windows'
+    assert np.array_equal(m[:, 1], pts[:, 1]) and np.all((c > 0) & (c <= 1))
+    # the same numbers as the dense map read at the nearest pixels
+    D = dp.sgm_disparity(left, right, 60)
+    iu, iv = np.round(pts[:, 0]).astype(int), np.round(pts[:, 1]).astype(int)
+    assert np.allclose(pts[:, 0] - m[:, 0], D[iv, iu], atol=1e-4)
+    m2, _ = dp.match_along_epipolar(left, right, pts, rectified=True, max_disparity=60, support="sgm", lr_check=True)
+    assert np.allclose(m2, m)
+    # a point left of the smallest disparity has no candidate
+    m3, c3 = dp.match_along_epipolar(left, right, [[3.0, 50.0]], rectified=True, min_disparity=10,
+                                     max_disparity=60, support="sgm")
+    assert np.isnan(m3).all() and c3[0] == 0
+    for kw, msg in (({"rectified": False, "F": np.eye(3)}, "rectified"), ({"max_disparity": None}, "max_disparity"),
+                    ({"score": "ssd"}, "score"), ({"shift": 2}, "shift")):
+        args = {"rectified": True, "max_disparity": 60, "support": "sgm", **kw}
+        with pytest.raises(InputError, match=msg):
+            dp.match_along_epipolar(left, right, pts, **args)
+    with pytest.raises(InputError, match="cost volume"):
+        dp.sgm_disparity(np.zeros((2000, 3000), np.uint8), np.zeros((2000, 3000), np.uint8), 2000)
+    with pytest.raises(InputError, match="paths"):
+        dp.sgm_aggregate(np.zeros((5, 5, 3), np.float32), np.zeros((5, 5), np.uint8), paths=6)
+
+
 # --- Motorcycle (scikit-image's Middlebury 2014 pair, real) -------------------------------------
 #: The reported matcher on Motorcycle: NCC, 9 px window shiftable by 4 px, averaged with the
 #: 11 and 35 px adaptive-support-weight windows.
@@ -281,10 +329,12 @@ def motorcycle_points(n: int, window: int, seed: int = 0):
 @pytest.fixture(scope="module")
 def motorcycle_within_1px() -> dict:
     """Share within 1 px of the truth at 300 textured / continuous pixels (seed 0) of the
-    adaptive NCC, the box NCC (9 px, shift 4), the report's SSD (11 px) and SGBM."""
+    adaptive NCC, our semi-global matcher (census + NCC cost), the box NCC (9 px, shift 4), the
+    report's SSD (11 px) and OpenCV's SGBM."""
     mc, disp, sets = motorcycle_points(300, 11)
     sgbm = dp.dense_disparity(mc.left, mc.right, max_disparity=80)
-    methods = {"ours": OURS, "box": {"window": 9, "shift": 4}, "ssd": {"window": 11, "score": "ssd"}}
+    methods = {"ours": OURS, "sgm": {"support": "sgm"}, "box": {"window": 9, "shift": 4},
+               "ssd": {"window": 11, "score": "ssd"}}
     res: dict = {}
     for name, pts in sets.items():
         iu, iv = pts[:, 0].astype(int), pts[:, 1].astype(int)
@@ -304,12 +354,18 @@ def test_motorcycle_ncc_within_1px_and_vs_sgbm(motorcycle_within_1px) -> None:
         assert res[name, "ours"] >= res[name, "ssd"], (name, res)
     # the adaptive support weights gain over the box window where windows cross depth edges
     assert res["textured", "ours"] >= res["textured", "box"] + 0.03, res
+    # our semi-global matcher: above the box window and SGBM, one surface nearly always right
+    assert res["continuous", "sgm"] >= 0.95, res
+    for name in ("textured", "continuous"):
+        assert res[name, "sgm"] >= res[name, "sgbm"] + 0.03 and res[name, "sgm"] >= res[name, "box"], (name, res)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 4 bar not met: 93.0 % of all textured Motorcycle pixels "
-                                       "within 1 px (continuous set 99.0 %), see docs/chapters/05-depth.md")
+@pytest.mark.xfail(strict=True, reason="issue 4 bar not met: 93.0 % (adaptive NCC) and 92.0 % (semi-global "
+                                       "census + NCC) of all textured Motorcycle pixels within 1 px "
+                                       "(continuous set 99.0 % and 99.3 %), see docs/chapters/05-depth.md")
 def test_motorcycle_textured_95_percent_bar(motorcycle_within_1px) -> None:
-    assert motorcycle_within_1px["textured", "ours"] >= 0.95, motorcycle_within_1px
+    best = max(motorcycle_within_1px["textured", m] for m in ("ours", "sgm"))
+    assert best >= 0.95, motorcycle_within_1px
 
 
 def test_bench_matching_rows() -> None:
