@@ -126,6 +126,11 @@ plt.tight_layout(); plt.show()
 #   candidate with adaptive-support-weight NCC over 11 and 35 px windows (Yoon & Kweon 2006:
 #   each window pixel weighted by its CIELab colour distance to the centre pixel, in both
 #   images, and its distance to the centre), parabolic sub-pixel refinement;
+# * **ours, semi-global**: `support="sgm"`: a dense cost volume of the pair (census over 7 px
+#   plus 1 - NCC over 3 px, for the 81 integer disparities) aggregated along 8 scanline
+#   directions with the SGM recursion (Hirschmuller 2008, penalty P2 lowered across intensity
+#   edges), winner-take-all and a parabola, read at the points (`dp.sgm_disparity` is the
+#   dense map);
 # * the same shiftable 9 px window alone (`support="box"`, the default), plain NCC 11 px, and
 #   the report's SSD 11 px;
 # * OpenCV's SGBM (with and without the WLS filter) computed densely in the same run.
@@ -137,8 +142,10 @@ masks = dp.disparity_eval_masks(mc.left, gt, window=11)
 sgbm = dp.dense_disparity(mc.left, mc.right, max_disparity=80)
 sgbm_wls = dp.dense_disparity(mc.left, mc.right, max_disparity=80, wls=True)
 OURS = dict(window=9, shift=4, support="adaptive")
+SGM = dict(support="sgm")
 methods = {
     "ours: adaptive NCC": OURS,
+    "ours: semi-global": SGM,
     "NCC 9 px, shift 4 (box)": dict(window=9, shift=4),
     "NCC 11 px": dict(window=11),
     "report: SSD 11 px": dict(window=11, score="ssd"),
@@ -162,20 +169,34 @@ print(f"pixels in the sets: textured {masks['textured'].mean():.1%}, continuous 
       f"(SGBM leaves {np.isnan(sgbm).mean():.1%} unknown, counted as misses)")
 
 # %% [markdown]
-# The bar asks for 95 % within 1 px over all textured pixels. Ours reaches it on windows that
-# lie on one surface but not over the whole textured set, where the misses are pixels within
-# a window of a depth edge, weak texture and slanted surfaces (the windows are
-# fronto-parallel). The left-right check (`lr_check=True`) flags many of the misses; it is
-# reported separately, the bar counts every sampled pixel:
+# The bar asks for 95 % within 1 px over all textured pixels. Both of ours reach it on windows
+# that lie on one surface but not over the whole textured set, where the misses are pixels
+# within a window of a depth edge with similar colours on both sides, fine structures (the
+# spokes and the shelves, which the semi-global smoothness fills in), weak texture and slanted
+# surfaces. Being dense, the semi-global map can also be scored over *every* pixel of the two
+# sets, beside SGBM's:
 
 # %%
-for name, pts in points.items():
-    truth = gt[pts[:, 1].astype(int), pts[:, 0].astype(int)]
-    m, c = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, lr_check=True, **OURS)
-    kept = np.isfinite(m[:, 0])
-    e = np.abs(pts[:, 0] - m[:, 0] - truth)
-    print(f"{name:>10}: {kept.mean():.1%} pass the left-right check, {np.mean(e[kept] <= 1.0):.1%} of those within 1 px; "
-          f"{np.mean(results[name, 'ours: adaptive NCC'][~kept] <= 1.0):.1%} of the rejected were within 1 px")
+sgm_dense = dp.sgm_disparity(mc.left, mc.right, max_disparity=80)
+for name, mask in masks.items():
+    for label, D in (("ours: semi-global", sgm_dense), ("OpenCV SGBM", sgbm)):
+        e = np.abs(D - gt)[mask]
+        print(f"{name:>10} {label:>18}: {100 * np.mean(e <= 1.0):5.1f} % within 1 px, {100 * np.mean(e <= 2.0):5.1f} % "
+              f"within 2 px over all {mask.sum()} pixels")
+
+# %% [markdown]
+# The left-right check (`lr_check=True`) flags many of the misses; it is reported separately,
+# the bar counts every sampled pixel:
+
+# %%
+for label, kw in (("ours: adaptive NCC", OURS), ("ours: semi-global", SGM)):
+    for name, pts in points.items():
+        truth = gt[pts[:, 1].astype(int), pts[:, 0].astype(int)]
+        m, c = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, lr_check=True, **kw)
+        kept = np.isfinite(m[:, 0])
+        e = np.abs(pts[:, 0] - m[:, 0] - truth)
+        print(f"{label:>18}, {name:>10}: {kept.mean():.1%} pass the left-right check, {np.mean(e[kept] <= 1.0):.1%} "
+              f"of those within 1 px; {np.mean(results[name, label][~kept] <= 1.0):.1%} of the rejected were within 1 px")
 
 # %% [markdown]
 # Run time on this machine (one call per method over the 500 textured points; SGBM is one
