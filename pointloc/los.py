@@ -62,6 +62,9 @@ __all__ = [
     "object_seed",
     "ray_roi",
     "blobs_near_ray",
+    "Object3D",
+    "objects_3d",
+    "pointed_through_hand",
 ]
 
 #: Hue centres (degrees, HSV) of the colour names :func:`classify_color` returns for saturated
@@ -1288,3 +1291,231 @@ def object_seed(view: StereoView, cast: RayCast, span: int = 10, radius_m: float
     c0 = np.median(rg, axis=0)
     k = int(np.argmin(np.linalg.norm(rg - c0, axis=1)))
     return cast.uv[idx[k]].copy(), c0, float(np.median(ssum)), float(cast.disparity[idx[k]])
+
+
+# --------------------------------------------------------------------------------------------
+# Objects in 3D, and the object whose line of sight passes through the hand
+# --------------------------------------------------------------------------------------------
+@dataclass
+class Object3D:
+    """A candidate object located in 3D from its silhouettes in both rectified views.
+
+    Attributes
+    ----------
+    blob : Blob
+        The left silhouette (rectified left pixels).
+    uv_right : (2,) float
+        Its centroid in the rectified right image.
+    center : (3,) float
+        Triangulated silhouette centroids (very nearly the object's centre), rectified left
+        frame, metres.
+    """
+
+    blob: Blob
+    uv_right: NDArray[np.float64]
+    center: NDArray[np.float64]
+
+
+def objects_3d(
+    view: StereoView,
+    exclude: ArrayLike | None = None,
+    roi: tuple[int, int, int, int] | None = None,
+    disparity_range: tuple[float, float] | None = None,
+    scale: int = 2,
+    min_area_px: int = 40,
+) -> list[Object3D]:
+    """Saturated colour objects of a rectified pair, located in 3D (half resolution: speed).
+
+    The rectified left image (shrunk ``scale`` times) is segmented with
+    :func:`segment_objects`, the blobs are matched in the shrunk right image with
+    :func:`match_blobs` (epipolar lines are rows) and their centroids triangulated: silhouette
+    centroids of both views are the projections of (very nearly) the object's centre.
+
+    Parameters
+    ----------
+    view : StereoView
+    exclude : (H, W) bool, optional
+        Rectified left pixels that are not objects (the person).
+    roi : (x, y, w, h), optional
+        Part of the rectified left image searched, full-resolution pixels.
+    disparity_range : (d_min, d_max), optional
+        Full-resolution disparities accepted, pixels.
+    scale : int
+        Shrinking factor (1: full resolution).
+    min_area_px : int
+        Smallest blob, full-resolution pixels.
+
+    Returns
+    -------
+    list of Object3D (blobs in full-resolution rectified left pixels)
+    """
+    k = int(scale)
+    if k < 1:
+        raise InputError(f"scale must be >= 1, got {scale}")
+    H, W = view.gray_left.shape
+    if k > 1:
+        size = (W // k, H // k)
+        L = cv2.resize(view.left, size, interpolation=cv2.INTER_AREA)
+        R = cv2.resize(view.right, size, interpolation=cv2.INTER_AREA)
+        ex = None if exclude is None else cv2.resize(np.asarray(exclude, np.uint8), size,
+                                                     interpolation=cv2.INTER_NEAREST).astype(bool)
+    else:
+        L, R, ex = view.left, view.right, exclude
+    x0, y0, x1, y1 = 0, 0, L.shape[1], L.shape[0]
+    if roi is not None:
+        rx, ry, rw, rh = [int(v) // k for v in roi]
+        x0, y0, x1, y1 = max(0, rx), max(0, ry), min(L.shape[1], rx + rw), min(L.shape[0], ry + rh)
+    amin = max(6, min_area_px // (k * k))
+    left = _hue_pair_components(L, ex, (x0, y0, x1, y1), amin)
+    if not left:
+        return []
+    d_lo, d_hi = (0.0, float(W)) if disparity_range is None else (disparity_range[0] / k, disparity_range[1] / k)
+    rx0 = int(max(0, x0 - d_hi - 2))
+    right = _hue_pair_components(R, None, (rx0, y0, x1, y1), max(4, amin // 3))
+    out: list[Object3D] = []
+    off = 0.5 * (k - 1)  # small pixel centre -> full-resolution pixel centre
+    for pair, cl, box, area, rgb, cnt in left:
+        best, best_cost = None, np.inf
+        for pair_r, cr, box_r, area_r, _, _ in right:
+            if pair_r != pair:
+                continue
+            d = float(cl[0] - cr[0])
+            dv = abs(float(cl[1] - cr[1]))
+            if not d_lo - 2 <= d <= d_hi + 2 or dv > max(3.0, 0.25 * box[3]):
+                continue
+            cost = abs(np.log(area_r / area)) + dv / max(box[3], 1)
+            if cost < best_cost:
+                best, best_cost = cr, cost
+        if best is None or best_cost > 1.2:
+            continue
+        uvl = cl * k + off
+        uvr = np.array([best[0], cl[1]]) * k + off
+        d = float(uvl[0] - uvr[0])
+        if d <= 0:
+            continue
+        blob = Blob(len(out) + 1, uvl, int(area * k * k), np.asarray(box, np.int64) * k, rgb,
+                    classify_color(rgb), classify_shape(cnt * k), (cnt * k + int(off)).astype(np.int64))
+        out.append(Object3D(blob, uvr, view.point(uvl, d)[0]))
+    return out
+
+
+def _hue_pair_components(
+    rgb: NDArray[np.uint8], exclude: NDArray[np.bool_] | None, roi: tuple[int, int, int, int], min_area_px: int,
+) -> list[tuple[int, NDArray[np.float64], NDArray[np.int64], int, NDArray[np.float64], NDArray[np.int64]]]:
+    """Connected components of saturated pixels in each pair of neighbouring hue bins (12 bins:
+    shading of one object spans two; objects of different colours that touch stay apart).
+
+    Returns (pair index, centroid (2,), box [x, y, w, h], area, median colour (3,), contour)
+    per component, image pixels; components may overlap between neighbouring pairs."""
+    x0, y0, x1, y1 = roi
+    if x1 - x0 < 3 or y1 - y0 < 3:
+        return []
+    sub = np.ascontiguousarray(rgb[y0:y1, x0:x1])
+    hsv = cv2.cvtColor(sub, cv2.COLOR_RGB2HSV_FULL)
+    sat = (hsv[:, :, 1] >= 70) & (hsv[:, :, 2] >= 45)
+    if exclude is not None:
+        sat &= ~np.asarray(exclude, bool)[y0:y1, x0:x1]
+    hb = (hsv[:, :, 0].astype(np.int32) * 12 + 128) // 256 % 12
+    k3 = np.ones((3, 3), np.uint8)
+    out = []
+    for b in range(12):
+        m = (sat & ((hb == b) | (hb == (b + 1) % 12))).astype(np.uint8)
+        if int(m.sum()) < min_area_px:
+            continue
+        m = cv2.morphologyEx(m, cv2.MORPH_OPEN, k3)
+        n, lab, stats, cents = cv2.connectedComponentsWithStats(m, connectivity=8)
+        for i in range(1, n):
+            if stats[i, 4] < min_area_px:
+                continue
+            bx, by, bw, bh = [int(v) for v in stats[i, :4]]
+            sm = (lab[by:by + bh, bx:bx + bw] == i)
+            cnts, _ = cv2.findContours(np.pad(sm.astype(np.uint8), 1), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+            cnt = max(cnts, key=len).reshape(-1, 2) + np.array([bx - 1 + x0, by - 1 + y0])
+            col = np.median(sub[by:by + bh, bx:bx + bw][sm], axis=0).astype(np.float64)
+            out.append((b, np.asarray(cents[i], float) + np.array([x0, y0]),
+                        np.array([bx + x0, by + y0, bw, bh], np.int64), int(stats[i, 4]), col, cnt))
+    return out
+
+
+def pointed_through_hand(
+    view: StereoView,
+    eye: ArrayLike,
+    objects: list[Object3D],
+    hand_left: ArrayLike,
+    hand_right: ArrayLike,
+    reach_m: tuple[float, float] = (0.25, 1.0),
+    step_m: float = 0.005,
+    tolerance_px: float = 0.5,
+    min_beyond_m: float = 0.1,
+) -> list[tuple[int, float, float, float]]:
+    """The objects whose line of sight from the eye passes through the hand in both views.
+
+    The eye's ray to an object's centre is sampled from ``reach_m[0]`` to ``reach_m[1]`` from
+    the eye; at each sample, the distances (pixels) of its projections in the rectified left and
+    right images to the hand's silhouettes are taken, and the larger of the two is the ray's
+    miss there. An object is pointed through the hand when its smallest miss is at most
+    ``tolerance_px`` (the fingertip lies on that ray, inside both silhouettes) and it is at
+    least ``min_beyond_m`` beyond that point.
+
+    Parameters
+    ----------
+    view : StereoView
+    eye : (3,) the eye, rectified left frame, metres
+    objects : list of Object3D
+    hand_left, hand_right : (H, W) bool
+        The hand's silhouette in the rectified left and right images.
+    reach_m : (float, float)
+        Eye-to-fingertip distances searched, metres.
+    step_m : float
+        Sampling step along the ray, metres.
+    tolerance_px : float
+        Largest miss accepted, pixels.
+    min_beyond_m : float
+        The object must be this much farther from the eye than the hand's far end, metres.
+
+    Returns
+    -------
+    list of (index in ``objects``, miss px, s_in m, s_out m), ordered by the miss: ``s_in``
+    and ``s_out`` bound the samples inside both silhouettes (within the tolerance).
+    """
+    E = np.asarray(eye, float).reshape(3)
+    hl = np.asarray(hand_left, bool)
+    hr = np.asarray(hand_right, bool)
+    if not hl.any() or not hr.any():
+        return []
+    H, W = hl.shape
+    dtl = cv2.distanceTransform((~hl).astype(np.uint8), cv2.DIST_L2, 3)
+    dtr = cv2.distanceTransform((~hr).astype(np.uint8), cv2.DIST_L2, 3)
+    s = np.arange(reach_m[0], reach_m[1] + 1e-9, step_m)
+    fB = view.f * view.baseline
+    out: list[tuple[int, float, float, float]] = []
+    for i, ob in enumerate(objects):
+        u = ob.center - E
+        n = float(np.linalg.norm(u))
+        if n < 1e-6:
+            continue
+        u = u / n
+        P = E[None, :] + s[:, None] * u[None, :]
+        okz = P[:, 2] > 0.05
+        if not okz.any():
+            continue
+        uvl = view.project_rect(P[okz])
+        uvr = uvl - np.column_stack([fB / P[okz, 2], np.zeros(int(okz.sum()))])
+        il = np.round(uvl).astype(int)
+        ir = np.round(uvr).astype(int)
+        inside = ((il[:, 0] >= 0) & (il[:, 0] < W) & (il[:, 1] >= 0) & (il[:, 1] < H)
+                  & (ir[:, 0] >= 0) & (ir[:, 0] < W) & (ir[:, 1] >= 0) & (ir[:, 1] < H))
+        if not inside.any():
+            continue
+        miss = np.full(len(il), np.inf)
+        q = inside
+        miss[q] = np.maximum(dtl[il[q, 1], il[q, 0]], dtr[ir[q, 1], ir[q, 0]])
+        m = float(miss.min())
+        if m > tolerance_px:
+            continue
+        ss = s[okz][miss <= tolerance_px]
+        if n < float(ss.max()) + min_beyond_m:
+            continue
+        out.append((i, m, float(ss.min()), float(ss.max())))
+    out.sort(key=lambda x: x[1])
+    return out

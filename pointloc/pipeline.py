@@ -42,7 +42,7 @@ from . import los
 from .camera import StereoRig
 from .errors import DegenerateError, InputError
 
-__all__ = ["LocateResult", "locate", "fingertip_by_depth", "locate_files", "evaluate_locate", "evaluate_pixel", "feature_table", "STATUSES"]
+__all__ = ["LocateResult", "locate", "fingertip_by_depth", "fingertip_by_hull", "locate_files", "evaluate_locate", "evaluate_pixel", "feature_table", "STATUSES"]
 
 #: Every status :func:`locate` can return.
 STATUSES = ("ok", "no-face", "no-eye", "no-hand", "no-target")
@@ -350,6 +350,125 @@ def _fingertip_by_reach(
     return raw.copy(), L[k].copy(), np.array([R[pair[k], 0], L[k, 1]])
 
 
+def _rect_mask(view: los.StereoView, mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """A raw left-image mask mapped to the rectified left image (pixels moved, 3x3 closed)."""
+    H, W = view.gray_left.shape
+    ys, xs = feat.mask_pixels(mask)
+    out = np.zeros((H, W), np.uint8)
+    if len(xs) == 0:
+        return out.astype(bool)
+    q = np.round(view.to_rect(np.column_stack([xs, ys]).astype(np.float64))).astype(int)
+    q = q[(q[:, 0] >= 0) & (q[:, 0] < W) & (q[:, 1] >= 0) & (q[:, 1] < H)]
+    if len(q) == 0:
+        return out.astype(bool)
+    x0, y0 = np.maximum(q.min(0) - 2, 0)
+    x1, y1 = np.minimum(q.max(0) + 3, [W, H])
+    crop = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    crop[q[:, 1] - y0, q[:, 0] - x0] = 1
+    out[y0:y1, x0:x1] = cv2.morphologyEx(crop, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+    return out.astype(bool)
+
+
+def _cone_roi(view: los.StereoView, eye_rect: NDArray[np.float64], hand_rect: NDArray[np.bool_],
+              margin_px: int = 24) -> tuple[int, int, int, int] | None:
+    """Bounding box ``(x, y, w, h)`` of the image region beyond the hand as seen from the eye: the
+    lines from the eye pixel through the hand's box corners, to the image border."""
+    H, W = hand_rect.shape
+    ys, xs = feat.mask_pixels(hand_rect)
+    if len(xs) == 0:
+        return None
+    corners = np.array([[xs.min(), ys.min()], [xs.max(), ys.min()], [xs.min(), ys.max()], [xs.max(), ys.max()]], float)
+    pts = [corners]
+    for c in corners:
+        d = c - eye_rect
+        n = float(np.linalg.norm(d))
+        if n < 1e-6:
+            continue
+        d /= n
+        ts = [t for k, lim in ((0, W - 1), (1, H - 1)) if abs(d[k]) > 1e-9
+              for t in ((0.0 - c[k]) / d[k], (lim - c[k]) / d[k]) if t > 0]
+        pts.append((c + min(ts) * d)[None] if ts else c[None])
+    P = np.vstack(pts)
+    x0, y0 = np.floor(P.min(0)).astype(int) - margin_px
+    x1, y1 = np.ceil(P.max(0)).astype(int) + margin_px
+    x0, y0, x1, y1 = max(0, x0), max(0, y0), min(W, x1), min(H, y1)
+    if x1 - x0 < 4 or y1 - y0 < 4:
+        return None
+    return int(x0), int(y0), int(x1 - x0), int(y1 - y0)
+
+
+def fingertip_by_hull(
+    view: los.StereoView, hand: feat.Hand, model: Any, face_box: ArrayLike, E: NDArray[np.float64],
+    tip_rect: NDArray[np.float64], d_range: tuple[float, float], guess_d: float | None,
+    reach_m: tuple[float, float] = (0.35, 1.1),
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], Callable[[ArrayLike], float],
+           los.Object3D] | None:
+    """The fingertip of a hand without a clear finger end, from the object pointed through it.
+
+    A finger pointing toward the cameras lies inside the hand's silhouette and, on skin without
+    texture, is invisible to stereo. But the line of sight from the eye through the fingertip
+    reaches the target: of the objects located in 3D (:func:`pointloc.los.objects_3d`, in the
+    image region beyond the hand as seen from the eye), those whose ray from the eye runs inside
+    the hand's silhouettes in both rectified views (:func:`pointloc.los.pointed_through_hand`)
+    are the candidates; the fingertip, the hand's point farthest from the eye, is on the ray of
+    the one whose run inside the hand reaches farthest (the nearer object on a tie), at the end
+    of that run.
+
+    Parameters
+    ----------
+    view : StereoView
+    hand : Hand (raw left image)
+    model : SkinModel or None
+        The skin model (segments the hand again in the right image).
+    face_box : (4,) raw left face box
+    E : (3,) the eye, rectified left frame, metres
+    tip_rect : (2,) the fingertip found so far, rectified left pixels (finds the right hand)
+    d_range : (d_min, d_max) disparities searched, pixels
+    guess_d : float or None
+        A disparity near the hand's.
+    reach_m : (float, float)
+        Eye-to-fingertip distances searched, metres.
+
+    Returns
+    -------
+    (tip raw left (2,), tip rectified left (2,), tip rectified-left-frame point (3,) m,
+    off_ray(uv_raw) -> float (pixels from a raw left pixel to the ray's image), the object) or
+    None when no object's ray runs through the hand.
+    """
+    fw = int(np.asarray(face_box).reshape(4)[2])
+    hl = _rect_mask(view, hand.mask)
+    hr = feat.hand_blob_in_rectified_right(view.right, model, tip_rect, d_range, fw, hand.area_px, guess_d)
+    if hr is None or not hl.any():
+        return None
+    el = view.project_rect(E[None])[0]
+    roi = _cone_roi(view, el, hl)
+    if roi is None:
+        return None
+    H, W = hl.shape
+    fr = np.round(np.r_[view.to_rect(np.asarray(face_box, float).reshape(4)[:2][None])[0],
+                        np.asarray(face_box).reshape(4)[2:]]).astype(int)
+    person = feat.person_mask((H, W), fr) | cv2.dilate(hl.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    # objects in front of the person (no farther from the cameras than the eye, by 0.3 m): the
+    # clothes and the room behind are not pointed at through the hand
+    objs = [o for o in los.objects_3d(view, exclude=person, roi=roi, disparity_range=d_range)
+            if o.center[2] <= E[2] + 0.3]
+    hits = los.pointed_through_hand(view, E, objs, hl, hr, reach_m=reach_m)
+    if not hits:
+        return None
+    k, _, _, s_out = max(hits, key=lambda h: (round(h[3], 3), -float(np.linalg.norm(objs[h[0]].center - E))))
+    u = objs[k].center - E
+    u = u / np.linalg.norm(u)
+    T = E + s_out * u
+    tl = view.project_rect(T[None])[0]
+    tip = view.from_rect(tl, "left")[0]
+    line = view.from_rect(view.project_rect(E[None] + np.linspace(0.2, 1.2, 200)[:, None] * u[None]), "left")
+
+    def off_ray(q: ArrayLike) -> float:
+        return float(np.min(np.hypot(*(line - np.asarray(q, float).reshape(1, 2)).T)))
+
+    return tip, tl, T, off_ray, objs[k]
+
+
 def locate(
     left: ArrayLike,
     right: ArrayLike,
@@ -368,6 +487,7 @@ def locate(
     stereo_center_cos: float = 0.6,
     stereo_center_max_m: float = 0.2,
     same_finger_m: float = 0.1,
+    hull_offset_px: float = 2.0,
 ) -> LocateResult:
     """Find the pointing person's eye and fingertip, the object pointed at and its 3D position.
 
@@ -405,6 +525,12 @@ def locate(
         again in the right image, it is at least as far from the eye as the depth tip's reach
         and within this distance of the depth tip in 3D (the same finger: SGBM is unreliable
         at the silhouette's tip, where the background shows behind the finger), metres.
+    hull_offset_px : float
+        With the ``"axis"`` method and a blob without a clear finger end
+        (:func:`pointloc.features.end_taper` < 0.5), the fingertip is taken from
+        :func:`fingertip_by_hull` (the object whose line of sight from the eye runs through the
+        hand in both views; the tip where that ray leaves the hand) when the fingertip found
+        so far lies more than this many pixels off that ray; 0 disables it.
     color_names : tuple of str or None
         Vocabulary of the target's colour name (default: the studio objects' colours,
         :data:`pointloc.los.OBJECT_COLOR_NAMES`, where an unsaturated object is black or white);
@@ -527,6 +653,15 @@ def locate(
             refined.append(mt if np.all(np.isfinite(mt)) and abs(mt[0] - c[0]) <= 3.0 else c)
         extra = [] if sgbm_cand is None else [sgbm_cand]
         tr = _choose_fingertip_right(view, tl, E, refined + extra + [m[1]], reach_m)
+    hull_obj: los.Object3D | None = None
+    if fingertip_method == "axis" and hull_offset_px > 0 and taper < 0.5:
+        # no clear finger end in 2D: the object whose line of sight from the eye runs through
+        # the hand in both views fixes the ray, and the fingertip is where it leaves the hand
+        hull = fingertip_by_hull(view, hand, model, fe.face, E, tl, (d_min, d_max), guess_d, reach_m)
+        if hull is not None and hull[3](tip) > hull_offset_px:
+            tip, tl, T_h, hull_obj = hull[0], hull[1], hull[2], hull[4]
+            res.fingertip = tip
+            tr = np.array([tl[0] - fB / T_h[2], tl[1]])
     t0 = tick("stereo", t0)
     if tr is None:
         res.status = "no-hand"
@@ -545,7 +680,15 @@ def locate(
         return done(res)
     blob: los.Blob | None = None
     method = los_method
-    if los_method == "3d":
+    if hull_obj is not None:
+        # the object pointed through the hand is the target: grown at full resolution around
+        # its centroid (its half-resolution silhouette when that fails)
+        method = "hull"
+        c = hull_obj.center
+        blob = los.segment_at(view, hull_obj.blob.centroid, fB / c[2], 0.1 * view.f / max(float(c[2]), 0.1))
+        if blob is None or float(np.hypot(*(blob.centroid - hull_obj.blob.centroid))) > 0.5 * max(hull_obj.blob.box[2:]):
+            blob = hull_obj.blob
+    elif los_method == "3d":
         hand_rect = None
         if exclude_hand:
             # the line of sight of a finger pointing at the cameras crosses its own hand in
@@ -587,21 +730,24 @@ def locate(
 
     if color_names is not None and blob.area_px > 0:
         blob.color_name = los.classify_color(blob.color_rgb, names=color_names)
-    # 5. the target's centre: the ray passes through it, at the blob centroid's pixel
-    C = _ray_point_at_pixel(view, o, dvec, blob.centroid)
+    # 5. the target's centre: the ray passes through it, at the blob centroid's pixel (with the
+    # hull's object, its silhouettes' triangulated centroids)
+    C = hull_obj.center.copy() if hull_obj is not None else _ray_point_at_pixel(view, o, dvec, blob.centroid)
     if not (np.all(np.isfinite(C)) and C[2] > 0.05):
         res.status = "no-target"
         tick("triangulate", t0)
         return done(res)
     # the blob's own stereo: its centroid matched along its row, pushed back by its radius
-    C_blob = _blob_center_stereo(view, blob, fB / C[2])
-    C_ray = C
+    C_blob = C.copy() if hull_obj is not None else _blob_center_stereo(view, blob, fB / C[2])
+    C_ray = _ray_point_at_pixel(view, o, dvec, blob.centroid) if hull_obj is not None else C
     # along a line of sight nearly parallel to the centroid's viewing ray, the ray fixes the
     # depth badly (a small angular error slides the point along the ray): the blob's own stereo
     # is the centre there, when it agrees with the ray's point
     cos_view = abs(float(dvec @ C)) / float(np.linalg.norm(C))
     source = "ray"
-    if C_blob is not None and cos_view > stereo_center_cos and float(np.linalg.norm(C_blob - C)) < stereo_center_max_m:
+    if hull_obj is not None:
+        source = "stereo"
+    elif C_blob is not None and cos_view > stereo_center_cos and float(np.linalg.norm(C_blob - C)) < stereo_center_max_m:
         C, source = C_blob, "stereo"
     d_c = fB / C[2]
     uv_c = view.project_rect(C[None])[0]

@@ -221,7 +221,8 @@ def test_correct_2d_tip_is_not_overridden_by_depth():
     r = locate(s.left, s.right, s.rig)
     assert np.hypot(*(r.fingertip - t["fingertip_px"])) <= 5.0
     assert evaluate_locate(r, t)["correct"]
-    r0 = locate(s.left, s.right, s.rig, same_finger_m=0.0)  # no guard: the depth tip wins
+    # no guard (and no object pointed through the hand): the depth tip wins
+    r0 = locate(s.left, s.right, s.rig, same_finger_m=0.0, hull_offset_px=0.0)
     assert np.hypot(*(r0.fingertip - t["fingertip_px"])) > 8.0
 
 
@@ -239,3 +240,52 @@ def test_hand_in_front_of_a_skin_coloured_wall():
     assert model.threshold == pytest.approx(0.7 * F.fit_skin_model(s.left, fe.face).threshold)
     r = locate(s.left, s.right, s.rig)
     assert r.status == "ok" and evaluate_locate(r, t)["correct"]
+
+
+# trials of `pointing-30` whose finger points at the cameras with no texture to match on the
+# skin: the depth tip is 10-15 px off; the object whose line of sight from the eye runs through
+# the hand in both views fixes the ray, and the tip is where that ray leaves the hand
+THROUGH_HAND = (7, 13)
+
+
+def test_fingertip_from_the_object_pointed_through_the_hand():
+    samples = datasets.load("pointing-30")
+    for i in THROUGH_HAND:
+        s = samples[i]
+        t = s.truth
+        r = locate(s.left, s.right, s.rig)
+        assert r.status == "ok" and r.target["method"] == "hull", s.name
+        assert np.hypot(*(r.fingertip - t["fingertip_px"])) <= 5.0, s.name
+        e = evaluate_locate(r, t)
+        assert e["correct"] and e["color_ok"], (s.name, e)
+        assert e["error_m"] <= 0.05, (s.name, e)
+        r0 = locate(s.left, s.right, s.rig, hull_offset_px=0.0)
+        assert np.hypot(*(r0.fingertip - t["fingertip_px"])) > 8.0, s.name
+
+
+def test_pointed_through_hand_keeps_only_rays_inside_both_silhouettes():
+    from pointloc import los
+    from pointloc.pipeline import _rect_mask
+
+    s = datasets.load("pointing-30")[7]
+    t = s.truth
+    view = los.stereo_view(s.rig, s.left, s.right)
+    E = view.R1 @ np.asarray(t["eye_m"], float)
+    T = view.R1 @ np.asarray(t["fingertip_m"], float)
+    C = view.R1 @ np.asarray(t["target_position_m"], float)
+    # the hand as two discs around the true fingertip's projections (left and right)
+    H, W = view.gray_left.shape
+    uv = view.project_rect(T[None])[0]
+    d = view.f * view.baseline / T[2]
+    yy, xx = np.mgrid[0:H, 0:W]
+    hl = np.hypot(xx - uv[0], yy - uv[1]) <= 6
+    hr = np.hypot(xx - (uv[0] - d), yy - uv[1]) <= 6
+    blob = los.Blob(1, view.project_rect(C[None])[0], 100, np.array([0, 0, 10, 10]), np.zeros(3), "red",
+                    "box", np.zeros((0, 2), np.int64))
+    aside = C + np.array([0.15, 0.0, 0.0])
+    objs = [los.Object3D(blob, np.zeros(2), C), los.Object3D(blob, np.zeros(2), aside)]
+    hits = los.pointed_through_hand(view, E, objs, hl, hr)
+    assert [h[0] for h in hits] == [0]
+    reach = float(np.linalg.norm(T - E))
+    assert hits[0][2] <= reach <= hits[0][3] + 0.01
+    assert _rect_mask(view, np.zeros((H, W), bool)).sum() == 0
