@@ -396,38 +396,41 @@ def classify_shape(contour: ArrayLike) -> str:
     # face does, but more than a disc; boxes seen at an angle are hexagons with sharp corners
     if _bottom_is_elliptic(c):
         return "cylinder"  # the near half of a round base bulges smoothly downward
+    if _upright_cylinder_profile(c, w, h, rect_fill):
+        return "cylinder"
     if nv <= 6 and rect_fill > 0.80:
         return "box"
     return "cylinder" if rect_fill > 0.72 else "box"
 
 
-def _bottom_is_elliptic(contour: NDArray[np.int32], min_bulge_px: float = 1.5) -> bool:
-    """Whether a silhouette's lower edge is an ellipse arc (a standing cylinder's base) rather
-    than straight or a two-segment 'V' (a box's bottom edges).
+def _edge_arc_fit(contour: NDArray[np.int32], top: bool, keep: float = 0.8) -> tuple[float, float, float] | None:
+    """Fit of a silhouette's upper (``top``) or lower edge: ``(bulge px, rms of the parabola,
+    rms of the best two-segment polyline)``.
 
-    The lowest contour row of each column (central 94 % of the columns) is fitted by a parabola
-    and by the best two-segment polyline; the parabola must bulge down by ``min_bulge_px`` at the
-    centre and fit clearly better than the polyline.
+    The extreme contour row of each column (the central ``keep`` of the columns) is fitted by a
+    parabola in the column normalised to [-1, 1] and by the best two-segment polyline (corner at
+    one of 12 places). ``bulge`` is the parabola's rise at the centre over its ends, pixels,
+    positive outward (up for the upper edge, down for the lower). None for a narrow silhouette.
     """
     pts = contour.reshape(-1, 2)
     x0, x1 = int(pts[:, 0].min()), int(pts[:, 0].max())
     w = x1 - x0 + 1
     if w < 12:
-        return False
-    lo = np.full(w, -np.inf)
-    np.maximum.at(lo, pts[:, 0] - x0, pts[:, 1].astype(float))
-    k0, k1 = int(0.03 * w), int(np.ceil(0.97 * w))
+        return None
+    ext = np.full(w, np.inf if top else -np.inf)
+    (np.minimum if top else np.maximum).at(ext, pts[:, 0] - x0, pts[:, 1].astype(float))
+    k0, k1 = int(0.5 * (1 - keep) * w), int(np.ceil((1 - 0.5 * (1 - keep)) * w))
     xs = np.arange(k0, k1, dtype=float)
-    ys = lo[k0:k1]
+    ys = ext[k0:k1]
     ok = np.isfinite(ys)
     xs, ys = xs[ok], ys[ok]
     if len(xs) < 8:
-        return False
+        return None
     t = (xs - xs.mean()) / max(np.ptp(xs) / 2.0, 1.0)
     A = np.column_stack([t * t, t, np.ones_like(t)])
     coef, *_ = np.linalg.lstsq(A, ys, rcond=None)
     r_quad = float(np.sqrt(np.mean((A @ coef - ys) ** 2)))
-    bulge = -float(coef[0])  # rows grow downward: a base bulging down has a negative t^2 term
+    bulge = float(coef[0]) if top else -float(coef[0])  # image rows grow downward
     best_v = np.inf
     for j in np.unique(np.linspace(2, len(t) - 3, 12).astype(int)):
         res = 0.0
@@ -436,7 +439,38 @@ def _bottom_is_elliptic(contour: NDArray[np.int32], min_bulge_px: float = 1.5) -
             cf, *_ = np.linalg.lstsq(B, ys[seg], rcond=None)
             res += float(np.sum((B @ cf - ys[seg]) ** 2))
         best_v = min(best_v, float(np.sqrt(res / len(t))))
-    return bulge >= min_bulge_px and r_quad < 0.7 * best_v
+    return bulge, r_quad, best_v
+
+
+def _upright_cylinder_profile(contour: NDArray[np.int32], w: int, h: int, rect_fill: float) -> bool:
+    """A standing mug-like cylinder seen from a little above: taller than wide (h >= 1.15 w),
+    straight sides (the hull fills >= 85 % of the bounding box), the lower edge bulging down by
+    3.5-10 % of the width (the base's near half) and the upper edge up by 1.5-6.5 % (the rim's
+    far half). A box's top and bottom corners bulge more; a phone's thin edges less."""
+    if h < 1.15 * w or rect_fill < 0.85:
+        return False
+    bottom = _edge_arc_fit(contour, top=False)
+    upper = _edge_arc_fit(contour, top=True)
+    if bottom is None or upper is None:
+        return False
+    rb, ru = bottom[0] / w, upper[0] / w
+    return 0.035 <= rb <= 0.1 and 0.015 <= ru <= 0.065
+
+
+def _bottom_is_elliptic(contour: NDArray[np.int32], min_bulge_px: float = 1.0) -> bool:
+    """Whether a silhouette's edges are those of a standing cylinder seen from a little above:
+    the lower edge an ellipse arc (the near half of the round base) bulging down by at least
+    ``min_bulge_px`` and fitted better by a parabola than by any two-segment 'V' (a box's bottom
+    edges meet at a corner), and the upper edge fitted by a parabola at least as well as by a
+    'V' (the rim's arc, or a straight edge; a box's top face shows a corner)."""
+    bottom = _edge_arc_fit(contour, top=False)
+    if bottom is None:
+        return False
+    bulge, r_quad, r_v = bottom
+    if bulge < min_bulge_px or r_quad >= 0.9 * r_v:
+        return False
+    upper = _edge_arc_fit(contour, top=True)
+    return upper is not None and upper[1] <= upper[2]
 
 
 def segment_objects(
@@ -1158,6 +1192,8 @@ def segment_at(
     chroma_tolerance: float = 0.035,
     seed_chroma: ArrayLike | None = None,
     seed_intensity: float | None = None,
+    tints: bool = True,
+    fill_holes: bool = True,
 ) -> Blob | None:
     """The object around a rectified left pixel: depth-consistent pixels of similar colour.
 
@@ -1184,6 +1220,13 @@ def segment_at(
         The object's (r, g) chromaticity (default: the median around the seed pixel).
     seed_intensity : float, optional
         The object's R + G + B (default: the median around the seed pixel).
+    tints : bool
+        For a coloured object, also take the pixels whose chromaticity lies on the segment from
+        grey to the object's (30 % to 140 % of its saturation, within ``chroma_tolerance`` of
+        the segment: its colour mixed with white, the light squares of a two-tone texture) and
+        that lie at the object's depth.
+    fill_holes : bool
+        The blob is its outer contour filled (centroid and area of the filled silhouette).
 
     Returns
     -------
@@ -1228,6 +1271,17 @@ def segment_at(
         # a coloured object: its texture's shades share one chromaticity
         mask = np.hypot(rg[..., 0] - c0[0], rg[..., 1] - c0[1]) <= chroma_tolerance + 0.2 * sat
         mask &= ssum > 40
+        if tints:
+            # the lighter squares or stripes of a two-tone texture are the colour mixed with
+            # white: their chromaticity lies on the segment from grey to the object's, nearer
+            # grey; they join the object where they are at its depth
+            o0 = np.asarray(c0, np.float32) - 1 / 3
+            o = rg - np.float32(1 / 3)
+            ratio = (o[..., 0] * o0[0] + o[..., 1] * o0[1]) / float(o0 @ o0)
+            perp = np.abs(o[..., 0] * o0[1] - o[..., 1] * o0[0]) / float(np.linalg.norm(o0))
+            tint = (ratio >= 0.3) & (ratio <= 1.4) & (perp <= chroma_tolerance) & ~mask & (ssum > 40)
+            if tint.any():
+                mask |= tint & depth_consistent()
     else:
         # white, grey or black: brightness near the seed's and the object's depth
         bright = float(np.median(ssum[sl])) if seed_intensity is None else float(seed_intensity)
@@ -1252,7 +1306,19 @@ def segment_at(
     bx, by, bw, bh = [int(v) for v in stats[li, :4]]
     sub = m[by:by + bh, bx:bx + bw].astype(np.uint8)
     cnts, _ = cv2.findContours(np.pad(sub, 1), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    cnt = max(cnts, key=len).reshape(-1, 2) + np.array([bx - 1 + x0, by - 1 + y0])
+    big = max(cnts, key=len)
+    cnt = big.reshape(-1, 2) + np.array([bx - 1 + x0, by - 1 + y0])
+    if fill_holes:
+        # the silhouette is the outer contour filled (texture squares the colour test missed)
+        filled = np.zeros((bh + 2, bw + 2), np.uint8)
+        cv2.drawContours(filled, [big], -1, 1, -1)
+        m = np.zeros_like(m)
+        m[by:by + bh, bx:bx + bw] = filled[1:-1, 1:-1] > 0
+        ys_, xs_ = np.nonzero(m)
+        cents = cents.copy()
+        cents[li] = (xs_.mean(), ys_.mean())
+        stats = stats.copy()
+        stats[li, 4] = len(xs_)
     vals = rgb[m]
     bright_half = vals[vals.sum(axis=1) >= np.median(vals.sum(axis=1))]
     col = np.median(bright_half, axis=0)

@@ -134,3 +134,27 @@ def test_classify_color_in_the_studio_vocabulary():
     assert los.classify_color(shaded_white) == "grey"
     assert los.classify_color(shaded_white, names=los.OBJECT_COLOR_NAMES) == "white"
     assert los.classify_color((30, 30, 32), names=los.OBJECT_COLOR_NAMES) == "black"
+
+
+def _silhouette_contour(mask):
+    cnts, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    return max(cnts, key=len).reshape(-1, 2)
+
+
+def test_upright_mug_phone_and_box_silhouettes():
+    # a mug seen from a little above: straight sides, the base's near half bulging down by 2.5
+    # px and the rim's far half up by 2 px (40 px wide, 52 tall)
+    m = np.zeros((100, 100), np.uint8)
+    cv2.rectangle(m, (30, 24), (69, 73), 1, -1)
+    cv2.ellipse(m, (50, 73), (20, 3), 0, 0, 180, 1, -1)
+    cv2.ellipse(m, (50, 24), (20, 2), 0, 180, 360, 1, -1)
+    assert los.classify_shape(_silhouette_contour(m)) == "cylinder"
+    # an upright phone: a plain rectangle, taller than wide
+    p = np.zeros((100, 100), np.uint8)
+    cv2.rectangle(p, (40, 20), (65, 62), 1, -1)
+    assert los.classify_shape(_silhouette_contour(p)) == "box"
+    # a box seen from above at 45 degrees: a hexagon with corners at the top and bottom centre
+    b = np.zeros((100, 100), np.uint8)
+    hexagon = np.array([[20, 30], [50, 20], [80, 30], [80, 70], [50, 80], [20, 70]], np.int32)
+    cv2.fillPoly(b, [hexagon], 1)
+    assert los.classify_shape(_silhouette_contour(b)) == "box"
