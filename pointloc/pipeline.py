@@ -469,6 +469,43 @@ def fingertip_by_hull(
     return tip, tl, T, off_ray, objs[k]
 
 
+def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[np.float64], E: NDArray[np.float64],
+                     T: NDArray[np.float64], hand_mask: NDArray[np.bool_] | None) -> los.Blob | None:
+    """The object the 3D line of sight from ``E`` through ``T`` (rectified left frame) meets
+    first: :func:`pointloc.los.cast_ray` (the hand's pixels, dilated by 3 px, skipped: the line of
+    sight of a finger pointing at the cameras crosses its own hand in the image), then
+    :func:`pointloc.los.object_seed` and :func:`pointloc.los.segment_at` (a 5x5 blob of the hit's
+    median colour when the object cannot be grown). None without a hit."""
+    hand_rect = None
+    if hand_mask is not None:
+        H, W = view.gray_left.shape
+        ys, xs = feat.mask_pixels(hand_mask)
+        q = np.round(view.to_rect(np.column_stack([xs, ys]).astype(np.float64))).astype(int)
+        q = q[(q[:, 0] >= 0) & (q[:, 0] < W) & (q[:, 1] >= 0) & (q[:, 1] < H)]
+        hand_rect = np.zeros((H, W), bool)
+        if len(q):
+            x0, y0 = np.maximum(q.min(0) - 4, 0)
+            x1, y1 = np.minimum(q.max(0) + 5, [W, H])
+            crop = np.zeros((y1 - y0, x1 - x0), np.uint8)
+            crop[q[:, 1] - y0, q[:, 0] - x0] = 1
+            hand_rect[y0:y1, x0:x1] = cv2.dilate(crop, np.ones((7, 7), np.uint8)) > 0
+    cast = los.cast_ray(view, el, tl, E, T, exclude=hand_rect)
+    seed = los.object_seed(view, cast)
+    if seed is None:
+        return None
+    uv_s, c0, i0, d0 = seed
+    size_px = 0.1 * view.f / max(float(cast.points[cast.hit, 2]), 0.1)
+    blob = los.segment_at(view, uv_s, d0, size_px, seed_chroma=c0, seed_intensity=i0)
+    if blob is None:  # keep the hit: a small blob around the seed, its median colour
+        H, W = view.gray_left.shape
+        u, v = int(round(uv_s[0])), int(round(uv_s[1]))
+        patch = view.left[max(v - 2, 0):min(v + 3, H), max(u - 2, 0):min(u + 3, W)].reshape(-1, 3)
+        col = np.median(patch, axis=0) if len(patch) else np.zeros(3)
+        blob = los.Blob(1, uv_s.copy(), 1, np.array([u - 2, v - 2, 5, 5]), col.astype(np.float64),
+                        "unknown", "box", np.zeros((0, 2), np.int64))
+    return blob
+
+
 def locate(
     left: ArrayLike,
     right: ArrayLike,
@@ -488,6 +525,7 @@ def locate(
     stereo_center_max_m: float = 0.2,
     same_finger_m: float = 0.1,
     hull_offset_px: float = 2.0,
+    hull_keep_unsaturated_m: float = 0.15,
 ) -> LocateResult:
     """Find the pointing person's eye and fingertip, the object pointed at and its 3D position.
 
@@ -531,6 +569,10 @@ def locate(
         :func:`fingertip_by_hull` (the object whose line of sight from the eye runs through the
         hand in both views; the tip where that ray leaves the hand) when the fingertip found
         so far lies more than this many pixels off that ray; 0 disables it.
+    hull_keep_unsaturated_m : float
+        When the hull's tip is farther from the eye than the tip found so far by more than this
+        (metres) and that tip's own line of sight meets a white, grey or black object (which
+        :func:`pointloc.los.objects_3d` does not see), the tip found so far stays.
     color_names : tuple of str or None
         Vocabulary of the target's colour name (default: the studio objects' colours,
         :data:`pointloc.los.OBJECT_COLOR_NAMES`, where an unsaturated object is black or white);
@@ -658,7 +700,21 @@ def locate(
         # no clear finger end in 2D: the object whose line of sight from the eye runs through
         # the hand in both views fixes the ray, and the fingertip is where it leaves the hand
         hull = fingertip_by_hull(view, hand, model, fe.face, E, tl, (d_min, d_max), guess_d, reach_m)
-        if hull is not None and hull[3](tip) > hull_offset_px:
+        reach_now = float("nan")
+        if tr is not None and tl[0] - tr[0] > 0:
+            reach_now = float(np.linalg.norm(view.point(tl, tl[0] - tr[0])[0] - E))
+        # the hull's tip wins when the tip found so far is off its ray
+        use = hull is not None and hull[3](tip) > hull_offset_px
+        if use and hull is not None and los_method == "3d" and np.isfinite(reach_now) \
+                and float(np.linalg.norm(hull[2] - E)) - reach_now > hull_keep_unsaturated_m:
+            # the hull's tip far beyond the tip found so far (floating in front of the hand):
+            # when that tip's own line of sight meets a white, grey or black object (no
+            # candidate of the hull), it stands
+            T_now = view.point(tl, tl[0] - tr[0])[0]
+            b_now = _first_object_3d(view, el, tl, E, T_now, hand.mask if exclude_hand else None)
+            if b_now is not None and los.classify_color(b_now.color_rgb) in ("white", "grey", "black"):
+                use = False
+        if use and hull is not None:
             tip, tl, T_h, hull_obj = hull[0], hull[1], hull[2], hull[4]
             res.fingertip = tip
             tr = np.array([tl[0] - fB / T_h[2], tl[1]])
@@ -689,34 +745,7 @@ def locate(
         if blob is None or float(np.hypot(*(blob.centroid - hull_obj.blob.centroid))) > 0.5 * max(hull_obj.blob.box[2:]):
             blob = hull_obj.blob
     elif los_method == "3d":
-        hand_rect = None
-        if exclude_hand:
-            # the line of sight of a finger pointing at the cameras crosses its own hand in
-            # the image: the hand's pixels (rectified, dilated) cannot be the target
-            H, W = view.gray_left.shape
-            ys, xs = feat.mask_pixels(hand.mask)
-            q = np.round(view.to_rect(np.column_stack([xs, ys]).astype(np.float64))).astype(int)
-            q = q[(q[:, 0] >= 0) & (q[:, 0] < W) & (q[:, 1] >= 0) & (q[:, 1] < H)]
-            hand_rect = np.zeros((H, W), bool)
-            if len(q):
-                x0, y0 = np.maximum(q.min(0) - 4, 0)
-                x1, y1 = np.minimum(q.max(0) + 5, [W, H])
-                crop = np.zeros((y1 - y0, x1 - x0), np.uint8)
-                crop[q[:, 1] - y0, q[:, 0] - x0] = 1
-                hand_rect[y0:y1, x0:x1] = cv2.dilate(crop, np.ones((7, 7), np.uint8)) > 0
-        cast = los.cast_ray(view, el, tl, E, T, exclude=hand_rect)
-        seed = los.object_seed(view, cast)
-        if seed is not None:
-            uv_s, c0, i0, d0 = seed
-            size_px = 0.1 * view.f / max(float(cast.points[cast.hit, 2]), 0.1)
-            blob = los.segment_at(view, uv_s, d0, size_px, seed_chroma=c0, seed_intensity=i0)
-            if blob is None:  # keep the hit: a small blob around the seed, its median colour
-                H, W = view.gray_left.shape
-                u, v = int(round(uv_s[0])), int(round(uv_s[1]))
-                patch = view.left[max(v - 2, 0):min(v + 3, H), max(u - 2, 0):min(u + 3, W)].reshape(-1, 3)
-                col = np.median(patch, axis=0) if len(patch) else np.zeros(3)
-                blob = los.Blob(1, uv_s.copy(), 1, np.array([u - 2, v - 2, 5, 5]), col.astype(np.float64),
-                                "unknown", "box", np.zeros((0, 2), np.int64))
+        blob = _first_object_3d(view, el, tl, E, T, hand.mask if exclude_hand else None)
     if blob is None:
         method = "2d"
         H, W = view.gray_left.shape
