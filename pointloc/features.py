@@ -1108,6 +1108,27 @@ def fingertip_ends(hand_mask: ArrayLike) -> tuple[NDArray[np.float64], NDArray[n
     return (fingertip_axis(m, toward=axis, cues=False), fingertip_axis(m, toward=-axis, cues=False), axis)
 
 
+_RIGHT_SKIN_CACHE: list[Any] = []
+
+
+def _right_skin_components(
+    rgb: NDArray[np.uint8], roi: tuple[int, int, int, int], model: SkinModel | None, face_w: int,
+) -> tuple[int, NDArray[np.int32], NDArray[np.int32], NDArray[np.float64]]:
+    """:func:`skin_in_roi` and :func:`_roi_components` of a region of the right image, the last
+    result kept: within one :func:`pointloc.pipeline.locate` the right hand is segmented for
+    several fingertip candidates on the same row. The cache holds the image and the model
+    themselves (compared by identity, so an entry can never be taken for another image)."""
+    key = (roi, int(face_w))
+    if _RIGHT_SKIN_CACHE:
+        im, mdl, k, val = _RIGHT_SKIN_CACHE[0]
+        if im is rgb and mdl is model and k == key:
+            return val
+    mask = skin_in_roi(rgb, roi, model, face_w)
+    val = _roi_components(mask, roi)
+    _RIGHT_SKIN_CACHE[:] = [(rgb, model, key, val)]
+    return val
+
+
 def _right_hand_blob(
     right_rect: ArrayLike,
     model: SkinModel | None,
@@ -1134,8 +1155,7 @@ def _right_hand_blob(
     y0, y1 = int(max(0, v - r)), int(min(H, v + r))
     if x1 - x0 < 4 or y1 - y0 < 4:
         return None
-    mask = skin_in_roi(rgb, (x0, y0, x1, y1), model, face_w)
-    n, lab, stats, cents = _roi_components(mask, (x0, y0, x1, y1))
+    n, lab, stats, cents = _right_skin_components(rgb, (x0, y0, x1, y1), model, face_w)
     best, best_cost = -1, np.inf
     for i in range(1, n):
         a = stats[i, 4]

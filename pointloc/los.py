@@ -1193,6 +1193,7 @@ def segment_at(
     seed_chroma: ArrayLike | None = None,
     seed_intensity: float | None = None,
     tints: bool = True,
+    tint_reach_px: int = 3,
     fill_holes: bool = True,
 ) -> Blob | None:
     """The object around a rectified left pixel: depth-consistent pixels of similar colour.
@@ -1223,8 +1224,10 @@ def segment_at(
     tints : bool
         For a coloured object, also take the pixels whose chromaticity lies on the segment from
         grey to the object's (30 % to 140 % of its saturation, within ``chroma_tolerance`` of
-        the segment: its colour mixed with white, the light squares of a two-tone texture) and
-        that lie at the object's depth.
+        the segment: its colour mixed with white, the light squares of a two-tone texture)
+        within ``tint_reach_px`` of the object's pixels.
+    tint_reach_px : int
+        See ``tints``, pixels.
     fill_holes : bool
         The blob is its outer contour filled (centroid and area of the filled silhouette).
 
@@ -1281,7 +1284,8 @@ def segment_at(
             perp = np.abs(o[..., 0] * o0[1] - o[..., 1] * o0[0]) / float(np.linalg.norm(o0))
             tint = (ratio >= 0.3) & (ratio <= 1.4) & (perp <= chroma_tolerance) & ~mask & (ssum > 40)
             if tint.any():
-                mask |= tint & depth_consistent()
+                near = cv2.dilate(mask.astype(np.uint8), np.ones((2 * tint_reach_px + 1,) * 2, np.uint8)) > 0
+                mask |= tint & near
     else:
         # white, grey or black: brightness near the seed's and the object's depth
         bright = float(np.median(ssum[sl])) if seed_intensity is None else float(seed_intensity)
@@ -1389,6 +1393,7 @@ def objects_3d(
     disparity_range: tuple[float, float] | None = None,
     scale: int = 2,
     min_area_px: int = 40,
+    classify: bool = True,
 ) -> list[Object3D]:
     """Saturated colour objects of a rectified pair, located in 3D (half resolution: speed).
 
@@ -1410,6 +1415,9 @@ def objects_3d(
         Shrinking factor (1: full resolution).
     min_area_px : int
         Smallest blob, full-resolution pixels.
+    classify : bool
+        Name the blobs' shape class (:func:`classify_shape`); False leaves ``shape`` empty
+        (speed: the caller classifies the blob it keeps).
 
     Returns
     -------
@@ -1419,30 +1427,43 @@ def objects_3d(
     if k < 1:
         raise InputError(f"scale must be >= 1, got {scale}")
     H, W = view.gray_left.shape
-    if k > 1:
-        size = (W // k, H // k)
-        L = cv2.resize(view.left, size, interpolation=cv2.INTER_AREA)
-        R = cv2.resize(view.right, size, interpolation=cv2.INTER_AREA)
-        ex = None if exclude is None else cv2.resize(np.asarray(exclude, np.uint8), size,
-                                                     interpolation=cv2.INTER_NEAREST).astype(bool)
-    else:
-        L, R, ex = view.left, view.right, exclude
-    x0, y0, x1, y1 = 0, 0, L.shape[1], L.shape[0]
+    # the searched band of the pair (the ROI, and for the right image its columns shifted by
+    # the disparity range), cut on the k-pixel grid and shrunk
+    fx0, fy0, fx1, fy1 = 0, 0, W, H
     if roi is not None:
-        rx, ry, rw, rh = [int(v) // k for v in roi]
-        x0, y0, x1, y1 = max(0, rx), max(0, ry), min(L.shape[1], rx + rw), min(L.shape[0], ry + rh)
+        rx, ry, rw, rh = [int(v) for v in roi]
+        fx0, fy0, fx1, fy1 = max(0, rx), max(0, ry), min(W, rx + rw), min(H, ry + rh)
+    d_lo, d_hi = (0.0, float(W)) if disparity_range is None else (float(disparity_range[0]), float(disparity_range[1]))
+    fx0, fy0 = fx0 // k * k, fy0 // k * k
+    rx0 = int(max(0, fx0 - d_hi - 2 * k)) // k * k
+    fx1, fy1 = fx0 + (fx1 - fx0) // k * k, fy0 + (fy1 - fy0) // k * k
+    if fx1 - fx0 < 3 * k or fy1 - fy0 < 3 * k:
+        return []
+
+    def shrink(im: NDArray[Any], x0: int, interp: int) -> NDArray[Any]:
+        part = np.ascontiguousarray(im[fy0:fy1, x0:fx1])
+        if k == 1:
+            return part
+        return cv2.resize(part, ((fx1 - x0) // k, (fy1 - fy0) // k), interpolation=interp)
+
+    L = shrink(view.left, fx0, cv2.INTER_AREA)
+    R = shrink(view.right, rx0, cv2.INTER_AREA)
+    ex = None if exclude is None else shrink(np.asarray(exclude, np.uint8), fx0, cv2.INTER_NEAREST).astype(bool)
     amin = max(6, min_area_px // (k * k))
-    left = _hue_pair_components(L, ex, (x0, y0, x1, y1), amin)
+    # components in shrunk-band pixels, moved to shrunk-image pixels
+    left = [(b, c + np.array([fx0 // k, fy0 // k]), box + np.array([fx0 // k, fy0 // k, 0, 0]), a, det)
+            for b, c, box, a, det in _hue_pair_components(L, ex, (0, 0, L.shape[1], L.shape[0]), amin)]
     if not left:
         return []
-    d_lo, d_hi = (0.0, float(W)) if disparity_range is None else (disparity_range[0] / k, disparity_range[1] / k)
-    rx0 = int(max(0, x0 - d_hi - 2))
-    right = _hue_pair_components(R, None, (rx0, y0, x1, y1), max(4, amin // 3))
+    d_lo, d_hi = d_lo / k, d_hi / k
+    right = [(b, c + np.array([rx0 // k, fy0 // k]), box, a, det)
+             for b, c, box, a, det in _hue_pair_components(R, None, (0, 0, R.shape[1], R.shape[0]), max(4, amin // 3))]
+    shift = np.array([fx0 // k, fy0 // k])
     out: list[Object3D] = []
     off = 0.5 * (k - 1)  # small pixel centre -> full-resolution pixel centre
-    for pair, cl, box, area, rgb, cnt in left:
+    for pair, cl, box, area, detail in left:
         best, best_cost = None, np.inf
-        for pair_r, cr, box_r, area_r, _, _ in right:
+        for pair_r, cr, box_r, area_r, _ in right:
             if pair_r != pair:
                 continue
             d = float(cl[0] - cr[0])
@@ -1459,20 +1480,24 @@ def objects_3d(
         d = float(uvl[0] - uvr[0])
         if d <= 0:
             continue
+        rgb, cnt = detail()
+        cnt = cnt + shift
         blob = Blob(len(out) + 1, uvl, int(area * k * k), np.asarray(box, np.int64) * k, rgb,
-                    classify_color(rgb), classify_shape(cnt * k), (cnt * k + int(off)).astype(np.int64))
+                    classify_color(rgb), classify_shape(cnt * k) if classify else "",
+                    (cnt * k + int(off)).astype(np.int64))
         out.append(Object3D(blob, uvr, view.point(uvl, d)[0]))
     return out
 
 
 def _hue_pair_components(
     rgb: NDArray[np.uint8], exclude: NDArray[np.bool_] | None, roi: tuple[int, int, int, int], min_area_px: int,
-) -> list[tuple[int, NDArray[np.float64], NDArray[np.int64], int, NDArray[np.float64], NDArray[np.int64]]]:
+) -> list[tuple[int, NDArray[np.float64], NDArray[np.int64], int, Any]]:
     """Connected components of saturated pixels in each pair of neighbouring hue bins (12 bins:
     shading of one object spans two; objects of different colours that touch stay apart).
 
-    Returns (pair index, centroid (2,), box [x, y, w, h], area, median colour (3,), contour)
-    per component, image pixels; components may overlap between neighbouring pairs."""
+    Returns (pair index, centroid (2,), box [x, y, w, h], area, detail) per component, image
+    pixels, ``detail()`` giving its median colour (3,) and outer contour (K, 2) (computed on
+    demand); components may overlap between neighbouring pairs."""
     x0, y0, x1, y1 = roi
     if x1 - x0 < 3 or y1 - y0 < 3:
         return []
@@ -1484,22 +1509,28 @@ def _hue_pair_components(
     hb = (hsv[:, :, 0].astype(np.int32) * 12 + 128) // 256 % 12
     k3 = np.ones((3, 3), np.uint8)
     out = []
+    counts = np.bincount(hb[sat], minlength=12)
     for b in range(12):
-        m = (sat & ((hb == b) | (hb == (b + 1) % 12))).astype(np.uint8)
-        if int(m.sum()) < min_area_px:
+        if int(counts[b] + counts[(b + 1) % 12]) < min_area_px:
             continue
+        m = (sat & ((hb == b) | (hb == (b + 1) % 12))).astype(np.uint8)
         m = cv2.morphologyEx(m, cv2.MORPH_OPEN, k3)
         n, lab, stats, cents = cv2.connectedComponentsWithStats(m, connectivity=8)
         for i in range(1, n):
             if stats[i, 4] < min_area_px:
                 continue
             bx, by, bw, bh = [int(v) for v in stats[i, :4]]
-            sm = (lab[by:by + bh, bx:bx + bw] == i)
-            cnts, _ = cv2.findContours(np.pad(sm.astype(np.uint8), 1), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-            cnt = max(cnts, key=len).reshape(-1, 2) + np.array([bx - 1 + x0, by - 1 + y0])
-            col = np.median(sub[by:by + bh, bx:bx + bw][sm], axis=0).astype(np.float64)
+
+            def detail(lab: NDArray[np.int32] = lab, i: int = i, bx: int = bx, by: int = by, bw: int = bw,
+                       bh: int = bh) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+                sm = lab[by:by + bh, bx:bx + bw] == i
+                cnts, _ = cv2.findContours(np.pad(sm.astype(np.uint8), 1), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+                cnt = max(cnts, key=len).reshape(-1, 2) + np.array([bx - 1 + x0, by - 1 + y0])
+                col = np.median(sub[by:by + bh, bx:bx + bw][sm], axis=0).astype(np.float64)
+                return col, cnt.astype(np.int64)
+
             out.append((b, np.asarray(cents[i], float) + np.array([x0, y0]),
-                        np.array([bx + x0, by + y0, bw, bh], np.int64), int(stats[i, 4]), col, cnt))
+                        np.array([bx + x0, by + y0, bw, bh], np.int64), int(stats[i, 4]), detail))
     return out
 
 
@@ -1550,8 +1581,20 @@ def pointed_through_hand(
     if not hl.any() or not hr.any():
         return []
     H, W = hl.shape
-    dtl = cv2.distanceTransform((~hl).astype(np.uint8), cv2.DIST_L2, 3)
-    dtr = cv2.distanceTransform((~hr).astype(np.uint8), cv2.DIST_L2, 3)
+    pad = int(np.ceil(tolerance_px)) + 2
+
+    def crop_dt(m: NDArray[np.bool_]) -> tuple[NDArray[np.float32], int, int]:
+        # distance to the silhouette, in its padded bounding box only (inf outside)
+        pts = cv2.findNonZero(m.view(np.uint8)).reshape(-1, 2)
+        xs, ys = pts[:, 0], pts[:, 1]
+        x0, y0 = max(int(xs.min()) - pad, 0), max(int(ys.min()) - pad, 0)
+        x1, y1 = min(int(xs.max()) + pad + 1, W), min(int(ys.max()) + pad + 1, H)
+        full = np.full((H, W), np.inf, np.float32)
+        full[y0:y1, x0:x1] = cv2.distanceTransform((~m[y0:y1, x0:x1]).astype(np.uint8), cv2.DIST_L2, 3)
+        return full, x0, y0
+
+    dtl = crop_dt(np.ascontiguousarray(hl))[0]
+    dtr = crop_dt(np.ascontiguousarray(hr))[0]
     s = np.arange(reach_m[0], reach_m[1] + 1e-9, step_m)
     fB = view.f * view.baseline
     out: list[tuple[int, float, float, float]] = []

@@ -450,7 +450,7 @@ def fingertip_by_hull(
     person = feat.person_mask((H, W), fr) | cv2.dilate(hl.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
     # objects in front of the person (no farther from the cameras than the eye, by 0.3 m): the
     # clothes and the room behind are not pointed at through the hand
-    objs = [o for o in los.objects_3d(view, exclude=person, roi=roi, disparity_range=d_range)
+    objs = [o for o in los.objects_3d(view, exclude=person, roi=roi, disparity_range=d_range, classify=False)
             if o.center[2] <= E[2] + 0.3]
     hits = los.pointed_through_hand(view, E, objs, hl, hr, reach_m=reach_m)
     if not hits:
@@ -744,6 +744,7 @@ def locate(
         blob = los.segment_at(view, hull_obj.blob.centroid, fB / c[2], 0.1 * view.f / max(float(c[2]), 0.1))
         if blob is None or float(np.hypot(*(blob.centroid - hull_obj.blob.centroid))) > 0.5 * max(hull_obj.blob.box[2:]):
             blob = hull_obj.blob
+            blob.shape = los.classify_shape(blob.contour)
     elif los_method == "3d":
         blob = _first_object_3d(view, el, tl, E, T, hand.mask if exclude_hand else None)
     if blob is None:
