@@ -14,7 +14,9 @@ Stages (each timed in ``timing_ms``):
    the right image, the fingertip end chosen by its distance from the eye in 3D; a finger
    pointing at the cameras (its tip inside the hand's silhouette) is found in depth instead:
    the hand's point farthest from the eye in a semi-global match of the hand's box
-   (:func:`fingertip_by_depth`);
+   (:func:`fingertip_by_depth`); for a hand blob without a clear finger end, the object whose
+   line of sight from the eye runs through the hand in both views fixes the fingertip and is the
+   target (:func:`fingertip_by_hull`);
 5. ``los``: the 3D line of sight cast into the stereo depth along the 2D line, the first surface
    it meets and the object there (chapter 3, :mod:`pointloc.los`), or the first object on the 2D
    line;
@@ -64,7 +66,8 @@ class LocateResult:
         ``pixel`` [u, v] (object centroid, left), ``pixel_right``, ``disparity_px``,
         ``position_m`` [X, Y, Z] (object centre, left camera frame), ``distance_m`` (from the
         left camera), ``label`` ("<colour> <shape>"), ``color``, ``shape``, ``method``
-        ("3d" or "2d": which line of sight chose it), ``box`` [x, y, w, h], ``color_rgb`` (the
+        ("3d" or "2d": which line of sight chose it; "hull": the object pointed through the hand,
+        :func:`fingertip_by_hull`), ``box`` [x, y, w, h], ``color_rgb`` (the
         blob's median colour), ``position_source`` ("ray": the line of sight's point at the
         blob centroid, or "stereo": the blob's own stereo centre), ``position_ray_m`` and
         ``position_stereo_m`` (both estimates; the latter None when the blob is not matched).
@@ -450,8 +453,8 @@ def fingertip_by_hull(
     person = feat.person_mask((H, W), fr) | cv2.dilate(hl.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
     # objects in front of the person (no farther from the cameras than the eye, by 0.3 m): the
     # clothes and the room behind are not pointed at through the hand
-    objs = [o for o in los.objects_3d(view, exclude=person, roi=roi, disparity_range=d_range, classify=False)
-            if o.center[2] <= E[2] + 0.3]
+    found = los.objects_3d(view, exclude=person, roi=roi, disparity_range=d_range, scale=2, classify=False)
+    objs = [o for o in found if o.center[2] <= E[2] + 0.3]
     hits = los.pointed_through_hand(view, E, objs, hl, hr, reach_m=reach_m)
     if not hits:
         return None

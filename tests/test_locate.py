@@ -289,3 +289,17 @@ def test_pointed_through_hand_keeps_only_rays_inside_both_silhouettes():
     reach = float(np.linalg.norm(T - E))
     assert hits[0][2] <= reach <= hits[0][3] + 0.01
     assert _rect_mask(view, np.zeros((H, W), bool)).sum() == 0
+
+
+def test_mugs_are_named_cylinders():
+    # pointing-30 trials 17 and 22: purple and yellow mugs (noise and stripe textures) whose
+    # silhouettes the box rule took before the upright-cylinder profile
+    samples = datasets.load("pointing-30")
+    for i in (17, 22):
+        s = samples[i]
+        t = s.truth
+        r = locate(s.left, s.right, s.rig)
+        e = evaluate_locate(r, t)
+        tgt = next(o for o in t["objects"] if o["id"] == t["target_id"])
+        assert tgt["shape"] == "cylinder"
+        assert e["correct"] and e["color_ok"] and e["shape_ok"], (s.name, r.target["label"])
