@@ -1384,6 +1384,19 @@ class Object3D:
     blob: Blob
     uv_right: NDArray[np.float64]
     center: NDArray[np.float64]
+    _detail: Any = field(default=None, repr=False, compare=False)
+
+    def describe(self) -> Blob:
+        """The blob with its median colour, colour name, outer contour and shape class filled
+        in (:func:`objects_3d` with ``classify=False`` leaves them to this call)."""
+        if self._detail is not None:
+            rgb, cnt, k, off = self._detail()
+            self.blob.color_rgb = rgb
+            self.blob.color_name = classify_color(rgb)
+            self.blob.shape = classify_shape(cnt * k)
+            self.blob.contour = (cnt * k + int(off)).astype(np.int64)
+            self._detail = None
+        return self.blob
 
 
 def objects_3d(
@@ -1416,8 +1429,8 @@ def objects_3d(
     min_area_px : int
         Smallest blob, full-resolution pixels.
     classify : bool
-        Name the blobs' shape class (:func:`classify_shape`); False leaves ``shape`` empty
-        (speed: the caller classifies the blob it keeps).
+        Describe every blob (median colour, colour name, contour, shape class); False leaves
+        that to :meth:`Object3D.describe` (speed: the caller describes the object it keeps).
 
     Returns
     -------
@@ -1480,12 +1493,16 @@ def objects_3d(
         d = float(uvl[0] - uvr[0])
         if d <= 0:
             continue
-        rgb, cnt = detail()
-        cnt = cnt + shift
-        blob = Blob(len(out) + 1, uvl, int(area * k * k), np.asarray(box, np.int64) * k, rgb,
-                    classify_color(rgb), classify_shape(cnt * k) if classify else "",
-                    (cnt * k + int(off)).astype(np.int64))
-        out.append(Object3D(blob, uvr, view.point(uvl, d)[0]))
+        def full_detail(detail: Any = detail) -> tuple[NDArray[np.float64], NDArray[np.int64], int, float]:
+            rgb, cnt = detail()
+            return rgb, cnt + shift, k, off
+
+        blob = Blob(len(out) + 1, uvl, int(area * k * k), np.asarray(box, np.int64) * k, np.zeros(3), "", "",
+                    np.zeros((0, 2), np.int64))
+        ob = Object3D(blob, uvr, view.point(uvl, d)[0], full_detail)
+        if classify:
+            ob.describe()
+        out.append(ob)
     return out
 
 

@@ -746,8 +746,7 @@ def locate(
         c = hull_obj.center
         blob = los.segment_at(view, hull_obj.blob.centroid, fB / c[2], 0.1 * view.f / max(float(c[2]), 0.1))
         if blob is None or float(np.hypot(*(blob.centroid - hull_obj.blob.centroid))) > 0.5 * max(hull_obj.blob.box[2:]):
-            blob = hull_obj.blob
-            blob.shape = los.classify_shape(blob.contour)
+            blob = hull_obj.describe()
     elif los_method == "3d":
         blob = _first_object_3d(view, el, tl, E, T, hand.mask if exclude_hand else None)
     if blob is None:
