@@ -571,7 +571,8 @@ def locate(
         (:func:`pointloc.features.end_taper` < 0.5), the fingertip is taken from
         :func:`fingertip_by_hull` (the object whose line of sight from the eye runs through the
         hand in both views; the tip where that ray leaves the hand) when the fingertip found
-        so far lies more than this many pixels off that ray; 0 disables it.
+        so far lies more than this many pixels off that ray; 0 disables it. Only with
+        ``los_method="3d"`` (the 2D method stays the plain 2D search).
     hull_keep_unsaturated_m : float
         When the hull's tip is farther from the eye than the tip found so far by more than this
         (metres) and that tip's own line of sight meets a white, grey or black object (which
@@ -699,7 +700,7 @@ def locate(
         extra = [] if sgbm_cand is None else [sgbm_cand]
         tr = _choose_fingertip_right(view, tl, E, refined + extra + [m[1]], reach_m)
     hull_obj: los.Object3D | None = None
-    if fingertip_method == "axis" and hull_offset_px > 0 and taper < 0.5:
+    if fingertip_method == "axis" and hull_offset_px > 0 and taper < 0.5 and los_method == "3d":
         # no clear finger end in 2D: the object whose line of sight from the eye runs through
         # the hand in both views fixes the ray, and the fingertip is where it leaves the hand
         hull = fingertip_by_hull(view, hand, model, fe.face, E, tl, (d_min, d_max), guess_d, reach_m)
