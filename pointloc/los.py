@@ -62,6 +62,9 @@ __all__ = [
     "object_seed",
     "ray_roi",
     "blobs_near_ray",
+    "Object3D",
+    "objects_3d",
+    "pointed_through_hand",
 ]
 
 #: Hue centres (degrees, HSV) of the colour names :func:`classify_color` returns for saturated
@@ -393,38 +396,41 @@ def classify_shape(contour: ArrayLike) -> str:
     # face does, but more than a disc; boxes seen at an angle are hexagons with sharp corners
     if _bottom_is_elliptic(c):
         return "cylinder"  # the near half of a round base bulges smoothly downward
+    if _upright_cylinder_profile(c, w, h, rect_fill):
+        return "cylinder"
     if nv <= 6 and rect_fill > 0.80:
         return "box"
     return "cylinder" if rect_fill > 0.72 else "box"
 
 
-def _bottom_is_elliptic(contour: NDArray[np.int32], min_bulge_px: float = 1.5) -> bool:
-    """Whether a silhouette's lower edge is an ellipse arc (a standing cylinder's base) rather
-    than straight or a two-segment 'V' (a box's bottom edges).
+def _edge_arc_fit(contour: NDArray[np.int32], top: bool, keep: float = 0.8) -> tuple[float, float, float] | None:
+    """Fit of a silhouette's upper (``top``) or lower edge: ``(bulge px, rms of the parabola,
+    rms of the best two-segment polyline)``.
 
-    The lowest contour row of each column (central 94 % of the columns) is fitted by a parabola
-    and by the best two-segment polyline; the parabola must bulge down by ``min_bulge_px`` at the
-    centre and fit clearly better than the polyline.
+    The extreme contour row of each column (the central ``keep`` of the columns) is fitted by a
+    parabola in the column normalised to [-1, 1] and by the best two-segment polyline (corner at
+    one of 12 places). ``bulge`` is the parabola's rise at the centre over its ends, pixels,
+    positive outward (up for the upper edge, down for the lower). None for a narrow silhouette.
     """
     pts = contour.reshape(-1, 2)
     x0, x1 = int(pts[:, 0].min()), int(pts[:, 0].max())
     w = x1 - x0 + 1
     if w < 12:
-        return False
-    lo = np.full(w, -np.inf)
-    np.maximum.at(lo, pts[:, 0] - x0, pts[:, 1].astype(float))
-    k0, k1 = int(0.03 * w), int(np.ceil(0.97 * w))
+        return None
+    ext = np.full(w, np.inf if top else -np.inf)
+    (np.minimum if top else np.maximum).at(ext, pts[:, 0] - x0, pts[:, 1].astype(float))
+    k0, k1 = int(0.5 * (1 - keep) * w), int(np.ceil((1 - 0.5 * (1 - keep)) * w))
     xs = np.arange(k0, k1, dtype=float)
-    ys = lo[k0:k1]
+    ys = ext[k0:k1]
     ok = np.isfinite(ys)
     xs, ys = xs[ok], ys[ok]
     if len(xs) < 8:
-        return False
+        return None
     t = (xs - xs.mean()) / max(np.ptp(xs) / 2.0, 1.0)
     A = np.column_stack([t * t, t, np.ones_like(t)])
     coef, *_ = np.linalg.lstsq(A, ys, rcond=None)
     r_quad = float(np.sqrt(np.mean((A @ coef - ys) ** 2)))
-    bulge = -float(coef[0])  # rows grow downward: a base bulging down has a negative t^2 term
+    bulge = float(coef[0]) if top else -float(coef[0])  # image rows grow downward
     best_v = np.inf
     for j in np.unique(np.linspace(2, len(t) - 3, 12).astype(int)):
         res = 0.0
@@ -433,7 +439,38 @@ def _bottom_is_elliptic(contour: NDArray[np.int32], min_bulge_px: float = 1.5) -
             cf, *_ = np.linalg.lstsq(B, ys[seg], rcond=None)
             res += float(np.sum((B @ cf - ys[seg]) ** 2))
         best_v = min(best_v, float(np.sqrt(res / len(t))))
-    return bulge >= min_bulge_px and r_quad < 0.7 * best_v
+    return bulge, r_quad, best_v
+
+
+def _upright_cylinder_profile(contour: NDArray[np.int32], w: int, h: int, rect_fill: float) -> bool:
+    """A standing mug-like cylinder seen from a little above: taller than wide (h >= 1.15 w),
+    straight sides (the hull fills >= 85 % of the bounding box), the lower edge bulging down by
+    3.5-10 % of the width (the base's near half) and the upper edge up by 1.5-6.5 % (the rim's
+    far half). A box's top and bottom corners bulge more; a phone's thin edges less."""
+    if h < 1.15 * w or rect_fill < 0.85:
+        return False
+    bottom = _edge_arc_fit(contour, top=False)
+    upper = _edge_arc_fit(contour, top=True)
+    if bottom is None or upper is None:
+        return False
+    rb, ru = bottom[0] / w, upper[0] / w
+    return 0.035 <= rb <= 0.1 and 0.015 <= ru <= 0.065
+
+
+def _bottom_is_elliptic(contour: NDArray[np.int32], min_bulge_px: float = 1.0) -> bool:
+    """Whether a silhouette's edges are those of a standing cylinder seen from a little above:
+    the lower edge an ellipse arc (the near half of the round base) bulging down by at least
+    ``min_bulge_px`` and fitted better by a parabola than by any two-segment 'V' (a box's bottom
+    edges meet at a corner), and the upper edge fitted by a parabola at least as well as by a
+    'V' (the rim's arc, or a straight edge; a box's top face shows a corner)."""
+    bottom = _edge_arc_fit(contour, top=False)
+    if bottom is None:
+        return False
+    bulge, r_quad, r_v = bottom
+    if bulge < min_bulge_px or r_quad >= 0.9 * r_v:
+        return False
+    upper = _edge_arc_fit(contour, top=True)
+    return upper is not None and upper[1] <= upper[2]
 
 
 def segment_objects(
@@ -1155,6 +1192,9 @@ def segment_at(
     chroma_tolerance: float = 0.035,
     seed_chroma: ArrayLike | None = None,
     seed_intensity: float | None = None,
+    tints: bool = True,
+    tint_reach_px: int = 3,
+    fill_holes: bool = True,
 ) -> Blob | None:
     """The object around a rectified left pixel: depth-consistent pixels of similar colour.
 
@@ -1181,6 +1221,15 @@ def segment_at(
         The object's (r, g) chromaticity (default: the median around the seed pixel).
     seed_intensity : float, optional
         The object's R + G + B (default: the median around the seed pixel).
+    tints : bool
+        For a coloured object, also take the pixels whose chromaticity lies on the segment from
+        grey to the object's (30 % to 140 % of its saturation, within ``chroma_tolerance`` of
+        the segment: its colour mixed with white, the light squares of a two-tone texture)
+        within ``tint_reach_px`` of the object's pixels.
+    tint_reach_px : int
+        See ``tints``, pixels.
+    fill_holes : bool
+        The blob is its outer contour filled (centroid and area of the filled silhouette).
 
     Returns
     -------
@@ -1225,6 +1274,18 @@ def segment_at(
         # a coloured object: its texture's shades share one chromaticity
         mask = np.hypot(rg[..., 0] - c0[0], rg[..., 1] - c0[1]) <= chroma_tolerance + 0.2 * sat
         mask &= ssum > 40
+        if tints:
+            # the lighter squares or stripes of a two-tone texture are the colour mixed with
+            # white: their chromaticity lies on the segment from grey to the object's, nearer
+            # grey; they join the object where they are at its depth
+            o0 = np.asarray(c0, np.float32) - 1 / 3
+            o = rg - np.float32(1 / 3)
+            ratio = (o[..., 0] * o0[0] + o[..., 1] * o0[1]) / float(o0 @ o0)
+            perp = np.abs(o[..., 0] * o0[1] - o[..., 1] * o0[0]) / float(np.linalg.norm(o0))
+            tint = (ratio >= 0.3) & (ratio <= 1.4) & (perp <= chroma_tolerance) & ~mask & (ssum > 40)
+            if tint.any():
+                near = cv2.dilate(mask.astype(np.uint8), np.ones((2 * tint_reach_px + 1,) * 2, np.uint8)) > 0
+                mask |= tint & near
     else:
         # white, grey or black: brightness near the seed's and the object's depth
         bright = float(np.median(ssum[sl])) if seed_intensity is None else float(seed_intensity)
@@ -1249,7 +1310,19 @@ def segment_at(
     bx, by, bw, bh = [int(v) for v in stats[li, :4]]
     sub = m[by:by + bh, bx:bx + bw].astype(np.uint8)
     cnts, _ = cv2.findContours(np.pad(sub, 1), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    cnt = max(cnts, key=len).reshape(-1, 2) + np.array([bx - 1 + x0, by - 1 + y0])
+    big = max(cnts, key=len)
+    cnt = big.reshape(-1, 2) + np.array([bx - 1 + x0, by - 1 + y0])
+    if fill_holes:
+        # the silhouette is the outer contour filled (texture squares the colour test missed)
+        filled = np.zeros((bh + 2, bw + 2), np.uint8)
+        cv2.drawContours(filled, [big], -1, 1, -1)
+        m = np.zeros_like(m)
+        m[by:by + bh, bx:bx + bw] = filled[1:-1, 1:-1] > 0
+        ys_, xs_ = np.nonzero(m)
+        cents = cents.copy()
+        cents[li] = (xs_.mean(), ys_.mean())
+        stats = stats.copy()
+        stats[li, 4] = len(xs_)
     vals = rgb[m]
     bright_half = vals[vals.sum(axis=1) >= np.median(vals.sum(axis=1))]
     col = np.median(bright_half, axis=0)
@@ -1288,3 +1361,287 @@ def object_seed(view: StereoView, cast: RayCast, span: int = 10, radius_m: float
     c0 = np.median(rg, axis=0)
     k = int(np.argmin(np.linalg.norm(rg - c0, axis=1)))
     return cast.uv[idx[k]].copy(), c0, float(np.median(ssum)), float(cast.disparity[idx[k]])
+
+
+# --------------------------------------------------------------------------------------------
+# Objects in 3D, and the object whose line of sight passes through the hand
+# --------------------------------------------------------------------------------------------
+@dataclass
+class Object3D:
+    """A candidate object located in 3D from its silhouettes in both rectified views.
+
+    Attributes
+    ----------
+    blob : Blob
+        The left silhouette (rectified left pixels).
+    uv_right : (2,) float
+        Its centroid in the rectified right image.
+    center : (3,) float
+        Triangulated silhouette centroids (very nearly the object's centre), rectified left
+        frame, metres.
+    """
+
+    blob: Blob
+    uv_right: NDArray[np.float64]
+    center: NDArray[np.float64]
+    _detail: Any = field(default=None, repr=False, compare=False)
+
+    def describe(self) -> Blob:
+        """The blob with its median colour, colour name, outer contour and shape class filled
+        in (:func:`objects_3d` with ``classify=False`` leaves them to this call)."""
+        if self._detail is not None:
+            rgb, cnt, k, off = self._detail()
+            self.blob.color_rgb = rgb
+            self.blob.color_name = classify_color(rgb)
+            self.blob.shape = classify_shape(cnt * k)
+            self.blob.contour = (cnt * k + int(off)).astype(np.int64)
+            self._detail = None
+        return self.blob
+
+
+def objects_3d(
+    view: StereoView,
+    exclude: ArrayLike | None = None,
+    roi: tuple[int, int, int, int] | None = None,
+    disparity_range: tuple[float, float] | None = None,
+    scale: int = 2,
+    min_area_px: int = 40,
+    classify: bool = True,
+) -> list[Object3D]:
+    """Saturated colour objects of a rectified pair, located in 3D (half resolution: speed).
+
+    The rectified left image (shrunk ``scale`` times) is segmented with
+    :func:`segment_objects`, the blobs are matched in the shrunk right image with
+    :func:`match_blobs` (epipolar lines are rows) and their centroids triangulated: silhouette
+    centroids of both views are the projections of (very nearly) the object's centre.
+
+    Parameters
+    ----------
+    view : StereoView
+    exclude : (H, W) bool, optional
+        Rectified left pixels that are not objects (the person).
+    roi : (x, y, w, h), optional
+        Part of the rectified left image searched, full-resolution pixels.
+    disparity_range : (d_min, d_max), optional
+        Full-resolution disparities accepted, pixels.
+    scale : int
+        Shrinking factor (1: full resolution).
+    min_area_px : int
+        Smallest blob, full-resolution pixels.
+    classify : bool
+        Describe every blob (median colour, colour name, contour, shape class); False leaves
+        that to :meth:`Object3D.describe` (speed: the caller describes the object it keeps).
+
+    Returns
+    -------
+    list of Object3D (blobs in full-resolution rectified left pixels)
+    """
+    k = int(scale)
+    if k < 1:
+        raise InputError(f"scale must be >= 1, got {scale}")
+    H, W = view.gray_left.shape
+    # the searched band of the pair (the ROI, and for the right image its columns shifted by
+    # the disparity range), cut on the k-pixel grid and shrunk
+    fx0, fy0, fx1, fy1 = 0, 0, W, H
+    if roi is not None:
+        rx, ry, rw, rh = [int(v) for v in roi]
+        fx0, fy0, fx1, fy1 = max(0, rx), max(0, ry), min(W, rx + rw), min(H, ry + rh)
+    d_lo, d_hi = (0.0, float(W)) if disparity_range is None else (float(disparity_range[0]), float(disparity_range[1]))
+    fx0, fy0 = fx0 // k * k, fy0 // k * k
+    rx0 = int(max(0, fx0 - d_hi - 2 * k)) // k * k
+    fx1, fy1 = fx0 + (fx1 - fx0) // k * k, fy0 + (fy1 - fy0) // k * k
+    if fx1 - fx0 < 3 * k or fy1 - fy0 < 3 * k:
+        return []
+
+    def shrink(im: NDArray[Any], x0: int, interp: int) -> NDArray[Any]:
+        part = np.ascontiguousarray(im[fy0:fy1, x0:fx1])
+        if k == 1:
+            return part
+        return cv2.resize(part, ((fx1 - x0) // k, (fy1 - fy0) // k), interpolation=interp)
+
+    L = shrink(view.left, fx0, cv2.INTER_AREA)
+    R = shrink(view.right, rx0, cv2.INTER_AREA)
+    ex = None if exclude is None else shrink(np.asarray(exclude, np.uint8), fx0, cv2.INTER_NEAREST).astype(bool)
+    amin = max(6, min_area_px // (k * k))
+    # components in shrunk-band pixels, moved to shrunk-image pixels
+    left = [(b, c + np.array([fx0 // k, fy0 // k]), box + np.array([fx0 // k, fy0 // k, 0, 0]), a, det)
+            for b, c, box, a, det in _hue_pair_components(L, ex, (0, 0, L.shape[1], L.shape[0]), amin)]
+    if not left:
+        return []
+    d_lo, d_hi = d_lo / k, d_hi / k
+    right = [(b, c + np.array([rx0 // k, fy0 // k]), box, a, det)
+             for b, c, box, a, det in _hue_pair_components(R, None, (0, 0, R.shape[1], R.shape[0]), max(4, amin // 3))]
+    shift = np.array([fx0 // k, fy0 // k])
+    out: list[Object3D] = []
+    off = 0.5 * (k - 1)  # small pixel centre -> full-resolution pixel centre
+    for pair, cl, box, area, detail in left:
+        best, best_cost = None, np.inf
+        for pair_r, cr, box_r, area_r, _ in right:
+            if pair_r != pair:
+                continue
+            d = float(cl[0] - cr[0])
+            dv = abs(float(cl[1] - cr[1]))
+            if not d_lo - 2 <= d <= d_hi + 2 or dv > max(3.0, 0.25 * box[3]):
+                continue
+            cost = abs(np.log(area_r / area)) + dv / max(box[3], 1)
+            if cost < best_cost:
+                best, best_cost = cr, cost
+        if best is None or best_cost > 1.2:
+            continue
+        uvl = cl * k + off
+        uvr = np.array([best[0], cl[1]]) * k + off
+        d = float(uvl[0] - uvr[0])
+        if d <= 0:
+            continue
+        def full_detail(detail: Any = detail) -> tuple[NDArray[np.float64], NDArray[np.int64], int, float]:
+            rgb, cnt = detail()
+            return rgb, cnt + shift, k, off
+
+        blob = Blob(len(out) + 1, uvl, int(area * k * k), np.asarray(box, np.int64) * k, np.zeros(3), "", "",
+                    np.zeros((0, 2), np.int64))
+        ob = Object3D(blob, uvr, view.point(uvl, d)[0], full_detail)
+        if classify:
+            ob.describe()
+        out.append(ob)
+    return out
+
+
+def _hue_pair_components(
+    rgb: NDArray[np.uint8], exclude: NDArray[np.bool_] | None, roi: tuple[int, int, int, int], min_area_px: int,
+) -> list[tuple[int, NDArray[np.float64], NDArray[np.int64], int, Any]]:
+    """Connected components of saturated pixels in each pair of neighbouring hue bins (12 bins:
+    shading of one object spans two; objects of different colours that touch stay apart).
+
+    Returns (pair index, centroid (2,), box [x, y, w, h], area, detail) per component, image
+    pixels, ``detail()`` giving its median colour (3,) and outer contour (K, 2) (computed on
+    demand); components may overlap between neighbouring pairs."""
+    x0, y0, x1, y1 = roi
+    if x1 - x0 < 3 or y1 - y0 < 3:
+        return []
+    sub = np.ascontiguousarray(rgb[y0:y1, x0:x1])
+    hsv = cv2.cvtColor(sub, cv2.COLOR_RGB2HSV_FULL)
+    sat = (hsv[:, :, 1] >= 70) & (hsv[:, :, 2] >= 45)
+    if exclude is not None:
+        sat &= ~np.asarray(exclude, bool)[y0:y1, x0:x1]
+    hb = (hsv[:, :, 0].astype(np.int32) * 12 + 128) // 256 % 12
+    k3 = np.ones((3, 3), np.uint8)
+    out = []
+    counts = np.bincount(hb[sat], minlength=12)
+    for b in range(12):
+        if int(counts[b] + counts[(b + 1) % 12]) < min_area_px:
+            continue
+        m = (sat & ((hb == b) | (hb == (b + 1) % 12))).astype(np.uint8)
+        m = cv2.morphologyEx(m, cv2.MORPH_OPEN, k3)
+        n, lab, stats, cents = cv2.connectedComponentsWithStats(m, connectivity=8)
+        for i in range(1, n):
+            if stats[i, 4] < min_area_px:
+                continue
+            bx, by, bw, bh = [int(v) for v in stats[i, :4]]
+
+            def detail(lab: NDArray[np.int32] = lab, i: int = i, bx: int = bx, by: int = by, bw: int = bw,
+                       bh: int = bh) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+                sm = lab[by:by + bh, bx:bx + bw] == i
+                cnts, _ = cv2.findContours(np.pad(sm.astype(np.uint8), 1), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+                cnt = max(cnts, key=len).reshape(-1, 2) + np.array([bx - 1 + x0, by - 1 + y0])
+                col = np.median(sub[by:by + bh, bx:bx + bw][sm], axis=0).astype(np.float64)
+                return col, cnt.astype(np.int64)
+
+            out.append((b, np.asarray(cents[i], float) + np.array([x0, y0]),
+                        np.array([bx + x0, by + y0, bw, bh], np.int64), int(stats[i, 4]), detail))
+    return out
+
+
+def pointed_through_hand(
+    view: StereoView,
+    eye: ArrayLike,
+    objects: list[Object3D],
+    hand_left: ArrayLike,
+    hand_right: ArrayLike,
+    reach_m: tuple[float, float] = (0.25, 1.0),
+    step_m: float = 0.005,
+    tolerance_px: float = 0.5,
+    min_beyond_m: float = 0.1,
+) -> list[tuple[int, float, float, float]]:
+    """The objects whose line of sight from the eye passes through the hand in both views.
+
+    The eye's ray to an object's centre is sampled from ``reach_m[0]`` to ``reach_m[1]`` from
+    the eye; at each sample, the distances (pixels) of its projections in the rectified left and
+    right images to the hand's silhouettes are taken, and the larger of the two is the ray's
+    miss there. An object is pointed through the hand when its smallest miss is at most
+    ``tolerance_px`` (the fingertip lies on that ray, inside both silhouettes) and it is at
+    least ``min_beyond_m`` beyond that point.
+
+    Parameters
+    ----------
+    view : StereoView
+    eye : (3,) the eye, rectified left frame, metres
+    objects : list of Object3D
+    hand_left, hand_right : (H, W) bool
+        The hand's silhouette in the rectified left and right images.
+    reach_m : (float, float)
+        Eye-to-fingertip distances searched, metres.
+    step_m : float
+        Sampling step along the ray, metres.
+    tolerance_px : float
+        Largest miss accepted, pixels.
+    min_beyond_m : float
+        The object must be this much farther from the eye than the hand's far end, metres.
+
+    Returns
+    -------
+    list of (index in ``objects``, miss px, s_in m, s_out m), ordered by the miss: ``s_in``
+    and ``s_out`` bound the samples inside both silhouettes (within the tolerance).
+    """
+    E = np.asarray(eye, float).reshape(3)
+    hl = np.asarray(hand_left, bool)
+    hr = np.asarray(hand_right, bool)
+    if not hl.any() or not hr.any():
+        return []
+    H, W = hl.shape
+    pad = int(np.ceil(tolerance_px)) + 2
+
+    def crop_dt(m: NDArray[np.bool_]) -> tuple[NDArray[np.float32], int, int]:
+        # distance to the silhouette, in its padded bounding box only (inf outside)
+        pts = cv2.findNonZero(m.view(np.uint8)).reshape(-1, 2)
+        xs, ys = pts[:, 0], pts[:, 1]
+        x0, y0 = max(int(xs.min()) - pad, 0), max(int(ys.min()) - pad, 0)
+        x1, y1 = min(int(xs.max()) + pad + 1, W), min(int(ys.max()) + pad + 1, H)
+        full = np.full((H, W), np.inf, np.float32)
+        full[y0:y1, x0:x1] = cv2.distanceTransform((~m[y0:y1, x0:x1]).astype(np.uint8), cv2.DIST_L2, 3)
+        return full, x0, y0
+
+    dtl = crop_dt(np.ascontiguousarray(hl))[0]
+    dtr = crop_dt(np.ascontiguousarray(hr))[0]
+    s = np.arange(reach_m[0], reach_m[1] + 1e-9, step_m)
+    fB = view.f * view.baseline
+    out: list[tuple[int, float, float, float]] = []
+    for i, ob in enumerate(objects):
+        u = ob.center - E
+        n = float(np.linalg.norm(u))
+        if n < 1e-6:
+            continue
+        u = u / n
+        P = E[None, :] + s[:, None] * u[None, :]
+        okz = P[:, 2] > 0.05
+        if not okz.any():
+            continue
+        uvl = view.project_rect(P[okz])
+        uvr = uvl - np.column_stack([fB / P[okz, 2], np.zeros(int(okz.sum()))])
+        il = np.round(uvl).astype(int)
+        ir = np.round(uvr).astype(int)
+        inside = ((il[:, 0] >= 0) & (il[:, 0] < W) & (il[:, 1] >= 0) & (il[:, 1] < H)
+                  & (ir[:, 0] >= 0) & (ir[:, 0] < W) & (ir[:, 1] >= 0) & (ir[:, 1] < H))
+        if not inside.any():
+            continue
+        miss = np.full(len(il), np.inf)
+        q = inside
+        miss[q] = np.maximum(dtl[il[q, 1], il[q, 0]], dtr[ir[q, 1], ir[q, 0]])
+        m = float(miss.min())
+        if m > tolerance_px:
+            continue
+        ss = s[okz][miss <= tolerance_px]
+        if n < float(ss.max()) + min_beyond_m:
+            continue
+        out.append((i, m, float(ss.min()), float(ss.max())))
+    out.sort(key=lambda x: x[1])
+    return out
