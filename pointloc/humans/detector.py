@@ -38,8 +38,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DegenerateError, InputError
 from . import stages as S
+from .boost import BoostedTrees
 from .floorgrid import FloorGrid, GridParams
-from .shape import DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, hog_box, hog_score, shape_features, shape_score
+from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, leg_profile, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, hog_box, hog_score, shape_features, shape_score
 
 __all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
 
@@ -47,6 +48,13 @@ __all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
 STAGES = ("cutoff", "convert", "voxel", "floor", "height", "cluster", "subcluster", "classify")
 
 _SQRT3 = float(np.sqrt(3.0))
+
+
+def _rescale(p: float, at: float) -> float:
+    """Map a probability so that ``at`` becomes 0.5 (piecewise linear, 0 and 1 fixed)."""
+    if at == 0.5:
+        return p
+    return 0.5 * p / at if p < at else 0.5 + 0.5 * (p - at) / (1.0 - at)
 
 
 @dataclass
@@ -183,8 +191,8 @@ class PeopleDetector:
     floor : Plane or (4,), optional
         A known floor; it is then never fitted nor checked.
     classifier : {"model", "rules", "none"}
-        How candidates are told from human-sized things: ``"model"`` (default) the logistic
-        model on the shape measures (:data:`pointloc.humans.shape.DEFAULT_MODEL`), ``"rules"``
+        How candidates are told from human-sized things: ``"model"`` (default) a model on the
+        shape measures (``model``), ``"rules"``
         the hand-set range checks (:func:`~pointloc.humans.shape.shape_score`), ``"none"``
         every head sub-cluster is a person (the report's behaviour).
     use_hog : bool
@@ -213,9 +221,12 @@ class PeopleDetector:
         Point clouds without pixel structure always use ``"report"``.
     grid : GridParams
         Parameters of the grid chain.
-    model : ShapeModel, optional
-        The ``"model"`` classifier's weights (default: :data:`~pointloc.humans.shape.DEFAULT_MODEL`
-        for ``method="grid"``, :data:`~pointloc.humans.shape.REPORT_MODEL` for ``"report"``).
+    model : BoostedTrees or ShapeModel, optional
+        The ``"model"`` classifier (default: the boosted trees
+        :data:`~pointloc.humans.people_model.PEOPLE_MODEL` for ``method="grid"``, the first
+        version's logistic :data:`~pointloc.humans.shape.REPORT_MODEL` for ``"report"``;
+        :data:`~pointloc.humans.shape.DEFAULT_MODEL` is the previous grid-chain model). Hard
+        gates apply to the logistic models only.
     hog_model : ShapeModel, optional
         The model used with ``use_hog`` (shape measures plus the HOG score as inputs; default
         :data:`~pointloc.humans.shape.HOG_MODEL` for ``"grid"``; for ``"report"``, or when
@@ -251,7 +262,14 @@ class PeopleDetector:
             raise InputError(f"classifier must be 'model', 'rules' or 'none', got {classifier!r}")
         self.classifier = classifier
         self.classify = classifier != "none"
-        self.model = model if model is not None else (DEFAULT_MODEL if method == "grid" else REPORT_MODEL)
+        if model is None:
+            if method == "grid":
+                from .people_model import PEOPLE_MODEL
+
+                model = PEOPLE_MODEL
+            else:
+                model = REPORT_MODEL
+        self.model = model
         self.hog_model = hog_model if hog_model is not None else (HOG_MODEL if method == "grid" else None)
         self.use_hog = use_hog
         self.hog_threshold = hog_threshold
@@ -615,14 +633,19 @@ class PeopleDetector:
         if self.classify:
             feats = shape_features(pts, floor, head, self.params.voxel_m)
             feats["support"] = self._support(pts, feats)
+            feats.update(self._image_profile(head, fpos, feats))
             conf, checks = shape_score(feats, self.shape_limits)
             feats.update({f"check_{k}": v for k, v in checks.items()})
             if self.classifier == "model":
                 conf = self.model.probability(feats, self.shape_limits)
-                # hard gates: shapes no person has (floating, head wider than shoulders, a pole,
+                if isinstance(self.model, BoostedTrees):
+                    # the trees were trained on every candidate, gates and all: no hard gates;
+                    # their acceptance probability maps to the detector's 0.5
+                    conf = _rescale(conf, self.model.threshold_p)
+                # hard gates of the logistic models: shapes no person has (floating, head wider than shoulders, a pole,
                 # a wide flat top, a flat top no narrower than the shoulders)
                 lim = self.shape_limits
-                if (feats["support"] < 0.5 or feats["head_ratio"] > lim.gate_head_ratio
+                if not isinstance(self.model, BoostedTrees) and (feats["support"] < 0.5 or feats["head_ratio"] > lim.gate_head_ratio
                         or feats["width_m"] < lim.gate_width_m
                         or (feats["head_width_m"] > lim.gate_head_width_m and feats["head_ratio"] > 0.7)
                         or (feats["top_ratio"] >= lim.gate_top_ratio and feats["head_ratio"] >= 1.0)):
@@ -651,6 +674,22 @@ class PeopleDetector:
             features=feats,
             cloud=pts.copy() if self.keep_points else None,
         )
+
+    def _image_profile(self, head: NDArray[np.float64], base: NDArray[np.float64],
+                       feats: dict[str, float]) -> dict[str, float]:
+        """:func:`~pointloc.humans.shape.image_profile` and :func:`~pointloc.humans.shape.leg_profile`
+        of a candidate on the depth image (-1s without one)."""
+        if self._z is None or self.intrinsics is None:
+            return {k: -1.0 for k in IMAGE_PROFILE_KEYS + LEG_PROFILE_KEYS}
+        fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
+        if self.principal_point == "center":
+            h, w = self._z.shape
+            cx, cy = w / 2.0, h / 2.0
+        sz = self.shape_limits.sigma_z(float(head[2]))
+        out = image_profile(self._z, (fx, fy, cx, cy), head, self._floor.normal, sigma_z=sz)
+        out.update(leg_profile(self._z, (fx, fy, cx, cy), base, self._floor.normal, sigma_z=sz,
+                               shoulder_w=out["i_sh_w"]))
+        return out
 
     def _support(self, pts: NDArray[np.float32], feats: dict[str, float]) -> float:
         """1 when the candidate stands on the floor or its lower part is hidden, else 0.

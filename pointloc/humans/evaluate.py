@@ -15,12 +15,12 @@ from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linear_sum_assignment
 
 from .detector import Detection, Person
 
-__all__ = ["FrameScore", "score_frame", "summarize", "expected_people", "explain_misses"]
+__all__ = ["FrameScore", "score_frame", "summarize", "expected_people", "explain_misses", "label_candidates"]
 
 
 @dataclass
@@ -225,3 +225,36 @@ def explain_misses(det: Detection, truth: dict[str, Any], max_range_m: float = 6
                     "visible_fraction": float(t.get("visible_fraction", 1.0)), "group": t.get("group"),
                     "cause": cause})
     return out
+
+
+def label_candidates(
+    candidates: Sequence[Person], truth: dict[str, Any], match_m: float = 0.4, max_range_m: float = 6.0,
+    min_visible: float = 0.3,
+) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+    """Training labels of a frame's candidates (accepted and rejected) from its truth.
+
+    Each truth person marks the candidate nearest to it (floor positions) when within
+    ``match_m``: that candidate is a person (label 1); every other candidate is not (0).
+
+    Returns
+    -------
+    labels : (N,) int64
+        1 = the candidate is a person.
+    expected : (N,) bool
+        The candidate's person is expected (:func:`expected_people`); False for label 0.
+    """
+    n = len(candidates)
+    lab = np.zeros(n, np.int64)
+    exp_c = np.zeros(n, bool)
+    if n == 0:
+        return lab, exp_c
+    best = np.full(n, np.inf)
+    C = np.array([c.floor_position_m for c in candidates], float).reshape(-1, 3)
+    for t, e in zip(truth.get("people", []), expected_people(truth, max_range_m, min_visible)):
+        d = np.linalg.norm(C - np.asarray(t["floor_position_m"], float), axis=1)
+        i = int(np.argmin(d))
+        if d[i] <= match_m and d[i] < best[i]:
+            best[i] = d[i]
+            lab[i] = 1
+            exp_c[i] = bool(e)
+    return lab, exp_c

@@ -10,8 +10,12 @@ frame (:meth:`FloorGrid.candidates`):
    row and column first; the notebook measures what that costs);
 2. *floor cells*: the 5 cm floor-plane cell of each kept point;
 3. *walls and tall furniture removed early*: every cell holding a point higher than
-   ``wall_height_m`` (2.4 m, above any head: the head band ends at 2.3 m) is dropped with all
-   its points, before voxelising and clustering: walls, pillars, door frames, shelves;
+   ``wall_height_m`` (2.4 m, above any head: the head band ends at 2.3 m) is dropped with its
+   points, before voxelising and clustering: walls, pillars, door frames, shelves; points of
+   such a cell more than ``wall_front_m`` nearer to the camera than all its tall points are
+   kept (a person in front of a wall, whose cells the wall's depth noise reaches); a cell is
+   a wall only when it also holds points between ``wall_mid_m`` (2.05 m) and 2.4 m (a low
+   ceiling, seen at range, is not a wall), and points above the highest head are dropped;
 4. *voxels with one integer key*: ``(cell x ny + cell y) nh + height bin`` over a fixed
    floor-aligned grid (one cell of margin on every side, so that +-1 neighbour steps never
    wrap), packed with the point index and sorted once;
@@ -55,11 +59,27 @@ class GridParams:
     min_person_voxels : int
         Fewest voxels of one head's share of a cluster (smaller shares, noise on a flat top or
         a fringe, are dropped).
+    wall_mid_m : float or None
+        A wall cell must also hold a point between this height and ``wall_height_m``: walls,
+        pillars and shelves rise through those heights, a ceiling lower than the top of the
+        height band (studio rooms have ceilings from 2.4 m) does not, and would otherwise turn
+        every cell under it into a wall. No person is taller than this (studio people are 1.5
+        to 1.95 m). None: any point above ``wall_height_m`` makes a wall cell.
+    drop_above_head : bool
+        Once the wall cells are known, also drop the points higher than ``head_max_m`` plus
+        one voxel (a low ceiling's points).
+    join_fragments : bool
+        Join clusters smaller than ``min_cluster_points`` whose floor cells touch, and keep
+        the joins that reach it (far people that depth noise broke apart;
+        :meth:`FloorGrid._join_fragments`).
     """
 
     pixel_step: int = 1
     wall_height_m: float = 2.4
     min_person_voxels: int = 30
+    wall_mid_m: float | None = 2.05
+    drop_above_head: bool = True
+    join_fragments: bool = True
 
 
 class FloorGrid:
@@ -112,6 +132,55 @@ class FloorGrid:
         self.h0 = float(params.min_height_m)
         self.nh = int(np.ceil((float(params.max_height_m) - self.h0) / vox)) + 3  # +1 margin each side
         self.ncell = self.nx * self.ny
+
+    def _join_fragments(self, keys: NDArray[np.int64], labels: NDArray[np.int64]) -> NDArray[np.int64]:
+        """Clusters of at least ``min_cluster_points`` voxels, plus the small ones joined on the floor.
+
+        Far away, depth noise scatters a person's voxels along the rays and 26-connectivity
+        breaks the person into fragments smaller than the minimum. Fragments (clusters below
+        the minimum) whose floor cells touch (8-neighbours) are joined; a join reaching the
+        minimum becomes a cluster too.
+
+        Parameters
+        ----------
+        keys : (M,) int64
+            Sorted voxel keys ``cell nh + height bin``.
+        labels : (M,) int64
+            Components (size limit ``max_cluster_points`` applied, -1 above it).
+
+        Returns
+        -------
+        (M,) int64
+            Cluster per voxel, 0 = largest, -1 = none.
+        """
+        from scipy import ndimage
+
+        from .stages import _filter_sizes
+
+        p = self.params
+        mn = int(p.min_cluster_points)
+        ok = labels >= 0
+        sizes = np.bincount(labels[ok]) if ok.any() else np.zeros(0, np.int64)
+        small = ok & (sizes[np.maximum(labels, 0)] < mn) if sizes.size else np.zeros(labels.size, bool)
+        big = ok & ~small
+        out = np.where(big, labels, -1)
+        fi = np.flatnonzero(small)
+        if fi.size >= mn:
+            cells = keys[fi] // self.nh
+            cx, cy = cells // self.ny, cells % self.ny
+            x0, y0 = int(cx.min()), int(cy.min())
+            img = np.zeros((int(cx.max()) - x0 + 1, int(cy.max()) - y0 + 1), bool)
+            img[cx - x0, cy - y0] = True
+            comp, _ = ndimage.label(img, structure=np.ones((3, 3), bool))
+            cl = comp[cx - x0, cy - y0]
+            off = int(labels.max()) + 1
+            out[fi] = cl + off
+        keep = out >= 0
+        res = np.full(labels.size, -1, np.int64)
+        if keep.any():
+            _, inv = np.unique(out[keep], return_inverse=True)
+            res[keep] = _filter_sizes(inv.ravel().astype(np.int64), mn, int(p.max_cluster_points))
+        return res
 
     def candidates(self, depth: NDArray[np.float32], keep_debug: bool = False, now: Any = None) -> tuple[
             list[tuple[NDArray[np.float32], NDArray[np.float64]]], int, dict[str, Any], dict[str, float]]:
@@ -174,7 +243,17 @@ class FloorGrid:
         tall = hk >= np.float32(self.grid.wall_height_m)
         wall_cells = np.zeros(self.ncell, bool)
         wall_cells[cell[tall]] = True
-        sel = np.flatnonzero(~wall_cells[cell])
+        if self.grid.wall_mid_m is not None:
+            # a wall rises through the heights just below: a low ceiling does not
+            mid = (hk >= np.float32(self.grid.wall_mid_m)) & ~tall
+            rises = np.zeros(self.ncell, bool)
+            rises[cell[mid]] = True
+            wall_cells &= rises
+        in_wall = wall_cells[cell]
+        if self.grid.drop_above_head:
+            # nothing above the highest head is needed once the walls are known (a low ceiling)
+            in_wall |= hk > np.float32(p.head_max_m + p.voxel_m)
+        sel = np.flatnonzero(~in_wall)
         n = sel.size
         cell, xk, yk, hk = cell[sel], xk[sel], yk[sel], hk[sel]
         t1 = clock(); laps["height"] = t1 - t; t = t1
@@ -195,7 +274,11 @@ class FloorGrid:
         starts = np.flatnonzero(first)
         uniq = vk[starts]
         t1 = clock(); laps["voxel"] = t1 - t; t = t1
-        labels = grid_clusters(uniq, p.min_cluster_points, p.max_cluster_points, (self.ny * self.nh, self.nh, 1))
+        if self.grid.join_fragments:
+            labels = self._join_fragments(uniq, grid_clusters(uniq, 1, p.max_cluster_points,
+                                                              (self.ny * self.nh, self.nh, 1)))
+        else:
+            labels = grid_clusters(uniq, p.min_cluster_points, p.max_cluster_points, (self.ny * self.nh, self.nh, 1))
         ncl = int(labels.max() + 1) if labels.size else 0
         t1 = clock(); laps["cluster"] = t1 - t; t = t1
         cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]] = []

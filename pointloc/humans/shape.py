@@ -39,7 +39,8 @@ from .stages import Plane, floor_basis, height_above
 
 __all__ = [
     "ShapeLimits", "shape_features", "shape_score", "hog_box", "hog_score", "MODEL_INPUTS",
-    "model_inputs", "quadratic_terms", "HOG_INPUT", "ShapeModel", "train_shape_model", "DEFAULT_MODEL", "REPORT_MODEL", "HOG_MODEL",
+    "model_inputs", "quadratic_terms", "HOG_INPUT", "PROFILE_KEYS", "IMAGE_PROFILE_KEYS", "LEG_PROFILE_KEYS",
+    "PEOPLE_INPUTS", "image_profile", "leg_profile", "ShapeModel", "train_shape_model", "DEFAULT_MODEL", "REPORT_MODEL", "HOG_MODEL",
 ]
 
 
@@ -75,6 +76,12 @@ class ShapeLimits:
     def sigma_z(self, r: float) -> float:
         """Depth noise (m) at range ``r`` (m)."""
         return r * r * self.disparity_sigma_px / self.fb_px_m
+
+
+#: Keys added by the silhouette profile (:func:`_profile`).
+PROFILE_KEYS: tuple[str, ...] = tuple(f"pw{k}" for k in range(10)) + (
+    "p_head_w", "p_sh_w", "p_ratio", "p_neck", "p_head_dx", "p_torso_cv", "p_rows", "p_leg_runs",
+    "p_low_w", "p_low_min", "p_low_empty", "p_low_ratio")
 
 
 def _median(x: NDArray[np.float64]) -> float:
@@ -149,7 +156,7 @@ def shape_features(
         return {k: 0.0 for k in ("height_m", "width_m", "depth_m", "head_width_m", "shoulder_width_m",
                                  "head_ratio", "coverage", "spread_m", "fill", "low_m",
                                  "top_ratio", "leg_ratio", "leg_width_m", "head_points",
-                                 "head_offset_m", "range_m", "points")}
+                                 "head_offset_m", "range_m", "points", *PROFILE_KEYS)}
     top = float(h.max()) if head is None else float(height_above(np.asarray(head, float)[None], floor)[0])
     c2 = f[:, :2].mean(axis=0)
     r = float(np.hypot(*c2))
@@ -196,6 +203,7 @@ def shape_features(
     cap_w = band_width(top - 0.22, top - 0.10)
     leg_w = band_width(0.25, 0.55)
     torso_w = band_width(0.45 * top, 0.8 * top)
+    prof = _profile(across, h, top, voxel_m)
     head_pts = int(head_band.sum())
     head_offset = abs(_median(across[head_band]) - _median(across[torso])) if head_pts else 1.0
     axis = np.array([_median(across), _median(along)])
@@ -218,7 +226,85 @@ def shape_features(
         "head_offset_m": head_offset,
         "range_m": r,
         "points": float(n),
+        **prof,
     }
+
+
+#: Rows of the silhouette profile (:func:`_profile`): 5 cm rows from the head top down.
+PROFILE_ROWS = 10
+
+
+def _profile(across: NDArray[np.float64], h: NDArray[np.float64], top: float, cell: float) -> dict[str, float]:
+    """Silhouette measures on the (across, height) occupancy grid of a candidate.
+
+    The points are binned in ``cell`` (5 cm) columns across the view and rows down from the
+    head top; a row's width is its number of occupied columns times ``cell`` (stray points
+    add one cell, not their distance, unlike an extent). Returns ``pw0`` .. ``pw9`` (widths
+    of the ten 5 cm rows below the top, metres), ``p_head_w`` (widest of the top 20 cm),
+    ``p_sh_w`` (widest of 25 to 50 cm below the top), ``p_ratio`` (their ratio), ``p_neck``
+    (narrowest row between the head's widest row and the shoulders, over the head width),
+    ``p_head_dx`` (across offset of the head rows' centre from the shoulder rows' centre, m),
+    ``p_torso_cv`` (variation of the widths of 0.5 to 1.2 m below the top: boxes and pillars
+    are straight), ``p_leg_runs`` (most separate runs of columns in a row 0.2 to 0.6 m above
+    the floor: two legs, or a single pole), ``p_rows`` (occupied fraction of the rows
+    from the top down to 1.2 m below it, or to the floor), and of the lower body (5 cm rows
+    0.3 to 0.9 m above the floor) ``p_low_w`` (median width of the occupied rows, m),
+    ``p_low_min`` (narrowest occupied row, m: a coat rack's pole is one cell),
+    ``p_low_empty`` (fraction of empty rows: hidden or floating) and ``p_low_ratio``
+    (``p_low_w`` over ``p_sh_w``).
+    """
+    out = {f"pw{k}": 0.0 for k in range(PROFILE_ROWS)}
+    a0 = float(across.min())
+    ca = ((across - a0) / cell).astype(np.int64)
+    nc = int(ca.max()) + 1
+    depth_rows = int(min(top, 1.2) / cell) + 1
+    rr = ((top - h) / cell).astype(np.int64)
+    sel = (rr >= 0) & (rr < depth_rows)
+    occ = np.zeros((depth_rows, nc), bool)
+    occ[rr[sel], ca[sel]] = True
+    width = occ.sum(axis=1) * cell
+    for k in range(min(PROFILE_ROWS, depth_rows)):
+        out[f"pw{k}"] = float(width[k])
+    hw = float(width[:4].max())
+    sh = float(width[5:10].max()) if depth_rows > 5 else hw
+    out["p_head_w"] = hw
+    out["p_sh_w"] = sh
+    out["p_ratio"] = hw / max(sh, cell)
+    kh = int(np.argmax(width[:4]))
+    seg = width[kh:10]
+    out["p_neck"] = float(seg.min()) / max(hw, cell) if seg.size else 1.0
+    cols = np.arange(nc) * cell
+    wsum = occ.sum(axis=1)
+    cen = np.where(wsum > 0, (occ * cols).sum(axis=1) / np.maximum(wsum, 1), np.nan)
+    hc, sc = cen[:4], cen[5:10]
+    hc, sc = hc[np.isfinite(hc)], sc[np.isfinite(sc)]
+    out["p_head_dx"] = float(abs(hc.mean() - sc.mean())) if hc.size and sc.size else 0.3
+    tw = width[10:24]
+    tw = tw[tw > 0]
+    out["p_torso_cv"] = float(tw.std() / tw.mean()) if tw.size >= 3 else 0.0
+    out["p_rows"] = float((wsum > 0).mean())
+    legs = (h >= 0.2) & (h <= 0.6)
+    runs = 0
+    if legs.any():
+        lr = ((h[legs] - 0.2) / cell).astype(np.int64)
+        lo = np.zeros((int(lr.max()) + 1, nc), bool)
+        lo[lr, ca[legs]] = True
+        starts = lo[:, 0].astype(np.int64) + (lo[:, 1:] & ~lo[:, :-1]).sum(axis=1)
+        runs = int(starts.max())
+    out["p_leg_runs"] = float(runs)
+    # the lower body, 0.3 to 0.9 m above the floor: legs (or a coat rack's pole, a plant's pot)
+    low = (h >= 0.3) & (h < 0.9)
+    lw = np.zeros(12)
+    if low.any():
+        lo2 = np.zeros((12, nc), bool)
+        lo2[np.minimum(((h[low] - 0.3) / cell).astype(np.int64), 11), ca[low]] = True
+        lw = lo2.sum(axis=1) * cell
+    nz = lw[lw > 0]
+    out["p_low_w"] = float(np.median(nz)) if nz.size else 0.0
+    out["p_low_min"] = float(nz.min()) if nz.size else 0.0
+    out["p_low_empty"] = float(np.mean(lw == 0))
+    out["p_low_ratio"] = out["p_low_w"] / max(sh, cell)
+    return out
 
 
 def _below(x: float, hi: float, soft: float) -> float:
@@ -627,3 +713,221 @@ HOG_MODEL = ShapeModel(
     inputs=MODEL_INPUTS + (HOG_INPUT,),
     quadratic=True,
 )
+
+
+# --------------------------------------------------------------------------------------------
+# the head-and-shoulders profile at pixel resolution
+# --------------------------------------------------------------------------------------------
+#: Keys of :func:`image_profile` (all metres or ratios); -1 when the depth image is not known.
+IMAGE_PROFILE_KEYS: tuple[str, ...] = (
+    "i_head_w", "i_neck_w", "i_sh_w", "i_neck_ratio", "i_head_ratio", "i_top_w", "i_top_ratio",
+    "i_head_h", "i_dx", "i_w40", "i_w55", "i_fill",
+)
+
+
+def image_profile(
+    depth: NDArray[np.float32], intrinsics: tuple[float, float, float, float], head: ArrayLike,
+    up: ArrayLike, tol_m: float = 0.3, sigma_z: float = 0.0, down_m: float = 0.6, step_m: float = 0.02,
+) -> dict[str, float]:
+    """Head, neck and shoulder widths of a candidate measured on the depth image itself.
+
+    The 5 cm voxels blur a head (15 to 20 cm) into three or four cells; the depth image still
+    resolves it (a pixel is 1.3 cm at 5 m on a D435). From the head-top point's pixel, rows
+    are taken downwards over ``down_m`` (converted to pixels at the head's depth); in each row
+    the run of pixels within ``tol_m + 3 sigma_z`` of the head's depth that contains the head's
+    column (or its nearest pixel within a few) is the body's width there, in metres. The
+    profile is sampled every ``step_m`` and summarised.
+
+    Parameters
+    ----------
+    depth : (H, W) float32
+        Metres, NaN unknown.
+    intrinsics : (fx, fy, cx, cy)
+        Pixels.
+    head : (3,)
+        Head-top point, camera frame, metres.
+    up : (3,)
+        The floor's unit normal (camera frame), to walk "down" the body.
+    tol_m, sigma_z : float
+        Depth tolerance of the body's pixels and the sensor's depth noise at the head, metres.
+    down_m, step_m : float
+        Length and step of the profile below the head top, metres.
+
+    Returns
+    -------
+    dict
+        ``i_head_w`` (widest row in the top 22 cm), ``i_neck_w`` (narrowest row between that
+        and 35 cm), ``i_sh_w`` (widest row 25 to 55 cm below the top), ``i_neck_ratio``
+        (neck / head), ``i_head_ratio`` (head / shoulders), ``i_top_w`` (width 4 cm below the
+        top), ``i_top_ratio`` (top / head: a round head is well below 1, a box about 1),
+        ``i_head_h`` (depth below the top of the widest head row), ``i_dx`` (sideways offset
+        of the shoulders' centre from the head's, m), ``i_w40`` and ``i_w55`` (widths 40 and
+        55 cm down), ``i_fill`` (fraction of rows with a run); -1 everywhere when the head's
+        pixel has no depth near it.
+    """
+    fx, fy, cx, cy = intrinsics
+    H, W = depth.shape
+    hd = np.asarray(head, np.float64)
+    n = np.asarray(up, np.float64)
+    zt = float(hd[2])
+    bad = {k: -1.0 for k in IMAGE_PROFILE_KEYS}
+    if zt <= 0.1:
+        return bad
+    ks = np.arange(0.0, down_m + 1e-9, step_m)
+    pts = hd[None, :] - ks[:, None] * n[None, :]
+    zz = np.maximum(pts[:, 2], 0.1)
+    us = fx * pts[:, 0] / zz + cx
+    vs = np.round(fy * pts[:, 1] / zz + cy).astype(np.int64)
+    ok = (vs >= 0) & (vs < H)
+    half = int(np.ceil(0.45 * fx / zt))
+    u0 = int(np.floor(us.min())) - half
+    u1 = int(np.ceil(us.max())) + half + 1
+    u0c, u1c = max(0, u0), min(W, u1)
+    if u1c - u0c < 3 or not ok.any():
+        return bad
+    rows = depth[np.clip(vs, 0, H - 1), u0c:u1c]
+    tol = tol_m + 3.0 * sigma_z
+    with np.errstate(invalid="ignore"):
+        m = np.abs(rows - zz[:, None]) < tol
+    m[~ok] = False
+    ncol = u1c - u0c
+    col = np.clip(np.round(us).astype(np.int64) - u0c, 0, ncol - 1)
+    # start at the nearest body pixel within a few pixels of the centre line
+    reach = max(2, int(round(0.04 * fx / zt)))
+    idx = np.arange(ncol)
+    dist = np.where(m, np.abs(idx[None, :] - col[:, None]), ncol + 1)
+    c0 = np.argmin(dist, axis=1)
+    has = dist[np.arange(len(ks)), c0] <= reach
+    # run containing c0: last False before it and first False after it
+    fpos = np.where(~m, idx[None, :], -1)
+    left = np.maximum.accumulate(fpos, axis=1)
+    fpos2 = np.where(~m, idx[None, :], ncol)
+    right = np.minimum.accumulate(fpos2[:, ::-1], axis=1)[:, ::-1]
+    r = np.arange(len(ks))
+    lft = left[r, c0] + 1
+    rgt = right[r, c0] - 1
+    wpx = np.where(has, rgt - lft + 1, 0)
+    w = wpx * zz / fx
+    cen = np.where(has, 0.5 * (lft + rgt) + u0c, np.nan)
+    if not has[:4].any():
+        return bad
+    out: dict[str, float] = {}
+    top_rows = ks <= 0.22
+    kh = int(np.argmax(np.where(top_rows, w, -1.0)))
+    hw = float(w[kh])
+    neck_sel = (ks >= ks[kh]) & (ks <= 0.35)
+    nw = float(w[neck_sel].min()) if neck_sel.any() else hw
+    sh_sel = (ks >= 0.25) & (ks <= 0.55)
+    sw = float(w[sh_sel].max()) if sh_sel.any() else hw
+    out["i_head_w"] = hw
+    out["i_neck_w"] = nw
+    out["i_sh_w"] = sw
+    out["i_neck_ratio"] = nw / max(hw, 1e-3)
+    out["i_head_ratio"] = min(hw / max(sw, 1e-3), 5.0)
+    k4 = int(np.argmin(np.abs(ks - 0.04)))
+    out["i_top_w"] = float(w[k4])
+    out["i_top_ratio"] = float(w[k4]) / max(hw, 1e-3)
+    out["i_head_h"] = float(ks[kh])
+    ch = cen[top_rows & has]
+    cs = cen[sh_sel & has]
+    out["i_dx"] = float(abs(np.mean(cs) - np.mean(ch)) * zt / fx) if ch.size and cs.size else 0.3
+    out["i_w40"] = float(w[int(np.argmin(np.abs(ks - 0.40)))])
+    out["i_w55"] = float(w[int(np.argmin(np.abs(ks - 0.55)))])
+    out["i_fill"] = float(has.mean())
+    return out
+
+
+#: Keys of :func:`leg_profile`; -1 when the depth image is not known.
+LEG_PROFILE_KEYS: tuple[str, ...] = ("i_leg_w", "i_leg_min", "i_leg_runs", "i_leg_fill", "i_leg_ratio")
+
+
+def leg_profile(
+    depth: NDArray[np.float32], intrinsics: tuple[float, float, float, float], base: ArrayLike, up: ArrayLike,
+    half_m: float = 0.35, tol_m: float = 0.3, sigma_z: float = 0.0, low_m: float = 0.3, high_m: float = 0.9,
+    step_m: float = 0.05, shoulder_w: float = -1.0,
+) -> dict[str, float]:
+    """The lower body on the depth image: legs, a pole, a pot or a box side.
+
+    Image rows through the points ``base + k up`` for heights ``k`` from ``low_m`` to
+    ``high_m`` (every ``step_m``) are taken ``half_m`` to either side of the candidate's axis;
+    pixels within ``tol_m + 3 sigma_z`` of the axis point's depth belong to the candidate.
+
+    Parameters
+    ----------
+    depth : (H, W) float32
+        Metres, NaN unknown.
+    intrinsics : (fx, fy, cx, cy)
+    base : (3,)
+        The candidate's centroid dropped onto the floor, camera frame, metres.
+    up : (3,)
+        The floor's unit normal.
+    shoulder_w : float
+        The candidate's shoulder width (m) for ``i_leg_ratio`` (-1: unknown).
+
+    Returns
+    -------
+    dict
+        ``i_leg_w`` (median over the rows of the candidate's pixels' total width, m),
+        ``i_leg_min`` (the narrowest non-empty row, m), ``i_leg_runs`` (median number of
+        separate runs at least 3 cm wide: two legs, one pole), ``i_leg_fill`` (fraction of
+        rows holding the candidate) and ``i_leg_ratio`` (``i_leg_w`` over ``shoulder_w``).
+    """
+    fx, fy, cx, cy = intrinsics
+    H, W = depth.shape
+    b = np.asarray(base, np.float64)
+    n = np.asarray(up, np.float64)
+    bad = {k: -1.0 for k in LEG_PROFILE_KEYS}
+    ks = np.arange(low_m, high_m + 1e-9, step_m)
+    pts = b[None, :] + ks[:, None] * n[None, :]
+    zz = pts[:, 2]
+    if zz.min() <= 0.1:
+        return bad
+    us = fx * pts[:, 0] / zz + cx
+    vs = np.round(fy * pts[:, 1] / zz + cy).astype(np.int64)
+    ok = (vs >= 0) & (vs < H)
+    if not ok.any():
+        return bad
+    zm = float(zz.mean())
+    half = int(np.ceil(half_m * fx / zm))
+    u0 = max(0, int(np.floor(us.min())) - half)
+    u1 = min(W, int(np.ceil(us.max())) + half + 1)
+    if u1 - u0 < 3:
+        return bad
+    rows = depth[np.clip(vs[ok], 0, H - 1), u0:u1]
+    zr = zz[ok]
+    with np.errstate(invalid="ignore"):
+        m = np.abs(rows - zr[:, None]) < tol_m + 3.0 * sigma_z
+    idx = np.arange(u0, u1)
+    m &= np.abs(idx[None, :] - us[ok][:, None]) <= half
+    px_m = zr / fx
+    wsum = m.sum(axis=1) * px_m
+    starts = np.zeros(m.shape, bool)
+    starts[:, 0] = m[:, 0]
+    starts[:, 1:] = m[:, 1:] & ~m[:, :-1]
+    # runs at least 3 cm wide: count starts whose run length (in px) reaches 0.03 / px_m
+    minpx = np.maximum(1, np.round(0.03 / px_m)).astype(np.int64)
+    runs = np.zeros(len(zr))
+    for i in range(len(zr)):
+        st = np.flatnonzero(starts[i])
+        if st.size == 0:
+            continue
+        ends = np.flatnonzero(m[i] & ~np.r_[m[i, 1:], False])
+        runs[i] = float(np.sum(ends - st + 1 >= minpx[i]))
+    fill = wsum > 0
+    return {
+        "i_leg_w": float(np.median(wsum)),
+        "i_leg_min": float(wsum[fill].min()) if fill.any() else 0.0,
+        "i_leg_runs": float(np.median(runs)),
+        "i_leg_fill": float(fill.mean()),
+        "i_leg_ratio": float(np.median(wsum)) / shoulder_w if shoulder_w > 0 else -1.0,
+    }
+
+
+#: Inputs of the boosted-trees model (:data:`pointloc.humans.people_model.PEOPLE_MODEL`): the
+#: :func:`shape_features` measures, the detector's ``support``, the voxel silhouette profile
+#: (:data:`PROFILE_KEYS`) and the depth-image profiles (:func:`image_profile`, :func:`leg_profile`).
+PEOPLE_INPUTS: tuple[str, ...] = (
+    "height_m", "width_m", "depth_m", "head_width_m", "shoulder_width_m", "head_ratio", "coverage",
+    "spread_m", "fill", "low_m", "top_ratio", "leg_ratio", "leg_width_m", "head_points",
+    "head_offset_m", "range_m", "points", "support",
+) + PROFILE_KEYS + IMAGE_PROFILE_KEYS + LEG_PROFILE_KEYS
