@@ -1,13 +1,17 @@
 """Chapter 6 on the bundled ``people-d435`` studio frames (exact truth): floor, positions,
-heights, the shape checks against the report's chain, the floor re-fit and tracking."""
+heights, the shape checks against the report's chain (the issue's accuracy bars), fresh seeds,
+the floor re-fit and tracking; and the pieces of the accuracy work (boosted trees, depth-image
+profiles, walls under a low ceiling)."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 from pointloc import datasets
-from pointloc.humans import PeopleDetector, Tracker
+from pointloc.humans import GridParams, PeopleDetector, Tracker
+from pointloc.humans.boost import BoostedTrees, fit_boosted_trees
 from pointloc.humans.evaluate import score_frame, summarize
+from pointloc.humans.shape import image_profile, leg_profile
 
 
 @pytest.fixture(scope="module")
@@ -61,12 +65,122 @@ def test_shape_checks_beat_the_reports_chain(frames, runs):
     # without checks (the report's behaviour) the grid chain finds every expected person but
     # takes distractors for people
     assert none["recall"] >= 0.97 and none["distractor_frames"] > 0.5 and none["precision"] < 0.5
-    # the shape model (quadratic, trained on other seeds) keeps most people and drops nearly
-    # every distractor (measured: precision 0.84, recall 0.86, exact count 0.63, no distractor)
-    assert model["distractor_frames"] <= 0.05
-    assert model["precision"] >= 0.83 and model["recall"] >= 0.85 and model["count_exact"] >= 0.6
-    # ... and beats the first version (3D chain with the linear model) on both counts
+    # the boosted-trees model (depth-image profiles, trained on seeds 5000-5599): the issue's
+    # precision and distractor bars are met (measured: precision 0.976, 1.7 % of frames)
+    assert model["precision"] >= 0.95
+    assert model["distractor_frames"] < 0.05
+    # recall and exact counts are NOT at the issue's 0.95 / 0.90 yet (measured: recall 0.871,
+    # exact count 0.767; 10 of the 12 misses are one person 41 % visible behind another, in
+    # the 10 frames of a static sequence): held here as regressions guards, not as the bars
+    assert model["recall"] >= 0.86 and model["count_exact"] >= 0.75
+    # ... and it beats the first version (3D chain with the linear model) on both counts
     assert model["precision"] > first["precision"] and model["recall"] > first["recall"]
+
+
+def test_fresh_seeds_precision_and_distractors():
+    """Single frames of fresh studio seeds (a part of the chapter's hold-out 7700-7759, never
+    used for training or tuning): no false positive, no distractor taken for a person
+    (measured on these 8: precision 1.0, recall 0.91, exact count 0.75)."""
+    from pointloc.studio.scenes import people
+
+    scores = []
+    for seed in range(7700, 7708):
+        s = people.generate(seed, sensor="d435", with_color=False)
+        scores.append(score_frame(PeopleDetector(s.intrinsics).detect(s.depth), s.truth))
+    r = summarize(scores)
+    assert r["precision"] >= 0.95 and r["distractor_frames"] < 0.05
+    assert r["recall"] >= 0.85  # regression guard; the issue's 0.95 is not met (0.899 on all 60)
+
+
+def test_boosted_trees_learn_and_round_trip():
+    """The trees separate a non-linear (ring) class boundary, deterministically, and survive
+    to_dict / from_dict."""
+    rng = np.random.default_rng(1)
+    X = rng.uniform(-1, 1, (600, 3))
+    y = (np.hypot(X[:, 0], X[:, 1]) < 0.6).astype(int)
+    names = ("a", "b", "noise")
+    m1 = fit_boosted_trees(X[:400], y[:400], names, n_trees=150, depth=3, learning_rate=0.1)
+    m2 = fit_boosted_trees(X[:400], y[:400], names, n_trees=150, depth=3, learning_rate=0.1)
+    np.testing.assert_array_equal(m1.decision(X), m2.decision(X))
+    acc = np.mean((m1.decision(X[400:]) > 0) == y[400:])
+    assert acc >= 0.93
+    m3 = BoostedTrees.from_dict(m1.to_dict())
+    np.testing.assert_array_equal(m1.decision(X), m3.decision(X))
+    f = {"a": float(X[0, 0]), "b": float(X[0, 1]), "noise": float(X[0, 2])}
+    assert m1.probability(f) == pytest.approx(1 / (1 + np.exp(-m1.decision(X[:1])[0])))
+
+
+def _silhouette(width_at, z=3.0, top_y=-0.3, shape=(480, 640), f=383.0):
+    """Depth image of a flat silhouette facing a level camera at depth ``z``: a pixel is on it
+    when its point's |x| < width_at(d) / 2, d = depth below the top (m)."""
+    h, w = shape
+    v, u = np.mgrid[0:h, 0:w].astype(float)
+    X = (u - (w - 1) / 2) * z / f
+    Y = (v - (h - 1) / 2) * z / f
+    d = Y - top_y
+    inside = (d >= 0) & (np.abs(X) < width_at(np.clip(d, 0, None)) / 2)
+    return np.where(inside, z, np.nan).astype(np.float32)
+
+
+def test_image_profile_tells_head_and_shoulders_from_a_box():
+    intr = (383.0, 383.0, 319.5, 239.5)
+    up = np.array([0.0, -1.0, 0.0])
+
+    def person(d):
+        return np.where(d < 0.22, 0.18, np.where(d < 0.28, 0.12, 0.46))
+
+    def box(d):
+        return np.full_like(d, 0.46)
+
+    head = np.array([0.0, -0.3, 3.0])
+    p = image_profile(_silhouette(person), intr, head, up)
+    b = image_profile(_silhouette(box), intr, head, up)
+    assert p["i_head_w"] == pytest.approx(0.18, abs=0.02) and p["i_sh_w"] == pytest.approx(0.46, abs=0.02)
+    assert p["i_neck_w"] == pytest.approx(0.12, abs=0.02)
+    assert p["i_head_ratio"] < 0.45 and p["i_neck_ratio"] < 0.75
+    assert b["i_head_ratio"] == pytest.approx(1.0, abs=0.05) and b["i_neck_ratio"] > 0.95
+    # no depth near the head: every measure is -1 (unknown), not a silent zero
+    empty = image_profile(np.full((480, 640), np.nan, np.float32), intr, head, up)
+    assert set(empty.values()) == {-1.0}
+
+
+def test_legs_are_two_runs_a_pole_is_one():
+    intr = (383.0, 383.0, 319.5, 239.5)
+    up = np.array([0.0, -1.0, 0.0])
+    cam_h = 1.3
+    z = 3.0
+    h, w = 480, 640
+    v, u = np.mgrid[0:h, 0:w].astype(float)
+    X = (u - 319.5) * z / 383.0
+    H = cam_h - (v - 239.5) * z / 383.0  # height above the floor of the pixel's point
+    band = (H > 0.0) & (H < 1.0)
+    legs = band & (np.abs(np.abs(X) - 0.1) < 0.06)  # two 12 cm legs, 8 cm apart
+    pole = band & (np.abs(X) < 0.025)
+    base = np.array([0.0, cam_h, z])
+    a = leg_profile(np.where(legs, z, np.nan).astype(np.float32), intr, base, up)
+    b = leg_profile(np.where(pole, z, np.nan).astype(np.float32), intr, base, up)
+    assert a["i_leg_runs"] == 2 and a["i_leg_w"] == pytest.approx(0.24, abs=0.02)
+    assert b["i_leg_runs"] == 1 and b["i_leg_w"] == pytest.approx(0.05, abs=0.015)
+    assert a["i_leg_fill"] == b["i_leg_fill"] == 1.0
+
+
+def test_low_ceiling_is_not_a_wall():
+    """A ceiling 2.45 m high (inside the 2.5 m height band; studio rooms have ceilings from
+    2.4 m) used to turn every floor cell under it into a "wall", dropping the person-sized
+    box standing there; walls must also rise through 2.05-2.4 m."""
+    from test_humans import D435, _raycast_boxes
+
+    boxes = [([-0.25, 4.0, 0.0], [0.2, 4.3, 1.75]), ([-4.0, 1.0, 2.45], [4.0, 9.0, 2.7])]
+    depth, _ = _raycast_boxes(D435, (1.3, 10.0), boxes)
+    old = PeopleDetector(D435, classifier="none", grid=GridParams(wall_mid_m=None, drop_above_head=False))
+    new = PeopleDetector(D435, classifier="none", debug=True)
+    a = [old.detect(depth) for _ in range(2)][-1]
+    b = [new.detect(depth) for _ in range(2)][-1]
+    assert a.count == 0
+    assert b.count >= 1  # (a flat 45 cm top may give two heads without the shape checks)
+    for p in b.people:
+        assert abs(p.floor_position_m[0] + 0.025) < 0.3 and p.height_m == pytest.approx(1.75, abs=0.06)
+    assert b.stage_data["wall_cells"].sum() == 0
 
 
 def test_floor_refit_after_camera_bump(frames):

@@ -901,18 +901,17 @@ def leg_profile(
     m &= np.abs(idx[None, :] - us[ok][:, None]) <= half
     px_m = zr / fx
     wsum = m.sum(axis=1) * px_m
-    starts = np.zeros(m.shape, bool)
-    starts[:, 0] = m[:, 0]
-    starts[:, 1:] = m[:, 1:] & ~m[:, :-1]
-    # runs at least 3 cm wide: count starts whose run length (in px) reaches 0.03 / px_m
-    minpx = np.maximum(1, np.round(0.03 / px_m)).astype(np.int64)
-    runs = np.zeros(len(zr))
-    for i in range(len(zr)):
-        st = np.flatnonzero(starts[i])
-        if st.size == 0:
-            continue
-        ends = np.flatnonzero(m[i] & ~np.r_[m[i, 1:], False])
-        runs[i] = float(np.sum(ends - st + 1 >= minpx[i]))
+    # runs of body pixels per row (starts and ends pair up in raster order); count those at
+    # least 3 cm wide
+    starts = m.copy()
+    starts[:, 1:] &= ~m[:, :-1]
+    ends = m.copy()
+    ends[:, :-1] &= ~m[:, 1:]
+    sr, sc = np.nonzero(starts)
+    _, ec = np.nonzero(ends)
+    minpx = np.maximum(1.0, np.round(0.03 / px_m))
+    wide = (ec - sc + 1) >= minpx[sr]
+    runs = np.bincount(sr[wide], minlength=len(zr)).astype(np.float64)
     fill = wsum > 0
     return {
         "i_leg_w": float(np.median(wsum)),
