@@ -11,9 +11,10 @@
 # baseline (`PeopleDetector(method="report")`). Ours (`method="grid"`, the default) works on
 # the depth image once the floor is cached: cut-off and height band per pixel, voxels aligned
 # with the floor under one integer key, walls and tall furniture dropped as floor cells holding
-# anything above 2.4 m before clustering; a shape model (quadratic logistic, trained on studio
-# seeds disjoint from every test set) tells people from coat racks, pillars and boxes; a
-# floor-plane tracker keeps ids. This notebook redraws the report's
+# anything above 2.4 m (and rising through 2.05-2.4 m: a low ceiling is not a wall) before
+# clustering; a shape model (boosted trees on voxel and depth-image measures of each
+# candidate, trained on studio seeds 5000-5599, disjoint from every test set) tells people
+# from coat racks, pillars and boxes; a floor-plane tracker keeps ids. This notebook redraws the report's
 # Figures 9 to 21 on the bundled `people-d435` frames (studio D435 frames with exact truth),
 # prints its Appendix 1 variables and Appendix 2 times beside ours, and measures precision and
 # recall by distance.
@@ -177,8 +178,11 @@ plt.show()
 # - *+ shape checks*: the same with hand-set range checks (`classifier="rules"`);
 # - *+ shape model (1st)*: the first version's linear model on the same chain;
 # - *+ HOG*: that, averaged with OpenCV's HOG people detector on the colour image;
-# - *ours*: floor-grid chain (walls dropped early) and the quadratic shape model;
-# - *ours + HOG*: the model trained with the HOG score as one more input;
+# - *ours, previous model*: floor-grid chain (walls dropped early) and the previous
+#   quadratic logistic shape model with its hard gates;
+# - *ours*: the same chain and the boosted-trees model on the voxel measures plus the
+#   head, neck, shoulder and leg widths measured on the depth image itself;
+# - *ours + HOG*: the previous model trained with the HOG score as one more input;
 # - *ours, 2 px steps*: ours on every 2nd row and column (what subsampling would cost).
 
 # %%
@@ -190,6 +194,9 @@ def run_variant(args):
     from pointloc.humans.evaluate import score_frame, summarize
     if kw.pop("step2", False):
         kw["grid"] = GridParams(pixel_step=2)
+    if kw.pop("previous", False):
+        from pointloc.humans.shape import DEFAULT_MODEL
+        kw["model"] = DEFAULT_MODEL
     hog = kw.get("use_hog", False)
     scores, det, seq = [], None, object()
     for s in ds.load("people-d435", check=False):
@@ -203,8 +210,9 @@ variants = [("baseline (report)", {"method": "report", "classifier": "none"}),
             ("+ shape checks", {"method": "report", "classifier": "rules"}),
             ("+ shape model (1st)", {"method": "report"}),
             ("+ HOG", {"method": "report", "use_hog": True}),
+            ("ours, previous model", {"previous": True}),
             ("ours", {}),
-            ("ours + HOG", {"use_hog": True}),
+            ("ours + HOG", {"use_hog": True, "previous": True}),
             ("ours, 2 px steps", {"step2": True})]
 results = dict(map_frames(run_variant, variants, workers=2))
 def table(results):
@@ -216,35 +224,36 @@ print("people-d435 (60 frames, 6 sequences)")
 table(results)
 
 # %% [markdown]
-# **Fresh seeds.** The same rule on single studio frames of seeds 400 to 423 (random rooms and
-# corridors, 0 to 8 people, random distractors), none of them used in training (seeds 300-369
-# and 1000-1257) nor in `people-d435` (seed 0). Their candidates were looked at when the
-# model's quadratic form was chosen, so the chapter also reports an untouched hold-out (seeds
-# 500-539), where ours gains precision over the first version (0.87 against 0.80) but not
-# recall (0.73 both): people in touching groups are still rejected or merged.
+# **Fresh seeds.** The same rule on single studio frames of seeds 7700 to 7723, the first
+# 24 of the chapter's hold-out (seeds 7700-7759: random rooms, 0 to 8 people, random
+# distractors), never used for training (seeds 5000-5599) nor for any choice of the model;
+# `people-d435` is seed 0.
 
 # %%
 def run_fresh(seed):
     from pointloc.studio.scenes import people
     from pointloc.humans import PeopleDetector
     from pointloc.humans.evaluate import score_frame, explain_misses
-    s = people.generate(seed, sensor="d435")
+    s = people.generate(seed, sensor="d435", with_color=False)
     out = {}
+    from pointloc.humans.shape import DEFAULT_MODEL
     for name, kw in (("baseline (report)", {"method": "report", "classifier": "none"}),
-                     ("+ shape model (1st)", {"method": "report"}), ("ours", {}), ("ours + HOG", {"use_hog": True})):
-        r = PeopleDetector(s.intrinsics, **kw).detect(s.depth, s.color if kw.get("use_hog") else None)
+                     ("+ shape model (1st)", {"method": "report"}), ("ours, previous model", {"model": DEFAULT_MODEL}),
+                     ("ours", {})):
+        r = PeopleDetector(s.intrinsics, **kw).detect(s.depth)
         out[name] = (score_frame(r, s.truth), explain_misses(r, s.truth) if name == "ours" else [])
     return out
 
-fresh = map_frames(run_fresh, list(range(400, 424)), workers=2)
+fresh = map_frames(run_fresh, list(range(7700, 7724)), workers=2)
 fresh_results = {name: summarize([f[name][0] for f in fresh]) for name in fresh[0]}
-print("fresh seeds 400-423 (24 frames)")
+print("fresh seeds 7700-7723 (24 frames)")
 table(fresh_results)
 
 # %% [markdown]
 # **Where ours still fails.** Each missed expected person, by cause: *rejected* (a candidate
-# was there but the shape model said no: mostly people less than half visible, hidden behind
-# another person or furniture), *merged* (one head for two people) or *no candidate*.
+# was there but the shape model said no: mostly people partly hidden behind another person or
+# furniture, or in touching groups), *merged* (one head for two people) or *no candidate*
+# (far people whose points fall apart, people against a wall).
 
 # %%
 from collections import Counter
@@ -257,6 +266,10 @@ for m in misses:
 # %%
 print("by distance (ours, people-d435):")
 for row in results["ours"]["by_range"]:
+    print(f"  {row['range_m'][0]}-{row['range_m'][1]} m: recall {row['recall']:.2f} ({row['tp']}/{row['tp'] + row['fn']}), "
+          f"precision {row['precision']:.2f}")
+print("by distance (ours, fresh seeds 7700-7723):")
+for row in fresh_results["ours"]["by_range"]:
     print(f"  {row['range_m'][0]}-{row['range_m'][1]} m: recall {row['recall']:.2f} ({row['tp']}/{row['tp'] + row['fn']}), "
           f"precision {row['precision']:.2f}")
 fig, ax = plt.subplots(1, 2, figsize=(10, 3.5))
@@ -290,10 +303,15 @@ for s in frames:
 #   frames, 3.6 times faster than the Open3D-built chain, and still far from the 4 ms:
 #   the per-candidate head search and shape measures cost about half of it.
 # - Subsampling the image (2 px steps) is not free: far people then hold too few voxels.
-# - The quadratic shape model lifts precision and recall from 0.79 and 0.79 (first version) to
-#   0.84 and 0.86 on `people-d435`, and from 0.76 and 0.69 to 0.88 and 0.86 on 40 fresh seeds
-#   (the chapter's table), with no distractor taken for a person in the dataset; on the
-#   untouched hold-out only precision improves (0.80 to 0.87, recall 0.73). The 0.95
-#   is not reached: most misses left are people less than half visible (behind another person
-#   or furniture) or in touching groups, rejected by the shape model, and a few touching people
-#   share a head.
+# - The boosted-trees shape model, which adds the head, neck, shoulder and leg widths measured
+#   on the depth image (a head is 15 to 20 cm, three or four 5 cm voxels but 12 or more
+#   pixels even at 5 m), lifts precision from 0.84 (the previous quadratic model) to 0.98 on
+#   `people-d435` and from 0.84 to 1.00 on fresh seeds 7700-7723, with 1.7 % and 0 % of the
+#   frames showing a distractor taken for a person; recall rises a little (0.86 to 0.87, and
+#   0.84 to 0.88), exact counts from 0.63 to 0.77 and from 0.63 to 0.79. On all 60 hold-out
+#   seeds (7700-7759): precision 1.00, recall 0.90, exact count 0.83, no distractor frame.
+# - The precision and distractor bars are met; its 0.95 recall and 90 % exact counts
+#   are not: the misses left are people partly hidden behind another person (on
+#   `people-d435` 10 of the 12 misses are one 41 %-visible person in the 10 frames of a
+#   static sequence), members of touching groups and a few far people whose points fall
+#   apart.
