@@ -27,10 +27,8 @@ __all__ = ["BoostedTrees", "fit_boosted_trees", "feature_vector"]
 
 def feature_vector(features: dict[str, float], inputs: Sequence[str]) -> NDArray[np.float64]:
     """The named measures of a candidate as an input vector (missing or non-finite: -1)."""
-    out = np.empty(len(inputs))
-    for i, k in enumerate(inputs):
-        v = float(features.get(k, -1.0))
-        out[i] = v if np.isfinite(v) else -1.0
+    out = np.array([features.get(k, -1.0) for k in inputs], np.float64)
+    out[~np.isfinite(out)] = -1.0
     return out
 
 

@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DegenerateError, InputError
 from . import stages as S
-from .boost import BoostedTrees
+from .boost import BoostedTrees, feature_vector
 from .floorgrid import FloorGrid, GridParams
 from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, leg_profile, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, hog_box, hog_score, shape_features, shape_score
 
@@ -579,10 +579,16 @@ class PeopleDetector:
         """Candidates (points, head) -> accepted people (nearest first) and rejected ones."""
         people: list[Person] = []
         rejected: list[Person] = []
-        for pts, head in cands:
-            if len(pts) == 0:
-                continue
-            person = self._make_person(pts, head, color)
+        batch = self._batched(color)
+        made = [self._make_person(pts, head, color) for pts, head in cands if len(pts)]
+        if batch and made:
+            # the boosted trees score all candidates of the frame in one call
+            m = self.model
+            X = np.array([feature_vector(q.features, m.inputs) for q in made])
+            z = np.clip(m.decision(X), -50.0, 50.0)
+            for q, zi in zip(made, z):
+                q.confidence = _rescale(float(1.0 / (1.0 + np.exp(-zi))), m.threshold_p)
+        for person in made:
             (people if person.confidence >= 0.5 else rejected).append(person)
         people.sort(key=lambda q: float(np.linalg.norm(q.floor_position_m)))
         return people, rejected
@@ -621,6 +627,11 @@ class PeopleDetector:
         data = {"voxels": vox, "kept": keep, "labels": labels} if self.debug else {}
         return self._finish(people, rejected, nclusters, "ok", "", clock, t0, data)
 
+    def _batched(self, color: Any) -> bool:
+        """The confidences come from one batched call of the boosted trees (no HOG input)."""
+        return (self.classifier == "model" and isinstance(self.model, BoostedTrees)
+                and not (self.use_hog and color is not None and self.intrinsics is not None))
+
     def _make_person(self, pts: NDArray[np.float32], head: NDArray[np.float64], color: Any) -> Person:
         floor = self._floor
         c = pts.mean(axis=0).astype(np.float64)
@@ -636,7 +647,9 @@ class PeopleDetector:
             feats.update(self._image_profile(head, fpos, feats))
             conf, checks = shape_score(feats, self.shape_limits)
             feats.update({f"check_{k}": v for k, v in checks.items()})
-            if self.classifier == "model":
+            if self._batched(color):
+                conf = 0.0  # set by _classify, for all candidates at once
+            elif self.classifier == "model":
                 conf = self.model.probability(feats, self.shape_limits)
                 if isinstance(self.model, BoostedTrees):
                     # the trees were trained on every candidate, gates and all: no hard gates;
