@@ -24,6 +24,7 @@ import pickle
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -33,8 +34,11 @@ ROOT = Path(__file__).resolve().parents[1]
 SETTINGS = dict(n_trees=300, depth=3, learning_rate=0.05, l2=1.0, min_leaf=5, n_bins=32, threshold_p=0.5)
 
 
-def candidates_of(depth, intrinsics, truth):
-    """(feature dicts, labels, weights) of one frame's candidates."""
+def candidates_of(depth: Any, intrinsics: Any, truth: dict[str, Any]) -> tuple[list[dict[str, float]], Any, Any]:
+    """(feature dicts, labels (N,) 0/1, weights (N,)) of one frame's candidates.
+
+    ``depth`` is the (H, W) float32 frame in metres, ``intrinsics`` its DepthIntrinsics.
+    """
     from pointloc.humans import PeopleDetector
     from pointloc.humans.evaluate import label_candidates
 
@@ -49,7 +53,8 @@ def candidates_of(depth, intrinsics, truth):
     return [dict(c.features) for c in cands], lab, w
 
 
-def _one(args):
+def _one(args: tuple[int, Any]) -> tuple[int, tuple[list[dict[str, float]], Any, Any]]:
+    """One training seed (generated unless ``frame`` is given): its candidates."""
     seed, frame = args
     if frame is None:
         from pointloc.studio.scenes import people

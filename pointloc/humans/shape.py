@@ -144,8 +144,10 @@ def shape_features(
     -------
     dict
         ``height_m``, ``width_m``, ``depth_m``, ``head_width_m``, ``shoulder_width_m``,
-        ``head_ratio``, ``coverage``, ``spread_m``, ``range_m`` (horizontal distance from the
-        camera), ``points``.
+        ``head_ratio``, ``coverage``, ``spread_m``, ``fill``, ``low_m``, ``top_ratio``,
+        ``leg_ratio``, ``leg_width_m``, ``head_points``, ``head_offset_m``, ``range_m``
+        (horizontal distance from the camera), ``points``, and the silhouette profile
+        :data:`PROFILE_KEYS` (:func:`_profile`).
     """
     p = np.asarray(points, dtype=np.float64)
     B = floor_basis(floor)
