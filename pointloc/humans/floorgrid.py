@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .fastgrid import band_limits, band_pixels, floor_points, voxelize, wall_points
 from .stages import Plane, floor_basis, grid_clusters, head_split
 
 __all__ = ["GridParams", "FloorGrid"]
@@ -112,6 +113,9 @@ class FloorGrid:
         self.h0 = float(params.min_height_m)
         self.nh = int(np.ceil((float(params.max_height_m) - self.h0) / vox)) + 3  # +1 margin each side
         self.ncell = self.nx * self.ny
+        self._table: NDArray[np.int64] | None = None  # key -> voxel scratch table (voxelize)
+        self.key_dtype = np.int32 if self.ncell * self.nh < 2**31 else np.int64
+        self.limits = band_limits(self.G, float(self.d), float(params.min_height_m), float(params.max_height_m), zc)
 
     def candidates(self, depth: NDArray[np.float32], keep_debug: bool = False, now: Any = None) -> tuple[
             list[tuple[NDArray[np.float32], NDArray[np.float64]]], int, dict[str, Any], dict[str, float]]:
@@ -149,51 +153,28 @@ class FloorGrid:
         p = self.params
         s = self.step
         z = depth[::s, ::s].ravel() if s > 1 else depth.ravel()
-        h = z * self.G
-        h += self.d
-        with np.errstate(invalid="ignore"):
-            keep = (h >= np.float32(p.min_height_m)) & (h <= np.float32(p.max_height_m)) & (z <= np.float32(p.cutoff_m))
-        idx = np.flatnonzero(keep)
+        idx, zk, hk = band_pixels(z, self.G, self.d, p.min_height_m, p.max_height_m, p.cutoff_m, self.limits)
         t1 = clock(); laps["cutoff"] = t1 - t; t = t1
-        n = idx.size
-        if n == 0:
+        if idx.size == 0:
             laps.update(convert=0.0, voxel=0.0, height=0.0, cluster=0.0, subcluster=0.0)
             return [], 0, {}, laps
-        zk = z[idx]
-        hk = h[idx]
-        xk = zk * self.R[idx]
-        yk = zk * self.F[idx]
-        inv = self.inv
-        # floor cells (a one-cell margin on every side, so +-1 neighbour steps never wrap)
-        ix = ((xk - np.float32(self.x0)) * inv).astype(np.int32)
-        iy = ((yk - np.float32(self.y0)) * inv).astype(np.int32)
-        cell = ix * np.int32(self.ny) + iy
+        # floor-frame points, floor cells and voxel keys (a one-cell margin on every side, so
+        # +-1 neighbour steps never wrap)
+        xk, yk, cell, key = floor_points(idx, zk, hk, self.R, self.F, self.x0, self.y0, self.h0, self.inv,
+                                         self.ny, self.nh, self.key_dtype)
         t1 = clock(); laps["convert"] = t1 - t; t = t1
         # walls and tall furniture, removed before voxelising: cells holding a point above
         # any head
-        tall = hk >= np.float32(self.grid.wall_height_m)
-        wall_cells = np.zeros(self.ncell, bool)
-        wall_cells[cell[tall]] = True
-        sel = np.flatnonzero(~wall_cells[cell])
-        n = sel.size
-        cell, xk, yk, hk = cell[sel], xk[sel], yk[sel], hk[sel]
+        keep, wall_cells = wall_points(cell, hk, self.grid.wall_height_m, self.ncell)
+        if keep is not None:
+            key, xk, yk, hk = key.take(keep), xk.take(keep), yk.take(keep), hk.take(keep)
         t1 = clock(); laps["height"] = t1 - t; t = t1
-        if n == 0:
+        if key.size == 0:
             laps.update(voxel=0.0, cluster=0.0, subcluster=0.0)
             return [], 0, {}, laps
-        ih = ((hk - np.float32(self.h0)) * inv).astype(np.int64) + 1
-        key = cell.astype(np.int64) * self.nh + ih
-        ib = max(1, int(n - 1).bit_length())
-        key <<= ib
-        key |= np.arange(n, dtype=np.int64)
-        key.sort()
-        order = key & ((1 << ib) - 1)
-        vk = key >> ib
-        first = np.empty(n, bool)
-        first[0] = True
-        np.not_equal(vk[1:], vk[:-1], out=first[1:])
-        starts = np.flatnonzero(first)
-        uniq = vk[starts]
+        if self._table is None:
+            self._table = np.empty(self.ncell * self.nh, np.int64)
+        uniq, f, _ = voxelize(key, xk, yk, hk, self._table)
         t1 = clock(); laps["voxel"] = t1 - t; t = t1
         labels = grid_clusters(uniq, p.min_cluster_points, p.max_cluster_points, (self.ny * self.nh, self.nh, 1))
         ncl = int(labels.max() + 1) if labels.size else 0
@@ -201,28 +182,12 @@ class FloorGrid:
         cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]] = []
         debug: dict[str, Any] = {}
         if ncl or keep_debug:
-            cnt_all = np.diff(np.r_[starts, n])
             member = np.flatnonzero(labels >= 0)
             ls = labels[member]
-            # clusters without a voxel reaching the head band's height bin cannot hold a head:
-            # their centroids are not needed
+            # clusters without a voxel reaching the head band's height bin cannot hold a head
             topc = np.full(ncl, -1, np.int64)
             np.maximum.at(topc, ls, uniq[member] % self.nh)
-            cl_ok = topc >= int(np.floor((p.head_min_m - self.h0) * float(inv))) + 1
-            vox_ok = np.ones(uniq.size, bool) if keep_debug else np.zeros(uniq.size, bool)
-            vox_ok[member[cl_ok[ls]]] = True
-            vsel = np.flatnonzero(vox_ok)
-            op = order[np.repeat(vox_ok, cnt_all)]
-            cnt = cnt_all[vsel]
-            st = np.zeros(vsel.size, np.int64)
-            if vsel.size > 1:
-                np.cumsum(cnt[:-1], out=st[1:])
-            f = np.zeros((uniq.size, 3), np.float32)
-            if vsel.size:
-                cf = cnt.astype(np.float32)
-                f[vsel, 0] = np.add.reduceat(xk[op], st) / cf
-                f[vsel, 1] = np.add.reduceat(yk[op], st) / cf
-                f[vsel, 2] = np.add.reduceat(hk[op], st) / cf
+            cl_ok = topc >= int(np.floor((p.head_min_m - self.h0) * float(self.inv))) + 1
             head_min = np.float32(p.head_min_m)
             srt = np.argsort(ls, kind="stable")
             member, ls = member[srt], ls[srt]

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from scipy.ndimage import maximum_filter1d
-from scipy.sparse import coo_matrix, csr_matrix
+from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
@@ -48,6 +48,8 @@ __all__ = [
     "floor_basis",
     "euclidean_clusters",
     "grid_clusters",
+    "segment_graph",
+    "union_find",
     "head_subclusters",
     "head_split",
     "head_subclusters_bins",
@@ -789,8 +791,13 @@ def grid_clusters(
 ) -> NDArray[np.int64]:
     """Connected components of occupied voxels under 26-connectivity.
 
-    Each voxel looks up its 13 "forward" neighbours (the other 13 are symmetric) by binary
-    search in the sorted keys; the neighbour pairs go to scipy's connected components.
+    The voxels are first joined into vertical segments (runs of consecutive keys along the
+    z axis, whose stride is 1); two segments in neighbouring columns touch under
+    26-connectivity when their z intervals, one widened by a voxel, overlap, and every such
+    pair is found by looking up, from each segment's lowest voxel, the 8 neighbouring columns
+    at that voxel's level and one below it (:func:`segment_graph`). The components of the
+    segment graph (:func:`union_find`) label the voxels; components are numbered by their
+    first voxel, as scipy's ``connected_components`` numbers them, then relabelled by size.
 
     Parameters
     ----------
@@ -812,29 +819,121 @@ def grid_clusters(
     if m == 0:
         return np.zeros(0, np.int64)
     sx, sy, sz = strides if strides is not None else (1 << (2 * _KEY_BITS), 1 << _KEY_BITS, 1)
-    offs = _FORWARD_OFFSETS[:, 0] * sx + _FORWARD_OFFSETS[:, 1] * sy + _FORWARD_OFFSETS[:, 2] * sz
-    span = int(keys[-1] - keys[0]) + int(offs.max()) + 1
-    nbr = np.empty((m, offs.size), np.int32)
+    if sz != 1:
+        return _filter_sizes(_voxel_components(keys, (sx, sy, sz)), min_points, max_points)
+    seg, a, b = segment_graph(keys, (sx, sy, sz))
+    root = union_find(int(seg[-1]) + 1, a, b)
+    # number the components by their first segment (= first voxel), as scipy does
+    is_root = root == np.arange(root.size, dtype=root.dtype)
+    rank = np.cumsum(is_root, dtype=np.int64) - 1
+    labels = rank[root][seg]
+    return _filter_sizes(labels, min_points, max_points)
+
+
+def segment_graph(
+    keys: NDArray[np.int64], strides: tuple[int, int, int]
+) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]:
+    """Vertical segments of sorted voxel keys and the pairs of segments that touch.
+
+    Parameters
+    ----------
+    keys : (M,) int64
+        Sorted unique voxel keys, ``strides[2] == 1``.
+    strides : (3,) int
+        Key steps along x, y, z.
+
+    Returns
+    -------
+    seg : (M,) int32
+        Segment of each voxel (segments are numbered in key order).
+    a, b : (E,) int32
+        Segment pairs that are 26-adjacent (every touching pair at least once, in either
+        order; a pair may repeat).
+    """
+    sx, sy, sz = (int(v) for v in strides)
+    m = keys.size
+    first = np.empty(m, bool)
+    first[0] = True
+    np.not_equal(keys[1:], keys[:-1] + sz, out=first[1:])
+    starts = np.flatnonzero(first)
+    seg = np.cumsum(first, dtype=np.int32)
+    seg -= 1
+    cols = np.array([dx * sx + dy * sy for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy], np.int64)
+    offs = np.concatenate([cols, cols - sz])  # the neighbour column at the same level, one below
+    lo_off, hi_off = int(offs.min()), int(offs.max())
+    bottoms = keys[starts]
+    span = int(keys[-1] - keys[0]) + hi_off - lo_off + 1
     if span <= _DENSE_TABLE_MAX:
-        # dense lookup table over the key span (reused between calls, reset after use)
         table = _lookup_table(span)
-        rel = keys - keys[0]
-        table[rel] = np.arange(m, dtype=np.int32)
-        for c, o in enumerate(offs):
-            nbr[:, c] = table[rel + o]
+        rel = keys - (int(keys[0]) + lo_off)
+        table[rel] = seg
+        q = table[rel[starts][:, None] + offs[None, :]]
         table[rel] = -1
     else:
-        for c, o in enumerate(offs):
-            q = keys + o
-            j = np.searchsorted(keys, q)
-            np.minimum(j, m - 1, out=j)
-            nbr[:, c] = np.where(keys[j] == q, j, -1)
-    valid = nbr >= 0
-    indptr = np.zeros(m + 1, np.int32)
-    np.cumsum(valid.sum(axis=1, dtype=np.int32), out=indptr[1:])
-    g = csr_matrix((np.ones(int(indptr[-1]), np.int8), nbr[valid], indptr), shape=(m, m))
-    _, labels = connected_components(g, directed=False)
-    return _filter_sizes(labels.astype(np.int64), min_points, max_points)
+        qk = bottoms[:, None] + offs[None, :]
+        j = np.searchsorted(keys, qk)
+        np.minimum(j, m - 1, out=j)
+        q = np.where(keys[j] == qk, seg[j], -1).astype(np.int32)
+    qf = q.ravel()
+    hit = np.flatnonzero(qf >= 0)
+    a = (hit // offs.size).astype(np.int32)
+    return seg, a, qf[hit].astype(np.int32, copy=False)
+
+
+def union_find(n: int, a: NDArray[np.integer], b: NDArray[np.integer]) -> NDArray[np.int32]:
+    """Connected components of an undirected graph by vectorised union-find.
+
+    Each round hooks, for every edge whose ends have different roots, the larger root under
+    the smaller (``np.minimum.at``), then compresses every path to its root by pointer
+    jumping, until no edge joins two roots.
+
+    Parameters
+    ----------
+    n : int
+        Nodes.
+    a, b : (E,) int
+        Edges.
+
+    Returns
+    -------
+    (n,) int32
+        Root of each node: the smallest node of its component.
+    """
+    parent = np.arange(n, dtype=np.int32)
+    a = np.asarray(a, np.int32)
+    b = np.asarray(b, np.int32)
+    lo = np.minimum(a, b)
+    hi = np.maximum(a, b)
+    while hi.size:
+        np.minimum.at(parent, hi, lo)
+        while True:
+            pp = parent[parent]
+            if np.array_equal(pp, parent):
+                break
+            parent = pp
+        pa = parent[lo]
+        pb = parent[hi]
+        sel = np.flatnonzero(pa != pb)
+        pa, pb = pa[sel], pb[sel]
+        lo = np.minimum(pa, pb)
+        hi = np.maximum(pa, pb)
+    return parent
+
+
+def _voxel_components(keys: NDArray[np.int64], strides: tuple[int, int, int]) -> NDArray[np.int64]:
+    """26-connected components of voxels by direct neighbour lookup (any strides)."""
+    m = keys.size
+    sx, sy, sz = strides
+    offs = _FORWARD_OFFSETS[:, 0] * sx + _FORWARD_OFFSETS[:, 1] * sy + _FORWARD_OFFSETS[:, 2] * sz
+    a_parts, b_parts = [], []
+    for o in offs:
+        q = keys + o
+        j = np.searchsorted(keys, q)
+        np.minimum(j, m - 1, out=j)
+        hit = np.flatnonzero(keys[j] == q)
+        a_parts.append(hit)
+        b_parts.append(j[hit])
+    return _components(m, np.concatenate(a_parts), np.concatenate(b_parts))
 
 
 #: Largest key span (cells) for which :func:`grid_clusters` uses a dense lookup table.
