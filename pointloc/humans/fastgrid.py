@@ -270,7 +270,7 @@ def voxelize(
     first = np.empty(n, bool)
     first[0] = True
     np.not_equal(ks[1:], ks[:-1], out=first[1:])
-    uniq = ks[first]
+    uniq = ks.take(np.flatnonzero(first))
     v = uniq.size
     table[uniq] = np.arange(v)
     vid = table.take(key)

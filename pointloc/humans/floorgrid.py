@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .fastgrid import band_limits, band_pixels, floor_points, voxelize, wall_points
-from .stages import Plane, floor_basis, grid_clusters, head_split
+from .stages import Plane, floor_basis, grid_clusters, head_split_groups
 
 __all__ = ["GridParams", "FloorGrid"]
 
@@ -182,34 +182,39 @@ class FloorGrid:
         cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]] = []
         debug: dict[str, Any] = {}
         if ncl or keep_debug:
+            # the voxels of each cluster, cluster by cluster; only clusters reaching the head
+            # band (their highest voxel centroid) can hold a head
             member = np.flatnonzero(labels >= 0)
-            ls = labels[member]
-            # clusters without a voxel reaching the head band's height bin cannot hold a head
-            topc = np.full(ncl, -1, np.int64)
-            np.maximum.at(topc, ls, uniq[member] % self.nh)
-            cl_ok = topc >= int(np.floor((p.head_min_m - self.h0) * float(self.inv))) + 1
-            head_min = np.float32(p.head_min_m)
-            srt = np.argsort(ls, kind="stable")
-            member, ls = member[srt], ls[srt]
-            bounds = np.searchsorted(ls, np.arange(ncl + 1))
-            for c in range(ncl):
-                if not cl_ok[c]:
-                    continue
-                mem = member[bounds[c]: bounds[c + 1]]
-                fc = f[mem]
-                if fc[:, 2].max() < head_min:
-                    continue
-                fc64 = fc.astype(np.float64)
-                sub, heads = head_split(fc64[:, :2], fc64[:, 2], p.head_min_m, p.head_max_m,
-                                        p.subcluster_width_m, p.person_radius_m, p.voxel_m)
-                if not len(heads):
-                    continue
-                fc64[:, 2] -= float(self.d)
-                cp = fc64 @ self.B  # floor frame -> camera frame
-                for k in range(len(heads)):
-                    part = cp[sub == k]
-                    if len(part) >= self.grid.min_person_voxels:
-                        cands.append((part.astype(np.float32), cp[heads[k]]))
+            member = member[np.argsort(labels[member], kind="stable")]
+            bounds = np.searchsorted(labels[member], np.arange(ncl + 1))
+            if ncl:
+                top = np.maximum.reduceat(f[member, 2], bounds[:-1])
+                okc = np.flatnonzero(top >= np.float32(p.head_min_m))
+            else:
+                okc = np.zeros(0, np.int64)
+            if okc.size:
+                sizes = bounds[okc + 1] - bounds[okc]
+                gstart = np.zeros(okc.size, np.int64)
+                np.cumsum(sizes[:-1], out=gstart[1:])
+                mem = np.concatenate([member[bounds[c]: bounds[c + 1]] for c in okc])
+                fc64 = f[mem].astype(np.float64)
+                sub, heads, hgroup = head_split_groups(fc64[:, :2], fc64[:, 2], gstart, p.head_min_m, p.head_max_m,
+                                                       p.subcluster_width_m, p.person_radius_m, p.voxel_m)
+                if heads.size:
+                    fc64[:, 2] -= float(self.d)
+                    cp = fc64 @ self.B  # floor frame -> camera frame
+                    # each head's share: the voxels of its group with its label, in voxel order
+                    nk = int(sub.max()) + 2
+                    share = np.repeat(np.arange(okc.size), sizes) * nk + (sub + 1)
+                    order = np.argsort(share, kind="stable")
+                    end_at = np.cumsum(np.bincount(share, minlength=okc.size * nk))
+                    first = np.r_[0, np.flatnonzero(np.diff(hgroup)) + 1]
+                    rank = np.arange(heads.size) - np.repeat(first, np.diff(np.r_[first, heads.size]))
+                    for j in range(heads.size):
+                        sk = int(hgroup[j]) * nk + int(rank[j]) + 1
+                        a, b = int(end_at[sk - 1]), int(end_at[sk])
+                        if b - a >= self.grid.min_person_voxels:
+                            cands.append((cp[order[a:b]].astype(np.float32), cp[heads[j]]))
             if keep_debug:
                 fd = f.astype(np.float64)
                 fd[:, 2] -= float(self.d)

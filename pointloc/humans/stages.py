@@ -52,6 +52,7 @@ __all__ = [
     "union_find",
     "head_subclusters",
     "head_split",
+    "head_split_groups",
     "head_subclusters_bins",
     "intrinsics_from_organized",
 ]
@@ -1177,6 +1178,126 @@ def head_split(
     labels = np.argmin(dist, axis=1).astype(np.int64)
     labels[dist[np.arange(n), labels] > radius_m] = -1
     return labels, np.asarray(heads, np.int64)
+
+
+def head_split_groups(
+    uv: NDArray[np.float64],
+    h: NDArray[np.float64],
+    starts: NDArray[np.int64],
+    head_min_m: float = REPORT_PARAMS.head_min_m,
+    head_max_m: float = REPORT_PARAMS.head_max_m,
+    width_m: float = REPORT_PARAMS.subcluster_width_m,
+    radius_m: float = REPORT_PARAMS.person_radius_m,
+    cell_m: float = REPORT_PARAMS.voxel_m,
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """:func:`head_split` on many clusters at once, with the same result as one call each.
+
+    The clusters' points are contiguous groups. Each group keeps its own floor-plane grid
+    (anchored at its lowest corner, as :func:`head_split` anchors it); the grids are stacked
+    row-wise in one canvas with ``ceil(width_m / 2 / cell_m)`` empty rows between them, so one
+    pair of maximum filters finds the local peaks of all groups without mixing them. The
+    candidates' pairwise distances are computed in one call and the greedy choice of heads
+    (highest first, ``width_m`` apart) runs on them; every point then goes to the nearest head
+    of its group within ``radius_m``.
+
+    Parameters
+    ----------
+    uv : (N, 2) float64
+        Floor-plane coordinates (right, forward), metres, grouped by cluster.
+    h : (N,) float64
+        Heights above the floor, metres.
+    starts : (G,) int64
+        Index of each group's first point (increasing, ``starts[0] == 0``, groups non-empty).
+    head_min_m, head_max_m, width_m, radius_m, cell_m : float
+        As for :func:`head_split`.
+
+    Returns
+    -------
+    labels : (N,) int64
+        Head per point within its group (0..K_g-1, highest first), -1 = none within
+        ``radius_m``.
+    heads : (K,) int64
+        Indices of the head-top points, group by group, highest first within a group.
+    head_group : (K,) int64
+        Group of each head.
+    """
+    n = h.size
+    ng = starts.size
+    labels = np.full(n, -1, np.int64)
+    empty = np.zeros(0, np.int64)
+    if n == 0 or ng == 0:
+        return labels, empty, empty
+    sizes = np.empty(ng, np.int64)
+    np.subtract(starts[1:], starts[:-1], out=sizes[:-1])
+    sizes[-1] = n - starts[-1]
+    gid = np.repeat(np.arange(ng), sizes)
+    u = np.ascontiguousarray(uv[:, 0])
+    v = np.ascontiguousarray(uv[:, 1])
+    # 1. peaks: highest point of its cell and of the (2r+1)^2 cell window around it
+    gu = np.floor((u - np.minimum.reduceat(u, starts)[gid]) / cell_m).astype(np.int64)
+    gv = np.floor((v - np.minimum.reduceat(v, starts)[gid]) / cell_m).astype(np.int64)
+    nu = np.maximum.reduceat(gu, starts) + 1
+    r = int(np.ceil(width_m / 2 / cell_m))
+    width = int(np.maximum.reduceat(gv, starts).max()) + 1
+    row0 = np.zeros(ng, np.int64)
+    np.cumsum(nu[:-1] + r, out=row0[1:])
+    rows = int(row0[-1] + nu[-1])
+    flat = row0[gid]
+    flat += gu
+    flat *= width
+    flat += gv
+    hmap = np.full(rows * width, -np.inf)
+    np.maximum.at(hmap, flat, h)
+    top_in_cell = h == hmap[flat]
+    hmap = hmap.reshape(rows, width)
+    mx = maximum_filter1d(maximum_filter1d(hmap, 2 * r + 1, axis=0, mode="constant", cval=-np.inf),
+                          2 * r + 1, axis=1, mode="constant", cval=-np.inf)
+    peak_cell = (hmap == mx) & np.isfinite(hmap)
+    cand = np.flatnonzero(peak_cell.ravel()[flat] & top_in_cell)
+    cand = cand[(h[cand] >= head_min_m) & (h[cand] <= head_max_m)]
+    if cand.size == 0:
+        return labels, empty, empty
+    cand = cand[np.lexsort((-h[cand], gid[cand]))]  # by group, then highest first (stable)
+    # 2. heads: greedily, highest first, at least width_m from the heads kept in the group
+    cu, cv = u[cand], v[cand]
+    far = (np.hypot(cu[:, None] - cu[None, :], cv[:, None] - cv[None, :]) >= width_m).tolist()
+    cg = gid[cand].tolist()
+    kept: list[int] = []
+    group_heads: list[int] = []
+    cur = -1
+    for i, gi in enumerate(cg):
+        if gi != cur:
+            cur, group_heads = gi, []
+        row = far[i]
+        if all(row[j] for j in group_heads):
+            group_heads.append(i)
+            kept.append(i)
+    heads = cand[kept]
+    head_group = gid[heads]
+    # 3. every point to the nearest head of its group, within radius_m
+    counts = np.bincount(head_group, minlength=ng)
+    kmax = int(counts.max())
+    first = np.zeros(ng, np.int64)
+    np.cumsum(counts[:-1], out=first[1:])
+    rank = np.arange(heads.size) - first[head_group]
+    hu = np.full((kmax, ng), np.inf)
+    hw = np.full((kmax, ng), np.inf)
+    hu[rank, head_group] = u[heads]
+    hw[rank, head_group] = v[heads]
+    pts = np.flatnonzero(counts[gid] > 0)
+    pg, pu, pv = gid[pts], u[pts], v[pts]
+    best = np.zeros(pts.size, np.int64)
+    bestd = np.full(pts.size, np.inf)
+    for k in range(kmax):  # nearest head (first of equals), as argmin over the distances
+        du = pu - hu[k][pg]
+        dv = pv - hw[k][pg]
+        dk = np.sqrt(du * du + dv * dv)
+        closer = dk < bestd
+        best[closer] = k
+        bestd[closer] = dk[closer]
+    ok = bestd <= radius_m
+    labels[pts[ok]] = best[ok]
+    return labels, heads, head_group
 
 
 def head_subclusters_bins(
