@@ -251,28 +251,62 @@ def depth_to_points(
     """
     if depth_scale is None:
         depth_scale = getattr(intrinsics, "depth_scale", None)
-    z = check_depth(depth, None, depth_scale)
+    d = np.asarray(depth)
+    if d.dtype == np.float32 and d.ndim == 2 and d.size:
+        # metres already: only 0, negative and infinite depths need turning into NaN
+        bad = (d <= 0) | (d == np.inf)
+        if bad.any():
+            d = d.copy()
+            d[bad] = np.nan
+        z = d
+    else:
+        z = check_depth(d, None, depth_scale)
     fx, fy, cx, cy = as_intrinsics(intrinsics)
     h, w = z.shape
     if principal_point == "center":
         cx, cy = w / 2.0, h / 2.0
     elif principal_point != "camera":
         raise InputError(f"principal_point must be 'camera' or 'center', got {principal_point!r}")
-    ku = ((np.arange(w, dtype=np.float64) - cx) / fx).astype(np.float32)
-    kv = ((np.arange(h, dtype=np.float64) - cy) / fy).astype(np.float32)
+    rays = _ray_tables(h, w, fx, fy, cx, cy)
     if organized:
-        out = np.empty((h, w, 3), np.float32)
-        out[..., 0] = z * ku[None, :]
-        out[..., 1] = z * kv[:, None]
-        out[..., 2] = z
-        return out
-    idx = np.flatnonzero(np.isfinite(z))
-    zz = z.ravel()[idx]
+        import cv2
+
+        z = np.ascontiguousarray(z)
+        return cv2.merge((cv2.multiply(z, rays["ku"]), cv2.multiply(z, rays["kv"]), z))
+    zf = z.ravel()
+    idx = np.flatnonzero(zf == zf)  # finite (NaN is the only unknown left)
+    zz = zf.take(idx)
+    k = rays["kuv"].take(idx).view(np.float32).reshape(-1, 2)
     out = np.empty((idx.size, 3), np.float32)
-    out[:, 0] = zz * ku[idx % w]
-    out[:, 1] = zz * kv[idx // w]
+    np.multiply(zz, k[:, 0], out=out[:, 0])
+    np.multiply(zz, k[:, 1], out=out[:, 1])
     out[:, 2] = zz
     return out
+
+
+_RAYS: dict[tuple[int, int, float, float, float, float], dict[str, NDArray[np.float32]]] = {}
+
+
+def _ray_tables(h: int, w: int, fx: float, fy: float, cx: float, cy: float) -> dict[str, NDArray[Any]]:
+    """Per-pixel ray slopes ``(u - cx) / fx`` and ``(v - cy) / fy`` (float32), cached.
+
+    ``ku`` and ``kv`` are (H, W) images; ``kuv`` holds both per pixel as one complex64 (the
+    pair gathered by a single ``take``).
+    """
+    key = (h, w, fx, fy, cx, cy)
+    t = _RAYS.get(key)
+    if t is None:
+        ku = ((np.arange(w, dtype=np.float64) - cx) / fx).astype(np.float32)
+        kv = ((np.arange(h, dtype=np.float64) - cy) / fy).astype(np.float32)
+        pair = np.empty((h, w, 2), np.float32)
+        pair[..., 0] = ku[None, :]
+        pair[..., 1] = kv[:, None]
+        t = {"ku": np.ascontiguousarray(pair[..., 0]), "kv": np.ascontiguousarray(pair[..., 1]),
+             "kuv": pair.view(np.complex64).reshape(-1)}
+        if len(_RAYS) >= 8:
+            _RAYS.clear()
+        _RAYS[key] = t
+    return t
 
 
 def _as_cloud(points: ArrayLike, name: str = "points") -> NDArray[np.float32]:
