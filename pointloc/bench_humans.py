@@ -222,12 +222,16 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
     # our conversion of the whole frame (the report's custom conversion) and the SDK's
     from .humans.stages import depth_to_points
 
-    conv = []
+    conv: list[float] = []
+    conv_org: list[float] = []
     for _ in range(max(1, repeats // 2)):
         for s in frames:
             t0 = time.process_time()
+            depth_to_points(s.depth, s.intrinsics, organized=True)
+            t1 = time.process_time()
             depth_to_points(s.depth, s.intrinsics)
-            conv.append((time.process_time() - t0) * 1e3)
+            conv_org.append((t1 - t0) * 1e3)
+            conv.append((time.process_time() - t1) * 1e3)
     sdk = sdk_conversion_ms(frames, max(1, repeats // 2))
     med = {k: statistics.median(v) for k, v in cpu.items()}
     o3 = {k: statistics.median(v) for k, v in o3d_rows.items()}
@@ -238,24 +242,30 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
         rows.append({"stage": stage, "ours_ms": ours, "ours_wall_ms": ours_wall, "open3d_ms": o3d,
                      "report_ms": report, "note": note})
 
-    row("conversion, whole frame", statistics.median(conv), None, REPORT_MS["conversion (custom)"],
-        "depth_to_points, 640x480")
+    org_ms = statistics.median(conv_org)
+    row("conversion, whole frame", org_ms, None, REPORT_MS["conversion (custom)"],
+        "depth_to_points(organized=True): 640x480x3, as rs.pointcloud"
+        + (f"; SDK / ours = {sdk / org_ms:.1f}x" if sdk else ""))
     row("conversion, RealSense SDK", sdk, None, REPORT_MS["conversion (SDK)"], "rs.pointcloud().calculate + vertices")
-    row("cut-off + height band", med["cutoff"], None, None, "per-pixel height z G + d (floor cached)")
+    row("conversion, valid points", statistics.median(conv), None, None, "depth_to_points: (N, 3) of the known pixels")
+    row("cut-off + height band", med["cutoff"], None, None, "cv2.inRange on per-pixel depth limits of the band (floor cached)")
     row("conversion + voxel grid", med["convert"] + med["voxel"], o3.get("convert", 0) + o3.get("voxel", 0),
-        REPORT_MS["voxel"], "in-band pixels; one integer key, one sort")
+        REPORT_MS["voxel"], "in-band pixels; int32 keys, one sort of the keys, bincount sums")
     row("floor check", med["floor"], None, None, "cached floor verified on a sparse grid")
     row("floor RANSAC (first frame)", statistics.median(floor_ms), o3d_floor, REPORT_MS["floor"],
         "once, then cached")
     row("wall cells / height filter", med["height"], o3.get("height"), None,
         "floor cells with a point above 2.4 m dropped")
     row("Euclidean clustering", med["cluster"], o3.get("cluster"), REPORT_MS["cluster"],
-        "26-connected floor-aligned 5 cm voxels / cluster_dbscan")
+        "26-connected 5 cm voxels: vertical segments + union-find / cluster_dbscan")
     row("head sub-clustering", med["subcluster"], o3.get("subcluster"), REPORT_MS["subcluster"], "")
     row("shape classification", med["classify"], None, None, "not in the report")
     row("total per frame", med["total"], o3.get("total"), REPORT_MS["total"],
         f"{len(frames)} frames x {repeats}; Open3D / ours = {o3.get('total', float('nan')) / med['total']:.1f}x",
         statistics.median(wall))
+    nocls = statistics.median(t - c for t, c in zip(cpu["total"], cpu["classify"]))
+    row("total, report's stages only", nocls, o3.get("total"), REPORT_MS["total"],
+        f"total without shape classification; Open3D / ours = {o3.get('total', float('nan')) / nocls:.1f}x")
     rdets = [PeopleDetector(s.intrinsics, timer="cpu", method="report") for s in frames]
     for d, s in zip(rdets, frames):
         d.detect(s.depth)

@@ -1,0 +1,203 @@
+"""Tests of chapter 6's fast stages against straightforward reference implementations.
+
+Each fast path (voxel segments and union-find clustering, the vectorised head split, the
+OpenCV band test, the sort-free voxel grid, the cached-ray depth conversion) must give what a
+plain, obviously correct implementation gives on small random inputs.
+"""
+from __future__ import annotations
+
+from collections import defaultdict, deque
+
+import numpy as np
+import pytest
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from pointloc.humans import fastgrid as FG
+from pointloc.humans import stages as S
+from pointloc.io import DepthIntrinsics
+
+
+# ------------------------------------------------------------------------------ references
+def _flood_fill_labels(ijk: np.ndarray, min_points: int, max_points: int) -> np.ndarray:
+    """26-connected components of integer voxels by k-d tree neighbours and BFS, numbered by
+    first voxel, then relabelled by decreasing size (ties: first voxel first), -1 outside
+    [min_points, max_points]."""
+    n = len(ijk)
+    tree = cKDTree(ijk.astype(float))
+    nbrs = tree.query_ball_point(ijk.astype(float), r=np.sqrt(3.0) + 1e-9)
+    comp = np.full(n, -1)
+    ncomp = 0
+    for s in range(n):
+        if comp[s] >= 0:
+            continue
+        comp[s] = ncomp
+        q = deque([s])
+        while q:
+            i = q.popleft()
+            for j in nbrs[i]:
+                if comp[j] < 0:
+                    comp[j] = ncomp
+                    q.append(j)
+        ncomp += 1
+    sizes = np.bincount(comp, minlength=ncomp)
+    order = sorted(range(ncomp), key=lambda c: -sizes[c])  # stable: first voxel first on ties
+    out = np.full(n, -1)
+    k = 0
+    for c in order:
+        if min_points <= sizes[c] <= max_points:
+            out[comp == c] = k
+            k += 1
+    return out
+
+
+def _random_voxels(rng: np.random.Generator, n: int, extent: int) -> np.ndarray:
+    """Unique integer voxels in sorted key order: a few blobs and scattered points."""
+    centres = rng.integers(0, extent, (rng.integers(1, 6), 3))
+    pts = centres[rng.integers(0, len(centres), n)] + rng.normal(0, extent / 8, (n, 3)).round().astype(int)
+    pts = np.clip(pts, 0, extent - 1)
+    return np.unique(pts, axis=0)  # lexicographic (x, y, z) = key order
+
+
+# ------------------------------------------------------------------------------ clustering
+@pytest.mark.parametrize("seed", range(6))
+def test_grid_clusters_equal_kdtree_flood_fill(seed):
+    rng = np.random.default_rng(seed)
+    ijk = _random_voxels(rng, int(rng.integers(50, 1500)), 24)
+    nh, ny = 30, 30  # a margin of several cells on every side: +-1 steps never wrap
+    keys = ((ijk[:, 0] + 2) * ny + (ijk[:, 1] + 2)) * nh + (ijk[:, 2] + 2)
+    for lo, hi in ((1, 10**9), (5, 200)):
+        got = S.grid_clusters(keys.astype(np.int64), lo, hi, (ny * nh, nh, 1))
+        np.testing.assert_array_equal(got, _flood_fill_labels(ijk, lo, hi))
+
+
+def test_grid_clusters_default_packing_and_generic_strides():
+    rng = np.random.default_rng(7)
+    pts = rng.normal(0, 0.3, (3000, 3)) + rng.integers(-2, 3, (3000, 1)) * np.array([0.9, 0.0, 0.4])
+    keys = np.unique(S.voxel_keys(pts, 0.05))
+    ijk = S._keys_to_index(keys)
+    ref = _flood_fill_labels(ijk, 3, 10**9)
+    np.testing.assert_array_equal(S.grid_clusters(keys, 3, 10**9), ref)
+    # strides whose z step is not 1 take the direct neighbour-lookup path
+    k2 = ((ijk[:, 0] + 100) * 1000 + (ijk[:, 1] + 100)) * 1000 * 2 + (ijk[:, 2] + 100) * 2
+    order = np.argsort(k2)
+    got = S.grid_clusters(k2[order], 3, 10**9, (2000 * 1000, 2000, 2))
+    np.testing.assert_array_equal(got, _flood_fill_labels(ijk[order], 3, 10**9))
+
+
+def test_union_find_equals_scipy_components():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        n = int(rng.integers(1, 400))
+        e = int(rng.integers(0, 2 * n))
+        a, b = rng.integers(0, n, e), rng.integers(0, n, e)
+        root = S.union_find(n, a, b)
+        g = coo_matrix((np.ones(e), (a, b)), shape=(n, n))
+        _, ref = connected_components(g, directed=False)
+        # same partition, and each root is the smallest node of its component
+        assert len(set(zip(root.tolist(), ref.tolist()))) == ref.max() + 1 == len(set(root.tolist()))
+        for r in set(root.tolist()):
+            assert r == np.flatnonzero(root == r).min()
+
+
+# ------------------------------------------------------------------------------ heads
+def test_head_split_groups_equals_one_head_split_per_group():
+    rng = np.random.default_rng(11)
+    for _ in range(40):
+        uvs, hs = [], []
+        for _g in range(int(rng.integers(1, 7))):
+            n = int(rng.integers(1, 300))
+            heads = rng.uniform(-3, 3, 2) + rng.normal(0, 0.4, (int(rng.integers(1, 4)), 2))
+            lab = rng.integers(0, len(heads), n)
+            uv = heads[lab] + rng.normal(0, 0.15, (n, 2))
+            h = rng.uniform(0.2, 1.9, n) * (1 - 0.5 * np.hypot(*(uv - heads[lab]).T))
+            if rng.random() < 0.3:
+                h = np.round(h, 2)  # equal heights
+            uvs.append(uv)
+            hs.append(h)
+        sizes = [len(h) for h in hs]
+        starts = np.r_[0, np.cumsum(sizes)[:-1]].astype(np.int64)
+        labels, heads, group = S.head_split_groups(np.concatenate(uvs), np.concatenate(hs), starts)
+        for g, (uv, h) in enumerate(zip(uvs, hs)):
+            lab_ref, heads_ref = S.head_split(uv, h)
+            np.testing.assert_array_equal(labels[starts[g]: starts[g] + sizes[g]], lab_ref)
+            np.testing.assert_array_equal(heads[group == g] - starts[g], heads_ref)
+
+
+# ------------------------------------------------------------------------------ floor grid
+def _tilted_floor_G(h: int, w: int, tilt_deg: float, roll_deg: float) -> np.ndarray:
+    intr = (300.0, 300.0, w / 2 - 0.5, h / 2 - 0.5)
+    t, r = np.radians(tilt_deg), np.radians(roll_deg)
+    n = np.array([np.sin(r), -np.cos(t) * np.cos(r), -np.sin(t) * np.cos(r)])
+    v, u = np.mgrid[0:h, 0:w].astype(float)
+    rays = np.stack([(u - intr[2]) / intr[0], (v - intr[3]) / intr[1], np.ones_like(u)], -1)
+    return (rays @ n).astype(np.float32).ravel()
+
+
+@pytest.mark.parametrize("tilt,roll,cam_h", [(14.0, 0.0, 1.46), (5.0, 8.0, 1.2), (-10.0, 0.0, 2.6), (0.0, 0.0, 1.0)])
+def test_band_pixels_fast_path_equals_numpy(tilt, roll, cam_h):
+    rng = np.random.default_rng(abs(int(tilt * 10 + roll)))
+    h, w = 120, 160
+    G = _tilted_floor_G(h, w, tilt, roll)
+    z = rng.uniform(0.05, 8.0, h * w).astype(np.float32)
+    z[rng.random(h * w) < 0.1] = np.nan
+    # depths right on the band's edges, where float32 rounding decides
+    edge = rng.random(h * w) < 0.2
+    target = np.where(rng.random(h * w) < 0.5, 0.15, 2.5)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ze = ((target - cam_h) / G.astype(np.float64)).astype(np.float32)
+    ok = edge & np.isfinite(ze) & (ze > 0)
+    z[ok] = ze[ok]
+    limits = FG.band_limits(G, cam_h, 0.15, 2.5, 6.0)
+    fast = FG.band_pixels(z, G, cam_h, 0.15, 2.5, 6.0, limits)
+    ref = FG.band_pixels(z, G, cam_h, 0.15, 2.5, 6.0)
+    assert ref[0].size > 0
+    for a, b in zip(fast, ref):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_voxelize_equals_dict_of_voxels():
+    rng = np.random.default_rng(5)
+    n = 5000
+    key = rng.integers(0, 3000, n).astype(np.int32)
+    xyz = rng.normal(0, 2, (n, 3)).astype(np.float32)
+    keys, cent, counts = FG.voxelize(key, xyz[:, 0], xyz[:, 1], xyz[:, 2], np.empty(3000, np.int64))
+    groups: dict[int, list[int]] = defaultdict(list)
+    for i, k in enumerate(key.tolist()):
+        groups[k].append(i)
+    ref_keys = sorted(groups)
+    np.testing.assert_array_equal(keys, ref_keys)
+    np.testing.assert_array_equal(counts, [len(groups[k]) for k in ref_keys])
+    ref = np.array([xyz[groups[k]].astype(np.float64).mean(axis=0) for k in ref_keys])
+    np.testing.assert_allclose(cent, ref, rtol=0, atol=1e-6)
+
+
+def test_wall_points_drop_whole_cells_with_a_tall_point():
+    cell = np.array([0, 1, 1, 2, 3, 3, 3])
+    hk = np.array([0.5, 2.45, 1.0, 2.0, 1.2, 1.3, 2.4], np.float32)
+    keep, wall = FG.wall_points(cell, hk, 2.4, 5)
+    np.testing.assert_array_equal(keep, [0, 3])
+    np.testing.assert_array_equal(wall, [False, True, False, True, False])
+    keep, wall = FG.wall_points(cell, np.minimum(hk, 2.0), 2.4, 5)
+    assert keep is None and not wall.any()
+
+
+# ------------------------------------------------------------------------------ conversion
+def test_depth_to_points_organized_and_flat_agree_with_pinhole():
+    rng = np.random.default_rng(2)
+    intr = DepthIntrinsics(400.0, 390.0, 70.5, 50.0, 150, 100, 0.001)
+    z = rng.uniform(0.3, 6.0, (100, 150)).astype(np.float32)
+    z[rng.random(z.shape) < 0.2] = np.nan
+    z[0, :5] = [0.0, -1.0, np.inf, np.nan, 2.0]
+    org = S.depth_to_points(z, intr, organized=True)
+    flat = S.depth_to_points(z, intr)
+    v, u = np.nonzero(np.isfinite(z) & (z > 0))
+    zz = z[v, u].astype(np.float64)
+    expect = np.stack([(u - 70.5) * zz / 400.0, (v - 50.0) * zz / 390.0, zz], 1)
+    np.testing.assert_allclose(flat, expect, rtol=1e-6, atol=1e-6)
+    np.testing.assert_array_equal(org.reshape(-1, 3)[np.isfinite(org.reshape(-1, 3)[:, 2])], flat)
+    assert np.isnan(org[0, :4]).all() and np.isfinite(org[0, 4]).all()
+    raw = np.where(np.isfinite(z) & (z > 0), np.round(z * 1000), 0).astype(np.uint16)
+    np.testing.assert_allclose(S.depth_to_points(raw, intr), S.depth_to_points(raw * np.float32(0.001), intr),
+                               rtol=1e-6, atol=1e-6)
