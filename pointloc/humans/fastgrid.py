@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["band_limits", "band_pixels", "floor_points", "wall_points", "voxelize"]
+__all__ = ["band_limits", "band_pixels", "floor_points", "wall_points", "voxelize", "stable_order"]
 
 #: Relative float32 rounding allowance of :func:`band_limits` (a few units in the last place).
 _EPS = 8.0 * float(np.finfo(np.float32).eps)
@@ -279,3 +279,14 @@ def voxelize(
     for i, c in enumerate((xk, yk, hk)):
         np.divide(np.bincount(vid, weights=c, minlength=v), counts, out=cent[:, i], casting="unsafe")
     return uniq.astype(np.int64), cent, counts
+
+
+def stable_order(labels: NDArray[np.integer]) -> NDArray[np.intp]:
+    """``np.argsort(labels, kind="stable")`` for non-negative integer labels, by numpy's radix
+    sort when they fit 8 or 16 bits (several times faster than its int64 merge sort)."""
+    if labels.size == 0:
+        return np.zeros(0, np.intp)
+    top = int(labels.max())
+    if int(labels.min()) >= 0 and top < 2**16:
+        return np.argsort(labels.astype(np.uint8 if top < 2**8 else np.uint16), kind="stable")
+    return np.argsort(labels, kind="stable")

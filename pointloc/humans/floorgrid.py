@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .fastgrid import band_limits, band_pixels, floor_points, voxelize, wall_points
+from .fastgrid import band_limits, band_pixels, floor_points, stable_order, voxelize, wall_points
 from .stages import Plane, floor_basis, grid_clusters, head_split_groups
 
 __all__ = ["GridParams", "FloorGrid"]
@@ -185,7 +185,7 @@ class FloorGrid:
             # the voxels of each cluster, cluster by cluster; only clusters reaching the head
             # band (their highest voxel centroid) can hold a head
             member = np.flatnonzero(labels >= 0)
-            member = member[np.argsort(labels[member], kind="stable")]
+            member = member[stable_order(labels[member])]
             bounds = np.searchsorted(labels[member], np.arange(ncl + 1))
             if ncl:
                 top = np.maximum.reduceat(f[member, 2], bounds[:-1])
@@ -206,7 +206,7 @@ class FloorGrid:
                     # each head's share: the voxels of its group with its label, in voxel order
                     nk = int(sub.max()) + 2
                     share = np.repeat(np.arange(okc.size), sizes) * nk + (sub + 1)
-                    order = np.argsort(share, kind="stable")
+                    order = stable_order(share)
                     end_at = np.cumsum(np.bincount(share, minlength=okc.size * nk))
                     first = np.r_[0, np.flatnonzero(np.diff(hgroup)) + 1]
                     rank = np.arange(heads.size) - np.repeat(first, np.diff(np.r_[first, heads.size]))
