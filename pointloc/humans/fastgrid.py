@@ -270,11 +270,14 @@ def voxelize(
     first = np.empty(n, bool)
     first[0] = True
     np.not_equal(ks[1:], ks[:-1], out=first[1:])
-    uniq = ks.take(np.flatnonzero(first))
+    starts = np.flatnonzero(first)
+    uniq = ks.take(starts)
     v = uniq.size
+    counts = np.empty(v, np.int64)
+    np.subtract(starts[1:], starts[:-1], out=counts[:-1])
+    counts[-1] = n - starts[-1]
     table[uniq] = np.arange(v)
     vid = table.take(key)
-    counts = np.bincount(vid, minlength=v)
     cent = np.empty((v, 3), np.float32)
     for i, c in enumerate((xk, yk, hk)):
         np.divide(np.bincount(vid, weights=c, minlength=v), counts, out=cent[:, i], casting="unsafe")
