@@ -201,3 +201,13 @@ def test_depth_to_points_organized_and_flat_agree_with_pinhole():
     raw = np.where(np.isfinite(z) & (z > 0), np.round(z * 1000), 0).astype(np.uint16)
     np.testing.assert_allclose(S.depth_to_points(raw, intr), S.depth_to_points(raw * np.float32(0.001), intr),
                                rtol=1e-6, atol=1e-6)
+
+
+def test_voxelize_without_table_matches_table():
+    rng = np.random.default_rng(8)
+    key = rng.integers(0, 10**6, 4000).astype(np.int64)
+    xyz = rng.normal(0, 1, (4000, 3)).astype(np.float32)
+    a = FG.voxelize(key, *xyz.T, np.empty(10**6, np.int64))
+    b = FG.voxelize(key, *xyz.T)
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)

@@ -239,7 +239,7 @@ def voxelize(
     xk: NDArray[np.float32],
     yk: NDArray[np.float32],
     hk: NDArray[np.float32],
-    table: NDArray[np.int64],
+    table: NDArray[np.int64] | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.float32], NDArray[np.int64]]:
     """The voxel grid: occupied voxels in key order, their centroids and point counts.
 
@@ -249,9 +249,10 @@ def voxelize(
         Voxel key of each point, ``0 <= key < table.size``.
     xk, yk, hk : (M,) float32
         Floor-frame coordinates, metres.
-    table : (K,) int64
+    table : (K,) int64, optional
         Scratch key-to-voxel table of at least ``max(key) + 1`` entries (overwritten; no
-        entry needs resetting between calls, only the keys present are read back).
+        entry needs resetting between calls, only the keys present are read back). Without
+        it each point finds its voxel by binary search in the sorted keys.
 
     Returns
     -------
@@ -276,8 +277,11 @@ def voxelize(
     counts = np.empty(v, np.int64)
     np.subtract(starts[1:], starts[:-1], out=counts[:-1])
     counts[-1] = n - starts[-1]
-    table[uniq] = np.arange(v)
-    vid = table.take(key)
+    if table is not None:
+        table[uniq] = np.arange(v)
+        vid = table.take(key)
+    else:
+        vid = np.searchsorted(uniq, key)
     cent = np.empty((v, 3), np.float32)
     for i, c in enumerate((xk, yk, hk)):
         np.divide(np.bincount(vid, weights=c, minlength=v), counts, out=cent[:, i], casting="unsafe")

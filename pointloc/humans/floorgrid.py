@@ -40,6 +40,10 @@ from .stages import Plane, floor_basis, grid_clusters, head_split_groups
 
 __all__ = ["GridParams", "FloorGrid"]
 
+#: Largest grid (voxels) given a dense key-to-voxel table (int64, 32 MB); larger grids (long
+#: cut-offs) find voxels by binary search instead.
+_TABLE_MAX = 1 << 22
+
 
 @dataclass(frozen=True)
 class GridParams:
@@ -172,7 +176,7 @@ class FloorGrid:
         if key.size == 0:
             laps.update(voxel=0.0, cluster=0.0, subcluster=0.0)
             return [], 0, {}, laps
-        if self._table is None:
+        if self._table is None and self.ncell * self.nh <= _TABLE_MAX:
             self._table = np.empty(self.ncell * self.nh, np.int64)
         uniq, f, _ = voxelize(key, xk, yk, hk, self._table)
         t1 = clock(); laps["voxel"] = t1 - t; t = t1
