@@ -211,3 +211,72 @@ def test_voxelize_without_table_matches_table():
     b = FG.voxelize(key, *xyz.T)
     for x, y in zip(a, b):
         np.testing.assert_array_equal(x, y)
+
+
+# ------------------------------------------------------------------------------ whole chain
+def _reference_candidates(fg, depth):
+    """The floor-grid chain written plainly: per-pixel band test, dict of voxels, breadth-first
+    26-connected clusters, one head_split per cluster."""
+    p, g = fg.params, fg.grid
+    z = depth.ravel()
+    h = z * fg.G + np.float32(fg.d)
+    with np.errstate(invalid="ignore"):
+        idx = np.flatnonzero((h >= np.float32(p.min_height_m)) & (h <= np.float32(p.max_height_m))
+                             & (z <= np.float32(p.cutoff_m)))
+    x, y, hh = z[idx] * fg.R[idx], z[idx] * fg.F[idx], h[idx]
+    ix = ((x - np.float32(fg.x0)) * fg.inv).astype(int)
+    iy = ((y - np.float32(fg.y0)) * fg.inv).astype(int)
+    ih = ((hh - np.float32(fg.h0)) * fg.inv).astype(int) + 1
+    wall = set((ix[hh >= np.float32(g.wall_height_m)] * fg.ny + iy[hh >= np.float32(g.wall_height_m)]).tolist())
+    vox: dict[tuple[int, int, int], list[int]] = defaultdict(list)
+    for i, (a, b, c) in enumerate(zip(ix.tolist(), iy.tolist(), ih.tolist())):
+        if a * fg.ny + b not in wall:
+            vox[(a, b, c)].append(i)
+    keys = sorted(vox)
+    pos = {k: n for n, k in enumerate(keys)}
+    cent = np.array([[x[vox[k]].astype(float).mean(), y[vox[k]].astype(float).mean(),
+                      hh[vox[k]].astype(float).mean()] for k in keys])
+    comp = [-1] * len(keys)
+    steps = [(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1) if (a, b, c) != (0, 0, 0)]
+    groups = []
+    for s0 in range(len(keys)):
+        if comp[s0] >= 0:
+            continue
+        comp[s0], members, q = len(groups), [s0], deque([s0])
+        while q:
+            k = keys[q.popleft()]
+            for d in steps:
+                j = pos.get((k[0] + d[0], k[1] + d[1], k[2] + d[2]))
+                if j is not None and comp[j] < 0:
+                    comp[j] = len(groups)
+                    members.append(j)
+                    q.append(j)
+        groups.append(sorted(members))
+    kept = sorted((gr for gr in groups if p.min_cluster_points <= len(gr) <= p.max_cluster_points),
+                  key=lambda gr: -len(gr))  # stable: first voxel first on equal sizes
+    out = []
+    for gr in kept:
+        fc = cent[gr]
+        if fc[:, 2].max() < p.head_min_m:
+            continue
+        sub, heads = S.head_split(fc[:, :2], fc[:, 2], p.head_min_m, p.head_max_m, p.subcluster_width_m,
+                                  p.person_radius_m, p.voxel_m)
+        cam = (fc - [0.0, 0.0, fg.d]) @ fg.B
+        out += [(cam[sub == k], cam[hd]) for k, hd in enumerate(heads) if (sub == k).sum() >= g.min_person_voxels]
+    return out, len(kept)
+
+
+def test_floor_grid_chain_equals_plain_reference():
+    from pointloc.datasets import load
+    from pointloc.humans import PeopleDetector
+
+    for s in list(load("people-d435", check=False, limit=3))[::2]:
+        det = PeopleDetector(s.intrinsics)
+        det.detect(s.depth)  # fits and caches the floor
+        cands, ncl, _, _ = det._fg.candidates(s.depth)
+        ref, ncl_ref = _reference_candidates(det._fg, s.depth)
+        assert ncl == ncl_ref and len(cands) == len(ref) > 0
+        for (pts, head), (pts_r, head_r) in zip(cands, ref):
+            assert pts.shape == pts_r.shape
+            np.testing.assert_allclose(pts, pts_r, atol=2e-6)
+            np.testing.assert_allclose(head, head_r, atol=2e-6)
