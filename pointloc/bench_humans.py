@@ -248,7 +248,7 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
         + (f"; SDK / ours = {sdk / org_ms:.1f}x" if sdk else ""))
     row("conversion, RealSense SDK", sdk, None, REPORT_MS["conversion (SDK)"], "rs.pointcloud().calculate + vertices")
     row("conversion, valid points", statistics.median(conv), None, None, "depth_to_points: (N, 3) of the known pixels")
-    row("cut-off + height band", med["cutoff"], None, None, "cv2.inRange on per-pixel depth limits of the band (floor cached)")
+    row("cut-off + height band", med["cutoff"], None, None, "per-pixel height z G + d (floor cached)")
     row("conversion + voxel grid", med["convert"] + med["voxel"], o3.get("convert", 0) + o3.get("voxel", 0),
         REPORT_MS["voxel"], "in-band pixels; int32 keys, one sort of the keys, bincount sums")
     row("floor check", med["floor"], None, None, "cached floor verified on a sparse grid")

@@ -7,10 +7,13 @@ and the voxel keys are identical; centroids differ only by float rounding, their
 taken in float64 instead of float32):
 
 1. :func:`band_pixels` (cut-off and height band): the pixels with ``z <= cutoff`` and height
-   ``z G + d`` in ``[min_h, max_h]``. A first pass with OpenCV keeps the pixels whose depth
-   lies within precomputed per-pixel limits (:func:`band_limits`, the band solved for ``z``
-   and widened by float32 rounding): one ``cv2.inRange`` over the frame (NaN depths fail it)
-   and one ``np.flatnonzero``; the exact float32 test then runs on those pixels only.
+   ``z G + d`` in ``[min_h, max_h]``, by one float32 pass over the frame. An OpenCV variant
+   (``limits=``) keeps the pixels whose depth lies within precomputed per-pixel limits
+   (:func:`band_limits`, the band solved for ``z`` and widened by float32 rounding) with one
+   ``cv2.inRange`` and runs the exact test on those only; it is faster on a warm cache but
+   reads two more frame-sized tables, and measured slower inside the whole chain
+   (1.03 against 0.93 ms), so :class:`~pointloc.humans.floorgrid.FloorGrid` uses the plain
+   pass.
 2. :func:`floor_points` (conversion): floor-frame coordinates ``(z R, z F)`` of the kept
    pixels from per-pixel ray tables, their 5 cm floor cell and their voxel key.
 3. :func:`wall_points` (walls and tall furniture): the points of floor cells holding a point
@@ -125,7 +128,7 @@ def band_pixels(
         with np.errstate(invalid="ignore"):
             keep = (h >= lo_h) & (h <= hi_h) & (z <= zc)
         idx = np.flatnonzero(keep)
-        return idx, z[idx], h[idx]
+        return idx, z.take(idx), h.take(idx)
     import cv2
 
     mask = cv2.inRange(z, limits[0], limits[1])  # 255 inside [zlo, zhi], 0 elsewhere and NaN

@@ -7,18 +7,21 @@ frame (:meth:`FloorGrid.candidates`):
 
 1. *cut-off and height band in image space*: keep pixels with ``z <= cutoff`` and height
    ``z G + d`` in ``[min_h, max_h]`` (``pixel_step`` > 1 would take every ``pixel_step``-th
-   row and column first; the notebook measures what that costs);
+   row and column first; the notebook measures what that costs); the stages' fast paths
+   are in :mod:`pointloc.humans.fastgrid`;
 2. *floor cells*: the 5 cm floor-plane cell of each kept point;
 3. *walls and tall furniture removed early*: every cell holding a point higher than
    ``wall_height_m`` (2.4 m, above any head: the head band ends at 2.3 m) is dropped with all
    its points, before voxelising and clustering: walls, pillars, door frames, shelves;
 4. *voxels with one integer key*: ``(cell x ny + cell y) nh + height bin`` over a fixed
    floor-aligned grid (one cell of margin on every side, so that +-1 neighbour steps never
-   wrap), packed with the point index and sorted once;
+   wrap): the sorted unique int32 keys, and centroids summed by ``np.bincount``
+   (:func:`~pointloc.humans.fastgrid.voxelize`);
 5. *clusters*: 26-connected components of the occupied voxels
    (:func:`~pointloc.humans.stages.grid_clusters` with the grid's strides), the report's
    100-voxel minimum;
-6. *heads*: :func:`~pointloc.humans.stages.head_split` on the clusters' floor-frame voxel
+6. *heads*: :func:`~pointloc.humans.stages.head_split` (all clusters in one pass,
+   :func:`~pointloc.humans.stages.head_split_groups`) on the clusters' floor-frame voxel
    centroids (highest points within a 30 cm window, 1.3 to 2.3 m, 30 cm apart; each voxel to
    the nearest head within 45 cm); shares smaller than ``min_person_voxels`` are dropped.
 
@@ -35,7 +38,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .fastgrid import band_limits, band_pixels, floor_points, stable_order, voxelize, wall_points
+from .fastgrid import band_pixels, floor_points, stable_order, voxelize, wall_points
 from .stages import Plane, floor_basis, grid_clusters, head_split_groups
 
 __all__ = ["GridParams", "FloorGrid"]
@@ -119,7 +122,6 @@ class FloorGrid:
         self.ncell = self.nx * self.ny
         self._table: NDArray[np.int64] | None = None  # key -> voxel scratch table (voxelize)
         self.key_dtype = np.int32 if self.ncell * self.nh < 2**31 else np.int64
-        self.limits = band_limits(self.G, float(self.d), float(params.min_height_m), float(params.max_height_m), zc)
 
     def candidates(self, depth: NDArray[np.float32], keep_debug: bool = False, now: Any = None) -> tuple[
             list[tuple[NDArray[np.float32], NDArray[np.float64]]], int, dict[str, Any], dict[str, float]]:
@@ -157,7 +159,7 @@ class FloorGrid:
         p = self.params
         s = self.step
         z = depth[::s, ::s].ravel() if s > 1 else depth.ravel()
-        idx, zk, hk = band_pixels(z, self.G, self.d, p.min_height_m, p.max_height_m, p.cutoff_m, self.limits)
+        idx, zk, hk = band_pixels(z, self.G, self.d, p.min_height_m, p.max_height_m, p.cutoff_m)
         t1 = clock(); laps["cutoff"] = t1 - t; t = t1
         if idx.size == 0:
             laps.update(convert=0.0, voxel=0.0, height=0.0, cluster=0.0, subcluster=0.0)
