@@ -242,7 +242,7 @@ def voxelize(
     xk: NDArray[np.float32],
     yk: NDArray[np.float32],
     hk: NDArray[np.float32],
-    table: NDArray[np.int64] | None = None,
+    table: NDArray[np.integer] | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.float32], NDArray[np.int64]]:
     """The voxel grid: occupied voxels in key order, their centroids and point counts.
 
@@ -252,7 +252,7 @@ def voxelize(
         Voxel key of each point, ``0 <= key < table.size``.
     xk, yk, hk : (M,) float32
         Floor-frame coordinates, metres.
-    table : (K,) int64, optional
+    table : (K,) int32 or int64, optional
         Scratch key-to-voxel table of at least ``max(key) + 1`` entries (overwritten; no
         entry needs resetting between calls, only the keys present are read back). Without
         it each point finds its voxel by binary search in the sorted keys.

@@ -43,7 +43,7 @@ from .stages import Plane, floor_basis, grid_clusters, head_split_groups
 
 __all__ = ["GridParams", "FloorGrid"]
 
-#: Largest grid (voxels) given a dense key-to-voxel table (int64, 32 MB); larger grids (long
+#: Largest grid (voxels) given a dense key-to-voxel table (int32, 16 MB); larger grids (long
 #: cut-offs) find voxels by binary search instead.
 _TABLE_MAX = 1 << 22
 
@@ -120,7 +120,7 @@ class FloorGrid:
         self.h0 = float(params.min_height_m)
         self.nh = int(np.ceil((float(params.max_height_m) - self.h0) / vox)) + 3  # +1 margin each side
         self.ncell = self.nx * self.ny
-        self._table: NDArray[np.int64] | None = None  # key -> voxel scratch table (voxelize)
+        self._table: NDArray[np.int32] | None = None  # key -> voxel scratch table (voxelize)
         self.key_dtype = np.int32 if self.ncell * self.nh < 2**31 else np.int64
 
     def candidates(self, depth: NDArray[np.float32], keep_debug: bool = False, now: Any = None) -> tuple[
@@ -179,7 +179,7 @@ class FloorGrid:
             laps.update(voxel=0.0, cluster=0.0, subcluster=0.0)
             return [], 0, {}, laps
         if self._table is None and self.ncell * self.nh <= _TABLE_MAX:
-            self._table = np.empty(self.ncell * self.nh, np.int64)
+            self._table = np.empty(self.ncell * self.nh, np.int32)
         uniq, f, _ = voxelize(key, xk, yk, hk, self._table)
         t1 = clock(); laps["voxel"] = t1 - t; t = t1
         labels = grid_clusters(uniq, p.min_cluster_points, p.max_cluster_points, (self.ny * self.nh, self.nh, 1))
