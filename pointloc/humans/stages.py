@@ -902,7 +902,7 @@ def segment_graph(
         table = _lookup_table(span)
         rel = keys - (int(keys[0]) + lo_off)
         table[rel] = seg
-        q = table[rel[starts][:, None] + offs[None, :]]
+        q = table.take(rel.take(starts)[:, None] + offs[None, :])
         table[rel] = -1
     else:
         qk = bottoms[:, None] + offs[None, :]
@@ -912,7 +912,7 @@ def segment_graph(
     qf = q.ravel()
     hit = np.flatnonzero(qf >= 0)
     a = (hit // offs.size).astype(np.int32)
-    return seg, a, qf[hit].astype(np.int32, copy=False)
+    return seg, a, qf.take(hit).astype(np.int32, copy=False)
 
 
 def union_find(n: int, a: NDArray[np.integer], b: NDArray[np.integer]) -> NDArray[np.int32]:
@@ -941,15 +941,16 @@ def union_find(n: int, a: NDArray[np.integer], b: NDArray[np.integer]) -> NDArra
     hi = np.maximum(a, b)
     while hi.size:
         np.minimum.at(parent, hi, lo)
-        while True:
-            pp = parent[parent]
+        while True:  # two jumps per check
+            pp = parent.take(parent)
+            pp = pp.take(pp)
             if np.array_equal(pp, parent):
                 break
             parent = pp
-        pa = parent[lo]
-        pb = parent[hi]
+        pa = parent.take(lo)
+        pb = parent.take(hi)
         sel = np.flatnonzero(pa != pb)
-        pa, pb = pa[sel], pb[sel]
+        pa, pb = pa.take(sel), pb.take(sel)
         lo = np.minimum(pa, pb)
         hi = np.maximum(pa, pb)
     return parent
