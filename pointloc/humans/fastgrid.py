@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["band_limits", "band_pixels", "floor_points", "wall_points", "voxelize", "stable_order"]
+__all__ = ["band_limits", "band_pixels", "floor_points", "stable_order", "voxelize", "wall_points"]
 
 #: Relative float32 rounding allowance of :func:`band_limits` (a few units in the last place).
 _EPS = 8.0 * float(np.finfo(np.float32).eps)

@@ -274,7 +274,7 @@ def depth_to_points(
         z = np.ascontiguousarray(z)
         return cv2.merge((cv2.multiply(z, rays["ku"]), cv2.multiply(z, rays["kv"]), z))
     zf = z.ravel()
-    idx = np.flatnonzero(zf == zf)  # finite (NaN is the only unknown left)
+    idx = np.flatnonzero(np.isfinite(zf))  # NaN is the only unknown left
     zz = zf.take(idx)
     k = rays["kuv"].take(idx).view(np.float32).reshape(-1, 2)
     out = np.empty((idx.size, 3), np.float32)
