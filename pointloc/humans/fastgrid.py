@@ -282,7 +282,7 @@ def voxelize(
     counts[-1] = n - starts[-1]
     if table is not None:
         table[uniq] = np.arange(v)
-        vid = table.take(key)
+        vid = table.take(key).astype(np.intp, copy=False)  # bincount wants intp
     else:
         vid = np.searchsorted(uniq, key)
     cent = np.empty((v, 3), np.float32)

@@ -194,16 +194,17 @@ class FloorGrid:
             member = member[stable_order(labels[member])]
             bounds = np.searchsorted(labels[member], np.arange(ncl + 1))
             if ncl:
-                top = np.maximum.reduceat(f[member, 2], bounds[:-1])
-                okc = np.flatnonzero(top >= np.float32(p.head_min_m))
+                top = np.maximum.reduceat(f[:, 2].take(member), bounds[:-1])
+                ok_cluster = top >= np.float32(p.head_min_m)
+                okc = np.flatnonzero(ok_cluster)
             else:
                 okc = np.zeros(0, np.int64)
             if okc.size:
                 sizes = bounds[okc + 1] - bounds[okc]
                 gstart = np.zeros(okc.size, np.int64)
                 np.cumsum(sizes[:-1], out=gstart[1:])
-                mem = np.concatenate([member[bounds[c]: bounds[c + 1]] for c in okc])
-                fc64 = f[mem].astype(np.float64)
+                mem = member[np.repeat(ok_cluster, np.diff(bounds))]
+                fc64 = f.take(mem, axis=0).astype(np.float64)
                 sub, heads, hgroup = head_split_groups(fc64[:, :2], fc64[:, 2], gstart, p.head_min_m, p.head_max_m,
                                                        p.subcluster_width_m, p.person_radius_m, p.voxel_m)
                 if heads.size:
@@ -220,7 +221,7 @@ class FloorGrid:
                         sk = int(hgroup[j]) * nk + int(rank[j]) + 1
                         a, b = int(end_at[sk - 1]), int(end_at[sk])
                         if b - a >= self.grid.min_person_voxels:
-                            cands.append((cp[order[a:b]].astype(np.float32), cp[heads[j]]))
+                            cands.append((cp.take(order[a:b], axis=0).astype(np.float32), cp[heads[j]]))
             if keep_debug:
                 fd = f.astype(np.float64)
                 fd[:, 2] -= float(self.d)

@@ -1119,7 +1119,7 @@ def _local_peaks_2d(
     flat = g[:, 0] * shape[1] + g[:, 1]
     hmap = np.full(shape[0] * shape[1], -np.inf)
     np.maximum.at(hmap, flat, h)  # highest point per cell
-    top_in_cell = h == hmap[flat]
+    top_in_cell = h == hmap.take(flat)
     hmap = hmap.reshape(shape)
     r = int(np.ceil(radius / cell))
     # separable (square) maximum filter of half-width r: the 2r+1 cell window holds the disc
@@ -1230,7 +1230,7 @@ def head_split_groups(
     The clusters' points are contiguous groups. Each group keeps its own floor-plane grid
     (anchored at its lowest corner, as :func:`head_split` anchors it); the grids are stacked
     row-wise in one canvas with ``ceil(width_m / 2 / cell_m)`` empty rows between them, so one
-    pair of maximum filters finds the local peaks of all groups without mixing them. The
+    square maximum filter (``cv2.dilate``) finds the local peaks of all groups without mixing them. The
     candidates' pairwise distances are computed in one call and the greedy choice of heads
     (highest first, ``width_m`` apart) runs on them; every point then goes to the nearest head
     of its group within ``radius_m``.
@@ -1269,26 +1269,28 @@ def head_split_groups(
     u = np.ascontiguousarray(uv[:, 0])
     v = np.ascontiguousarray(uv[:, 1])
     # 1. peaks: highest point of its cell and of the (2r+1)^2 cell window around it
-    gu = np.floor((u - np.minimum.reduceat(u, starts)[gid]) / cell_m).astype(np.int64)
-    gv = np.floor((v - np.minimum.reduceat(v, starts)[gid]) / cell_m).astype(np.int64)
+    gu = np.floor((u - np.minimum.reduceat(u, starts).take(gid)) / cell_m).astype(np.int64)
+    gv = np.floor((v - np.minimum.reduceat(v, starts).take(gid)) / cell_m).astype(np.int64)
     nu = np.maximum.reduceat(gu, starts) + 1
     r = int(np.ceil(width_m / 2 / cell_m))
     width = int(np.maximum.reduceat(gv, starts).max()) + 1
     row0 = np.zeros(ng, np.int64)
     np.cumsum(nu[:-1] + r, out=row0[1:])
     rows = int(row0[-1] + nu[-1])
-    flat = row0[gid]
+    flat = row0.take(gid)
     flat += gu
     flat *= width
     flat += gv
     hmap = np.full(rows * width, -np.inf)
     np.maximum.at(hmap, flat, h)
-    top_in_cell = h == hmap[flat]
+    top_in_cell = h == hmap.take(flat)
     hmap = hmap.reshape(rows, width)
-    mx = maximum_filter1d(maximum_filter1d(hmap, 2 * r + 1, axis=0, mode="constant", cval=-np.inf),
-                          2 * r + 1, axis=1, mode="constant", cval=-np.inf)
+    import cv2  # its dilation is the same square maximum filter, with -inf outside
+
+    mx = cv2.dilate(hmap, np.ones((2 * r + 1, 2 * r + 1), np.uint8), borderType=cv2.BORDER_CONSTANT,
+                    borderValue=-np.inf)
     peak_cell = (hmap == mx) & np.isfinite(hmap)
-    cand = np.flatnonzero(peak_cell.ravel()[flat] & top_in_cell)
+    cand = np.flatnonzero(peak_cell.ravel().take(flat) & top_in_cell)
     cand = cand[(h[cand] >= head_min_m) & (h[cand] <= head_max_m)]
     if cand.size == 0:
         return labels, empty, empty
@@ -1319,13 +1321,13 @@ def head_split_groups(
     hw = np.full((kmax, ng), np.inf)
     hu[rank, head_group] = u[heads]
     hw[rank, head_group] = v[heads]
-    pts = np.flatnonzero(counts[gid] > 0)
-    pg, pu, pv = gid[pts], u[pts], v[pts]
+    pts = np.flatnonzero(counts.take(gid) > 0)
+    pg, pu, pv = gid.take(pts), u.take(pts), v.take(pts)
     best = np.zeros(pts.size, np.int64)
     bestd = np.full(pts.size, np.inf)
     for k in range(kmax):  # nearest head (first of equals), as argmin over the distances
-        du = pu - hu[k][pg]
-        dv = pv - hw[k][pg]
+        du = pu - hu[k].take(pg)
+        dv = pv - hw[k].take(pg)
         dk = np.sqrt(du * du + dv * dv)
         closer = dk < bestd
         best[closer] = k
