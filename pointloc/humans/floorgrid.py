@@ -7,22 +7,23 @@ frame (:meth:`FloorGrid.candidates`):
 
 1. *cut-off and height band in image space*: keep pixels with ``z <= cutoff`` and height
    ``z G + d`` in ``[min_h, max_h]`` (``pixel_step`` > 1 would take every ``pixel_step``-th
-   row and column first; the notebook measures what that costs);
+   row and column first; the notebook measures what that costs); the stages' fast paths
+   are in :mod:`pointloc.humans.fastgrid`;
 2. *floor cells*: the 5 cm floor-plane cell of each kept point;
 3. *walls and tall furniture removed early*: every cell holding a point higher than
    ``wall_height_m`` (2.4 m, above any head: the head band ends at 2.3 m) is dropped with its
-   points, before voxelising and clustering: walls, pillars, door frames, shelves; points of
-   such a cell more than ``wall_front_m`` nearer to the camera than all its tall points are
-   kept (a person in front of a wall, whose cells the wall's depth noise reaches); a cell is
+   points, before voxelising and clustering: walls, pillars, door frames, shelves; a cell is
    a wall only when it also holds points between ``wall_mid_m`` (2.05 m) and 2.4 m (a low
    ceiling, seen at range, is not a wall), and points above the highest head are dropped;
 4. *voxels with one integer key*: ``(cell x ny + cell y) nh + height bin`` over a fixed
    floor-aligned grid (one cell of margin on every side, so that +-1 neighbour steps never
-   wrap), packed with the point index and sorted once;
+   wrap): the sorted unique int32 keys, and centroids summed by ``np.bincount``
+   (:func:`~pointloc.humans.fastgrid.voxelize`);
 5. *clusters*: 26-connected components of the occupied voxels
    (:func:`~pointloc.humans.stages.grid_clusters` with the grid's strides), the report's
    100-voxel minimum;
-6. *heads*: :func:`~pointloc.humans.stages.head_split` on the clusters' floor-frame voxel
+6. *heads*: :func:`~pointloc.humans.stages.head_split` (all clusters in one pass,
+   :func:`~pointloc.humans.stages.head_split_groups`) on the clusters' floor-frame voxel
    centroids (highest points within a 30 cm window, 1.3 to 2.3 m, 30 cm apart; each voxel to
    the nearest head within 45 cm); shares smaller than ``min_person_voxels`` are dropped.
 
@@ -39,9 +40,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .stages import Plane, floor_basis, grid_clusters, head_split
+from .fastgrid import band_pixels, floor_points, stable_order, voxelize
+from .stages import Plane, floor_basis, grid_clusters, head_split_groups
 
 __all__ = ["GridParams", "FloorGrid"]
+
+#: Largest grid (voxels) given a dense key-to-voxel table (int32, 16 MB); larger grids (long
+#: cut-offs) find voxels by binary search instead.
+_TABLE_MAX = 1 << 22
 
 
 @dataclass(frozen=True)
@@ -132,6 +138,8 @@ class FloorGrid:
         self.h0 = float(params.min_height_m)
         self.nh = int(np.ceil((float(params.max_height_m) - self.h0) / vox)) + 3  # +1 margin each side
         self.ncell = self.nx * self.ny
+        self._table: NDArray[np.int32] | None = None  # key -> voxel scratch table (voxelize)
+        self.key_dtype = np.int32 if self.ncell * self.nh < 2**31 else np.int64
 
     def _join_fragments(self, keys: NDArray[np.int64], labels: NDArray[np.int64]) -> NDArray[np.int64]:
         """Clusters of at least ``min_cluster_points`` voxels, plus the small ones joined on the floor.
@@ -218,25 +226,15 @@ class FloorGrid:
         p = self.params
         s = self.step
         z = depth[::s, ::s].ravel() if s > 1 else depth.ravel()
-        h = z * self.G
-        h += self.d
-        with np.errstate(invalid="ignore"):
-            keep = (h >= np.float32(p.min_height_m)) & (h <= np.float32(p.max_height_m)) & (z <= np.float32(p.cutoff_m))
-        idx = np.flatnonzero(keep)
+        idx, zk, hk = band_pixels(z, self.G, self.d, p.min_height_m, p.max_height_m, p.cutoff_m)
         t1 = clock(); laps["cutoff"] = t1 - t; t = t1
-        n = idx.size
-        if n == 0:
+        if idx.size == 0:
             laps.update(convert=0.0, voxel=0.0, height=0.0, cluster=0.0, subcluster=0.0)
             return [], 0, {}, laps
-        zk = z[idx]
-        hk = h[idx]
-        xk = zk * self.R[idx]
-        yk = zk * self.F[idx]
-        inv = self.inv
-        # floor cells (a one-cell margin on every side, so +-1 neighbour steps never wrap)
-        ix = ((xk - np.float32(self.x0)) * inv).astype(np.int32)
-        iy = ((yk - np.float32(self.y0)) * inv).astype(np.int32)
-        cell = ix * np.int32(self.ny) + iy
+        # floor-frame points, floor cells and voxel keys (a one-cell margin on every side, so
+        # +-1 neighbour steps never wrap)
+        xk, yk, cell, key = floor_points(idx, zk, hk, self.R, self.F, self.x0, self.y0, self.h0, self.inv,
+                                         self.ny, self.nh, self.key_dtype)
         t1 = clock(); laps["convert"] = t1 - t; t = t1
         # walls and tall furniture, removed before voxelising: cells holding a point above
         # any head
@@ -249,30 +247,20 @@ class FloorGrid:
             rises = np.zeros(self.ncell, bool)
             rises[cell[mid]] = True
             wall_cells &= rises
-        in_wall = wall_cells[cell]
+        in_wall = wall_cells.take(cell)
         if self.grid.drop_above_head:
             # nothing above the highest head is needed once the walls are known (a low ceiling)
             in_wall |= hk > np.float32(p.head_max_m + p.voxel_m)
-        sel = np.flatnonzero(~in_wall)
-        n = sel.size
-        cell, xk, yk, hk = cell[sel], xk[sel], yk[sel], hk[sel]
+        if in_wall.any():
+            keep = np.flatnonzero(~in_wall)
+            key, xk, yk, hk = key.take(keep), xk.take(keep), yk.take(keep), hk.take(keep)
         t1 = clock(); laps["height"] = t1 - t; t = t1
-        if n == 0:
+        if key.size == 0:
             laps.update(voxel=0.0, cluster=0.0, subcluster=0.0)
             return [], 0, {}, laps
-        ih = ((hk - np.float32(self.h0)) * inv).astype(np.int64) + 1
-        key = cell.astype(np.int64) * self.nh + ih
-        ib = max(1, int(n - 1).bit_length())
-        key <<= ib
-        key |= np.arange(n, dtype=np.int64)
-        key.sort()
-        order = key & ((1 << ib) - 1)
-        vk = key >> ib
-        first = np.empty(n, bool)
-        first[0] = True
-        np.not_equal(vk[1:], vk[:-1], out=first[1:])
-        starts = np.flatnonzero(first)
-        uniq = vk[starts]
+        if self._table is None and self.ncell * self.nh <= _TABLE_MAX:
+            self._table = np.empty(self.ncell * self.nh, np.int32)
+        uniq, f, _ = voxelize(key, xk, yk, hk, self._table)
         t1 = clock(); laps["voxel"] = t1 - t; t = t1
         if self.grid.join_fragments:
             labels = self._join_fragments(uniq, grid_clusters(uniq, 1, p.max_cluster_points,
@@ -284,50 +272,40 @@ class FloorGrid:
         cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]] = []
         debug: dict[str, Any] = {}
         if ncl or keep_debug:
-            cnt_all = np.diff(np.r_[starts, n])
+            # the voxels of each cluster, cluster by cluster; only clusters reaching the head
+            # band (their highest voxel centroid) can hold a head
             member = np.flatnonzero(labels >= 0)
-            ls = labels[member]
-            # clusters without a voxel reaching the head band's height bin cannot hold a head:
-            # their centroids are not needed
-            topc = np.full(ncl, -1, np.int64)
-            np.maximum.at(topc, ls, uniq[member] % self.nh)
-            cl_ok = topc >= int(np.floor((p.head_min_m - self.h0) * float(inv))) + 1
-            vox_ok = np.ones(uniq.size, bool) if keep_debug else np.zeros(uniq.size, bool)
-            vox_ok[member[cl_ok[ls]]] = True
-            vsel = np.flatnonzero(vox_ok)
-            op = order[np.repeat(vox_ok, cnt_all)]
-            cnt = cnt_all[vsel]
-            st = np.zeros(vsel.size, np.int64)
-            if vsel.size > 1:
-                np.cumsum(cnt[:-1], out=st[1:])
-            f = np.zeros((uniq.size, 3), np.float32)
-            if vsel.size:
-                cf = cnt.astype(np.float32)
-                f[vsel, 0] = np.add.reduceat(xk[op], st) / cf
-                f[vsel, 1] = np.add.reduceat(yk[op], st) / cf
-                f[vsel, 2] = np.add.reduceat(hk[op], st) / cf
-            head_min = np.float32(p.head_min_m)
-            srt = np.argsort(ls, kind="stable")
-            member, ls = member[srt], ls[srt]
-            bounds = np.searchsorted(ls, np.arange(ncl + 1))
-            for c in range(ncl):
-                if not cl_ok[c]:
-                    continue
-                mem = member[bounds[c]: bounds[c + 1]]
-                fc = f[mem]
-                if fc[:, 2].max() < head_min:
-                    continue
-                fc64 = fc.astype(np.float64)
-                sub, heads = head_split(fc64[:, :2], fc64[:, 2], p.head_min_m, p.head_max_m,
-                                        p.subcluster_width_m, p.person_radius_m, p.voxel_m)
-                if not len(heads):
-                    continue
-                fc64[:, 2] -= float(self.d)
-                cp = fc64 @ self.B  # floor frame -> camera frame
-                for k in range(len(heads)):
-                    part = cp[sub == k]
-                    if len(part) >= self.grid.min_person_voxels:
-                        cands.append((part.astype(np.float32), cp[heads[k]]))
+            member = member[stable_order(labels[member])]
+            bounds = np.searchsorted(labels[member], np.arange(ncl + 1))
+            if ncl:
+                top = np.maximum.reduceat(f[:, 2].take(member), bounds[:-1])
+                ok_cluster = top >= np.float32(p.head_min_m)
+                okc = np.flatnonzero(ok_cluster)
+            else:
+                okc = np.zeros(0, np.int64)
+            if okc.size:
+                sizes = bounds[okc + 1] - bounds[okc]
+                gstart = np.zeros(okc.size, np.int64)
+                np.cumsum(sizes[:-1], out=gstart[1:])
+                mem = member[np.repeat(ok_cluster, np.diff(bounds))]
+                fc64 = f.take(mem, axis=0).astype(np.float64)
+                sub, heads, hgroup = head_split_groups(fc64[:, :2], fc64[:, 2], gstart, p.head_min_m, p.head_max_m,
+                                                       p.subcluster_width_m, p.person_radius_m, p.voxel_m)
+                if heads.size:
+                    fc64[:, 2] -= float(self.d)
+                    cp = fc64 @ self.B  # floor frame -> camera frame
+                    # each head's share: the voxels of its group with its label, in voxel order
+                    nk = int(sub.max()) + 2
+                    share = np.repeat(np.arange(okc.size), sizes) * nk + (sub + 1)
+                    order = stable_order(share)
+                    end_at = np.cumsum(np.bincount(share, minlength=okc.size * nk))
+                    first = np.r_[0, np.flatnonzero(np.diff(hgroup)) + 1]
+                    rank = np.arange(heads.size) - np.repeat(first, np.diff(np.r_[first, heads.size]))
+                    for j in range(heads.size):
+                        sk = int(hgroup[j]) * nk + int(rank[j]) + 1
+                        a, b = int(end_at[sk - 1]), int(end_at[sk])
+                        if b - a >= self.grid.min_person_voxels:
+                            cands.append((cp.take(order[a:b], axis=0).astype(np.float32), cp[heads[j]]))
             if keep_debug:
                 fd = f.astype(np.float64)
                 fd[:, 2] -= float(self.d)

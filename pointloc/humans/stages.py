@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from scipy.ndimage import maximum_filter1d
-from scipy.sparse import coo_matrix, csr_matrix
+from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
@@ -48,8 +48,11 @@ __all__ = [
     "floor_basis",
     "euclidean_clusters",
     "grid_clusters",
+    "segment_graph",
+    "union_find",
     "head_subclusters",
     "head_split",
+    "head_split_groups",
     "head_subclusters_bins",
     "intrinsics_from_organized",
 ]
@@ -248,28 +251,62 @@ def depth_to_points(
     """
     if depth_scale is None:
         depth_scale = getattr(intrinsics, "depth_scale", None)
-    z = check_depth(depth, None, depth_scale)
+    d = np.asarray(depth)
+    if d.dtype == np.float32 and d.ndim == 2 and d.size:
+        # metres already: only 0, negative and infinite depths need turning into NaN
+        bad = (d <= 0) | (d == np.inf)
+        if bad.any():
+            d = d.copy()
+            d[bad] = np.nan
+        z = d
+    else:
+        z = check_depth(d, None, depth_scale)
     fx, fy, cx, cy = as_intrinsics(intrinsics)
     h, w = z.shape
     if principal_point == "center":
         cx, cy = w / 2.0, h / 2.0
     elif principal_point != "camera":
         raise InputError(f"principal_point must be 'camera' or 'center', got {principal_point!r}")
-    ku = ((np.arange(w, dtype=np.float64) - cx) / fx).astype(np.float32)
-    kv = ((np.arange(h, dtype=np.float64) - cy) / fy).astype(np.float32)
+    rays = _ray_tables(h, w, fx, fy, cx, cy)
     if organized:
-        out = np.empty((h, w, 3), np.float32)
-        out[..., 0] = z * ku[None, :]
-        out[..., 1] = z * kv[:, None]
-        out[..., 2] = z
-        return out
-    idx = np.flatnonzero(np.isfinite(z))
-    zz = z.ravel()[idx]
+        import cv2
+
+        z = np.ascontiguousarray(z)
+        return cv2.merge((cv2.multiply(z, rays["ku"]), cv2.multiply(z, rays["kv"]), z))
+    zf = z.ravel()
+    idx = np.flatnonzero(np.isfinite(zf))  # NaN is the only unknown left
+    zz = zf.take(idx)
+    k = rays["kuv"].take(idx).view(np.float32).reshape(-1, 2)
     out = np.empty((idx.size, 3), np.float32)
-    out[:, 0] = zz * ku[idx % w]
-    out[:, 1] = zz * kv[idx // w]
+    np.multiply(zz, k[:, 0], out=out[:, 0])
+    np.multiply(zz, k[:, 1], out=out[:, 1])
     out[:, 2] = zz
     return out
+
+
+_RAYS: dict[tuple[int, int, float, float, float, float], dict[str, NDArray[np.float32]]] = {}
+
+
+def _ray_tables(h: int, w: int, fx: float, fy: float, cx: float, cy: float) -> dict[str, NDArray[Any]]:
+    """Per-pixel ray slopes ``(u - cx) / fx`` and ``(v - cy) / fy`` (float32), cached.
+
+    ``ku`` and ``kv`` are (H, W) images; ``kuv`` holds both per pixel as one complex64 (the
+    pair gathered by a single ``take``).
+    """
+    key = (h, w, fx, fy, cx, cy)
+    t = _RAYS.get(key)
+    if t is None:
+        ku = ((np.arange(w, dtype=np.float64) - cx) / fx).astype(np.float32)
+        kv = ((np.arange(h, dtype=np.float64) - cy) / fy).astype(np.float32)
+        pair = np.empty((h, w, 2), np.float32)
+        pair[..., 0] = ku[None, :]
+        pair[..., 1] = kv[:, None]
+        t = {"ku": np.ascontiguousarray(pair[..., 0]), "kv": np.ascontiguousarray(pair[..., 1]),
+             "kuv": pair.view(np.complex64).reshape(-1)}
+        if len(_RAYS) >= 8:
+            _RAYS.clear()
+        _RAYS[key] = t
+    return t
 
 
 def _as_cloud(points: ArrayLike, name: str = "points") -> NDArray[np.float32]:
@@ -789,8 +826,13 @@ def grid_clusters(
 ) -> NDArray[np.int64]:
     """Connected components of occupied voxels under 26-connectivity.
 
-    Each voxel looks up its 13 "forward" neighbours (the other 13 are symmetric) by binary
-    search in the sorted keys; the neighbour pairs go to scipy's connected components.
+    The voxels are first joined into vertical segments (runs of consecutive keys along the
+    z axis, whose stride is 1); two segments in neighbouring columns touch under
+    26-connectivity when their z intervals, one widened by a voxel, overlap, and every such
+    pair is found by looking up, from each segment's lowest voxel, the 8 neighbouring columns
+    at that voxel's level and one below it (:func:`segment_graph`). The components of the
+    segment graph (:func:`union_find`) label the voxels; components are numbered by their
+    first voxel, as scipy's ``connected_components`` numbers them, then relabelled by size.
 
     Parameters
     ----------
@@ -812,29 +854,122 @@ def grid_clusters(
     if m == 0:
         return np.zeros(0, np.int64)
     sx, sy, sz = strides if strides is not None else (1 << (2 * _KEY_BITS), 1 << _KEY_BITS, 1)
-    offs = _FORWARD_OFFSETS[:, 0] * sx + _FORWARD_OFFSETS[:, 1] * sy + _FORWARD_OFFSETS[:, 2] * sz
-    span = int(keys[-1] - keys[0]) + int(offs.max()) + 1
-    nbr = np.empty((m, offs.size), np.int32)
+    if sz != 1:
+        return _filter_sizes(_voxel_components(keys, (sx, sy, sz)), min_points, max_points)
+    seg, a, b = segment_graph(keys, (sx, sy, sz))
+    root = union_find(int(seg[-1]) + 1, a, b)
+    # number the components by their first segment (= first voxel), as scipy does
+    is_root = root == np.arange(root.size, dtype=root.dtype)
+    rank = np.cumsum(is_root, dtype=np.int64) - 1
+    labels = rank[root][seg]
+    return _filter_sizes(labels, min_points, max_points)
+
+
+def segment_graph(
+    keys: NDArray[np.int64], strides: tuple[int, int, int]
+) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int32]]:
+    """Vertical segments of sorted voxel keys and the pairs of segments that touch.
+
+    Parameters
+    ----------
+    keys : (M,) int64
+        Sorted unique voxel keys, ``strides[2] == 1``.
+    strides : (3,) int
+        Key steps along x, y, z.
+
+    Returns
+    -------
+    seg : (M,) int32
+        Segment of each voxel (segments are numbered in key order).
+    a, b : (E,) int32
+        Segment pairs that are 26-adjacent (every touching pair at least once, in either
+        order; a pair may repeat).
+    """
+    sx, sy, sz = (int(v) for v in strides)
+    m = keys.size
+    first = np.empty(m, bool)
+    first[0] = True
+    np.not_equal(keys[1:], keys[:-1] + sz, out=first[1:])
+    starts = np.flatnonzero(first)
+    seg = np.cumsum(first, dtype=np.int32)
+    seg -= 1
+    cols = np.array([dx * sx + dy * sy for dx in (-1, 0, 1) for dy in (-1, 0, 1) if dx or dy], np.int64)
+    offs = np.concatenate([cols, cols - sz])  # the neighbour column at the same level, one below
+    lo_off, hi_off = int(offs.min()), int(offs.max())
+    bottoms = keys[starts]
+    span = int(keys[-1] - keys[0]) + hi_off - lo_off + 1
     if span <= _DENSE_TABLE_MAX:
-        # dense lookup table over the key span (reused between calls, reset after use)
         table = _lookup_table(span)
-        rel = keys - keys[0]
-        table[rel] = np.arange(m, dtype=np.int32)
-        for c, o in enumerate(offs):
-            nbr[:, c] = table[rel + o]
+        rel = keys - (int(keys[0]) + lo_off)
+        table[rel] = seg
+        q = table.take(rel.take(starts)[:, None] + offs[None, :])
         table[rel] = -1
     else:
-        for c, o in enumerate(offs):
-            q = keys + o
-            j = np.searchsorted(keys, q)
-            np.minimum(j, m - 1, out=j)
-            nbr[:, c] = np.where(keys[j] == q, j, -1)
-    valid = nbr >= 0
-    indptr = np.zeros(m + 1, np.int32)
-    np.cumsum(valid.sum(axis=1, dtype=np.int32), out=indptr[1:])
-    g = csr_matrix((np.ones(int(indptr[-1]), np.int8), nbr[valid], indptr), shape=(m, m))
-    _, labels = connected_components(g, directed=False)
-    return _filter_sizes(labels.astype(np.int64), min_points, max_points)
+        qk = bottoms[:, None] + offs[None, :]
+        j = np.searchsorted(keys, qk)
+        np.minimum(j, m - 1, out=j)
+        q = np.where(keys[j] == qk, seg[j], -1).astype(np.int32)
+    qf = q.ravel()
+    hit = np.flatnonzero(qf >= 0)
+    a = (hit // offs.size).astype(np.int32)
+    return seg, a, qf.take(hit).astype(np.int32, copy=False)
+
+
+def union_find(n: int, a: NDArray[np.integer], b: NDArray[np.integer]) -> NDArray[np.int32]:
+    """Connected components of an undirected graph by vectorised union-find.
+
+    Each round hooks, for every edge whose ends have different roots, the larger root under
+    the smaller (``np.minimum.at``), then compresses every path to its root by pointer
+    jumping, until no edge joins two roots.
+
+    Parameters
+    ----------
+    n : int
+        Nodes.
+    a, b : (E,) int
+        Edges.
+
+    Returns
+    -------
+    (n,) int32
+        Root of each node: the smallest node of its component.
+    """
+    parent = np.arange(n, dtype=np.int32)
+    a = np.asarray(a, np.int32)
+    b = np.asarray(b, np.int32)
+    lo = np.minimum(a, b)
+    hi = np.maximum(a, b)
+    while hi.size:
+        np.minimum.at(parent, hi, lo)
+        while True:  # two jumps per check
+            pp = parent.take(parent)
+            pp = pp.take(pp)
+            if np.array_equal(pp, parent):
+                break
+            parent = pp
+        pa = parent.take(lo)
+        pb = parent.take(hi)
+        sel = np.flatnonzero(pa != pb)
+        pa, pb = pa.take(sel), pb.take(sel)
+        lo = np.minimum(pa, pb)
+        hi = np.maximum(pa, pb)
+    return parent
+
+
+def _voxel_components(keys: NDArray[np.int64], strides: tuple[int, int, int]) -> NDArray[np.int64]:
+    """26-connected components of voxels by direct neighbour lookup (any strides)."""
+    m = keys.size
+    sx, sy, sz = strides
+    offs = _FORWARD_OFFSETS[:, 0] * sx + _FORWARD_OFFSETS[:, 1] * sy + _FORWARD_OFFSETS[:, 2] * sz
+    a_parts, b_parts = [], []
+    for o in offs:
+        q = keys + o
+        j = np.searchsorted(keys, q)
+        np.minimum(j, m - 1, out=j)
+        hit = np.flatnonzero(keys[j] == q)
+        a_parts.append(hit)
+        b_parts.append(j[hit])
+    return _components(m, np.concatenate(a_parts), np.concatenate(b_parts))
 
 
 #: Largest key span (cells) for which :func:`grid_clusters` uses a dense lookup table.
@@ -984,7 +1119,7 @@ def _local_peaks_2d(
     flat = g[:, 0] * shape[1] + g[:, 1]
     hmap = np.full(shape[0] * shape[1], -np.inf)
     np.maximum.at(hmap, flat, h)  # highest point per cell
-    top_in_cell = h == hmap[flat]
+    top_in_cell = h == hmap.take(flat)
     hmap = hmap.reshape(shape)
     r = int(np.ceil(radius / cell))
     # separable (square) maximum filter of half-width r: the 2r+1 cell window holds the disc
@@ -1078,6 +1213,128 @@ def head_split(
     labels = np.argmin(dist, axis=1).astype(np.int64)
     labels[dist[np.arange(n), labels] > radius_m] = -1
     return labels, np.asarray(heads, np.int64)
+
+
+def head_split_groups(
+    uv: NDArray[np.float64],
+    h: NDArray[np.float64],
+    starts: NDArray[np.int64],
+    head_min_m: float = REPORT_PARAMS.head_min_m,
+    head_max_m: float = REPORT_PARAMS.head_max_m,
+    width_m: float = REPORT_PARAMS.subcluster_width_m,
+    radius_m: float = REPORT_PARAMS.person_radius_m,
+    cell_m: float = REPORT_PARAMS.voxel_m,
+) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """:func:`head_split` on many clusters at once, with the same result as one call each.
+
+    The clusters' points are contiguous groups. Each group keeps its own floor-plane grid
+    (anchored at its lowest corner, as :func:`head_split` anchors it); the grids are stacked
+    row-wise in one canvas with ``ceil(width_m / 2 / cell_m)`` empty rows between them, so one
+    square maximum filter (``cv2.dilate``) finds the local peaks of all groups without mixing them. The
+    candidates' pairwise distances are computed in one call and the greedy choice of heads
+    (highest first, ``width_m`` apart) runs on them; every point then goes to the nearest head
+    of its group within ``radius_m``.
+
+    Parameters
+    ----------
+    uv : (N, 2) float64
+        Floor-plane coordinates (right, forward), metres, grouped by cluster.
+    h : (N,) float64
+        Heights above the floor, metres.
+    starts : (G,) int64
+        Index of each group's first point (increasing, ``starts[0] == 0``, groups non-empty).
+    head_min_m, head_max_m, width_m, radius_m, cell_m : float
+        As for :func:`head_split`.
+
+    Returns
+    -------
+    labels : (N,) int64
+        Head per point within its group (0..K_g-1, highest first), -1 = none within
+        ``radius_m``.
+    heads : (K,) int64
+        Indices of the head-top points, group by group, highest first within a group.
+    head_group : (K,) int64
+        Group of each head.
+    """
+    n = h.size
+    ng = starts.size
+    labels = np.full(n, -1, np.int64)
+    empty = np.zeros(0, np.int64)
+    if n == 0 or ng == 0:
+        return labels, empty, empty
+    sizes = np.empty(ng, np.int64)
+    np.subtract(starts[1:], starts[:-1], out=sizes[:-1])
+    sizes[-1] = n - starts[-1]
+    gid = np.repeat(np.arange(ng), sizes)
+    u = np.ascontiguousarray(uv[:, 0])
+    v = np.ascontiguousarray(uv[:, 1])
+    # 1. peaks: highest point of its cell and of the (2r+1)^2 cell window around it
+    gu = np.floor((u - np.minimum.reduceat(u, starts).take(gid)) / cell_m).astype(np.int64)
+    gv = np.floor((v - np.minimum.reduceat(v, starts).take(gid)) / cell_m).astype(np.int64)
+    nu = np.maximum.reduceat(gu, starts) + 1
+    r = int(np.ceil(width_m / 2 / cell_m))
+    width = int(np.maximum.reduceat(gv, starts).max()) + 1
+    row0 = np.zeros(ng, np.int64)
+    np.cumsum(nu[:-1] + r, out=row0[1:])
+    rows = int(row0[-1] + nu[-1])
+    flat = row0.take(gid)
+    flat += gu
+    flat *= width
+    flat += gv
+    hmap = np.full(rows * width, -np.inf)
+    np.maximum.at(hmap, flat, h)
+    top_in_cell = h == hmap.take(flat)
+    hmap = hmap.reshape(rows, width)
+    import cv2  # its dilation is the same square maximum filter, with -inf outside
+
+    mx = cv2.dilate(hmap, np.ones((2 * r + 1, 2 * r + 1), np.uint8), borderType=cv2.BORDER_CONSTANT,
+                    borderValue=-np.inf)
+    peak_cell = (hmap == mx) & np.isfinite(hmap)
+    cand = np.flatnonzero(peak_cell.ravel().take(flat) & top_in_cell)
+    cand = cand[(h[cand] >= head_min_m) & (h[cand] <= head_max_m)]
+    if cand.size == 0:
+        return labels, empty, empty
+    cand = cand[np.lexsort((-h[cand], gid[cand]))]  # by group, then highest first (stable)
+    # 2. heads: greedily, highest first, at least width_m from the heads kept in the group
+    cu, cv = u[cand], v[cand]
+    far = (np.hypot(cu[:, None] - cu[None, :], cv[:, None] - cv[None, :]) >= width_m).tolist()
+    cg = gid[cand].tolist()
+    kept: list[int] = []
+    group_heads: list[int] = []
+    cur = -1
+    for i, gi in enumerate(cg):
+        if gi != cur:
+            cur, group_heads = gi, []
+        row = far[i]
+        if all(row[j] for j in group_heads):
+            group_heads.append(i)
+            kept.append(i)
+    heads = cand[kept]
+    head_group = gid[heads]
+    # 3. every point to the nearest head of its group, within radius_m
+    counts = np.bincount(head_group, minlength=ng)
+    kmax = int(counts.max())
+    first = np.zeros(ng, np.int64)
+    np.cumsum(counts[:-1], out=first[1:])
+    rank = np.arange(heads.size) - first[head_group]
+    hu = np.full((kmax, ng), np.inf)
+    hw = np.full((kmax, ng), np.inf)
+    hu[rank, head_group] = u[heads]
+    hw[rank, head_group] = v[heads]
+    pts = np.flatnonzero(counts.take(gid) > 0)
+    pg, pu, pv = gid.take(pts), u.take(pts), v.take(pts)
+    best = np.zeros(pts.size, np.int64)
+    bestd = np.full(pts.size, np.inf)
+    for k in range(kmax):  # nearest head (first of equals), as argmin over the distances
+        du = pu - hu[k].take(pg)
+        dv = pv - hw[k].take(pg)
+        dk = np.sqrt(du * du + dv * dv)
+        closer = dk < bestd
+        best[closer] = k
+        bestd[closer] = dk[closer]
+    ok = bestd <= radius_m
+    labels[pts[ok]] = best[ok]
+    return labels, heads, head_group
 
 
 def head_subclusters_bins(
