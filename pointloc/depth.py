@@ -437,13 +437,24 @@ def _match_one(
     return uv, conf
 
 
-def _prepare(left: ArrayLike, right: ArrayLike, points: ArrayLike) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float64]]:
+def _gray_pair(left: ArrayLike, right: ArrayLike) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """Both images in grey, float32, checked to be the same size."""
     L = to_gray(left, "left")
     R = to_gray(right, "right")
     if L.shape != R.shape:
         raise InputError(
             f"left and right images differ in size: {L.shape[1]}x{L.shape[0]} vs {R.shape[1]}x{R.shape[0]} px"
         )
+    return L, R
+
+
+def _check_integer_range(min_disparity: float, max_disparity: float) -> None:
+    if int(max_disparity) != max_disparity or int(min_disparity) != min_disparity:
+        raise InputError("max_disparity and min_disparity must be integers (pixels)")
+
+
+def _prepare(left: ArrayLike, right: ArrayLike, points: ArrayLike) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float64]]:
+    L, R = _gray_pair(left, right)
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim == 1 and pts.shape == (2,):
         pts = pts[None, :]
@@ -838,14 +849,8 @@ def dense_disparity(
     """
     import cv2
 
-    L = to_gray(left, "left")
-    R = to_gray(right, "right")
-    if L.shape != R.shape:
-        raise InputError(
-            f"left and right images differ in size: {L.shape[1]}x{L.shape[0]} vs {R.shape[1]}x{R.shape[0]} px"
-        )
-    if int(max_disparity) != max_disparity or int(min_disparity) != min_disparity:
-        raise InputError("max_disparity and min_disparity must be integers (pixels)")
+    L, R = _gray_pair(left, right)
+    _check_integer_range(min_disparity, max_disparity)
     if max_disparity <= min_disparity:
         raise InputError(f"max_disparity ({max_disparity}) must exceed min_disparity ({min_disparity})")
     if block_size < 1 or block_size % 2 == 0:
@@ -943,14 +948,8 @@ def sgm_cost_volume(
     """
     import cv2
 
-    L = to_gray(left, "left")
-    R = to_gray(right, "right")
-    if L.shape != R.shape:
-        raise InputError(
-            f"left and right images differ in size: {L.shape[1]}x{L.shape[0]} vs {R.shape[1]}x{R.shape[0]} px"
-        )
-    if int(max_disparity) != max_disparity or int(min_disparity) != min_disparity:
-        raise InputError("max_disparity and min_disparity must be integers (pixels)")
+    L, R = _gray_pair(left, right)
+    _check_integer_range(min_disparity, max_disparity)
     dmin, dmax = int(min_disparity), int(max_disparity)
     h, w = L.shape
     if dmin < 0 or dmax < dmin or dmax >= w:
