@@ -1018,6 +1018,9 @@ class RayCast:
     segments : list of (start, stop) index ranges of depth-continuous surface runs
     depth_gap : (N,) depth of the ray's point minus depth of the surface seen, m
     ray_points : (N, 3) the ray's points that project onto the samples, m
+    hits : list of int
+        Every sample where the ray meets the scene (the first of two consecutive samples in
+        reach of the surface, one per run), in order along the ray; ``hit`` is the first.
     """
 
     origin: NDArray[np.float64]
@@ -1033,6 +1036,7 @@ class RayCast:
     segments: list[tuple[int, int]] = field(default_factory=list)
     depth_gap: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     ray_points: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 3)))
+    hits: list[int] = field(default_factory=list)
 
 
 def cast_ray(
@@ -1174,10 +1178,10 @@ def cast_ray(
     front = tolerance_m + tolerance_per_m * np.maximum(s_ray, 0)
     back = back_tolerance_m + tolerance_per_m * np.maximum(s_ray, 0)
     on = np.isfinite(res.depth_gap) & (res.depth_gap >= -front) & (res.depth_gap <= back) & (s_ray > min_s_m)
-    for i in range(len(on) - 1):
-        if on[i] and on[i + 1]:
-            res.hit = i
-            break
+    both = on[:-1] & on[1:]
+    starts = np.flatnonzero(both & ~np.r_[False, both[:-1]])
+    res.hits = [int(i) for i in starts]
+    res.hit = res.hits[0] if res.hits else -1
     return res
 
 
@@ -1337,19 +1341,41 @@ def _chroma(rgb: NDArray[np.uint8]) -> tuple[NDArray[np.float32], NDArray[np.flo
     return f[:, :, :2] / np.maximum(s, 1.0)[:, :, None], s
 
 
-def object_seed(view: StereoView, cast: RayCast, span: int = 10, radius_m: float = 0.1) -> tuple[NDArray[np.float64], NDArray[np.float64], float, float] | None:
+def object_seed(view: StereoView, cast: RayCast, span: int = 10, radius_m: float = 0.1,
+                hit: int | None = None, saturated: bool = False,
+                min_saturation: float = 0.035, min_samples: int = 2,
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64], float, float] | None:
     """Seed pixel, chromaticity, intensity and disparity of the object a :class:`RayCast` hit.
 
     The samples from the hit on (up to ``span`` of them) whose scene points lie within
     ``radius_m`` of the hit point are the object's surface along the ray; their median
     chromaticity and intensity describe it, and the sample closest to that colour is the seed.
 
+    Parameters
+    ----------
+    view : StereoView
+    cast : RayCast
+    span : int
+        Samples examined from the hit on.
+    radius_m : float
+        Their scene points lie within this distance of the hit point, m.
+    hit : int, optional
+        Sample index of the hit (default: ``cast.hit``, the first one).
+    saturated : bool
+        Only the samples whose chromaticity is at least ``min_saturation`` from grey describe
+        the object (a two-tone object hit on its white stripes or squares, or at the edge of a
+        white stand or the background); None when fewer than ``min_samples`` are.
+    min_saturation : float
+        Chromaticity distance from grey of a coloured sample (r, g units).
+    min_samples : int
+        Fewest coloured samples with ``saturated=True``.
+
     Returns
     -------
     (uv (2,), chroma (2,), intensity, disparity) or None without a hit.
     """
-    h = cast.hit
-    if h < 0:
+    h = cast.hit if hit is None else int(hit)
+    if h < 0 or h >= len(cast.ts) or not np.isfinite(cast.disparity[h]):
         return None
     H = cast.points[h]
     idx = [i for i in range(h, min(len(cast.ts), h + span + 1))
@@ -1358,6 +1384,12 @@ def object_seed(view: StereoView, cast: RayCast, span: int = 10, radius_m: float
     rgb = view.left[ij[:, 1], ij[:, 0]].astype(np.float64)
     ssum = rgb.sum(axis=1)
     rg = rgb[:, :2] / np.maximum(ssum, 1.0)[:, None]
+    if saturated:
+        keep = np.hypot(rg[:, 0] - 1 / 3, rg[:, 1] - 1 / 3) >= min_saturation
+        if int(keep.sum()) < min_samples:
+            return None
+        idx = [i for i, k in zip(idx, keep) if k]
+        rg, ssum = rg[keep], ssum[keep]
     c0 = np.median(rg, axis=0)
     k = int(np.argmin(np.linalg.norm(rg - c0, axis=1)))
     return cast.uv[idx[k]].copy(), c0, float(np.median(ssum)), float(cast.disparity[idx[k]])

@@ -472,13 +472,57 @@ def fingertip_by_hull(
     return tip, tl, T, off_ray, objs[k]
 
 
+def _blob_size_m(view: los.StereoView, blob: los.Blob, depth_m: float) -> tuple[float, float]:
+    """The blob's box sides (smaller, larger) in metres at ``depth_m``."""
+    w, h = float(blob.box[2]), float(blob.box[3])
+    k = max(depth_m, 0.05) / view.f
+    return min(w, h) * k, max(w, h) * k
+
+
+def _grow_at(view: los.StereoView, cast: los.RayCast, hit: int,
+             saturated: bool = False) -> tuple[los.Blob | None, bool]:
+    """:func:`pointloc.los.segment_at` of the object seeded at the ray's hit ``hit``
+    (:func:`pointloc.los.object_seed`): the blob (None when it has no seed or cannot be grown)
+    and whether it reaches the edge of the window searched (it is larger than the window: a
+    stand, the table or the wall)."""
+    seed = los.object_seed(view, cast, hit=hit, saturated=saturated)
+    if seed is None:
+        return None, False
+    uv_s, c0, i0, d0 = seed
+    size_px = 0.1 * view.f / max(float(cast.points[hit, 2]), 0.1)
+    blob = los.segment_at(view, uv_s, d0, size_px, seed_chroma=c0, seed_intensity=i0)
+    if blob is None:
+        return None, False
+    # the window segment_at searched (clipped to the image)
+    H, W = view.gray_left.shape
+    u0, v0 = [int(round(x)) for x in uv_s]
+    half = int(max(12, 1.6 * size_px))
+    x0, x1 = max(0, u0 - half), min(W, u0 + half + 1)
+    y0, y1 = max(0, v0 - half), min(H, v0 + half + 1)
+    bx, by, bw, bh = [int(x) for x in blob.box]
+    cut = ((bx <= x0 and x0 > 0) or (bx + bw >= x1 and x1 < W)
+           or (by <= y0 and y0 > 0) or (by + bh >= y1 and y1 < H))
+    return blob, cut
+
+
 def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[np.float64], E: NDArray[np.float64],
-                     T: NDArray[np.float64], hand_mask: NDArray[np.bool_] | None) -> los.Blob | None:
+                     T: NDArray[np.float64], hand_mask: NDArray[np.bool_] | None,
+                     object_size_m: tuple[float, float] | None = None,
+                     next_hits_m: float = 0.2) -> los.Blob | None:
     """The object the 3D line of sight from ``E`` through ``T`` (rectified left frame) meets
     first: :func:`pointloc.los.cast_ray` (the hand's pixels, dilated by 3 px, skipped: the line of
     sight of a finger pointing at the cameras crosses its own hand in the image), then
     :func:`pointloc.los.object_seed` and :func:`pointloc.los.segment_at` (a 5x5 blob of the hit's
-    median colour when the object cannot be grown). None without a hit."""
+    median colour when the object cannot be grown). None without a hit.
+
+    With ``object_size_m = (smallest, largest)``, a blob whose box sides (metres at the hit's
+    depth) are not both within that range is not an object on its own (a thin strip of the
+    table's edge or of the background behind the object's top, a sliver of a stand, or the
+    stand or the table with the object merged into it): the object is then grown from the
+    coloured samples at the same hit (an object hit on its white stripes or at its edge), or
+    at the next hits of the ray within ``next_hits_m`` metres along it (the ray grazed the
+    table top or the wall just behind the object), the first blob of an object's size winning;
+    without one, the first blob stands."""
     hand_rect = None
     if hand_mask is not None:
         H, W = view.gray_left.shape
@@ -493,13 +537,43 @@ def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[
             crop[q[:, 1] - y0, q[:, 0] - x0] = 1
             hand_rect[y0:y1, x0:x1] = cv2.dilate(crop, np.ones((7, 7), np.uint8)) > 0
     cast = los.cast_ray(view, el, tl, E, T, exclude=hand_rect)
-    seed = los.object_seed(view, cast)
-    if seed is None:
+    if cast.hit < 0:
         return None
-    uv_s, c0, i0, d0 = seed
-    size_px = 0.1 * view.f / max(float(cast.points[cast.hit, 2]), 0.1)
-    blob = los.segment_at(view, uv_s, d0, size_px, seed_chroma=c0, seed_intensity=i0)
+    blob, cut = _grow_at(view, cast, cast.hit)
+
+    def plausible(b: los.Blob | None, b_cut: bool, hit: int) -> bool:
+        if b is None or object_size_m is None:
+            return b is not None
+        lo, hi = _blob_size_m(view, b, float(cast.points[hit, 2]))
+        return not b_cut and lo >= object_size_m[0] and hi <= object_size_m[1]
+
+    if object_size_m is not None and not plausible(blob, cut, cast.hit):
+        # not an object's size: the object by its own colour at the same hit, or at the next
+        # hits; of those of an object's size, the one whose centroid lies nearest the 2D line
+        # of sight relative to its half-size (the line of sight passes through its centre)
+        found: list[tuple[float, los.Blob]] = []
+        alt, c = _grow_at(view, cast, cast.hit, saturated=True)
+        if plausible(alt, c, cast.hit):
+            found.append((0.0, alt))
+        s0 = float(cast.s[cast.hit])
+        for h in cast.hits[1:]:
+            if float(cast.s[h]) - s0 > next_hits_m:
+                break
+            alt, c = _grow_at(view, cast, h)
+            if plausible(alt, c, h):
+                found.append((0.0, alt))
+        if found:
+            ray2 = los.line_of_sight_2d(el, tl)
+            nrm = np.array([-ray2.direction[1], ray2.direction[0]])
+            scored = [(abs(float((b.centroid - ray2.origin) @ nrm)) / max(0.5 * float(min(b.box[2:])), 1.0), b)
+                      for _, b in found]
+            best = min(scored, key=lambda x: x[0])
+            if best[0] <= 1.0:
+                return best[1]
     if blob is None:  # keep the hit: a small blob around the seed, its median colour
+        seed = los.object_seed(view, cast)
+        assert seed is not None
+        uv_s = seed[0]
         H, W = view.gray_left.shape
         u, v = int(round(uv_s[0])), int(round(uv_s[1]))
         patch = view.left[max(v - 2, 0):min(v + 3, H), max(u - 2, 0):min(u + 3, W)].reshape(-1, 3)
@@ -529,6 +603,7 @@ def locate(
     same_finger_m: float = 0.1,
     hull_offset_px: float = 2.0,
     hull_keep_unsaturated_m: float = 0.15,
+    object_size_m: tuple[float, float] | None = (0.03, 0.25),
 ) -> LocateResult:
     """Find the pointing person's eye and fingertip, the object pointed at and its 3D position.
 
@@ -590,6 +665,13 @@ def locate(
         centroid when the line of sight makes an angle with the centroid's viewing ray whose
         cosine exceeds ``stereo_center_cos`` (the ray then fixes the depth badly) and the two
         agree within ``stereo_center_max_m`` metres.
+
+    object_size_m : (float, float) or None
+        Smallest and largest box side of an object, metres: with the 3D line of sight, a blob
+        grown at the ray's first hit that is not of an object's size (a strip of the table's
+        edge or the background, a stand, or an object merged into its stand) gives way to the
+        object grown by its own colour there or at the ray's next hits
+        (:func:`_first_object_3d`); None: the first blob always stands.
 
     Returns
     -------
@@ -749,7 +831,7 @@ def locate(
         if blob is None or float(np.hypot(*(blob.centroid - hull_obj.blob.centroid))) > 0.5 * max(hull_obj.blob.box[2:]):
             blob = hull_obj.describe()
     elif los_method == "3d":
-        blob = _first_object_3d(view, el, tl, E, T, hand.mask if exclude_hand else None)
+        blob = _first_object_3d(view, el, tl, E, T, hand.mask if exclude_hand else None, object_size_m)
     if blob is None:
         method = "2d"
         H, W = view.gray_left.shape
