@@ -303,3 +303,50 @@ def test_mugs_are_named_cylinders():
         tgt = next(o for o in t["objects"] if o["id"] == t["target_id"])
         assert tgt["shape"] == "cylinder"
         assert e["correct"] and e["color_ok"] and e["shape_ok"], (s.name, r.target["label"])
+
+
+def test_blob_not_of_an_objects_size_gives_way_to_the_object():
+    # pointing-30 trial 9: the line of sight grazes the black table top just behind the white
+    # mug (a 6 x 2 cm strip grows there); trial 28: a thin strip beside the green box. The
+    # object grown at the ray's next hit is the target, its centre on the ray.
+    samples = datasets.load("pointing-30")
+    for i, before_cm in ((9, 10.0), (28, 5.0)):
+        s = samples[i]
+        t = s.truth
+        e = evaluate_locate(locate(s.left, s.right, s.rig), t)
+        assert e["correct"] and e["color_ok"], (i, e)
+        assert e["error_m"] <= 0.03, (i, e["error_m"])
+        # the first blob alone (no size test) stays on the strip
+        e0 = evaluate_locate(locate(s.left, s.right, s.rig, object_size_m=None), t)
+        assert e0["error_m"] > before_cm / 100, (i, e0["error_m"])
+
+
+def test_cast_ray_lists_every_hit(monkeypatch):
+    # pointing-30 trial 9: the ray meets the table top behind the mug, then the mug; every hit
+    # starts a run of two samples within the ray's reach of the surface seen there
+    from pointloc import los
+
+    seen = []
+    real = los.cast_ray
+
+    def spy(*a, **k):
+        c = real(*a, **k)
+        seen.append(c)
+        return c
+
+    monkeypatch.setattr(los, "cast_ray", spy)
+    s = datasets.load("pointing-30")[9]
+    r = locate(s.left, s.right, s.rig)
+    c = seen[-1]
+    assert len(c.hits) >= 2 and c.hits[0] == c.hit and np.all(np.diff(c.hits) > 0)
+    s_ray = c.ray_points - c.origin
+    s_ray = s_ray @ c.direction
+    front = 0.015 + 0.02 * np.maximum(s_ray, 0)
+    back = 0.08 + 0.02 * np.maximum(s_ray, 0)
+    on = (c.depth_gap >= -front) & (c.depth_gap <= back)
+    for h in c.hits:
+        assert on[h] and on[h + 1]
+    # the target is the mug the ray passes through, not the strip at the first hit
+    box = r.target["box"]
+    hit_uv = c.uv[c.hit]
+    assert not (box[0] <= hit_uv[0] <= box[0] + box[2] and box[1] <= hit_uv[1] <= box[1] + box[3])

@@ -158,3 +158,33 @@ def test_upright_mug_phone_and_box_silhouettes():
     hexagon = np.array([[20, 30], [50, 20], [80, 30], [80, 70], [50, 80], [20, 70]], np.int32)
     cv2.fillPoly(b, [hexagon], 1)
     assert los.classify_shape(_silhouette_contour(b)) == "box"
+
+
+def test_object_seed_on_the_coloured_samples_only():
+    # a ray hitting a purple-and-white striped object on its white stripes: the plain seed is
+    # the samples' median (pale), the saturated seed the stripes' purple
+    from types import SimpleNamespace
+
+    img = np.full((20, 40, 3), 200, np.uint8)
+    img[:, 0:40:4] = (150, 40, 170)  # purple stripes every 4th column
+    n = 12
+    uv = np.column_stack([np.arange(n) * 1.0 + 4, np.full(n, 10.0)])
+    pts = np.column_stack([np.zeros(n), np.zeros(n), np.full(n, 1.5)])
+    cast = los.RayCast(np.zeros(3), np.array([0, 0, 1.0]), np.arange(n) * 1.0, uv, np.full(n, 100.0),
+                       np.ones(n), pts, np.zeros(n), np.zeros(n), hit=0, hits=[0])
+    view = SimpleNamespace(left=img)
+    plain = los.object_seed(view, cast)
+    sat = los.object_seed(view, cast, saturated=True)
+    assert plain is not None and sat is not None
+    assert np.hypot(*(plain[1] - 1 / 3)) < 0.02
+    assert np.allclose(sat[1], np.array([150, 40]) / 360.0, atol=1e-6)
+    assert tuple(img[int(sat[0][1]), int(sat[0][0])]) == (150, 40, 170)
+    # too few coloured samples: no saturated seed
+    img2 = np.full((20, 40, 3), 200, np.uint8)
+    img2[10, 4] = (150, 40, 170)
+    assert los.object_seed(SimpleNamespace(left=img2), cast, saturated=True) is None
+    # a later hit
+    cast.hits = [0, 6]
+    s6 = los.object_seed(view, cast, hit=6)
+    assert s6 is not None and s6[0][0] >= uv[6, 0]
+
