@@ -1199,6 +1199,7 @@ def segment_at(
     tints: bool = True,
     tint_reach_px: int = 3,
     fill_holes: bool = True,
+    depth_check: bool = True,
 ) -> Blob | None:
     """The object around a rectified left pixel: depth-consistent pixels of similar colour.
 
@@ -1234,6 +1235,10 @@ def segment_at(
         See ``tints``, pixels.
     fill_holes : bool
         The blob is its outer contour filled (centroid and area of the filled silhouette).
+    depth_check : bool
+        For a white, grey or black object, pixels must lie at the object's depth (NCC at its
+        disparities); False: brightness and chromaticity only (a plain black object, whose
+        surface has no texture to match).
 
     Returns
     -------
@@ -1293,7 +1298,9 @@ def segment_at(
     else:
         # white, grey or black: brightness near the seed's and the object's depth
         bright = float(np.median(ssum[sl])) if seed_intensity is None else float(seed_intensity)
-        mask = depth_consistent() & (ssum > 0.6 * bright) & (ssum < 1.6 * bright)
+        mask = (ssum > 0.6 * bright) & (ssum < 1.6 * bright)
+        if depth_check:
+            mask &= depth_consistent()
         mask &= np.hypot(rg[..., 0] - 1 / 3, rg[..., 1] - 1 / 3) <= 0.05
     m8 = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     m8 = cv2.morphologyEx(m8, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))

@@ -505,6 +505,48 @@ def _grow_at(view: los.StereoView, cast: los.RayCast, hit: int,
     return blob, cut
 
 
+def _grow_dark_at(view: los.StereoView, cast: los.RayCast, hit: int, reach_m: float,
+                  dark_max: float = 150.0, run: int = 3) -> tuple[los.Blob | None, bool]:
+    """A plain dark object on the ray beyond the hit ``hit``, within ``reach_m`` metres along
+    the ray: the first run of ``run`` samples whose R + G + B is below ``dark_max`` seeds a
+    blob of that brightness, grown without a depth test (a plain black surface has no texture
+    to match, so the ray's depth never meets it). Returns the blob (or None) and whether it
+    reaches the edge of the window searched."""
+    P = cast.ray_points
+    if len(P) == 0:
+        return None, False
+    s_ray = (P - cast.origin) @ cast.direction
+    idx = np.flatnonzero((np.arange(len(P)) >= hit) & (s_ray - s_ray[hit] <= reach_m))
+    if len(idx) < run:
+        return None, False
+    H, W = view.gray_left.shape
+    ij = np.clip(np.round(cast.uv[idx]).astype(int), 0, [W - 1, H - 1])
+    ssum = view.left[ij[:, 1], ij[:, 0]].astype(np.float64).sum(axis=1)
+    dark = ssum < dark_max
+    k = next((j for j in range(len(idx) - run + 1) if dark[j:j + run].all()), None)
+    if k is None:
+        return None, False
+    j = idx[k + run // 2]
+    z = float(P[j, 2])
+    if z <= 0.05:
+        return None, False
+    size_px = 0.1 * view.f / max(z, 0.1)
+    uv_s = cast.uv[j]
+    blob = los.segment_at(view, uv_s, view.f * view.baseline / z, size_px,
+                          seed_chroma=np.array([1 / 3, 1 / 3]), seed_intensity=float(np.median(ssum[k:k + run])),
+                          depth_check=False)
+    if blob is None:
+        return None, False
+    u0, v0 = [int(round(x)) for x in uv_s]
+    half = int(max(12, 1.6 * size_px))
+    x0, x1 = max(0, u0 - half), min(W, u0 + half + 1)
+    y0, y1 = max(0, v0 - half), min(H, v0 + half + 1)
+    bx, by, bw, bh = [int(x) for x in blob.box]
+    cut = ((bx <= x0 and x0 > 0) or (bx + bw >= x1 and x1 < W)
+           or (by <= y0 and y0 > 0) or (by + bh >= y1 and y1 < H))
+    return blob, cut
+
+
 def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[np.float64], E: NDArray[np.float64],
                      T: NDArray[np.float64], hand_mask: NDArray[np.bool_] | None,
                      object_size_m: tuple[float, float] | None = None,
@@ -553,6 +595,9 @@ def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[
         # of sight relative to its half-size (the line of sight passes through its centre)
         found: list[tuple[float, los.Blob]] = []
         alt, c = _grow_at(view, cast, cast.hit, saturated=True)
+        if plausible(alt, c, cast.hit):
+            found.append((0.0, alt))
+        alt, c = _grow_dark_at(view, cast, cast.hit, next_hits_m)
         if plausible(alt, c, cast.hit):
             found.append((0.0, alt))
         s0 = float(cast.s[cast.hit])

@@ -307,10 +307,12 @@ def test_mugs_are_named_cylinders():
 
 def test_blob_not_of_an_objects_size_gives_way_to_the_object():
     # pointing-30 trial 9: the line of sight grazes the black table top just behind the white
-    # mug (a 6 x 2 cm strip grows there); trial 28: a thin strip beside the green box. The
-    # object grown at the ray's next hit is the target, its centre on the ray.
+    # mug (a 6 x 2 cm strip grows there); trial 28: a thin strip beside the green box; trial
+    # 15: a 1 x 2 cm sliver of the white table at the edge of a plain black phone (no texture,
+    # so the ray's depth never meets it: it is grown by its darkness). The object grown at the
+    # ray's next hit, or the dark one, is the target, its centre on the ray.
     samples = datasets.load("pointing-30")
-    for i, before_cm in ((9, 10.0), (28, 5.0)):
+    for i, before_cm in ((9, 10.0), (28, 5.0), (15, 3.5)):
         s = samples[i]
         t = s.truth
         e = evaluate_locate(locate(s.left, s.right, s.rig), t)
