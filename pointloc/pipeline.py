@@ -590,31 +590,36 @@ def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[
         return not b_cut and lo >= object_size_m[0] and hi <= object_size_m[1]
 
     if object_size_m is not None and not plausible(blob, cut, cast.hit):
-        # not an object's size: the object by its own colour at the same hit, or at the next
-        # hits; of those of an object's size, the one whose centroid lies nearest the 2D line
-        # of sight relative to its half-size (the line of sight passes through its centre)
-        found: list[tuple[float, los.Blob]] = []
-        alt, c = _grow_at(view, cast, cast.hit, saturated=True)
-        if plausible(alt, c, cast.hit):
-            found.append((0.0, alt))
-        alt, c = _grow_dark_at(view, cast, cast.hit, next_hits_m)
-        if plausible(alt, c, cast.hit):
-            found.append((0.0, alt))
+        # not an object's size: the object by its own colour at the same hit, the object at
+        # the next hits, or a plain dark object; of those of an object's size, the one whose
+        # centroid lies nearest the 2D line of sight relative to its half-size, within it (the
+        # line of sight passes through the object's centre)
+        ray2 = los.line_of_sight_2d(el, tl)
+        nrm = np.array([-ray2.direction[1], ray2.direction[0]])
+        best: tuple[float, los.Blob | None] = (1.0, None)
+
+        def consider(b: los.Blob | None, b_cut: bool, hit: int) -> None:
+            nonlocal best
+            if not plausible(b, b_cut, hit):
+                return
+            assert b is not None
+            off = abs(float((b.centroid - ray2.origin) @ nrm)) / max(0.5 * float(min(b.box[2:])), 1.0)
+            if off <= best[0]:
+                best = (off, b)
+
+        plain = los.object_seed(view, cast)
+        sat = los.object_seed(view, cast, saturated=True)
+        if sat is not None and plain is not None and not (
+                np.allclose(sat[0], plain[0]) and np.allclose(sat[1], plain[1], atol=0.01)):
+            consider(*_grow_at(view, cast, cast.hit, saturated=True), cast.hit)  # else: the same blob
         s0 = float(cast.s[cast.hit])
         for h in cast.hits[1:]:
             if float(cast.s[h]) - s0 > next_hits_m:
                 break
-            alt, c = _grow_at(view, cast, h)
-            if plausible(alt, c, h):
-                found.append((0.0, alt))
-        if found:
-            ray2 = los.line_of_sight_2d(el, tl)
-            nrm = np.array([-ray2.direction[1], ray2.direction[0]])
-            scored = [(abs(float((b.centroid - ray2.origin) @ nrm)) / max(0.5 * float(min(b.box[2:])), 1.0), b)
-                      for _, b in found]
-            best = min(scored, key=lambda x: x[0])
-            if best[0] <= 1.0:
-                return best[1]
+            consider(*_grow_at(view, cast, h), h)
+        consider(*_grow_dark_at(view, cast, cast.hit, next_hits_m), cast.hit)
+        if best[1] is not None:
+            return best[1]
     if blob is None:  # keep the hit: a small blob around the seed, its median colour
         seed = los.object_seed(view, cast)
         assert seed is not None
