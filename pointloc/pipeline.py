@@ -550,7 +550,7 @@ def _grow_dark_at(view: los.StereoView, cast: los.RayCast, hit: int, reach_m: fl
 def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[np.float64], E: NDArray[np.float64],
                      T: NDArray[np.float64], hand_mask: NDArray[np.bool_] | None,
                      object_size_m: tuple[float, float] | None = None,
-                     next_hits_m: float = 0.2) -> los.Blob | None:
+                     next_hits_m: float = 0.2, max_next_hits: int = 3) -> los.Blob | None:
     """The object the 3D line of sight from ``E`` through ``T`` (rectified left frame) meets
     first: :func:`pointloc.los.cast_ray` (the hand's pixels, dilated by 3 px, skipped: the line of
     sight of a finger pointing at the cameras crosses its own hand in the image), then
@@ -558,13 +558,18 @@ def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[
     median colour when the object cannot be grown). None without a hit.
 
     With ``object_size_m = (smallest, largest)``, a blob whose box sides (metres at the hit's
-    depth) are not both within that range is not an object on its own (a thin strip of the
-    table's edge or of the background behind the object's top, a sliver of a stand, or the
-    stand or the table with the object merged into it): the object is then grown from the
-    coloured samples at the same hit (an object hit on its white stripes or at its edge), or
-    at the next hits of the ray within ``next_hits_m`` metres along it (the ray grazed the
-    table top or the wall just behind the object), the first blob of an object's size winning;
-    without one, the first blob stands."""
+    depth) are not both within that range, or that reaches the edge of the window
+    :func:`pointloc.los.segment_at` searched, is not an object on its own (a thin strip of the
+    table top or of the background just behind the object's top, a sliver of a stand, or the
+    stand or the table with the object merged into it). The candidates then are: the object
+    grown from the coloured samples at the same hit (``object_seed(saturated=True)``: an
+    object hit on its white stripes or at its edge), the objects at the ray's next hits within
+    ``next_hits_m`` metres along it (at most ``max_next_hits``: the ray grazed the table top or
+    the wall just behind the object), and a plain dark object on the ray within the same reach
+    (:func:`_grow_dark_at`: no texture, so the ray's depth never meets it). Of those of an
+    object's size, the one whose centroid lies nearest the 2D line of sight relative to its
+    half-size, and within it, is the object (the line of sight passes through the target's
+    centre); without one, the first blob stands."""
     hand_rect = None
     if hand_mask is not None:
         H, W = view.gray_left.shape
@@ -613,7 +618,7 @@ def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[
                 np.allclose(sat[0], plain[0]) and np.allclose(sat[1], plain[1], atol=0.01)):
             consider(*_grow_at(view, cast, cast.hit, saturated=True), cast.hit)  # else: the same blob
         s0 = float(cast.s[cast.hit])
-        for h in cast.hits[1:]:
+        for h in cast.hits[1:1 + max_next_hits]:
             if float(cast.s[h]) - s0 > next_hits_m:
                 break
             consider(*_grow_at(view, cast, h), h)
