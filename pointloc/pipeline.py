@@ -69,7 +69,8 @@ class LocateResult:
         ("3d" or "2d": which line of sight chose it; "hull": the object pointed through the hand,
         :func:`fingertip_by_hull`), ``box`` [x, y, w, h], ``color_rgb`` (the
         blob's median colour), ``position_source`` ("ray": the line of sight's point at the
-        blob centroid, or "stereo": the blob's own stereo centre), ``position_ray_m`` and
+        blob centroid, "stereo": the blob's own stereo centre, or "hit": the ray's point at its
+        hit pushed on, with ``object_behind_m``), ``position_ray_m`` and
         ``position_stereo_m`` (both estimates; the latter None when the blob is not matched).
     timing_ms : dict
         Milliseconds per stage and ``total``.
@@ -550,7 +551,9 @@ def _grow_dark_at(view: los.StereoView, cast: los.RayCast, hit: int, reach_m: fl
 def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[np.float64], E: NDArray[np.float64],
                      T: NDArray[np.float64], hand_mask: NDArray[np.bool_] | None,
                      object_size_m: tuple[float, float] | None = None,
-                     next_hits_m: float = 0.2, max_next_hits: int = 3) -> los.Blob | None:
+                     next_hits_m: float = 0.2, max_next_hits: int = 3, hand_hit_m: float = 0.0,
+                     centre_out: list[NDArray[np.float64]] | None = None,
+                     behind_m: float = 0.0) -> los.Blob | None:
     """The object the 3D line of sight from ``E`` through ``T`` (rectified left frame) meets
     first: :func:`pointloc.los.cast_ray` (the hand's pixels, dilated by 3 px, skipped: the line of
     sight of a finger pointing at the cameras crosses its own hand in the image), then
@@ -594,6 +597,14 @@ def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[
         lo, hi = _blob_size_m(view, b, float(cast.points[hit, 2]))
         return not b_cut and lo >= object_size_m[0] and hi <= object_size_m[1]
 
+    if object_size_m is not None and hand_hit_m > 0:
+        # the hand's own edge, just beyond the fingertip: the next hit is the first
+        while (len(cast.hits) > 1 and float(cast.s[cast.hit]) < hand_hit_m
+               and not plausible(blob, cut, cast.hit)):
+            cast.hits = cast.hits[1:]
+            cast.hit = cast.hits[0]
+            blob, cut = _grow_at(view, cast, cast.hit)
+
     if object_size_m is not None and not plausible(blob, cut, cast.hit):
         # not an object's size: the object by its own colour at the same hit, the object at
         # the next hits, or a plain dark object; of those of an object's size, the one whose
@@ -625,6 +636,8 @@ def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[
         consider(*_grow_dark_at(view, cast, cast.hit, next_hits_m), cast.hit)
         if best[1] is not None:
             return best[1]
+        if centre_out is not None and behind_m > 0:
+            centre_out.append(cast.ray_points[cast.hit] + behind_m * cast.direction)
     if blob is None:  # keep the hit: a small blob around the seed, its median colour
         seed = los.object_seed(view, cast)
         assert seed is not None
@@ -659,6 +672,8 @@ def locate(
     hull_offset_px: float = 2.0,
     hull_keep_unsaturated_m: float = 0.15,
     object_size_m: tuple[float, float] | None = (0.03, 0.25),
+    hand_hit_m: float = 0.12,
+    object_behind_m: float = 0.0,
 ) -> LocateResult:
     """Find the pointing person's eye and fingertip, the object pointed at and its 3D position.
 
@@ -727,6 +742,16 @@ def locate(
         edge or the background, a stand, or an object merged into its stand) gives way to the
         object grown by its own colour there or at the ray's next hits
         (:func:`_first_object_3d`); None: the first blob always stands.
+    hand_hit_m : float
+        With ``object_size_m``, a first hit of the 3D line of sight within this distance of
+        the fingertip whose blob is not of an object's size is the hand's own edge (beyond the
+        dilated hand mask) and is passed over, metres; 0 disables it.
+    object_behind_m : float
+        When the first blob stands although it is not of an object's size (no candidate
+        found), the target's centre is the ray's point at the hit pushed this far on along
+        the ray (``position_source="hit"``) instead of the ray's point at the blob's centroid,
+        metres; 0 (default) disables it (a fixed 4 cm helped six trials and hurt six of the
+        tuning trials: the depth from the surface hit to the centre varies with the object).
 
     Returns
     -------
@@ -876,6 +901,7 @@ def locate(
         res.status = "no-hand"
         return done(res)
     blob: los.Blob | None = None
+    hit_centre: list[NDArray[np.float64]] = []
     method = los_method
     if hull_obj is not None:
         # the object pointed through the hand is the target: grown at full resolution around
@@ -886,7 +912,8 @@ def locate(
         if blob is None or float(np.hypot(*(blob.centroid - hull_obj.blob.centroid))) > 0.5 * max(hull_obj.blob.box[2:]):
             blob = hull_obj.describe()
     elif los_method == "3d":
-        blob = _first_object_3d(view, el, tl, E, T, hand.mask if exclude_hand else None, object_size_m)
+        blob = _first_object_3d(view, el, tl, E, T, hand.mask if exclude_hand else None, object_size_m,
+                                hand_hit_m=hand_hit_m, centre_out=hit_centre, behind_m=object_behind_m)
     if blob is None:
         method = "2d"
         H, W = view.gray_left.shape
@@ -903,13 +930,15 @@ def locate(
     # 5. the target's centre: the ray passes through it, at the blob centroid's pixel (with the
     # hull's object, its silhouettes' triangulated centroids)
     C = hull_obj.center.copy() if hull_obj is not None else _ray_point_at_pixel(view, o, dvec, blob.centroid)
+    if hit_centre and method == "3d":
+        C = hit_centre[0].copy()
     if not (np.all(np.isfinite(C)) and C[2] > 0.05):
         res.status = "no-target"
         tick("triangulate", t0)
         return done(res)
     # the blob's own stereo: its centroid matched along its row, pushed back by its radius
     C_blob = C.copy() if hull_obj is not None else _blob_center_stereo(view, blob, fB / C[2])
-    C_ray = _ray_point_at_pixel(view, o, dvec, blob.centroid) if hull_obj is not None else C
+    C_ray = _ray_point_at_pixel(view, o, dvec, blob.centroid) if hull_obj is not None or (hit_centre and method == "3d") else C
     # along a line of sight nearly parallel to the centroid's viewing ray, the ray fixes the
     # depth badly (a small angular error slides the point along the ray): the blob's own stereo
     # is the centre there, when it agrees with the ray's point
@@ -917,6 +946,8 @@ def locate(
     source = "ray"
     if hull_obj is not None:
         source = "stereo"
+    elif hit_centre and method == "3d":
+        source = "hit"
     elif C_blob is not None and cos_view > stereo_center_cos and float(np.linalg.norm(C_blob - C)) < stereo_center_max_m:
         C, source = C_blob, "stereo"
     d_c = fB / C[2]

@@ -352,3 +352,15 @@ def test_cast_ray_lists_every_hit(monkeypatch):
     box = r.target["box"]
     hit_uv = c.uv[c.hit]
     assert not (box[0] <= hit_uv[0] <= box[0] + box[2] and box[1] <= hit_uv[1] <= box[1] + box[3])
+
+
+def test_first_hit_on_the_hands_own_edge_is_passed_over():
+    # pointing-30 trial 21: a finger pointing toward the cameras; the line of sight's first hit,
+    # 10 cm beyond the fingertip, is the hand's edge outside its dilated mask (a blob larger
+    # than any object); the next hit is the white mug
+    s = datasets.load("pointing-30")[21]
+    t = s.truth
+    e = evaluate_locate(locate(s.left, s.right, s.rig), t)
+    assert e["correct"] and e["color_ok"] and e["error_m"] <= 0.05, e
+    e0 = evaluate_locate(locate(s.left, s.right, s.rig, hand_hit_m=0.0), t)
+    assert not e0["correct"]
