@@ -480,6 +480,21 @@ def _blob_size_m(view: los.StereoView, blob: los.Blob, depth_m: float) -> tuple[
     return min(w, h) * k, max(w, h) * k
 
 
+def _reaches_window_edge(view: los.StereoView, uv_seed: NDArray[np.float64], size_px: float,
+                         blob: los.Blob) -> bool:
+    """Whether a blob of :func:`pointloc.los.segment_at` (seed ``uv_seed``, rectified left px;
+    ``size_px``) touches the edge of the window it searched, where that edge is not the
+    image's (the blob is larger than the window: a stand, the table or the wall)."""
+    H, W = view.gray_left.shape
+    u0, v0 = (round(float(x)) for x in uv_seed)
+    half = int(max(12, 1.6 * size_px))
+    x0, x1 = max(0, u0 - half), min(W, u0 + half + 1)
+    y0, y1 = max(0, v0 - half), min(H, v0 + half + 1)
+    bx, by, bw, bh = (int(x) for x in blob.box)
+    return bool((bx <= x0 and x0 > 0) or (bx + bw >= x1 and x1 < W)
+                or (by <= y0 and y0 > 0) or (by + bh >= y1 and y1 < H))
+
+
 def _grow_at(view: los.StereoView, cast: los.RayCast, hit: int,
              saturated: bool = False) -> tuple[los.Blob | None, bool]:
     """:func:`pointloc.los.segment_at` of the object seeded at the ray's hit ``hit``
@@ -494,16 +509,7 @@ def _grow_at(view: los.StereoView, cast: los.RayCast, hit: int,
     blob = los.segment_at(view, uv_s, d0, size_px, seed_chroma=c0, seed_intensity=i0)
     if blob is None:
         return None, False
-    # the window segment_at searched (clipped to the image)
-    H, W = view.gray_left.shape
-    u0, v0 = [int(round(x)) for x in uv_s]
-    half = int(max(12, 1.6 * size_px))
-    x0, x1 = max(0, u0 - half), min(W, u0 + half + 1)
-    y0, y1 = max(0, v0 - half), min(H, v0 + half + 1)
-    bx, by, bw, bh = [int(x) for x in blob.box]
-    cut = ((bx <= x0 and x0 > 0) or (bx + bw >= x1 and x1 < W)
-           or (by <= y0 and y0 > 0) or (by + bh >= y1 and y1 < H))
-    return blob, cut
+    return blob, _reaches_window_edge(view, uv_s, size_px, blob)
 
 
 def _grow_dark_at(view: los.StereoView, cast: los.RayCast, hit: int, reach_m: float,
@@ -538,14 +544,7 @@ def _grow_dark_at(view: los.StereoView, cast: los.RayCast, hit: int, reach_m: fl
                           depth_check=False)
     if blob is None:
         return None, False
-    u0, v0 = [int(round(x)) for x in uv_s]
-    half = int(max(12, 1.6 * size_px))
-    x0, x1 = max(0, u0 - half), min(W, u0 + half + 1)
-    y0, y1 = max(0, v0 - half), min(H, v0 + half + 1)
-    bx, by, bw, bh = [int(x) for x in blob.box]
-    cut = ((bx <= x0 and x0 > 0) or (bx + bw >= x1 and x1 < W)
-           or (by <= y0 and y0 > 0) or (by + bh >= y1 and y1 < H))
-    return blob, cut
+    return blob, _reaches_window_edge(view, uv_s, size_px, blob)
 
 
 def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[np.float64], E: NDArray[np.float64],
