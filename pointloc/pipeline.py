@@ -69,7 +69,8 @@ class LocateResult:
         ("3d" or "2d": which line of sight chose it; "hull": the object pointed through the hand,
         :func:`fingertip_by_hull`), ``box`` [x, y, w, h], ``color_rgb`` (the
         blob's median colour), ``position_source`` ("ray": the line of sight's point at the
-        blob centroid, or "stereo": the blob's own stereo centre), ``position_ray_m`` and
+        blob centroid, "stereo": the blob's own stereo centre, or "hit": the ray's point at its
+        hit pushed on, with ``object_behind_m``), ``position_ray_m`` and
         ``position_stereo_m`` (both estimates; the latter None when the blob is not matched).
     timing_ms : dict
         Milliseconds per stage and ``total``.
@@ -472,13 +473,105 @@ def fingertip_by_hull(
     return tip, tl, T, off_ray, objs[k]
 
 
+def _blob_size_m(view: los.StereoView, blob: los.Blob, depth_m: float) -> tuple[float, float]:
+    """The blob's box sides (smaller, larger) in metres at ``depth_m``."""
+    w, h = float(blob.box[2]), float(blob.box[3])
+    k = max(depth_m, 0.05) / view.f
+    return min(w, h) * k, max(w, h) * k
+
+
+def _reaches_window_edge(view: los.StereoView, uv_seed: NDArray[np.float64], size_px: float,
+                         blob: los.Blob) -> bool:
+    """Whether a blob of :func:`pointloc.los.segment_at` (seed ``uv_seed``, rectified left px;
+    ``size_px``) touches the edge of the window it searched, where that edge is not the
+    image's (the blob is larger than the window: a stand, the table or the wall)."""
+    H, W = view.gray_left.shape
+    u0, v0 = (round(float(x)) for x in uv_seed)
+    half = int(max(12, 1.6 * size_px))
+    x0, x1 = max(0, u0 - half), min(W, u0 + half + 1)
+    y0, y1 = max(0, v0 - half), min(H, v0 + half + 1)
+    bx, by, bw, bh = (int(x) for x in blob.box)
+    return bool((bx <= x0 and x0 > 0) or (bx + bw >= x1 and x1 < W)
+                or (by <= y0 and y0 > 0) or (by + bh >= y1 and y1 < H))
+
+
+def _grow_at(view: los.StereoView, cast: los.RayCast, hit: int,
+             saturated: bool = False) -> tuple[los.Blob | None, bool]:
+    """:func:`pointloc.los.segment_at` of the object seeded at the ray's hit ``hit``
+    (:func:`pointloc.los.object_seed`): the blob (None when it has no seed or cannot be grown)
+    and whether it reaches the edge of the window searched (it is larger than the window: a
+    stand, the table or the wall)."""
+    seed = los.object_seed(view, cast, hit=hit, saturated=saturated)
+    if seed is None:
+        return None, False
+    uv_s, c0, i0, d0 = seed
+    size_px = 0.1 * view.f / max(float(cast.points[hit, 2]), 0.1)
+    blob = los.segment_at(view, uv_s, d0, size_px, seed_chroma=c0, seed_intensity=i0)
+    if blob is None:
+        return None, False
+    return blob, _reaches_window_edge(view, uv_s, size_px, blob)
+
+
+def _grow_dark_at(view: los.StereoView, cast: los.RayCast, hit: int, reach_m: float,
+                  dark_max: float = 150.0, run: int = 3) -> tuple[los.Blob | None, bool]:
+    """A plain dark object on the ray beyond the hit ``hit``, within ``reach_m`` metres along
+    the ray: the first run of ``run`` samples whose R + G + B is below ``dark_max`` seeds a
+    blob of that brightness, grown without a depth test (a plain black surface has no texture
+    to match, so the ray's depth never meets it). Returns the blob (or None) and whether it
+    reaches the edge of the window searched."""
+    P = cast.ray_points
+    if len(P) == 0:
+        return None, False
+    s_ray = (P - cast.origin) @ cast.direction
+    idx = np.flatnonzero((np.arange(len(P)) >= hit) & (s_ray - s_ray[hit] <= reach_m))
+    if len(idx) < run:
+        return None, False
+    H, W = view.gray_left.shape
+    ij = np.clip(np.round(cast.uv[idx]).astype(int), 0, [W - 1, H - 1])
+    ssum = view.left[ij[:, 1], ij[:, 0]].astype(np.float64).sum(axis=1)
+    dark = ssum < dark_max
+    k = next((j for j in range(len(idx) - run + 1) if dark[j:j + run].all()), None)
+    if k is None:
+        return None, False
+    j = idx[k + run // 2]
+    z = float(P[j, 2])
+    if z <= 0.05:
+        return None, False
+    size_px = 0.1 * view.f / max(z, 0.1)
+    uv_s = cast.uv[j]
+    blob = los.segment_at(view, uv_s, view.f * view.baseline / z, size_px,
+                          seed_chroma=np.array([1 / 3, 1 / 3]), seed_intensity=float(np.median(ssum[k:k + run])),
+                          depth_check=False)
+    if blob is None:
+        return None, False
+    return blob, _reaches_window_edge(view, uv_s, size_px, blob)
+
+
 def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[np.float64], E: NDArray[np.float64],
-                     T: NDArray[np.float64], hand_mask: NDArray[np.bool_] | None) -> los.Blob | None:
+                     T: NDArray[np.float64], hand_mask: NDArray[np.bool_] | None,
+                     object_size_m: tuple[float, float] | None = None,
+                     next_hits_m: float = 0.2, max_next_hits: int = 3, hand_hit_m: float = 0.0,
+                     centre_out: list[NDArray[np.float64]] | None = None,
+                     behind_m: float = 0.0) -> los.Blob | None:
     """The object the 3D line of sight from ``E`` through ``T`` (rectified left frame) meets
     first: :func:`pointloc.los.cast_ray` (the hand's pixels, dilated by 3 px, skipped: the line of
     sight of a finger pointing at the cameras crosses its own hand in the image), then
     :func:`pointloc.los.object_seed` and :func:`pointloc.los.segment_at` (a 5x5 blob of the hit's
-    median colour when the object cannot be grown). None without a hit."""
+    median colour when the object cannot be grown). None without a hit.
+
+    With ``object_size_m = (smallest, largest)``, a blob whose box sides (metres at the hit's
+    depth) are not both within that range, or that reaches the edge of the window
+    :func:`pointloc.los.segment_at` searched, is not an object on its own (a thin strip of the
+    table top or of the background just behind the object's top, a sliver of a stand, or the
+    stand or the table with the object merged into it). The candidates then are: the object
+    grown from the coloured samples at the same hit (``object_seed(saturated=True)``: an
+    object hit on its white stripes or at its edge), the objects at the ray's next hits within
+    ``next_hits_m`` metres along it (at most ``max_next_hits``: the ray grazed the table top or
+    the wall just behind the object), and a plain dark object on the ray within the same reach
+    (:func:`_grow_dark_at`: no texture, so the ray's depth never meets it). Of those of an
+    object's size, the one whose centroid lies nearest the 2D line of sight relative to its
+    half-size, and within it, is the object (the line of sight passes through the target's
+    centre); without one, the first blob stands."""
     hand_rect = None
     if hand_mask is not None:
         H, W = view.gray_left.shape
@@ -493,13 +586,61 @@ def _first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[
             crop[q[:, 1] - y0, q[:, 0] - x0] = 1
             hand_rect[y0:y1, x0:x1] = cv2.dilate(crop, np.ones((7, 7), np.uint8)) > 0
     cast = los.cast_ray(view, el, tl, E, T, exclude=hand_rect)
-    seed = los.object_seed(view, cast)
-    if seed is None:
+    if cast.hit < 0:
         return None
-    uv_s, c0, i0, d0 = seed
-    size_px = 0.1 * view.f / max(float(cast.points[cast.hit, 2]), 0.1)
-    blob = los.segment_at(view, uv_s, d0, size_px, seed_chroma=c0, seed_intensity=i0)
+    blob, cut = _grow_at(view, cast, cast.hit)
+
+    def plausible(b: los.Blob | None, b_cut: bool, hit: int) -> bool:
+        if b is None or object_size_m is None:
+            return b is not None
+        lo, hi = _blob_size_m(view, b, float(cast.points[hit, 2]))
+        return not b_cut and lo >= object_size_m[0] and hi <= object_size_m[1]
+
+    if object_size_m is not None and hand_hit_m > 0:
+        # the hand's own edge, just beyond the fingertip: the next hit is the first
+        while (len(cast.hits) > 1 and float(cast.s[cast.hit]) < hand_hit_m
+               and not plausible(blob, cut, cast.hit)):
+            cast.hits = cast.hits[1:]
+            cast.hit = cast.hits[0]
+            blob, cut = _grow_at(view, cast, cast.hit)
+
+    if object_size_m is not None and not plausible(blob, cut, cast.hit):
+        # not an object's size: the object by its own colour at the same hit, the object at
+        # the next hits, or a plain dark object; of those of an object's size, the one whose
+        # centroid lies nearest the 2D line of sight relative to its half-size, within it (the
+        # line of sight passes through the object's centre)
+        ray2 = los.line_of_sight_2d(el, tl)
+        nrm = np.array([-ray2.direction[1], ray2.direction[0]])
+        best: tuple[float, los.Blob | None] = (1.0, None)
+
+        def consider(b: los.Blob | None, b_cut: bool, hit: int) -> None:
+            nonlocal best
+            if not plausible(b, b_cut, hit):
+                return
+            assert b is not None
+            off = abs(float((b.centroid - ray2.origin) @ nrm)) / max(0.5 * float(min(b.box[2:])), 1.0)
+            if off <= best[0]:
+                best = (off, b)
+
+        plain = los.object_seed(view, cast)
+        sat = los.object_seed(view, cast, saturated=True)
+        if sat is not None and plain is not None and not (
+                np.allclose(sat[0], plain[0]) and np.allclose(sat[1], plain[1], atol=0.01)):
+            consider(*_grow_at(view, cast, cast.hit, saturated=True), cast.hit)  # else: the same blob
+        s0 = float(cast.s[cast.hit])
+        for h in cast.hits[1:1 + max_next_hits]:
+            if float(cast.s[h]) - s0 > next_hits_m:
+                break
+            consider(*_grow_at(view, cast, h), h)
+        consider(*_grow_dark_at(view, cast, cast.hit, next_hits_m), cast.hit)
+        if best[1] is not None:
+            return best[1]
+        if centre_out is not None and behind_m > 0:
+            centre_out.append(cast.ray_points[cast.hit] + behind_m * cast.direction)
     if blob is None:  # keep the hit: a small blob around the seed, its median colour
+        seed = los.object_seed(view, cast)
+        assert seed is not None
+        uv_s = seed[0]
         H, W = view.gray_left.shape
         u, v = int(round(uv_s[0])), int(round(uv_s[1]))
         patch = view.left[max(v - 2, 0):min(v + 3, H), max(u - 2, 0):min(u + 3, W)].reshape(-1, 3)
@@ -529,6 +670,9 @@ def locate(
     same_finger_m: float = 0.1,
     hull_offset_px: float = 2.0,
     hull_keep_unsaturated_m: float = 0.15,
+    object_size_m: tuple[float, float] | None = (0.03, 0.25),
+    hand_hit_m: float = 0.12,
+    object_behind_m: float = 0.0,
 ) -> LocateResult:
     """Find the pointing person's eye and fingertip, the object pointed at and its 3D position.
 
@@ -590,6 +734,23 @@ def locate(
         centroid when the line of sight makes an angle with the centroid's viewing ray whose
         cosine exceeds ``stereo_center_cos`` (the ray then fixes the depth badly) and the two
         agree within ``stereo_center_max_m`` metres.
+
+    object_size_m : (float, float) or None
+        Smallest and largest box side of an object, metres: with the 3D line of sight, a blob
+        grown at the ray's first hit that is not of an object's size (a strip of the table's
+        edge or the background, a stand, or an object merged into its stand) gives way to the
+        object grown by its own colour there or at the ray's next hits
+        (:func:`_first_object_3d`); None: the first blob always stands.
+    hand_hit_m : float
+        With ``object_size_m``, a first hit of the 3D line of sight within this distance of
+        the fingertip whose blob is not of an object's size is the hand's own edge (beyond the
+        dilated hand mask) and is passed over, metres; 0 disables it.
+    object_behind_m : float
+        When the first blob stands although it is not of an object's size (no candidate
+        found), the target's centre is the ray's point at the hit pushed this far on along
+        the ray (``position_source="hit"``) instead of the ray's point at the blob's centroid,
+        metres; 0 (default) disables it (a fixed 4 cm helped six trials and hurt six of the
+        tuning trials: the depth from the surface hit to the centre varies with the object).
 
     Returns
     -------
@@ -739,6 +900,7 @@ def locate(
         res.status = "no-hand"
         return done(res)
     blob: los.Blob | None = None
+    hit_centre: list[NDArray[np.float64]] = []
     method = los_method
     if hull_obj is not None:
         # the object pointed through the hand is the target: grown at full resolution around
@@ -749,7 +911,8 @@ def locate(
         if blob is None or float(np.hypot(*(blob.centroid - hull_obj.blob.centroid))) > 0.5 * max(hull_obj.blob.box[2:]):
             blob = hull_obj.describe()
     elif los_method == "3d":
-        blob = _first_object_3d(view, el, tl, E, T, hand.mask if exclude_hand else None)
+        blob = _first_object_3d(view, el, tl, E, T, hand.mask if exclude_hand else None, object_size_m,
+                                hand_hit_m=hand_hit_m, centre_out=hit_centre, behind_m=object_behind_m)
     if blob is None:
         method = "2d"
         H, W = view.gray_left.shape
@@ -766,13 +929,15 @@ def locate(
     # 5. the target's centre: the ray passes through it, at the blob centroid's pixel (with the
     # hull's object, its silhouettes' triangulated centroids)
     C = hull_obj.center.copy() if hull_obj is not None else _ray_point_at_pixel(view, o, dvec, blob.centroid)
+    if hit_centre and method == "3d":
+        C = hit_centre[0].copy()
     if not (np.all(np.isfinite(C)) and C[2] > 0.05):
         res.status = "no-target"
         tick("triangulate", t0)
         return done(res)
     # the blob's own stereo: its centroid matched along its row, pushed back by its radius
     C_blob = C.copy() if hull_obj is not None else _blob_center_stereo(view, blob, fB / C[2])
-    C_ray = _ray_point_at_pixel(view, o, dvec, blob.centroid) if hull_obj is not None else C
+    C_ray = _ray_point_at_pixel(view, o, dvec, blob.centroid) if hull_obj is not None or (hit_centre and method == "3d") else C
     # along a line of sight nearly parallel to the centroid's viewing ray, the ray fixes the
     # depth badly (a small angular error slides the point along the ray): the blob's own stereo
     # is the centre there, when it agrees with the ray's point
@@ -780,6 +945,8 @@ def locate(
     source = "ray"
     if hull_obj is not None:
         source = "stereo"
+    elif hit_centre and method == "3d":
+        source = "hit"
     elif C_blob is not None and cos_view > stereo_center_cos and float(np.linalg.norm(C_blob - C)) < stereo_center_max_m:
         C, source = C_blob, "stereo"
     d_c = fB / C[2]
