@@ -80,12 +80,24 @@ MAP_TRIALS = (5, 6, 8, 9, 21, 24, 27)
 
 @pytest.fixture(scope="module")
 def mapped():
+    """Every pointing-30 trial run end to end from its images: {trial: (sample, mission)}."""
     samples = datasets.load("pointing-30")
-    out = {}
-    for i in MAP_TRIALS:
-        s = samples[i]
-        out[i] = (s, run_mission(s.left, s.right, s.rig, s.truth["floor"], seed=i))
-    return out
+    return {i: (s, run_mission(s.left, s.right, s.rig, s.truth["floor"], seed=i)) for i, s in enumerate(samples)}
+
+
+def test_issue_bars_end_to_end_over_pointing_30(mapped):
+    """Issue 7's bars over all 30 trials, from the images: the car stops within 5 cm of the true
+    goal (the true target less the stand-off, on the car's final heading) in at least 90 % of the
+    trials, and every course keeps the car's radius plus 2 cm from every true obstacle."""
+    arrived, clear = [], []
+    for s, m in mapped.values():
+        assert m.status == "ok"
+        _, target_xz, truth_map = true_floor_map(s.truth)
+        arrived.append(m.execution.arrival_error_to(target_xz, along="heading") <= 0.05)
+        clear.append(truth_map.path_distance(m.plan.waypoints) >= m.plan.car.radius_m + 0.02)
+    assert len(arrived) == 30
+    assert sum(arrived) >= 27, f"{sum(arrived)} of 30 within 5 cm of the true goal"
+    assert all(clear), [i for i, c in enumerate(clear) if not c]
 
 
 def test_true_floor_map_adds_the_four_table_legs(trial):
