@@ -40,7 +40,7 @@ from ..errors import DegenerateError, InputError
 from . import stages as S
 from .boost import BoostedTrees, feature_vector
 from .floorgrid import FloorGrid, GridParams
-from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, leg_profile, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, hog_box, hog_score, shape_features, shape_score
+from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, image_profile_batch, leg_profile, leg_profile_batch, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, hog_box, hog_score, shape_features, shape_features_batch, shape_score
 
 __all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
 
@@ -580,7 +580,18 @@ class PeopleDetector:
         people: list[Person] = []
         rejected: list[Person] = []
         batch = self._batched(color)
-        made = [self._make_person(pts, head, color) for pts, head in cands if len(pts)]
+        cands = [(pts, head) for pts, head in cands if len(pts)]
+        shapes: list[dict[str, float] | None] = [None] * len(cands)
+        if self.classify and cands:
+            # the shape measures of all candidates of the frame in one vectorised pass
+            shapes = shape_features_batch([q[0] for q in cands], [q[1] for q in cands], self._floor,
+                                          self.params.voxel_m)  # type: ignore[assignment]
+        bases = [self._base(pts) for pts, _ in cands]
+        images: list[dict[str, float] | None] = [None] * len(cands)
+        if self.classify and cands:
+            images = self._image_profiles([q[1] for q in cands], [b[1] for b in bases])  # type: ignore[assignment]
+        made = [self._make_person(pts, head, color, sh, im, base)
+                for (pts, head), sh, im, base in zip(cands, shapes, images, bases)]
         if batch and made:
             # the boosted trees score all candidates of the frame in one call
             m = self.model
@@ -632,19 +643,33 @@ class PeopleDetector:
         return (self.classifier == "model" and isinstance(self.model, BoostedTrees)
                 and not (self.use_hog and color is not None and self.intrinsics is not None))
 
-    def _make_person(self, pts: NDArray[np.float32], head: NDArray[np.float64], color: Any) -> Person:
+    def _base(self, pts: NDArray[np.float32]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """A candidate's centroid (3,) and the centroid dropped onto the floor (3,), metres."""
         floor = self._floor
         c = pts.mean(axis=0).astype(np.float64)
         hc = float(S.height_above(c[None], floor)[0])
-        fpos = c - hc * floor.normal
+        return c, c - hc * floor.normal
+
+    def _make_person(self, pts: NDArray[np.float32], head: NDArray[np.float64], color: Any,
+                     shape: dict[str, float] | None = None, image: dict[str, float] | None = None,
+                     base: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None) -> Person:
+        """One candidate -> a :class:`Person` with its measures and confidence.
+
+        ``shape``, ``image`` and ``base`` are the candidate's
+        :func:`~pointloc.humans.shape.shape_features`, depth-image profiles
+        (:meth:`_image_profile`) and :meth:`_base` when already computed for the whole frame
+        (:meth:`_classify`); they are measured here otherwise.
+        """
+        floor = self._floor
+        c, fpos = base if base is not None else self._base(pts)
         height = float(S.height_above(head[None], floor)[0])
         conf = 1.0
         gated = False
         feats: dict[str, float] = {}
         if self.classify:
-            feats = shape_features(pts, floor, head, self.params.voxel_m)
+            feats = dict(shape) if shape is not None else shape_features(pts, floor, head, self.params.voxel_m)
             feats["support"] = self._support(pts, feats)
-            feats.update(self._image_profile(head, fpos, feats))
+            feats.update(image if image is not None else self._image_profile(head, fpos, feats))
             conf, checks = shape_score(feats, self.shape_limits)
             feats.update({f"check_{k}": v for k, v in checks.items()})
             if self._batched(color):
@@ -703,6 +728,24 @@ class PeopleDetector:
         out.update(leg_profile(self._z, (fx, fy, cx, cy), base, self._floor.normal, sigma_z=sz,
                                shoulder_w=out["i_sh_w"]))
         return out
+
+    def _image_profiles(self, heads: list[NDArray[np.float64]],
+                        bases: list[NDArray[np.float64]]) -> list[dict[str, float]]:
+        """:meth:`_image_profile` of all candidates of a frame at once (the same values)."""
+        if self._z is None or self.intrinsics is None:
+            return [{k: -1.0 for k in IMAGE_PROFILE_KEYS + LEG_PROFILE_KEYS} for _ in heads]
+        fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
+        if self.principal_point == "center":
+            h, w = self._z.shape
+            cx, cy = w / 2.0, h / 2.0
+        sz = [self.shape_limits.sigma_z(float(hd[2])) for hd in heads]
+        up = self._floor.normal
+        ims = image_profile_batch(self._z, (fx, fy, cx, cy), np.array(heads, np.float64), up, sz)
+        legs = leg_profile_batch(self._z, (fx, fy, cx, cy), np.array(bases, np.float64), up, sz,
+                                 [im["i_sh_w"] for im in ims])
+        for im, lg in zip(ims, legs):
+            im.update(lg)
+        return ims
 
     def _support(self, pts: NDArray[np.float32], feats: dict[str, float]) -> float:
         """1 when the candidate stands on the floor or its lower part is hidden, else 0.

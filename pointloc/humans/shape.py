@@ -40,7 +40,7 @@ from .stages import Plane, floor_basis, height_above
 __all__ = [
     "ShapeLimits", "shape_features", "shape_score", "hog_box", "hog_score", "MODEL_INPUTS",
     "model_inputs", "quadratic_terms", "HOG_INPUT", "PROFILE_KEYS", "IMAGE_PROFILE_KEYS", "LEG_PROFILE_KEYS",
-    "PEOPLE_INPUTS", "image_profile", "leg_profile", "ShapeModel", "train_shape_model", "DEFAULT_MODEL", "REPORT_MODEL", "HOG_MODEL",
+    "PEOPLE_INPUTS", "image_profile", "leg_profile", "shape_features_batch", "image_profile_batch", "leg_profile_batch", "ShapeModel", "train_shape_model", "DEFAULT_MODEL", "REPORT_MODEL", "HOG_MODEL",
 ]
 
 
@@ -932,3 +932,549 @@ PEOPLE_INPUTS: tuple[str, ...] = (
     "spread_m", "fill", "low_m", "top_ratio", "leg_ratio", "leg_width_m", "head_points",
     "head_offset_m", "range_m", "points", "support",
 ) + PROFILE_KEYS + IMAGE_PROFILE_KEYS + LEG_PROFILE_KEYS
+
+
+# --------------------------------------------------------------------------------------------
+# all candidates of a frame at once
+# --------------------------------------------------------------------------------------------
+def _masked_order_stats(
+    order: NDArray[np.int64], sv: NDArray[np.float64], sg: NDArray[np.int64], mask: NDArray[np.bool_], G: int
+) -> tuple[NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+    """The values of ``mask`` in (group, value) order, each group's count and start in them."""
+    ms = mask[order]
+    vals = sv[ms]
+    cnt = np.bincount(sg[ms], minlength=G)
+    start = np.zeros(G, np.int64)
+    np.cumsum(cnt[:-1], out=start[1:])
+    return vals, cnt, start
+
+
+def _take(vals: NDArray[np.float64], idx: NDArray[np.int64], ok: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """``vals[idx]`` where ``ok``, 0 elsewhere (``idx`` may be out of range there)."""
+    if vals.size == 0:
+        return np.zeros(idx.shape)
+    return np.where(ok, vals[np.clip(idx, 0, vals.size - 1)], 0.0)
+
+
+def _group_median(vals: NDArray[np.float64], cnt: NDArray[np.int64], start: NDArray[np.int64]) -> NDArray[np.float64]:
+    """Median of each group of sorted ``vals`` (``np.median``'s value; 0 for an empty group)."""
+    ok = cnt > 0
+    k = cnt // 2
+    hi = _take(vals, start + k, ok)
+    lo = _take(vals, start + k - 1, ok & (cnt % 2 == 0))
+    return np.where(cnt % 2 == 1, hi, (lo + hi) / 2.0)
+
+
+def _group_extent(vals: NDArray[np.float64], cnt: NDArray[np.int64], start: NDArray[np.int64],
+                  lo: float, hi: float) -> NDArray[np.float64]:
+    """:func:`_extent` of each group of sorted ``vals`` (nearest-rank ``lo`` .. ``hi`` percentiles)."""
+    n = (cnt - 1).astype(np.float64)
+    i = np.rint(n * lo / 100.0).astype(np.int64)
+    j = np.rint(n * hi / 100.0).astype(np.int64)
+    ok = cnt >= 2
+    return np.where(ok, _take(vals, start + j, ok) - _take(vals, start + i, ok), 0.0)
+
+
+def _group_percentile(vals: NDArray[np.float64], cnt: NDArray[np.int64], start: NDArray[np.int64],
+                      q: float) -> NDArray[np.float64]:
+    """:func:`percentiles` (linear interpolation) of each non-empty group of sorted ``vals``."""
+    ok = cnt > 0
+    n = cnt
+    pos = q / 100.0 * (n - 1)
+    i = np.minimum(np.maximum(np.floor(pos).astype(np.int64), 0), np.maximum(n - 1, 0))
+    j = np.minimum(i + 1, np.maximum(n - 1, 0))
+    t = pos - i
+    a = _take(vals, start + i, ok)
+    b = _take(vals, start + j, ok)
+    d = b - a
+    return np.where(t >= 0.5, b - d * (1.0 - t), a + d * t)
+
+
+def _group_max_min(x: NDArray[np.float64], mask: NDArray[np.bool_], starts: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Max and min of ``x`` over ``mask`` in each group (-inf / inf for none)."""
+    return (np.maximum.reduceat(np.where(mask, x, -np.inf), starts),
+            np.minimum.reduceat(np.where(mask, x, np.inf), starts))
+
+
+def shape_features_batch(
+    points: list[ArrayLike], heads: list[ArrayLike], floor: ArrayLike | Plane, voxel_m: float = 0.05
+) -> list[dict[str, float]]:
+    """:func:`shape_features` of many candidates (one frame's) in one vectorised pass.
+
+    The candidates' points are concatenated with group offsets; every per-candidate mean,
+    extent, percentile, median, band width and occupancy grid of :func:`shape_features` and
+    :func:`_profile` becomes a grouped operation (``reduceat``, ``bincount``, one sort by
+    (candidate, value) for the order statistics, padded occupancy grids), so the cost is a few
+    dozen numpy calls per frame instead of a few hundred per candidate. The values are those
+    of :func:`shape_features` (to float rounding); a candidate outside the common case (no
+    points, or a head top lower than 1.2 m, where the profile grid has fewer rows) is measured
+    by :func:`shape_features` itself.
+
+    Parameters
+    ----------
+    points : list of (N_i, 3) float arrays
+        Each candidate's points (voxel centroids), camera frame, metres.
+    heads : list of (3,) float arrays
+        Each candidate's head-top point, camera frame, metres.
+    floor : Plane or (4,)
+        The floor (unit normal up).
+    voxel_m : float
+        Grid step of the points, metres.
+
+    Returns
+    -------
+    list of dict
+        One :func:`shape_features` dict per candidate, in order.
+    """
+    c = floor.coefficients if isinstance(floor, Plane) else np.asarray(floor, dtype=np.float64)
+    B = floor_basis(floor)
+    cell = voxel_m
+    n_all = len(points)
+    out: list[dict[str, float] | None] = [None] * n_all
+    rows_full = int(1.2 / cell) + 1
+    hs, acs, orders, depths, tops, rs, idx = [], [], [], [], [], [], []
+    off = 0
+    for i, (pt, hd) in enumerate(zip(points, heads)):
+        p = np.asarray(pt, dtype=np.float64)
+        top = float(height_above(np.asarray(hd, float)[None], floor)[0])
+        if len(p) == 0 or int(min(top, 1.2) / cell) + 1 != rows_full:
+            out[i] = shape_features(pt, floor, hd, voxel_m)
+            continue
+        f = p @ B.T
+        c2 = f[:, :2].mean(axis=0)
+        r = float(np.hypot(*c2))
+        v = c2 / r if r > 1e-6 else np.array([0.0, 1.0])
+        w = np.array([-v[1], v[0]])
+        hh = p @ c[:3] + c[3]
+        ac = f[:, :2] @ w
+        al = f[:, :2] @ v
+        torso = (hh >= 0.45 * top) & (hh <= 0.8 * top)
+        if torso.sum() < 5:
+            torso = np.ones(len(p), bool)
+        depths.append(_extent(al[torso]))
+        hs.append(hh)
+        acs.append(ac)
+        orders.append(np.argsort(ac) + off)
+        off += len(p)
+        tops.append(top)
+        rs.append(r)
+        idx.append(i)
+    G = len(idx)
+    if G == 0:
+        return out  # type: ignore[return-value]
+    cnt_all = np.array([len(a) for a in acs], np.int64)
+    starts = np.zeros(G, np.int64)
+    np.cumsum(cnt_all[:-1], out=starts[1:])
+    g = np.repeat(np.arange(G), cnt_all)
+    h = np.concatenate(hs)
+    across = np.concatenate(acs)
+    top = np.array(tops)
+    tg = top[g]
+    nf = cnt_all.astype(np.float64)
+
+    def gsum(m: NDArray[np.bool_]) -> NDArray[np.int64]:
+        return np.bincount(g[m], minlength=G)
+
+    torso = (h >= 0.45 * tg) & (h <= 0.8 * tg)
+    few = gsum(torso) < 5
+    if few.any():
+        torso = torso | few[g]
+    # across sorted within each candidate: the order statistics of any band
+    oa = np.concatenate(orders)
+    sa, sga = across[oa], g
+    tv, tc, ts = _masked_order_stats(oa, sa, sga, torso, G)
+    width = _group_extent(tv, tc, ts, 3.0, 97.0) + voxel_m
+    depth = np.array(depths)
+    head_band = h >= tg - 0.18
+    sh_band = (h >= tg - 0.45) & (h <= tg - 0.28)
+    hmax, hmin = _group_max_min(across, head_band, starts)
+    hcnt = gsum(head_band)
+    head_w = np.where(hcnt >= 2, hmax - hmin, 0.0) + voxel_m
+    smax, smin = _group_max_min(across, sh_band, starts)
+    scnt = gsum(sh_band)
+    sh_w = np.where(scnt >= 2, smax - smin, 0.0) + voxel_m
+    sh_w = np.where(scnt > 0, sh_w, head_w)
+    # coverage: occupied 10 cm slices from min(0.5, 0.3 top) to the top
+    lo_s = np.minimum(0.5, 0.3 * top)
+    ns = np.array([len(np.arange(a, b, 0.10)) for a, b in zip(lo_s, top)], np.int64)
+    ks_max = max(int(ns.max()), 1)
+    lg = lo_s[g]
+    above = h >= lg
+    k = np.floor((h[above] - lg[above]) / 0.10).astype(np.int64)
+    ga = g[above]
+    okk = (k >= 0) & (k < ns[ga])
+    occ = np.zeros(G * ks_max, bool)
+    occ[ga[okk] * ks_max + k[okk]] = True
+    occ_n = occ.reshape(G, ks_max).sum(axis=1)
+    coverage = np.where(ns > 0, occ_n / np.maximum(ns, 1), 0.0)
+    # fill of the torso rectangle
+    tcnt = tc
+    a0 = _group_percentile(tv, tc, ts, 10.0)
+    a1 = _group_percentile(tv, tc, ts, 90.0)
+    do_fill = tcnt >= 5
+    na = np.maximum(1, np.floor((a1 - a0) / voxel_m).astype(np.int64) + 1)
+    nh = np.maximum(1, np.floor(0.35 * top / voxel_m).astype(np.int64) + 1)
+    na = np.where(do_fill, na, 1)
+    nh = np.where(do_fill, nh, 1)
+    ncell = na * nh
+    coff = np.zeros(G, np.int64)
+    np.cumsum(ncell[:-1], out=coff[1:])
+    tb = torso & do_fill[g] & (across >= a0[g]) & (across <= a1[g])
+    gt = g[tb]
+    ca_f = np.floor((across[tb] - a0[gt]) / voxel_m).astype(np.int64)
+    ch_f = np.floor((h[tb] - 0.45 * top[gt]) / voxel_m).astype(np.int64)
+    cells = np.zeros(int(ncell.sum()), bool)
+    cells[coff[gt] + np.clip(ca_f, 0, na[gt] - 1) * nh[gt] + np.clip(ch_f, 0, nh[gt] - 1)] = True
+    fill = np.where(do_fill, np.add.reduceat(cells, coff, dtype=np.int64) / ncell, 0.0)
+
+    def band_width(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np.float64]:
+        sel = (h >= lo[g]) & (h <= hi[g])
+        mx, mn = _group_max_min(across, sel, starts)
+        return np.where(gsum(sel) >= 2, mx - mn + voxel_m, np.nan)
+
+    ones = np.ones(G)
+    top_w = band_width(top - 0.06, top)
+    cap_w = band_width(top - 0.22, top - 0.10)
+    leg_w = band_width(0.25 * ones, 0.55 * ones)
+    torso_w = band_width(0.45 * top, 0.8 * top)
+    hv, hcn, hst = _masked_order_stats(oa, sa, sga, head_band, G)
+    head_offset = np.where(hcnt > 0, np.abs(_group_median(hv, hcn, hst) - _group_median(tv, tc, ts)), 1.0)
+    med_a = _group_median(sa, cnt_all, starts)
+    spread = np.sqrt(np.add.reduceat((across - med_a[g]) ** 2, starts) / nf)
+    low_m = np.minimum.reduceat(h, starts)
+    top_ratio = np.where(np.isfinite(top_w) & np.isfinite(cap_w), top_w / cap_w, 1.0)
+    leg_ratio = np.where(np.isfinite(leg_w) & np.isfinite(torso_w), leg_w / torso_w, 0.6)
+    leg_width = np.where(np.isfinite(leg_w), leg_w, 0.2)
+    prof = _profile_batch(across, h, g, starts, top, cell, G, rows_full)
+    for q in range(G):
+        d = {
+            "height_m": float(top[q]),
+            "width_m": float(width[q]),
+            "depth_m": float(depth[q]),
+            "head_width_m": float(head_w[q]),
+            "shoulder_width_m": float(sh_w[q]),
+            "head_ratio": float(head_w[q] / max(sh_w[q], 1e-6)),
+            "coverage": float(coverage[q]),
+            "spread_m": float(spread[q]),
+            "fill": float(fill[q]),
+            "low_m": float(low_m[q]),
+            "top_ratio": float(top_ratio[q]),
+            "leg_ratio": float(leg_ratio[q]),
+            "leg_width_m": float(leg_width[q]),
+            "head_points": float(hcnt[q]),
+            "head_offset_m": float(head_offset[q]),
+            "range_m": rs[q],
+            "points": float(cnt_all[q]),
+        }
+        d.update({key: float(col[q]) for key, col in prof.items()})
+        out[idx[q]] = d
+    return out  # type: ignore[return-value]
+
+
+def _profile_batch(
+    across: NDArray[np.float64], h: NDArray[np.float64], g: NDArray[np.int64], starts: NDArray[np.int64],
+    top: NDArray[np.float64], cell: float, G: int, D: int,
+) -> dict[str, NDArray[np.float64]]:
+    """:func:`_profile` of ``G`` candidates at once (all with ``D`` profile rows, ``D >= 10``)."""
+    a0 = np.minimum.reduceat(across, starts)
+    ca = ((across - a0[g]) / cell).astype(np.int64)
+    nc = np.maximum.reduceat(ca, starts) + 1
+    C = int(nc.max())
+    rr = ((top[g] - h) / cell).astype(np.int64)
+    sel = (rr >= 0) & (rr < D)
+    occ = np.zeros((G, D, C), bool)
+    occ[g[sel], rr[sel], ca[sel]] = True
+    wsum = occ.sum(axis=2)
+    width = wsum * cell
+    out: dict[str, NDArray[np.float64]] = {f"pw{k}": width[:, k] for k in range(PROFILE_ROWS)}
+    hw = width[:, :4].max(axis=1)
+    sh = width[:, 5:10].max(axis=1)
+    out["p_head_w"] = hw
+    out["p_sh_w"] = sh
+    out["p_ratio"] = hw / np.maximum(sh, cell)
+    kh = np.argmax(width[:, :4], axis=1)
+    rows = np.arange(D)
+    seg = np.where((rows[None, :] >= kh[:, None]) & (rows[None, :] < 10), width, np.inf)
+    out["p_neck"] = seg.min(axis=1) / np.maximum(hw, cell)
+    cols = np.arange(C) * cell
+    csum = (occ * cols).sum(axis=2)
+    has = wsum > 0
+    cen = np.where(has, csum / np.maximum(wsum, 1), 0.0)
+    nh_, ns_ = has[:, :4].sum(axis=1), has[:, 5:10].sum(axis=1)
+    hc = cen[:, :4].sum(axis=1) / np.maximum(nh_, 1)
+    sc = cen[:, 5:10].sum(axis=1) / np.maximum(ns_, 1)
+    out["p_head_dx"] = np.where((nh_ > 0) & (ns_ > 0), np.abs(hc - sc), 0.3)
+    tw = width[:, 10:24]
+    tpos = tw > 0
+    tn = tpos.sum(axis=1)
+    tmean = np.where(tpos, tw, 0.0).sum(axis=1) / np.maximum(tn, 1)
+    tstd = np.sqrt(np.where(tpos, np.abs(tw - tmean[:, None]) ** 2, 0.0).sum(axis=1) / np.maximum(tn, 1))
+    out["p_torso_cv"] = np.where(tn >= 3, tstd / np.where(tn >= 3, tmean, 1.0), 0.0)
+    out["p_rows"] = has.mean(axis=1)
+    legs = (h >= 0.2) & (h <= 0.6)
+    runs = np.zeros(G)
+    if legs.any():
+        lr = ((h[legs] - 0.2) / cell).astype(np.int64)
+        L = int(lr.max()) + 1
+        lo = np.zeros((G, L, C), bool)
+        lo[g[legs], lr, ca[legs]] = True
+        st = lo[:, :, 0].astype(np.int64) + (lo[:, :, 1:] & ~lo[:, :, :-1]).sum(axis=2)
+        runs = st.max(axis=1).astype(np.float64)
+    out["p_leg_runs"] = runs
+    low = (h >= 0.3) & (h < 0.9)
+    lo2 = np.zeros((G, 12, C), bool)
+    lo2[g[low], np.minimum(((h[low] - 0.3) / cell).astype(np.int64), 11), ca[low]] = True
+    lw = np.sort(lo2.sum(axis=2) * cell, axis=1)
+    m = (lw > 0).sum(axis=1)
+    r = np.arange(G)
+    kk = 12 - m + m // 2
+    hi = lw[r, np.minimum(kk, 11)]
+    lo_ = lw[r, np.clip(kk - 1, 0, 11)]
+    med = np.where(m % 2 == 1, hi, (lo_ + hi) / 2.0)
+    out["p_low_w"] = np.where(m > 0, med, 0.0)
+    out["p_low_min"] = np.where(m > 0, lw[r, np.clip(12 - m, 0, 11)], 0.0)
+    out["p_low_empty"] = (12 - m) / 12.0
+    out["p_low_ratio"] = out["p_low_w"] / np.maximum(sh, cell)
+    return out
+
+
+def image_profile_batch(
+    depth: NDArray[np.float32], intrinsics: tuple[float, float, float, float], heads: ArrayLike,
+    up: ArrayLike, sigma_z: ArrayLike, tol_m: float = 0.3, down_m: float = 0.6, step_m: float = 0.02,
+) -> list[dict[str, float]]:
+    """:func:`image_profile` of many candidates at once (one gather of all their image rows).
+
+    Parameters
+    ----------
+    depth : (H, W) float32
+        Metres, NaN unknown.
+    intrinsics : (fx, fy, cx, cy)
+        Pixels.
+    heads : (G, 3) float
+        Head-top points, camera frame, metres.
+    up : (3,)
+        The floor's unit normal (camera frame).
+    sigma_z : (G,) float
+        Depth noise at each head, metres.
+    tol_m, down_m, step_m : float
+        As in :func:`image_profile`.
+
+    Returns
+    -------
+    list of dict
+        One :func:`image_profile` dict per candidate (the same values); candidates whose head
+        pixel has no depth near it, or lies off the image, go through :func:`image_profile`.
+    """
+    fx, fy, cx, cy = intrinsics
+    H, W = depth.shape
+    hd = np.asarray(heads, np.float64).reshape(-1, 3)
+    n = np.asarray(up, np.float64)
+    sz = np.asarray(sigma_z, np.float64).reshape(-1)
+    G = len(hd)
+    out: list[dict[str, float] | None] = [None] * G
+    if G == 0:
+        return []
+    ks = np.arange(0.0, down_m + 1e-9, step_m)
+    K = ks.size
+    zt = hd[:, 2]
+    pts = hd[:, None, :] - ks[None, :, None] * n[None, None, :]
+    zz = np.maximum(pts[:, :, 2], 0.1)
+    us = fx * pts[:, :, 0] / zz + cx
+    vs = np.round(fy * pts[:, :, 1] / zz + cy).astype(np.int64)
+    ok = (vs >= 0) & (vs < H)
+    good = zt > 0.1
+    ztg = np.where(good, zt, 1.0)
+    half = np.ceil(0.45 * fx / ztg).astype(np.int64)
+    u0 = np.floor(us.min(axis=1)).astype(np.int64) - half
+    u1 = np.ceil(us.max(axis=1)).astype(np.int64) + half + 1
+    u0c, u1c = np.maximum(0, u0), np.minimum(W, u1)
+    ncol = u1c - u0c
+    good &= (ncol >= 3) & ok.any(axis=1)
+    # the run through the centre line, per row; -1s (and the reference) where that fails
+    sel = np.flatnonzero(good)
+    if sel.size:
+        zz_s, us_s, ok_s = zz[sel], us[sel], ok[sel]
+        nc_s, u0_s = ncol[sel], u0c[sel]
+        S_ = sel.size
+        C = int(nc_s.max())
+        vcl = np.clip(vs[sel], 0, H - 1)
+        # each candidate's image rows, NaN beyond its columns and on rows off the image
+        rows = np.full((S_, K, C), np.nan, np.float32)
+        for q, i in enumerate(sel):
+            rows[q, :, : nc_s[q]] = depth[vcl[q], u0_s[q]: u0_s[q] + nc_s[q]]
+        rows[~ok_s] = np.nan
+        tol = tol_m + 3.0 * sz[sel]
+        with np.errstate(invalid="ignore"):
+            m = np.abs(rows - zz_s[:, :, None]) < tol[:, None, None]
+        col = np.clip(np.round(us_s).astype(np.int64) - u0_s[:, None], 0, nc_s[:, None] - 1)
+        reach = np.maximum(2, np.round(0.04 * fx / zt[sel]).astype(np.int64))
+        # nearest body pixel to the centre line (the leftmost of equals), within the reach
+        rmax = int(reach.max())
+        offs = np.arange(-rmax, rmax + 1)
+        pos = col[:, :, None] + offs[None, None, :]
+        inside = (pos >= 0) & (pos < nc_s[:, None, None])
+        mw = np.take_along_axis(m, np.clip(pos, 0, C - 1), axis=2) & inside
+        dw = np.where(mw, np.abs(offs)[None, None, :], rmax + 1)
+        jw = np.argmin(dw, axis=2)
+        has = np.take_along_axis(dw, jw[:, :, None], axis=2)[:, :, 0] <= reach[:, None]
+        c0 = col + offs[jw]
+        # the run of body pixels through c0: from the row-by-row run starts and ends
+        R = S_ * K
+        mp = np.zeros((R, C + 2), bool)
+        mp[:, 1:-1] = m.reshape(R, C)
+        flat = mp.ravel()
+        tr = np.flatnonzero(flat[1:] != flat[:-1])
+        run_s, run_e = tr[0::2] + 1, tr[1::2]
+        rowbase = (np.arange(R) * (C + 2) + 1).reshape(S_, K)
+        p = rowbase + np.where(has, c0, 0)
+        kr = np.clip(np.searchsorted(run_s, p, side="right") - 1, 0, max(run_s.size - 1, 0))
+        if run_s.size:
+            lft = run_s[kr] - rowbase
+            rgt = run_e[kr] - rowbase
+        else:
+            lft = rgt = np.zeros_like(p)
+        wpx = np.where(has, rgt - lft + 1, 0)
+        w = wpx * zz_s / fx
+        cen = np.where(has, 0.5 * (lft + rgt) + u0_s[:, None], 0.0)
+        top_rows = ks <= 0.22
+        kh = np.argmax(np.where(top_rows[None, :], w, -1.0), axis=1)
+        r = np.arange(sel.size)
+        hw = w[r, kh]
+        neck = (ks[None, :] >= ks[kh][:, None]) & (ks[None, :] <= 0.35)
+        nw = np.where(neck.any(axis=1), np.where(neck, w, np.inf).min(axis=1), hw)
+        sh_sel = (ks >= 0.25) & (ks <= 0.55)
+        sw = w[:, sh_sel].max(axis=1) if sh_sel.any() else hw
+        k4 = int(np.argmin(np.abs(ks - 0.04)))
+        k40 = int(np.argmin(np.abs(ks - 0.40)))
+        k55 = int(np.argmin(np.abs(ks - 0.55)))
+        mh = top_rows[None, :] & has
+        ms = sh_sel[None, :] & has
+        nh_, ns_ = mh.sum(axis=1), ms.sum(axis=1)
+        # the centres are integers and halves: their sums are exact in any order
+        ch = np.where(mh, cen, 0.0).sum(axis=1) / np.maximum(nh_, 1)
+        cs = np.where(ms, cen, 0.0).sum(axis=1) / np.maximum(ns_, 1)
+        dx = np.where((nh_ > 0) & (ns_ > 0), np.abs(cs - ch) * zt[sel] / fx, 0.3)
+        fill = has.mean(axis=1)
+        head_ok = has[:, :4].any(axis=1)
+        for q, i in enumerate(sel):
+            if not head_ok[q]:
+                continue
+            out[i] = {
+                "i_head_w": float(hw[q]), "i_neck_w": float(nw[q]), "i_sh_w": float(sw[q]),
+                "i_neck_ratio": float(nw[q]) / max(float(hw[q]), 1e-3),
+                "i_head_ratio": min(float(hw[q]) / max(float(sw[q]), 1e-3), 5.0),
+                "i_top_w": float(w[q, k4]), "i_top_ratio": float(w[q, k4]) / max(float(hw[q]), 1e-3),
+                "i_head_h": float(ks[kh[q]]), "i_dx": float(dx[q]),
+                "i_w40": float(w[q, k40]), "i_w55": float(w[q, k55]), "i_fill": float(fill[q]),
+            }
+    for i in range(G):
+        if out[i] is None:
+            out[i] = image_profile(depth, intrinsics, hd[i], n, tol_m, float(sz[i]), down_m, step_m)
+    return out  # type: ignore[return-value]
+
+
+def leg_profile_batch(
+    depth: NDArray[np.float32], intrinsics: tuple[float, float, float, float], bases: ArrayLike, up: ArrayLike,
+    sigma_z: ArrayLike, shoulder_w: ArrayLike, half_m: float = 0.35, tol_m: float = 0.3, low_m: float = 0.3,
+    high_m: float = 0.9, step_m: float = 0.05,
+) -> list[dict[str, float]]:
+    """:func:`leg_profile` of many candidates at once (one gather of all their image rows).
+
+    Parameters
+    ----------
+    depth : (H, W) float32
+        Metres, NaN unknown.
+    intrinsics : (fx, fy, cx, cy)
+    bases : (G, 3) float
+        The candidates' centroids dropped onto the floor, camera frame, metres.
+    up : (3,)
+        The floor's unit normal.
+    sigma_z : (G,) float
+        Depth noise at each candidate's head, metres.
+    shoulder_w : (G,) float
+        Shoulder widths (m) for ``i_leg_ratio`` (-1: unknown).
+    half_m, tol_m, low_m, high_m, step_m : float
+        As in :func:`leg_profile`.
+
+    Returns
+    -------
+    list of dict
+        One :func:`leg_profile` dict per candidate (the same values); candidates off the image
+        or behind the camera go through :func:`leg_profile`.
+    """
+    fx, fy, cx, cy = intrinsics
+    H, W = depth.shape
+    b = np.asarray(bases, np.float64).reshape(-1, 3)
+    n = np.asarray(up, np.float64)
+    sz = np.asarray(sigma_z, np.float64).reshape(-1)
+    shw = np.asarray(shoulder_w, np.float64).reshape(-1)
+    G = len(b)
+    out: list[dict[str, float] | None] = [None] * G
+    if G == 0:
+        return []
+    ks = np.arange(low_m, high_m + 1e-9, step_m)
+    K = ks.size
+    pts = b[:, None, :] + ks[None, :, None] * n[None, None, :]
+    zz = np.ascontiguousarray(pts[:, :, 2])
+    good = zz.min(axis=1) > 0.1
+    zs = np.where(good[:, None], zz, 1.0)
+    us = fx * pts[:, :, 0] / zs + cx
+    vs = np.round(fy * pts[:, :, 1] / zs + cy).astype(np.int64)
+    ok = (vs >= 0) & (vs < H)
+    good &= ok.any(axis=1)
+    zm = zs.mean(axis=1)
+    half = np.ceil(half_m * fx / zm).astype(np.int64)
+    u0 = np.maximum(0, np.floor(us.min(axis=1)).astype(np.int64) - half)
+    u1 = np.minimum(W, np.ceil(us.max(axis=1)).astype(np.int64) + half + 1)
+    good &= (u1 - u0) >= 3
+    sel = np.flatnonzero(good)
+    if sel.size:
+        ok_s, zz_s, us_s, vs_s = ok[sel], zz[sel], us[sel], vs[sel]
+        u0_s, nc_s, half_s = u0[sel], (u1 - u0)[sel], half[sel]
+        C = int(nc_s.max())
+        idx = np.arange(C)
+        ucol = u0_s[:, None] + idx[None, :]
+        colv = idx[None, :] < nc_s[:, None]
+        rows = depth[np.clip(vs_s, 0, H - 1)[:, :, None], np.minimum(ucol, W - 1)[:, None, :]]
+        with np.errstate(invalid="ignore"):
+            m = np.abs(rows - zz_s[:, :, None]) < (tol_m + 3.0 * sz[sel])[:, None, None]
+        m &= np.abs(ucol[:, None, :] - us_s[:, :, None]) <= half_s[:, None, None]
+        m &= colv[:, None, :] & ok_s[:, :, None]
+        px_m = zz_s / fx
+        wsum = m.sum(axis=2) * px_m
+        starts = m.copy()
+        starts[:, :, 1:] &= ~m[:, :, :-1]
+        ends = m.copy()
+        ends[:, :, :-1] &= ~m[:, :, 1:]
+        sg, sr, sc = np.nonzero(starts)
+        _, _, ec = np.nonzero(ends)
+        minpx = np.maximum(1.0, np.round(0.03 / px_m))
+        wide = (ec - sc + 1) >= minpx[sg, sr]
+        runs = np.bincount(sg[wide] * K + sr[wide], minlength=sel.size * K).reshape(sel.size, K).astype(np.float64)
+        nok = ok_s.sum(axis=1)
+        r = np.arange(sel.size)
+
+        def med(x: NDArray[np.float64]) -> NDArray[np.float64]:
+            xs = np.sort(np.where(ok_s, x, np.inf), axis=1)
+            k = nok // 2
+            hi = xs[r, k]
+            lo = xs[r, np.maximum(k - 1, 0)]
+            return np.where(nok % 2 == 1, hi, (lo + hi) / 2.0)
+
+        leg_w = med(wsum)
+        leg_runs = med(runs)
+        fill = (wsum > 0) & ok_s
+        nfill = fill.sum(axis=1)
+        leg_min = np.where(nfill > 0, np.where(fill, wsum, np.inf).min(axis=1), 0.0)
+        for q, i in enumerate(sel):
+            lw = float(leg_w[q])
+            out[i] = {
+                "i_leg_w": lw, "i_leg_min": float(leg_min[q]), "i_leg_runs": float(leg_runs[q]),
+                "i_leg_fill": float(nfill[q] / nok[q]),
+                "i_leg_ratio": lw / float(shw[i]) if shw[i] > 0 else -1.0,
+            }
+    for i in range(G):
+        if out[i] is None:
+            out[i] = leg_profile(depth, intrinsics, b[i], n, half_m, tol_m, float(sz[i]), low_m, high_m, step_m,
+                                 float(shw[i]))
+    return out  # type: ignore[return-value]
