@@ -40,7 +40,7 @@ from ..errors import DegenerateError, InputError
 from . import stages as S
 from .boost import BoostedTrees, feature_vector
 from .floorgrid import FloorGrid, GridParams
-from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, image_profile_batch, leg_profile, leg_profile_batch, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, hog_box, hog_score, shape_features, shape_features_batch, shape_score
+from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, image_profile_batch, leg_profile, leg_profile_batch, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, _median, hog_box, hog_score, shape_features, shape_features_batch, shape_score
 
 __all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
 
@@ -769,7 +769,7 @@ class PeopleDetector:
         p = pts[pts[:, 2] > 1e-3]
         u = fx * p[:, 0] / p[:, 2] + cx
         v = fy * p[:, 1] / p[:, 2] + cy
-        zc = float(np.median(p[:, 2]))
+        zc = _median(p[:, 2])  # np.median's value
         u0, u1 = (int(round(q)) for q in percentiles(u, (25.0, 75.0)))
         v0 = int(np.ceil(v.max())) + 1
         v1 = v0 + int(np.ceil(0.3 * fy / max(zc, 0.1)))

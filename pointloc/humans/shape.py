@@ -1145,7 +1145,7 @@ def shape_features_batch(
     top_ratio = np.where(np.isfinite(top_w) & np.isfinite(cap_w), top_w / cap_w, 1.0)
     leg_ratio = np.where(np.isfinite(leg_w) & np.isfinite(torso_w), leg_w / torso_w, 0.6)
     leg_width = np.where(np.isfinite(leg_w), leg_w, 0.2)
-    prof = _profile_batch(across, h, g, starts, top, cell, G, rows_full)
+    prof = {key: col.tolist() for key, col in _profile_batch(across, h, g, starts, top, cell, G, rows_full).items()}
     for q in range(G):
         d = {
             "height_m": float(top[q]),
@@ -1166,7 +1166,7 @@ def shape_features_batch(
             "range_m": rs[q],
             "points": float(cnt_all[q]),
         }
-        d.update({key: float(col[q]) for key, col in prof.items()})
+        d.update({key: col[q] for key, col in prof.items()})
         out[idx[q]] = d
     return out  # type: ignore[return-value]
 
