@@ -1041,7 +1041,7 @@ def shape_features_batch(
             out[i] = shape_features(pt, floor, hd, voxel_m)
             continue
         f = p @ B.T
-        c2 = f[:, :2].mean(axis=0)
+        c2 = np.add.reduce(f[:, :2], axis=0) / len(p)  # f[:, :2].mean(axis=0), without its overhead
         r = float(np.hypot(*c2))
         v = c2 / r if r > 1e-6 else np.array([0.0, 1.0])
         w = np.array([-v[1], v[0]])
