@@ -159,3 +159,23 @@ def test_batch_corner_cases_random_candidates() -> None:
         _close(leg_profile(depth, intr, b, up, sigma_z=float(s), shoulder_w=float(w)), lg, "random legs")
     assert shape_features_batch([], [], floor) == []
     assert image_profile_batch(depth, intr, np.zeros((0, 3)), up, []) == []
+
+
+def test_boosted_trees_decision_equals_tree_walk() -> None:
+    """The stacked, all-trees-at-once evaluation against walking each tree node by node."""
+    from pointloc.humans.people_model import PEOPLE_MODEL as M
+
+    rng = np.random.default_rng(5)
+    X = rng.normal(0.0, 1.0, (25, len(M.inputs)))
+    fin = M.threshold[np.isfinite(M.threshold)]
+    X[:5] = rng.choice(fin, (5, len(M.inputs)))  # values on the thresholds themselves
+    ref = np.empty(len(X))
+    for i, x in enumerate(X):
+        z = M.base
+        for t in range(M.feature.shape[0]):
+            node = 0
+            for _ in range(M.depth):
+                node = 2 * node + 1 + int(x[M.feature[t, node]] > M.threshold[t, node])
+            z += M.leaf[t, node - (2 ** M.depth - 1)]
+        ref[i] = z
+    np.testing.assert_allclose(M.decision(X), ref, rtol=1e-12, atol=1e-12)

@@ -65,18 +65,22 @@ class BoostedTrees:
 
     def decision(self, X: ArrayLike) -> NDArray[np.float64]:
         """Log-odds of each row of ``X`` (N, len(inputs))."""
-        X = np.atleast_2d(np.asarray(X, np.float64))
-        n = X.shape[0]
-        T = self.feature.shape[0]
+        X = np.ascontiguousarray(np.atleast_2d(np.asarray(X, np.float64)))
+        n, k = X.shape
+        T, nint = self.feature.shape
+        nleaf = self.leaf.shape[1]
+        # all trees of all rows at once: flat gathers (``take``) into the stacked node arrays
+        feat, thr, leaf = self.feature.ravel(), self.threshold.ravel(), self.leaf.ravel()
+        xf = X.ravel()
+        tree0 = np.arange(T)[None, :] * nint
+        row0 = np.arange(n)[:, None] * k
         node = np.zeros((n, T), np.int64)
-        cols = np.arange(T)[None, :]
-        rows = np.arange(n)[:, None]
         for _ in range(self.depth):
-            f = self.feature[cols, node]
-            go = X[rows, f] > self.threshold[cols, node]
+            at = tree0 + node
+            go = xf.take(row0 + feat.take(at)) > thr.take(at)
             node = 2 * node + 1 + go
         leaves = node - (2 ** self.depth - 1)
-        return self.base + self.leaf[cols, leaves].sum(axis=1)
+        return self.base + leaf.take(np.arange(T)[None, :] * nleaf + leaves).sum(axis=1)
 
     def probability(self, features: dict[str, float], limits: Any = None) -> float:
         """Probability (0..1) that a candidate with these measures is a person.

@@ -646,7 +646,7 @@ class PeopleDetector:
     def _base(self, pts: NDArray[np.float32]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """A candidate's centroid (3,) and the centroid dropped onto the floor (3,), metres."""
         floor = self._floor
-        c = pts.mean(axis=0).astype(np.float64)
+        c = (np.add.reduce(pts, axis=0) / len(pts)).astype(np.float64)  # pts.mean(axis=0), without its overhead
         hc = float(S.height_above(c[None], floor)[0])
         return c, c - hc * floor.normal
 
