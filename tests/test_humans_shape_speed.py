@@ -22,7 +22,12 @@ from pointloc.humans import stages as S
 from pointloc.humans.boost import feature_vector
 from pointloc.humans.detector import _rescale
 from pointloc.humans.shape import (
-    image_profile, image_profile_batch, leg_profile, leg_profile_batch, shape_features, shape_features_batch,
+    image_profile,
+    image_profile_batch,
+    leg_profile,
+    leg_profile_batch,
+    shape_features,
+    shape_features_batch,
 )
 
 REL = 1e-9
@@ -57,8 +62,8 @@ def frame_candidates() -> list[tuple[PeopleDetector, list, object]]:
         grabbed: list = []
         orig = det._classify
 
-        def grab(cands, color, _orig=orig):
-            grabbed.extend(cands)
+        def grab(cands, color, _orig=orig, _into=grabbed):
+            _into.extend(cands)
             return _orig(cands, color)
 
         det._classify = grab
