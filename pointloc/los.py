@@ -48,6 +48,7 @@ __all__ = [
     "classify_color",
     "OBJECT_COLOR_NAMES",
     "classify_shape",
+    "classify_blob",
     "line_of_sight_3d",
     "ray_point_distance",
     "first_object_3d",
@@ -984,12 +985,16 @@ def ncc_at_disparities(
     r = window // 2
     uu = np.clip(p[:, 0:1] + du[None, :], 0, W - 1)
     vv = np.clip(p[:, 1:2] + dv[None, :], 0, H - 1)
-    Lp = gray_left[vv, uu].astype(np.float32)                       # (N, P)
+    # gathers through flat indices (one index array: the same values, faster than two)
+    Lp = np.asarray(np.ravel(gray_left).take(vv * W + uu), np.float32)      # (N, P)
     Lz = Lp - Lp.mean(axis=1, keepdims=True)
     Ln = np.sqrt((Lz ** 2).sum(axis=1)) + 1e-6
-    ur = p[:, None, 0:1] - d[:, :, None] + du[None, None, :]        # (N, K, P)
-    ok = (ur.min(axis=2) >= 0) & (ur.max(axis=2) <= W - 1)
-    Rp = gray_right[np.broadcast_to(vv[:, None, :], ur.shape), np.clip(ur, 0, W - 1)].astype(np.float32)
+    # window columns ur = u - d + du (N, K, P): inside the image when its extremes are
+    u_lo = p[:, None, 0] - d + int(du.min())                                  # (N, K)
+    u_hi = p[:, None, 0] - d + int(du.max())
+    ok = (u_lo >= 0) & (u_hi <= W - 1)
+    ur = np.clip(p[:, None, 0:1] - d[:, :, None] + du[None, None, :], 0, W - 1)
+    Rp = np.asarray(np.ravel(gray_right).take(vv[:, None, :] * W + ur), np.float32)
     Rz = Rp - Rp.mean(axis=2, keepdims=True)
     Rn = np.sqrt((Rz ** 2).sum(axis=2)) + 1e-6
     ncc = np.einsum("nkp,np->nk", Rz, Lz) / (Rn * Ln[:, None])
@@ -1200,6 +1205,7 @@ def segment_at(
     tint_reach_px: int = 3,
     fill_holes: bool = True,
     depth_check: bool = True,
+    classify: bool = True,
 ) -> Blob | None:
     """The object around a rectified left pixel: depth-consistent pixels of similar colour.
 
@@ -1239,6 +1245,10 @@ def segment_at(
         For a white, grey or black object, pixels must lie at the object's depth (NCC at its
         disparities); False: brightness and chromaticity only (a plain black object, whose
         surface has no texture to match).
+    classify : bool
+        Fill in the blob's shape class (:func:`classify_shape` of its contour); False leaves
+        ``shape`` empty (``""``) for the caller to classify only the blob it keeps
+        (:func:`classify_blob`), which saves about 1-2 ms per candidate.
 
     Returns
     -------
@@ -1339,7 +1349,16 @@ def segment_at(
     col = np.median(bright_half, axis=0)
     return Blob(1, np.asarray(cents[li], float) + np.array([x0, y0]), int(stats[li, 4]),
                 np.array([bx + x0, by + y0, bw, bh], np.int64), col.astype(float),
-                classify_color(col), classify_shape(cnt), cnt.astype(np.int64))
+                classify_color(col), classify_shape(cnt) if classify else "", cnt.astype(np.int64))
+
+
+def classify_blob(blob: Blob) -> Blob:
+    """Fill in the shape class of a blob left unclassified (``shape == ""``, from
+    :func:`segment_at` with ``classify=False``): :func:`classify_shape` of its contour, the same
+    class ``classify=True`` gives. Returns the blob (changed in place)."""
+    if blob.shape == "":
+        blob.shape = classify_shape(blob.contour)
+    return blob
 
 
 def _chroma(rgb: NDArray[np.uint8]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:

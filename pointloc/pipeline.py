@@ -506,7 +506,7 @@ def _grow_at(view: los.StereoView, cast: los.RayCast, hit: int,
         return None, False
     uv_s, c0, i0, d0 = seed
     size_px = 0.1 * view.f / max(float(cast.points[hit, 2]), 0.1)
-    blob = los.segment_at(view, uv_s, d0, size_px, seed_chroma=c0, seed_intensity=i0)
+    blob = los.segment_at(view, uv_s, d0, size_px, seed_chroma=c0, seed_intensity=i0, classify=False)
     if blob is None:
         return None, False
     return blob, _reaches_window_edge(view, uv_s, size_px, blob)
@@ -541,7 +541,7 @@ def _grow_dark_at(view: los.StereoView, cast: los.RayCast, hit: int, reach_m: fl
     uv_s = cast.uv[j]
     blob = los.segment_at(view, uv_s, view.f * view.baseline / z, size_px,
                           seed_chroma=np.array([1 / 3, 1 / 3]), seed_intensity=float(np.median(ssum[k:k + run])),
-                          depth_check=False)
+                          depth_check=False, classify=False)
     if blob is None:
         return None, False
     return blob, _reaches_window_edge(view, uv_s, size_px, blob)
@@ -923,6 +923,7 @@ def locate(
     if blob is None:
         res.status = "no-target"
         return done(res)
+    los.classify_blob(blob)  # the candidates were grown unclassified: only the target's shape
 
     if color_names is not None and blob.area_px > 0:
         blob.color_name = los.classify_color(blob.color_rgb, names=color_names)
