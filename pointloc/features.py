@@ -1113,19 +1113,21 @@ _RIGHT_SKIN_CACHE: list[Any] = []
 
 def _right_skin_components(
     rgb: NDArray[np.uint8], roi: tuple[int, int, int, int], model: SkinModel | None, face_w: int,
+    threshold_scale: float = 1.0,
 ) -> tuple[int, NDArray[np.int32], NDArray[np.int32], NDArray[np.float64]]:
-    """:func:`skin_in_roi` and :func:`_roi_components` of a region of the right image, the last
-    result kept: within one :func:`pointloc.pipeline.locate` the right hand is segmented for
-    several fingertip candidates on the same row. The cache holds the image and the model
-    themselves (compared by identity, so an entry can never be taken for another image)."""
-    key = (roi, int(face_w))
-    if _RIGHT_SKIN_CACHE:
-        im, mdl, k, val = _RIGHT_SKIN_CACHE[0]
+    """:func:`skin_in_roi` and :func:`_roi_components` of a region of the right image (with
+    the model's threshold times ``threshold_scale``), the last two results kept: within one
+    :func:`pointloc.pipeline.locate` the right hand is segmented for several fingertip
+    candidates on the same row. The cache holds the image and the model themselves (compared
+    by identity, so an entry can never be taken for another image)."""
+    key = (roi, int(face_w), float(threshold_scale))
+    for im, mdl, k, val in _RIGHT_SKIN_CACHE:
         if im is rgb and mdl is model and k == key:
             return val
-    mask = skin_in_roi(rgb, roi, model, face_w)
+    m_used = model if model is None or threshold_scale == 1.0 else replace(model, threshold=threshold_scale * model.threshold)
+    mask = skin_in_roi(rgb, roi, m_used, face_w)
     val = _roi_components(mask, roi)
-    _RIGHT_SKIN_CACHE[:] = [(rgb, model, key, val)]
+    _RIGHT_SKIN_CACHE[:] = [(rgb, model, key, val)] + _RIGHT_SKIN_CACHE[:1]
     return val
 
 
@@ -1138,6 +1140,7 @@ def _right_hand_blob(
     hand_area_px: int,
     guess_disparity: float | None,
     row_must_cross: bool,
+    tight_skin: float = 0.7,
 ) -> tuple[NDArray[np.bool_], float] | None:
     """The right-image skin blob most like the left hand, and the left fingertip's row.
 
@@ -1145,7 +1148,8 @@ def _right_hand_blob(
     range allows; blobs of 0.25 to 4 times the left hand's area qualify, the one of most
     similar area (nearest ``guess_disparity`` when given) wins. ``row_must_cross`` demands
     that the fingertip's row crosses the blob (else a band of half a blob above to 1.5 blobs
-    below will do).
+    below will do). When no blob qualifies, the search is repeated once with the skin model's
+    threshold times ``tight_skin`` (a wall skin-coloured in this view, merged with the hand).
     """
     rgb = as_rgb(right_rect, "right")
     H, W = rgb.shape[:2]
@@ -1155,21 +1159,29 @@ def _right_hand_blob(
     y0, y1 = int(max(0, v - r)), int(min(H, v + r))
     if x1 - x0 < 4 or y1 - y0 < 4:
         return None
-    n, lab, stats, cents = _right_skin_components(rgb, (x0, y0, x1, y1), model, face_w)
-    best, best_cost = -1, np.inf
-    for i in range(1, n):
-        a = stats[i, 4]
-        if a < 0.25 * hand_area_px or a > 4.0 * hand_area_px:
-            continue
-        by, bh = stats[i, 1], stats[i, 3]
-        inside = (by - 2 <= v <= by + bh + 2) if row_must_cross else (by - 0.5 * bh <= v <= by + 1.5 * bh)
-        if not inside:
-            continue
-        cost = abs(np.log(a / hand_area_px))
-        if guess_disparity is not None and np.isfinite(guess_disparity):
-            cost += abs((u - guess_disparity) - cents[i][0]) / face_w
-        if cost < best_cost:
-            best, best_cost = i, cost
+    scales = [1.0] if model is None or tight_skin >= 1.0 else [1.0, float(tight_skin)]
+    best = -1
+    for scale in scales:
+        # a wall that is skin-coloured in this view merges with the hand, and the boundary
+        # check drops them together: then the model's tighter core (as in the left image,
+        # :func:`detect_hand_and_fingertip`'s ``tight_skin``)
+        n, lab, stats, cents = _right_skin_components(rgb, (x0, y0, x1, y1), model, face_w, scale)
+        best, best_cost = -1, np.inf
+        for i in range(1, n):
+            a = stats[i, 4]
+            if a < 0.25 * hand_area_px or a > 4.0 * hand_area_px:
+                continue
+            by, bh = stats[i, 1], stats[i, 3]
+            inside = (by - 2 <= v <= by + bh + 2) if row_must_cross else (by - 0.5 * bh <= v <= by + 1.5 * bh)
+            if not inside:
+                continue
+            cost = abs(np.log(a / hand_area_px))
+            if guess_disparity is not None and np.isfinite(guess_disparity):
+                cost += abs((u - guess_disparity) - cents[i][0]) / face_w
+            if cost < best_cost:
+                best, best_cost = i, cost
+        if best >= 0:
+            break
     if best < 0:
         return None
     return _roi_label_mask((H, W), lab, (x0, y0, x1, y1), best), v
@@ -1359,8 +1371,34 @@ def skin_in_roi(
     kept = boundary_check(cut, min_area_px=max(12, int(0.02 * face_w * face_w)), offset=(x0, y0),
                           image_shape=(H, W))
     grown = cv2.dilate(kept.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool) & raw
+    blobs = grown | kept
+    # the boundary check once more on the grown blobs: a blob that the one-pixel growth
+    # carries onto the image's border is background continuing beyond the frame (a
+    # skin-coloured wall at the image's edge that the opening cut from the border)
+    edges = []
+    if x0 == 0:
+        edges.append(blobs[:, 0])
+    if x1 == W:
+        edges.append(blobs[:, -1])
+    if y0 == 0:
+        edges.append(blobs[0, :])
+    if y1 == H:
+        edges.append(blobs[-1, :])
+    if any(e.any() for e in edges):
+        n, lab = cv2.connectedComponents(blobs.astype(np.uint8), connectivity=8)
+        bad = np.zeros(n, bool)
+        if x0 == 0:
+            bad[lab[:, 0]] = True
+        if x1 == W:
+            bad[lab[:, -1]] = True
+        if y0 == 0:
+            bad[lab[0, :]] = True
+        if y1 == H:
+            bad[lab[-1, :]] = True
+        bad[0] = False
+        blobs &= ~bad[lab]
     out = np.zeros((H, W), bool)
-    out[y0:y1, x0:x1] = grown | kept
+    out[y0:y1, x0:x1] = blobs
     return out
 
 
