@@ -240,6 +240,7 @@ def detect_faces(
     min_skin_fraction: float = 0.25,
     early_stop: bool = True,
     guided_only: bool = False,
+    gray: NDArray[np.uint8] | None = None,
 ) -> NDArray[np.int64]:
     """Frontal faces with OpenCV's Haar cascade, largest first.
 
@@ -269,6 +270,8 @@ def detect_faces(
         keeps the topmost detection.
     guided_only : bool
         Search the skin-guided windows only (no whole-image fallback).
+    gray : (H, W) uint8, optional
+        The colour image's grey version when the caller has it already (not computed again).
 
     Returns
     -------
@@ -281,7 +284,7 @@ def detect_faces(
         raise InputError(f"scale must be in [0.05, 1], got {scale}")
     if im.ndim == 3:
         rgb = as_rgb(im)
-        gray = _gray(rgb)
+        gray = _gray(rgb) if gray is None or gray.shape != rgb.shape[:2] else gray
     else:
         rgb, gray = None, im.astype(np.uint8)
     clf = _cascade(cascade)
@@ -599,12 +602,12 @@ def detect_face_and_eye(
     rgb = as_rgb(image)
     gray = _gray(rgb)
     faces = detect_faces(rgb, scale=scale, min_face_px=min_face_px, max_face_px=max_face_px,
-                         scale_factor=scale_factor)
+                         scale_factor=scale_factor, gray=gray)
     if len(faces) == 0 and small_face_px is not None and small_face_px < min_face_px:
         # a far person: the skin-guided windows again, down to small_face_px (a whole-image
         # search at that size would cost several times more)
         faces = detect_faces(rgb, scale=scale, min_face_px=small_face_px, max_face_px=min_face_px + 8,
-                             guided_only=True)
+                             guided_only=True, gray=gray)
     if len(faces) == 0:
         for ang in rotations_deg:
             got = _face_and_eye_rotated(rgb, gray, ang, which, min_face_px, max_face_px, refine)
