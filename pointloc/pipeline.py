@@ -162,7 +162,8 @@ def _match_row(view: los.StereoView, uv: NDArray[np.float64], window: int, d_min
     r = window // 2 + 2
     v0 = int(max(0, np.floor(uv[1]) - r))
     v1 = int(min(H, np.ceil(uv[1]) + r + 1))
-    if v1 - v0 < window:
+    if v1 - v0 < window or d_max < d_min:
+        # no disparity to search (a right-image candidate on the wrong side of the left pixel)
         return np.array([np.nan, np.nan])
     p = np.array([[uv[0], uv[1] - v0]])
     m, _ = match_along_epipolar(view.gray_left[v0:v1], view.gray_right[v0:v1], p, rectified=True,
@@ -919,11 +920,12 @@ def locate(
         person = feat.person_mask((H, W), np.round(np.r_[view.to_rect(fe.face[:2][None])[0], fe.face[2:]]).astype(int))
         labels, blobs = los.segment_objects(view.left, exclude=person, roi=los.ray_roi(ray2, W, H))
         blob, _ = los.first_object_on_ray(labels, blobs, ray2)
+    if blob is not None:
+        los.classify_blob(blob)  # the candidates were grown unclassified: only the target's shape
     t0 = tick("los", t0)
     if blob is None:
         res.status = "no-target"
         return done(res)
-    los.classify_blob(blob)  # the candidates were grown unclassified: only the target's shape
 
     if color_names is not None and blob.area_px > 0:
         blob.color_name = los.classify_color(blob.color_rgb, names=color_names)

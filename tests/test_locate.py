@@ -364,3 +364,36 @@ def test_first_hit_on_the_hands_own_edge_is_passed_over():
     assert e["correct"] and e["color_ok"] and e["error_m"] <= 0.05, e
     e0 = evaluate_locate(locate(s.left, s.right, s.rig, hand_hit_m=0.0), t)
     assert not e0["correct"]
+
+
+def _spacing_trial(tmp_path, seed: int, gap_m: float):
+    # a spacing-sweep trial as `pointloc data build` writes it (JPEG quality 92, read back)
+    from pointloc.studio import generate
+    from pointloc.studio.build import RIG_SEED
+
+    s = generate("pointing", seed, rig_seed=RIG_SEED, row_gap_m=gap_m, sweep="spacing")
+    folder = write_stereo_sample(tmp_path / str(seed), s.left, s.right, s.rig, s.truth,
+                                 image_format="jpg", jpeg_quality=92)
+    return datasets.read_stereo_sample(folder)
+
+
+def test_spacing_trials_wall_at_the_image_edge_and_in_the_right_view(tmp_path):
+    # seed 21809 (8 cm gaps): a skin-coloured wall at the image's right edge, cut from the
+    # border by the opening and carried back onto it by the grow-back, was the hand (tip 270 px
+    # off, no target); seed 21808: the wall is skin-coloured in the right view, merged with the
+    # hand and dropped with it by the boundary check (the right tip a window match 10 px off,
+    # the ray 30 cm too deep: the wrong object)
+    for seed in (21809, 21808):
+        s = _spacing_trial(tmp_path, seed, 0.08)
+        e = evaluate_locate(locate(s.left, s.right, s.rig), s.truth)
+        assert e["correct"], (seed, e)
+        assert e["fingertip_err_px"] <= 5.0, (seed, e["fingertip_err_px"])
+        assert e["error_m"] <= 0.07, (seed, e["error_m"])
+
+
+def test_no_disparity_to_refine_is_no_match(tmp_path):
+    # seed 21429 (4 cm gaps): a right-image fingertip candidate on the wrong side of the left
+    # tip left an empty disparity range to refine in (match_along_epipolar raised)
+    s = _spacing_trial(tmp_path, 21429, 0.04)
+    r = locate(s.left, s.right, s.rig)
+    assert r.status == "ok" and evaluate_locate(r, s.truth)["correct"]
