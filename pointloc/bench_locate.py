@@ -1,8 +1,11 @@
-"""Timing of the ``locate`` pipeline per stage (``pointloc bench``; chapters 2, 3 and 5).
+"""Timing of the ``locate`` pipeline per stage (``pointloc bench``; chapters 2, 3 and 5), and
+the spacing sweep on fresh studio trials (chapter 3, ``notebooks/03-line-of-sight.ipynb``).
 
 :func:`bench_locate` runs :func:`pointloc.pipeline.locate` on stereo samples several times,
 with OpenCV on one thread (the budget is one core), and returns one row per stage with the
 median and the 90th percentile in milliseconds; the lead's ``pointloc bench`` prints them.
+:func:`spacing_sweep` measures the rate of right targets against the gap between objects on
+freshly generated trials (the bundled ``pointing-sweep`` has three per gap).
 """
 from __future__ import annotations
 
@@ -14,7 +17,7 @@ import numpy as np
 from .errors import InputError
 from .pipeline import locate
 
-__all__ = ["bench_locate", "bench_section", "STAGES"]
+__all__ = ["bench_locate", "bench_section", "spacing_sweep", "spacing_seed", "STAGES"]
 
 #: Stages of :func:`pointloc.pipeline.locate`, in order (``total`` last).
 STAGES = ("face_eye", "hand", "rectify", "stereo", "los", "triangulate", "total")
@@ -87,3 +90,73 @@ def bench_section(quick: bool = False) -> list[dict[str, Any]]:
     if quick:
         samples = samples[:6]
     return bench_locate(samples, repeats=1 if quick else 3, warmup=1)
+
+
+def spacing_seed(gap_cm: int, trial: int) -> int:
+    """Studio seed of trial ``trial`` at a gap of ``gap_cm`` cm in :func:`spacing_sweep`:
+    ``21000 + 100 * gap_cm + trial`` (trials 0-15 were looked at when the chapter's fifth-round
+    failures were fixed; 16-29 were not)."""
+    return 21000 + 100 * int(gap_cm) + int(trial)
+
+
+def spacing_sweep(gaps_cm: Sequence[int] = (2, 4, 6, 8, 10, 12, 16), trials: Sequence[int] = range(16),
+                  jpeg_quality: int = 92, **locate_kwargs: Any) -> list[dict[str, Any]]:
+    """Rate of right targets against the gap between objects, on fresh spacing-sweep trials.
+
+    Each trial is the studio's ``pointing`` scene with the bundled sweep's rig
+    (``pointloc.studio.build.RIG_SEED``), the target between two neighbours ``gap_cm`` apart
+    surface to surface (``row_gap_m``, ``sweep="spacing"``), seed :func:`spacing_seed`; it is
+    written and read back as ``pointloc data build`` does (JPEG, ``jpeg_quality``) and located
+    with :func:`pointloc.pipeline.locate`, scored by :func:`pointloc.pipeline.evaluate_locate`.
+
+    Parameters
+    ----------
+    gaps_cm : sequence of int
+        Gaps between neighbouring objects, centimetres.
+    trials : sequence of int
+        Trial numbers per gap (seeds :func:`spacing_seed`).
+    jpeg_quality : int
+        JPEG quality of the images (92: the bundled sweep's).
+    **locate_kwargs
+        Passed to :func:`locate`.
+
+    Returns
+    -------
+    list of dict
+        One row per gap: ``gap_cm``, ``trials``, ``right`` (count), ``rate`` (0..1),
+        ``fingertip_ok`` (fingertip within 5 px), ``median_error_m`` (over right targets),
+        ``wrong`` (seeds of the trials without the right target).
+    """
+    import tempfile
+    from pathlib import Path
+
+    from . import datasets
+    from .pipeline import evaluate_locate
+    from .studio import generate
+    from .studio.build import RIG_SEED
+
+    if not gaps_cm or not len(trials):
+        raise InputError("spacing_sweep needs at least one gap and one trial")
+    rows: list[dict[str, Any]] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for g in gaps_cm:
+            right, tips, errs, wrong = 0, 0, [], []
+            for r in trials:
+                seed = spacing_seed(int(g), int(r))
+                smp = generate("pointing", seed, rig_seed=RIG_SEED, row_gap_m=int(g) / 100.0, sweep="spacing")
+                folder = datasets.write_stereo_sample(Path(tmp) / str(seed), smp.left, smp.right, smp.rig,
+                                                      smp.truth, image_format="jpg", jpeg_quality=jpeg_quality)
+                s = datasets.read_stereo_sample(folder)
+                e = evaluate_locate(locate(s.left, s.right, s.rig, **locate_kwargs), s.truth)
+                right += int(e["correct"])
+                tips += int(e["fingertip_err_px"] <= 5.0)
+                if e["correct"]:
+                    errs.append(e["error_m"])
+                else:
+                    wrong.append(seed)
+            n = len(trials)
+            rows.append({"gap_cm": int(g), "trials": n, "right": right, "rate": right / n,
+                         "fingertip_ok": tips,
+                         "median_error_m": float(np.median(errs)) if errs else float("nan"),
+                         "wrong": wrong})
+    return rows

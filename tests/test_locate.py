@@ -397,3 +397,14 @@ def test_no_disparity_to_refine_is_no_match(tmp_path):
     s = _spacing_trial(tmp_path, 21429, 0.04)
     r = locate(s.left, s.right, s.rig)
     assert r.status == "ok" and evaluate_locate(r, s.truth)["correct"]
+
+
+def test_spacing_sweep_rows():
+    from pointloc.bench_locate import spacing_seed, spacing_sweep
+
+    assert spacing_seed(8, 9) == 21809
+    (row,) = spacing_sweep(gaps_cm=(8,), trials=(9,))
+    assert (row["gap_cm"], row["trials"], row["right"], row["wrong"]) == (8, 1, 1, [])
+    assert row["rate"] == 1.0 and row["median_error_m"] <= 0.03
+    with pytest.raises(InputError):
+        spacing_sweep(gaps_cm=())
