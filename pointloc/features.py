@@ -1200,9 +1200,10 @@ def hand_blob_in_rectified_right(
     guess_disparity: float | None = None,
 ) -> NDArray[np.bool_] | None:
     """The hand's skin blob in the right image of a rectified pair (see
-    :func:`fingertip_in_rectified_right`), or None."""
+    :func:`fingertip_in_rectified_right`; without its retry with the skin model's tight core,
+    which made `pointing-sweep` trial 17's hull tip 53 px off), or None."""
     found = _right_hand_blob(right_rect, model, tip_left, disparity_range, face_w, hand_area_px,
-                             guess_disparity, row_must_cross=False)
+                             guess_disparity, row_must_cross=False, tight_skin=1.0)
     return None if found is None else found[0]
 
 
