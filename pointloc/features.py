@@ -671,12 +671,18 @@ def skin_mask_report(
     return (cr >= lo) & (cr <= hi) & (hue >= hue_range[0]) & (hue <= hue_range[1])
 
 
-def _chromaticity(rgb: NDArray[np.uint8]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
-    """Normalised (r, g) chromaticity (H, W, 2) in 0..1 and the intensity R + G + B (H, W)."""
+def _chromaticity(rgb: NDArray[np.uint8]) -> tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]:
+    """Normalised chromaticity planes r and g (H, W) in 0..1 and the intensity R + G + B (H, W).
+
+    The planes are computed one by one (a reduction over the colour axis is four times slower
+    on a whole frame); the sum of three integers is exact in float32, so the values equal those
+    of an (H, W, 2) computation bit for bit.
+    """
     f = rgb.astype(np.float32)
-    s = f.sum(axis=2)
-    rg = f[:, :, :2] / np.maximum(s, 1.0)[:, :, None]
-    return rg, s
+    s = f[:, :, 0] + f[:, :, 1]
+    s += f[:, :, 2]
+    den = np.maximum(s, 1.0)
+    return f[:, :, 0] / den, f[:, :, 1] / den, s
 
 
 @dataclass(frozen=True)
@@ -707,10 +713,11 @@ class SkinModel:
 
     def mahalanobis(self, image: ArrayLike) -> NDArray[np.float32]:
         """Mahalanobis distance (H, W) of every pixel's chromaticity to the model."""
-        rg, s = _chromaticity(as_rgb(image))
-        d = rg - self.mean.astype(np.float32)
+        r, g, s = _chromaticity(as_rgb(image))
+        mean = self.mean.astype(np.float32)
+        d0, d1 = r - mean[0], g - mean[1]
         ci = np.linalg.inv(self.cov).astype(np.float32)
-        m2 = ci[0, 0] * d[..., 0] ** 2 + 2 * ci[0, 1] * d[..., 0] * d[..., 1] + ci[1, 1] * d[..., 1] ** 2
+        m2 = ci[0, 0] * d0 ** 2 + 2 * ci[0, 1] * d0 * d1 + ci[1, 1] * d1 ** 2
         out = np.sqrt(np.maximum(m2, 0))
         out[(s < self.min_intensity) | (s > self.max_intensity)] = np.inf
         return out
@@ -752,7 +759,8 @@ def fit_skin_model(
     y0, y1 = max(0, y + h // 5), min(H, y + h - h // 8)
     if x1 - x0 < 3 or y1 - y0 < 3:
         raise InputError(f"face_box {[x, y, w, h]} is too small or outside the image")
-    rg, s = _chromaticity(rgb[y0:y1, x0:x1])
+    r, g, s = _chromaticity(rgb[y0:y1, x0:x1])
+    rg = np.stack([r, g], axis=-1)
     yy, xx = np.mgrid[0:rg.shape[0], 0:rg.shape[1]]
     ell = (((xx - (rg.shape[1] - 1) / 2) / (rg.shape[1] / 2)) ** 2
            + ((yy - (rg.shape[0] - 1) / 2) / (rg.shape[0] / 2)) ** 2) <= 1.0
