@@ -137,12 +137,13 @@ def _tilted_floor_G(h: int, w: int, tilt_deg: float, roll_deg: float) -> np.ndar
 
 
 @pytest.mark.parametrize("tilt,roll,cam_h", [(14.0, 0.0, 1.46), (5.0, 8.0, 1.2), (-10.0, 0.0, 2.6), (0.0, 0.0, 1.0)])
-def test_band_pixels_fast_path_equals_numpy(tilt, roll, cam_h):
+def test_band_pixels_equals_a_plain_per_pixel_test(tilt, roll, cam_h):
     rng = np.random.default_rng(abs(int(tilt * 10 + roll)))
     h, w = 120, 160
     G = _tilted_floor_G(h, w, tilt, roll)
     z = rng.uniform(0.05, 8.0, h * w).astype(np.float32)
     z[rng.random(h * w) < 0.1] = np.nan
+    z[rng.random(h * w) < 0.05] = 0.0  # RealSense: no depth
     # depths right on the band's edges, where float32 rounding decides
     edge = rng.random(h * w) < 0.2
     target = np.where(rng.random(h * w) < 0.5, 0.15, 2.5)
@@ -150,12 +151,13 @@ def test_band_pixels_fast_path_equals_numpy(tilt, roll, cam_h):
         ze = ((target - cam_h) / G.astype(np.float64)).astype(np.float32)
     ok = edge & np.isfinite(ze) & (ze > 0)
     z[ok] = ze[ok]
-    limits = FG.band_limits(G, cam_h, 0.15, 2.5, 6.0)
-    fast = FG.band_pixels(z, G, cam_h, 0.15, 2.5, 6.0, limits)
-    ref = FG.band_pixels(z, G, cam_h, 0.15, 2.5, 6.0)
-    assert ref[0].size > 0
-    for a, b in zip(fast, ref):
-        np.testing.assert_array_equal(a, b)
+    idx, zk, hk = FG.band_pixels(z, G, cam_h, 0.15, 2.5, 6.0)
+    ref = [i for i in range(h * w) if 0 < z[i] <= np.float32(6.0)
+           and np.float32(0.15) <= z[i] * G[i] + np.float32(cam_h) <= np.float32(2.5)]
+    assert len(ref) > 0
+    np.testing.assert_array_equal(idx, ref)
+    np.testing.assert_array_equal(zk, z[ref])
+    np.testing.assert_array_equal(hk, z[ref] * G[ref] + np.float32(cam_h))
 
 
 def test_voxelize_equals_dict_of_voxels():
@@ -182,6 +184,14 @@ def test_wall_points_drop_whole_cells_with_a_tall_point():
     np.testing.assert_array_equal(wall, [False, True, False, True, False])
     keep, wall = FG.wall_points(cell, np.minimum(hk, 2.0), 2.4, 5)
     assert keep is None and not wall.any()
+    # a wall also rises through the heights just below 2.4 m: cell 3 does (2.4 over 1.2, 1.3
+    # only with a mid height of 1.25), cell 1 (2.45 over 1.0) does not
+    keep, wall = FG.wall_points(cell, hk, 2.4, 5, mid_height_m=1.25)
+    np.testing.assert_array_equal(keep, [0, 1, 2, 3])
+    np.testing.assert_array_equal(wall, [False, False, False, True, False])
+    # points above the highest head go wherever they are
+    keep, wall = FG.wall_points(cell, hk, 2.4, 5, mid_height_m=1.25, drop_above_m=2.35)
+    np.testing.assert_array_equal(keep, [0, 2, 3])
 
 
 # ------------------------------------------------------------------------------ conversion

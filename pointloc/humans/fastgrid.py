@@ -6,19 +6,16 @@ returns what the straightforward numpy version returns (the point selection, the
 and the voxel keys are identical; centroids differ only by float rounding, their sums being
 taken in float64 instead of float32):
 
-1. :func:`band_pixels` (cut-off and height band): the pixels with ``z <= cutoff`` and height
-   ``z G + d`` in ``[min_h, max_h]``, by one float32 pass over the frame. An OpenCV variant
-   (``limits=``) keeps the pixels whose depth lies within precomputed per-pixel limits
-   (:func:`band_limits`, the band solved for ``z`` and widened by float32 rounding) with one
-   ``cv2.inRange`` and runs the exact test on those only; it is faster on a warm cache but
-   reads two more frame-sized tables, and measured slower inside the whole chain
-   (1.03 against 0.93 ms), so :class:`~pointloc.humans.floorgrid.FloorGrid` uses the plain
-   pass.
+1. :func:`band_pixels` (cut-off and height band): the pixels with ``0 < z <= cutoff`` and
+   height ``z G + d`` in ``[min_h, max_h]``, by one float32 pass over the frame (an OpenCV
+   ``inRange`` test on precomputed per-pixel depth limits was tried: faster on a warm cache,
+   slower inside the whole chain, 1.03 against 0.93 ms, so it was dropped).
 2. :func:`floor_points` (conversion): floor-frame coordinates ``(z R, z F)`` of the kept
    pixels from per-pixel ray tables, their 5 cm floor cell and their voxel key.
 3. :func:`wall_points` (walls and tall furniture): the points of floor cells holding a point
-   higher than ``wall_height_m`` are dropped before voxelising (a third or more of the points
-   of an indoor frame are walls).
+   higher than ``wall_height_m`` (and, with ``mid_height_m``, also one just below it: a low
+   ceiling seen at range is no wall) are dropped before voxelising (a third or more of the
+   points of an indoor frame are walls), and so are points above ``drop_above_m``.
 4. :func:`voxelize` (voxel grid): the occupied voxels are the sorted unique int32 keys (one
    ``np.sort`` of the keys alone, no argsort); each point finds its voxel through a dense
    key-to-voxel table and ``np.bincount`` sums the coordinates and counts the points per
@@ -34,57 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["band_limits", "band_pixels", "floor_points", "stable_order", "voxelize", "wall_points"]
-
-#: Relative float32 rounding allowance of :func:`band_limits` (a few units in the last place).
-_EPS = 8.0 * float(np.finfo(np.float32).eps)
-
-
-def band_limits(
-    G: NDArray[np.float32], d: float, min_h: float, max_h: float, cutoff: float
-) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
-    """Per-pixel depth limits ``[zlo, zhi]`` holding every depth of the height band.
-
-    A pixel whose ray rises ``G`` metres per metre of depth above the floor sees height
-    ``z G + d`` at depth ``z``; the band ``min_h <= z G + d <= max_h`` with ``0 < z <= cutoff``
-    is an interval of ``z`` (empty when ``zlo > zhi``). It is widened by the depth change
-    that a few float32 roundings of ``z G + d`` amount to, so that the exact float32 test of
-    :func:`band_pixels` never keeps a pixel outside it (and rarely rejects one inside).
-
-    Parameters
-    ----------
-    G : (N,) float32
-        Height gained per metre of depth, per pixel.
-    d : float
-        Camera height above the floor, metres.
-    min_h, max_h : float
-        Height band, metres.
-    cutoff : float
-        Largest depth, metres.
-
-    Returns
-    -------
-    zlo, zhi : (N,) float32
-        Metres; ``zlo > zhi`` where no depth is in the band.
-    """
-    g = np.asarray(G, dtype=np.float64)
-    ag = np.abs(g)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        za = (min_h - d) / g
-        zb = (max_h - d) / g
-        # height error of z G + d in float32, as a depth error along this ray
-        slack = _EPS * (cutoff * ag + 2.0 * abs(d) + abs(min_h) + abs(max_h)) / ag
-    lo = np.where(g > 0, za, np.where(g < 0, zb, 0.0))
-    hi = np.where(g > 0, zb, np.where(g < 0, za, np.inf))
-    if not (min_h <= d <= max_h):  # a level ray sees the constant height d
-        hi = np.where(g == 0, -1.0, hi)
-    slack = np.where(ag > 0, slack, 0.0)
-    lo = np.maximum(lo * (1.0 - _EPS) - slack, 0.0)
-    hi = np.minimum(hi * (1.0 + _EPS) + slack, cutoff * (1.0 + _EPS))
-    empty = ~(lo <= hi)
-    lo[empty], hi[empty] = 1.0, -1.0
-    return lo.astype(np.float32), hi.astype(np.float32)
-
+__all__ = ["band_pixels", "floor_points", "stable_order", "voxelize", "wall_points"]
 
 def band_pixels(
     z: NDArray[np.float32],
@@ -93,12 +40,11 @@ def band_pixels(
     min_h: float,
     max_h: float,
     cutoff: float,
-    limits: tuple[NDArray[np.float32], NDArray[np.float32]] | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.float32], NDArray[np.float32]]:
     """Pixels within the cut-off and the height band, with their depth and height.
 
     Exactly the pixels where, in float32, ``h = z G + d`` satisfies ``min_h <= h <= max_h``
-    and ``z <= cutoff`` (NaN depths never do).
+    and ``0 < z <= cutoff`` (NaN depths never do; 0 is a RealSense pixel with no depth).
 
     Parameters
     ----------
@@ -110,9 +56,6 @@ def band_pixels(
         Camera height above the floor, metres.
     min_h, max_h, cutoff : float
         Height band and cut-off, metres.
-    limits : (zlo, zhi), optional
-        :func:`band_limits` for these ``G``, ``d`` and band (the fast path); without them the
-        whole frame is tested in numpy.
 
     Returns
     -------
@@ -122,26 +65,12 @@ def band_pixels(
         Depth and height above the floor of those pixels, metres.
     """
     lo_h, hi_h, zc, d32 = np.float32(min_h), np.float32(max_h), np.float32(cutoff), np.float32(d)
-    if limits is None:
-        h = z * G
-        h += d32
-        with np.errstate(invalid="ignore"):
-            keep = (h >= lo_h) & (h <= hi_h) & (z <= zc) & (z > 0)  # 0 = no depth (RealSense)
-        idx = np.flatnonzero(keep)
-        return idx, z.take(idx), h.take(idx)
-    import cv2
-
-    mask = cv2.inRange(z, limits[0], limits[1])  # 255 inside [zlo, zhi], 0 elsewhere and NaN
-    cv2.bitwise_and(mask, 1, dst=mask)
-    idx = np.flatnonzero(mask.view(np.bool_))
-    zk = z.take(idx)
-    hk = zk * G.take(idx)
-    hk += d32
-    ok = (hk >= lo_h) & (hk <= hi_h) & (zk <= zc)
-    if not ok.all():  # the few pixels inside the widened limits but outside the band
-        bad = np.flatnonzero(~ok)
-        idx, zk, hk = np.delete(idx, bad), np.delete(zk, bad), np.delete(hk, bad)
-    return idx, zk, hk
+    h = z * G
+    h += d32
+    with np.errstate(invalid="ignore"):
+        keep = (h >= lo_h) & (h <= hi_h) & (z <= zc) & (z > 0)
+    idx = np.flatnonzero(keep)
+    return idx, z.take(idx), h.take(idx)
 
 
 def floor_points(
@@ -207,7 +136,12 @@ def floor_points(
 
 
 def wall_points(
-    cell: NDArray[np.integer], hk: NDArray[np.float32], wall_height_m: float, ncell: int
+    cell: NDArray[np.integer],
+    hk: NDArray[np.float32],
+    wall_height_m: float,
+    ncell: int,
+    mid_height_m: float | None = None,
+    drop_above_m: float | None = None,
 ) -> tuple[NDArray[np.int64] | None, NDArray[np.bool_]]:
     """Points outside wall cells (floor cells holding a point higher than ``wall_height_m``).
 
@@ -221,20 +155,33 @@ def wall_points(
         Metres above the floor.
     ncell : int
         Floor cells.
+    mid_height_m : float, optional
+        When given, a cell is a wall only if it also holds a point between ``mid_height_m`` and
+        ``wall_height_m`` (a wall rises through the heights below; a low ceiling seen at range
+        does not).
+    drop_above_m : float, optional
+        Points higher than this are dropped too, wherever they are (above the highest head).
 
     Returns
     -------
     keep : (J,) int64 or None
-        Indices of the points kept, increasing; None when there is no wall cell (all kept).
+        Indices of the points kept, increasing; None when nothing is dropped (all kept).
     wall_cells : (ncell,) bool
         The wall cells.
     """
-    tall = np.flatnonzero(hk >= np.float32(wall_height_m))
+    tall = hk >= np.float32(wall_height_m)
     wall = np.zeros(ncell, bool)
-    if tall.size == 0:
+    wall[cell[tall]] = True
+    if mid_height_m is not None:
+        rises = np.zeros(ncell, bool)
+        rises[cell[(hk >= np.float32(mid_height_m)) & ~tall]] = True
+        wall &= rises
+    drop = wall.take(cell)
+    if drop_above_m is not None:
+        drop |= hk > np.float32(drop_above_m)
+    if not drop.any():
         return None, wall
-    wall[cell.take(tall)] = True
-    return np.flatnonzero(~wall.take(cell)), wall
+    return np.flatnonzero(~drop), wall
 
 
 def voxelize(

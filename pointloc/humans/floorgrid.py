@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .fastgrid import band_pixels, floor_points, stable_order, voxelize
+from .fastgrid import band_pixels, floor_points, stable_order, voxelize, wall_points
 from .stages import Plane, floor_basis, grid_clusters, head_split_groups
 
 __all__ = ["GridParams", "FloorGrid"]
@@ -238,21 +238,10 @@ class FloorGrid:
         t1 = clock(); laps["convert"] = t1 - t; t = t1
         # walls and tall furniture, removed before voxelising: cells holding a point above
         # any head
-        tall = hk >= np.float32(self.grid.wall_height_m)
-        wall_cells = np.zeros(self.ncell, bool)
-        wall_cells[cell[tall]] = True
-        if self.grid.wall_mid_m is not None:
-            # a wall rises through the heights just below: a low ceiling does not
-            mid = (hk >= np.float32(self.grid.wall_mid_m)) & ~tall
-            rises = np.zeros(self.ncell, bool)
-            rises[cell[mid]] = True
-            wall_cells &= rises
-        in_wall = wall_cells.take(cell)
-        if self.grid.drop_above_head:
-            # nothing above the highest head is needed once the walls are known (a low ceiling)
-            in_wall |= hk > np.float32(p.head_max_m + p.voxel_m)
-        if in_wall.any():
-            keep = np.flatnonzero(~in_wall)
+        keep, wall_cells = wall_points(
+            cell, hk, self.grid.wall_height_m, self.ncell, mid_height_m=self.grid.wall_mid_m,
+            drop_above_m=p.head_max_m + p.voxel_m if self.grid.drop_above_head else None)
+        if keep is not None:
             key, xk, yk, hk = key.take(keep), xk.take(keep), yk.take(keep), hk.take(keep)
         t1 = clock(); laps["height"] = t1 - t; t = t1
         if key.size == 0:
