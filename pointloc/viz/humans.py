@@ -44,36 +44,36 @@ def plot_depth(depth: ArrayLike, ax: Any = None, title: str = "", vmax: float = 
     return ax
 
 
-def plot_cloud_top(points: ArrayLike, ax: Any = None, title: str = "", color: Any = None, max_points: int = 40000,
-                   s: float = 0.5, **kw: Any) -> Any:
-    """Top view of a camera-frame cloud: x (right) against z (forward), metres."""
+def _plot_cloud_view(points: ArrayLike, ax: Any, title: str, color: Any, max_points: int, s: float,
+                     horizontal: int, up: bool, color_axis: int, default_cmap: str, xlabel: str, ylabel: str,
+                     **kw: Any) -> Any:
+    """Scatter one view of a camera-frame cloud: coordinate ``horizontal`` across, z (top view)
+    or -y (side view, ``up``) upwards, coloured by coordinate ``color_axis`` by default."""
     ax = new_axes(ax)
     p = np.asarray(points).reshape(-1, 3)
     p = p[np.isfinite(p).all(1)]
     i = _subsample(p, max_points)
-    c = p[i, 1] if color is None else (np.asarray(color)[i] if np.ndim(color) else color)
-    ax.scatter(p[i, 0], p[i, 2], s=s, c=c, cmap=kw.pop("cmap", "viridis_r"), **kw)
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("z, forward (m)")
+    c = p[i, color_axis] if color is None else (np.asarray(color)[i] if np.ndim(color) else color)
+    ax.scatter(p[i, horizontal], -p[i, 1] if up else p[i, 2], s=s, c=c, cmap=kw.pop("cmap", default_cmap), **kw)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.set_aspect("equal")
     ax.set_title(title)
     return ax
+
+
+def plot_cloud_top(points: ArrayLike, ax: Any = None, title: str = "", color: Any = None, max_points: int = 40000,
+                   s: float = 0.5, **kw: Any) -> Any:
+    """Top view of a camera-frame cloud: x (right) against z (forward), metres."""
+    return _plot_cloud_view(points, ax, title, color, max_points, s, horizontal=0, up=False, color_axis=1,
+                            default_cmap="viridis_r", xlabel="x (m)", ylabel="z, forward (m)", **kw)
 
 
 def plot_cloud_side(points: ArrayLike, ax: Any = None, title: str = "", color: Any = None, max_points: int = 40000,
                     s: float = 0.5, **kw: Any) -> Any:
     """Side view of a camera-frame cloud: z (forward) against -y (up), metres."""
-    ax = new_axes(ax)
-    p = np.asarray(points).reshape(-1, 3)
-    p = p[np.isfinite(p).all(1)]
-    i = _subsample(p, max_points)
-    c = p[i, 0] if color is None else (np.asarray(color)[i] if np.ndim(color) else color)
-    ax.scatter(p[i, 2], -p[i, 1], s=s, c=c, cmap=kw.pop("cmap", "viridis"), **kw)
-    ax.set_xlabel("z, forward (m)")
-    ax.set_ylabel("-y, up (m)")
-    ax.set_aspect("equal")
-    ax.set_title(title)
-    return ax
+    return _plot_cloud_view(points, ax, title, color, max_points, s, horizontal=2, up=True, color_axis=0,
+                            default_cmap="viridis", xlabel="z, forward (m)", ylabel="-y, up (m)", **kw)
 
 
 def plot_labels_top(points: ArrayLike, labels: ArrayLike, ax: Any = None, title: str = "",
