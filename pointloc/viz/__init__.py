@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 from typing import Any
 
-__all__ = ["setup_notebook", "new_axes"]
+__all__ = ["label_image_axes", "new_axes", "setup_notebook"]
 
 
 def setup_notebook(dpi: int = 80) -> None:
@@ -51,4 +51,12 @@ def new_axes(ax: Any = None, figsize: tuple[float, float] = (6.4, 4.8), **kwargs
     import matplotlib.pyplot as plt
 
     _, ax = plt.subplots(figsize=figsize, **kwargs)
+    return ax
+
+
+def label_image_axes(ax: Any, title: str = "") -> Any:
+    """Label an image's axes in pixels (u across, v down) and give it ``title``; returns ``ax``."""
+    ax.set_xlabel("u (px)")
+    ax.set_ylabel("v (px)")
+    ax.set_title(title)
     return ax

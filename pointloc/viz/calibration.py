@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import new_axes
+from . import label_image_axes, new_axes
 
 __all__ = [
     "plot_corners",
@@ -66,10 +66,7 @@ def plot_corners(
         ax.set_ylim(min(hi[1] + m, img.shape[0] - 0.5), max(lo[1] - m, -0.5))
     if pts:
         ax.legend(loc="lower right", fontsize=7)
-    ax.set_xlabel("u (px)")
-    ax.set_ylabel("v (px)")
-    if title:
-        ax.set_title(title)
+    label_image_axes(ax, title)
     return ax
 
 
@@ -142,10 +139,7 @@ def plot_chessboard_corners(image: ArrayLike, corners: ArrayLike, pattern: tuple
     ax.plot(c[:, 0], c[:, 1], "o", mfc="none", mec="red", ms=3)
     ax.plot(c[0, 0], c[0, 1], "s", mfc="none", mec="lime", ms=6, label="first corner")
     ax.legend(loc="lower right", fontsize=7)
-    ax.set_xlabel("u (px)")
-    ax.set_ylabel("v (px)")
-    if title:
-        ax.set_title(title)
+    label_image_axes(ax, title)
     return ax
 
 

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import new_axes
+from . import label_image_axes, new_axes
 
 __all__ = [
     "plot_cloud_side",
@@ -38,9 +38,7 @@ def plot_depth(depth: ArrayLike, ax: Any = None, title: str = "", vmax: float = 
     ax = new_axes(ax)
     im = ax.imshow(np.asarray(depth), cmap="viridis", vmin=0, vmax=vmax)
     ax.figure.colorbar(im, ax=ax, label="depth z (m)", fraction=0.035)
-    ax.set_xlabel("u (px)")
-    ax.set_ylabel("v (px)")
-    ax.set_title(title)
+    label_image_axes(ax, title)
     return ax
 
 
@@ -146,9 +144,7 @@ def plot_detections_image(image: ArrayLike, people: Sequence[Any], intrinsics: A
         ax.plot(u, v, "x", color="white", ms=7, mew=2)
     ax.set_xlim(0, img.shape[1])
     ax.set_ylim(img.shape[0], 0)
-    ax.set_xlabel("u (px)")
-    ax.set_ylabel("v (px)")
-    ax.set_title(title)
+    label_image_axes(ax, title)
     return ax
 
 

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import new_axes
+from . import label_image_axes, new_axes
 
 __all__ = ["show_depth", "show_image", "show_camera_frame", "save_figure"]
 
@@ -17,10 +17,7 @@ def show_image(image: NDArray[Any], ax: Any = None, title: str = "") -> Any:
     """Show an RGB or grey image with pixel axes (u right, v down)."""
     ax = new_axes(ax)
     ax.imshow(image, cmap="gray" if image.ndim == 2 else None)
-    ax.set_xlabel("u (px)")
-    ax.set_ylabel("v (px)")
-    if title:
-        ax.set_title(title)
+    label_image_axes(ax, title)
     return ax
 
 
@@ -34,10 +31,7 @@ def show_depth(depth_m: NDArray[Any], ax: Any = None, title: str = "", vmax: flo
     cmap.set_bad("0.6")
     im = ax.imshow(d, cmap=cmap, vmin=np.nanmin(d) if np.isfinite(d).any() else 0, vmax=vmax)
     ax.figure.colorbar(im, ax=ax, label="depth Z (m)", shrink=0.8)
-    ax.set_xlabel("u (px)")
-    ax.set_ylabel("v (px)")
-    if title:
-        ax.set_title(title)
+    label_image_axes(ax, title)
     return ax
 
 

@@ -10,7 +10,7 @@ from typing import Any, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import new_axes
+from . import label_image_axes, new_axes
 
 __all__ = ["show_features", "show_locate", "plot_rate_vs", "show_ray_profile", "show_fingertip_depth"]
 
@@ -53,10 +53,7 @@ def show_features(image: NDArray[Any], features: Any, truth: dict[str, Any] | No
     if truth is not None:
         ax.plot(*truth["eye_px"], "wo", mfc="none", ms=8, label="true eye")
         ax.plot(*truth["fingertip_px"], "wo", mfc="none", ms=8, label="true fingertip")
-    ax.set_xlabel("u (px)")
-    ax.set_ylabel("v (px)")
-    if title:
-        ax.set_title(title)
+    label_image_axes(ax, title)
     ax.legend(loc="lower right", fontsize=7)
     return ax
 
@@ -102,9 +99,7 @@ def show_locate(image: NDArray[Any], result: Any, ax: Any = None, title: str = "
         ax.plot(*truth["target_px"], "wo", mfc="none", ms=10, label="true target")
     ax.set_xlim(-0.5, W - 0.5)
     ax.set_ylim(H - 0.5, -0.5)
-    ax.set_xlabel("u (px)")
-    ax.set_ylabel("v (px)")
-    ax.set_title(f"{title}: status {d['status']}")
+    label_image_axes(ax, f"{title}: status {d['status']}")
     ax.legend(loc="lower right", fontsize=7)
     return ax
 
@@ -171,8 +166,6 @@ def show_fingertip_depth(image: NDArray[Any], hand_mask: NDArray[Any], tips: dic
         ax.plot(*c, "o", ms=9, mfc="none", mec="red", mew=1.5, label="true fingertip")
     ax.set_xlim(x0 - 0.5, x1 - 0.5)
     ax.set_ylim(y1 - 0.5, y0 - 0.5)
-    ax.set_xlabel("u (px)")
-    ax.set_ylabel("v (px)")
-    ax.set_title(title)
+    label_image_axes(ax, title)
     ax.legend(fontsize=7, loc="lower left")
     return ax

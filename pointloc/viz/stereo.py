@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import new_axes
+from . import label_image_axes, new_axes
 
 __all__ = ["show_epipolar_lines", "plot_disparity_depth", "plot_error_curves", "show_disparity"]
 
@@ -89,10 +89,7 @@ def show_epipolar_lines(
             ax.plot(p[0], p[1], "x", color=colors[i % len(colors)], ms=8, mew=2)
     ax.set_xlim(-0.5, w - 0.5)
     ax.set_ylim(h - 0.5, -0.5)
-    ax.set_xlabel("u (px)")
-    ax.set_ylabel("v (px)")
-    if title:
-        ax.set_title(title)
+    label_image_axes(ax, title)
     return ax
 
 
@@ -178,8 +175,5 @@ def show_disparity(disparity: ArrayLike, ax: Any = None, title: str | None = Non
     cmap.set_bad("black")
     im = ax.imshow(np.ma.masked_invalid(D), cmap=cmap, vmin=0, vmax=vmax)
     ax.figure.colorbar(im, ax=ax, label="disparity (px)")
-    ax.set_xlabel("u (px)")
-    ax.set_ylabel("v (px)")
-    if title:
-        ax.set_title(title)
+    label_image_axes(ax, title)
     return ax

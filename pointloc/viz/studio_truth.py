@@ -10,17 +10,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import new_axes
+from . import label_image_axes, new_axes
 
 __all__ = ["show_stereo_truth", "show_depth_truth", "show_render_depth"]
 
 
 def _image(ax: Any, image: NDArray[Any], title: str) -> None:
     ax.imshow(image)
-    ax.set_xlabel("u (px)")
-    ax.set_ylabel("v (px)")
-    if title:
-        ax.set_title(title)
+    label_image_axes(ax, title)
 
 
 def _pointing(ax: Any, sample: Any, right: bool) -> None:
