@@ -127,17 +127,6 @@ def _check_inputs(left: ArrayLike, right: ArrayLike, rig: StereoRig) -> tuple[ND
     return lf, rt
 
 
-def _blob_dict(b: los.Blob, method: str) -> dict[str, Any]:
-    return {
-        "pixel": [float(b.centroid[0]), float(b.centroid[1])],
-        "label": b.label,
-        "color": b.color_name,
-        "shape": b.shape,
-        "box": [int(x) for x in b.box],
-        "method": method,
-    }
-
-
 def _ray_point_at_pixel(view: los.StereoView, origin: NDArray[np.float64], direction: NDArray[np.float64],
                         uv_rect: ArrayLike) -> NDArray[np.float64]:
     """The point of a 3D ray (rectified left frame) nearest the viewing ray of a rectified pixel."""

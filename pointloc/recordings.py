@@ -303,15 +303,6 @@ def _read_rs(p: Path, max_frames: int | None) -> Iterator[Frame]:
             pass
 
 
-def _parse_kv(text: str) -> dict[str, str]:
-    out = {}
-    for part in text.split(";"):
-        if "=" in part:
-            k, v = part.split("=", 1)
-            out[k.strip()] = v.strip()
-    return out
-
-
 def _decode_compressed_depth(data: bytes, path: Path) -> NDArray[np.uint16]:
     """The ROS ``compressedDepth`` payload: a 12-byte header then a 16-bit PNG."""
     import cv2
