@@ -302,6 +302,50 @@ def _choose_fingertip_right(
     return ok[0][1] if ok else None
 
 
+def reach_disparities(view: los.StereoView, tl: NDArray[np.float64], E: NDArray[np.float64],
+                      reach_m: tuple[float, float], d_range: tuple[float, float],
+                      step_px: float = 0.5) -> tuple[float, float] | None:
+    """The disparities at which the left fingertip's viewing ray is at arm's length from the eye.
+
+    Parameters
+    ----------
+    view : StereoView
+    tl : (2,) float
+        The fingertip in the rectified left image, pixels.
+    E : (3,) float
+        The eye, rectified left camera frame, metres.
+    reach_m : (float, float)
+        Plausible eye-to-fingertip distances, metres.
+    d_range : (float, float)
+        The disparity range searched, pixels.
+    step_px : float
+        Sampling step of the disparities, pixels.
+
+    Returns
+    -------
+    (d_lo, d_hi) pixels, the smallest and largest sampled disparity whose point on the ray lies
+    within ``reach_m`` of the eye, or None when no point of the ray is within reach.
+    """
+    d = np.arange(max(d_range[0], 0.5), d_range[1] + step_px, step_px)
+    if d.size == 0:
+        return None
+    T = view.point(np.repeat(np.asarray(tl, float)[None], d.size, 0), d)
+    r = np.linalg.norm(T - np.asarray(E, float), axis=1)
+    ok = (r >= reach_m[0]) & (r <= reach_m[1])
+    if not ok.any():
+        return None
+    return float(d[ok].min()), float(d[ok].max())
+
+
+def _within_reach(view: los.StereoView, tl: NDArray[np.float64], E: NDArray[np.float64],
+                  c: NDArray[np.float64] | None, reach_m: tuple[float, float]) -> bool:
+    """Whether the right-image fingertip ``c`` puts the 3D fingertip at arm's length from the eye."""
+    if c is None or not np.all(np.isfinite(c)) or tl[0] - c[0] <= 0:
+        return False
+    reach = float(np.linalg.norm(view.point(tl, tl[0] - c[0])[0] - E))
+    return reach_m[0] <= reach <= reach_m[1]
+
+
 def _fingertip_by_reach(
     view: los.StereoView, hand: feat.Hand, model: Any, tl: NDArray[np.float64], E: NDArray[np.float64],
     d_range: tuple[float, float], face_w: int, guess_d: float | None, reach_m: tuple[float, float],
@@ -850,6 +894,19 @@ def locate(
             refined.append(mt if np.all(np.isfinite(mt)) and abs(mt[0] - c[0]) <= 3.0 else c)
         extra = [] if sgbm_cand is None else [sgbm_cand]
         tr = _choose_fingertip_right(view, tl, E, refined + extra + [m[1]], reach_m)
+        if not _within_reach(view, tl, E, tr, reach_m):
+            # no candidate at arm's length from the eye (the right-image hand not found and the
+            # window match on the background): the search again, restricted to the
+            # disparities that put the fingertip within reach
+            dr = reach_disparities(view, tl, E, reach_m, (d_min, d_max))
+            if dr is not None:
+                g = 0.5 * (dr[0] + dr[1])
+                c2 = feat.fingertip_in_rectified_right(view.right, model, tl, er, dr, int(fe.face[2]),
+                                                       hand.area_px, g)
+                mt = _match_row(view, tl, 11, dr[0], dr[1])
+                alt = _choose_fingertip_right(view, tl, E, [c2, mt], reach_m)
+                if _within_reach(view, tl, E, alt, reach_m):
+                    tr = alt
     hull_obj: los.Object3D | None = None
     if fingertip_method == "axis" and hull_offset_px > 0 and taper < 0.5 and los_method == "3d":
         # no clear finger end in 2D: the object whose line of sight from the eye runs through

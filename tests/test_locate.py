@@ -409,3 +409,40 @@ def test_spacing_sweep_rows():
     assert row["rate"] == 1.0 and row["median_error_m"] <= 0.03
     with pytest.raises(InputError):
         spacing_sweep(gaps_cm=())
+
+
+def test_reach_disparities_bound_the_fingertip_at_arms_length():
+    from pointloc import los
+    from pointloc.pipeline import reach_disparities
+
+    s = datasets.load("pointing-30")[0]
+    view = los.stereo_view(s.rig, s.left, s.right)
+    E = np.array([0.1, -0.3, 2.0])
+    tl = view.project_rect(E[None] + np.array([[0.05, 0.2, -0.5]]))[0]
+    lo, hi = reach_disparities(view, tl, E, (0.35, 1.1), (10.0, 600.0), step_px=0.25)
+    reach = lambda d: float(np.linalg.norm(view.point(tl, d)[0] - E))  # noqa: E731
+    assert 0.35 <= reach(lo) <= 1.1 and 0.35 <= reach(hi) <= 1.1
+    # just outside the interval the ray is out of reach (farther, then nearer the cameras)
+    assert reach(lo - 0.5) > 1.1 and (reach(hi + 0.5) > 1.1 or reach(hi + 0.5) < 0.35)
+    # the point 0.54 m from the eye, 1.5 m deep, is inside
+    d_true = view.f * view.baseline / 1.5
+    assert lo <= d_true <= hi
+    assert reach_disparities(view, tl, E + np.array([0, 0, 20.0]), (0.35, 1.1), (10.0, 600.0)) is None
+
+
+def test_fingertip_out_of_reach_is_searched_again_within_reach(tmp_path):
+    # seed 9822 (a fresh trial, `pointloc data build pointing --seed 9822`, JPEG): the right
+    # image's hand merges with the shoulder and is not found; the window match took the wall
+    # beside it, putting the fingertip 2 m from the eye (4 m deep) and finding no target. The
+    # search restricted to arm's length finds the right object.
+    from pointloc.studio import generate
+
+    s = generate("pointing", 9822)
+    s = datasets.read_stereo_sample(write_stereo_sample(tmp_path / "t", s.left, s.right, s.rig, s.truth,
+                                                        image_format="jpg", jpeg_quality=92))
+    r = locate(s.left, s.right, s.rig)
+    reach = float(np.linalg.norm(np.asarray(r.fingertip_m) - np.asarray(r.eye_m)))
+    assert 0.35 <= reach <= 1.1, reach
+    assert r.status == "ok" and evaluate_locate(r, s.truth)["chosen_id"] == s.truth["target_id"]
+    uv = np.asarray(r.target["pixel"]) - np.asarray(s.truth["target_px"])
+    assert float(np.hypot(*uv)) <= 10.0, uv
