@@ -193,8 +193,10 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
         ``report_ms`` and ``note``.
     """
     from .humans import STAGES, PeopleDetector
+    from .humans.kernels import warm_up
 
     frames = list(frames) if frames is not None else default_frames()
+    warm_up()  # numba kernels compiled (or loaded from their on-disk cache) before any timing
     dets = [PeopleDetector(s.intrinsics, timer="cpu") for s in frames]
     for d, s in zip(dets, frames):  # fit and cache each frame's floor (untimed)
         d.detect(s.depth, s.color)

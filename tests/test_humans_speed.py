@@ -299,3 +299,68 @@ def test_floor_grid_chain_equals_plain_reference():
             assert pts.shape == pts_r.shape
             np.testing.assert_allclose(pts, pts_r, atol=2e-6)
             np.testing.assert_allclose(head, head_r, atol=2e-6)
+
+
+# ------------------------------------------------------------------------------ numba kernels
+from pointloc.humans import kernels as K  # noqa: E402
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_voxel_components_kernel_equals_kdtree_flood_fill(seed):
+    rng = np.random.default_rng(100 + seed)
+    ijk = _random_voxels(rng, int(rng.integers(50, 1500)), 24)
+    nh, ny = 30, 30
+    keys = (((ijk[:, 0] + 2) * ny + (ijk[:, 1] + 2)) * nh + (ijk[:, 2] + 2)).astype(np.int64)
+    for lo, hi in ((1, 10**9), (5, 200)):
+        got = S._filter_sizes(K.voxel_components(keys, ny * nh, nh, 1), lo, hi)
+        np.testing.assert_array_equal(got, _flood_fill_labels(ijk, lo, hi))
+        np.testing.assert_array_equal(got, S.grid_clusters(keys, lo, hi, (ny * nh, nh, 1)))
+
+
+def test_organized_kernel_equals_numpy_conversion():
+    import cv2
+
+    rng = np.random.default_rng(4)
+    intr = DepthIntrinsics(383.0, 383.5, 321.2, 239.7, 640, 480, 0.001)
+    z = rng.uniform(0.2, 9.0, (480, 640)).astype(np.float32)
+    z[rng.random(z.shape) < 0.2] = np.nan
+    z[rng.random(z.shape) < 0.1] = 0.0
+    z[0, :4] = [-1.0, np.inf, -np.inf, 1e-30]
+    got = S.depth_to_points(z, intr, organized=True)
+    # the numpy/OpenCV conversion it replaces: unknown depths to NaN, then two products
+    d = z.copy()
+    d[(d <= 0) | (d == np.inf)] = np.nan
+    rays = S._ray_tables(480, 640, intr.fx, intr.fy, intr.cx, intr.cy)
+    ref = cv2.merge((cv2.multiply(d, rays["ku"]), cv2.multiply(d, rays["kv"]), d))
+    assert got.shape == (480, 640, 3) and got.dtype == np.float32
+    np.testing.assert_array_equal(got, ref)  # NaNs in the same places, the rest bit for bit
+    # a non-contiguous frame and the report's image-centre variant
+    np.testing.assert_array_equal(S.depth_to_points(z[:, ::-1], intr, organized=True)[:, :, 2], d[:, ::-1])
+    c = S.depth_to_points(z, intr, principal_point="center", organized=True)
+    u = np.arange(640, dtype=np.float64)
+    np.testing.assert_allclose(c[5, :, 0], ((u - 320.0) / intr.fx).astype(np.float32) * d[5], rtol=1e-6)
+
+
+def test_floor_grid_kernels_equal_numpy_stages():
+    """The numba chain (kernels.py) gives the numpy chain's candidates exactly, frame by frame."""
+    from pointloc.datasets import load
+    from pointloc.humans import FloorGrid, PeopleDetector
+
+    for s in list(load("people-d435", check=False, limit=6))[::2]:
+        det = PeopleDetector(s.intrinsics)
+        det.detect(s.depth)
+        fg = det._fg
+        assert fg.kernels
+        ref = FloorGrid(fg.shape, S.as_intrinsics(s.intrinsics), fg.floor, fg.params, fg.grid, kernels=False)
+        for depth in (s.depth, np.where(np.arange(s.depth.shape[1]) < 200, np.float32(np.nan), s.depth)):
+            depth = depth.astype(np.float32)
+            a, na, da, _ = fg.candidates(depth, keep_debug=True)
+            b, nb, db, _ = ref.candidates(depth, keep_debug=True)
+            assert na == nb and len(a) == len(b) > 0
+            for (pa, ha), (pb, hb) in zip(a, b):
+                np.testing.assert_array_equal(pa, pb)
+                np.testing.assert_array_equal(ha, hb)
+            for k in ("voxels", "labels", "wall_cells"):
+                np.testing.assert_array_equal(da[k], db[k])
+        empty = np.full(s.depth.shape, np.nan, np.float32)
+        assert fg.candidates(empty)[:2] == ([], 0) == ref.candidates(empty)[:2]

@@ -40,8 +40,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import kernels as _K
 from .fastgrid import band_pixels, floor_points, stable_order, voxelize, wall_points
-from .stages import Plane, floor_basis, grid_clusters, head_split_groups
+from .stages import Plane, _filter_sizes, floor_basis, grid_clusters, head_split_groups
 
 __all__ = ["GridParams", "FloorGrid"]
 
@@ -103,10 +104,13 @@ class FloorGrid:
         The chain's parameters (cut-off, voxel edge, height band, head limits, sub-cluster
         width).
     grid : GridParams
+    kernels : bool
+        Run the per-frame stages as numba kernels (:mod:`pointloc.humans.kernels`; the same
+        results as the numpy stages, which run when False).
     """
 
     def __init__(self, shape: tuple[int, int], intrinsics: tuple[float, float, float, float], floor: Plane,
-                 params: Any, grid: GridParams = GridParams()) -> None:
+                 params: Any, grid: GridParams = GridParams(), kernels: bool = True) -> None:
         h, w = shape
         fx, fy, cx, cy = intrinsics
         s = int(grid.pixel_step)
@@ -140,6 +144,20 @@ class FloorGrid:
         self.ncell = self.nx * self.ny
         self._table: NDArray[np.int32] | None = None  # key -> voxel scratch table (voxelize)
         self.key_dtype = np.int32 if self.ncell * self.nh < 2**31 else np.int64
+        #: Run the stages as the numba kernels of :mod:`pointloc.humans.kernels` (the same
+        #: results as the numpy stages of :mod:`pointloc.humans.fastgrid`, which run when this
+        #: is False or the grid is too large for a dense key table).
+        self.kernels = bool(kernels) and self.ncell * self.nh <= _TABLE_MAX
+        self._ktable: NDArray[np.int32] | None = None
+        self._buf: dict[str, NDArray[Any]] = {}
+        if self.kernels:
+            n = self.R.size
+            self._ktable = np.full(self.ncell * self.nh, -1, np.int32)  # all -1 between calls
+            self._buf = {"idx": np.empty(n, np.int32), "cell": np.empty(n, np.int32),
+                         "key": np.empty(n, np.int32), "zk": np.empty(n, np.float32),
+                         "hk": np.empty(n, np.float32), "xk": np.empty(n, np.float32),
+                         "yk": np.empty(n, np.float32), "wall": np.zeros(self.ncell, np.bool_),
+                         "rises": np.zeros(self.ncell, np.bool_)}
 
     def _join_fragments(self, keys: NDArray[np.int64], labels: NDArray[np.int64]) -> NDArray[np.int64]:
         """Clusters of at least ``min_cluster_points`` voxels, plus the small ones joined on the floor.
@@ -190,6 +208,36 @@ class FloorGrid:
             res[keep] = _filter_sizes(inv.ravel().astype(np.int64), mn, int(p.max_cluster_points))
         return res
 
+    def _front_kernels(self, z: NDArray[np.float32], laps: dict[str, float], clock: Any, t: float) -> tuple[
+            NDArray[np.int64] | None, NDArray[np.float32], NDArray[np.bool_], float]:
+        """Cut-off and height band, floor points, wall cells and voxels by the numba kernels.
+
+        Returns the voxel keys (None when no point is left, the laps then complete), their
+        centroids, the wall-cell map and the clock reading after the voxel stage.
+        """
+        p, b, f32 = self.params, self._buf, np.float32
+        m = _K.band_pixels(z, self.G, self.d, f32(p.min_height_m), f32(p.max_height_m), f32(p.cutoff_m),
+                           b["idx"], b["zk"], b["hk"])
+        t1 = clock(); laps["cutoff"] = t1 - t; t = t1
+        if m == 0:
+            laps.update(convert=0.0, voxel=0.0, height=0.0, cluster=0.0, subcluster=0.0)
+            return None, np.zeros((0, 3), np.float32), b["wall"], t
+        _K.floor_points(b["idx"], b["zk"], b["hk"], m, self.R, self.F, f32(self.x0), f32(self.y0), f32(self.h0),
+                        self.inv, self.ny, self.nh, b["xk"], b["yk"], b["cell"], b["key"])
+        t1 = clock(); laps["convert"] = t1 - t; t = t1
+        mid = self.grid.wall_mid_m
+        drop = p.head_max_m + p.voxel_m if self.grid.drop_above_head else 0.0
+        m = _K.wall_filter(b["cell"], b["key"], b["xk"], b["yk"], b["hk"], m, f32(self.grid.wall_height_m),
+                           mid is not None, f32(mid if mid is not None else 0.0), bool(self.grid.drop_above_head),
+                           f32(drop), b["wall"], b["rises"])
+        t1 = clock(); laps["height"] = t1 - t; t = t1
+        if m == 0:
+            laps.update(voxel=0.0, cluster=0.0, subcluster=0.0)
+            return None, np.zeros((0, 3), np.float32), b["wall"], t
+        uniq, f, _ = _K.voxelize(b["key"], b["xk"], b["yk"], b["hk"], m, self._ktable, b)
+        t1 = clock(); laps["voxel"] = t1 - t
+        return uniq, f, b["wall"], t1
+
     def candidates(self, depth: NDArray[np.float32], keep_debug: bool = False, now: Any = None) -> tuple[
             list[tuple[NDArray[np.float32], NDArray[np.float64]]], int, dict[str, Any], dict[str, float]]:
         """People candidates of one frame.
@@ -226,36 +274,44 @@ class FloorGrid:
         p = self.params
         s = self.step
         z = depth[::s, ::s].ravel() if s > 1 else depth.ravel()
-        idx, zk, hk = band_pixels(z, self.G, self.d, p.min_height_m, p.max_height_m, p.cutoff_m)
-        t1 = clock(); laps["cutoff"] = t1 - t; t = t1
-        if idx.size == 0:
-            laps.update(convert=0.0, voxel=0.0, height=0.0, cluster=0.0, subcluster=0.0)
-            return [], 0, {}, laps
-        # floor-frame points, floor cells and voxel keys (a one-cell margin on every side, so
-        # +-1 neighbour steps never wrap)
-        xk, yk, cell, key = floor_points(idx, zk, hk, self.R, self.F, self.x0, self.y0, self.h0, self.inv,
-                                         self.ny, self.nh, self.key_dtype)
-        t1 = clock(); laps["convert"] = t1 - t; t = t1
-        # walls and tall furniture, removed before voxelising: cells holding a point above
-        # any head
-        keep, wall_cells = wall_points(
-            cell, hk, self.grid.wall_height_m, self.ncell, mid_height_m=self.grid.wall_mid_m,
-            drop_above_m=p.head_max_m + p.voxel_m if self.grid.drop_above_head else None)
-        if keep is not None:
-            key, xk, yk, hk = key.take(keep), xk.take(keep), yk.take(keep), hk.take(keep)
-        t1 = clock(); laps["height"] = t1 - t; t = t1
-        if key.size == 0:
-            laps.update(voxel=0.0, cluster=0.0, subcluster=0.0)
-            return [], 0, {}, laps
-        if self._table is None and self.ncell * self.nh <= _TABLE_MAX:
-            self._table = np.empty(self.ncell * self.nh, np.int32)
-        uniq, f, _ = voxelize(key, xk, yk, hk, self._table)
-        t1 = clock(); laps["voxel"] = t1 - t; t = t1
-        if self.grid.join_fragments:
-            labels = self._join_fragments(uniq, grid_clusters(uniq, 1, p.max_cluster_points,
-                                                              (self.ny * self.nh, self.nh, 1)))
+        if self.kernels and z.dtype == np.float32:
+            uniq, f, wall_cells, t = self._front_kernels(np.ascontiguousarray(z), laps, clock, t)
+            if uniq is None:
+                return [], 0, {}, laps
         else:
-            labels = grid_clusters(uniq, p.min_cluster_points, p.max_cluster_points, (self.ny * self.nh, self.nh, 1))
+            idx, zk, hk = band_pixels(z, self.G, self.d, p.min_height_m, p.max_height_m, p.cutoff_m)
+            t1 = clock(); laps["cutoff"] = t1 - t; t = t1
+            if idx.size == 0:
+                laps.update(convert=0.0, voxel=0.0, height=0.0, cluster=0.0, subcluster=0.0)
+                return [], 0, {}, laps
+            # floor-frame points, floor cells and voxel keys (a one-cell margin on every side, so
+            # +-1 neighbour steps never wrap)
+            xk, yk, cell, key = floor_points(idx, zk, hk, self.R, self.F, self.x0, self.y0, self.h0, self.inv,
+                                             self.ny, self.nh, self.key_dtype)
+            t1 = clock(); laps["convert"] = t1 - t; t = t1
+            # walls and tall furniture, removed before voxelising: cells holding a point above
+            # any head
+            keep, wall_cells = wall_points(
+                cell, hk, self.grid.wall_height_m, self.ncell, mid_height_m=self.grid.wall_mid_m,
+                drop_above_m=p.head_max_m + p.voxel_m if self.grid.drop_above_head else None)
+            if keep is not None:
+                key, xk, yk, hk = key.take(keep), xk.take(keep), yk.take(keep), hk.take(keep)
+            t1 = clock(); laps["height"] = t1 - t; t = t1
+            if key.size == 0:
+                laps.update(voxel=0.0, cluster=0.0, subcluster=0.0)
+                return [], 0, {}, laps
+            if self._table is None and self.ncell * self.nh <= _TABLE_MAX:
+                self._table = np.empty(self.ncell * self.nh, np.int32)
+            uniq, f, _ = voxelize(key, xk, yk, hk, self._table)
+            t1 = clock(); laps["voxel"] = t1 - t; t = t1
+        mn = 1 if self.grid.join_fragments else p.min_cluster_points
+        if self.kernels:
+            labels = _filter_sizes(_K.voxel_components(uniq, self.ny * self.nh, self.nh, 1), mn,
+                                   p.max_cluster_points)
+        else:
+            labels = grid_clusters(uniq, mn, p.max_cluster_points, (self.ny * self.nh, self.nh, 1))
+        if self.grid.join_fragments:
+            labels = self._join_fragments(uniq, labels)
         ncl = int(labels.max() + 1) if labels.size else 0
         t1 = clock(); laps["cluster"] = t1 - t; t = t1
         cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]] = []
@@ -299,7 +355,7 @@ class FloorGrid:
                 fd = f.astype(np.float64)
                 fd[:, 2] -= float(self.d)
                 debug = {"voxels": (fd @ self.B).astype(np.float32), "labels": labels,
-                         "wall_cells": wall_cells.reshape(self.nx, self.ny), "x0": self.x0, "y0": self.y0,
+                         "wall_cells": wall_cells.reshape(self.nx, self.ny).copy(), "x0": self.x0, "y0": self.y0,
                          "cell_m": float(p.voxel_m)}
         laps["subcluster"] = clock() - t
         return cands, ncl, debug, laps

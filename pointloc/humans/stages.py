@@ -252,6 +252,20 @@ def depth_to_points(
     if depth_scale is None:
         depth_scale = getattr(intrinsics, "depth_scale", None)
     d = np.asarray(depth)
+    if organized and d.dtype == np.float32 and d.ndim == 2 and d.size:
+        # one pass over the pixels (numba kernel): unknown depths become NaN rows on the fly
+        from . import kernels
+
+        fx, fy, cx, cy = as_intrinsics(intrinsics)
+        h, w = d.shape
+        if principal_point == "center":
+            cx, cy = w / 2.0, h / 2.0
+        elif principal_point != "camera":
+            raise InputError(f"principal_point must be 'camera' or 'center', got {principal_point!r}")
+        rays = _ray_tables(h, w, fx, fy, cx, cy)
+        out = np.empty((h, w, 3), np.float32)
+        kernels.organized_points(np.ascontiguousarray(d), rays["ku"][0], rays["kv"][:, 0], out)
+        return out
     if d.dtype == np.float32 and d.ndim == 2 and d.size:
         # metres already: only 0, negative and infinite depths need turning into NaN
         bad = (d <= 0) | (d == np.inf)

@@ -1,0 +1,374 @@
+"""Numba kernels of the per-frame people chain (chapter 6).
+
+Each kernel is one stage of :meth:`pointloc.humans.floorgrid.FloorGrid.candidates` (or the
+whole-frame conversion of :func:`pointloc.humans.stages.depth_to_points`) written as plain
+loops over the pixels or points, so that a stage costs one pass over its data instead of a
+dozen numpy passes and temporaries. Every kernel returns *exactly* what the numpy version in
+:mod:`pointloc.humans.fastgrid` / :mod:`pointloc.humans.stages` returns: the same float32
+operations in the same order (no fast-math, so no fused multiply-adds or reassociation), the
+same float64 sums in point order (as ``np.bincount`` takes them) and the same numbering of
+voxels and components; ``tests/test_humans_speed.py`` checks each against its numpy twin.
+
+The kernels are compiled on first use and cached on disk (``cache=True``, in
+``__pycache__``); a fresh checkout pays the compile once (a few seconds for all of them), and
+:func:`warm_up` runs them on a tiny input so that a benchmark's timed frames never include it.
+
+Notebook: ``notebooks/06-human-detection.ipynb``.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "organized_points",
+    "band_pixels",
+    "floor_points",
+    "wall_filter",
+    "voxelize",
+    "voxel_components",
+    "warm_up",
+]
+
+_NJIT = dict(cache=True, nogil=True, boundscheck=False)
+
+
+@numba.njit(**_NJIT)
+def organized_points(z: NDArray[np.float32], ku: NDArray[np.float32], kv: NDArray[np.float32],
+                     out: NDArray[np.float32]) -> None:  # pragma: no cover - compiled
+    """Organised cloud of a depth frame: ``out[v, u] = (z ku[u], z kv[v], z)``.
+
+    Parameters
+    ----------
+    z : (H, W) float32, C-contiguous
+        Depth, metres; 0, negative, +-inf and NaN are unknown (NaN rows out).
+    ku : (W,) float32
+        ``(u - cx) / fx`` per column.
+    kv : (H,) float32
+        ``(v - cy) / fy`` per row.
+    out : (H, W, 3) float32, C-contiguous
+        Written in place, metres.
+    """
+    h, w = z.shape
+    nan = np.float32(np.nan)
+    inf = np.float32(np.inf)
+    o = out.reshape(-1)
+    zf = z.reshape(-1)
+    for v in range(h):
+        b = kv[v]
+        base = v * w
+        for u in range(w):  # a select, not a branch: the loop vectorises
+            d = zf[base + u]
+            d = d if (d > 0) & (d != inf) else nan
+            k = 3 * (base + u)
+            o[k] = d * ku[u]
+            o[k + 1] = d * b
+            o[k + 2] = d
+
+
+@numba.njit(**_NJIT)
+def band_pixels(z: NDArray[np.float32], G: NDArray[np.float32], d: np.float32, lo_h: np.float32,
+                hi_h: np.float32, zc: np.float32, idx: NDArray[np.int32], zk: NDArray[np.float32],
+                hk: NDArray[np.float32]) -> int:  # pragma: no cover - compiled
+    """:func:`pointloc.humans.fastgrid.band_pixels` into preallocated buffers.
+
+    Parameters
+    ----------
+    z, G : (N,) float32
+        Depth (metres, NaN unknown) and height per metre of depth of every pixel.
+    d, lo_h, hi_h, zc : float32
+        Camera height, height band and cut-off, metres.
+    idx : (N,) int32
+        Out: flat indices of the kept pixels, increasing (first ``m``).
+    zk, hk : (N,) float32
+        Out: their depth and height above the floor, metres (first ``m``).
+
+    Returns
+    -------
+    int
+        ``m``, the pixels kept: ``lo_h <= z G + d <= hi_h`` (float32) and ``0 < z <= zc``.
+    """
+    m = 0
+    for i in range(z.size):  # branch-free compaction: always write, advance when kept
+        zi = z[i]
+        h = zi * G[i]
+        h = h + d
+        idx[m] = i
+        zk[m] = zi
+        hk[m] = h
+        m += (h >= lo_h) & (h <= hi_h) & (zi <= zc) & (zi > 0)
+    return m
+
+
+@numba.njit(**_NJIT)
+def floor_points(idx: NDArray[np.int32], zk: NDArray[np.float32], hk: NDArray[np.float32], m: int,
+                 R: NDArray[np.float32], F: NDArray[np.float32], x0: np.float32, y0: np.float32,
+                 h0: np.float32, inv: np.float32, ny: int, nh: int, xk: NDArray[np.float32],
+                 yk: NDArray[np.float32], cell: NDArray[np.int32],
+                 key: NDArray[np.int32]) -> None:  # pragma: no cover - compiled
+    """:func:`pointloc.humans.fastgrid.floor_points` (int32 keys) of the first ``m`` kept pixels.
+
+    ``xk = z R``, ``yk = z F``; cell ``int((xk - x0) inv) ny + int((yk - y0) inv)``; key
+    ``cell nh + int((hk - h0) inv) + 1`` (float32 arithmetic, truncation toward zero, as
+    numpy's ``astype``). Outputs are written into ``xk``, ``yk``, ``cell``, ``key``.
+    """
+    for j in range(m):
+        i = idx[j]
+        z = zk[j]
+        x = z * R[i]
+        y = z * F[i]
+        xk[j] = x
+        yk[j] = y
+        c = np.int32((x - x0) * inv) * np.int32(ny) + np.int32((y - y0) * inv)
+        cell[j] = c
+        key[j] = np.int32((hk[j] - h0) * inv) + np.int32(1) + c * np.int32(nh)
+
+
+@numba.njit(**_NJIT)
+def wall_filter(cell: NDArray[np.int32], key: NDArray[np.int32], xk: NDArray[np.float32],
+                yk: NDArray[np.float32], hk: NDArray[np.float32], m: int, wall_h: np.float32,
+                use_mid: bool, mid_h: np.float32, use_drop: bool, drop_h: np.float32,
+                wall: NDArray[np.bool_], rises: NDArray[np.bool_]) -> int:  # pragma: no cover - compiled
+    """:func:`pointloc.humans.fastgrid.wall_points` applied in place to the first ``m`` points.
+
+    Parameters
+    ----------
+    cell, key : (>= m,) int32
+        Floor cell and voxel key of each point.
+    xk, yk, hk : (>= m,) float32
+        Floor-frame coordinates, metres.
+    m : int
+        Points.
+    wall_h, mid_h, drop_h : float32
+        ``wall_height_m``, ``mid_height_m`` (used when ``use_mid``) and ``drop_above_m`` (used
+        when ``use_drop``), metres.
+    wall, rises : (ncell,) bool
+        Scratch; ``wall`` holds the wall cells on return.
+
+    Returns
+    -------
+    int
+        Points kept; ``key``, ``xk``, ``yk``, ``hk`` are compacted to them (order kept).
+    """
+    wall[:] = False
+    if use_mid:
+        rises[:] = False
+    for j in range(m):
+        h = hk[j]
+        if h >= wall_h:
+            wall[cell[j]] = True
+        elif use_mid and h >= mid_h:
+            rises[cell[j]] = True
+    if use_mid:
+        for c in range(wall.size):
+            wall[c] = wall[c] and rises[c]
+    k = 0
+    for j in range(m):  # branch-free compaction
+        h = hk[j]
+        key[k] = key[j]
+        xk[k] = xk[j]
+        yk[k] = yk[j]
+        hk[k] = h
+        k += not (wall[cell[j]] or (use_drop and h > drop_h))
+    return k
+
+
+@numba.njit(**_NJIT)
+def _voxel_sums(key: NDArray[np.int32], xk: NDArray[np.float32], yk: NDArray[np.float32],
+                hk: NDArray[np.float32], m: int, table: NDArray[np.int32], first: NDArray[np.int32],
+                sums: NDArray[np.float64], cn: NDArray[np.int64]) -> int:  # pragma: no cover - compiled
+    """Per-voxel float64 sums in point order, voxels numbered as first seen; returns their count."""
+    v = 0
+    for j in range(m):
+        k = key[j]
+        t = table[k]
+        if t < 0:
+            t = v
+            table[k] = v
+            first[v] = k
+            sums[v, 0] = 0.0
+            sums[v, 1] = 0.0
+            sums[v, 2] = 0.0
+            cn[v] = 0
+            v += 1
+        sums[t, 0] += np.float64(xk[j])
+        sums[t, 1] += np.float64(yk[j])
+        sums[t, 2] += np.float64(hk[j])
+        cn[t] += 1
+    return v
+
+
+@numba.njit(**_NJIT)
+def _voxel_means(uniq: NDArray[np.int32], table: NDArray[np.int32], sums: NDArray[np.float64],
+                 cn: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.float32], NDArray[np.int64]]:  # pragma: no cover - compiled
+    """Centroids and counts of the sorted voxel keys ``uniq``; restores the table's -1s."""
+    v = uniq.size
+    keys = np.empty(v, np.int64)
+    cent = np.empty((v, 3), np.float32)
+    counts = np.empty(v, np.int64)
+    for i in range(v):
+        k = uniq[i]
+        t = table[k]
+        table[k] = -1
+        keys[i] = k
+        c = np.float64(cn[t])
+        cent[i, 0] = np.float32(sums[t, 0] / c)
+        cent[i, 1] = np.float32(sums[t, 1] / c)
+        cent[i, 2] = np.float32(sums[t, 2] / c)
+        counts[i] = cn[t]
+    return keys, cent, counts
+
+
+def voxelize(key: NDArray[np.int32], xk: NDArray[np.float32], yk: NDArray[np.float32], hk: NDArray[np.float32],
+             m: int, table: NDArray[np.int32], scratch: dict[str, NDArray[np.generic]] | None = None,
+             ) -> tuple[NDArray[np.int64], NDArray[np.float32], NDArray[np.int64]]:
+    """:func:`pointloc.humans.fastgrid.voxelize` of the first ``m`` points.
+
+    Parameters
+    ----------
+    key : (>= m,) int32
+        Voxel keys, ``0 <= key < table.size``.
+    xk, yk, hk : (>= m,) float32
+        Floor-frame coordinates, metres.
+    m : int
+        Points.
+    table : (K,) int32
+        Scratch, all -1 on entry and on return.
+    scratch : dict, optional
+        Reusable buffers (``first`` (>= m,) int32, ``sums`` (>= m, 3) float64, ``cn`` (>= m,)
+        int64), allocated when missing.
+
+    Returns
+    -------
+    keys : (V,) int64
+        Occupied voxel keys, increasing.
+    centroids : (V, 3) float32
+        Mean (x, y, h) per voxel: float64 sums in point order (as ``np.bincount``), divided
+        by the count, rounded to float32.
+    counts : (V,) int64
+        Points per voxel.
+    """
+    sc = scratch if scratch is not None else {}
+    if sc.get("first") is None or sc["first"].size < m:
+        sc["first"] = np.empty(m, np.int32)
+        sc["sums"] = np.empty((m, 3), np.float64)
+        sc["cn"] = np.empty(m, np.int64)
+    v = _voxel_sums(key, xk, yk, hk, m, table, sc["first"], sc["sums"], sc["cn"])
+    uniq = np.sort(sc["first"][:v])
+    return _voxel_means(uniq, table, sc["sums"], sc["cn"])
+
+
+@numba.njit(**_NJIT)
+def _find(parent: NDArray[np.int64], i: int) -> int:  # pragma: no cover - compiled
+    r = i
+    while parent[r] != r:
+        r = parent[r]
+    while parent[i] != r:  # path compression
+        n = parent[i]
+        parent[i] = r
+        i = n
+    return r
+
+
+@numba.njit(**_NJIT)
+def voxel_components(keys: NDArray[np.int64], sx: int, sy: int, sz: int) -> NDArray[np.int64]:  # pragma: no cover - compiled
+    """26-connected components of occupied voxels, numbered by their first voxel.
+
+    The same labels as :func:`pointloc.humans.stages.grid_clusters` before its size
+    relabelling (and scipy's ``connected_components``). The voxels are first joined into
+    vertical segments (runs of keys ``sz`` apart); two segments in neighbouring columns touch
+    under 26-connectivity when their height intervals, one widened by a voxel, overlap. The
+    segments are in key order, so for each of the 4 forward neighbouring columns
+    (``dx sx + dy sy``) one pointer walks the segments alongside and every touching pair is
+    joined by union-find, each component's root its smallest segment (= its first voxel).
+
+    Parameters
+    ----------
+    keys : (M,) int64
+        Sorted unique voxel keys; the grid leaves room for +-1 steps along every axis (keys
+        never wrap into another column).
+    sx, sy, sz : int
+        Key steps of one voxel along x, y, z (``sz`` smaller than any column step).
+
+    Returns
+    -------
+    (M,) int64
+        Component per voxel, 0 .. C-1 in order of each component's first voxel.
+    """
+    m = keys.size
+    labels = np.empty(m, np.int64)
+    if m == 0:
+        return labels
+    bot = np.empty(m, np.int64)
+    top = np.empty(m, np.int64)
+    seg = np.empty(m, np.int64)
+    n = 0
+    bot[0] = keys[0]
+    for i in range(m):
+        if i > 0 and keys[i] != keys[i - 1] + sz:
+            top[n] = keys[i - 1]
+            n += 1
+            bot[n] = keys[i]
+        seg[i] = n
+    top[n] = keys[m - 1]
+    n += 1
+    parent = np.arange(n)
+    for c in range(4):
+        if c == 0:
+            off = sy
+        else:
+            off = sx + (c - 2) * sy
+        j = 0
+        for s in range(n):
+            lo = bot[s] + off - sz
+            hi = top[s] + off + sz
+            while j < n and top[j] < lo:
+                j += 1
+            if j >= n:
+                break
+            q = j
+            while q < n and bot[q] <= hi:
+                a = _find(parent, s)
+                b = _find(parent, q)
+                if a != b:
+                    if a < b:
+                        parent[b] = a
+                    else:
+                        parent[a] = b
+                q += 1
+    lab = np.empty(n, np.int64)
+    k = 0
+    for s in range(n):
+        r = _find(parent, s)
+        if r == s:
+            lab[s] = k
+            k += 1
+        else:
+            lab[s] = lab[r]
+    for i in range(m):
+        labels[i] = lab[seg[i]]
+    return labels
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) every kernel by running it on a tiny input."""
+    z = np.ones((2, 2), np.float32)
+    k = np.zeros(2, np.float32)
+    organized_points(z, k, k, np.empty((2, 2, 3), np.float32))
+    zf = z.ravel()
+    idx = np.empty(4, np.int32)
+    zk = np.empty(4, np.float32)
+    hk = np.empty(4, np.float32)
+    f32 = np.float32
+    m = band_pixels(zf, zf, f32(0.0), f32(0.0), f32(2.0), f32(6.0), idx, zk, hk)
+    xk, yk = np.empty(4, np.float32), np.empty(4, np.float32)
+    cell, key = np.empty(4, np.int32), np.empty(4, np.int32)
+    floor_points(idx, zk, hk, m, zf, zf, f32(-1.0), f32(-1.0), f32(0.0), f32(20.0), 3, 3, xk, yk, cell, key)
+    cell[:m] = 0
+    key[:m] = 0
+    wall, rises = np.zeros(1, np.bool_), np.zeros(1, np.bool_)
+    m = wall_filter(cell, key, xk, yk, hk, m, f32(2.4), True, f32(2.0), True, f32(2.4), wall, rises)
+    table = np.full(8, -1, np.int32)
+    uniq, _, _ = voxelize(key, xk, yk, hk, m, table)
+    voxel_components(uniq, 4, 2, 1)
