@@ -364,3 +364,25 @@ def test_floor_grid_kernels_equal_numpy_stages():
                 np.testing.assert_array_equal(da[k], db[k])
         empty = np.full(s.depth.shape, np.nan, np.float32)
         assert fg.candidates(empty)[:2] == ([], 0) == ref.candidates(empty)[:2]
+
+
+def test_cell_components_kernel_equals_ndimage_label():
+    from scipy import ndimage
+
+    rng = np.random.default_rng(9)
+    nh, ny, nx = 7, 40, 30
+    for _ in range(10):
+        # voxels in random cells (clumps and strays), one-cell margin on every side
+        n = int(rng.integers(1, 400))
+        cx = np.clip(rng.normal(rng.uniform(3, nx - 3), rng.uniform(1, 6), n).round(), 1, nx - 2).astype(np.int64)
+        cy = np.clip(rng.normal(rng.uniform(3, ny - 3), rng.uniform(1, 8), n).round(), 1, ny - 2).astype(np.int64)
+        keys = np.unique((cx * ny + cy) * nh + rng.integers(1, nh - 1, n))
+        sel = np.flatnonzero(rng.random(keys.size) < 0.7)
+        table = np.full(nx * ny, -1, np.int32)
+        got = K.cell_components(keys, sel, nh, ny, table)
+        assert (table == -1).all()
+        cells = keys[sel] // nh
+        img = np.zeros((nx, ny), bool)
+        img[cells // ny, cells % ny] = True
+        comp, _ = ndimage.label(img, structure=np.ones((3, 3), bool))
+        np.testing.assert_array_equal(got, comp[cells // ny, cells % ny])

@@ -157,7 +157,7 @@ class FloorGrid:
                          "key": np.empty(n, np.int32), "zk": np.empty(n, np.float32),
                          "hk": np.empty(n, np.float32), "xk": np.empty(n, np.float32),
                          "yk": np.empty(n, np.float32), "wall": np.zeros(self.ncell, np.bool_),
-                         "rises": np.zeros(self.ncell, np.bool_)}
+                         "rises": np.zeros(self.ncell, np.bool_), "ctab": np.full(self.ncell, -1, np.int32)}
 
     def _join_fragments(self, keys: NDArray[np.int64], labels: NDArray[np.int64]) -> NDArray[np.int64]:
         """Clusters of at least ``min_cluster_points`` voxels, plus the small ones joined on the floor.
@@ -192,13 +192,16 @@ class FloorGrid:
         out = np.where(big, labels, -1)
         fi = np.flatnonzero(small)
         if fi.size >= mn:
-            cells = keys[fi] // self.nh
-            cx, cy = cells // self.ny, cells % self.ny
-            x0, y0 = int(cx.min()), int(cy.min())
-            img = np.zeros((int(cx.max()) - x0 + 1, int(cy.max()) - y0 + 1), bool)
-            img[cx - x0, cy - y0] = True
-            comp, _ = ndimage.label(img, structure=np.ones((3, 3), bool))
-            cl = comp[cx - x0, cy - y0]
+            if self.kernels:
+                cl = _K.cell_components(keys, fi, self.nh, self.ny, self._buf["ctab"])
+            else:
+                cells = keys[fi] // self.nh
+                cx, cy = cells // self.ny, cells % self.ny
+                x0, y0 = int(cx.min()), int(cy.min())
+                img = np.zeros((int(cx.max()) - x0 + 1, int(cy.max()) - y0 + 1), bool)
+                img[cx - x0, cy - y0] = True
+                comp, _ = ndimage.label(img, structure=np.ones((3, 3), bool))
+                cl = comp[cx - x0, cy - y0]
             off = int(labels.max()) + 1
             out[fi] = cl + off
         keep = out >= 0

@@ -28,6 +28,7 @@ __all__ = [
     "wall_filter",
     "voxelize",
     "voxel_components",
+    "cell_components",
     "warm_up",
 ]
 
@@ -351,6 +352,73 @@ def voxel_components(keys: NDArray[np.int64], sx: int, sy: int, sz: int) -> NDAr
     return labels
 
 
+@numba.njit(**_NJIT)
+def cell_components(keys: NDArray[np.int64], sel: NDArray[np.int64], nh: int, ny: int,
+                    table: NDArray[np.int32]) -> NDArray[np.int64]:  # pragma: no cover - compiled
+    """8-connected components of the floor cells of some voxels, as ``scipy.ndimage.label``.
+
+    Parameters
+    ----------
+    keys : (M,) int64
+        Voxel keys ``(ix ny + iy) nh + ih``.
+    sel : (S,) int64
+        The voxels whose cells count.
+    nh, ny : int
+        Height bins per column, cells along y (the grid has a one-cell margin: +-1 steps never
+        wrap).
+    table : (>= ncell,) int32
+        Scratch, all -1 on entry and on return.
+
+    Returns
+    -------
+    (S,) int64
+        Component of each selected voxel's cell, 1 .. C numbered in raster order of each
+        component's first cell (``ndimage.label`` on the cells' bounding image).
+    """
+    ns = sel.size
+    vc = np.empty(ns, np.int64)
+    uc = np.empty(ns, np.int64)
+    u = 0
+    for i in range(ns):
+        c = keys[sel[i]] // nh
+        vc[i] = c
+        if table[c] < 0:
+            table[c] = 0
+            uc[u] = c
+            u += 1
+    cells = np.sort(uc[:u])
+    for r in range(u):
+        table[cells[r]] = r
+    parent = np.arange(u)
+    for r in range(u):
+        c = cells[r]
+        for o in (1, ny - 1, ny, ny + 1):  # the forward half of the 8 neighbours
+            q = table[c + o] if c + o < table.size else -1
+            if q >= 0:
+                a = _find(parent, r)
+                b = _find(parent, q)
+                if a != b:
+                    if a < b:
+                        parent[b] = a
+                    else:
+                        parent[a] = b
+    comp = np.empty(u, np.int64)
+    k = 0
+    for r in range(u):
+        root = _find(parent, r)
+        if root == r:
+            k += 1
+            comp[r] = k
+        else:
+            comp[r] = comp[root]
+    out = np.empty(ns, np.int64)
+    for i in range(ns):
+        out[i] = comp[table[vc[i]]]
+    for r in range(u):
+        table[cells[r]] = -1
+    return out
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -372,3 +440,4 @@ def warm_up() -> None:
     table = np.full(8, -1, np.int32)
     uniq, _, _ = voxelize(key, xk, yk, hk, m, table)
     voxel_components(uniq, 4, 2, 1)
+    cell_components(uniq, np.zeros(uniq.size, np.int64), 1, 1, table)
