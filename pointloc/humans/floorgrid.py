@@ -309,12 +309,16 @@ class FloorGrid:
             t1 = clock(); laps["voxel"] = t1 - t; t = t1
         mn = 1 if self.grid.join_fragments else p.min_cluster_points
         if self.kernels:
-            labels = _filter_sizes(_K.voxel_components(uniq, self.ny * self.nh, self.nh, 1), mn,
-                                   p.max_cluster_points)
+            comp = _K.voxel_components(uniq, self.ny * self.nh, self.nh, 1)
+            if self.grid.join_fragments:
+                labels = _K.join_fragments(uniq, comp, self.nh, self.ny, int(p.min_cluster_points),
+                                           int(p.max_cluster_points), self._buf["ctab"])
+            else:
+                labels = _K.size_rank(comp, int(comp.max()) + 1, mn, int(p.max_cluster_points))
         else:
             labels = grid_clusters(uniq, mn, p.max_cluster_points, (self.ny * self.nh, self.nh, 1))
-        if self.grid.join_fragments:
-            labels = self._join_fragments(uniq, labels)
+            if self.grid.join_fragments:
+                labels = self._join_fragments(uniq, labels)
         ncl = int(labels.max() + 1) if labels.size else 0
         t1 = clock(); laps["cluster"] = t1 - t; t = t1
         cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]] = []

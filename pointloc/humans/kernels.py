@@ -29,6 +29,8 @@ __all__ = [
     "voxelize",
     "voxel_components",
     "cell_components",
+    "size_rank",
+    "join_fragments",
     "warm_up",
 ]
 
@@ -419,6 +421,124 @@ def cell_components(keys: NDArray[np.int64], sel: NDArray[np.int64], nh: int, ny
     return out
 
 
+@numba.njit(**_NJIT)
+def size_rank(labels: NDArray[np.int64], n: int, lo: int, hi: int) -> NDArray[np.int64]:  # pragma: no cover - compiled
+    """:func:`pointloc.humans.stages._filter_sizes`: groups relabelled by decreasing size.
+
+    Parameters
+    ----------
+    labels : (M,) int64
+        Group per element, ``0 .. n-1`` (-1: none, stays -1).
+    n : int
+        Groups.
+    lo, hi : int
+        Size limits; groups outside them become -1.
+
+    Returns
+    -------
+    (M,) int64
+        0 = largest kept group (ties: the lower group first), -1 = not kept.
+    """
+    sizes = np.zeros(n, np.int64)
+    for l in labels:
+        if l >= 0:
+            sizes[l] += 1
+    order = np.argsort(-sizes, kind="mergesort")  # stable
+    remap = np.full(n, -1, np.int64)
+    k = 0
+    for o in order:
+        if sizes[o] >= lo and sizes[o] <= hi:
+            remap[o] = k
+            k += 1
+    out = np.empty(labels.size, np.int64)
+    for i in range(labels.size):
+        out[i] = remap[labels[i]] if labels[i] >= 0 else -1
+    return out
+
+
+@numba.njit(**_NJIT)
+def join_fragments(keys: NDArray[np.int64], comp: NDArray[np.int64], nh: int, ny: int, mn: int, mx: int,
+                   table: NDArray[np.int32]) -> NDArray[np.int64]:  # pragma: no cover - compiled
+    """:meth:`pointloc.humans.floorgrid.FloorGrid._join_fragments` of the raw components.
+
+    Parameters
+    ----------
+    keys : (M,) int64
+        Sorted voxel keys ``cell nh + height bin``.
+    comp : (M,) int64
+        Components numbered by first voxel (:func:`voxel_components`).
+    nh, ny : int
+        Height bins per column, cells along y.
+    mn, mx : int
+        ``min_cluster_points`` and ``max_cluster_points``.
+    table : (>= ncell,) int32
+        Scratch for :func:`cell_components`, all -1 on entry and on return.
+
+    Returns
+    -------
+    (M,) int64
+        Cluster per voxel, 0 = largest, -1 = none: the components of at least ``mn`` voxels
+        and the joins of smaller ones whose floor cells touch that reach ``mn``.
+    """
+    m = comp.size
+    if m == 0:
+        return np.zeros(0, np.int64)
+    C = 0
+    for c in comp:
+        if c + 1 > C:
+            C = c + 1
+    lab = size_rank(comp, C, 1, mx)
+    nl = 0
+    for l in lab:
+        if l + 1 > nl:
+            nl = l + 1
+    sizes = np.zeros(max(nl, 1), np.int64)
+    for l in lab:
+        if l >= 0:
+            sizes[l] += 1
+    out = np.full(m, -1, np.int64)
+    nf = 0
+    for i in range(m):
+        l = lab[i]
+        if l >= 0:
+            if sizes[l] < mn:
+                nf += 1
+            else:
+                out[i] = l
+    if nf >= mn:
+        fi = np.empty(nf, np.int64)
+        k = 0
+        for i in range(m):
+            l = lab[i]
+            if l >= 0 and sizes[l] < mn:
+                fi[k] = i
+                k += 1
+        cl = cell_components(keys, fi, nh, ny, table)
+        off = nl  # labels.max() + 1
+        for k in range(nf):
+            out[fi[k]] = cl[k] + off
+    # np.unique(out[keep], return_inverse=True): a dense rank of the values present
+    top = -1
+    for v in out:
+        if v > top:
+            top = v
+    if top < 0:
+        return out
+    rank = np.full(top + 1, -1, np.int64)
+    for v in out:
+        if v >= 0:
+            rank[v] = 0
+    r = 0
+    for v in range(top + 1):
+        if rank[v] == 0:
+            rank[v] = r
+            r += 1
+    inv = np.empty(m, np.int64)
+    for i in range(m):
+        inv[i] = rank[out[i]] if out[i] >= 0 else -1
+    return size_rank(inv, r, mn, mx)
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -441,3 +561,5 @@ def warm_up() -> None:
     uniq, _, _ = voxelize(key, xk, yk, hk, m, table)
     voxel_components(uniq, 4, 2, 1)
     cell_components(uniq, np.zeros(uniq.size, np.int64), 1, 1, table)
+    join_fragments(uniq, voxel_components(uniq, 4, 2, 1), 1, 1, 1, 10, table)
+    size_rank(np.zeros(2, np.int64), 1, 1, 10)
