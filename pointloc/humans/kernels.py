@@ -31,6 +31,7 @@ __all__ = [
     "cell_components",
     "size_rank",
     "join_fragments",
+    "shape_groups",
     "warm_up",
 ]
 
@@ -539,6 +540,209 @@ def join_fragments(keys: NDArray[np.int64], comp: NDArray[np.int64], nh: int, ny
     return size_rank(inv, r, mn, mx)
 
 
+@numba.njit(**_NJIT)
+def _nearest_rank_extent(vals: NDArray[np.float64], s: int, n: int, lo: float, hi: float) -> float:  # pragma: no cover - compiled
+    """``shape._group_extent`` of one sorted group ``vals[s:s+n]`` (0 below 2 values)."""
+    if n < 2:
+        return 0.0
+    m = np.float64(n - 1)
+    i = int(np.rint(m * lo / 100.0))
+    j = int(np.rint(m * hi / 100.0))
+    return vals[s + j] - vals[s + i]
+
+
+@numba.njit(**_NJIT)
+def _interp_percentile(vals: NDArray[np.float64], s: int, n: int, q: float) -> float:  # pragma: no cover - compiled
+    """``shape._group_percentile`` (numpy's linear interpolation) of one sorted group (0 if empty)."""
+    if n <= 0:
+        return 0.0
+    pos = q / 100.0 * np.float64(n - 1)
+    i = min(max(int(np.floor(pos)), 0), max(n - 1, 0))
+    j = min(i + 1, max(n - 1, 0))
+    t = pos - i
+    a = vals[s + i]
+    b = vals[s + j]
+    d = b - a
+    if t >= 0.5:
+        return b - d * (1.0 - t)
+    return a + d * t
+
+
+@numba.njit(**_NJIT)
+def _median_sorted(vals: NDArray[np.float64], s: int, n: int) -> float:  # pragma: no cover - compiled
+    """``shape._group_median`` of one sorted group (0 if empty)."""
+    if n <= 0:
+        return 0.0
+    k = n // 2
+    if n % 2 == 1:
+        return vals[s + k]
+    return (vals[s + k - 1] + vals[s + k]) / 2.0
+
+
+@numba.njit(**_NJIT)
+def _band_width(h: NDArray[np.float64], across: NDArray[np.float64], s: int, e: int, lo: float, hi: float,
+                cell: float) -> float:  # pragma: no cover - compiled
+    mx = -np.inf
+    mn = np.inf
+    c = 0
+    for i in range(s, e):
+        if h[i] >= lo and h[i] <= hi:
+            c += 1
+            a = across[i]
+            if a > mx:
+                mx = a
+            if a < mn:
+                mn = a
+    if c >= 2:
+        return mx - mn + cell
+    return np.nan
+
+
+#: Columns of :func:`shape_groups`' output.
+SHAPE_GROUP_COLUMNS = ("width", "head_w", "sh_w", "coverage", "fill", "top_w", "cap_w", "leg_w", "torso_w",
+                       "hcnt", "head_offset", "med_a", "low_m")
+
+
+@numba.njit(**_NJIT)
+def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDArray[np.int64],
+                 starts: NDArray[np.int64], counts: NDArray[np.int64], top: NDArray[np.float64],
+                 ns: NDArray[np.int64], cell: float) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """The grouped measures of :func:`pointloc.humans.shape.shape_features_batch`, candidate by
+    candidate in one pass each (the same values: order statistics, counts, extremes and
+    the same float operations).
+
+    Parameters
+    ----------
+    h, across : (N,) float64
+        Height above the floor and across-view coordinate of every candidate's points,
+        candidates concatenated, metres.
+    order : (N,) int64
+        Each candidate's points sorted by ``across`` (global indices, candidate by candidate).
+    starts, counts : (G,) int64
+        Each candidate's first point and number of points.
+    top : (G,) float64
+        Head-top heights, metres.
+    ns : (G,) int64
+        10 cm coverage slices per candidate (``len(np.arange(lo, top, 0.1))``).
+    cell : float
+        Voxel edge, metres.
+
+    Returns
+    -------
+    (G, 13) float64
+        :data:`SHAPE_GROUP_COLUMNS` per candidate.
+    """
+    G = starts.size
+    out = np.empty((G, 13), np.float64)
+    nmax = 0
+    for q in range(G):
+        nmax = max(nmax, counts[q])
+    tv = np.empty(nmax, np.float64)  # torso values, sorted
+    hv = np.empty(nmax, np.float64)  # head-band values, sorted
+    sa = np.empty(nmax, np.float64)  # all values, sorted
+    for q in range(G):
+        s = starts[q]
+        n = counts[q]
+        e = s + n
+        tq = top[q]
+        t_lo = 0.45 * tq
+        t_hi = 0.8 * tq
+        ntorso = 0
+        for i in range(s, e):
+            if h[i] >= t_lo and h[i] <= t_hi:
+                ntorso += 1
+        few = ntorso < 5
+        hb = tq - 0.18
+        s_lo = tq - 0.45
+        s_hi = tq - 0.28
+        tc = 0
+        hc = 0
+        for p in range(n):
+            i = order[s + p]
+            a = across[i]
+            sa[p] = a
+            hi_ = h[i]
+            if few or (hi_ >= t_lo and hi_ <= t_hi):
+                tv[tc] = a
+                tc += 1
+            if hi_ >= hb:
+                hv[hc] = a
+                hc += 1
+        width = _nearest_rank_extent(tv, 0, tc, 3.0, 97.0) + cell
+        # head and shoulder bands: extremes and counts
+        hmax, hmin, smax, smin = -np.inf, np.inf, -np.inf, np.inf
+        scnt = 0
+        low = np.inf
+        for i in range(s, e):
+            hi_ = h[i]
+            a = across[i]
+            if hi_ < low:
+                low = hi_
+            if hi_ >= hb:
+                if a > hmax:
+                    hmax = a
+                if a < hmin:
+                    hmin = a
+            if hi_ >= s_lo and hi_ <= s_hi:
+                scnt += 1
+                if a > smax:
+                    smax = a
+                if a < smin:
+                    smin = a
+        head_w = (hmax - hmin if hc >= 2 else 0.0) + cell
+        sh_w = (smax - smin if scnt >= 2 else 0.0) + cell
+        if scnt == 0:
+            sh_w = head_w
+        # coverage: occupied 10 cm slices from min(0.5, 0.3 top) to the top
+        lo_s = min(0.5, 0.3 * tq)
+        nsq = ns[q]
+        occ = np.zeros(max(nsq, 1), np.bool_)
+        for i in range(s, e):
+            if h[i] >= lo_s:
+                k = int(np.floor((h[i] - lo_s) / 0.10))
+                if k >= 0 and k < nsq:
+                    occ[k] = True
+        nocc = 0
+        for k in range(nsq):
+            nocc += occ[k]
+        coverage = nocc / max(nsq, 1) if nsq > 0 else 0.0
+        # fill of the torso rectangle (10 to 90 % across, 0.45 to 0.8 of the height)
+        fill = 0.0
+        if tc >= 5:
+            a0 = _interp_percentile(tv, 0, tc, 10.0)
+            a1 = _interp_percentile(tv, 0, tc, 90.0)
+            na = max(1, int(np.floor((a1 - a0) / cell)) + 1)
+            nhh = max(1, int(np.floor(0.35 * tq / cell)) + 1)
+            cells = np.zeros(na * nhh, np.bool_)
+            for i in range(s, e):
+                hi_ = h[i]
+                a = across[i]
+                if (few or (hi_ >= t_lo and hi_ <= t_hi)) and a >= a0 and a <= a1:
+                    ca = int(np.floor((a - a0) / cell))
+                    ch = int(np.floor((hi_ - 0.45 * tq) / cell))
+                    ca = min(max(ca, 0), na - 1)
+                    ch = min(max(ch, 0), nhh - 1)
+                    cells[ca * nhh + ch] = True
+            nc = 0
+            for k in range(na * nhh):
+                nc += cells[k]
+            fill = nc / (na * nhh)
+        out[q, 0] = width
+        out[q, 1] = head_w
+        out[q, 2] = sh_w
+        out[q, 3] = coverage
+        out[q, 4] = fill
+        out[q, 5] = _band_width(h, across, s, e, tq - 0.06, tq, cell)
+        out[q, 6] = _band_width(h, across, s, e, tq - 0.22, tq - 0.10, cell)
+        out[q, 7] = _band_width(h, across, s, e, 0.25, 0.55, cell)
+        out[q, 8] = _band_width(h, across, s, e, t_lo, t_hi, cell)
+        out[q, 9] = hc
+        out[q, 10] = abs(_median_sorted(hv, 0, hc) - _median_sorted(tv, 0, tc)) if hc > 0 else 1.0
+        out[q, 11] = _median_sorted(sa, 0, n)
+        out[q, 12] = low
+    return out
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -563,3 +767,6 @@ def warm_up() -> None:
     cell_components(uniq, np.zeros(uniq.size, np.int64), 1, 1, table)
     join_fragments(uniq, voxel_components(uniq, 4, 2, 1), 1, 1, 1, 10, table)
     size_rank(np.zeros(2, np.int64), 1, 1, 10)
+    hh = np.linspace(0.0, 1.8, 12)
+    shape_groups(hh, hh.copy(), np.arange(12), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8),
+                 np.full(1, 15), 0.05)

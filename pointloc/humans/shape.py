@@ -997,7 +997,8 @@ def _group_max_min(x: NDArray[np.float64], mask: NDArray[np.bool_], starts: NDAr
 
 
 def shape_features_batch(
-    points: list[ArrayLike], heads: list[ArrayLike], floor: ArrayLike | Plane, voxel_m: float = 0.05
+    points: list[ArrayLike], heads: list[ArrayLike], floor: ArrayLike | Plane, voxel_m: float = 0.05,
+    kernels: bool = True,
 ) -> list[dict[str, float]]:
     """:func:`shape_features` of many candidates (one frame's) in one vectorised pass.
 
@@ -1020,6 +1021,10 @@ def shape_features_batch(
         The floor (unit normal up).
     voxel_m : float
         Grid step of the points, metres.
+    kernels : bool
+        Take the grouped measures (extents, percentiles, medians, band widths, coverage, fill)
+        from one numba pass per candidate (:func:`pointloc.humans.kernels.shape_groups`, the
+        same values); False: the vectorised numpy operations below.
 
     Returns
     -------
@@ -1075,76 +1080,88 @@ def shape_features_batch(
     def gsum(m: NDArray[np.bool_]) -> NDArray[np.int64]:
         return np.bincount(g[m], minlength=G)
 
-    torso = (h >= 0.45 * tg) & (h <= 0.8 * tg)
-    few = gsum(torso) < 5
-    if few.any():
-        torso = torso | few[g]
-    # across sorted within each candidate: the order statistics of any band
     oa = np.concatenate(orders)
-    sa, sga = across[oa], g
-    tv, tc, ts = _masked_order_stats(oa, sa, sga, torso, G)
-    width = _group_extent(tv, tc, ts, 3.0, 97.0) + voxel_m
     depth = np.array(depths)
-    head_band = h >= tg - 0.18
-    sh_band = (h >= tg - 0.45) & (h <= tg - 0.28)
-    hmax, hmin = _group_max_min(across, head_band, starts)
-    hcnt = gsum(head_band)
-    head_w = np.where(hcnt >= 2, hmax - hmin, 0.0) + voxel_m
-    smax, smin = _group_max_min(across, sh_band, starts)
-    scnt = gsum(sh_band)
-    sh_w = np.where(scnt >= 2, smax - smin, 0.0) + voxel_m
-    sh_w = np.where(scnt > 0, sh_w, head_w)
-    # coverage: occupied 10 cm slices from min(0.5, 0.3 top) to the top
     lo_s = np.minimum(0.5, 0.3 * top)
     ns = np.array([len(np.arange(a, b, 0.10)) for a, b in zip(lo_s, top)], np.int64)
-    ks_max = max(int(ns.max()), 1)
-    lg = lo_s[g]
-    above = h >= lg
-    k = np.floor((h[above] - lg[above]) / 0.10).astype(np.int64)
-    ga = g[above]
-    okk = (k >= 0) & (k < ns[ga])
-    occ = np.zeros(G * ks_max, bool)
-    occ[ga[okk] * ks_max + k[okk]] = True
-    occ_n = occ.reshape(G, ks_max).sum(axis=1)
-    coverage = np.where(ns > 0, occ_n / np.maximum(ns, 1), 0.0)
-    # fill of the torso rectangle
-    tcnt = tc
-    a0 = _group_percentile(tv, tc, ts, 10.0)
-    a1 = _group_percentile(tv, tc, ts, 90.0)
-    do_fill = tcnt >= 5
-    na = np.maximum(1, np.floor((a1 - a0) / voxel_m).astype(np.int64) + 1)
-    nh = np.maximum(1, np.floor(0.35 * top / voxel_m).astype(np.int64) + 1)
-    na = np.where(do_fill, na, 1)
-    nh = np.where(do_fill, nh, 1)
-    ncell = na * nh
-    coff = np.zeros(G, np.int64)
-    np.cumsum(ncell[:-1], out=coff[1:])
-    tb = torso & do_fill[g] & (across >= a0[g]) & (across <= a1[g])
-    gt = g[tb]
-    ca_f = np.floor((across[tb] - a0[gt]) / voxel_m).astype(np.int64)
-    ch_f = np.floor((h[tb] - 0.45 * top[gt]) / voxel_m).astype(np.int64)
-    cells = np.zeros(int(ncell.sum()), bool)
-    cells[coff[gt] + np.clip(ca_f, 0, na[gt] - 1) * nh[gt] + np.clip(ch_f, 0, nh[gt] - 1)] = True
-    fill = np.where(do_fill, np.add.reduceat(cells, coff, dtype=np.int64) / ncell, 0.0)
+    if kernels:
+        from .kernels import shape_groups
 
-    def band_width(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np.float64]:
-        sel = (h >= lo[g]) & (h <= hi[g])
-        mx, mn = _group_max_min(across, sel, starts)
-        return np.where(gsum(sel) >= 2, mx - mn + voxel_m, np.nan)
+        M = shape_groups(h, across, oa, starts, cnt_all, top, ns, float(voxel_m))
+        width, head_w, sh_w, coverage, fill, top_w, cap_w, leg_w, torso_w = (M[:, k] for k in range(9))
+        hcnt = M[:, 9].astype(np.int64)
+        head_offset, med_a, low_m = M[:, 10], M[:, 11], M[:, 12]
+        spread = np.sqrt(np.add.reduceat((across - med_a[g]) ** 2, starts) / nf)
+        top_ratio = np.where(np.isfinite(top_w) & np.isfinite(cap_w), top_w / cap_w, 1.0)
+        leg_ratio = np.where(np.isfinite(leg_w) & np.isfinite(torso_w), leg_w / torso_w, 0.6)
+        leg_width = np.where(np.isfinite(leg_w), leg_w, 0.2)
+    else:
+        torso = (h >= 0.45 * tg) & (h <= 0.8 * tg)
+        few = gsum(torso) < 5
+        if few.any():
+            torso = torso | few[g]
+        # across sorted within each candidate: the order statistics of any band
+        sa, sga = across[oa], g
+        tv, tc, ts = _masked_order_stats(oa, sa, sga, torso, G)
+        width = _group_extent(tv, tc, ts, 3.0, 97.0) + voxel_m
+        head_band = h >= tg - 0.18
+        sh_band = (h >= tg - 0.45) & (h <= tg - 0.28)
+        hmax, hmin = _group_max_min(across, head_band, starts)
+        hcnt = gsum(head_band)
+        head_w = np.where(hcnt >= 2, hmax - hmin, 0.0) + voxel_m
+        smax, smin = _group_max_min(across, sh_band, starts)
+        scnt = gsum(sh_band)
+        sh_w = np.where(scnt >= 2, smax - smin, 0.0) + voxel_m
+        sh_w = np.where(scnt > 0, sh_w, head_w)
+        # coverage: occupied 10 cm slices from min(0.5, 0.3 top) to the top
+        ks_max = max(int(ns.max()), 1)
+        lg = lo_s[g]
+        above = h >= lg
+        k = np.floor((h[above] - lg[above]) / 0.10).astype(np.int64)
+        ga = g[above]
+        okk = (k >= 0) & (k < ns[ga])
+        occ = np.zeros(G * ks_max, bool)
+        occ[ga[okk] * ks_max + k[okk]] = True
+        occ_n = occ.reshape(G, ks_max).sum(axis=1)
+        coverage = np.where(ns > 0, occ_n / np.maximum(ns, 1), 0.0)
+        # fill of the torso rectangle
+        tcnt = tc
+        a0 = _group_percentile(tv, tc, ts, 10.0)
+        a1 = _group_percentile(tv, tc, ts, 90.0)
+        do_fill = tcnt >= 5
+        na = np.maximum(1, np.floor((a1 - a0) / voxel_m).astype(np.int64) + 1)
+        nh = np.maximum(1, np.floor(0.35 * top / voxel_m).astype(np.int64) + 1)
+        na = np.where(do_fill, na, 1)
+        nh = np.where(do_fill, nh, 1)
+        ncell = na * nh
+        coff = np.zeros(G, np.int64)
+        np.cumsum(ncell[:-1], out=coff[1:])
+        tb = torso & do_fill[g] & (across >= a0[g]) & (across <= a1[g])
+        gt = g[tb]
+        ca_f = np.floor((across[tb] - a0[gt]) / voxel_m).astype(np.int64)
+        ch_f = np.floor((h[tb] - 0.45 * top[gt]) / voxel_m).astype(np.int64)
+        cells = np.zeros(int(ncell.sum()), bool)
+        cells[coff[gt] + np.clip(ca_f, 0, na[gt] - 1) * nh[gt] + np.clip(ch_f, 0, nh[gt] - 1)] = True
+        fill = np.where(do_fill, np.add.reduceat(cells, coff, dtype=np.int64) / ncell, 0.0)
 
-    ones = np.ones(G)
-    top_w = band_width(top - 0.06, top)
-    cap_w = band_width(top - 0.22, top - 0.10)
-    leg_w = band_width(0.25 * ones, 0.55 * ones)
-    torso_w = band_width(0.45 * top, 0.8 * top)
-    hv, hcn, hst = _masked_order_stats(oa, sa, sga, head_band, G)
-    head_offset = np.where(hcnt > 0, np.abs(_group_median(hv, hcn, hst) - _group_median(tv, tc, ts)), 1.0)
-    med_a = _group_median(sa, cnt_all, starts)
-    spread = np.sqrt(np.add.reduceat((across - med_a[g]) ** 2, starts) / nf)
-    low_m = np.minimum.reduceat(h, starts)
-    top_ratio = np.where(np.isfinite(top_w) & np.isfinite(cap_w), top_w / cap_w, 1.0)
-    leg_ratio = np.where(np.isfinite(leg_w) & np.isfinite(torso_w), leg_w / torso_w, 0.6)
-    leg_width = np.where(np.isfinite(leg_w), leg_w, 0.2)
+        def band_width(lo: NDArray[np.float64], hi: NDArray[np.float64]) -> NDArray[np.float64]:
+            sel = (h >= lo[g]) & (h <= hi[g])
+            mx, mn = _group_max_min(across, sel, starts)
+            return np.where(gsum(sel) >= 2, mx - mn + voxel_m, np.nan)
+
+        ones = np.ones(G)
+        top_w = band_width(top - 0.06, top)
+        cap_w = band_width(top - 0.22, top - 0.10)
+        leg_w = band_width(0.25 * ones, 0.55 * ones)
+        torso_w = band_width(0.45 * top, 0.8 * top)
+        hv, hcn, hst = _masked_order_stats(oa, sa, sga, head_band, G)
+        head_offset = np.where(hcnt > 0, np.abs(_group_median(hv, hcn, hst) - _group_median(tv, tc, ts)), 1.0)
+        med_a = _group_median(sa, cnt_all, starts)
+        spread = np.sqrt(np.add.reduceat((across - med_a[g]) ** 2, starts) / nf)
+        low_m = np.minimum.reduceat(h, starts)
+        top_ratio = np.where(np.isfinite(top_w) & np.isfinite(cap_w), top_w / cap_w, 1.0)
+        leg_ratio = np.where(np.isfinite(leg_w) & np.isfinite(torso_w), leg_w / torso_w, 0.6)
+        leg_width = np.where(np.isfinite(leg_w), leg_w, 0.2)
     prof = {key: col.tolist() for key, col in _profile_batch(across, h, g, starts, top, cell, G, rows_full).items()}
     for q in range(G):
         d = {
