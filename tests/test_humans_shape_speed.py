@@ -184,3 +184,51 @@ def test_boosted_trees_decision_equals_tree_walk() -> None:
             z += M.leaf[t, node - (2 ** M.depth - 1)]
         ref[i] = z
     np.testing.assert_allclose(M.decision(X), ref, rtol=1e-12, atol=1e-12)
+
+
+def _random_candidates(seed: int, n_cands: int = 40) -> tuple[list, list, S.Plane]:
+    rng = np.random.default_rng(seed)
+    floor = S.Plane(np.array([0.0, -0.99, -0.141067, 1.25]) / np.linalg.norm([0.0, -0.99, -0.141067]))
+    B = S.floor_basis(floor)
+    pts, heads = [], []
+    for _ in range(n_cands):
+        n = int(rng.choice([1, 2, 3, 4, 6, 12, 40, 150, 400, 900]))
+        top = float(rng.choice([1.15, 1.3, 1.4, 1.7, 1.95, 2.25]))
+        f = np.column_stack([rng.uniform(-2, 2) + rng.normal(0, rng.uniform(0.02, 0.3), n),
+                             rng.uniform(1.0, 6.0) + rng.normal(0, rng.uniform(0.01, 0.2), n),
+                             rng.uniform(rng.uniform(0.0, min(1.0, top)), top, n)])
+        f[0, 2] = top
+        cam = (f - np.array([0.0, 0.0, floor.coefficients[3]])) @ B
+        if rng.random() < 0.5:
+            cam = np.round(cam / 0.01) * 0.01  # coincident values: ties everywhere
+        pts.append(cam.astype(np.float32))
+        heads.append(cam[0].astype(np.float64))
+    return pts, heads, floor
+
+
+def test_shape_kernels_equal_numpy_batch_exactly(frame_candidates) -> None:
+    """The numba grouped measures and silhouette profile (kernels.shape_groups,
+    kernels.profile_groups) give the numpy batch path's values bit for bit: the model's inputs
+    must not move at all."""
+    batches = [([p for p, _ in c], [h for _, h in c], det._floor) for det, c, _ in frame_candidates]
+    batches += [_random_candidates(seed) for seed in (21, 22, 23)]
+    for pts, heads, floor in batches:
+        a = shape_features_batch(pts, heads, floor, 0.05, kernels=True)
+        b = shape_features_batch(pts, heads, floor, 0.05, kernels=False)
+        assert len(a) == len(b)
+        for x, y in zip(a, b):
+            assert x.keys() == y.keys()
+            for k in x:
+                assert x[k] == y[k] or (np.isnan(x[k]) and np.isnan(y[k])), (k, x[k], y[k])
+
+
+def test_pairwise_sum_kernel_equals_numpy_sum() -> None:
+    from pointloc.humans.kernels import PAIRWISE_MAX, pairwise_sum
+
+    rng = np.random.default_rng(3)
+    for n in range(0, PAIRWISE_MAX + 1):
+        for _ in range(5):
+            a = rng.normal(size=n) * 10.0 ** rng.uniform(-3, 3, n)
+            assert 0.0 + pairwise_sum(a, 0, n) == a.sum()
+            M = np.tile(a, (3, 1))
+            assert 0.0 + pairwise_sum(a, 0, n) == M.sum(axis=1)[1]

@@ -32,6 +32,8 @@ __all__ = [
     "size_rank",
     "join_fragments",
     "shape_groups",
+    "profile_groups",
+    "pairwise_sum",
     "warm_up",
 ]
 
@@ -743,6 +745,231 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
     return out
 
 
+@numba.njit(**_NJIT)
+def pairwise_sum(a: NDArray[np.float64], s: int, n: int) -> float:  # pragma: no cover - compiled
+    """numpy's pairwise summation of ``a[s:s+n]`` for ``n <= 128`` (``np.sum`` of a contiguous axis).
+
+    Below 8 values a plain loop from -0.0; up to 128 (numpy's block size), eight interleaved
+    partial sums combined as ``((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))`` and the
+    remainder added in order. ``np.sum`` of a contiguous axis is ``0.0 +`` this (longer axes
+    are split in halves, not done here: callers fall back to numpy). Not recursive: numba's
+    on-disk cache does not reload recursive functions safely.
+    """
+    if n < 8:
+        res = -0.0
+        for i in range(n):
+            res += a[s + i]
+        return res
+    r0 = a[s]
+    r1 = a[s + 1]
+    r2 = a[s + 2]
+    r3 = a[s + 3]
+    r4 = a[s + 4]
+    r5 = a[s + 5]
+    r6 = a[s + 6]
+    r7 = a[s + 7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[s + i]
+        r1 += a[s + i + 1]
+        r2 += a[s + i + 2]
+        r3 += a[s + i + 3]
+        r4 += a[s + i + 4]
+        r5 += a[s + i + 5]
+        r6 += a[s + i + 6]
+        r7 += a[s + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[s + i]
+        i += 1
+    return res
+
+
+#: Longest sum :func:`pairwise_sum` reproduces (numpy's pairwise block).
+PAIRWISE_MAX = 128
+
+
+#: Columns of :func:`profile_groups`' output (the silhouette profile keys, ``pw0`` .. ``pw9`` first).
+PROFILE_GROUP_COLUMNS = tuple(f"pw{k}" for k in range(10)) + (
+    "p_head_w", "p_sh_w", "p_ratio", "p_neck", "p_head_dx", "p_torso_cv", "p_rows", "p_leg_runs",
+    "p_low_w", "p_low_min", "p_low_empty", "p_low_ratio")
+
+
+@numba.njit(**_NJIT)
+def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: NDArray[np.int64],
+                   counts: NDArray[np.int64], top: NDArray[np.float64], cell: float,
+                   D: int) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """``shape._profile_batch`` candidate by candidate (the same values, its sums in numpy's order).
+
+    Parameters
+    ----------
+    across, h : (N,) float64
+        Across-view coordinate and height of every candidate's points, concatenated, metres.
+    starts, counts : (G,) int64
+        Each candidate's first point and number of points.
+    top : (G,) float64
+        Head-top heights, metres.
+    cell : float
+        Profile cell, metres.
+    D : int
+        Profile rows (>= 10).
+
+    Returns
+    -------
+    (G, 22) float64
+        :data:`PROFILE_GROUP_COLUMNS` per candidate; (0, 22) when the candidates span more
+        than 128 profile columns (the caller then uses ``shape._profile_batch``).
+    """
+    G = starts.size
+    # the common column count of all candidates (numpy's padded grid), and the leg rows
+    C = 1
+    for q in range(G):
+        s = starts[q]
+        a0 = np.inf
+        for i in range(s, s + counts[q]):
+            a0 = min(a0, across[i])
+        mx = 0
+        for i in range(s, s + counts[q]):
+            ca = int((across[i] - a0) / cell)
+            mx = max(mx, ca)
+        C = max(C, mx + 1) if q > 0 else mx + 1
+    if C > 128:  # wider than numpy's pairwise block: the caller uses numpy
+        return np.empty((0, 22), np.float64)
+    out = np.empty((G, 22), np.float64)
+    occ = np.zeros((D, C), np.bool_)
+    leg = np.zeros((64, C), np.bool_)
+    low = np.zeros((12, C), np.bool_)
+    row = np.empty(C, np.float64)
+    width = np.empty(D, np.float64)
+    wsum = np.empty(D, np.int64)
+    cen = np.empty(D, np.float64)
+    ntw = max(0, min(24, D) - 10)
+    tw = np.empty(max(ntw, 1), np.float64)
+    lw = np.empty(12, np.float64)
+    for q in range(G):
+        s = starts[q]
+        e = s + counts[q]
+        tq = top[q]
+        occ[:, :] = False
+        low[:, :] = False
+        a0 = np.inf
+        for i in range(s, e):
+            a0 = min(a0, across[i])
+        L = 0
+        for i in range(s, e):
+            ca = int((across[i] - a0) / cell)
+            rr = int((tq - h[i]) / cell)
+            if rr >= 0 and rr < D:
+                occ[rr, ca] = True
+            hi_ = h[i]
+            if hi_ >= 0.2 and hi_ <= 0.6:
+                L = max(L, int((hi_ - 0.2) / cell) + 1)
+            if hi_ >= 0.3 and hi_ < 0.9:
+                low[min(int((hi_ - 0.3) / cell), 11), ca] = True
+        for r in range(D):
+            c = 0
+            for k in range(C):
+                c += occ[r, k]
+            wsum[r] = c
+            width[r] = c * cell
+        for k in range(10):
+            out[q, k] = width[k]
+        hw = max(max(width[0], width[1]), max(width[2], width[3]))
+        sh = width[5]
+        for k in range(6, 10):
+            sh = max(sh, width[k])
+        out[q, 10] = hw
+        out[q, 11] = sh
+        out[q, 12] = hw / max(sh, cell)
+        kh = 0
+        for k in range(1, 4):
+            if width[k] > width[kh]:
+                kh = k
+        nk = np.inf
+        for r in range(kh, min(10, D)):
+            nk = min(nk, width[r])
+        out[q, 13] = nk / max(hw, cell)
+        # centre of each row: the occupied columns' positions summed as numpy sums them
+        for r in range(D):
+            for k in range(C):
+                row[k] = (k * cell) if occ[r, k] else 0.0
+            cs = 0.0 + pairwise_sum(row, 0, C)
+            cen[r] = cs / max(wsum[r], 1) if wsum[r] > 0 else 0.0
+        nh_ = 0
+        hc = -0.0
+        for r in range(4):
+            if wsum[r] > 0:
+                nh_ += 1
+            hc += cen[r]
+        hc = 0.0 + hc
+        ns_ = 0
+        sc = -0.0
+        for r in range(5, 10):
+            if wsum[r] > 0:
+                ns_ += 1
+            sc += cen[r]
+        sc = 0.0 + sc
+        hc = hc / max(nh_, 1)
+        sc = sc / max(ns_, 1)
+        out[q, 14] = abs(hc - sc) if (nh_ > 0 and ns_ > 0) else 0.3
+        # torso widths' coefficient of variation (rows 10 to 23)
+        tn = 0
+        for k in range(ntw):
+            v = width[10 + k]
+            if v > 0:
+                tn += 1
+                tw[k] = v
+            else:
+                tw[k] = 0.0
+        tmean = (0.0 + pairwise_sum(tw, 0, ntw)) / max(tn, 1)
+        for k in range(ntw):
+            v = width[10 + k]
+            tw[k] = abs(v - tmean) ** 2 if v > 0 else 0.0
+        tstd = np.sqrt((0.0 + pairwise_sum(tw, 0, ntw)) / max(tn, 1))
+        out[q, 15] = tstd / tmean if tn >= 3 else 0.0
+        nrows = 0
+        for r in range(D):
+            nrows += wsum[r] > 0
+        out[q, 16] = nrows / D
+        # leg runs: the most separate runs of occupied columns in one 5 cm row, 0.2 to 0.6 m
+        runs = 0
+        if L > 0:
+            if L > leg.shape[0]:
+                leg = np.zeros((L, C), np.bool_)
+            leg[:L, :] = False
+            for i in range(s, e):
+                hi_ = h[i]
+                if hi_ >= 0.2 and hi_ <= 0.6:
+                    leg[int((hi_ - 0.2) / cell), int((across[i] - a0) / cell)] = True
+            for r in range(L):
+                n = 1 if leg[r, 0] else 0
+                for k in range(1, C):
+                    if leg[r, k] and not leg[r, k - 1]:
+                        n += 1
+                runs = max(runs, n)
+        out[q, 17] = runs
+        # widths 0.3 to 0.9 m: median and minimum of the non-empty rows
+        for r in range(12):
+            c = 0
+            for k in range(C):
+                c += low[r, k]
+            lw[r] = c * cell
+        lw.sort()
+        m = 0
+        for r in range(12):
+            m += lw[r] > 0
+        kk = 12 - m + m // 2
+        hi2 = lw[min(kk, 11)]
+        lo2 = lw[min(max(kk - 1, 0), 11)]
+        med = hi2 if m % 2 == 1 else (lo2 + hi2) / 2.0
+        out[q, 18] = med if m > 0 else 0.0
+        out[q, 19] = lw[min(max(12 - m, 0), 11)] if m > 0 else 0.0
+        out[q, 20] = (12 - m) / 12.0
+        out[q, 21] = out[q, 18] / max(sh, cell)
+    return out
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -770,3 +997,4 @@ def warm_up() -> None:
     hh = np.linspace(0.0, 1.8, 12)
     shape_groups(hh, hh.copy(), np.arange(12), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8),
                  np.full(1, 15), 0.05)
+    profile_groups(hh, hh.copy(), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8), 0.05, 25)

@@ -1162,7 +1162,14 @@ def shape_features_batch(
         top_ratio = np.where(np.isfinite(top_w) & np.isfinite(cap_w), top_w / cap_w, 1.0)
         leg_ratio = np.where(np.isfinite(leg_w) & np.isfinite(torso_w), leg_w / torso_w, 0.6)
         leg_width = np.where(np.isfinite(leg_w), leg_w, 0.2)
-    prof = {key: col.tolist() for key, col in _profile_batch(across, h, g, starts, top, cell, G, rows_full).items()}
+    if kernels:
+        from .kernels import PROFILE_GROUP_COLUMNS, profile_groups
+
+        P = profile_groups(across, h, starts, cnt_all, top, float(cell), rows_full)
+    if kernels and len(P):
+        prof = {key: P[:, k].tolist() for k, key in enumerate(PROFILE_GROUP_COLUMNS)}
+    else:
+        prof = {key: col.tolist() for key, col in _profile_batch(across, h, g, starts, top, cell, G, rows_full).items()}
     for q in range(G):
         d = {
             "height_m": float(top[q]),
