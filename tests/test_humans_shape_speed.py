@@ -232,3 +232,44 @@ def test_pairwise_sum_kernel_equals_numpy_sum() -> None:
             assert 0.0 + pairwise_sum(a, 0, n) == a.sum()
             M = np.tile(a, (3, 1))
             assert 0.0 + pairwise_sum(a, 0, n) == M.sum(axis=1)[1]
+
+
+def _same_dicts(a: list, b: list) -> None:
+    assert len(a) == len(b)
+    for x, y in zip(a, b):
+        assert x.keys() == y.keys()
+        for k in x:
+            assert x[k] == y[k] or (np.isnan(x[k]) and np.isnan(y[k])), (k, x[k], y[k])
+
+
+def test_profile_kernels_equal_numpy_batch_exactly(frame_candidates) -> None:
+    """kernels.image_profile_groups / leg_profile_groups against the numpy batch path, bit for
+    bit, on frames and on a synthetic image with heads off the image, behind the camera and
+    without depth."""
+    for det, cands, _ in frame_candidates:
+        intr = S.as_intrinsics(det.intrinsics)
+        up = det._floor.normal
+        heads = np.array([h for _, h in cands])
+        bases = np.array([det._base(p)[1] for p, _ in cands])
+        sz = [det.shape_limits.sigma_z(float(h[2])) for h in heads]
+        ims = image_profile_batch(det._z, intr, heads, up, sz, kernels=True)
+        _same_dicts(ims, image_profile_batch(det._z, intr, heads, up, sz, kernels=False))
+        shw = [im["i_sh_w"] for im in ims]
+        _same_dicts(leg_profile_batch(det._z, intr, bases, up, sz, shw, kernels=True),
+                    leg_profile_batch(det._z, intr, bases, up, sz, shw, kernels=False))
+    rng = np.random.default_rng(12)
+    depth = np.full((120, 160), np.nan, np.float32)
+    depth[20:110, 30:130] = rng.uniform(1.5, 3.5, (90, 100)).astype(np.float32)
+    depth[40:100, 60:90] = 2.0
+    depth[60:70, 70:72] = np.nan
+    intr = (110.0, 110.0, 79.5, 59.5)
+    up = np.array([0.0, -0.99, -0.141067]) / np.linalg.norm([0.0, -0.99, -0.141067])
+    hs = np.array([[0.0, -0.4, 2.0], [0.3, -0.2, 2.0], [5.0, -0.4, 2.0], [0.0, -3.0, 2.0], [0.0, 0.1, 0.05],
+                   [-0.6, 0.0, 2.1], [0.1, -0.3, 3.3], [0.02, -0.35, 2.0], [-0.9, 0.2, 1.7]])
+    sz = rng.uniform(0.0, 0.05, len(hs))
+    _same_dicts(image_profile_batch(depth, intr, hs, up, sz, kernels=True),
+                image_profile_batch(depth, intr, hs, up, sz, kernels=False))
+    bs = hs + 1.3 * up
+    shw = rng.choice([0.4, -1.0, 0.5, 0.0], len(hs))
+    _same_dicts(leg_profile_batch(depth, intr, bs, up, sz, shw, kernels=True),
+                leg_profile_batch(depth, intr, bs, up, sz, shw, kernels=False))

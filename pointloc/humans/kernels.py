@@ -33,6 +33,8 @@ __all__ = [
     "join_fragments",
     "shape_groups",
     "profile_groups",
+    "image_profile_groups",
+    "leg_profile_groups",
     "pairwise_sum",
     "warm_up",
 ]
@@ -970,6 +972,300 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
     return out
 
 
+#: Columns of :func:`image_profile_groups`' output (``shape.IMAGE_PROFILE_KEYS`` order).
+IMAGE_GROUP_COLUMNS = ("i_head_w", "i_neck_w", "i_sh_w", "i_neck_ratio", "i_head_ratio", "i_top_w",
+                       "i_top_ratio", "i_head_h", "i_dx", "i_w40", "i_w55", "i_fill")
+
+
+@numba.njit(**_NJIT)
+def image_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: float, cy: float,
+                         heads: NDArray[np.float64], up: NDArray[np.float64], sigma_z: NDArray[np.float64],
+                         ks: NDArray[np.float64], tol_m: float) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:  # pragma: no cover - compiled
+    """``shape.image_profile_batch``'s profiles, one candidate at a time (the same values).
+
+    Parameters
+    ----------
+    depth : (H, W) float32
+        Metres, NaN unknown.
+    fx, fy, cx, cy : float
+        Intrinsics, pixels.
+    heads : (G, 3) float64
+        Head-top points, camera frame, metres.
+    up : (3,) float64
+        The floor's unit normal.
+    sigma_z : (G,) float64
+        Depth noise at each head, metres.
+    ks : (K,) float64
+        Profile depths below the head top (``np.arange(0, down_m + 1e-9, step_m)``), metres.
+    tol_m : float
+        Depth tolerance, metres.
+
+    Returns
+    -------
+    values : (G, 12) float64
+        :data:`IMAGE_GROUP_COLUMNS` per candidate.
+    done : (G,) bool
+        False where the batch path hands the candidate to ``shape.image_profile`` (head
+        behind the camera, window off the image, no body pixel in the top rows).
+    """
+    H, W = depth.shape
+    G = heads.shape[0]
+    K = ks.size
+    vals = np.zeros((G, 12), np.float64)
+    done = np.zeros(G, np.bool_)
+    zz = np.empty(K, np.float64)
+    us = np.empty(K, np.float64)
+    vs = np.empty(K, np.int64)
+    w = np.empty(K, np.float64)
+    cen = np.empty(K, np.float64)
+    has = np.empty(K, np.bool_)
+    top_rows = ks <= 0.22
+    sh_sel = (ks >= 0.25) & (ks <= 0.55)
+    k4 = np.argmin(np.abs(ks - 0.04))
+    k40 = np.argmin(np.abs(ks - 0.40))
+    k55 = np.argmin(np.abs(ks - 0.55))
+    any_sh = sh_sel.any()
+    for q in range(G):
+        zt = heads[q, 2]
+        if not zt > 0.1:
+            continue
+        umin = np.inf
+        umax = -np.inf
+        anyok = False
+        for k in range(K):
+            px = heads[q, 0] - ks[k] * up[0]
+            py = heads[q, 1] - ks[k] * up[1]
+            pz = heads[q, 2] - ks[k] * up[2]
+            z = max(pz, 0.1)
+            zz[k] = z
+            u = fx * px / z + cx
+            us[k] = u
+            vs[k] = np.int64(np.rint(fy * py / z + cy))
+            anyok = anyok or (vs[k] >= 0 and vs[k] < H)
+            umin = min(umin, u)
+            umax = max(umax, u)
+        half = np.int64(np.ceil(0.45 * fx / zt))
+        u0 = max(0, np.int64(np.floor(umin)) - half)
+        u1 = min(W, np.int64(np.ceil(umax)) + half + 1)
+        nc = u1 - u0
+        if nc < 3 or not anyok:
+            continue
+        tol = tol_m + 3.0 * sigma_z[q]
+        reach = max(2, np.int64(np.rint(0.04 * fx / zt)))
+        for k in range(K):
+            v = vs[k]
+            has[k] = False
+            w[k] = 0.0
+            cen[k] = 0.0
+            if v < 0 or v >= H:
+                continue
+            z = zz[k]
+            col = min(max(np.int64(np.rint(us[k])) - u0, 0), nc - 1)
+            # nearest body pixel to the centre column within the reach, the leftmost of equals
+            c0 = -1
+            for d in range(0, reach + 1):
+                c = col - d
+                if c >= 0 and abs(np.float64(depth[v, u0 + c]) - z) < tol:
+                    c0 = c
+                    break
+                c = col + d
+                if d > 0 and c < nc and abs(np.float64(depth[v, u0 + c]) - z) < tol:
+                    c0 = c
+                    break
+            if c0 < 0:
+                continue
+            lft = c0
+            while lft > 0 and abs(np.float64(depth[v, u0 + lft - 1]) - z) < tol:
+                lft -= 1
+            rgt = c0
+            while rgt < nc - 1 and abs(np.float64(depth[v, u0 + rgt + 1]) - z) < tol:
+                rgt += 1
+            has[k] = True
+            w[k] = (rgt - lft + 1) * z / fx
+            cen[k] = 0.5 * (lft + rgt) + u0
+        head_ok = has[0] or has[1] or has[2] or has[3]
+        if not head_ok:
+            continue
+        kh = -1
+        best = -np.inf
+        for k in range(K):
+            x = w[k] if top_rows[k] else -1.0
+            if x > best:
+                best = x
+                kh = k
+        hw = w[kh]
+        nw = np.inf
+        anyneck = False
+        for k in range(K):
+            if ks[k] >= ks[kh] and ks[k] <= 0.35:
+                anyneck = True
+                nw = min(nw, w[k])
+        if not anyneck:
+            nw = hw
+        sw = hw
+        if any_sh:
+            sw = -np.inf
+            for k in range(K):
+                if sh_sel[k]:
+                    sw = max(sw, w[k])
+        nh_ = 0
+        ns_ = 0
+        ch = 0.0
+        cs = 0.0
+        nfill = 0
+        for k in range(K):
+            if has[k]:
+                nfill += 1
+                if top_rows[k]:
+                    nh_ += 1
+                    ch += cen[k]  # integers and halves: exact in any order
+                if sh_sel[k]:
+                    ns_ += 1
+                    cs += cen[k]
+        ch = ch / max(nh_, 1)
+        cs = cs / max(ns_, 1)
+        dx = abs(cs - ch) * zt / fx if (nh_ > 0 and ns_ > 0) else 0.3
+        vals[q, 0] = hw
+        vals[q, 1] = nw
+        vals[q, 2] = sw
+        vals[q, 3] = nw / max(hw, 1e-3)
+        vals[q, 4] = min(hw / max(sw, 1e-3), 5.0)
+        vals[q, 5] = w[k4]
+        vals[q, 6] = w[k4] / max(hw, 1e-3)
+        vals[q, 7] = ks[kh]
+        vals[q, 8] = dx
+        vals[q, 9] = w[k40]
+        vals[q, 10] = w[k55]
+        vals[q, 11] = nfill / K
+        done[q] = True
+    return vals, done
+
+
+#: Columns of :func:`leg_profile_groups`' output.
+LEG_GROUP_COLUMNS = ("i_leg_w", "i_leg_min", "i_leg_runs", "i_leg_fill", "i_leg_ratio")
+
+
+@numba.njit(**_NJIT)
+def leg_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: float, cy: float,
+                       bases: NDArray[np.float64], up: NDArray[np.float64], sigma_z: NDArray[np.float64],
+                       shoulder_w: NDArray[np.float64], ks: NDArray[np.float64], half_m: float,
+                       tol_m: float) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:  # pragma: no cover - compiled
+    """``shape.leg_profile_batch``'s profiles, one candidate at a time (the same values).
+
+    Parameters
+    ----------
+    depth : (H, W) float32
+        Metres, NaN unknown.
+    fx, fy, cx, cy : float
+        Intrinsics, pixels.
+    bases : (G, 3) float64
+        Candidates' centroids dropped onto the floor, camera frame, metres.
+    up : (3,) float64
+        The floor's unit normal.
+    sigma_z, shoulder_w : (G,) float64
+        Depth noise (m) and shoulder width (m, -1 unknown) of each candidate.
+    ks : (K,) float64
+        Heights of the rows (``np.arange(low_m, high_m + 1e-9, step_m)``), metres.
+    half_m, tol_m : float
+        Half window and depth tolerance, metres.
+
+    Returns
+    -------
+    values : (G, 5) float64
+        :data:`LEG_GROUP_COLUMNS` per candidate.
+    done : (G,) bool
+        False where the batch path hands the candidate to ``shape.leg_profile``.
+    """
+    H, W = depth.shape
+    G = bases.shape[0]
+    K = ks.size
+    vals = np.zeros((G, 5), np.float64)
+    done = np.zeros(G, np.bool_)
+    zz = np.empty(K, np.float64)
+    zs = np.empty(K, np.float64)
+    us = np.empty(K, np.float64)
+    vs = np.empty(K, np.int64)
+    wsum = np.empty(K, np.float64)
+    runs = np.empty(K, np.float64)
+    xs = np.empty(K, np.float64)
+    for q in range(G):
+        zmin = np.inf
+        for k in range(K):
+            zz[k] = bases[q, 2] + ks[k] * up[2]
+            zmin = min(zmin, zz[k])
+        good = zmin > 0.1
+        umin = np.inf
+        umax = -np.inf
+        nok = 0
+        for k in range(K):
+            z = zz[k] if good else 1.0
+            zs[k] = z
+            u = fx * (bases[q, 0] + ks[k] * up[0]) / z + cx
+            us[k] = u
+            vs[k] = np.int64(np.rint(fy * (bases[q, 1] + ks[k] * up[1]) / z + cy))
+            if vs[k] >= 0 and vs[k] < H:
+                nok += 1
+            umin = min(umin, u)
+            umax = max(umax, u)
+        if not good or nok == 0:
+            continue
+        zm = (0.0 + pairwise_sum(zs, 0, K)) / K
+        half = np.int64(np.ceil(half_m * fx / zm))
+        u0 = max(0, np.int64(np.floor(umin)) - half)
+        u1 = min(W, np.int64(np.ceil(umax)) + half + 1)
+        if u1 - u0 < 3:
+            continue
+        tol = tol_m + 3.0 * sigma_z[q]
+        for k in range(K):
+            wsum[k] = 0.0
+            runs[k] = 0.0
+            v = vs[k]
+            if v < 0 or v >= H:
+                continue
+            z = zz[k]
+            px_m = z / fx
+            minpx = max(1.0, np.rint(0.03 / px_m))
+            n = 0
+            nr = 0
+            run = 0
+            for c in range(u1 - u0):
+                u = u0 + c
+                inb = abs(np.float64(depth[v, min(u, W - 1)]) - z) < tol and abs(u - us[k]) <= half
+                if inb:
+                    n += 1
+                    run += 1
+                else:
+                    if run > 0 and run >= minpx:
+                        nr += 1
+                    run = 0
+            if run > 0 and run >= minpx:
+                nr += 1
+            wsum[k] = n * px_m
+            runs[k] = nr
+        # medians over the rows on the image (numpy: the others sorted last as +inf)
+        for j in range(2):
+            src = wsum if j == 0 else runs
+            for k in range(K):
+                xs[k] = src[k] if (vs[k] >= 0 and vs[k] < H) else np.inf
+            xs.sort()
+            kk = nok // 2
+            hi = xs[kk]
+            lo = xs[max(kk - 1, 0)]
+            vals[q, 0 if j == 0 else 2] = hi if nok % 2 == 1 else (lo + hi) / 2.0
+        nfill = 0
+        lmin = np.inf
+        for k in range(K):
+            if wsum[k] > 0 and vs[k] >= 0 and vs[k] < H:
+                nfill += 1
+                lmin = min(lmin, wsum[k])
+        vals[q, 1] = lmin if nfill > 0 else 0.0
+        vals[q, 3] = nfill / nok
+        lw = vals[q, 0]
+        vals[q, 4] = lw / shoulder_w[q] if shoulder_w[q] > 0 else -1.0
+        done[q] = True
+    return vals, done
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -998,3 +1294,9 @@ def warm_up() -> None:
     shape_groups(hh, hh.copy(), np.arange(12), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8),
                  np.full(1, 15), 0.05)
     profile_groups(hh, hh.copy(), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8), 0.05, 25)
+    dep = np.full((8, 8), 2.0, np.float32)
+    up = np.array([0.0, -1.0, 0.0])
+    hd = np.array([[0.0, 0.0, 2.0]])
+    one = np.full(1, 0.01)
+    image_profile_groups(dep, 5.0, 5.0, 3.5, 3.5, hd, up, one, np.arange(0.0, 0.61, 0.02), 0.3)
+    leg_profile_groups(dep, 5.0, 5.0, 3.5, 3.5, hd, up, one, one, np.arange(0.3, 0.91, 0.05), 0.35, 0.3)

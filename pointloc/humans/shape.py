@@ -1265,6 +1265,7 @@ def _profile_batch(
 def image_profile_batch(
     depth: NDArray[np.float32], intrinsics: tuple[float, float, float, float], heads: ArrayLike,
     up: ArrayLike, sigma_z: ArrayLike, tol_m: float = 0.3, down_m: float = 0.6, step_m: float = 0.02,
+    kernels: bool = True,
 ) -> list[dict[str, float]]:
     """:func:`image_profile` of many candidates at once (one gather of all their image rows).
 
@@ -1282,6 +1283,10 @@ def image_profile_batch(
         Depth noise at each head, metres.
     tol_m, down_m, step_m : float
         As in :func:`image_profile`.
+    kernels : bool
+        Measure the candidates one by one in a numba kernel
+        (:func:`pointloc.humans.kernels.image_profile_groups`, the same values) instead of the
+        padded numpy arrays below.
 
     Returns
     -------
@@ -1300,6 +1305,17 @@ def image_profile_batch(
         return []
     ks = np.arange(0.0, down_m + 1e-9, step_m)
     K = ks.size
+    if kernels and K >= 4 and depth.dtype == np.float32 and depth.ndim == 2:
+        from .kernels import IMAGE_GROUP_COLUMNS, image_profile_groups
+
+        vals, done = image_profile_groups(depth, float(fx), float(fy), float(cx), float(cy), hd, n, sz, ks,
+                                          float(tol_m))
+        for i in range(G):
+            if done[i]:
+                out[i] = dict(zip(IMAGE_GROUP_COLUMNS, vals[i].tolist()))
+            else:
+                out[i] = image_profile(depth, intrinsics, hd[i], n, tol_m, float(sz[i]), down_m, step_m)
+        return out  # type: ignore[return-value]
     zt = hd[:, 2]
     pts = hd[:, None, :] - ks[None, :, None] * n[None, None, :]
     zz = np.maximum(pts[:, :, 2], 0.1)
@@ -1400,7 +1416,7 @@ def image_profile_batch(
 def leg_profile_batch(
     depth: NDArray[np.float32], intrinsics: tuple[float, float, float, float], bases: ArrayLike, up: ArrayLike,
     sigma_z: ArrayLike, shoulder_w: ArrayLike, half_m: float = 0.35, tol_m: float = 0.3, low_m: float = 0.3,
-    high_m: float = 0.9, step_m: float = 0.05,
+    high_m: float = 0.9, step_m: float = 0.05, kernels: bool = True,
 ) -> list[dict[str, float]]:
     """:func:`leg_profile` of many candidates at once (one gather of all their image rows).
 
@@ -1419,6 +1435,10 @@ def leg_profile_batch(
         Shoulder widths (m) for ``i_leg_ratio`` (-1: unknown).
     half_m, tol_m, low_m, high_m, step_m : float
         As in :func:`leg_profile`.
+    kernels : bool
+        Measure the candidates one by one in a numba kernel
+        (:func:`pointloc.humans.kernels.leg_profile_groups`, the same values) instead of the
+        padded numpy arrays below.
 
     Returns
     -------
@@ -1438,6 +1458,18 @@ def leg_profile_batch(
         return []
     ks = np.arange(low_m, high_m + 1e-9, step_m)
     K = ks.size
+    if kernels and 1 <= K <= 128 and depth.dtype == np.float32 and depth.ndim == 2:
+        from .kernels import LEG_GROUP_COLUMNS, leg_profile_groups
+
+        vals, done = leg_profile_groups(depth, float(fx), float(fy), float(cx), float(cy), b, n, sz, shw, ks,
+                                        float(half_m), float(tol_m))
+        for i in range(G):
+            if done[i]:
+                out[i] = dict(zip(LEG_GROUP_COLUMNS, vals[i].tolist()))
+            else:
+                out[i] = leg_profile(depth, intrinsics, b[i], n, half_m, tol_m, float(sz[i]), low_m, high_m, step_m,
+                                     float(shw[i]))
+        return out  # type: ignore[return-value]
     pts = b[:, None, :] + ks[None, :, None] * n[None, None, :]
     zz = np.ascontiguousarray(pts[:, :, 2])
     good = zz.min(axis=1) > 0.1
