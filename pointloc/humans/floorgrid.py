@@ -326,20 +326,26 @@ class FloorGrid:
         if ncl or keep_debug:
             # the voxels of each cluster, cluster by cluster; only clusters reaching the head
             # band (their highest voxel centroid) can hold a head
-            member = np.flatnonzero(labels >= 0)
-            member = member[stable_order(labels[member])]
-            bounds = np.searchsorted(labels[member], np.arange(ncl + 1))
-            if ncl:
-                top = np.maximum.reduceat(f[:, 2].take(member), bounds[:-1])
-                ok_cluster = top >= np.float32(p.head_min_m)
-                okc = np.flatnonzero(ok_cluster)
+            if self.kernels:
+                mem, gstart, sizes = _K.cluster_members(labels, ncl, np.ascontiguousarray(f[:, 2]),
+                                                        np.float32(p.head_min_m))
+                okc = sizes
             else:
-                okc = np.zeros(0, np.int64)
+                member = np.flatnonzero(labels >= 0)
+                member = member[stable_order(labels[member])]
+                bounds = np.searchsorted(labels[member], np.arange(ncl + 1))
+                if ncl:
+                    top = np.maximum.reduceat(f[:, 2].take(member), bounds[:-1])
+                    ok_cluster = top >= np.float32(p.head_min_m)
+                    okc = np.flatnonzero(ok_cluster)
+                else:
+                    okc = np.zeros(0, np.int64)
+                if okc.size:
+                    sizes = bounds[okc + 1] - bounds[okc]
+                    gstart = np.zeros(okc.size, np.int64)
+                    np.cumsum(sizes[:-1], out=gstart[1:])
+                    mem = member[np.repeat(ok_cluster, np.diff(bounds))]
             if okc.size:
-                sizes = bounds[okc + 1] - bounds[okc]
-                gstart = np.zeros(okc.size, np.int64)
-                np.cumsum(sizes[:-1], out=gstart[1:])
-                mem = member[np.repeat(ok_cluster, np.diff(bounds))]
                 fc64 = f.take(mem, axis=0).astype(np.float64)
                 sub, heads, hgroup = head_split_groups(fc64[:, :2], fc64[:, 2], gstart, p.head_min_m, p.head_max_m,
                                                        p.subcluster_width_m, p.person_radius_m, p.voxel_m)
@@ -348,9 +354,12 @@ class FloorGrid:
                     cp = fc64 @ self.B  # floor frame -> camera frame
                     # each head's share: the voxels of its group with its label, in voxel order
                     nk = int(sub.max()) + 2
-                    share = np.repeat(np.arange(okc.size), sizes) * nk + (sub + 1)
-                    order = stable_order(share)
-                    end_at = np.cumsum(np.bincount(share, minlength=okc.size * nk))
+                    if self.kernels:
+                        order, end_at = _K.share_order(sub.astype(np.int64, copy=False), sizes, nk)
+                    else:
+                        share = np.repeat(np.arange(okc.size), sizes) * nk + (sub + 1)
+                        order = stable_order(share)
+                        end_at = np.cumsum(np.bincount(share, minlength=okc.size * nk))
                     first = np.r_[0, np.flatnonzero(np.diff(hgroup)) + 1]
                     rank = np.arange(heads.size) - np.repeat(first, np.diff(np.r_[first, heads.size]))
                     for j in range(heads.size):

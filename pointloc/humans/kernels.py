@@ -32,6 +32,8 @@ __all__ = [
     "size_rank",
     "join_fragments",
     "shape_groups",
+    "cluster_members",
+    "share_order",
     "profile_groups",
     "image_profile_groups",
     "leg_profile_groups",
@@ -1266,6 +1268,110 @@ def leg_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: flo
     return vals, done
 
 
+@numba.njit(**_NJIT)
+def cluster_members(labels: NDArray[np.int64], ncl: int, hz: NDArray[np.float32],
+                    head_min: np.float32) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
+    """The voxels of the clusters reaching the head band, cluster by cluster (a stable counting
+    sort: the same as ``argsort(labels, kind="stable")`` filtered by each cluster's top).
+
+    Parameters
+    ----------
+    labels : (M,) int64
+        Cluster per voxel, ``0 .. ncl-1``, -1 none.
+    ncl : int
+        Clusters.
+    hz : (M,) float32
+        Height of each voxel centroid, metres.
+    head_min : float32
+        A cluster is kept when its highest centroid is at least this high, metres.
+
+    Returns
+    -------
+    members : (J,) int64
+        Voxel indices, kept clusters in label order, increasing within each.
+    starts, sizes : (C,) int64
+        Each kept cluster's first position in ``members`` and its voxel count.
+    """
+    counts = np.zeros(ncl, np.int64)
+    top = np.full(ncl, -np.inf, np.float32)
+    for i in range(labels.size):
+        c = labels[i]
+        if c >= 0:
+            counts[c] += 1
+            if hz[i] > top[c]:
+                top[c] = hz[i]
+    pos = np.full(ncl, -1, np.int64)
+    nk = 0
+    total = 0
+    for c in range(ncl):
+        if counts[c] > 0 and top[c] >= head_min:
+            pos[c] = total
+            total += counts[c]
+            nk += 1
+    starts = np.empty(nk, np.int64)
+    sizes = np.empty(nk, np.int64)
+    k = 0
+    for c in range(ncl):
+        if pos[c] >= 0:
+            starts[k] = pos[c]
+            sizes[k] = counts[c]
+            k += 1
+    members = np.empty(total, np.int64)
+    for i in range(labels.size):
+        c = labels[i]
+        if c >= 0 and pos[c] >= 0:
+            members[pos[c]] = i
+            pos[c] += 1
+    return members, starts, sizes
+
+
+@numba.njit(**_NJIT)
+def share_order(sub: NDArray[np.int64], sizes: NDArray[np.int64],
+                nk: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
+    """Voxels ordered by (group, head label) share, stably, and the shares' cumulative ends.
+
+    Parameters
+    ----------
+    sub : (J,) int64
+        Head label of each voxel within its group (-1: none), groups consecutive.
+    sizes : (C,) int64
+        Voxels per group.
+    nk : int
+        ``sub.max() + 2``.
+
+    Returns
+    -------
+    order : (J,) int64
+        ``argsort(group nk + sub + 1, kind="stable")``.
+    end_at : (C nk,) int64
+        Cumulative counts of the share keys (``cumsum(bincount(share))``).
+    """
+    C = sizes.size
+    cnt = np.zeros(C * nk, np.int64)
+    share = np.empty(sub.size, np.int64)
+    i = 0
+    for g in range(C):
+        for _ in range(sizes[g]):
+            k = g * nk + sub[i] + 1
+            share[i] = k
+            cnt[k] += 1
+            i += 1
+    end_at = np.empty(C * nk, np.int64)
+    run = 0
+    for k in range(C * nk):
+        run += cnt[k]
+        end_at[k] = run
+    pos = np.empty(C * nk, np.int64)
+    for k in range(C * nk):
+        pos[k] = end_at[k] - cnt[k]
+    order = np.empty(sub.size, np.int64)
+    for i in range(sub.size):
+        k = share[i]
+        order[pos[k]] = i
+        pos[k] += 1
+    return order, end_at
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -1290,6 +1396,8 @@ def warm_up() -> None:
     cell_components(uniq, np.zeros(uniq.size, np.int64), 1, 1, table)
     join_fragments(uniq, voxel_components(uniq, 4, 2, 1), 1, 1, 1, 10, table)
     size_rank(np.zeros(2, np.int64), 1, 1, 10)
+    cluster_members(np.zeros(2, np.int64), 1, np.ones(2, np.float32), np.float32(1.0))
+    share_order(np.zeros(2, np.int64), np.full(1, 2), 2)
     hh = np.linspace(0.0, 1.8, 12)
     shape_groups(hh, hh.copy(), np.arange(12), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8),
                  np.full(1, 15), 0.05)
