@@ -7,7 +7,10 @@ equivalent (``create_from_depth_image``, ``voxel_down_sample``, ``segment_plane`
 ``cluster_dbscan``) on the same frames, the RealSense SDK's conversion (``rs.pointcloud`` on the
 same frames fed through a ``software_device``) beside ours, and the process's memory over
 1,000 frames. Times are process CPU time (one core: the caller limits thread pools), so other
-processes sharing the machine do not inflate them; wall-clock medians are given too.
+processes sharing the machine do not inflate them; wall-clock medians are given too. The numba
+kernels (:mod:`pointloc.humans.kernels`) are compiled, or loaded from their on-disk cache, by
+:func:`~pointloc.humans.kernels.warm_up` before anything is timed, and the first pass over the
+frames (which fits the floors) is not timed either.
 
 Notebook: ``notebooks/06-human-detection.ipynb``.
 """
@@ -246,22 +249,22 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
 
     org_ms = statistics.median(conv_org)
     row("conversion, whole frame", org_ms, None, REPORT_MS["conversion (custom)"],
-        "depth_to_points(organized=True): 640x480x3, as rs.pointcloud"
+        "depth_to_points(organized=True): 640x480x3, as rs.pointcloud; one numba pass"
         + (f"; SDK / ours = {sdk / org_ms:.1f}x" if sdk else ""))
     row("conversion, RealSense SDK", sdk, None, REPORT_MS["conversion (SDK)"], "rs.pointcloud().calculate + vertices")
     row("conversion, valid points", statistics.median(conv), None, None, "depth_to_points: (N, 3) of the known pixels")
-    row("cut-off + height band", med["cutoff"], None, None, "per-pixel height z G + d (floor cached)")
+    row("cut-off + height band", med["cutoff"], None, None, "per-pixel height z G + d (floor cached); numba pass")
     row("conversion + voxel grid", med["convert"] + med["voxel"], o3.get("convert", 0) + o3.get("voxel", 0),
-        REPORT_MS["voxel"], "in-band pixels; int32 keys, one sort of the keys, bincount sums")
+        REPORT_MS["voxel"], "in-band pixels; int32 keys, numba: floor points, table sums, one sort of the voxel keys")
     row("floor check", med["floor"], None, None, "cached floor verified on a sparse grid")
     row("floor RANSAC (first frame)", statistics.median(floor_ms), o3d_floor, REPORT_MS["floor"],
         "once, then cached")
     row("wall cells / height filter", med["height"], o3.get("height"), None,
-        "floor cells with a point above 2.4 m dropped")
+        "floor cells with a point above 2.4 m dropped (numba)")
     row("Euclidean clustering", med["cluster"], o3.get("cluster"), REPORT_MS["cluster"],
-        "26-connected 5 cm voxels: vertical segments + union-find / cluster_dbscan")
+        "26-connected 5 cm voxels: vertical segments + union-find, fragment join (numba) / cluster_dbscan")
     row("head sub-clustering", med["subcluster"], o3.get("subcluster"), REPORT_MS["subcluster"], "")
-    row("shape classification", med["classify"], None, None, "not in the report")
+    row("shape classification", med["classify"], None, None, "not in the report; measures and profiles in numba")
     row("total per frame", med["total"], o3.get("total"), REPORT_MS["total"],
         f"{len(frames)} frames x {repeats}; Open3D / ours = {o3.get('total', float('nan')) / med['total']:.1f}x",
         statistics.median(wall))

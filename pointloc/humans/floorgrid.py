@@ -30,6 +30,12 @@ frame (:meth:`FloorGrid.candidates`):
 The candidates come back as voxel centroids per head, in the camera frame, ready for the same
 shape checks as the report's 3D chain.
 
+Steps 1 to 5 and the bookkeeping of step 6 run as numba kernels
+(:mod:`pointloc.humans.kernels`: one pass over the pixels, one over the kept points, a dense
+key table, segment union-find, counting sorts) with preallocated buffers per grid; they give
+exactly what the numpy stages of :mod:`pointloc.humans.fastgrid` give (``FloorGrid(...,
+kernels=False)`` runs those, and ``tests/test_humans_speed.py`` compares the two).
+
 Notebook: ``notebooks/06-human-detection.ipynb``.
 """
 from __future__ import annotations
