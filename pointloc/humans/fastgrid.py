@@ -24,6 +24,10 @@ taken in float64 instead of float32):
 Clustering is :func:`pointloc.humans.stages.grid_clusters` and the head sub-clusters
 :func:`pointloc.humans.stages.head_split`.
 
+The detector runs the numba twins of these stages (:mod:`pointloc.humans.kernels`, the same
+results, one pass each); these numpy versions are the reference they are tested against and
+the path taken when ``FloorGrid(..., kernels=False)`` or the grid is too large for a dense table.
+
 Notebook: ``notebooks/06-human-detection.ipynb``.
 """
 from __future__ import annotations
