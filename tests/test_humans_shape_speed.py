@@ -273,3 +273,42 @@ def test_profile_kernels_equal_numpy_batch_exactly(frame_candidates) -> None:
     shw = rng.choice([0.4, -1.0, 0.5, 0.0], len(hs))
     _same_dicts(leg_profile_batch(depth, intr, bs, up, sz, shw, kernels=True),
                 leg_profile_batch(depth, intr, bs, up, sz, shw, kernels=False))
+
+
+def test_support_kernel_equals_numpy(frame_candidates) -> None:
+    """The support check's image part (kernels.support_check) against the numpy code, forced
+    on every candidate (as if none reached the floor)."""
+    n = 0
+    for det, cands, _ in frame_candidates:
+        for p, _h in cands:
+            feats = {"low_m": 1.0}
+            det.kernels = True
+            a = det._support(p, feats)
+            det.kernels = False
+            b = det._support(p, feats)
+            det.kernels = True
+            assert a == b
+            n += 1
+    assert n >= 30
+
+
+def test_detector_kernels_equal_numpy_paths() -> None:
+    """End to end: the detector with every kernel against the same detector on the numpy paths
+    (same people, rejected candidates, every feature bit for bit)."""
+    frames = list(load("people-d435", check=False, limit=2)) + [studio.generate("people", 7104)]
+    for fr in frames:
+        out = []
+        for kern in (True, False):
+            det = PeopleDetector(fr.intrinsics)
+            det.kernels = kern
+            det.detect(fr.depth, fr.color)
+            out.append(det.detect(fr.depth, fr.color))
+        a, b = out
+        assert (a.count, len(a.rejected), a.clusters) == (b.count, len(b.rejected), b.clusters)
+        for p, q in zip(a.people + a.rejected, b.people + b.rejected):
+            np.testing.assert_array_equal(p.position_m, q.position_m)
+            assert p.confidence == q.confidence and p.points == q.points
+            assert p.features.keys() == q.features.keys()
+            for k in p.features:
+                x, y = p.features[k], q.features[k]
+                assert x == y or (np.isnan(x) and np.isnan(y)), (k, x, y)

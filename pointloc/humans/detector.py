@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DegenerateError, InputError
+from . import kernels as _K
 from . import stages as S
 from .boost import BoostedTrees, feature_vector
 from .floorgrid import FloorGrid, GridParams
@@ -285,6 +286,9 @@ class PeopleDetector:
             raise InputError(f"method must be 'grid' or 'report', got {method!r}")
         self.method = method
         self.grid = grid
+        #: Run the per-frame stages as numba kernels (:mod:`pointloc.humans.kernels`; the same
+        #: results as the numpy paths, which run when this is set False).
+        self.kernels = True
         self._fg: FloorGrid | None = None
         self._fg_key: Any = None
         self.fixed_floor = floor is not None
@@ -560,9 +564,9 @@ class PeopleDetector:
         intr = S.as_intrinsics(self.intrinsics)
         if self.principal_point == "center":
             intr = (intr[0], intr[1], z.shape[1] / 2.0, z.shape[0] / 2.0)
-        key = (z.shape, intr, tuple(self._floor.coefficients), self.params, self.grid)
+        key = (z.shape, intr, tuple(self._floor.coefficients), self.params, self.grid, self.kernels)
         if self._fg is None or self._fg_key != key:
-            self._fg = FloorGrid(z.shape, intr, self._floor, self.params, self.grid)
+            self._fg = FloorGrid(z.shape, intr, self._floor, self.params, self.grid, kernels=self.kernels)
             self._fg_key = key
         clock.t = clock.now()
         cands, nclusters, data, laps = self._fg.candidates(z, keep_debug=self.debug, now=clock.now)
@@ -585,7 +589,7 @@ class PeopleDetector:
         if self.classify and cands:
             # the shape measures of all candidates of the frame in one vectorised pass
             shapes = shape_features_batch([q[0] for q in cands], [q[1] for q in cands], self._floor,
-                                          self.params.voxel_m)  # type: ignore[assignment]
+                                          self.params.voxel_m, kernels=self.kernels)  # type: ignore[assignment]
         bases = [self._base(pts) for pts, _ in cands]
         images: list[dict[str, float] | None] = [None] * len(cands)
         if self.classify and cands:
@@ -740,9 +744,9 @@ class PeopleDetector:
             cx, cy = w / 2.0, h / 2.0
         sz = [self.shape_limits.sigma_z(float(hd[2])) for hd in heads]
         up = self._floor.normal
-        ims = image_profile_batch(self._z, (fx, fy, cx, cy), np.array(heads, np.float64), up, sz)
+        ims = image_profile_batch(self._z, (fx, fy, cx, cy), np.array(heads, np.float64), up, sz, kernels=self.kernels)
         legs = leg_profile_batch(self._z, (fx, fy, cx, cy), np.array(bases, np.float64), up, sz,
-                                 [im["i_sh_w"] for im in ims])
+                                 [im["i_sh_w"] for im in ims], kernels=self.kernels)
         for im, lg in zip(ims, legs):
             im.update(lg)
         return ims
@@ -766,6 +770,10 @@ class PeopleDetector:
             cx, cy = w / 2.0, h / 2.0
         z = self._z
         H, W = z.shape
+        if self.kernels and z.dtype == np.float32:
+            got = _K.support_check(np.ascontiguousarray(pts, np.float32), z, fx, fy, cx, cy, float(lim.occluder_gap_m))
+            if got >= 0.0:
+                return got
         p = pts[pts[:, 2] > 1e-3]
         u = fx * p[:, 0] / p[:, 2] + cx
         v = fy * p[:, 1] / p[:, 2] + cy

@@ -33,6 +33,7 @@ __all__ = [
     "join_fragments",
     "shape_groups",
     "cluster_members",
+    "support_check",
     "share_order",
     "profile_groups",
     "image_profile_groups",
@@ -1372,6 +1373,98 @@ def share_order(sub: NDArray[np.int64], sizes: NDArray[np.int64],
     return order, end_at
 
 
+@numba.njit(**_NJIT)
+def support_check(pts: NDArray[np.float32], z: NDArray[np.float32], fx: float, fy: float, cx: float, cy: float,
+                  gap: float) -> float:  # pragma: no cover - compiled
+    """The image part of ``PeopleDetector._support`` (the same value, numpy's float32 rounding).
+
+    Projects the candidate's points (those with ``z > 1e-3``, compared in float32) to pixels in
+    float32, takes the 25-75 % columns and the rows from just below its lowest pixel down 30 cm
+    (at the median depth), and reports whether most of that strip's depths are nearer than the
+    median by more than ``gap``.
+
+    Parameters
+    ----------
+    pts : (N, 3) float32
+        The candidate's voxel centroids, camera frame, metres.
+    z : (H, W) float32
+        The depth frame, metres, NaN unknown.
+    fx, fy, cx, cy : float
+        Intrinsics, pixels.
+    gap : float
+        ``ShapeLimits.occluder_gap_m``, metres.
+
+    Returns
+    -------
+    float
+        1.0 (hidden, or no evidence), 0.0 (floating), -1.0 (no point in front of the camera:
+        the caller's numpy path decides).
+    """
+    H, W = z.shape
+    n = 0
+    eps = np.float32(1e-3)
+    for i in range(pts.shape[0]):
+        if pts[i, 2] > eps:
+            n += 1
+    if n == 0:
+        return -1.0
+    fx32, fy32, cx32, cy32 = np.float32(fx), np.float32(fy), np.float32(cx), np.float32(cy)
+    u = np.empty(n, np.float64)
+    zs = np.empty(n, np.float32)
+    vmax = np.float32(-np.inf)
+    k = 0
+    for i in range(pts.shape[0]):
+        pz = pts[i, 2]
+        if pz > eps:
+            uu = fx32 * pts[i, 0] / pz + cx32
+            vv = fy32 * pts[i, 1] / pz + cy32
+            u[k] = np.float64(uu)
+            zs[k] = pz
+            if vv > vmax:
+                vmax = vv
+            k += 1
+    zs.sort()
+    h = n // 2
+    if n % 2 == 1:
+        zc = np.float64(zs[h])
+    else:
+        zc = np.float64((zs[h - 1] + zs[h]) / np.float32(2.0))
+    u.sort()
+    lims = np.empty(2, np.int64)
+    for t in range(2):
+        q = 25.0 if t == 0 else 75.0
+        pos = q / 100.0 * (n - 1)
+        i0 = min(max(int(np.floor(pos)), 0), n - 1)
+        j0 = min(i0 + 1, n - 1)
+        f = pos - i0
+        a = u[i0]
+        b = u[j0]
+        d = b - a
+        val = b - d * (1.0 - f) if f >= 0.5 else a + d * f
+        lims[t] = np.int64(np.rint(val))
+    v0 = np.int64(np.ceil(vmax)) + 1
+    v1 = v0 + np.int64(np.ceil(0.3 * fy / max(zc, 0.1)))
+    u0 = max(0, lims[0])
+    u1 = min(W, lims[1] + 1)
+    v0 = max(0, v0)
+    v1 = min(H, v1)
+    if u1 <= u0 or v1 <= v0:
+        return 1.0
+    thr = np.float32(zc - gap)
+    fin = 0
+    near = 0
+    for r in range(v0, v1):
+        for c in range(u0, u1):
+            x = z[r, c]
+            if np.isfinite(x):
+                fin += 1
+                if x < thr:
+                    near += 1
+    if fin < 5:
+        return 1.0
+    return 1.0 if near / fin >= 0.5 else 0.0
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -1398,6 +1491,7 @@ def warm_up() -> None:
     size_rank(np.zeros(2, np.int64), 1, 1, 10)
     cluster_members(np.zeros(2, np.int64), 1, np.ones(2, np.float32), np.float32(1.0))
     share_order(np.zeros(2, np.int64), np.full(1, 2), 2)
+    support_check(np.ones((3, 3), np.float32), np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3)
     hh = np.linspace(0.0, 1.8, 12)
     shape_groups(hh, hh.copy(), np.arange(12), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8),
                  np.full(1, 15), 0.05)
