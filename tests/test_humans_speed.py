@@ -386,3 +386,21 @@ def test_cell_components_kernel_equals_ndimage_label():
         img[cells // ny, cells % ny] = True
         comp, _ = ndimage.label(img, structure=np.ones((3, 3), bool))
         np.testing.assert_array_equal(got, comp[cells // ny, cells % ny])
+
+
+def test_floor_fit_fraction_kernel_equals_numpy():
+    from pointloc.datasets import load
+    from pointloc.humans import PeopleDetector
+
+    s = next(iter(load("people-d435", check=False, limit=1)))
+    det = PeopleDetector(s.intrinsics)
+    det.detect(s.depth)
+    rng = np.random.default_rng(6)
+    for depth in (s.depth, s.depth * np.float32(1.07), np.roll(s.depth, 40, axis=0),
+                  np.where(rng.random(s.depth.shape) < 0.5, np.float32(np.nan), s.depth).astype(np.float32),
+                  np.full(s.depth.shape, np.nan, np.float32)):
+        det.kernels = True
+        a = det._floor_fit_fraction(depth)
+        det.kernels = False
+        b = det._floor_fit_fraction(depth)
+        assert a == b

@@ -359,6 +359,10 @@ class PeopleDetector:
     def _floor_fit_fraction(self, depth: NDArray[np.float32]) -> tuple[float, float]:
         """(inlier fraction, below fraction) of the cached floor on a sparse pixel grid."""
         g = self._geom
+        if self.kernels and depth.dtype == np.float32 and g["G"].shape == depth.shape:
+            thr = 2.0 * self.params.floor_threshold_m
+            return _K.floor_fit_fraction(depth, g["G"], np.float32(self._floor.d), np.float32(min(4.0, self.params.cutoff_m)),
+                                         np.float32(thr), np.float32(-3.0 * thr))
         sub = g["sub"]
         z = depth[sub]
         G = g["G"][sub]

@@ -34,6 +34,7 @@ __all__ = [
     "shape_groups",
     "cluster_members",
     "support_check",
+    "floor_fit_fraction",
     "share_order",
     "profile_groups",
     "image_profile_groups",
@@ -1465,6 +1466,46 @@ def support_check(pts: NDArray[np.float32], z: NDArray[np.float32], fx: float, f
     return 1.0 if near / fin >= 0.5 else 0.0
 
 
+@numba.njit(**_NJIT)
+def floor_fit_fraction(depth: NDArray[np.float32], G: NDArray[np.float32], d: np.float32, zmax: np.float32,
+                       thr: np.float32, below: np.float32) -> tuple[float, float]:  # pragma: no cover - compiled
+    """``PeopleDetector._floor_fit_fraction`` on the sparse grid ``[4::8, 4::8]`` (the same values).
+
+    Parameters
+    ----------
+    depth, G : (H, W) float32
+        Depth (metres, NaN unknown) and height per metre of depth of every pixel.
+    d : float32
+        Camera height above the cached floor, metres.
+    zmax : float32
+        Farthest depth used, metres.
+    thr, below : float32
+        Inlier band ``|h| < thr`` and the "below the floor" limit ``h < below``, metres.
+
+    Returns
+    -------
+    (inlier fraction, below fraction) : (float, float)
+        Over the grid pixels with finite depth up to ``zmax``; (0, 0) when there are none.
+    """
+    H, W = depth.shape
+    n = 0
+    inl = 0
+    low = 0
+    for v in range(4, H, 8):
+        for u in range(4, W, 8):
+            z = depth[v, u]
+            if np.isfinite(z) and z <= zmax:
+                n += 1
+                h = z * G[v, u] + d
+                if abs(h) < thr:
+                    inl += 1
+                if h < below:
+                    low += 1
+    if n == 0:
+        return 0.0, 0.0
+    return inl / n, low / n
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -1491,6 +1532,8 @@ def warm_up() -> None:
     size_rank(np.zeros(2, np.int64), 1, 1, 10)
     cluster_members(np.zeros(2, np.int64), 1, np.ones(2, np.float32), np.float32(1.0))
     share_order(np.zeros(2, np.int64), np.full(1, 2), 2)
+    floor_fit_fraction(np.ones((9, 9), np.float32), np.ones((9, 9), np.float32), np.float32(0.0), np.float32(4.0),
+                       np.float32(0.06), np.float32(-0.18))
     support_check(np.ones((3, 3), np.float32), np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3)
     hh = np.linspace(0.0, 1.8, 12)
     shape_groups(hh, hh.copy(), np.arange(12), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8),
