@@ -267,7 +267,11 @@ def voxelize(key: NDArray[np.int32], xk: NDArray[np.float32], yk: NDArray[np.flo
         sc["sums"] = np.empty((m, 3), np.float64)
         sc["cn"] = np.empty(m, np.int64)
     v = _voxel_sums(key, xk, yk, hk, m, table, sc["first"], sc["sums"], sc["cn"])
-    uniq = np.sort(sc["first"][:v])
+    try:
+        uniq = np.sort(sc["first"][:v])
+    except BaseException:  # keep the table's all -1 invariant, whatever interrupts us here
+        table[sc["first"][:v]] = -1
+        raise
     return _voxel_means(uniq, table, sc["sums"], sc["cn"])
 
 
