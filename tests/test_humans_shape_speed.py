@@ -312,3 +312,19 @@ def test_detector_kernels_equal_numpy_paths() -> None:
             for k in p.features:
                 x, y = p.features[k], q.features[k]
                 assert x == y or (np.isnan(x) and np.isnan(y)), (k, x, y)
+
+
+def test_boosted_trees_kernel_equals_numpy_gathers() -> None:
+    """kernels.tree_decision (leaves summed in numpy's pairwise order) against the flat numpy
+    gathers: the same log-odds bit for bit."""
+    from pointloc.humans.kernels import pairwise_sum_any
+    from pointloc.humans.people_model import PEOPLE_MODEL as M
+
+    rng = np.random.default_rng(8)
+    X = rng.normal(0.0, 1.0, (60, len(M.inputs)))
+    fin = M.threshold[np.isfinite(M.threshold)]
+    X[:20] = rng.choice(fin, (20, len(M.inputs)))
+    np.testing.assert_array_equal(M.decision(X), M.decision(X, kernels=False))
+    for n in (0, 7, 8, 129, 300, 1000, 4099):
+        a = rng.normal(size=n) * 10.0 ** rng.uniform(-3, 3, n)
+        assert 0.0 + pairwise_sum_any(a, 0, n) == a.sum()

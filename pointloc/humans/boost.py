@@ -63,9 +63,20 @@ class BoostedTrees:
     leaf: NDArray[np.float64]
     threshold_p: float = 0.5
 
-    def decision(self, X: ArrayLike) -> NDArray[np.float64]:
-        """Log-odds of each row of ``X`` (N, len(inputs))."""
+    def decision(self, X: ArrayLike, kernels: bool = True) -> NDArray[np.float64]:
+        """Log-odds of each row of ``X`` (N, len(inputs)).
+
+        ``kernels``: walk the trees in a numba kernel
+        (:func:`pointloc.humans.kernels.tree_decision`, the same values: the leaves are summed
+        in numpy's pairwise order); False: the flat numpy gathers below.
+        """
         X = np.ascontiguousarray(np.atleast_2d(np.asarray(X, np.float64)))
+        if kernels and X.ndim == 2 and X.shape[1] == len(self.inputs):
+            from .kernels import tree_decision
+
+            return tree_decision(X, np.ascontiguousarray(self.feature, np.int64),
+                                 np.ascontiguousarray(self.threshold, np.float64),
+                                 np.ascontiguousarray(self.leaf, np.float64), int(self.depth), float(self.base))
         n, k = X.shape
         T, nint = self.feature.shape
         nleaf = self.leaf.shape[1]

@@ -604,7 +604,7 @@ class PeopleDetector:
             # the boosted trees score all candidates of the frame in one call
             m = self.model
             X = np.array([feature_vector(q.features, m.inputs) for q in made])
-            z = np.clip(m.decision(X), -50.0, 50.0)
+            z = np.clip(m.decision(X, kernels=self.kernels), -50.0, 50.0)
             for q, zi in zip(made, z):
                 q.confidence = _rescale(float(1.0 / (1.0 + np.exp(-zi))), m.threshold_p)
         for person in made:

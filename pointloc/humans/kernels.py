@@ -35,6 +35,8 @@ __all__ = [
     "cluster_members",
     "support_check",
     "floor_fit_fraction",
+    "pairwise_sum_any",
+    "tree_decision",
     "share_order",
     "profile_groups",
     "image_profile_groups",
@@ -1510,6 +1512,88 @@ def floor_fit_fraction(depth: NDArray[np.float32], G: NDArray[np.float32], d: np
     return inl / n, low / n
 
 
+@numba.njit(**_NJIT)
+def pairwise_sum_any(a: NDArray[np.float64], s: int, n: int) -> float:  # pragma: no cover - compiled
+    """numpy's pairwise summation of ``a[s:s+n]`` for any ``n`` (halves above 128 values, the
+    first a multiple of 8, as numpy splits them), by an explicit stack (no recursion)."""
+    if n <= 128:
+        return pairwise_sum(a, s, n)
+    st_s = np.empty(64, np.int64)
+    st_n = np.empty(64, np.int64)
+    st_k = np.zeros(64, np.int64)  # 0: new, 1: left half being summed, 2: right half
+    st_l = np.empty(64, np.float64)
+    sp = 0
+    st_s[0] = s
+    st_n[0] = n
+    st_k[0] = 0
+    r = 0.0
+    while True:
+        nn = st_n[sp]
+        if nn <= 128:
+            r = pairwise_sum(a, st_s[sp], nn)
+            sp -= 1
+            while sp >= 0 and st_k[sp] == 2:  # a right half done: combine with its left
+                r = st_l[sp] + r
+                sp -= 1
+            if sp < 0:
+                return r
+            # a left half done: keep it, sum the right half next
+            st_l[sp] = r
+            st_k[sp] = 2
+            h = st_n[sp] // 2
+            h -= h % 8
+            st_s[sp + 1] = st_s[sp] + h
+            st_n[sp + 1] = st_n[sp] - h
+            st_k[sp + 1] = 0
+            sp += 1
+        else:
+            h = nn // 2
+            h -= h % 8
+            st_k[sp] = 1
+            st_s[sp + 1] = st_s[sp]
+            st_n[sp + 1] = h
+            st_k[sp + 1] = 0
+            sp += 1
+
+
+@numba.njit(**_NJIT)
+def tree_decision(X: NDArray[np.float64], feature: NDArray[np.int64], threshold: NDArray[np.float64],
+                  leaf: NDArray[np.float64], depth: int, base: float) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """``BoostedTrees.decision``: log-odds of each row of ``X`` (the same values: every tree walked
+    node by node, the leaves summed in numpy's pairwise order, then ``base`` added).
+
+    Parameters
+    ----------
+    X : (N, K) float64
+        Inputs.
+    feature, threshold : (T, 2**depth - 1)
+        Input index and threshold of each internal node (right when greater).
+    leaf : (T, 2**depth) float64
+        Leaf values.
+    depth : int
+        Tree depth.
+    base : float
+        Initial log-odds.
+
+    Returns
+    -------
+    (N,) float64
+    """
+    N = X.shape[0]
+    T = feature.shape[0]
+    nint = 2 ** depth - 1
+    out = np.empty(N, np.float64)
+    vals = np.empty(T, np.float64)
+    for i in range(N):
+        for t in range(T):
+            node = 0
+            for _ in range(depth):
+                node = 2 * node + 1 + (1 if X[i, feature[t, node]] > threshold[t, node] else 0)
+            vals[t] = leaf[t, node - nint]
+        out[i] = base + (0.0 + pairwise_sum_any(vals, 0, T))
+    return out
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -1536,6 +1620,8 @@ def warm_up() -> None:
     size_rank(np.zeros(2, np.int64), 1, 1, 10)
     cluster_members(np.zeros(2, np.int64), 1, np.ones(2, np.float32), np.float32(1.0))
     share_order(np.zeros(2, np.int64), np.full(1, 2), 2)
+    tree_decision(np.zeros((1, 1)), np.zeros((1, 1), np.int64), np.zeros((1, 1)), np.zeros((1, 2)), 1, 0.0)
+    pairwise_sum_any(np.zeros(300), 0, 300)
     floor_fit_fraction(np.ones((9, 9), np.float32), np.ones((9, 9), np.float32), np.float32(0.0), np.float32(4.0),
                        np.float32(0.06), np.float32(-0.18))
     support_check(np.ones((3, 3), np.float32), np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3)
