@@ -48,7 +48,7 @@ from numpy.typing import NDArray
 
 from . import kernels as _K
 from .fastgrid import band_pixels, floor_points, stable_order, voxelize, wall_points
-from .stages import Plane, _filter_sizes, floor_basis, grid_clusters, head_split_groups
+from .stages import Plane, floor_basis, grid_clusters, head_split_groups
 
 __all__ = ["GridParams", "FloorGrid"]
 
