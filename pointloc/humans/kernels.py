@@ -1,0 +1,1637 @@
+"""Numba kernels of the per-frame people chain (chapter 6).
+
+Each kernel is one stage of :meth:`pointloc.humans.floorgrid.FloorGrid.candidates` (or the
+whole-frame conversion of :func:`pointloc.humans.stages.depth_to_points`) written as plain
+loops over the pixels or points, so that a stage costs one pass over its data instead of a
+dozen numpy passes and temporaries. Every kernel returns *exactly* what the numpy version in
+:mod:`pointloc.humans.fastgrid` / :mod:`pointloc.humans.stages` returns: the same float32
+operations in the same order (no fast-math, so no fused multiply-adds or reassociation), the
+same float64 sums in point order (as ``np.bincount`` takes them) and the same numbering of
+voxels and components; ``tests/test_humans_speed.py`` checks each against its numpy twin.
+
+The kernels are compiled on first use and cached on disk (``cache=True``, in
+``__pycache__``); a fresh checkout pays the compile once (a few seconds for all of them), and
+:func:`warm_up` runs them on a tiny input so that a benchmark's timed frames never include it.
+
+Notebook: ``notebooks/06-human-detection.ipynb``.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "organized_points",
+    "band_pixels",
+    "floor_points",
+    "wall_filter",
+    "voxelize",
+    "voxel_components",
+    "cell_components",
+    "size_rank",
+    "join_fragments",
+    "shape_groups",
+    "cluster_members",
+    "support_check",
+    "floor_fit_fraction",
+    "pairwise_sum_any",
+    "tree_decision",
+    "share_order",
+    "profile_groups",
+    "image_profile_groups",
+    "leg_profile_groups",
+    "pairwise_sum",
+    "warm_up",
+]
+
+_NJIT = dict(cache=True, nogil=True, boundscheck=False)
+
+
+@numba.njit(**_NJIT)
+def organized_points(z: NDArray[np.float32], ku: NDArray[np.float32], kv: NDArray[np.float32],
+                     out: NDArray[np.float32]) -> None:  # pragma: no cover - compiled
+    """Organised cloud of a depth frame: ``out[v, u] = (z ku[u], z kv[v], z)``.
+
+    Parameters
+    ----------
+    z : (H, W) float32, C-contiguous
+        Depth, metres; 0, negative, +-inf and NaN are unknown (NaN rows out).
+    ku : (W,) float32
+        ``(u - cx) / fx`` per column.
+    kv : (H,) float32
+        ``(v - cy) / fy`` per row.
+    out : (H, W, 3) float32, C-contiguous
+        Written in place, metres.
+    """
+    h, w = z.shape
+    nan = np.float32(np.nan)
+    inf = np.float32(np.inf)
+    o = out.reshape(-1)
+    zf = z.reshape(-1)
+    for v in range(h):
+        b = kv[v]
+        base = v * w
+        for u in range(w):  # a select, not a branch: the loop vectorises
+            d = zf[base + u]
+            d = d if (d > 0) & (d != inf) else nan
+            k = 3 * (base + u)
+            o[k] = d * ku[u]
+            o[k + 1] = d * b
+            o[k + 2] = d
+
+
+@numba.njit(**_NJIT)
+def band_pixels(z: NDArray[np.float32], G: NDArray[np.float32], d: np.float32, lo_h: np.float32,
+                hi_h: np.float32, zc: np.float32, idx: NDArray[np.int32], zk: NDArray[np.float32],
+                hk: NDArray[np.float32]) -> int:  # pragma: no cover - compiled
+    """:func:`pointloc.humans.fastgrid.band_pixels` into preallocated buffers.
+
+    Parameters
+    ----------
+    z, G : (N,) float32
+        Depth (metres, NaN unknown) and height per metre of depth of every pixel.
+    d, lo_h, hi_h, zc : float32
+        Camera height, height band and cut-off, metres.
+    idx : (N,) int32
+        Out: flat indices of the kept pixels, increasing (first ``m``).
+    zk, hk : (N,) float32
+        Out: their depth and height above the floor, metres (first ``m``).
+
+    Returns
+    -------
+    int
+        ``m``, the pixels kept: ``lo_h <= z G + d <= hi_h`` (float32) and ``0 < z <= zc``.
+    """
+    m = 0
+    for i in range(z.size):  # branch-free compaction: always write, advance when kept
+        zi = z[i]
+        h = zi * G[i]
+        h = h + d
+        idx[m] = i
+        zk[m] = zi
+        hk[m] = h
+        m += (h >= lo_h) & (h <= hi_h) & (zi <= zc) & (zi > 0)
+    return m
+
+
+@numba.njit(**_NJIT)
+def floor_points(idx: NDArray[np.int32], zk: NDArray[np.float32], hk: NDArray[np.float32], m: int,
+                 R: NDArray[np.float32], F: NDArray[np.float32], x0: np.float32, y0: np.float32,
+                 h0: np.float32, inv: np.float32, ny: int, nh: int, xk: NDArray[np.float32],
+                 yk: NDArray[np.float32], cell: NDArray[np.int32],
+                 key: NDArray[np.int32]) -> None:  # pragma: no cover - compiled
+    """:func:`pointloc.humans.fastgrid.floor_points` (int32 keys) of the first ``m`` kept pixels.
+
+    ``xk = z R``, ``yk = z F``; cell ``int((xk - x0) inv) ny + int((yk - y0) inv)``; key
+    ``cell nh + int((hk - h0) inv) + 1`` (float32 arithmetic, truncation toward zero, as
+    numpy's ``astype``). Outputs are written into ``xk``, ``yk``, ``cell``, ``key``.
+    """
+    for j in range(m):
+        i = idx[j]
+        z = zk[j]
+        x = z * R[i]
+        y = z * F[i]
+        xk[j] = x
+        yk[j] = y
+        c = np.int32((x - x0) * inv) * np.int32(ny) + np.int32((y - y0) * inv)
+        cell[j] = c
+        key[j] = np.int32((hk[j] - h0) * inv) + np.int32(1) + c * np.int32(nh)
+
+
+@numba.njit(**_NJIT)
+def wall_filter(cell: NDArray[np.int32], key: NDArray[np.int32], xk: NDArray[np.float32],
+                yk: NDArray[np.float32], hk: NDArray[np.float32], m: int, wall_h: np.float32,
+                use_mid: bool, mid_h: np.float32, use_drop: bool, drop_h: np.float32,
+                wall: NDArray[np.bool_], rises: NDArray[np.bool_]) -> int:  # pragma: no cover - compiled
+    """:func:`pointloc.humans.fastgrid.wall_points` applied in place to the first ``m`` points.
+
+    Parameters
+    ----------
+    cell, key : (>= m,) int32
+        Floor cell and voxel key of each point.
+    xk, yk, hk : (>= m,) float32
+        Floor-frame coordinates, metres.
+    m : int
+        Points.
+    wall_h, mid_h, drop_h : float32
+        ``wall_height_m``, ``mid_height_m`` (used when ``use_mid``) and ``drop_above_m`` (used
+        when ``use_drop``), metres.
+    wall, rises : (ncell,) bool
+        Scratch; ``wall`` holds the wall cells on return.
+
+    Returns
+    -------
+    int
+        Points kept; ``key``, ``xk``, ``yk``, ``hk`` are compacted to them (order kept).
+    """
+    wall[:] = False
+    if use_mid:
+        rises[:] = False
+    for j in range(m):
+        h = hk[j]
+        if h >= wall_h:
+            wall[cell[j]] = True
+        elif use_mid and h >= mid_h:
+            rises[cell[j]] = True
+    if use_mid:
+        for c in range(wall.size):
+            wall[c] = wall[c] and rises[c]
+    k = 0
+    for j in range(m):  # branch-free compaction
+        h = hk[j]
+        key[k] = key[j]
+        xk[k] = xk[j]
+        yk[k] = yk[j]
+        hk[k] = h
+        k += not (wall[cell[j]] or (use_drop and h > drop_h))
+    return k
+
+
+@numba.njit(**_NJIT)
+def _voxel_sums(key: NDArray[np.int32], xk: NDArray[np.float32], yk: NDArray[np.float32],
+                hk: NDArray[np.float32], m: int, table: NDArray[np.int32], first: NDArray[np.int32],
+                sums: NDArray[np.float64], cn: NDArray[np.int64]) -> int:  # pragma: no cover - compiled
+    """Per-voxel float64 sums in point order, voxels numbered as first seen; returns their count."""
+    v = 0
+    for j in range(m):
+        k = key[j]
+        t = table[k]
+        if t < 0:
+            t = v
+            table[k] = v
+            first[v] = k
+            sums[v, 0] = 0.0
+            sums[v, 1] = 0.0
+            sums[v, 2] = 0.0
+            cn[v] = 0
+            v += 1
+        sums[t, 0] += np.float64(xk[j])
+        sums[t, 1] += np.float64(yk[j])
+        sums[t, 2] += np.float64(hk[j])
+        cn[t] += 1
+    return v
+
+
+@numba.njit(**_NJIT)
+def _voxel_means(uniq: NDArray[np.int32], table: NDArray[np.int32], sums: NDArray[np.float64],
+                 cn: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.float32], NDArray[np.int64]]:  # pragma: no cover - compiled
+    """Centroids and counts of the sorted voxel keys ``uniq``; restores the table's -1s."""
+    v = uniq.size
+    keys = np.empty(v, np.int64)
+    cent = np.empty((v, 3), np.float32)
+    counts = np.empty(v, np.int64)
+    for i in range(v):
+        k = uniq[i]
+        t = table[k]
+        table[k] = -1
+        keys[i] = k
+        c = np.float64(cn[t])
+        cent[i, 0] = np.float32(sums[t, 0] / c)
+        cent[i, 1] = np.float32(sums[t, 1] / c)
+        cent[i, 2] = np.float32(sums[t, 2] / c)
+        counts[i] = cn[t]
+    return keys, cent, counts
+
+
+def voxelize(key: NDArray[np.int32], xk: NDArray[np.float32], yk: NDArray[np.float32], hk: NDArray[np.float32],
+             m: int, table: NDArray[np.int32], scratch: dict[str, NDArray[np.generic]] | None = None,
+             ) -> tuple[NDArray[np.int64], NDArray[np.float32], NDArray[np.int64]]:
+    """:func:`pointloc.humans.fastgrid.voxelize` of the first ``m`` points.
+
+    Parameters
+    ----------
+    key : (>= m,) int32
+        Voxel keys, ``0 <= key < table.size``.
+    xk, yk, hk : (>= m,) float32
+        Floor-frame coordinates, metres.
+    m : int
+        Points.
+    table : (K,) int32
+        Scratch, all -1 on entry and on return.
+    scratch : dict, optional
+        Reusable buffers (``first`` (>= m,) int32, ``sums`` (>= m, 3) float64, ``cn`` (>= m,)
+        int64), allocated when missing.
+
+    Returns
+    -------
+    keys : (V,) int64
+        Occupied voxel keys, increasing.
+    centroids : (V, 3) float32
+        Mean (x, y, h) per voxel: float64 sums in point order (as ``np.bincount``), divided
+        by the count, rounded to float32.
+    counts : (V,) int64
+        Points per voxel.
+    """
+    sc = scratch if scratch is not None else {}
+    if sc.get("first") is None or sc["first"].size < m:
+        sc["first"] = np.empty(m, np.int32)
+        sc["sums"] = np.empty((m, 3), np.float64)
+        sc["cn"] = np.empty(m, np.int64)
+    v = _voxel_sums(key, xk, yk, hk, m, table, sc["first"], sc["sums"], sc["cn"])
+    try:
+        uniq = np.sort(sc["first"][:v])
+    except BaseException:  # keep the table's all -1 invariant, whatever interrupts us here
+        table[sc["first"][:v]] = -1
+        raise
+    return _voxel_means(uniq, table, sc["sums"], sc["cn"])
+
+
+@numba.njit(**_NJIT)
+def _find(parent: NDArray[np.int64], i: int) -> int:  # pragma: no cover - compiled
+    r = i
+    while parent[r] != r:
+        r = parent[r]
+    while parent[i] != r:  # path compression
+        n = parent[i]
+        parent[i] = r
+        i = n
+    return r
+
+
+@numba.njit(**_NJIT)
+def voxel_components(keys: NDArray[np.int64], sx: int, sy: int, sz: int) -> NDArray[np.int64]:  # pragma: no cover - compiled
+    """26-connected components of occupied voxels, numbered by their first voxel.
+
+    The same labels as :func:`pointloc.humans.stages.grid_clusters` before its size
+    relabelling (and scipy's ``connected_components``). The voxels are first joined into
+    vertical segments (runs of keys ``sz`` apart); two segments in neighbouring columns touch
+    under 26-connectivity when their height intervals, one widened by a voxel, overlap. The
+    segments are in key order, so for each of the 4 forward neighbouring columns
+    (``dx sx + dy sy``) one pointer walks the segments alongside and every touching pair is
+    joined by union-find, each component's root its smallest segment (= its first voxel).
+
+    Parameters
+    ----------
+    keys : (M,) int64
+        Sorted unique voxel keys; the grid leaves room for +-1 steps along every axis (keys
+        never wrap into another column).
+    sx, sy, sz : int
+        Key steps of one voxel along x, y, z (``sz`` smaller than any column step).
+
+    Returns
+    -------
+    (M,) int64
+        Component per voxel, 0 .. C-1 in order of each component's first voxel.
+    """
+    m = keys.size
+    labels = np.empty(m, np.int64)
+    if m == 0:
+        return labels
+    bot = np.empty(m, np.int64)
+    top = np.empty(m, np.int64)
+    seg = np.empty(m, np.int64)
+    n = 0
+    bot[0] = keys[0]
+    for i in range(m):
+        if i > 0 and keys[i] != keys[i - 1] + sz:
+            top[n] = keys[i - 1]
+            n += 1
+            bot[n] = keys[i]
+        seg[i] = n
+    top[n] = keys[m - 1]
+    n += 1
+    parent = np.arange(n)
+    for c in range(4):
+        if c == 0:
+            off = sy
+        else:
+            off = sx + (c - 2) * sy
+        j = 0
+        for s in range(n):
+            lo = bot[s] + off - sz
+            hi = top[s] + off + sz
+            while j < n and top[j] < lo:
+                j += 1
+            if j >= n:
+                break
+            q = j
+            while q < n and bot[q] <= hi:
+                a = _find(parent, s)
+                b = _find(parent, q)
+                if a != b:
+                    if a < b:
+                        parent[b] = a
+                    else:
+                        parent[a] = b
+                q += 1
+    lab = np.empty(n, np.int64)
+    k = 0
+    for s in range(n):
+        r = _find(parent, s)
+        if r == s:
+            lab[s] = k
+            k += 1
+        else:
+            lab[s] = lab[r]
+    for i in range(m):
+        labels[i] = lab[seg[i]]
+    return labels
+
+
+@numba.njit(**_NJIT)
+def cell_components(keys: NDArray[np.int64], sel: NDArray[np.int64], nh: int, ny: int,
+                    table: NDArray[np.int32]) -> NDArray[np.int64]:  # pragma: no cover - compiled
+    """8-connected components of the floor cells of some voxels, as ``scipy.ndimage.label``.
+
+    Parameters
+    ----------
+    keys : (M,) int64
+        Voxel keys ``(ix ny + iy) nh + ih``.
+    sel : (S,) int64
+        The voxels whose cells count.
+    nh, ny : int
+        Height bins per column, cells along y (the grid has a one-cell margin: +-1 steps never
+        wrap).
+    table : (>= ncell,) int32
+        Scratch, all -1 on entry and on return.
+
+    Returns
+    -------
+    (S,) int64
+        Component of each selected voxel's cell, 1 .. C numbered in raster order of each
+        component's first cell (``ndimage.label`` on the cells' bounding image).
+    """
+    ns = sel.size
+    vc = np.empty(ns, np.int64)
+    uc = np.empty(ns, np.int64)
+    u = 0
+    for i in range(ns):
+        c = keys[sel[i]] // nh
+        vc[i] = c
+        if table[c] < 0:
+            table[c] = 0
+            uc[u] = c
+            u += 1
+    cells = np.sort(uc[:u])
+    for r in range(u):
+        table[cells[r]] = r
+    parent = np.arange(u)
+    for r in range(u):
+        c = cells[r]
+        for o in (1, ny - 1, ny, ny + 1):  # the forward half of the 8 neighbours
+            q = table[c + o] if c + o < table.size else -1
+            if q >= 0:
+                a = _find(parent, r)
+                b = _find(parent, q)
+                if a != b:
+                    if a < b:
+                        parent[b] = a
+                    else:
+                        parent[a] = b
+    comp = np.empty(u, np.int64)
+    k = 0
+    for r in range(u):
+        root = _find(parent, r)
+        if root == r:
+            k += 1
+            comp[r] = k
+        else:
+            comp[r] = comp[root]
+    out = np.empty(ns, np.int64)
+    for i in range(ns):
+        out[i] = comp[table[vc[i]]]
+    for r in range(u):
+        table[cells[r]] = -1
+    return out
+
+
+@numba.njit(**_NJIT)
+def size_rank(labels: NDArray[np.int64], n: int, lo: int, hi: int) -> NDArray[np.int64]:  # pragma: no cover - compiled
+    """:func:`pointloc.humans.stages._filter_sizes`: groups relabelled by decreasing size.
+
+    Parameters
+    ----------
+    labels : (M,) int64
+        Group per element, ``0 .. n-1`` (-1: none, stays -1).
+    n : int
+        Groups.
+    lo, hi : int
+        Size limits; groups outside them become -1.
+
+    Returns
+    -------
+    (M,) int64
+        0 = largest kept group (ties: the lower group first), -1 = not kept.
+    """
+    sizes = np.zeros(n, np.int64)
+    for l in labels:
+        if l >= 0:
+            sizes[l] += 1
+    order = np.argsort(-sizes, kind="mergesort")  # stable
+    remap = np.full(n, -1, np.int64)
+    k = 0
+    for o in order:
+        if sizes[o] >= lo and sizes[o] <= hi:
+            remap[o] = k
+            k += 1
+    out = np.empty(labels.size, np.int64)
+    for i in range(labels.size):
+        out[i] = remap[labels[i]] if labels[i] >= 0 else -1
+    return out
+
+
+@numba.njit(**_NJIT)
+def join_fragments(keys: NDArray[np.int64], comp: NDArray[np.int64], nh: int, ny: int, mn: int, mx: int,
+                   table: NDArray[np.int32]) -> NDArray[np.int64]:  # pragma: no cover - compiled
+    """:meth:`pointloc.humans.floorgrid.FloorGrid._join_fragments` of the raw components.
+
+    Parameters
+    ----------
+    keys : (M,) int64
+        Sorted voxel keys ``cell nh + height bin``.
+    comp : (M,) int64
+        Components numbered by first voxel (:func:`voxel_components`).
+    nh, ny : int
+        Height bins per column, cells along y.
+    mn, mx : int
+        ``min_cluster_points`` and ``max_cluster_points``.
+    table : (>= ncell,) int32
+        Scratch for :func:`cell_components`, all -1 on entry and on return.
+
+    Returns
+    -------
+    (M,) int64
+        Cluster per voxel, 0 = largest, -1 = none: the components of at least ``mn`` voxels
+        and the joins of smaller ones whose floor cells touch that reach ``mn``.
+    """
+    m = comp.size
+    if m == 0:
+        return np.zeros(0, np.int64)
+    C = 0
+    for c in comp:
+        if c + 1 > C:
+            C = c + 1
+    lab = size_rank(comp, C, 1, mx)
+    nl = 0
+    for l in lab:
+        if l + 1 > nl:
+            nl = l + 1
+    sizes = np.zeros(max(nl, 1), np.int64)
+    for l in lab:
+        if l >= 0:
+            sizes[l] += 1
+    out = np.full(m, -1, np.int64)
+    nf = 0
+    for i in range(m):
+        l = lab[i]
+        if l >= 0:
+            if sizes[l] < mn:
+                nf += 1
+            else:
+                out[i] = l
+    if nf >= mn:
+        fi = np.empty(nf, np.int64)
+        k = 0
+        for i in range(m):
+            l = lab[i]
+            if l >= 0 and sizes[l] < mn:
+                fi[k] = i
+                k += 1
+        cl = cell_components(keys, fi, nh, ny, table)
+        off = nl  # labels.max() + 1
+        for k in range(nf):
+            out[fi[k]] = cl[k] + off
+    # np.unique(out[keep], return_inverse=True): a dense rank of the values present
+    top = -1
+    for v in out:
+        if v > top:
+            top = v
+    if top < 0:
+        return out
+    rank = np.full(top + 1, -1, np.int64)
+    for v in out:
+        if v >= 0:
+            rank[v] = 0
+    r = 0
+    for v in range(top + 1):
+        if rank[v] == 0:
+            rank[v] = r
+            r += 1
+    inv = np.empty(m, np.int64)
+    for i in range(m):
+        inv[i] = rank[out[i]] if out[i] >= 0 else -1
+    return size_rank(inv, r, mn, mx)
+
+
+@numba.njit(**_NJIT)
+def _nearest_rank_extent(vals: NDArray[np.float64], s: int, n: int, lo: float, hi: float) -> float:  # pragma: no cover - compiled
+    """``shape._group_extent`` of one sorted group ``vals[s:s+n]`` (0 below 2 values)."""
+    if n < 2:
+        return 0.0
+    m = np.float64(n - 1)
+    i = int(np.rint(m * lo / 100.0))
+    j = int(np.rint(m * hi / 100.0))
+    return vals[s + j] - vals[s + i]
+
+
+@numba.njit(**_NJIT)
+def _interp_percentile(vals: NDArray[np.float64], s: int, n: int, q: float) -> float:  # pragma: no cover - compiled
+    """``shape._group_percentile`` (numpy's linear interpolation) of one sorted group (0 if empty)."""
+    if n <= 0:
+        return 0.0
+    pos = q / 100.0 * np.float64(n - 1)
+    i = min(max(int(np.floor(pos)), 0), max(n - 1, 0))
+    j = min(i + 1, max(n - 1, 0))
+    t = pos - i
+    a = vals[s + i]
+    b = vals[s + j]
+    d = b - a
+    if t >= 0.5:
+        return b - d * (1.0 - t)
+    return a + d * t
+
+
+@numba.njit(**_NJIT)
+def _median_sorted(vals: NDArray[np.float64], s: int, n: int) -> float:  # pragma: no cover - compiled
+    """``shape._group_median`` of one sorted group (0 if empty)."""
+    if n <= 0:
+        return 0.0
+    k = n // 2
+    if n % 2 == 1:
+        return vals[s + k]
+    return (vals[s + k - 1] + vals[s + k]) / 2.0
+
+
+@numba.njit(**_NJIT)
+def _band_width(h: NDArray[np.float64], across: NDArray[np.float64], s: int, e: int, lo: float, hi: float,
+                cell: float) -> float:  # pragma: no cover - compiled
+    mx = -np.inf
+    mn = np.inf
+    c = 0
+    for i in range(s, e):
+        if h[i] >= lo and h[i] <= hi:
+            c += 1
+            a = across[i]
+            if a > mx:
+                mx = a
+            if a < mn:
+                mn = a
+    if c >= 2:
+        return mx - mn + cell
+    return np.nan
+
+
+#: Columns of :func:`shape_groups`' output.
+SHAPE_GROUP_COLUMNS = ("width", "head_w", "sh_w", "coverage", "fill", "top_w", "cap_w", "leg_w", "torso_w",
+                       "hcnt", "head_offset", "med_a", "low_m")
+
+
+@numba.njit(**_NJIT)
+def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDArray[np.int64],
+                 starts: NDArray[np.int64], counts: NDArray[np.int64], top: NDArray[np.float64],
+                 ns: NDArray[np.int64], cell: float) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """The grouped measures of :func:`pointloc.humans.shape.shape_features_batch`, candidate by
+    candidate in one pass each (the same values: order statistics, counts, extremes and
+    the same float operations).
+
+    Parameters
+    ----------
+    h, across : (N,) float64
+        Height above the floor and across-view coordinate of every candidate's points,
+        candidates concatenated, metres.
+    order : (N,) int64
+        Each candidate's points sorted by ``across`` (global indices, candidate by candidate).
+    starts, counts : (G,) int64
+        Each candidate's first point and number of points.
+    top : (G,) float64
+        Head-top heights, metres.
+    ns : (G,) int64
+        10 cm coverage slices per candidate (``len(np.arange(lo, top, 0.1))``).
+    cell : float
+        Voxel edge, metres.
+
+    Returns
+    -------
+    (G, 13) float64
+        :data:`SHAPE_GROUP_COLUMNS` per candidate.
+    """
+    G = starts.size
+    out = np.empty((G, 13), np.float64)
+    nmax = 0
+    for q in range(G):
+        nmax = max(nmax, counts[q])
+    tv = np.empty(nmax, np.float64)  # torso values, sorted
+    hv = np.empty(nmax, np.float64)  # head-band values, sorted
+    sa = np.empty(nmax, np.float64)  # all values, sorted
+    for q in range(G):
+        s = starts[q]
+        n = counts[q]
+        e = s + n
+        tq = top[q]
+        t_lo = 0.45 * tq
+        t_hi = 0.8 * tq
+        ntorso = 0
+        for i in range(s, e):
+            if h[i] >= t_lo and h[i] <= t_hi:
+                ntorso += 1
+        few = ntorso < 5
+        hb = tq - 0.18
+        s_lo = tq - 0.45
+        s_hi = tq - 0.28
+        tc = 0
+        hc = 0
+        for p in range(n):
+            i = order[s + p]
+            a = across[i]
+            sa[p] = a
+            hi_ = h[i]
+            if few or (hi_ >= t_lo and hi_ <= t_hi):
+                tv[tc] = a
+                tc += 1
+            if hi_ >= hb:
+                hv[hc] = a
+                hc += 1
+        width = _nearest_rank_extent(tv, 0, tc, 3.0, 97.0) + cell
+        # head and shoulder bands: extremes and counts
+        hmax, hmin, smax, smin = -np.inf, np.inf, -np.inf, np.inf
+        scnt = 0
+        low = np.inf
+        for i in range(s, e):
+            hi_ = h[i]
+            a = across[i]
+            if hi_ < low:
+                low = hi_
+            if hi_ >= hb:
+                if a > hmax:
+                    hmax = a
+                if a < hmin:
+                    hmin = a
+            if hi_ >= s_lo and hi_ <= s_hi:
+                scnt += 1
+                if a > smax:
+                    smax = a
+                if a < smin:
+                    smin = a
+        head_w = (hmax - hmin if hc >= 2 else 0.0) + cell
+        sh_w = (smax - smin if scnt >= 2 else 0.0) + cell
+        if scnt == 0:
+            sh_w = head_w
+        # coverage: occupied 10 cm slices from min(0.5, 0.3 top) to the top
+        lo_s = min(0.5, 0.3 * tq)
+        nsq = ns[q]
+        occ = np.zeros(max(nsq, 1), np.bool_)
+        for i in range(s, e):
+            if h[i] >= lo_s:
+                k = int(np.floor((h[i] - lo_s) / 0.10))
+                if k >= 0 and k < nsq:
+                    occ[k] = True
+        nocc = 0
+        for k in range(nsq):
+            nocc += occ[k]
+        coverage = nocc / max(nsq, 1) if nsq > 0 else 0.0
+        # fill of the torso rectangle (10 to 90 % across, 0.45 to 0.8 of the height)
+        fill = 0.0
+        if tc >= 5:
+            a0 = _interp_percentile(tv, 0, tc, 10.0)
+            a1 = _interp_percentile(tv, 0, tc, 90.0)
+            na = max(1, int(np.floor((a1 - a0) / cell)) + 1)
+            nhh = max(1, int(np.floor(0.35 * tq / cell)) + 1)
+            cells = np.zeros(na * nhh, np.bool_)
+            for i in range(s, e):
+                hi_ = h[i]
+                a = across[i]
+                if (few or (hi_ >= t_lo and hi_ <= t_hi)) and a >= a0 and a <= a1:
+                    ca = int(np.floor((a - a0) / cell))
+                    ch = int(np.floor((hi_ - 0.45 * tq) / cell))
+                    ca = min(max(ca, 0), na - 1)
+                    ch = min(max(ch, 0), nhh - 1)
+                    cells[ca * nhh + ch] = True
+            nc = 0
+            for k in range(na * nhh):
+                nc += cells[k]
+            fill = nc / (na * nhh)
+        out[q, 0] = width
+        out[q, 1] = head_w
+        out[q, 2] = sh_w
+        out[q, 3] = coverage
+        out[q, 4] = fill
+        out[q, 5] = _band_width(h, across, s, e, tq - 0.06, tq, cell)
+        out[q, 6] = _band_width(h, across, s, e, tq - 0.22, tq - 0.10, cell)
+        out[q, 7] = _band_width(h, across, s, e, 0.25, 0.55, cell)
+        out[q, 8] = _band_width(h, across, s, e, t_lo, t_hi, cell)
+        out[q, 9] = hc
+        out[q, 10] = abs(_median_sorted(hv, 0, hc) - _median_sorted(tv, 0, tc)) if hc > 0 else 1.0
+        out[q, 11] = _median_sorted(sa, 0, n)
+        out[q, 12] = low
+    return out
+
+
+@numba.njit(**_NJIT)
+def pairwise_sum(a: NDArray[np.float64], s: int, n: int) -> float:  # pragma: no cover - compiled
+    """numpy's pairwise summation of ``a[s:s+n]`` for ``n <= 128`` (``np.sum`` of a contiguous axis).
+
+    Below 8 values a plain loop from -0.0; up to 128 (numpy's block size), eight interleaved
+    partial sums combined as ``((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))`` and the
+    remainder added in order. ``np.sum`` of a contiguous axis is ``0.0 +`` this (longer axes
+    are split in halves, not done here: callers fall back to numpy). Not recursive: numba's
+    on-disk cache does not reload recursive functions safely.
+    """
+    if n < 8:
+        res = -0.0
+        for i in range(n):
+            res += a[s + i]
+        return res
+    r0 = a[s]
+    r1 = a[s + 1]
+    r2 = a[s + 2]
+    r3 = a[s + 3]
+    r4 = a[s + 4]
+    r5 = a[s + 5]
+    r6 = a[s + 6]
+    r7 = a[s + 7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[s + i]
+        r1 += a[s + i + 1]
+        r2 += a[s + i + 2]
+        r3 += a[s + i + 3]
+        r4 += a[s + i + 4]
+        r5 += a[s + i + 5]
+        r6 += a[s + i + 6]
+        r7 += a[s + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[s + i]
+        i += 1
+    return res
+
+
+#: Longest sum :func:`pairwise_sum` reproduces (numpy's pairwise block).
+PAIRWISE_MAX = 128
+
+
+#: Columns of :func:`profile_groups`' output (the silhouette profile keys, ``pw0`` .. ``pw9`` first).
+PROFILE_GROUP_COLUMNS = tuple(f"pw{k}" for k in range(10)) + (
+    "p_head_w", "p_sh_w", "p_ratio", "p_neck", "p_head_dx", "p_torso_cv", "p_rows", "p_leg_runs",
+    "p_low_w", "p_low_min", "p_low_empty", "p_low_ratio")
+
+
+@numba.njit(**_NJIT)
+def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: NDArray[np.int64],
+                   counts: NDArray[np.int64], top: NDArray[np.float64], cell: float,
+                   D: int) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """``shape._profile_batch`` candidate by candidate (the same values, its sums in numpy's order).
+
+    Parameters
+    ----------
+    across, h : (N,) float64
+        Across-view coordinate and height of every candidate's points, concatenated, metres.
+    starts, counts : (G,) int64
+        Each candidate's first point and number of points.
+    top : (G,) float64
+        Head-top heights, metres.
+    cell : float
+        Profile cell, metres.
+    D : int
+        Profile rows (>= 10).
+
+    Returns
+    -------
+    (G, 22) float64
+        :data:`PROFILE_GROUP_COLUMNS` per candidate; (0, 22) when the candidates span more
+        than 128 profile columns (the caller then uses ``shape._profile_batch``).
+    """
+    G = starts.size
+    # the common column count of all candidates (numpy's padded grid), and the leg rows
+    C = 1
+    for q in range(G):
+        s = starts[q]
+        a0 = np.inf
+        for i in range(s, s + counts[q]):
+            a0 = min(a0, across[i])
+        mx = 0
+        for i in range(s, s + counts[q]):
+            ca = int((across[i] - a0) / cell)
+            mx = max(mx, ca)
+        C = max(C, mx + 1) if q > 0 else mx + 1
+    if C > 128:  # wider than numpy's pairwise block: the caller uses numpy
+        return np.empty((0, 22), np.float64)
+    out = np.empty((G, 22), np.float64)
+    occ = np.zeros((D, C), np.bool_)
+    leg = np.zeros((64, C), np.bool_)
+    low = np.zeros((12, C), np.bool_)
+    row = np.empty(C, np.float64)
+    width = np.empty(D, np.float64)
+    wsum = np.empty(D, np.int64)
+    cen = np.empty(D, np.float64)
+    ntw = max(0, min(24, D) - 10)
+    tw = np.empty(max(ntw, 1), np.float64)
+    lw = np.empty(12, np.float64)
+    for q in range(G):
+        s = starts[q]
+        e = s + counts[q]
+        tq = top[q]
+        occ[:, :] = False
+        low[:, :] = False
+        a0 = np.inf
+        for i in range(s, e):
+            a0 = min(a0, across[i])
+        L = 0
+        for i in range(s, e):
+            ca = int((across[i] - a0) / cell)
+            rr = int((tq - h[i]) / cell)
+            if rr >= 0 and rr < D:
+                occ[rr, ca] = True
+            hi_ = h[i]
+            if hi_ >= 0.2 and hi_ <= 0.6:
+                L = max(L, int((hi_ - 0.2) / cell) + 1)
+            if hi_ >= 0.3 and hi_ < 0.9:
+                low[min(int((hi_ - 0.3) / cell), 11), ca] = True
+        for r in range(D):
+            c = 0
+            for k in range(C):
+                c += occ[r, k]
+            wsum[r] = c
+            width[r] = c * cell
+        for k in range(10):
+            out[q, k] = width[k]
+        hw = max(max(width[0], width[1]), max(width[2], width[3]))
+        sh = width[5]
+        for k in range(6, 10):
+            sh = max(sh, width[k])
+        out[q, 10] = hw
+        out[q, 11] = sh
+        out[q, 12] = hw / max(sh, cell)
+        kh = 0
+        for k in range(1, 4):
+            if width[k] > width[kh]:
+                kh = k
+        nk = np.inf
+        for r in range(kh, min(10, D)):
+            nk = min(nk, width[r])
+        out[q, 13] = nk / max(hw, cell)
+        # centre of each row: the occupied columns' positions summed as numpy sums them
+        for r in range(D):
+            for k in range(C):
+                row[k] = (k * cell) if occ[r, k] else 0.0
+            cs = 0.0 + pairwise_sum(row, 0, C)
+            cen[r] = cs / max(wsum[r], 1) if wsum[r] > 0 else 0.0
+        nh_ = 0
+        hc = -0.0
+        for r in range(4):
+            if wsum[r] > 0:
+                nh_ += 1
+            hc += cen[r]
+        hc = 0.0 + hc
+        ns_ = 0
+        sc = -0.0
+        for r in range(5, 10):
+            if wsum[r] > 0:
+                ns_ += 1
+            sc += cen[r]
+        sc = 0.0 + sc
+        hc = hc / max(nh_, 1)
+        sc = sc / max(ns_, 1)
+        out[q, 14] = abs(hc - sc) if (nh_ > 0 and ns_ > 0) else 0.3
+        # torso widths' coefficient of variation (rows 10 to 23)
+        tn = 0
+        for k in range(ntw):
+            v = width[10 + k]
+            if v > 0:
+                tn += 1
+                tw[k] = v
+            else:
+                tw[k] = 0.0
+        tmean = (0.0 + pairwise_sum(tw, 0, ntw)) / max(tn, 1)
+        for k in range(ntw):
+            v = width[10 + k]
+            tw[k] = abs(v - tmean) ** 2 if v > 0 else 0.0
+        tstd = np.sqrt((0.0 + pairwise_sum(tw, 0, ntw)) / max(tn, 1))
+        out[q, 15] = tstd / tmean if tn >= 3 else 0.0
+        nrows = 0
+        for r in range(D):
+            nrows += wsum[r] > 0
+        out[q, 16] = nrows / D
+        # leg runs: the most separate runs of occupied columns in one 5 cm row, 0.2 to 0.6 m
+        runs = 0
+        if L > 0:
+            if L > leg.shape[0]:
+                leg = np.zeros((L, C), np.bool_)
+            leg[:L, :] = False
+            for i in range(s, e):
+                hi_ = h[i]
+                if hi_ >= 0.2 and hi_ <= 0.6:
+                    leg[int((hi_ - 0.2) / cell), int((across[i] - a0) / cell)] = True
+            for r in range(L):
+                n = 1 if leg[r, 0] else 0
+                for k in range(1, C):
+                    if leg[r, k] and not leg[r, k - 1]:
+                        n += 1
+                runs = max(runs, n)
+        out[q, 17] = runs
+        # widths 0.3 to 0.9 m: median and minimum of the non-empty rows
+        for r in range(12):
+            c = 0
+            for k in range(C):
+                c += low[r, k]
+            lw[r] = c * cell
+        lw.sort()
+        m = 0
+        for r in range(12):
+            m += lw[r] > 0
+        kk = 12 - m + m // 2
+        hi2 = lw[min(kk, 11)]
+        lo2 = lw[min(max(kk - 1, 0), 11)]
+        med = hi2 if m % 2 == 1 else (lo2 + hi2) / 2.0
+        out[q, 18] = med if m > 0 else 0.0
+        out[q, 19] = lw[min(max(12 - m, 0), 11)] if m > 0 else 0.0
+        out[q, 20] = (12 - m) / 12.0
+        out[q, 21] = out[q, 18] / max(sh, cell)
+    return out
+
+
+#: Columns of :func:`image_profile_groups`' output (``shape.IMAGE_PROFILE_KEYS`` order).
+IMAGE_GROUP_COLUMNS = ("i_head_w", "i_neck_w", "i_sh_w", "i_neck_ratio", "i_head_ratio", "i_top_w",
+                       "i_top_ratio", "i_head_h", "i_dx", "i_w40", "i_w55", "i_fill")
+
+
+@numba.njit(**_NJIT)
+def image_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: float, cy: float,
+                         heads: NDArray[np.float64], up: NDArray[np.float64], sigma_z: NDArray[np.float64],
+                         ks: NDArray[np.float64], tol_m: float) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:  # pragma: no cover - compiled
+    """``shape.image_profile_batch``'s profiles, one candidate at a time (the same values).
+
+    Parameters
+    ----------
+    depth : (H, W) float32
+        Metres, NaN unknown.
+    fx, fy, cx, cy : float
+        Intrinsics, pixels.
+    heads : (G, 3) float64
+        Head-top points, camera frame, metres.
+    up : (3,) float64
+        The floor's unit normal.
+    sigma_z : (G,) float64
+        Depth noise at each head, metres.
+    ks : (K,) float64
+        Profile depths below the head top (``np.arange(0, down_m + 1e-9, step_m)``), metres.
+    tol_m : float
+        Depth tolerance, metres.
+
+    Returns
+    -------
+    values : (G, 12) float64
+        :data:`IMAGE_GROUP_COLUMNS` per candidate.
+    done : (G,) bool
+        False where the batch path hands the candidate to ``shape.image_profile`` (head
+        behind the camera, window off the image, no body pixel in the top rows).
+    """
+    H, W = depth.shape
+    G = heads.shape[0]
+    K = ks.size
+    vals = np.zeros((G, 12), np.float64)
+    done = np.zeros(G, np.bool_)
+    zz = np.empty(K, np.float64)
+    us = np.empty(K, np.float64)
+    vs = np.empty(K, np.int64)
+    w = np.empty(K, np.float64)
+    cen = np.empty(K, np.float64)
+    has = np.empty(K, np.bool_)
+    top_rows = ks <= 0.22
+    sh_sel = (ks >= 0.25) & (ks <= 0.55)
+    k4 = np.argmin(np.abs(ks - 0.04))
+    k40 = np.argmin(np.abs(ks - 0.40))
+    k55 = np.argmin(np.abs(ks - 0.55))
+    any_sh = sh_sel.any()
+    for q in range(G):
+        zt = heads[q, 2]
+        if not zt > 0.1:
+            continue
+        umin = np.inf
+        umax = -np.inf
+        anyok = False
+        for k in range(K):
+            px = heads[q, 0] - ks[k] * up[0]
+            py = heads[q, 1] - ks[k] * up[1]
+            pz = heads[q, 2] - ks[k] * up[2]
+            z = max(pz, 0.1)
+            zz[k] = z
+            u = fx * px / z + cx
+            us[k] = u
+            vs[k] = np.int64(np.rint(fy * py / z + cy))
+            anyok = anyok or (vs[k] >= 0 and vs[k] < H)
+            umin = min(umin, u)
+            umax = max(umax, u)
+        half = np.int64(np.ceil(0.45 * fx / zt))
+        u0 = max(0, np.int64(np.floor(umin)) - half)
+        u1 = min(W, np.int64(np.ceil(umax)) + half + 1)
+        nc = u1 - u0
+        if nc < 3 or not anyok:
+            continue
+        tol = tol_m + 3.0 * sigma_z[q]
+        reach = max(2, np.int64(np.rint(0.04 * fx / zt)))
+        for k in range(K):
+            v = vs[k]
+            has[k] = False
+            w[k] = 0.0
+            cen[k] = 0.0
+            if v < 0 or v >= H:
+                continue
+            z = zz[k]
+            col = min(max(np.int64(np.rint(us[k])) - u0, 0), nc - 1)
+            # nearest body pixel to the centre column within the reach, the leftmost of equals
+            c0 = -1
+            for d in range(0, reach + 1):
+                c = col - d
+                if c >= 0 and abs(np.float64(depth[v, u0 + c]) - z) < tol:
+                    c0 = c
+                    break
+                c = col + d
+                if d > 0 and c < nc and abs(np.float64(depth[v, u0 + c]) - z) < tol:
+                    c0 = c
+                    break
+            if c0 < 0:
+                continue
+            lft = c0
+            while lft > 0 and abs(np.float64(depth[v, u0 + lft - 1]) - z) < tol:
+                lft -= 1
+            rgt = c0
+            while rgt < nc - 1 and abs(np.float64(depth[v, u0 + rgt + 1]) - z) < tol:
+                rgt += 1
+            has[k] = True
+            w[k] = (rgt - lft + 1) * z / fx
+            cen[k] = 0.5 * (lft + rgt) + u0
+        head_ok = has[0] or has[1] or has[2] or has[3]
+        if not head_ok:
+            continue
+        kh = -1
+        best = -np.inf
+        for k in range(K):
+            x = w[k] if top_rows[k] else -1.0
+            if x > best:
+                best = x
+                kh = k
+        hw = w[kh]
+        nw = np.inf
+        anyneck = False
+        for k in range(K):
+            if ks[k] >= ks[kh] and ks[k] <= 0.35:
+                anyneck = True
+                nw = min(nw, w[k])
+        if not anyneck:
+            nw = hw
+        sw = hw
+        if any_sh:
+            sw = -np.inf
+            for k in range(K):
+                if sh_sel[k]:
+                    sw = max(sw, w[k])
+        nh_ = 0
+        ns_ = 0
+        ch = 0.0
+        cs = 0.0
+        nfill = 0
+        for k in range(K):
+            if has[k]:
+                nfill += 1
+                if top_rows[k]:
+                    nh_ += 1
+                    ch += cen[k]  # integers and halves: exact in any order
+                if sh_sel[k]:
+                    ns_ += 1
+                    cs += cen[k]
+        ch = ch / max(nh_, 1)
+        cs = cs / max(ns_, 1)
+        dx = abs(cs - ch) * zt / fx if (nh_ > 0 and ns_ > 0) else 0.3
+        vals[q, 0] = hw
+        vals[q, 1] = nw
+        vals[q, 2] = sw
+        vals[q, 3] = nw / max(hw, 1e-3)
+        vals[q, 4] = min(hw / max(sw, 1e-3), 5.0)
+        vals[q, 5] = w[k4]
+        vals[q, 6] = w[k4] / max(hw, 1e-3)
+        vals[q, 7] = ks[kh]
+        vals[q, 8] = dx
+        vals[q, 9] = w[k40]
+        vals[q, 10] = w[k55]
+        vals[q, 11] = nfill / K
+        done[q] = True
+    return vals, done
+
+
+#: Columns of :func:`leg_profile_groups`' output.
+LEG_GROUP_COLUMNS = ("i_leg_w", "i_leg_min", "i_leg_runs", "i_leg_fill", "i_leg_ratio")
+
+
+@numba.njit(**_NJIT)
+def leg_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: float, cy: float,
+                       bases: NDArray[np.float64], up: NDArray[np.float64], sigma_z: NDArray[np.float64],
+                       shoulder_w: NDArray[np.float64], ks: NDArray[np.float64], half_m: float,
+                       tol_m: float) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:  # pragma: no cover - compiled
+    """``shape.leg_profile_batch``'s profiles, one candidate at a time (the same values).
+
+    Parameters
+    ----------
+    depth : (H, W) float32
+        Metres, NaN unknown.
+    fx, fy, cx, cy : float
+        Intrinsics, pixels.
+    bases : (G, 3) float64
+        Candidates' centroids dropped onto the floor, camera frame, metres.
+    up : (3,) float64
+        The floor's unit normal.
+    sigma_z, shoulder_w : (G,) float64
+        Depth noise (m) and shoulder width (m, -1 unknown) of each candidate.
+    ks : (K,) float64
+        Heights of the rows (``np.arange(low_m, high_m + 1e-9, step_m)``), metres.
+    half_m, tol_m : float
+        Half window and depth tolerance, metres.
+
+    Returns
+    -------
+    values : (G, 5) float64
+        :data:`LEG_GROUP_COLUMNS` per candidate.
+    done : (G,) bool
+        False where the batch path hands the candidate to ``shape.leg_profile``.
+    """
+    H, W = depth.shape
+    G = bases.shape[0]
+    K = ks.size
+    vals = np.zeros((G, 5), np.float64)
+    done = np.zeros(G, np.bool_)
+    zz = np.empty(K, np.float64)
+    zs = np.empty(K, np.float64)
+    us = np.empty(K, np.float64)
+    vs = np.empty(K, np.int64)
+    wsum = np.empty(K, np.float64)
+    runs = np.empty(K, np.float64)
+    xs = np.empty(K, np.float64)
+    for q in range(G):
+        zmin = np.inf
+        for k in range(K):
+            zz[k] = bases[q, 2] + ks[k] * up[2]
+            zmin = min(zmin, zz[k])
+        good = zmin > 0.1
+        umin = np.inf
+        umax = -np.inf
+        nok = 0
+        for k in range(K):
+            z = zz[k] if good else 1.0
+            zs[k] = z
+            u = fx * (bases[q, 0] + ks[k] * up[0]) / z + cx
+            us[k] = u
+            vs[k] = np.int64(np.rint(fy * (bases[q, 1] + ks[k] * up[1]) / z + cy))
+            if vs[k] >= 0 and vs[k] < H:
+                nok += 1
+            umin = min(umin, u)
+            umax = max(umax, u)
+        if not good or nok == 0:
+            continue
+        zm = (0.0 + pairwise_sum(zs, 0, K)) / K
+        half = np.int64(np.ceil(half_m * fx / zm))
+        u0 = max(0, np.int64(np.floor(umin)) - half)
+        u1 = min(W, np.int64(np.ceil(umax)) + half + 1)
+        if u1 - u0 < 3:
+            continue
+        tol = tol_m + 3.0 * sigma_z[q]
+        for k in range(K):
+            wsum[k] = 0.0
+            runs[k] = 0.0
+            v = vs[k]
+            if v < 0 or v >= H:
+                continue
+            z = zz[k]
+            px_m = z / fx
+            minpx = max(1.0, np.rint(0.03 / px_m))
+            n = 0
+            nr = 0
+            run = 0
+            for c in range(u1 - u0):
+                u = u0 + c
+                inb = abs(np.float64(depth[v, min(u, W - 1)]) - z) < tol and abs(u - us[k]) <= half
+                if inb:
+                    n += 1
+                    run += 1
+                else:
+                    if run > 0 and run >= minpx:
+                        nr += 1
+                    run = 0
+            if run > 0 and run >= minpx:
+                nr += 1
+            wsum[k] = n * px_m
+            runs[k] = nr
+        # medians over the rows on the image (numpy: the others sorted last as +inf)
+        for j in range(2):
+            src = wsum if j == 0 else runs
+            for k in range(K):
+                xs[k] = src[k] if (vs[k] >= 0 and vs[k] < H) else np.inf
+            xs.sort()
+            kk = nok // 2
+            hi = xs[kk]
+            lo = xs[max(kk - 1, 0)]
+            vals[q, 0 if j == 0 else 2] = hi if nok % 2 == 1 else (lo + hi) / 2.0
+        nfill = 0
+        lmin = np.inf
+        for k in range(K):
+            if wsum[k] > 0 and vs[k] >= 0 and vs[k] < H:
+                nfill += 1
+                lmin = min(lmin, wsum[k])
+        vals[q, 1] = lmin if nfill > 0 else 0.0
+        vals[q, 3] = nfill / nok
+        lw = vals[q, 0]
+        vals[q, 4] = lw / shoulder_w[q] if shoulder_w[q] > 0 else -1.0
+        done[q] = True
+    return vals, done
+
+
+@numba.njit(**_NJIT)
+def cluster_members(labels: NDArray[np.int64], ncl: int, hz: NDArray[np.float32],
+                    head_min: np.float32) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
+    """The voxels of the clusters reaching the head band, cluster by cluster (a stable counting
+    sort: the same as ``argsort(labels, kind="stable")`` filtered by each cluster's top).
+
+    Parameters
+    ----------
+    labels : (M,) int64
+        Cluster per voxel, ``0 .. ncl-1``, -1 none.
+    ncl : int
+        Clusters.
+    hz : (M,) float32
+        Height of each voxel centroid, metres.
+    head_min : float32
+        A cluster is kept when its highest centroid is at least this high, metres.
+
+    Returns
+    -------
+    members : (J,) int64
+        Voxel indices, kept clusters in label order, increasing within each.
+    starts, sizes : (C,) int64
+        Each kept cluster's first position in ``members`` and its voxel count.
+    """
+    counts = np.zeros(ncl, np.int64)
+    top = np.full(ncl, -np.inf, np.float32)
+    for i in range(labels.size):
+        c = labels[i]
+        if c >= 0:
+            counts[c] += 1
+            if hz[i] > top[c]:
+                top[c] = hz[i]
+    pos = np.full(ncl, -1, np.int64)
+    nk = 0
+    total = 0
+    for c in range(ncl):
+        if counts[c] > 0 and top[c] >= head_min:
+            pos[c] = total
+            total += counts[c]
+            nk += 1
+    starts = np.empty(nk, np.int64)
+    sizes = np.empty(nk, np.int64)
+    k = 0
+    for c in range(ncl):
+        if pos[c] >= 0:
+            starts[k] = pos[c]
+            sizes[k] = counts[c]
+            k += 1
+    members = np.empty(total, np.int64)
+    for i in range(labels.size):
+        c = labels[i]
+        if c >= 0 and pos[c] >= 0:
+            members[pos[c]] = i
+            pos[c] += 1
+    return members, starts, sizes
+
+
+@numba.njit(**_NJIT)
+def share_order(sub: NDArray[np.int64], sizes: NDArray[np.int64],
+                nk: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
+    """Voxels ordered by (group, head label) share, stably, and the shares' cumulative ends.
+
+    Parameters
+    ----------
+    sub : (J,) int64
+        Head label of each voxel within its group (-1: none), groups consecutive.
+    sizes : (C,) int64
+        Voxels per group.
+    nk : int
+        ``sub.max() + 2``.
+
+    Returns
+    -------
+    order : (J,) int64
+        ``argsort(group nk + sub + 1, kind="stable")``.
+    end_at : (C nk,) int64
+        Cumulative counts of the share keys (``cumsum(bincount(share))``).
+    """
+    C = sizes.size
+    cnt = np.zeros(C * nk, np.int64)
+    share = np.empty(sub.size, np.int64)
+    i = 0
+    for g in range(C):
+        for _ in range(sizes[g]):
+            k = g * nk + sub[i] + 1
+            share[i] = k
+            cnt[k] += 1
+            i += 1
+    end_at = np.empty(C * nk, np.int64)
+    run = 0
+    for k in range(C * nk):
+        run += cnt[k]
+        end_at[k] = run
+    pos = np.empty(C * nk, np.int64)
+    for k in range(C * nk):
+        pos[k] = end_at[k] - cnt[k]
+    order = np.empty(sub.size, np.int64)
+    for i in range(sub.size):
+        k = share[i]
+        order[pos[k]] = i
+        pos[k] += 1
+    return order, end_at
+
+
+@numba.njit(**_NJIT)
+def support_check(pts: NDArray[np.float32], z: NDArray[np.float32], fx: float, fy: float, cx: float, cy: float,
+                  gap: float) -> float:  # pragma: no cover - compiled
+    """The image part of ``PeopleDetector._support`` (the same value, numpy's float32 rounding).
+
+    Projects the candidate's points (those with ``z > 1e-3``, compared in float32) to pixels in
+    float32, takes the 25-75 % columns and the rows from just below its lowest pixel down 30 cm
+    (at the median depth), and reports whether most of that strip's depths are nearer than the
+    median by more than ``gap``.
+
+    Parameters
+    ----------
+    pts : (N, 3) float32
+        The candidate's voxel centroids, camera frame, metres.
+    z : (H, W) float32
+        The depth frame, metres, NaN unknown.
+    fx, fy, cx, cy : float
+        Intrinsics, pixels.
+    gap : float
+        ``ShapeLimits.occluder_gap_m``, metres.
+
+    Returns
+    -------
+    float
+        1.0 (hidden, or no evidence), 0.0 (floating), -1.0 (no point in front of the camera:
+        the caller's numpy path decides).
+    """
+    H, W = z.shape
+    n = 0
+    eps = np.float32(1e-3)
+    for i in range(pts.shape[0]):
+        if pts[i, 2] > eps:
+            n += 1
+    if n == 0:
+        return -1.0
+    fx32, fy32, cx32, cy32 = np.float32(fx), np.float32(fy), np.float32(cx), np.float32(cy)
+    u = np.empty(n, np.float64)
+    zs = np.empty(n, np.float32)
+    vmax = np.float32(-np.inf)
+    k = 0
+    for i in range(pts.shape[0]):
+        pz = pts[i, 2]
+        if pz > eps:
+            uu = fx32 * pts[i, 0] / pz + cx32
+            vv = fy32 * pts[i, 1] / pz + cy32
+            u[k] = np.float64(uu)
+            zs[k] = pz
+            if vv > vmax:
+                vmax = vv
+            k += 1
+    zs.sort()
+    h = n // 2
+    if n % 2 == 1:
+        zc = np.float64(zs[h])
+    else:
+        zc = np.float64((zs[h - 1] + zs[h]) / np.float32(2.0))
+    u.sort()
+    lims = np.empty(2, np.int64)
+    for t in range(2):
+        q = 25.0 if t == 0 else 75.0
+        pos = q / 100.0 * (n - 1)
+        i0 = min(max(int(np.floor(pos)), 0), n - 1)
+        j0 = min(i0 + 1, n - 1)
+        f = pos - i0
+        a = u[i0]
+        b = u[j0]
+        d = b - a
+        val = b - d * (1.0 - f) if f >= 0.5 else a + d * f
+        lims[t] = np.int64(np.rint(val))
+    v0 = np.int64(np.ceil(vmax)) + 1
+    v1 = v0 + np.int64(np.ceil(0.3 * fy / max(zc, 0.1)))
+    u0 = max(0, lims[0])
+    u1 = min(W, lims[1] + 1)
+    v0 = max(0, v0)
+    v1 = min(H, v1)
+    if u1 <= u0 or v1 <= v0:
+        return 1.0
+    thr = np.float32(zc - gap)
+    fin = 0
+    near = 0
+    for r in range(v0, v1):
+        for c in range(u0, u1):
+            x = z[r, c]
+            if np.isfinite(x):
+                fin += 1
+                if x < thr:
+                    near += 1
+    if fin < 5:
+        return 1.0
+    return 1.0 if near / fin >= 0.5 else 0.0
+
+
+@numba.njit(**_NJIT)
+def floor_fit_fraction(depth: NDArray[np.float32], G: NDArray[np.float32], d: np.float32, zmax: np.float32,
+                       thr: np.float32, below: np.float32) -> tuple[float, float]:  # pragma: no cover - compiled
+    """``PeopleDetector._floor_fit_fraction`` on the sparse grid ``[4::8, 4::8]`` (the same values).
+
+    Parameters
+    ----------
+    depth, G : (H, W) float32
+        Depth (metres, NaN unknown) and height per metre of depth of every pixel.
+    d : float32
+        Camera height above the cached floor, metres.
+    zmax : float32
+        Farthest depth used, metres.
+    thr, below : float32
+        Inlier band ``|h| < thr`` and the "below the floor" limit ``h < below``, metres.
+
+    Returns
+    -------
+    (inlier fraction, below fraction) : (float, float)
+        Over the grid pixels with finite depth up to ``zmax``; (0, 0) when there are none.
+    """
+    H, W = depth.shape
+    n = 0
+    inl = 0
+    low = 0
+    for v in range(4, H, 8):
+        for u in range(4, W, 8):
+            z = depth[v, u]
+            if np.isfinite(z) and z <= zmax:
+                n += 1
+                h = z * G[v, u] + d
+                if abs(h) < thr:
+                    inl += 1
+                if h < below:
+                    low += 1
+    if n == 0:
+        return 0.0, 0.0
+    return inl / n, low / n
+
+
+@numba.njit(**_NJIT)
+def pairwise_sum_any(a: NDArray[np.float64], s: int, n: int) -> float:  # pragma: no cover - compiled
+    """numpy's pairwise summation of ``a[s:s+n]`` for any ``n`` (halves above 128 values, the
+    first a multiple of 8, as numpy splits them), by an explicit stack (no recursion)."""
+    if n <= 128:
+        return pairwise_sum(a, s, n)
+    st_s = np.empty(64, np.int64)
+    st_n = np.empty(64, np.int64)
+    st_k = np.zeros(64, np.int64)  # 0: new, 1: left half being summed, 2: right half
+    st_l = np.empty(64, np.float64)
+    sp = 0
+    st_s[0] = s
+    st_n[0] = n
+    st_k[0] = 0
+    r = 0.0
+    while True:
+        nn = st_n[sp]
+        if nn <= 128:
+            r = pairwise_sum(a, st_s[sp], nn)
+            sp -= 1
+            while sp >= 0 and st_k[sp] == 2:  # a right half done: combine with its left
+                r = st_l[sp] + r
+                sp -= 1
+            if sp < 0:
+                return r
+            # a left half done: keep it, sum the right half next
+            st_l[sp] = r
+            st_k[sp] = 2
+            h = st_n[sp] // 2
+            h -= h % 8
+            st_s[sp + 1] = st_s[sp] + h
+            st_n[sp + 1] = st_n[sp] - h
+            st_k[sp + 1] = 0
+            sp += 1
+        else:
+            h = nn // 2
+            h -= h % 8
+            st_k[sp] = 1
+            st_s[sp + 1] = st_s[sp]
+            st_n[sp + 1] = h
+            st_k[sp + 1] = 0
+            sp += 1
+
+
+@numba.njit(**_NJIT)
+def tree_decision(X: NDArray[np.float64], feature: NDArray[np.int64], threshold: NDArray[np.float64],
+                  leaf: NDArray[np.float64], depth: int, base: float) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """``BoostedTrees.decision``: log-odds of each row of ``X`` (the same values: every tree walked
+    node by node, the leaves summed in numpy's pairwise order, then ``base`` added).
+
+    Parameters
+    ----------
+    X : (N, K) float64
+        Inputs.
+    feature, threshold : (T, 2**depth - 1)
+        Input index and threshold of each internal node (right when greater).
+    leaf : (T, 2**depth) float64
+        Leaf values.
+    depth : int
+        Tree depth.
+    base : float
+        Initial log-odds.
+
+    Returns
+    -------
+    (N,) float64
+    """
+    N = X.shape[0]
+    T = feature.shape[0]
+    nint = 2 ** depth - 1
+    out = np.empty(N, np.float64)
+    vals = np.empty(T, np.float64)
+    for i in range(N):
+        for t in range(T):
+            node = 0
+            for _ in range(depth):
+                node = 2 * node + 1 + (1 if X[i, feature[t, node]] > threshold[t, node] else 0)
+            vals[t] = leaf[t, node - nint]
+        out[i] = base + (0.0 + pairwise_sum_any(vals, 0, T))
+    return out
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) every kernel by running it on a tiny input."""
+    z = np.ones((2, 2), np.float32)
+    k = np.zeros(2, np.float32)
+    organized_points(z, k, k, np.empty((2, 2, 3), np.float32))
+    zf = z.ravel()
+    idx = np.empty(4, np.int32)
+    zk = np.empty(4, np.float32)
+    hk = np.empty(4, np.float32)
+    f32 = np.float32
+    m = band_pixels(zf, zf, f32(0.0), f32(0.0), f32(2.0), f32(6.0), idx, zk, hk)
+    xk, yk = np.empty(4, np.float32), np.empty(4, np.float32)
+    cell, key = np.empty(4, np.int32), np.empty(4, np.int32)
+    floor_points(idx, zk, hk, m, zf, zf, f32(-1.0), f32(-1.0), f32(0.0), f32(20.0), 3, 3, xk, yk, cell, key)
+    cell[:m] = 0
+    key[:m] = 0
+    wall, rises = np.zeros(1, np.bool_), np.zeros(1, np.bool_)
+    m = wall_filter(cell, key, xk, yk, hk, m, f32(2.4), True, f32(2.0), True, f32(2.4), wall, rises)
+    table = np.full(8, -1, np.int32)
+    uniq, _, _ = voxelize(key, xk, yk, hk, m, table)
+    voxel_components(uniq, 4, 2, 1)
+    cell_components(uniq, np.zeros(uniq.size, np.int64), 1, 1, table)
+    join_fragments(uniq, voxel_components(uniq, 4, 2, 1), 1, 1, 1, 10, table)
+    size_rank(np.zeros(2, np.int64), 1, 1, 10)
+    cluster_members(np.zeros(2, np.int64), 1, np.ones(2, np.float32), np.float32(1.0))
+    share_order(np.zeros(2, np.int64), np.full(1, 2), 2)
+    tree_decision(np.zeros((1, 1)), np.zeros((1, 1), np.int64), np.zeros((1, 1)), np.zeros((1, 2)), 1, 0.0)
+    pairwise_sum_any(np.zeros(300), 0, 300)
+    floor_fit_fraction(np.ones((9, 9), np.float32), np.ones((9, 9), np.float32), np.float32(0.0), np.float32(4.0),
+                       np.float32(0.06), np.float32(-0.18))
+    support_check(np.ones((3, 3), np.float32), np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3)
+    hh = np.linspace(0.0, 1.8, 12)
+    shape_groups(hh, hh.copy(), np.arange(12), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8),
+                 np.full(1, 15), 0.05)
+    profile_groups(hh, hh.copy(), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8), 0.05, 25)
+    dep = np.full((8, 8), 2.0, np.float32)
+    up = np.array([0.0, -1.0, 0.0])
+    hd = np.array([[0.0, 0.0, 2.0]])
+    one = np.full(1, 0.01)
+    image_profile_groups(dep, 5.0, 5.0, 3.5, 3.5, hd, up, one, np.arange(0.0, 0.61, 0.02), 0.3)
+    leg_profile_groups(dep, 5.0, 5.0, 3.5, 3.5, hd, up, one, one, np.arange(0.3, 0.91, 0.05), 0.35, 0.3)
