@@ -52,6 +52,7 @@ __all__ = [
     "sgm_cost_volume",
     "sgm_aggregate",
     "sgm_disparity",
+    "sgm_refine",
     "textured_mask",
     "nonoccluded_mask",
     "sample_pixels",
@@ -61,7 +62,7 @@ __all__ = [
 ]
 
 Score = Literal["ncc", "ssd"]
-Support = Literal["box", "adaptive", "sgm"]
+Support = Literal["box", "adaptive", "sgm", "sgm-refined"]
 
 #: Window sizes tried, in order, by ``window="auto"`` (odd, pixels).
 AUTO_WINDOWS = (11, 21, 41, 81)
@@ -577,15 +578,15 @@ def match_along_epipolar(
     modes = int(bool(rectified)) + int(F is not None) + int(rig is not None)
     if modes != 1:
         raise InputError("give exactly one geometry: rectified=True, F=... or rig=...")
-    if support not in ("box", "adaptive", "sgm"):
-        raise InputError(f"support must be 'box', 'adaptive' or 'sgm', got {support!r}")
-    if support == "sgm":
+    if support not in ("box", "adaptive", "sgm", "sgm-refined"):
+        raise InputError(f"support must be 'box', 'adaptive', 'sgm' or 'sgm-refined', got {support!r}")
+    if support in ("sgm", "sgm-refined"):
         if not rectified:
-            raise InputError("support='sgm' needs a rectified pair (rectified=True)")
+            raise InputError(f"support={support!r} needs a rectified pair (rectified=True)")
         if max_disparity is None:
-            raise InputError("support='sgm' needs max_disparity (the cost volume spans the whole range)")
+            raise InputError(f"support={support!r} needs max_disparity (the cost volume spans the whole range)")
         if score != "ncc" or shift != 0:
-            raise InputError("support='sgm' uses its own census + NCC cost: leave score='ncc' and shift=0")
+            raise InputError(f"support={support!r} uses its own census + NCC cost: leave score='ncc' and shift=0")
     if int(shift) != shift or shift < 0:
         raise InputError(f"shift must be a non-negative integer (pixels), got {shift!r}")
     if shift > min(windows[1]) // 2:
@@ -606,9 +607,10 @@ def match_along_epipolar(
         if Fm.shape != (3, 3) or not np.all(np.isfinite(Fm)):
             raise InputError(f"F must be a finite (3, 3) matrix, got shape {Fm.shape}")
 
-    if support == "sgm":
+    if support in ("sgm", "sgm-refined"):
         assert max_disparity is not None
-        return _sgm_match_points(left, right, pts, min_disparity, max_disparity, subpixel, lr_check, lr_tolerance_px)
+        return _sgm_match_points(left, right, pts, min_disparity, max_disparity, subpixel, lr_check, lr_tolerance_px,
+                                 refine=support == "sgm-refined")
     sup = None
     if support == "adaptive":
         sup = _Support.from_images(L, R, left, right, ADAPTIVE_WINDOWS)
@@ -890,6 +892,10 @@ _SGM_INVALID = 1.0
 #: Default SGM penalties (cost units) and the grey-level difference that halves P2, chosen on
 #: Motorcycle samples with seeds 1 to 3 (see :func:`sgm_aggregate`).
 SGM_P1, SGM_P2, SGM_P2_GRADIENT = 0.3, 3.0, 10.0
+#: Refinement of ``sgm_disparity(..., refine=True)``: window half size (px), colour gamma
+#: (CIELab units), distance gamma (px) of the colour-guided weighted median, and its passes.
+#: Chosen on Motorcycle's textured pixels outside the reported samples (seeds 0 to 4).
+WMF_RADIUS, WMF_GAMMA_C, WMF_GAMMA_P, WMF_PASSES = 5, 5.0, 5.0, 2
 
 
 def _shift_cols(a: NDArray[Any], d: int) -> NDArray[Any]:
@@ -1119,7 +1125,7 @@ def sgm_disparity(
     left: ArrayLike, right: ArrayLike, max_disparity: int, min_disparity: int = 0, *,
     census_window: int = 7, ncc_window: int = 3, p1: float = SGM_P1, p2: float = SGM_P2,
     p2_gradient: float = SGM_P2_GRADIENT, paths: int = 8, subpixel: bool = True, lr_check: bool = False,
-    lr_tolerance_px: float = 1.0, return_confidence: bool = False,
+    lr_tolerance_px: float = 1.0, return_confidence: bool = False, refine: bool = False,
 ) -> NDArray[np.float32] | tuple[NDArray[np.float32], NDArray[np.float32]]:
     """Dense disparity of a rectified pair by semi-global matching of our census + NCC cost.
 
@@ -1148,7 +1154,14 @@ def sgm_disparity(
         Its tolerance, pixels.
     return_confidence : bool
         Also return the confidence ``1 - best / second best`` aggregated cost (second best
-        more than 2 disparities away), 0..1.
+        more than 2 disparities away), 0..1; with ``refine`` the weighted median's support
+        (:func:`sgm_refine`).
+    refine : bool
+        Repair depth edges (:func:`sgm_refine`): aggregate the right view too, keep the pixels
+        passing the left-right check (1 px) and replace every disparity by the colour-guided
+        weighted median of the consistent ones around it (:data:`WMF_RADIUS`, two passes).
+        About 1.7 times the plain run. With ``lr_check`` the check is then applied to the
+        refined map.
 
     Returns
     -------
@@ -1170,13 +1183,16 @@ def sgm_disparity(
     del S
     disp = (k + dmin).astype(np.float32)
     disp[:, : min(dmin, disp.shape[1])] = np.nan  # no candidate inside the right image
-    if lr_check:
+    if lr_check or refine:
         disp_r = _sgm_right_disparity(C, right, dmin, subpixel, p1, p2, p2_gradient, paths)
         del C
-        x = np.arange(disp.shape[1], dtype=np.float64)[None, :] - disp
-        back = _read_rows(disp_r, x, np.arange(disp.shape[0])[:, None].repeat(disp.shape[1], 1))
-        with np.errstate(invalid="ignore"):
-            disp[~(np.abs(disp - back) <= lr_tolerance_px)] = np.nan
+        if refine:
+            ref, support = sgm_refine(disp, disp_r, left)
+            disp = ref.astype(np.float32)
+            conf = support
+        if lr_check:
+            with np.errstate(invalid="ignore"):
+                disp[~(np.abs(disp - _back_disparity(disp, disp_r)) <= lr_tolerance_px)] = np.nan
     if return_confidence:
         assert conf is not None
         conf = conf.astype(np.float32)
@@ -1197,6 +1213,104 @@ def _sgm_right_disparity(C: NDArray[np.float32], right: ArrayLike, dmin: int, su
     return disp_r
 
 
+def _back_disparity(disp: NDArray[Any], disp_r: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Right-map disparity (H, W) at each left pixel's match ``u - disp`` (nearest pixel), NaN
+    where the match is unknown or outside the image."""
+    h, w = disp.shape
+    x = np.arange(w, dtype=np.float64)[None, :] - disp.astype(np.float64)
+    return _read_rows(disp_r, x, np.arange(h)[:, None].repeat(w, 1))
+
+
+def sgm_refine(
+    disparity: ArrayLike, disparity_right: ArrayLike, guide: ArrayLike, *, tolerance_px: float = 1.0,
+    radius: int = WMF_RADIUS, gamma_c: float = WMF_GAMMA_C, gamma_p: float = WMF_GAMMA_P,
+    passes: int = WMF_PASSES, pixels: ArrayLike | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Repair a left disparity map at depth edges: left-right check, then a colour-guided
+    weighted median of the consistent disparities.
+
+    A left pixel (u, v) is consistent when the right map at its match ``round(u - d)`` differs
+    from d by at most ``tolerance_px``. Then, ``passes`` times, every pixel's disparity becomes
+    the weighted median of the consistent pixels q in the ``(2 radius + 1)^2`` window around
+    it, weighted by ``exp(-dE(p, q) / gamma_c - |p - q| / gamma_p)`` with dE the CIELab
+    distance in the guide (the weighted median filter used to post-process stereo maps, e.g.
+    Ma et al., "Constant time weighted median filtering for stereo matching and beyond",
+    ICCV 2013). Near a depth edge the pixels of the pixel's own colour, and thus most often of
+    its own surface, outvote the disparities that semi-global matching smeared across the
+    edge ("foreground fattening"); inconsistent pixels (mismatches) never vote. Later passes
+    filter the previous pass's output with the same consistent set.
+
+    Parameters
+    ----------
+    disparity : array_like, shape (H, W)
+        Left disparity map, pixels (``u_left - u_right``), NaN where unknown.
+    disparity_right : array_like, shape (H, W)
+        Right disparity map of the same pair (``u_left = u_right + d``), NaN where unknown.
+    guide : array_like, shape (H, W, 3) or (H, W)
+        The left image (RGB; grey images use lightness only).
+    tolerance_px : float
+        Left-right check tolerance, pixels.
+    radius : int
+        Window half size, pixels.
+    gamma_c, gamma_p : float
+        Colour (CIELab units) and distance (pixels) scales of the weights.
+    passes : int
+        Filter passes (>= 1).
+    pixels : array_like, shape (N, 2), optional
+        (u, v) integer pixels: the last pass is computed only there and the result is (N,).
+
+    Returns
+    -------
+    disparity : ndarray, shape (H, W) or (N,)
+        Refined disparity, pixels; NaN where the input is NaN.
+    support : ndarray, same shape
+        Share of the last median's weight within 1 px of it, 0..1 (0 where no consistent
+        pixel voted or the input is NaN): a confidence.
+    """
+    from .depth_kernels import weighted_median
+
+    D = np.asarray(disparity, dtype=np.float64)
+    DR = np.asarray(disparity_right, dtype=np.float64)
+    if D.ndim != 2 or D.shape != DR.shape:
+        raise InputError(f"disparity maps must both be (H, W), got {D.shape} and {DR.shape}")
+    if isinstance(radius, bool) or int(radius) != radius or radius < 1:
+        raise InputError(f"radius must be a positive integer (pixels), got {radius!r}")
+    if isinstance(passes, bool) or int(passes) != passes or passes < 1:
+        raise InputError(f"passes must be a positive integer, got {passes!r}")
+    if not (gamma_c > 0 and gamma_p > 0):
+        raise InputError(f"gamma_c and gamma_p must be positive, got {gamma_c} and {gamma_p}")
+    lab = to_lab(guide, "guide").astype(np.float64)
+    if lab.shape[:2] != D.shape:
+        raise InputError(f"guide is {lab.shape[1]}x{lab.shape[0]} px but the maps are {D.shape[1]}x{D.shape[0]} px")
+    if lab.shape[2] == 1:
+        lab = np.concatenate([lab, np.zeros(lab.shape[:2] + (2,))], axis=2)
+    with np.errstate(invalid="ignore"):
+        valid = np.isfinite(D) & (np.abs(D - _back_disparity(D, DR)) <= tolerance_px)
+    known = np.isfinite(D)
+    vs, us = np.nonzero(known)
+    every = np.column_stack([us, vs]).astype(np.int64)
+    last: NDArray[np.int64] | None = None
+    if pixels is not None:
+        last = np.asarray(pixels, dtype=np.int64).reshape(-1, 2)
+        h, w = D.shape
+        if len(last) and (last.min() < 0 or (last[:, 0] >= w).any() or (last[:, 1] >= h).any()):
+            raise InputError("pixels must lie inside the maps")
+    cur = D.copy()
+    for i in range(int(passes)):
+        if i == passes - 1 and last is not None:
+            med, sup = weighted_median(cur, valid, lab, last, int(radius), gamma_c, gamma_p)
+            bad = ~known[last[:, 1], last[:, 0]]
+            med[bad], sup[bad] = np.nan, 0.0
+            return med, sup
+        med, sup = weighted_median(cur, valid, lab, every, int(radius), gamma_c, gamma_p)
+        nxt = np.full_like(cur, np.nan)
+        nxt[vs, us] = med
+        cur = nxt
+    support = np.zeros_like(cur)
+    support[vs, us] = sup
+    return cur, support
+
+
 def _read_rows(img: NDArray[np.float64], u: NDArray[np.float64], v: NDArray[np.int64]) -> NDArray[np.float64]:
     """``img[v, round(u)]`` (same shape as ``u``), NaN where ``u`` is NaN or outside the image."""
     w = img.shape[1]
@@ -1210,10 +1324,12 @@ def _read_rows(img: NDArray[np.float64], u: NDArray[np.float64], v: NDArray[np.i
 
 def _sgm_match_points(
     left: ArrayLike, right: ArrayLike, pts: NDArray[np.float64], min_disparity: float, max_disparity: float,
-    subpixel: bool, lr_check: bool, lr_tolerance_px: float,
+    subpixel: bool, lr_check: bool, lr_tolerance_px: float, refine: bool = False,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``match_along_epipolar(..., rectified=True, support="sgm")``: the aggregated volume of
-    :func:`sgm_disparity` (default parameters) read at the points' nearest pixels."""
+    :func:`sgm_disparity` (default parameters) read at the points' nearest pixels;
+    ``support="sgm-refined"`` (``refine``): the map of ``sgm_disparity(..., refine=True)``
+    there, its weighted median's support as the confidence."""
     h, w = to_gray(left, "left").shape
     dmin, dmax = int(np.ceil(min_disparity)), int(np.floor(max_disparity))
     if dmin < 0:
@@ -1228,6 +1344,26 @@ def _sgm_match_points(
     ok = (iu >= dmin) & (iu < w) & (iv >= 0) & (iv < h)
     matches = np.full((len(pts), 2), np.nan)
     conf = np.zeros(len(pts))
+    if refine:
+        k, _ = _wta(S, subpixel, False)
+        del S
+        disp = k + dmin
+        disp[:, : min(dmin, w)] = np.nan
+        disp_r = _sgm_right_disparity(C, right, dmin, subpixel, SGM_P1, SGM_P2, SGM_P2_GRADIENT, 8)
+        del C
+        if ok.any():
+            d, c = sgm_refine(disp, disp_r, left, pixels=np.column_stack([iu[ok], iv[ok]]))
+            matches[ok, 0] = pts[ok, 0] - d
+            matches[ok, 1] = pts[ok, 1]
+            conf[ok] = c
+        matches[~np.isfinite(matches[:, 0])] = np.nan
+        if lr_check:
+            back = matches.copy()
+            back[:, 0] = matches[:, 0] + _read_rows(disp_r, matches[:, 0], np.clip(iv, 0, h - 1))
+            good = left_right_check(pts, back, lr_tolerance_px)
+            matches[~good] = np.nan
+            conf[~good] = 0.0
+        return matches, conf
     if ok.any():
         k, c = _wta(S[iv[ok], iu[ok]], subpixel, True)
         assert c is not None
