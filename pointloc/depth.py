@@ -53,6 +53,7 @@ __all__ = [
     "sgm_aggregate",
     "sgm_disparity",
     "sgm_refine",
+    "sgm_refined_disparity",
     "textured_mask",
     "nonoccluded_mask",
     "sample_pixels",
@@ -896,6 +897,14 @@ SGM_P1, SGM_P2, SGM_P2_GRADIENT = 0.3, 3.0, 10.0
 #: (CIELab units), distance gamma (px) of the colour-guided weighted median, and its passes.
 #: Chosen on Motorcycle's textured pixels outside the reported samples (seeds 0 to 4).
 WMF_RADIUS, WMF_GAMMA_C, WMF_GAMMA_P, WMF_PASSES = 5, 5.0, 5.0, 2
+#: Semi-global matcher of :func:`sgm_refined_disparity` (``support="sgm-refined"``): a 3 px
+#: census (weight 0.5) plus ``0.1 (1 - NCC)`` over 3 px, and P2 halved by a CIELab colour
+#: difference of 2 between neighbours. It smears less across depth edges than the plain
+#: matcher's 7 px census, at the price of noise that the weighted median of
+#: :func:`sgm_refine` removes. Chosen, like :data:`WMF_RADIUS`, on Motorcycle's textured
+#: pixels outside the reported samples (seeds 0 to 4).
+SGM_REFINED: dict[str, Any] = {"census_window": 3, "ncc_window": 3, "census_weight": 0.5, "ncc_weight": 0.1,
+                               "p1": 0.3, "p2": 3.0, "p2_gradient": 2.0, "p2_colour": True}
 
 
 def _shift_cols(a: NDArray[Any], d: int) -> NDArray[Any]:
@@ -1005,7 +1014,7 @@ def _sgm_step(prev: NDArray[np.float32], cost: NDArray[np.float32], p1: float,
 
 def sgm_aggregate(
     cost: NDArray[np.float32], guide: ArrayLike, p1: float = SGM_P1, p2: float = SGM_P2,
-    p2_gradient: float = SGM_P2_GRADIENT, paths: int = 8,
+    p2_gradient: float = SGM_P2_GRADIENT, paths: int = 8, p2_colour: bool = False,
 ) -> NDArray[np.float32]:
     """Semi-global aggregation of a cost volume along 8 (or 4) scanline directions.
 
@@ -1027,6 +1036,10 @@ def sgm_aggregate(
         Grey-level difference (0..255) that halves ``P2``; 0 keeps ``P2`` constant.
     paths : {8, 4}
         Horizontal and vertical paths, plus the four diagonals for 8.
+    p2_colour : bool
+        Take ``|I(p) - I(p - r)|`` as the CIELab colour difference of the guide (:func:`to_lab`;
+        ``p2_gradient`` then in CIELab units) instead of the grey-level one, so that jumps are
+        also cheap between surfaces of equal brightness but different colour.
 
     Returns
     -------
@@ -1046,15 +1059,16 @@ def sgm_aggregate(
     if not 0 <= p1 <= p2:
         raise InputError(f"penalties must satisfy 0 <= p1 <= p2, got {p1} and {p2}")
     h, w, _ = C.shape
-    I = to_gray(guide, "guide")
-    if I.shape != (h, w):
+    I: NDArray[np.float32] = to_lab(guide, "guide") if p2_colour else to_gray(guide, "guide")
+    if I.shape[:2] != (h, w):
         raise InputError(f"guide is {I.shape[1]}x{I.shape[0]} px but the volume is {w}x{h} px")
     f1 = np.float32(p1)
 
     def pen(a: NDArray[np.float32], b: NDArray[np.float32]) -> NDArray[np.float32]:
         if p2_gradient <= 0:
             return np.full((len(a), 1), p2, dtype=np.float32)
-        return np.maximum(np.float32(p2) / (1.0 + np.abs(a - b) / np.float32(p2_gradient)), f1)[:, None]
+        diff = np.sqrt(np.square(a - b).sum(axis=-1)) if a.ndim == 2 else np.abs(a - b)
+        return np.maximum(np.float32(p2) / (1.0 + diff / np.float32(p2_gradient)), f1)[:, None]
 
     S = np.zeros_like(C)
     for sgn in (1, -1):  # along rows, all rows at once
@@ -1126,6 +1140,7 @@ def sgm_disparity(
     census_window: int = 7, ncc_window: int = 3, p1: float = SGM_P1, p2: float = SGM_P2,
     p2_gradient: float = SGM_P2_GRADIENT, paths: int = 8, subpixel: bool = True, lr_check: bool = False,
     lr_tolerance_px: float = 1.0, return_confidence: bool = False, refine: bool = False,
+    census_weight: float = 0.5, ncc_weight: float = 0.25, p2_colour: bool = False,
 ) -> NDArray[np.float32] | tuple[NDArray[np.float32], NDArray[np.float32]]:
     """Dense disparity of a rectified pair by semi-global matching of our census + NCC cost.
 
@@ -1146,6 +1161,9 @@ def sgm_disparity(
     census_window, ncc_window, p1, p2, p2_gradient, paths
         See :func:`sgm_cost_volume` and :func:`sgm_aggregate`. The defaults were chosen on
         Motorcycle samples with seeds 1 to 3 (costs in 0..1, penalties in the same units).
+    census_weight, ncc_weight, p2_colour
+        See :func:`sgm_cost_volume` and :func:`sgm_aggregate`
+        (:func:`sgm_refined_disparity` sets them with :data:`SGM_REFINED`).
     subpixel : bool
         Parabolic sub-pixel refinement.
     lr_check : bool
@@ -1176,15 +1194,16 @@ def sgm_disparity(
     H. Hirschmuller, "Stereo processing by semiglobal matching and mutual information",
     IEEE TPAMI 30(2), 328-341, 2008.
     """
-    C = sgm_cost_volume(left, right, max_disparity, min_disparity, census_window, ncc_window)
+    C = sgm_cost_volume(left, right, max_disparity, min_disparity, census_window, ncc_window, census_weight,
+                        ncc_weight)
     dmin = int(min_disparity)
-    S = sgm_aggregate(C, left, p1, p2, p2_gradient, paths)
+    S = sgm_aggregate(C, left, p1, p2, p2_gradient, paths, p2_colour)
     k, conf = _wta(S, subpixel, return_confidence)
     del S
     disp = (k + dmin).astype(np.float32)
     disp[:, : min(dmin, disp.shape[1])] = np.nan  # no candidate inside the right image
     if lr_check or refine:
-        disp_r = _sgm_right_disparity(C, right, dmin, subpixel, p1, p2, p2_gradient, paths)
+        disp_r = _sgm_right_disparity(C, right, dmin, subpixel, p1, p2, p2_gradient, paths, p2_colour)
         del C
         if refine:
             ref, support = sgm_refine(disp, disp_r, left)
@@ -1201,11 +1220,49 @@ def sgm_disparity(
     return disp
 
 
+def sgm_refined_disparity(
+    left: ArrayLike, right: ArrayLike, max_disparity: int, min_disparity: int = 0, *,
+    lr_check: bool = False, lr_tolerance_px: float = 1.0, return_confidence: bool = False,
+) -> NDArray[np.float32] | tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """Dense disparity of a rectified pair, repaired at depth edges: our semi-global matcher
+    with the sharper cost and colour-adapted P2 of :data:`SGM_REFINED`, left and right maps,
+    then :func:`sgm_refine` (left-right check and the colour-guided weighted median of the
+    consistent disparities).
+
+    This is ``sgm_disparity(left, right, max_disparity, min_disparity, refine=True,
+    **SGM_REFINED)`` and what ``match_along_epipolar(..., rectified=True,
+    support="sgm-refined")`` reads at its points. On the 741x500 Motorcycle pair with 81
+    disparities: about 2.3 times the plain :func:`sgm_disparity` (two aggregations, the
+    median filter), 240 MB of volumes.
+
+    Parameters
+    ----------
+    left, right : array_like, shape (H, W) or (H, W, 3)
+        Rectified images (uint8 RGB or grey), the same size.
+    max_disparity, min_disparity : int
+        Disparity range searched, pixels (``u_left - u_right``), inclusive.
+    lr_check, lr_tolerance_px : bool, float
+        Set NaN where the refined map and the right map disagree by more than the tolerance
+        (pixels).
+    return_confidence : bool
+        Also return the weighted median's support (:func:`sgm_refine`), 0..1.
+
+    Returns
+    -------
+    disparity : ndarray, shape (H, W), float32
+        Pixels; NaN where unknown.
+    confidence : ndarray, shape (H, W), float32
+        Only with ``return_confidence``.
+    """
+    return sgm_disparity(left, right, max_disparity, min_disparity, refine=True, lr_check=lr_check,
+                         lr_tolerance_px=lr_tolerance_px, return_confidence=return_confidence, **SGM_REFINED)
+
+
 def _sgm_right_disparity(C: NDArray[np.float32], right: ArrayLike, dmin: int, subpixel: bool, p1: float,
-                         p2: float, p2_gradient: float, paths: int) -> NDArray[np.float64]:
+                         p2: float, p2_gradient: float, paths: int, p2_colour: bool = False) -> NDArray[np.float64]:
     """Disparity map (H, W) of the right image from the same cost volume, for the left-right
     check (``u_left = x_right + d``)."""
-    SR = sgm_aggregate(_right_view(C, dmin), right, p1, p2, p2_gradient, paths)
+    SR = sgm_aggregate(_right_view(C, dmin), right, p1, p2, p2_gradient, paths, p2_colour)
     kr, _ = _wta(SR, subpixel, False)
     disp_r = kr + dmin
     w = disp_r.shape[1]
@@ -1337,19 +1394,20 @@ def _sgm_match_points(
     dmax = min(dmax, w - 1)
     if dmax < dmin:
         raise InputError(f"no integer disparity in [{min_disparity}, {max_disparity}] for support='sgm'")
-    C = sgm_cost_volume(left, right, dmax, dmin)
-    S = sgm_aggregate(C, left)
     iu = np.round(pts[:, 0]).astype(np.int64)
     iv = np.round(pts[:, 1]).astype(np.int64)
     ok = (iu >= dmin) & (iu < w) & (iv >= 0) & (iv < h)
     matches = np.full((len(pts), 2), np.nan)
     conf = np.zeros(len(pts))
     if refine:
-        k, _ = _wta(S, subpixel, False)
-        del S
+        cfg = SGM_REFINED
+        C = sgm_cost_volume(left, right, dmax, dmin, cfg["census_window"], cfg["ncc_window"],
+                            cfg["census_weight"], cfg["ncc_weight"])
+        pen = (cfg["p1"], cfg["p2"], cfg["p2_gradient"], 8, cfg["p2_colour"])
+        k, _ = _wta(sgm_aggregate(C, left, *pen), subpixel, False)
         disp = k + dmin
         disp[:, : min(dmin, w)] = np.nan
-        disp_r = _sgm_right_disparity(C, right, dmin, subpixel, SGM_P1, SGM_P2, SGM_P2_GRADIENT, 8)
+        disp_r = _sgm_right_disparity(C, right, dmin, subpixel, *pen)
         del C
         if ok.any():
             d, c = sgm_refine(disp, disp_r, left, pixels=np.column_stack([iu[ok], iv[ok]]))
@@ -1364,6 +1422,8 @@ def _sgm_match_points(
             matches[~good] = np.nan
             conf[~good] = 0.0
         return matches, conf
+    C = sgm_cost_volume(left, right, dmax, dmin)
+    S = sgm_aggregate(C, left)
     if ok.any():
         k, c = _wta(S[iv[ok], iu[ok]], subpixel, True)
         assert c is not None
