@@ -313,6 +313,87 @@ def test_sgm_through_match_along_epipolar_on_a_slanted_plane() -> None:
         dp.sgm_aggregate(np.zeros((5, 5, 3), np.float32), np.zeros((5, 5), np.uint8), paths=6)
 
 
+def _forward_right_map(D: np.ndarray) -> np.ndarray:
+    """Right disparity map of a left map by forward warping (the nearer surface wins)."""
+    h, w = D.shape
+    v, u = np.mgrid[0:h, 0:w]
+    x = u - np.round(D).astype(int)
+    ok = (x >= 0) & (x < w)
+    DR = np.full((h, w), -np.inf)
+    np.maximum.at(DR, (v[ok], x[ok]), D[ok])
+    return np.where(np.isfinite(DR), DR, np.nan)
+
+
+@pytest.mark.parametrize("band", [1, 2, 3])
+def test_sgm_refine_repairs_foreground_fattening(band: int) -> None:
+    left, _, D = edge_pair()
+    visible = np.ones(D.shape, bool)
+    visible[:, :10] = False
+    visible[70:170, 126:140] = False  # background strip hidden behind the square in the right image
+    fat = D.copy()
+    fat[70 - band : 170 + band, 140 - band : 220 + band] = 24.0  # the square smeared into the background
+    smeared = (fat != D) & visible
+    # the smeared pixels fail the left-right check against the true right map: the colour-guided
+    # median of the consistent ones gives them back the background's disparity, the rest is kept
+    R, support = dp.sgm_refine(fat, _forward_right_map(D), left)
+    assert np.mean(R[smeared] == D[smeared]) >= 0.98, band
+    assert np.mean(R[~smeared & visible] == D[~smeared & visible]) >= 0.999
+    assert np.all((support >= 0) & (support <= 1)) and np.median(support[smeared]) > 0.9
+    if band == 1:  # even when both maps agree on the smear, the background's colour outvotes it
+        R, _ = dp.sgm_refine(fat, _forward_right_map(fat), left)
+        assert np.mean(R[smeared] == D[smeared]) >= 0.9
+    # only the given pixels: the dense result there; a grey guide (lightness only) works too
+    px = np.array([[220, 100], [150, 100], [100, 50]])
+    R, _ = dp.sgm_refine(fat, _forward_right_map(D), left)
+    r, _ = dp.sgm_refine(fat, _forward_right_map(D), left, pixels=px)
+    assert r.shape == (3,) and np.array_equal(r, R[px[:, 1], px[:, 0]])
+    r, _ = dp.sgm_refine(fat, _forward_right_map(D), cv2.cvtColor(left, cv2.COLOR_RGB2GRAY), pixels=px)
+    assert r.shape == (3,) and np.all(np.isin(r, [10.0, 24.0]))
+
+
+def test_sgm_refined_matcher_and_bad_input() -> None:
+    left, right, D = edge_pair()
+    visible = np.ones(D.shape, bool)
+    visible[:, :10] = False
+    visible[70:170, 126:140] = False
+    plain = np.abs(dp.sgm_disparity(left, right, 40) - D)[visible]
+    disp, conf = dp.sgm_refined_disparity(left, right, 40, return_confidence=True)
+    refined = np.abs(disp - D)[visible]
+    assert np.mean(refined <= 1.0) >= 0.999 and np.mean(refined <= 1.0) >= np.mean(plain <= 1.0)
+    assert np.all((conf >= 0) & (conf <= 1))
+    checked = dp.sgm_refined_disparity(left, right, 40, lr_check=True)
+    assert np.isnan(checked[70:170, 126:140]).mean() >= 0.9 and np.isfinite(checked[visible]).mean() >= 0.97
+    # through match_along_epipolar: the dense map read at the nearest pixels
+    rig = StereoRig(small_rig().left, small_rig().left, Transform(np.eye(3), [-0.1, 0, 0]))
+    left2, right2, hit = plane_pair(rig, normal=(0.0, 0.1, 1.0), dist_m=1.5)
+    pts = grid_points()
+    m, c = dp.match_along_epipolar(left2, right2, pts, rectified=True, max_disparity=60, support="sgm-refined")
+    err = np.abs(pts[:, 0] - m[:, 0] - 30.0 / hit(pts)[:, 2])
+    assert np.median(err) < 0.25 and np.max(err) < 0.5
+    assert np.array_equal(m[:, 1], pts[:, 1]) and np.all((c > 0) & (c <= 1))
+    dense = dp.sgm_refined_disparity(left2, right2, 60)
+    iu, iv = np.round(pts[:, 0]).astype(int), np.round(pts[:, 1]).astype(int)
+    assert np.allclose(pts[:, 0] - m[:, 0], dense[iv, iu], atol=1e-4)
+    m2, _ = dp.match_along_epipolar(left2, right2, pts, rectified=True, max_disparity=60, support="sgm-refined",
+                                    lr_check=True)
+    assert np.allclose(m2, m)
+    with pytest.raises(InputError, match="rectified"):
+        dp.match_along_epipolar(left, right, pts, F=np.eye(3), support="sgm-refined")
+    with pytest.raises(InputError, match="max_disparity"):
+        dp.match_along_epipolar(left, right, pts, rectified=True, support="sgm-refined")
+    with pytest.raises(InputError, match="score"):
+        dp.match_along_epipolar(left, right, pts, rectified=True, max_disparity=40, support="sgm-refined",
+                                score="ssd")
+    for kw, msg in (({"radius": 0}, "radius"), ({"passes": 0}, "passes"), ({"gamma_c": 0.0}, "gamma"),
+                    ({"pixels": [[W, 0]]}, "pixels")):
+        with pytest.raises(InputError, match=msg):
+            dp.sgm_refine(D, D, left, **kw)
+    with pytest.raises(InputError, match="maps"):
+        dp.sgm_refine(D, D[:, :-1], left)
+    with pytest.raises(InputError, match="guide"):
+        dp.sgm_refine(D, D, left[:, :-1])
+
+
 # --- Motorcycle (scikit-image's Middlebury 2014 pair, real) -------------------------------------
 #: The reported matcher on Motorcycle: NCC, 9 px window shiftable by 4 px, averaged with the
 #: 11 and 35 px adaptive-support-weight windows.
@@ -329,20 +410,27 @@ def motorcycle_points(n: int, window: int, seed: int = 0):
 @pytest.fixture(scope="module")
 def motorcycle_within_1px() -> dict:
     """Share within 1 px of the truth at 300 textured / continuous pixels (seed 0) of the
-    adaptive NCC, our semi-global matcher (census + NCC cost), the box NCC (9 px, shift 4), the
-    report's SSD (11 px) and OpenCV's SGBM."""
+    adaptive NCC, our semi-global matcher (census + NCC cost), the same refined at depth edges
+    (``support="sgm-refined"``), the box NCC (9 px, shift 4), the report's SSD (11 px) and
+    OpenCV's SGBM. Each method matches both sets in one call (one dense map for the SGM ones)."""
     mc, disp, sets = motorcycle_points(300, 11)
     sgbm = dp.dense_disparity(mc.left, mc.right, max_disparity=80)
-    methods = {"ours": OURS, "sgm": {"support": "sgm"}, "box": {"window": 9, "shift": 4},
-               "ssd": {"window": 11, "score": "ssd"}}
+    methods = {"ours": OURS, "sgm": {"support": "sgm"}, "refined": {"support": "sgm-refined"},
+               "box": {"window": 9, "shift": 4}, "ssd": {"window": 11, "score": "ssd"}}
+    names = list(sets)
+    pts = np.vstack([sets[k] for k in names])
+    part = np.repeat(np.arange(len(names)), [len(sets[k]) for k in names])
+    iu, iv = pts[:, 0].astype(int), pts[:, 1].astype(int)
+    dt = disp[iv, iu]
     res: dict = {}
-    for name, pts in sets.items():
-        iu, iv = pts[:, 0].astype(int), pts[:, 1].astype(int)
-        dt = disp[iv, iu]
-        for label, kw in methods.items():
-            m, _ = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, **kw)
-            res[name, label] = float(np.mean(np.abs(pts[:, 0] - m[:, 0] - dt) <= 1.0))
-        res[name, "sgbm"] = float(np.mean(np.abs(sgbm[iv, iu] - dt) <= 1.0))
+    for label, kw in methods.items():
+        m, _ = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, **kw)
+        ok = np.abs(pts[:, 0] - m[:, 0] - dt) <= 1.0  # every point counts, NaN as a miss
+        for j, name in enumerate(names):
+            res[name, label] = float(np.mean(ok[part == j]))
+    ok = np.abs(sgbm[iv, iu] - dt) <= 1.0
+    for j, name in enumerate(names):
+        res[name, "sgbm"] = float(np.mean(ok[part == j]))
     return res
 
 
@@ -358,13 +446,20 @@ def test_motorcycle_ncc_within_1px_and_vs_sgbm(motorcycle_within_1px) -> None:
     assert res["continuous", "sgm"] >= 0.95, res
     for name in ("textured", "continuous"):
         assert res[name, "sgm"] >= res[name, "sgbm"] + 0.03 and res[name, "sgm"] >= res[name, "box"], (name, res)
+    # refined at depth edges: above the plain semi-global matcher on all textured pixels, and far
+    # above SGBM on both sets
+    assert res["textured", "refined"] >= res["textured", "sgm"] + 0.02, res
+    assert res["continuous", "refined"] >= 0.98, res
+    for name in ("textured", "continuous"):
+        assert res[name, "refined"] >= res[name, "sgbm"] + 0.03, (name, res)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 4 bar not met: 93.0 % (adaptive NCC) and 92.0 % (semi-global "
-                                       "census + NCC) of all textured Motorcycle pixels within 1 px "
-                                       "(continuous set 99.0 % and 99.3 %), see docs/chapters/05-depth.md")
+@pytest.mark.xfail(strict=True, reason="issue 4 bar not met: 94.7 % (semi-global refined at depth edges), "
+                                       "93.0 % (adaptive NCC) and 92.0 % (semi-global) of all textured "
+                                       "Motorcycle pixels within 1 px (continuous set 99.7 %, 99.0 %, 99.3 %), "
+                                       "see docs/chapters/05-depth.md")
 def test_motorcycle_textured_95_percent_bar(motorcycle_within_1px) -> None:
-    best = max(motorcycle_within_1px["textured", m] for m in ("ours", "sgm"))
+    best = max(motorcycle_within_1px["textured", m] for m in ("ours", "sgm", "refined"))
     assert best >= 0.95, motorcycle_within_1px
 
 
