@@ -3,7 +3,8 @@
 :func:`bench_matching` runs :func:`pointloc.depth.match_along_epipolar` (rectified) with each
 method on seeded textured pixels of scikit-image's Middlebury 2014 Motorcycle pair (the
 semi-global ``support="sgm"`` row times one dense aggregation of the pair, whatever the number of
-points) and times
+points, and the ``support="sgm-refined"`` row the left and right aggregations and the weighted
+median of :func:`pointloc.depth.sgm_refined_disparity`) and times
 OpenCV's semi-global matcher (:func:`pointloc.depth.dense_disparity`, one dense map of the
 pair) in the same run as the peer; each row also gives the share of the points within 1 and
 2 px of the ground truth. Run on one core by :func:`pointloc.bench.run_bench`.
@@ -25,6 +26,7 @@ __all__ = ["METHODS", "bench_matching", "bench_section"]
 METHODS: dict[str, dict[str, Any]] = {
     "adaptive NCC (9 px shift 4 + ASW 11, 35)": {"window": 9, "shift": 4, "support": "adaptive"},
     "semi-global census + NCC (dense, read at the points)": {"support": "sgm"},
+    "semi-global refined: LR check + colour weighted median (dense)": {"support": "sgm-refined"},
     "box NCC 9 px shift 4": {"window": 9, "shift": 4},
     "box NCC 11 px": {"window": 11},
     "report SSD 11 px": {"window": 11, "score": "ssd"},

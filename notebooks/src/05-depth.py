@@ -131,6 +131,13 @@ plt.tight_layout(); plt.show()
 #   directions with the SGM recursion (Hirschmuller 2008, penalty P2 lowered across intensity
 #   edges), winner-take-all and a parabola, read at the points (`dp.sgm_disparity` is the
 #   dense map);
+# * **ours, semi-global refined**: `support="sgm-refined"`: the same matcher with a sharper
+#   cost (census over 3 px plus 0.1 (1 - NCC) over 3 px) and P2 lowered across *colour* edges,
+#   run from both images; the pixels failing the left-right check lose their vote and every
+#   disparity becomes the colour-guided weighted median of the consistent ones within 5 px
+#   (`dp.sgm_refine`), so that near a depth edge the pixels of the point's own colour (its own
+#   surface, most often) outvote the disparity smeared across the edge
+#   (`dp.sgm_refined_disparity` is the dense map);
 # * the same shiftable 9 px window alone (`support="box"`, the default), plain NCC 11 px, and
 #   the report's SSD 11 px;
 # * OpenCV's SGBM (with and without the WLS filter) computed densely in the same run.
@@ -143,9 +150,11 @@ sgbm = dp.dense_disparity(mc.left, mc.right, max_disparity=80)
 sgbm_wls = dp.dense_disparity(mc.left, mc.right, max_disparity=80, wls=True)
 OURS = dict(window=9, shift=4, support="adaptive")
 SGM = dict(support="sgm")
+REFINED = dict(support="sgm-refined")
 methods = {
     "ours: adaptive NCC": OURS,
     "ours: semi-global": SGM,
+    "ours: SGM refined": REFINED,
     "NCC 9 px, shift 4 (box)": dict(window=9, shift=4),
     "NCC 11 px": dict(window=11),
     "report: SSD 11 px": dict(window=11, score="ssd"),
@@ -169,27 +178,46 @@ print(f"pixels in the sets: textured {masks['textured'].mean():.1%}, continuous 
       f"(SGBM leaves {np.isnan(sgbm).mean():.1%} unknown, counted as misses)")
 
 # %% [markdown]
-# The bar asks for 95 % within 1 px over all textured pixels. Both of ours reach it on windows
-# that lie on one surface but not over the whole textured set, where the misses are pixels
-# within a window of a depth edge with similar colours on both sides, fine structures (the
-# spokes and the shelves, which the semi-global smoothness fills in), weak texture and slanted
-# surfaces. Being dense, the semi-global map can also be scored over *every* pixel of the two
-# sets, beside SGBM's:
+# The bar asks for 95 % within 1 px over all textured pixels. All three of ours reach it on
+# windows that lie on one surface; over the whole textured set the refined semi-global matcher
+# comes closest but stays below it on this sample. The misses are pixels near a depth edge where
+# the smear is wider than the median's window or both sides have similar colours, fine
+# structures (the background seen through the spokes and the shelves, which the smoothness
+# fills in), weak texture and slanted surfaces. Being dense, the semi-global maps can also be
+# scored over *every* pixel of the two sets, beside SGBM's:
 
 # %%
 sgm_dense = dp.sgm_disparity(mc.left, mc.right, max_disparity=80)
+refined_dense = dp.sgm_refined_disparity(mc.left, mc.right, max_disparity=80)
+dense = {"ours: semi-global": sgm_dense, "ours: SGM refined": refined_dense, "OpenCV SGBM": sgbm}
 for name, mask in masks.items():
-    for label, D in (("ours: semi-global", sgm_dense), ("OpenCV SGBM", sgbm)):
+    for label, D in dense.items():
         e = np.abs(D - gt)[mask]
         print(f"{name:>10} {label:>18}: {100 * np.mean(e <= 1.0):5.1f} % within 1 px, {100 * np.mean(e <= 2.0):5.1f} % "
               f"within 2 px over all {mask.sum()} pixels")
+
+# %% [markdown]
+# Other samples of the same sets (seeds 0 to 4, 300 points as in the test and 500 as above),
+# read from the dense maps (`match_along_epipolar(..., support="sgm"` or `"sgm-refined")`
+# returns exactly these values at the points), share within 1 px, textured / continuous:
+
+# %%
+print(f"{'points':>6} {'seed':>4}" + "".join(f"{label:>26}" for label in dense))
+for n in (300, 500):
+    for seed in range(5):
+        row = f"{n:>6} {seed:>4}"
+        pts_s = {name: dp.sample_pixels(mask, n, seed=seed, margin=20).astype(int) for name, mask in masks.items()}
+        for label, D in dense.items():
+            share = [np.mean(np.abs(D[p[:, 1], p[:, 0]] - gt[p[:, 1], p[:, 0]]) <= 1.0) for p in pts_s.values()]
+            row += f"{100 * share[0]:>18.1f} / {100 * share[1]:5.1f}"
+        print(row)
 
 # %% [markdown]
 # The left-right check (`lr_check=True`) flags many of the misses; it is reported separately,
 # the bar counts every sampled pixel:
 
 # %%
-for label, kw in (("ours: adaptive NCC", OURS), ("ours: semi-global", SGM)):
+for label, kw in (("ours: adaptive NCC", OURS), ("ours: semi-global", SGM), ("ours: SGM refined", REFINED)):
     for name, pts in points.items():
         truth = gt[pts[:, 1].astype(int), pts[:, 0].astype(int)]
         m, c = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, lr_check=True, **kw)
@@ -215,10 +243,12 @@ dp.dense_disparity(mc.left, mc.right, max_disparity=80)
 print(f"{'OpenCV SGBM (dense)':>24}: {1000 * (time.perf_counter() - t0):7.1f} ms per pair")
 
 # %%
-fig, axes = plt.subplots(1, 3, figsize=(14, 3.6))
-axes[0].imshow(mc.left); axes[0].set_title("Motorcycle, left"); axes[0].set_xlabel("u (px)"); axes[0].set_ylabel("v (px)")
-show_disparity(gt, ax=axes[1], title="ground truth", vmax=70)
-show_disparity(sgbm, ax=axes[2], title="OpenCV SGBM (pointloc disparity)", vmax=70)
+fig, axes = plt.subplots(2, 2, figsize=(11, 7.4))
+axes[0, 0].imshow(mc.left); axes[0, 0].set_title("Motorcycle, left")
+axes[0, 0].set_xlabel("u (px)"); axes[0, 0].set_ylabel("v (px)")
+show_disparity(gt, ax=axes[0, 1], title="ground truth", vmax=70)
+show_disparity(sgbm, ax=axes[1, 0], title="OpenCV SGBM (pointloc disparity)", vmax=70)
+show_disparity(refined_dense, ax=axes[1, 1], title="ours: SGM refined (sgm_refined_disparity)", vmax=70)
 plt.tight_layout(); plt.show()
 
 # %% [markdown]
