@@ -1359,9 +1359,18 @@ def sgm_refine(
             bad = ~known[last[:, 1], last[:, 0]]
             med[bad], sup[bad] = np.nan, 0.0
             return med, sup
-        med, sup = weighted_median(cur, valid, lab, every, int(radius), gamma_c, gamma_p)
+        todo = every
+        if last is not None:  # only the pixels that the remaining passes read (same values)
+            from scipy.ndimage import binary_dilation
+
+            seed = np.zeros(D.shape, dtype=bool)
+            seed[last[:, 1], last[:, 0]] = True
+            reach = 2 * int(radius) * (int(passes) - 1 - i) + 1
+            need = binary_dilation(seed, structure=np.ones((reach, reach), dtype=bool)) & known
+            todo = np.column_stack(np.nonzero(need)[::-1]).astype(np.int64)
+        med, sup = weighted_median(cur, valid, lab, todo, int(radius), gamma_c, gamma_p)
         nxt = np.full_like(cur, np.nan)
-        nxt[vs, us] = med
+        nxt[todo[:, 1], todo[:, 0]] = med
         cur = nxt
     support = np.zeros_like(cur)
     support[vs, us] = sup
