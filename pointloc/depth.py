@@ -898,12 +898,14 @@ SGM_P1, SGM_P2, SGM_P2_GRADIENT = 0.3, 3.0, 10.0
 #: Chosen on Motorcycle's textured pixels outside the reported samples (seeds 0 to 4).
 WMF_RADIUS, WMF_GAMMA_C, WMF_GAMMA_P, WMF_PASSES = 5, 5.0, 5.0, 2
 #: Semi-global matcher of :func:`sgm_refined_disparity` (``support="sgm-refined"``): a 3 px
-#: census (weight 0.5) plus ``0.1 (1 - NCC)`` over 3 px, and P2 halved by a CIELab colour
-#: difference of 2 between neighbours. It smears less across depth edges than the plain
-#: matcher's 7 px census, at the price of noise that the weighted median of
-#: :func:`sgm_refine` removes. Chosen, like :data:`WMF_RADIUS`, on Motorcycle's textured
-#: pixels outside the reported samples (seeds 0 to 4).
+#: census (weight 0.5) plus ``0.1 (1 - NCC)`` over 3 px plus the robust RGB difference
+#: ``0.2 (1 - exp(-AD / 10))`` of AD-census, and P2 halved by a CIELab colour difference of 2
+#: between neighbours. It smears less across depth edges than the plain matcher's 7 px
+#: census, at the price of noise that the weighted median of :func:`sgm_refine` removes.
+#: Chosen, like :data:`WMF_RADIUS`, on Motorcycle's textured pixels outside the reported
+#: samples (seeds 0 to 4).
 SGM_REFINED: dict[str, Any] = {"census_window": 3, "ncc_window": 3, "census_weight": 0.5, "ncc_weight": 0.1,
+                               "colour_weight": 0.2, "colour_lambda": 10.0,
                                "p1": 0.3, "p2": 3.0, "p2_gradient": 2.0, "p2_colour": True}
 
 
@@ -915,6 +917,20 @@ def _shift_cols(a: NDArray[Any], d: int) -> NDArray[Any]:
     out[:, d:] = a[:, : a.shape[1] - d]
     out[:, :d] = a[:, :1]
     return out
+
+
+def _colour_planes(image: ArrayLike, gray: NDArray[np.float32]) -> NDArray[np.float32]:
+    """(H, W, 3) float32 RGB of a colour image on the 0..255 scale of :func:`to_gray` (uint16
+    divided by 257, float 0..1 times 255), or the grey image as (H, W, 1)."""
+    img = np.asarray(image)
+    if img.ndim != 3 or img.shape[2] not in (3, 4):
+        return gray[..., None]
+    rgb = img[..., :3].astype(np.float32)
+    if img.dtype == np.uint16:
+        rgb = rgb / np.float32(257.0)
+    elif np.issubdtype(img.dtype, np.floating) and rgb.size and np.nanmax(rgb) <= 1.0:
+        rgb = rgb * np.float32(255.0)
+    return np.ascontiguousarray(rgb)
 
 
 def _census_codes(g: NDArray[np.float32], window: int) -> NDArray[np.uint64]:
@@ -937,13 +953,20 @@ def _census_codes(g: NDArray[np.float32], window: int) -> NDArray[np.uint64]:
 def sgm_cost_volume(
     left: ArrayLike, right: ArrayLike, max_disparity: int, min_disparity: int = 0,
     census_window: int = 7, ncc_window: int = 3, census_weight: float = 0.5, ncc_weight: float = 0.25,
+    colour_weight: float = 0.0, colour_lambda: float = 10.0,
 ) -> NDArray[np.float32]:
-    """Matching cost volume of a rectified pair: census Hamming distance plus ``1 - NCC``.
+    """Matching cost volume of a rectified pair: census Hamming distance plus ``1 - NCC``
+    (plus, optionally, a robust colour difference).
 
     ``C[v, u, j] = census_weight * hamming(u, u - d) / (census_window^2 - 1)
-    + ncc_weight * (1 - ncc(u, u - d))`` for ``d = min_disparity + j``, with the zero-mean NCC
-    of ``ncc_window`` x ``ncc_window`` grey-level windows computed with box filters. Disparities
-    whose right pixel ``u - d`` lies outside the image get the cost 1 (above any valid cost).
+    + ncc_weight * (1 - ncc(u, u - d)) + colour_weight * (1 - exp(-AD(u, u - d) /
+    colour_lambda))`` for ``d = min_disparity + j``, with the zero-mean NCC of ``ncc_window`` x
+    ``ncc_window`` grey-level windows computed with box filters and AD the mean absolute
+    difference of the two pixels' RGB values (0..255; grey levels for grey images), the
+    robust colour term of AD-census (Mei et al., "On building an accurate stereo matching
+    system on graphics hardware", ICCV workshops 2011). Disparities whose right pixel
+    ``u - d`` lies outside the image get the cost 1, which must stay above any valid cost
+    (``census_weight + 2 ncc_weight + colour_weight <= 1``).
 
     Parameters
     ----------
@@ -955,11 +978,13 @@ def sgm_cost_volume(
         Odd window sizes, pixels (census at most 7 px: 48 bits).
     census_weight, ncc_weight : float
         Weights of the two costs.
+    colour_weight, colour_lambda : float
+        Weight of the colour term (0, the default, leaves it out) and its scale (0..255 units).
 
     Returns
     -------
     ndarray, shape (H, W, max_disparity - min_disparity + 1), float32
-        Costs, lower is better, 0..``census_weight + 2 ncc_weight`` where valid.
+        Costs, lower is better, 0..``census_weight + 2 ncc_weight + colour_weight`` where valid.
     """
     import cv2
 
@@ -973,6 +998,11 @@ def sgm_cost_volume(
     for name, win, top in (("census_window", census_window, 7), ("ncc_window", ncc_window, 99)):
         if isinstance(win, bool) or int(win) != win or win < 3 or win % 2 == 0 or win > top:
             raise InputError(f"{name} must be an odd integer in 3..{top}, got {win!r}")
+    if min(census_weight, ncc_weight, colour_weight) < 0 or census_weight + 2 * ncc_weight + colour_weight > _SGM_INVALID:
+        raise InputError(f"cost weights must be >= 0 with census + 2 ncc + colour <= {_SGM_INVALID}, got "
+                         f"{census_weight}, {ncc_weight}, {colour_weight}")
+    if not colour_lambda > 0:
+        raise InputError(f"colour_lambda must be positive, got {colour_lambda}")
     n_d = dmax - dmin + 1
     if h * w * n_d > SGM_MAX_VOLUME:
         raise InputError(f"cost volume of {w}x{h} px x {n_d} disparities exceeds {SGM_MAX_VOLUME} elements; "
@@ -988,12 +1018,19 @@ def sgm_cost_volume(
     cl, cr = _census_codes(L, int(census_window)), _census_codes(R, int(census_window))
     cw = np.float32(census_weight / (census_window * census_window - 1))
     nw = np.float32(ncc_weight)
+    if colour_weight > 0:
+        Lc, Rc = _colour_planes(left, L), _colour_planes(right, R)
+        if Lc.shape[2] != Rc.shape[2]:  # one colour, one grey image: grey both
+            Lc, Rc = L[..., None], R[..., None]
     C = np.empty((h, w, n_d), dtype=np.float32)
     for j, d in enumerate(range(dmin, dmax + 1)):
         Rs = _shift_cols(R, d)
         cov = box(L * Rs) - mL * _shift_cols(mR, d)
         ncc = cov / np.sqrt(vL * _shift_cols(vR, d) + np.float32(1e-2))
         c = cw * np.bitwise_count(cl ^ _shift_cols(cr, d)).astype(np.float32) + nw * (1.0 - ncc)
+        if colour_weight > 0:
+            ad = np.abs(Lc - _shift_cols(Rc, d)).mean(axis=2)
+            c += np.float32(colour_weight) * (1.0 - np.exp(-ad / np.float32(colour_lambda)))
         c[:, :d] = _SGM_INVALID
         C[:, :, j] = c
     return C
@@ -1141,6 +1178,7 @@ def sgm_disparity(
     p2_gradient: float = SGM_P2_GRADIENT, paths: int = 8, subpixel: bool = True, lr_check: bool = False,
     lr_tolerance_px: float = 1.0, return_confidence: bool = False, refine: bool = False,
     census_weight: float = 0.5, ncc_weight: float = 0.25, p2_colour: bool = False,
+    colour_weight: float = 0.0, colour_lambda: float = 10.0,
 ) -> NDArray[np.float32] | tuple[NDArray[np.float32], NDArray[np.float32]]:
     """Dense disparity of a rectified pair by semi-global matching of our census + NCC cost.
 
@@ -1161,7 +1199,7 @@ def sgm_disparity(
     census_window, ncc_window, p1, p2, p2_gradient, paths
         See :func:`sgm_cost_volume` and :func:`sgm_aggregate`. The defaults were chosen on
         Motorcycle samples with seeds 1 to 3 (costs in 0..1, penalties in the same units).
-    census_weight, ncc_weight, p2_colour
+    census_weight, ncc_weight, colour_weight, colour_lambda, p2_colour
         See :func:`sgm_cost_volume` and :func:`sgm_aggregate`
         (:func:`sgm_refined_disparity` sets them with :data:`SGM_REFINED`).
     subpixel : bool
@@ -1195,7 +1233,7 @@ def sgm_disparity(
     IEEE TPAMI 30(2), 328-341, 2008.
     """
     C = sgm_cost_volume(left, right, max_disparity, min_disparity, census_window, ncc_window, census_weight,
-                        ncc_weight)
+                        ncc_weight, colour_weight, colour_lambda)
     dmin = int(min_disparity)
     S = sgm_aggregate(C, left, p1, p2, p2_gradient, paths, p2_colour)
     k, conf = _wta(S, subpixel, return_confidence)
@@ -1411,7 +1449,7 @@ def _sgm_match_points(
     if refine:
         cfg = SGM_REFINED
         C = sgm_cost_volume(left, right, dmax, dmin, cfg["census_window"], cfg["ncc_window"],
-                            cfg["census_weight"], cfg["ncc_weight"])
+                            cfg["census_weight"], cfg["ncc_weight"], cfg["colour_weight"], cfg["colour_lambda"])
         pen = (cfg["p1"], cfg["p2"], cfg["p2_gradient"], 8, cfg["p2_colour"])
         k, _ = _wta(sgm_aggregate(C, left, *pen), subpixel, False)
         disp = k + dmin
