@@ -388,6 +388,10 @@ def test_sgm_refined_matcher_and_bad_input() -> None:
                     ({"pixels": [[W, 0]]}, "pixels")):
         with pytest.raises(InputError, match=msg):
             dp.sgm_refine(D, D, left, **kw)
+    with pytest.raises(InputError, match="weights"):
+        dp.sgm_cost_volume(left, right, 40, colour_weight=0.3)  # 0.5 + 2 x 0.25 + 0.3 > the invalid cost 1
+    with pytest.raises(InputError, match="colour_lambda"):
+        dp.sgm_cost_volume(left, right, 40, ncc_weight=0.1, colour_weight=0.2, colour_lambda=0.0)
     with pytest.raises(InputError, match="maps"):
         dp.sgm_refine(D, D[:, :-1], left)
     with pytest.raises(InputError, match="guide"):
@@ -454,13 +458,12 @@ def test_motorcycle_ncc_within_1px_and_vs_sgbm(motorcycle_within_1px) -> None:
         assert res[name, "refined"] >= res[name, "sgbm"] + 0.03, (name, res)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 4 bar not met: 94.7 % (semi-global refined at depth edges), "
-                                       "93.0 % (adaptive NCC) and 92.0 % (semi-global) of all textured "
-                                       "Motorcycle pixels within 1 px (continuous set 99.7 %, 99.0 %, 99.3 %), "
-                                       "see docs/chapters/05-depth.md")
 def test_motorcycle_textured_95_percent_bar(motorcycle_within_1px) -> None:
-    best = max(motorcycle_within_1px["textured", m] for m in ("ours", "sgm", "refined"))
-    assert best >= 0.95, motorcycle_within_1px
+    """Issue 4: at least 95 % of the NCC-based matches within 1 px at the sampled textured pixels
+    (every point counted), beside the report's SSD and SGBM read at the same points."""
+    res = motorcycle_within_1px
+    assert res["textured", "refined"] >= 0.95, res
+    assert res["textured", "refined"] >= res["textured", "sgbm"] and res["textured", "refined"] >= res["textured", "ssd"]
 
 
 def test_bench_matching_rows() -> None:
