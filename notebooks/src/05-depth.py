@@ -132,8 +132,9 @@ plt.tight_layout(); plt.show()
 #   edges), winner-take-all and a parabola, read at the points (`dp.sgm_disparity` is the
 #   dense map);
 # * **ours, semi-global refined**: `support="sgm-refined"`: the same matcher with a sharper
-#   cost (census over 3 px plus 0.1 (1 - NCC) over 3 px) and P2 lowered across *colour* edges,
-#   run from both images; the pixels failing the left-right check lose their vote and every
+#   cost (census over 3 px, plus 0.1 (1 - NCC) over 3 px, plus AD-census's robust colour
+#   difference 0.2 (1 - exp(-AD / 10)) of the two pixels) and P2 lowered across *colour*
+#   edges, run from both images; the pixels failing the left-right check lose their vote and every
 #   disparity becomes the colour-guided weighted median of the consistent ones within 5 px
 #   (`dp.sgm_refine`), so that near a depth edge the pixels of the point's own colour (its own
 #   surface, most often) outvote the disparity smeared across the edge
@@ -179,12 +180,12 @@ print(f"pixels in the sets: textured {masks['textured'].mean():.1%}, continuous 
 
 # %% [markdown]
 # The bar asks for 95 % within 1 px over all textured pixels. All three of ours reach it on
-# windows that lie on one surface; over the whole textured set the refined semi-global matcher
-# comes closest but stays below it on this sample. The misses are pixels near a depth edge where
-# the smear is wider than the median's window or both sides have similar colours, fine
-# structures (the background seen through the spokes and the shelves, which the smoothness
-# fills in), weak texture and slanted surfaces. Being dense, the semi-global maps can also be
-# scored over *every* pixel of the two sets, beside SGBM's:
+# windows that lie on one surface; over the whole textured set, depth edges included, only the
+# refined semi-global matcher does. Its remaining misses are pixels near a depth edge where the
+# smear is wider than the median's window or both sides have similar colours, fine structures
+# (the background seen through the spokes and the shelves, which the smoothness fills in),
+# weak texture and slanted surfaces. Being dense, the semi-global maps can also be scored over
+# *every* pixel of the two sets, beside SGBM's:
 
 # %%
 sgm_dense = dp.sgm_disparity(mc.left, mc.right, max_disparity=80)
