@@ -18,7 +18,9 @@ disparity ``d`` into depth with ``Z = f T / d``. Here:
   for rectified pairs, float32 with NaN where unknown;
 - :func:`sgm_disparity`: our own semi-global matcher (Hirschmuller 2008) of a census + NCC cost
   volume (:func:`sgm_cost_volume`, :func:`sgm_aggregate`), also behind
-  ``match_along_epipolar(..., rectified=True, support="sgm")``;
+  ``match_along_epipolar(..., rectified=True, support="sgm")``; :func:`sgm_refined_disparity`
+  (``support="sgm-refined"``): the same with a sharper cost, repaired at depth edges by a
+  left-right check and a colour-guided weighted median (:func:`sgm_refine`);
 - evaluation helpers: :func:`textured_mask`, :func:`nonoccluded_mask`,
   :func:`sample_pixels`, :func:`target_depth_errors` (the ``pointing-sweep`` accuracy study).
 
@@ -540,7 +542,7 @@ def match_along_epipolar(
         lands within ``lr_tolerance_px`` of the starting pixel.
     lr_tolerance_px : float
         Tolerance of the left-right check, pixels.
-    support : {"box", "adaptive"}
+    support : {"box", "adaptive", "sgm", "sgm-refined"}
         ``"box"`` (default): the square (or shiftable) window alone. ``"adaptive"``: multiple
         windows; each candidate's score is the mean of that box score and of
         adaptive-support-weight scores (Yoon & Kweon 2006) over the windows of
@@ -556,6 +558,11 @@ def match_along_epipolar(
         (:func:`sgm_disparity`, Hirschmuller 2008), read at each point's nearest pixel; the
         match keeps the point's v and its sub-pixel u minus the refined disparity. Costs one
         dense computation (a few seconds for 741x500 px and 81 disparities) whatever N.
+        ``"sgm-refined"`` (same conditions): :func:`sgm_refined_disparity` read the same way,
+        semi-global matching of a sharper census + NCC + colour cost from both images, then
+        the left-right check and the colour-guided weighted median of the consistent
+        disparities (:func:`sgm_refine`), which repairs the disparities smeared across depth
+        edges; about 2.3 times ``"sgm"``.
 
     Returns
     -------
@@ -565,7 +572,8 @@ def match_along_epipolar(
         0..1: the NCC peak value of the last window (``"ncc"``; with ``support="adaptive"``
         the peak of the mean score) or ``1 - best / second best`` SSD more than 2 candidates
         from the peak, over the first window's whole search (``"ssd"``; with ``support="sgm"``
-        the same ratio of aggregated costs); 0 for failed points.
+        the same ratio of aggregated costs; with ``"sgm-refined"`` the weighted median's
+        support, :func:`sgm_refine`); 0 for failed points.
 
     Raises
     ------
@@ -1270,8 +1278,8 @@ def sgm_refined_disparity(
     This is ``sgm_disparity(left, right, max_disparity, min_disparity, refine=True,
     **SGM_REFINED)`` and what ``match_along_epipolar(..., rectified=True,
     support="sgm-refined")`` reads at its points. On the 741x500 Motorcycle pair with 81
-    disparities: about 2.3 times the plain :func:`sgm_disparity` (two aggregations, the
-    median filter), 240 MB of volumes.
+    disparities, one core: 10 to 12 s (two aggregations and the dense median filter; the
+    point matcher filters only around its points: 5 s), 240 MB of volumes.
 
     Parameters
     ----------
