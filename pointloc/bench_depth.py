@@ -64,6 +64,9 @@ def bench_matching(n_points: int = 500, seed: int = 0, repeats: int = 1,
     truth = gt[iv, iu]
     rows = []
     for label, kw in (methods or METHODS).items():
+        # warm up outside the timed runs (numba kernels compile or load on their first call)
+        dp.match_along_epipolar(mc.left[:48, :96], mc.right[:48, :96], [[60.0, 24.0]], rectified=True,
+                                max_disparity=16, **kw)
         times = []
         for _ in range(repeats):
             t0 = time.perf_counter()
