@@ -3,7 +3,8 @@
 :func:`bench_matching` runs :func:`pointloc.depth.match_along_epipolar` (rectified) with each
 method on seeded textured pixels of scikit-image's Middlebury 2014 Motorcycle pair (the
 semi-global ``support="sgm"`` row times one dense aggregation of the pair, whatever the number of
-points) and times
+points, and the ``support="sgm-refined"`` row the left and right aggregations and the weighted
+median of :func:`pointloc.depth.sgm_refined_disparity`) and times
 OpenCV's semi-global matcher (:func:`pointloc.depth.dense_disparity`, one dense map of the
 pair) in the same run as the peer; each row also gives the share of the points within 1 and
 2 px of the ground truth. Run on one core by :func:`pointloc.bench.run_bench`.
@@ -25,6 +26,7 @@ __all__ = ["METHODS", "bench_matching", "bench_section"]
 METHODS: dict[str, dict[str, Any]] = {
     "adaptive NCC (9 px shift 4 + ASW 11, 35)": {"window": 9, "shift": 4, "support": "adaptive"},
     "semi-global census + NCC (dense, read at the points)": {"support": "sgm"},
+    "semi-global refined: LR check + colour weighted median (dense)": {"support": "sgm-refined"},
     "box NCC 9 px shift 4": {"window": 9, "shift": 4},
     "box NCC 11 px": {"window": 11},
     "report SSD 11 px": {"window": 11, "score": "ssd"},
@@ -62,6 +64,9 @@ def bench_matching(n_points: int = 500, seed: int = 0, repeats: int = 1,
     truth = gt[iv, iu]
     rows = []
     for label, kw in (methods or METHODS).items():
+        # warm up outside the timed runs (numba kernels compile or load on their first call)
+        dp.match_along_epipolar(mc.left[:48, :96], mc.right[:48, :96], [[60.0, 24.0]], rectified=True,
+                                max_disparity=16, **kw)
         times = []
         for _ in range(repeats):
             t0 = time.perf_counter()

@@ -18,7 +18,9 @@ disparity ``d`` into depth with ``Z = f T / d``. Here:
   for rectified pairs, float32 with NaN where unknown;
 - :func:`sgm_disparity`: our own semi-global matcher (Hirschmuller 2008) of a census + NCC cost
   volume (:func:`sgm_cost_volume`, :func:`sgm_aggregate`), also behind
-  ``match_along_epipolar(..., rectified=True, support="sgm")``;
+  ``match_along_epipolar(..., rectified=True, support="sgm")``; :func:`sgm_refined_disparity`
+  (``support="sgm-refined"``): the same with a sharper cost, repaired at depth edges by a
+  left-right check and a colour-guided weighted median (:func:`sgm_refine`);
 - evaluation helpers: :func:`textured_mask`, :func:`nonoccluded_mask`,
   :func:`sample_pixels`, :func:`target_depth_errors` (the ``pointing-sweep`` accuracy study).
 
@@ -52,6 +54,8 @@ __all__ = [
     "sgm_cost_volume",
     "sgm_aggregate",
     "sgm_disparity",
+    "sgm_refine",
+    "sgm_refined_disparity",
     "textured_mask",
     "nonoccluded_mask",
     "sample_pixels",
@@ -61,7 +65,7 @@ __all__ = [
 ]
 
 Score = Literal["ncc", "ssd"]
-Support = Literal["box", "adaptive", "sgm"]
+Support = Literal["box", "adaptive", "sgm", "sgm-refined"]
 
 #: Window sizes tried, in order, by ``window="auto"`` (odd, pixels).
 AUTO_WINDOWS = (11, 21, 41, 81)
@@ -538,7 +542,7 @@ def match_along_epipolar(
         lands within ``lr_tolerance_px`` of the starting pixel.
     lr_tolerance_px : float
         Tolerance of the left-right check, pixels.
-    support : {"box", "adaptive"}
+    support : {"box", "adaptive", "sgm", "sgm-refined"}
         ``"box"`` (default): the square (or shiftable) window alone. ``"adaptive"``: multiple
         windows; each candidate's score is the mean of that box score and of
         adaptive-support-weight scores (Yoon & Kweon 2006) over the windows of
@@ -554,6 +558,11 @@ def match_along_epipolar(
         (:func:`sgm_disparity`, Hirschmuller 2008), read at each point's nearest pixel; the
         match keeps the point's v and its sub-pixel u minus the refined disparity. Costs one
         dense computation (a few seconds for 741x500 px and 81 disparities) whatever N.
+        ``"sgm-refined"`` (same conditions): :func:`sgm_refined_disparity` read the same way,
+        semi-global matching of a sharper census + NCC + colour cost from both images, then
+        the left-right check and the colour-guided weighted median of the consistent
+        disparities (:func:`sgm_refine`), which repairs the disparities smeared across depth
+        edges; about 2.3 times ``"sgm"``.
 
     Returns
     -------
@@ -563,7 +572,8 @@ def match_along_epipolar(
         0..1: the NCC peak value of the last window (``"ncc"``; with ``support="adaptive"``
         the peak of the mean score) or ``1 - best / second best`` SSD more than 2 candidates
         from the peak, over the first window's whole search (``"ssd"``; with ``support="sgm"``
-        the same ratio of aggregated costs); 0 for failed points.
+        the same ratio of aggregated costs; with ``"sgm-refined"`` the weighted median's
+        support, :func:`sgm_refine`); 0 for failed points.
 
     Raises
     ------
@@ -577,15 +587,15 @@ def match_along_epipolar(
     modes = int(bool(rectified)) + int(F is not None) + int(rig is not None)
     if modes != 1:
         raise InputError("give exactly one geometry: rectified=True, F=... or rig=...")
-    if support not in ("box", "adaptive", "sgm"):
-        raise InputError(f"support must be 'box', 'adaptive' or 'sgm', got {support!r}")
-    if support == "sgm":
+    if support not in ("box", "adaptive", "sgm", "sgm-refined"):
+        raise InputError(f"support must be 'box', 'adaptive', 'sgm' or 'sgm-refined', got {support!r}")
+    if support in ("sgm", "sgm-refined"):
         if not rectified:
-            raise InputError("support='sgm' needs a rectified pair (rectified=True)")
+            raise InputError(f"support={support!r} needs a rectified pair (rectified=True)")
         if max_disparity is None:
-            raise InputError("support='sgm' needs max_disparity (the cost volume spans the whole range)")
+            raise InputError(f"support={support!r} needs max_disparity (the cost volume spans the whole range)")
         if score != "ncc" or shift != 0:
-            raise InputError("support='sgm' uses its own census + NCC cost: leave score='ncc' and shift=0")
+            raise InputError(f"support={support!r} uses its own census + NCC cost: leave score='ncc' and shift=0")
     if int(shift) != shift or shift < 0:
         raise InputError(f"shift must be a non-negative integer (pixels), got {shift!r}")
     if shift > min(windows[1]) // 2:
@@ -606,9 +616,10 @@ def match_along_epipolar(
         if Fm.shape != (3, 3) or not np.all(np.isfinite(Fm)):
             raise InputError(f"F must be a finite (3, 3) matrix, got shape {Fm.shape}")
 
-    if support == "sgm":
+    if support in ("sgm", "sgm-refined"):
         assert max_disparity is not None
-        return _sgm_match_points(left, right, pts, min_disparity, max_disparity, subpixel, lr_check, lr_tolerance_px)
+        return _sgm_match_points(left, right, pts, min_disparity, max_disparity, subpixel, lr_check, lr_tolerance_px,
+                                 refine=support == "sgm-refined")
     sup = None
     if support == "adaptive":
         sup = _Support.from_images(L, R, left, right, ADAPTIVE_WINDOWS)
@@ -890,6 +901,20 @@ _SGM_INVALID = 1.0
 #: Default SGM penalties (cost units) and the grey-level difference that halves P2, chosen on
 #: Motorcycle samples with seeds 1 to 3 (see :func:`sgm_aggregate`).
 SGM_P1, SGM_P2, SGM_P2_GRADIENT = 0.3, 3.0, 10.0
+#: Refinement of ``sgm_disparity(..., refine=True)``: window half size (px), colour gamma
+#: (CIELab units), distance gamma (px) of the colour-guided weighted median, and its passes.
+#: Chosen on Motorcycle's textured pixels outside the reported samples (seeds 0 to 4).
+WMF_RADIUS, WMF_GAMMA_C, WMF_GAMMA_P, WMF_PASSES = 5, 5.0, 5.0, 2
+#: Semi-global matcher of :func:`sgm_refined_disparity` (``support="sgm-refined"``): a 3 px
+#: census (weight 0.5) plus ``0.1 (1 - NCC)`` over 3 px plus the robust RGB difference
+#: ``0.2 (1 - exp(-AD / 10))`` of AD-census, and P2 halved by a CIELab colour difference of 2
+#: between neighbours. It smears less across depth edges than the plain matcher's 7 px
+#: census, at the price of noise that the weighted median of :func:`sgm_refine` removes.
+#: Chosen, like :data:`WMF_RADIUS`, on Motorcycle's textured pixels outside the reported
+#: samples (seeds 0 to 4).
+SGM_REFINED: dict[str, Any] = {"census_window": 3, "ncc_window": 3, "census_weight": 0.5, "ncc_weight": 0.1,
+                               "colour_weight": 0.2, "colour_lambda": 10.0,
+                               "p1": 0.3, "p2": 3.0, "p2_gradient": 2.0, "p2_colour": True}
 
 
 def _shift_cols(a: NDArray[Any], d: int) -> NDArray[Any]:
@@ -900,6 +925,20 @@ def _shift_cols(a: NDArray[Any], d: int) -> NDArray[Any]:
     out[:, d:] = a[:, : a.shape[1] - d]
     out[:, :d] = a[:, :1]
     return out
+
+
+def _colour_planes(image: ArrayLike, gray: NDArray[np.float32]) -> NDArray[np.float32]:
+    """(H, W, 3) float32 RGB of a colour image on the 0..255 scale of :func:`to_gray` (uint16
+    divided by 257, float 0..1 times 255), or the grey image as (H, W, 1)."""
+    img = np.asarray(image)
+    if img.ndim != 3 or img.shape[2] not in (3, 4):
+        return gray[..., None]
+    rgb = img[..., :3].astype(np.float32)
+    if img.dtype == np.uint16:
+        rgb = rgb / np.float32(257.0)
+    elif np.issubdtype(img.dtype, np.floating) and rgb.size and np.nanmax(rgb) <= 1.0:
+        rgb = rgb * np.float32(255.0)
+    return np.ascontiguousarray(rgb)
 
 
 def _census_codes(g: NDArray[np.float32], window: int) -> NDArray[np.uint64]:
@@ -922,13 +961,20 @@ def _census_codes(g: NDArray[np.float32], window: int) -> NDArray[np.uint64]:
 def sgm_cost_volume(
     left: ArrayLike, right: ArrayLike, max_disparity: int, min_disparity: int = 0,
     census_window: int = 7, ncc_window: int = 3, census_weight: float = 0.5, ncc_weight: float = 0.25,
+    colour_weight: float = 0.0, colour_lambda: float = 10.0,
 ) -> NDArray[np.float32]:
-    """Matching cost volume of a rectified pair: census Hamming distance plus ``1 - NCC``.
+    """Matching cost volume of a rectified pair: census Hamming distance plus ``1 - NCC``
+    (plus, optionally, a robust colour difference).
 
     ``C[v, u, j] = census_weight * hamming(u, u - d) / (census_window^2 - 1)
-    + ncc_weight * (1 - ncc(u, u - d))`` for ``d = min_disparity + j``, with the zero-mean NCC
-    of ``ncc_window`` x ``ncc_window`` grey-level windows computed with box filters. Disparities
-    whose right pixel ``u - d`` lies outside the image get the cost 1 (above any valid cost).
+    + ncc_weight * (1 - ncc(u, u - d)) + colour_weight * (1 - exp(-AD(u, u - d) /
+    colour_lambda))`` for ``d = min_disparity + j``, with the zero-mean NCC of ``ncc_window`` x
+    ``ncc_window`` grey-level windows computed with box filters and AD the mean absolute
+    difference of the two pixels' RGB values (0..255; grey levels for grey images), the
+    robust colour term of AD-census (Mei et al., "On building an accurate stereo matching
+    system on graphics hardware", ICCV workshops 2011). Disparities whose right pixel
+    ``u - d`` lies outside the image get the cost 1, which must stay above any valid cost
+    (``census_weight + 2 ncc_weight + colour_weight <= 1``).
 
     Parameters
     ----------
@@ -940,11 +986,13 @@ def sgm_cost_volume(
         Odd window sizes, pixels (census at most 7 px: 48 bits).
     census_weight, ncc_weight : float
         Weights of the two costs.
+    colour_weight, colour_lambda : float
+        Weight of the colour term (0, the default, leaves it out) and its scale (0..255 units).
 
     Returns
     -------
     ndarray, shape (H, W, max_disparity - min_disparity + 1), float32
-        Costs, lower is better, 0..``census_weight + 2 ncc_weight`` where valid.
+        Costs, lower is better, 0..``census_weight + 2 ncc_weight + colour_weight`` where valid.
     """
     import cv2
 
@@ -958,6 +1006,11 @@ def sgm_cost_volume(
     for name, win, top in (("census_window", census_window, 7), ("ncc_window", ncc_window, 99)):
         if isinstance(win, bool) or int(win) != win or win < 3 or win % 2 == 0 or win > top:
             raise InputError(f"{name} must be an odd integer in 3..{top}, got {win!r}")
+    if min(census_weight, ncc_weight, colour_weight) < 0 or census_weight + 2 * ncc_weight + colour_weight > _SGM_INVALID:
+        raise InputError(f"cost weights must be >= 0 with census + 2 ncc + colour <= {_SGM_INVALID}, got "
+                         f"{census_weight}, {ncc_weight}, {colour_weight}")
+    if not colour_lambda > 0:
+        raise InputError(f"colour_lambda must be positive, got {colour_lambda}")
     n_d = dmax - dmin + 1
     if h * w * n_d > SGM_MAX_VOLUME:
         raise InputError(f"cost volume of {w}x{h} px x {n_d} disparities exceeds {SGM_MAX_VOLUME} elements; "
@@ -973,12 +1026,19 @@ def sgm_cost_volume(
     cl, cr = _census_codes(L, int(census_window)), _census_codes(R, int(census_window))
     cw = np.float32(census_weight / (census_window * census_window - 1))
     nw = np.float32(ncc_weight)
+    if colour_weight > 0:
+        Lc, Rc = _colour_planes(left, L), _colour_planes(right, R)
+        if Lc.shape[2] != Rc.shape[2]:  # one colour, one grey image: grey both
+            Lc, Rc = L[..., None], R[..., None]
     C = np.empty((h, w, n_d), dtype=np.float32)
     for j, d in enumerate(range(dmin, dmax + 1)):
         Rs = _shift_cols(R, d)
         cov = box(L * Rs) - mL * _shift_cols(mR, d)
         ncc = cov / np.sqrt(vL * _shift_cols(vR, d) + np.float32(1e-2))
         c = cw * np.bitwise_count(cl ^ _shift_cols(cr, d)).astype(np.float32) + nw * (1.0 - ncc)
+        if colour_weight > 0:
+            ad = np.abs(Lc - _shift_cols(Rc, d)).mean(axis=2)
+            c += np.float32(colour_weight) * (1.0 - np.exp(-ad / np.float32(colour_lambda)))
         c[:, :d] = _SGM_INVALID
         C[:, :, j] = c
     return C
@@ -999,7 +1059,7 @@ def _sgm_step(prev: NDArray[np.float32], cost: NDArray[np.float32], p1: float,
 
 def sgm_aggregate(
     cost: NDArray[np.float32], guide: ArrayLike, p1: float = SGM_P1, p2: float = SGM_P2,
-    p2_gradient: float = SGM_P2_GRADIENT, paths: int = 8,
+    p2_gradient: float = SGM_P2_GRADIENT, paths: int = 8, p2_colour: bool = False,
 ) -> NDArray[np.float32]:
     """Semi-global aggregation of a cost volume along 8 (or 4) scanline directions.
 
@@ -1021,6 +1081,10 @@ def sgm_aggregate(
         Grey-level difference (0..255) that halves ``P2``; 0 keeps ``P2`` constant.
     paths : {8, 4}
         Horizontal and vertical paths, plus the four diagonals for 8.
+    p2_colour : bool
+        Take ``|I(p) - I(p - r)|`` as the CIELab colour difference of the guide (:func:`to_lab`;
+        ``p2_gradient`` then in CIELab units) instead of the grey-level one, so that jumps are
+        also cheap between surfaces of equal brightness but different colour.
 
     Returns
     -------
@@ -1040,15 +1104,16 @@ def sgm_aggregate(
     if not 0 <= p1 <= p2:
         raise InputError(f"penalties must satisfy 0 <= p1 <= p2, got {p1} and {p2}")
     h, w, _ = C.shape
-    I = to_gray(guide, "guide")
-    if I.shape != (h, w):
+    I: NDArray[np.float32] = to_lab(guide, "guide") if p2_colour else to_gray(guide, "guide")
+    if I.shape[:2] != (h, w):
         raise InputError(f"guide is {I.shape[1]}x{I.shape[0]} px but the volume is {w}x{h} px")
     f1 = np.float32(p1)
 
     def pen(a: NDArray[np.float32], b: NDArray[np.float32]) -> NDArray[np.float32]:
         if p2_gradient <= 0:
             return np.full((len(a), 1), p2, dtype=np.float32)
-        return np.maximum(np.float32(p2) / (1.0 + np.abs(a - b) / np.float32(p2_gradient)), f1)[:, None]
+        diff = np.sqrt(np.square(a - b).sum(axis=-1)) if a.ndim == 2 else np.abs(a - b)
+        return np.maximum(np.float32(p2) / (1.0 + diff / np.float32(p2_gradient)), f1)[:, None]
 
     S = np.zeros_like(C)
     for sgn in (1, -1):  # along rows, all rows at once
@@ -1119,7 +1184,9 @@ def sgm_disparity(
     left: ArrayLike, right: ArrayLike, max_disparity: int, min_disparity: int = 0, *,
     census_window: int = 7, ncc_window: int = 3, p1: float = SGM_P1, p2: float = SGM_P2,
     p2_gradient: float = SGM_P2_GRADIENT, paths: int = 8, subpixel: bool = True, lr_check: bool = False,
-    lr_tolerance_px: float = 1.0, return_confidence: bool = False,
+    lr_tolerance_px: float = 1.0, return_confidence: bool = False, refine: bool = False,
+    census_weight: float = 0.5, ncc_weight: float = 0.25, p2_colour: bool = False,
+    colour_weight: float = 0.0, colour_lambda: float = 10.0,
 ) -> NDArray[np.float32] | tuple[NDArray[np.float32], NDArray[np.float32]]:
     """Dense disparity of a rectified pair by semi-global matching of our census + NCC cost.
 
@@ -1140,6 +1207,9 @@ def sgm_disparity(
     census_window, ncc_window, p1, p2, p2_gradient, paths
         See :func:`sgm_cost_volume` and :func:`sgm_aggregate`. The defaults were chosen on
         Motorcycle samples with seeds 1 to 3 (costs in 0..1, penalties in the same units).
+    census_weight, ncc_weight, colour_weight, colour_lambda, p2_colour
+        See :func:`sgm_cost_volume` and :func:`sgm_aggregate`
+        (:func:`sgm_refined_disparity` sets them with :data:`SGM_REFINED`).
     subpixel : bool
         Parabolic sub-pixel refinement.
     lr_check : bool
@@ -1148,7 +1218,14 @@ def sgm_disparity(
         Its tolerance, pixels.
     return_confidence : bool
         Also return the confidence ``1 - best / second best`` aggregated cost (second best
-        more than 2 disparities away), 0..1.
+        more than 2 disparities away), 0..1; with ``refine`` the weighted median's support
+        (:func:`sgm_refine`).
+    refine : bool
+        Repair depth edges (:func:`sgm_refine`): aggregate the right view too, keep the pixels
+        passing the left-right check (1 px) and replace every disparity by the colour-guided
+        weighted median of the consistent ones around it (:data:`WMF_RADIUS`, two passes).
+        About 1.7 times the plain run. With ``lr_check`` the check is then applied to the
+        refined map.
 
     Returns
     -------
@@ -1163,20 +1240,24 @@ def sgm_disparity(
     H. Hirschmuller, "Stereo processing by semiglobal matching and mutual information",
     IEEE TPAMI 30(2), 328-341, 2008.
     """
-    C = sgm_cost_volume(left, right, max_disparity, min_disparity, census_window, ncc_window)
+    C = sgm_cost_volume(left, right, max_disparity, min_disparity, census_window, ncc_window, census_weight,
+                        ncc_weight, colour_weight, colour_lambda)
     dmin = int(min_disparity)
-    S = sgm_aggregate(C, left, p1, p2, p2_gradient, paths)
+    S = sgm_aggregate(C, left, p1, p2, p2_gradient, paths, p2_colour)
     k, conf = _wta(S, subpixel, return_confidence)
     del S
     disp = (k + dmin).astype(np.float32)
     disp[:, : min(dmin, disp.shape[1])] = np.nan  # no candidate inside the right image
-    if lr_check:
-        disp_r = _sgm_right_disparity(C, right, dmin, subpixel, p1, p2, p2_gradient, paths)
+    if lr_check or refine:
+        disp_r = _sgm_right_disparity(C, right, dmin, subpixel, p1, p2, p2_gradient, paths, p2_colour)
         del C
-        x = np.arange(disp.shape[1], dtype=np.float64)[None, :] - disp
-        back = _read_rows(disp_r, x, np.arange(disp.shape[0])[:, None].repeat(disp.shape[1], 1))
-        with np.errstate(invalid="ignore"):
-            disp[~(np.abs(disp - back) <= lr_tolerance_px)] = np.nan
+        if refine:
+            ref, support = sgm_refine(disp, disp_r, left)
+            disp = ref.astype(np.float32)
+            conf = support
+        if lr_check:
+            with np.errstate(invalid="ignore"):
+                disp[~(np.abs(disp - _back_disparity(disp, disp_r)) <= lr_tolerance_px)] = np.nan
     if return_confidence:
         assert conf is not None
         conf = conf.astype(np.float32)
@@ -1185,16 +1266,161 @@ def sgm_disparity(
     return disp
 
 
+def sgm_refined_disparity(
+    left: ArrayLike, right: ArrayLike, max_disparity: int, min_disparity: int = 0, *,
+    lr_check: bool = False, lr_tolerance_px: float = 1.0, return_confidence: bool = False,
+) -> NDArray[np.float32] | tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """Dense disparity of a rectified pair, repaired at depth edges: our semi-global matcher
+    with the sharper cost and colour-adapted P2 of :data:`SGM_REFINED`, left and right maps,
+    then :func:`sgm_refine` (left-right check and the colour-guided weighted median of the
+    consistent disparities).
+
+    This is ``sgm_disparity(left, right, max_disparity, min_disparity, refine=True,
+    **SGM_REFINED)`` and what ``match_along_epipolar(..., rectified=True,
+    support="sgm-refined")`` reads at its points. On the 741x500 Motorcycle pair with 81
+    disparities, one core: 10 to 12 s (two aggregations and the dense median filter; the
+    point matcher filters only around its points: 5 s), 240 MB of volumes.
+
+    Parameters
+    ----------
+    left, right : array_like, shape (H, W) or (H, W, 3)
+        Rectified images (uint8 RGB or grey), the same size.
+    max_disparity, min_disparity : int
+        Disparity range searched, pixels (``u_left - u_right``), inclusive.
+    lr_check, lr_tolerance_px : bool, float
+        Set NaN where the refined map and the right map disagree by more than the tolerance
+        (pixels).
+    return_confidence : bool
+        Also return the weighted median's support (:func:`sgm_refine`), 0..1.
+
+    Returns
+    -------
+    disparity : ndarray, shape (H, W), float32
+        Pixels; NaN where unknown.
+    confidence : ndarray, shape (H, W), float32
+        Only with ``return_confidence``.
+    """
+    return sgm_disparity(left, right, max_disparity, min_disparity, refine=True, lr_check=lr_check,
+                         lr_tolerance_px=lr_tolerance_px, return_confidence=return_confidence, **SGM_REFINED)
+
+
 def _sgm_right_disparity(C: NDArray[np.float32], right: ArrayLike, dmin: int, subpixel: bool, p1: float,
-                         p2: float, p2_gradient: float, paths: int) -> NDArray[np.float64]:
+                         p2: float, p2_gradient: float, paths: int, p2_colour: bool = False) -> NDArray[np.float64]:
     """Disparity map (H, W) of the right image from the same cost volume, for the left-right
     check (``u_left = x_right + d``)."""
-    SR = sgm_aggregate(_right_view(C, dmin), right, p1, p2, p2_gradient, paths)
+    SR = sgm_aggregate(_right_view(C, dmin), right, p1, p2, p2_gradient, paths, p2_colour)
     kr, _ = _wta(SR, subpixel, False)
     disp_r = kr + dmin
     w = disp_r.shape[1]
     disp_r[np.arange(w)[None, :].repeat(disp_r.shape[0], 0) + dmin > w - 1] = np.nan
     return disp_r
+
+
+def _back_disparity(disp: NDArray[Any], disp_r: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Right-map disparity (H, W) at each left pixel's match ``u - disp`` (nearest pixel), NaN
+    where the match is unknown or outside the image."""
+    h, w = disp.shape
+    x = np.arange(w, dtype=np.float64)[None, :] - disp.astype(np.float64)
+    return _read_rows(disp_r, x, np.arange(h)[:, None].repeat(w, 1))
+
+
+def sgm_refine(
+    disparity: ArrayLike, disparity_right: ArrayLike, guide: ArrayLike, *, tolerance_px: float = 1.0,
+    radius: int = WMF_RADIUS, gamma_c: float = WMF_GAMMA_C, gamma_p: float = WMF_GAMMA_P,
+    passes: int = WMF_PASSES, pixels: ArrayLike | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Repair a left disparity map at depth edges: left-right check, then a colour-guided
+    weighted median of the consistent disparities.
+
+    A left pixel (u, v) is consistent when the right map at its match ``round(u - d)`` differs
+    from d by at most ``tolerance_px``. Then, ``passes`` times, every pixel's disparity becomes
+    the weighted median of the consistent pixels q in the ``(2 radius + 1)^2`` window around
+    it, weighted by ``exp(-dE(p, q) / gamma_c - |p - q| / gamma_p)`` with dE the CIELab
+    distance in the guide (the weighted median filter used to post-process stereo maps, e.g.
+    Ma et al., "Constant time weighted median filtering for stereo matching and beyond",
+    ICCV 2013). Near a depth edge the pixels of the pixel's own colour, and thus most often of
+    its own surface, outvote the disparities that semi-global matching smeared across the
+    edge ("foreground fattening"); inconsistent pixels (mismatches) never vote. Later passes
+    filter the previous pass's output with the same consistent set.
+
+    Parameters
+    ----------
+    disparity : array_like, shape (H, W)
+        Left disparity map, pixels (``u_left - u_right``), NaN where unknown.
+    disparity_right : array_like, shape (H, W)
+        Right disparity map of the same pair (``u_left = u_right + d``), NaN where unknown.
+    guide : array_like, shape (H, W, 3) or (H, W)
+        The left image (RGB; grey images use lightness only).
+    tolerance_px : float
+        Left-right check tolerance, pixels.
+    radius : int
+        Window half size, pixels.
+    gamma_c, gamma_p : float
+        Colour (CIELab units) and distance (pixels) scales of the weights.
+    passes : int
+        Filter passes (>= 1).
+    pixels : array_like, shape (N, 2), optional
+        (u, v) integer pixels: the last pass is computed only there and the result is (N,).
+
+    Returns
+    -------
+    disparity : ndarray, shape (H, W) or (N,)
+        Refined disparity, pixels; NaN where the input is NaN.
+    support : ndarray, same shape
+        Share of the last median's weight within 1 px of it, 0..1 (0 where no consistent
+        pixel voted or the input is NaN): a confidence.
+    """
+    from .depth_kernels import weighted_median
+
+    D = np.asarray(disparity, dtype=np.float64)
+    DR = np.asarray(disparity_right, dtype=np.float64)
+    if D.ndim != 2 or D.shape != DR.shape:
+        raise InputError(f"disparity maps must both be (H, W), got {D.shape} and {DR.shape}")
+    if isinstance(radius, bool) or int(radius) != radius or radius < 1:
+        raise InputError(f"radius must be a positive integer (pixels), got {radius!r}")
+    if isinstance(passes, bool) or int(passes) != passes or passes < 1:
+        raise InputError(f"passes must be a positive integer, got {passes!r}")
+    if not (gamma_c > 0 and gamma_p > 0):
+        raise InputError(f"gamma_c and gamma_p must be positive, got {gamma_c} and {gamma_p}")
+    lab = to_lab(guide, "guide").astype(np.float64)
+    if lab.shape[:2] != D.shape:
+        raise InputError(f"guide is {lab.shape[1]}x{lab.shape[0]} px but the maps are {D.shape[1]}x{D.shape[0]} px")
+    if lab.shape[2] == 1:
+        lab = np.concatenate([lab, np.zeros(lab.shape[:2] + (2,))], axis=2)
+    with np.errstate(invalid="ignore"):
+        valid = np.isfinite(D) & (np.abs(D - _back_disparity(D, DR)) <= tolerance_px)
+    known = np.isfinite(D)
+    vs, us = np.nonzero(known)
+    every = np.column_stack([us, vs]).astype(np.int64)
+    last: NDArray[np.int64] | None = None
+    if pixels is not None:
+        last = np.asarray(pixels, dtype=np.int64).reshape(-1, 2)
+        h, w = D.shape
+        if len(last) and (last.min() < 0 or (last[:, 0] >= w).any() or (last[:, 1] >= h).any()):
+            raise InputError("pixels must lie inside the maps")
+    cur = D.copy()
+    for i in range(int(passes)):
+        if i == passes - 1 and last is not None:
+            med, sup = weighted_median(cur, valid, lab, last, int(radius), gamma_c, gamma_p)
+            bad = ~known[last[:, 1], last[:, 0]]
+            med[bad], sup[bad] = np.nan, 0.0
+            return med, sup
+        todo = every
+        if last is not None:  # only the pixels that the remaining passes read (same values)
+            from scipy.ndimage import binary_dilation
+
+            seed = np.zeros(D.shape, dtype=bool)
+            seed[last[:, 1], last[:, 0]] = True
+            reach = 2 * int(radius) * (int(passes) - 1 - i) + 1
+            need = binary_dilation(seed, structure=np.ones((reach, reach), dtype=bool)) & known
+            todo = np.column_stack(np.nonzero(need)[::-1]).astype(np.int64)
+        med, sup = weighted_median(cur, valid, lab, todo, int(radius), gamma_c, gamma_p)
+        nxt = np.full_like(cur, np.nan)
+        nxt[todo[:, 1], todo[:, 0]] = med
+        cur = nxt
+    support = np.zeros_like(cur)
+    support[vs, us] = sup
+    return cur, support
 
 
 def _read_rows(img: NDArray[np.float64], u: NDArray[np.float64], v: NDArray[np.int64]) -> NDArray[np.float64]:
@@ -1210,10 +1436,12 @@ def _read_rows(img: NDArray[np.float64], u: NDArray[np.float64], v: NDArray[np.i
 
 def _sgm_match_points(
     left: ArrayLike, right: ArrayLike, pts: NDArray[np.float64], min_disparity: float, max_disparity: float,
-    subpixel: bool, lr_check: bool, lr_tolerance_px: float,
+    subpixel: bool, lr_check: bool, lr_tolerance_px: float, refine: bool = False,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``match_along_epipolar(..., rectified=True, support="sgm")``: the aggregated volume of
-    :func:`sgm_disparity` (default parameters) read at the points' nearest pixels."""
+    :func:`sgm_disparity` (default parameters) read at the points' nearest pixels;
+    ``support="sgm-refined"`` (``refine``): the map of ``sgm_disparity(..., refine=True)``
+    there, its weighted median's support as the confidence."""
     h, w = to_gray(left, "left").shape
     dmin, dmax = int(np.ceil(min_disparity)), int(np.floor(max_disparity))
     if dmin < 0:
@@ -1221,13 +1449,36 @@ def _sgm_match_points(
     dmax = min(dmax, w - 1)
     if dmax < dmin:
         raise InputError(f"no integer disparity in [{min_disparity}, {max_disparity}] for support='sgm'")
-    C = sgm_cost_volume(left, right, dmax, dmin)
-    S = sgm_aggregate(C, left)
     iu = np.round(pts[:, 0]).astype(np.int64)
     iv = np.round(pts[:, 1]).astype(np.int64)
     ok = (iu >= dmin) & (iu < w) & (iv >= 0) & (iv < h)
     matches = np.full((len(pts), 2), np.nan)
     conf = np.zeros(len(pts))
+    if refine:
+        cfg = SGM_REFINED
+        C = sgm_cost_volume(left, right, dmax, dmin, cfg["census_window"], cfg["ncc_window"],
+                            cfg["census_weight"], cfg["ncc_weight"], cfg["colour_weight"], cfg["colour_lambda"])
+        pen = (cfg["p1"], cfg["p2"], cfg["p2_gradient"], 8, cfg["p2_colour"])
+        k, _ = _wta(sgm_aggregate(C, left, *pen), subpixel, False)
+        disp = k + dmin
+        disp[:, : min(dmin, w)] = np.nan
+        disp_r = _sgm_right_disparity(C, right, dmin, subpixel, *pen)
+        del C
+        if ok.any():
+            d, c = sgm_refine(disp, disp_r, left, pixels=np.column_stack([iu[ok], iv[ok]]))
+            matches[ok, 0] = pts[ok, 0] - d
+            matches[ok, 1] = pts[ok, 1]
+            conf[ok] = c
+        matches[~np.isfinite(matches[:, 0])] = np.nan
+        if lr_check:
+            back = matches.copy()
+            back[:, 0] = matches[:, 0] + _read_rows(disp_r, matches[:, 0], np.clip(iv, 0, h - 1))
+            good = left_right_check(pts, back, lr_tolerance_px)
+            matches[~good] = np.nan
+            conf[~good] = 0.0
+        return matches, conf
+    C = sgm_cost_volume(left, right, dmax, dmin)
+    S = sgm_aggregate(C, left)
     if ok.any():
         k, c = _wta(S[iv[ok], iu[ok]], subpixel, True)
         assert c is not None
