@@ -191,6 +191,74 @@ def test_head_subclusters_split_touching_people():
     assert len(hb) == 2
 
 
+
+def test_head_window_finds_the_nearer_head_of_a_touching_pair():
+    """A taller person 40 cm behind a nearer one: depth noise smears the far head toward the
+    camera, up to 15 cm from the near head. With the report's 15 cm head window the near head
+    is not a local maximum (one head for two people); the grid chain's 10 cm window
+    (``Params.head_peak_m``) finds both, still 30 cm apart."""
+    rng = np.random.default_rng(3)
+
+    def disc(cx, top, n=60):
+        a, r = rng.uniform(0, 2 * np.pi, n), 0.09 * np.sqrt(rng.uniform(0, 1, n))
+        uv = np.c_[cx + r * np.cos(a), r * np.sin(a)]
+        return uv, top - 0.4 * r**2 / 0.09  # a rounded top
+
+    near_uv, near_h = disc(0.0, 1.72)
+    far_uv, far_h = disc(0.40, 1.92)
+    smear_uv = np.c_[np.linspace(0.15, 0.30, 8), np.zeros(8)]  # the far head's noisy voxels
+    smear_h = np.linspace(1.80, 1.88, 8)
+    body_uv = np.c_[rng.uniform(-0.2, 0.6, 300), rng.uniform(-0.1, 0.1, 300)]
+    body_h = rng.uniform(0.2, 1.45, 300)
+    uv = np.vstack([near_uv, far_uv, smear_uv, body_uv])
+    h = np.r_[near_h, far_h, smear_h, body_h]
+    _, heads_report = S.head_split(uv, h)
+    assert len(heads_report) == 1 and h[heads_report[0]] == pytest.approx(1.92, abs=0.01)
+    labels, heads = S.head_split(uv, h, peak_m=S.REPORT_PARAMS.head_peak_m)
+    assert len(heads) == 2
+    np.testing.assert_allclose(np.sort(h[heads]), [1.72, 1.92], atol=0.01)
+    assert np.hypot(*(uv[heads[0]] - uv[heads[1]])) >= 0.3
+    # the near head's points go to the near head
+    assert np.all(labels[: len(near_h)] == int(np.argmin(h[heads])))
+    # the grid chain's batched split gives the same heads
+    lab_g, heads_g, grp = S.head_split_groups(uv, h, np.array([0]), peak_m=S.REPORT_PARAMS.head_peak_m)
+    np.testing.assert_array_equal(heads_g, heads)
+    np.testing.assert_array_equal(lab_g, labels)
+
+
+def test_occlusion_fractions_see_a_box_in_front_of_the_legs():
+    """Context measures on a synthetic frame: a wall 3 m away behind a candidate standing at
+    3 m (every sample on the candidate's depth), then a box 2 m away hiding everything below
+    0.7 m; and the nearest neighbour on the floor."""
+    from pointloc.humans.groups import CONTEXT_KEYS, context_features, neighbour_measures
+
+    cam_h, z0 = 1.3, 3.0
+    floor = Plane.from_coefficients([0.0, -1.0, 0.0, cam_h])
+    intr = (D435.fx, D435.fy, D435.cx, D435.cy)
+    head = np.array([0.0, cam_h - 1.7, z0])
+    base = np.array([0.0, cam_h, z0])
+    v = np.arange(D435.height, dtype=float)[:, None]
+    height = cam_h - (v - D435.cy) * z0 / D435.fy  # height of a pixel's point at 3 m
+    open_ = np.full((D435.height, D435.width), z0, np.float32)
+    boxed = np.where(height < 0.7, np.float32(2.0), open_).astype(np.float32)
+    sz = [0.03]
+    a = context_features(open_, intr, floor, [head], [base], sz)[0]
+    b = context_features(boxed, intr, floor, [head], [base], sz)[0]
+    assert set(a) == set(CONTEXT_KEYS)
+    assert a["o_front"] == 0.0 and a["o_on"] == 1.0
+    assert b["o_front_low"] == 1.0 and b["o_on_low"] == 0.0
+    assert b["o_front_mid"] == 0.0 and b["o_on_mid"] == 1.0 and b["o_on_up"] == 1.0
+    assert 0.3 < b["o_front"] < 0.5  # 0.65 m of 1.65 m sampled
+    # no depth at all: nothing in front, nothing on
+    c = context_features(np.full_like(open_, np.nan), intr, floor, [head], [base], sz)[0]
+    assert c["o_front"] == 0.0 and c["o_on"] == 0.0
+    # neighbours: the nearest other head 0.45 m to the side, 10 cm shorter, 0.8 m farther
+    heads = np.array([head, head + [0.45, 0.1, 0.0], head + [3.0, 0.0, 0.8]])
+    nb = neighbour_measures(floor, heads)
+    assert nb[0, 0] == pytest.approx(0.45) and nb[0, 1] == pytest.approx(-0.1)
+    assert nb[0, 3] == 1 and nb[2, 3] == 0
+    assert neighbour_measures(floor, heads[:1])[0, 0] == 3.0  # alone
+
 # ------------------------------------------------------------------------------------ detector
 def test_detector_on_box_scene_fast_path_equals_full_chain():
     """Boxes of person size and a low box: the cached-floor path gives exactly the full chain's

@@ -277,7 +277,7 @@ def _reference_candidates(fg, depth):
         if fc[:, 2].max() < p.head_min_m:
             continue
         sub, heads = S.head_split(fc[:, :2], fc[:, 2], p.head_min_m, p.head_max_m, p.subcluster_width_m,
-                                  p.person_radius_m, p.voxel_m)
+                                  p.person_radius_m, p.voxel_m, peak_m=p.head_peak_m)
         cam = (fc - [0.0, 0.0, fg.d]) @ fg.B
         out += [(cam[sub == k], cam[hd]) for k, hd in enumerate(heads) if (sub == k).sum() >= g.min_person_voxels]
     return out, len(kept)

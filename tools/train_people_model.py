@@ -31,11 +31,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 #: Fit settings (chosen by two-fold cross-validation over the training seeds, split by parity).
-SETTINGS = dict(n_trees=300, depth=3, learning_rate=0.05, l2=1.0, min_leaf=5, n_bins=32, threshold_p=0.5)
+SETTINGS = dict(n_trees=300, depth=4, learning_rate=0.05, l2=1.0, min_leaf=5, n_bins=32, threshold_p=0.4)
 
 
-def candidates_of(depth: Any, intrinsics: Any, truth: dict[str, Any]) -> tuple[list[dict[str, float]], Any, Any]:
-    """(feature dicts, labels (N,) 0/1, weights (N,)) of one frame's candidates.
+def candidates_of(depth: Any, intrinsics: Any, truth: dict[str, Any]) -> tuple[list[dict[str, float]], Any, Any, Any]:
+    """(feature dicts, labels (N,) 0/1, weights (N,), floor positions (N, 3)) of one frame's candidates.
 
     ``depth`` is the (H, W) float32 frame in metres, ``intrinsics`` its DepthIntrinsics.
     """
@@ -50,10 +50,11 @@ def candidates_of(depth: Any, intrinsics: Any, truth: dict[str, Any]) -> tuple[l
     cands = r.people + r.rejected
     lab, exp = label_candidates(cands, truth)
     w = np.where((lab == 1) & ~exp, 0.0, 1.0)
-    return [dict(c.features) for c in cands], lab, w
+    pos = np.array([c.floor_position_m for c in cands], float).reshape(-1, 3)
+    return [dict(c.features) for c in cands], lab, w, pos
 
 
-def _one(args: tuple[int, Any]) -> tuple[int, tuple[list[dict[str, float]], Any, Any]]:
+def _one(args: tuple[int, Any]) -> tuple[int, tuple[list[dict[str, float]], Any, Any, Any], dict[str, Any]]:
     """One training seed (generated unless ``frame`` is given): its candidates."""
     seed, frame = args
     if frame is None:
@@ -61,7 +62,7 @@ def _one(args: tuple[int, Any]) -> tuple[int, tuple[list[dict[str, float]], Any,
 
         s = people.generate(seed, sensor="d435", with_color=False)
         frame = (s.depth, s.intrinsics, s.truth)
-    return seed, candidates_of(*frame)
+    return seed, candidates_of(*frame), frame[2]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -70,6 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cache", nargs="*", default=[], help="pickles of generated frames")
     ap.add_argument("--out", default=str(ROOT / "pointloc" / "humans" / "people_model.py"))
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--dump", default="", help="also pickle the candidates (seed, features, label, weight)")
     a = ap.parse_args(argv)
     lo, hi = (int(v) for v in a.seeds.split("-"))
     cache: dict[int, tuple] = {}
@@ -78,14 +80,21 @@ def main(argv: list[str] | None = None) -> int:
             cache.update(pickle.load(fh))
     jobs = [(s, cache.get(s)) for s in range(lo, hi + 1)]
     from pointloc.humans.boost import feature_vector, fit_boosted_trees
-    from pointloc.humans.shape import PEOPLE_INPUTS as INPUTS
+    from pointloc.humans.groups import MODEL_INPUTS as INPUTS
 
-    feats, labels, weights = [], [], []
+    feats, labels, weights, seeds, pos, truths = [], [], [], [], [], {}
     with ProcessPoolExecutor(a.workers) as ex:
-        for seed, (f, l, w) in sorted(ex.map(_one, jobs, chunksize=4)):
+        for seed, (f, l, w, q), truth in sorted(ex.map(_one, jobs, chunksize=4), key=lambda r: r[0]):
             feats += f
             labels.append(l)
             weights.append(w)
+            seeds += [seed] * len(f)
+            pos.append(q)
+            truths[seed] = truth
+    if a.dump:
+        with open(a.dump, "wb") as fh:
+            pickle.dump({"seed": np.array(seeds), "features": feats, "label": np.concatenate(labels),
+                         "weight": np.concatenate(weights), "position": np.concatenate(pos), "truth": truths}, fh)
     X = np.array([feature_vector(f, INPUTS) for f in feats])
     y = np.concatenate(labels)
     w = np.concatenate(weights)
@@ -106,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
         "from __future__ import annotations",
         "",
         "from .boost import BoostedTrees",
-        "from .shape import PEOPLE_INPUTS as INPUTS",
+        "from .groups import MODEL_INPUTS as INPUTS",
         "",
         '__all__ = ["INPUTS", "PEOPLE_MODEL"]',
         "",

@@ -40,6 +40,7 @@ from ..errors import DegenerateError, InputError
 from . import stages as S
 from .boost import BoostedTrees, feature_vector
 from .floorgrid import FloorGrid, GridParams
+from .groups import context_features
 from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, image_profile_batch, leg_profile, leg_profile_batch, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, _median, hog_box, hog_score, shape_features, shape_features_batch, shape_score
 
 __all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
@@ -296,6 +297,7 @@ class PeopleDetector:
         self._floor_ref_grid: float = 0.0
         self._floor_ref_vox: float = 0.0
         self.refits = 0
+        self._frame_cands: tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]] = ([], [])
 
     # ------------------------------------------------------------------ floor cache
     @property
@@ -590,6 +592,10 @@ class PeopleDetector:
         images: list[dict[str, float] | None] = [None] * len(cands)
         if self.classify and cands:
             images = self._image_profiles([q[1] for q in cands], [b[1] for b in bases])  # type: ignore[assignment]
+        self._frame_cands = ([q[1] for q in cands], [b[1] for b in bases])
+        if self.classify and cands:
+            for im, cx in zip(images, self._context(*self._frame_cands)):
+                im.update(cx)  # type: ignore[union-attr]
         made = [self._make_person(pts, head, color, sh, im, base)
                 for (pts, head), sh, im, base in zip(cands, shapes, images, bases)]
         if batch and made:
@@ -669,7 +675,13 @@ class PeopleDetector:
         if self.classify:
             feats = dict(shape) if shape is not None else shape_features(pts, floor, head, self.params.voxel_m)
             feats["support"] = self._support(pts, feats)
-            feats.update(image if image is not None else self._image_profile(head, fpos, feats))
+            if image is None:
+                image = self._image_profile(head, fpos, feats)
+                # the neighbours are the other candidates of the frame being classified
+                hs, bs = self._frame_cands
+                others = [i for i, hd in enumerate(hs) if not np.array_equal(hd, head)]
+                image.update(self._context([head] + [hs[i] for i in others], [fpos] + [bs[i] for i in others])[0])
+            feats.update(image)
             conf, checks = shape_score(feats, self.shape_limits)
             feats.update({f"check_{k}": v for k, v in checks.items()})
             if self._batched(color):
@@ -746,6 +758,19 @@ class PeopleDetector:
         for im, lg in zip(ims, legs):
             im.update(lg)
         return ims
+
+    def _context(self, heads: list[NDArray[np.float64]], bases: list[NDArray[np.float64]]) -> list[dict[str, float]]:
+        """:func:`~pointloc.humans.groups.context_features` of a frame's candidates (occlusion of
+        their strips on the depth image, nearest neighbours)."""
+        intr = None
+        if self._z is not None and self.intrinsics is not None:
+            fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
+            if self.principal_point == "center":
+                h, w = self._z.shape
+                cx, cy = w / 2.0, h / 2.0
+            intr = (fx, fy, cx, cy)
+        sz = [self.shape_limits.sigma_z(float(np.linalg.norm(hd))) for hd in heads]
+        return context_features(self._z if intr is not None else None, intr, self._floor, heads, bases, sz)
 
     def _support(self, pts: NDArray[np.float32], feats: dict[str, float]) -> float:
         """1 when the candidate stands on the floor or its lower part is hidden, else 0.

@@ -104,6 +104,13 @@ class Params:
     person_radius_m : float
         Ours: cluster points farther than this (horizontally) from every head are left out of
         the sub-clusters.
+    head_peak_m : float
+        Ours, grid chain only (:func:`head_split_groups` ``peak_m``): a head is the highest
+        point of the square window of this half-width around it (10 cm; the report's 3D chain
+        keeps half the sub-cluster width, 15 cm). Depth noise smears a head along the view by
+        more than 10 cm at 4 m, so a taller neighbour's head standing 35-45 cm behind reaches
+        into a 15 cm window and hides the nearer head of a touching group; heads still have to
+        be ``subcluster_width_m`` apart.
     """
 
     cutoff_m: float = 6.0
@@ -123,6 +130,7 @@ class Params:
     head_max_m: float = 2.3
     subcluster_width_m: float = 0.30
     person_radius_m: float = 0.45
+    head_peak_m: float = 0.10
 
     def to_dict(self) -> dict[str, Any]:
         """The parameters as a plain dict."""
@@ -1179,6 +1187,7 @@ def head_split(
     width_m: float = REPORT_PARAMS.subcluster_width_m,
     radius_m: float = REPORT_PARAMS.person_radius_m,
     cell_m: float = REPORT_PARAMS.voxel_m,
+    peak_m: float | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """The core of :func:`head_subclusters` on floor-frame coordinates.
 
@@ -1188,6 +1197,10 @@ def head_split(
         Floor-plane coordinates (right, forward), metres.
     h : (N,) float64
         Heights above the floor, metres.
+    peak_m : float or None
+        Half-width (m) of the square window in which a head must be the highest point
+        (None: ``width_m / 2``, the report chain's choice; the grid chain uses
+        ``Params.head_peak_m``).
 
     Returns
     -------
@@ -1199,7 +1212,7 @@ def head_split(
     n = len(h)
     if n == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    cand = _local_peaks_2d(uv, h, cell_m, width_m / 2)
+    cand = _local_peaks_2d(uv, h, cell_m, width_m / 2 if peak_m is None else peak_m)
     cand = cand[(h[cand] >= head_min_m) & (h[cand] <= head_max_m)]
     cand = cand[np.argsort(-h[cand], kind="stable")]
     heads: list[int] = []
@@ -1224,6 +1237,7 @@ def head_split_groups(
     width_m: float = REPORT_PARAMS.subcluster_width_m,
     radius_m: float = REPORT_PARAMS.person_radius_m,
     cell_m: float = REPORT_PARAMS.voxel_m,
+    peak_m: float | None = None,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
     """:func:`head_split` on many clusters at once, with the same result as one call each.
 
@@ -1245,6 +1259,9 @@ def head_split_groups(
         Index of each group's first point (increasing, ``starts[0] == 0``, groups non-empty).
     head_min_m, head_max_m, width_m, radius_m, cell_m : float
         As for :func:`head_split`.
+    peak_m : float or None
+        Half-width (m) of the square window in which a head must be the highest point (None:
+        ``width_m / 2``, as :func:`head_split`).
 
     Returns
     -------
@@ -1272,7 +1289,7 @@ def head_split_groups(
     gu = np.floor((u - np.minimum.reduceat(u, starts).take(gid)) / cell_m).astype(np.int64)
     gv = np.floor((v - np.minimum.reduceat(v, starts).take(gid)) / cell_m).astype(np.int64)
     nu = np.maximum.reduceat(gu, starts) + 1
-    r = int(np.ceil(width_m / 2 / cell_m))
+    r = int(np.ceil((width_m / 2 if peak_m is None else peak_m) / cell_m))
     width = int(np.maximum.reduceat(gv, starts).max()) + 1
     row0 = np.zeros(ng, np.int64)
     np.cumsum(nu[:-1] + r, out=row0[1:])
