@@ -180,8 +180,10 @@ plt.show()
 # - *+ HOG*: that, averaged with OpenCV's HOG people detector on the colour image;
 # - *ours, previous model*: floor-grid chain (walls dropped early) and the previous
 #   quadratic logistic shape model with its hard gates;
-# - *ours*: the same chain and the boosted-trees model on the voxel measures plus the
-#   head, neck, shoulder and leg widths measured on the depth image itself;
+# - *ours*: the same chain (with a 10 cm head window, so that touching people keep one head
+#   each) and the boosted-trees model on the voxel measures, the head, neck, shoulder and leg
+#   widths measured on the depth image itself, and context measures (how much of the
+#   candidate's strip something nearer hides, the nearest other candidate);
 # - *ours + HOG*: the previous model trained with the HOG score as one more input;
 # - *ours, 2 px steps*: ours on every 2nd row and column (what subsampling would cost).
 
@@ -226,7 +228,7 @@ table(results)
 # %% [markdown]
 # **Fresh seeds.** The same rule on single studio frames of seeds 7700 to 7723, the first
 # 24 of the chapter's hold-out (seeds 7700-7759: random rooms, 0 to 8 people, random
-# distractors), never used for training (seeds 5000-5599) nor for any choice of the model;
+# distractors), never used for training (seeds 5000-6399) nor for any choice of the model;
 # `people-d435` is seed 0.
 
 # %%
@@ -305,13 +307,13 @@ for s in frames:
 # - Subsampling the image (2 px steps) is not free: far people then hold too few voxels.
 # - The boosted-trees shape model, which adds the head, neck, shoulder and leg widths measured
 #   on the depth image (a head is 15 to 20 cm, three or four 5 cm voxels but 12 or more
-#   pixels even at 5 m), lifts precision from 0.84 (the previous quadratic model) to 0.98 on
-#   `people-d435` and from 0.84 to 1.00 on fresh seeds 7700-7723, with 1.7 % and 0 % of the
-#   frames showing a distractor taken for a person; recall rises a little (0.86 to 0.87, and
-#   0.84 to 0.88), exact counts from 0.63 to 0.77 and from 0.63 to 0.79. On all 60 hold-out
-#   seeds (7700-7759): precision 1.00, recall 0.90, exact count 0.83, no distractor frame.
+#   pixels even at 5 m), lifted precision from 0.84 (the previous quadratic model) to 0.98 on
+#   `people-d435`. The 10 cm head window (touching groups keep one head per person) and the
+#   occlusion and neighbour measures, with the trees retrained on seeds 5000-6399, lift recall
+#   on `people-d435` from 0.87 to 0.92 and exact counts from 0.77 to 0.85 (precision 0.98,
+#   1.7 % distractor frames); on all 60 hold-out seeds 7700-7759 precision 0.98, recall 0.91,
+#   exact count 0.83, no distractor frame (7700-7723 alone: 0.98 / 0.88 / 0.79 / 0).
 # - The precision and distractor bars are met; its 0.95 recall and 90 % exact counts
 #   are not: the misses left are people partly hidden behind another person (on
-#   `people-d435` 10 of the 12 misses are one 41 %-visible person in the 10 frames of a
-#   static sequence), members of touching groups and a few far people whose points fall
-#   apart.
+#   `people-d435` 5 of the 7 misses are one 41 %-visible person in the frames of a static
+#   sequence), members of touching groups and a few far people whose points fall apart.
