@@ -11,6 +11,8 @@ The report's chain on a RealSense D435 (640x480, 30 fps), redone on numpy arrays
   floor, per-stage timings, and :class:`Person` / :class:`Detection` results;
 - :mod:`~pointloc.humans.shape`: shape checks (width, depth, head-and-shoulders profile,
   coverage, spread) and the optional HOG colour check that tell people from human-sized things;
+- :mod:`~pointloc.humans.groups`: context measures of a frame's candidates (how much of each
+  one's strip something nearer hides on the depth image, the nearest other candidate);
 - :mod:`~pointloc.humans.tracker`: :class:`Tracker`, stable ids over frames;
 - :mod:`~pointloc.humans.evaluate`: precision/recall against studio truth;
 - :mod:`~pointloc.humans.batch`: many frames in parallel with Dask.

@@ -578,7 +578,12 @@ class PeopleDetector:
     def _classify(
         self, cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]], color: Any
     ) -> tuple[list[Person], list[Person]]:
-        """Candidates (points, head) -> accepted people (nearest first) and rejected ones."""
+        """Candidates (points, head) -> accepted people (nearest first) and rejected ones.
+
+        Each candidate's measures are its shape features, its depth-image profiles and the
+        frame's context measures (:func:`~pointloc.humans.groups.context_features`: occlusion
+        of its strip, nearest other candidate), all measured for the frame's candidates at once.
+        """
         people: list[Person] = []
         rejected: list[Person] = []
         batch = self._batched(color)
