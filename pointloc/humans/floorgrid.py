@@ -355,7 +355,7 @@ class FloorGrid:
                 fc64 = f.take(mem, axis=0).astype(np.float64)
                 sub, heads, hgroup = head_split_groups(fc64[:, :2], fc64[:, 2], gstart, p.head_min_m, p.head_max_m,
                                                        p.subcluster_width_m, p.person_radius_m, p.voxel_m,
-                                                       peak_m=p.head_peak_m)
+                                                       peak_m=p.head_peak_m, kernels=self.kernels)
                 if heads.size:
                     fc64[:, 2] -= float(self.d)
                     cp = fc64 @ self.B  # floor frame -> camera frame

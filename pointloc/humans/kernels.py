@@ -42,6 +42,8 @@ __all__ = [
     "image_profile_groups",
     "leg_profile_groups",
     "pairwise_sum",
+    "head_split_groups",
+    "occlusion_counts",
     "warm_up",
 ]
 
@@ -1594,6 +1596,140 @@ def tree_decision(X: NDArray[np.float64], feature: NDArray[np.int64], threshold:
     return out
 
 
+
+@numba.njit(**_NJIT)
+def head_split_groups(u: NDArray[np.float64], v: NDArray[np.float64], h: NDArray[np.float64],
+                      starts: NDArray[np.int64], head_min_m: float, head_max_m: float, width_m: float,
+                      radius_m: float, cell_m: float, r: int) -> tuple[
+        NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
+    """:func:`pointloc.humans.stages.head_split_groups` as loops, group by group (the same result).
+
+    Each group's floor-plane grid (cells of ``cell_m`` from the group's lowest corner) holds the
+    highest point per cell; a point is a head candidate when it is the highest of its cell, its
+    cell is the highest of the ``(2 r + 1)``-cell square window around it (a separable maximum:
+    the same maximum as ``cv2.dilate``) and its height is within ``[head_min_m, head_max_m]``.
+    Candidates are taken highest first (ties in point order, as the stable sort), kept when at
+    least ``width_m`` (``np.hypot``) from the heads kept before them, and every point of the
+    group goes to its nearest head (first of equals; ``sqrt(du du + dv dv)``) within
+    ``radius_m``.
+
+    Parameters
+    ----------
+    u, v : (N,) float64
+        Floor-plane coordinates (right, forward), metres, grouped.
+    h : (N,) float64
+        Heights above the floor, metres.
+    starts : (G,) int64
+        First point of each group (increasing, groups non-empty).
+    head_min_m, head_max_m, width_m, radius_m, cell_m : float
+        As for :func:`pointloc.humans.stages.head_split`, metres.
+    r : int
+        Half-width of the peak window, cells.
+
+    Returns
+    -------
+    labels : (N,) int64
+        Head per point within its group (0..K_g-1), -1 none.
+    heads : (K,) int64
+        Head-top point indices, group by group, highest first.
+    head_group : (K,) int64
+        Group of each head.
+    """
+    n = h.size
+    ng = starts.size
+    labels = np.full(n, -1, np.int64)
+    heads = np.empty(n, np.int64)
+    hgroup = np.empty(n, np.int64)
+    nk = 0
+    cflat = np.empty(n, np.int64)
+    col = np.empty(n, np.int64)
+    for g in range(ng):
+        s = starts[g]
+        e = starts[g + 1] if g + 1 < ng else n
+        umin = u[s]
+        vmin = v[s]
+        for i in range(s + 1, e):
+            if u[i] < umin:
+                umin = u[i]
+            if v[i] < vmin:
+                vmin = v[i]
+        nu = 0
+        nv = 0
+        for i in range(s, e):
+            a = np.int64(np.floor((u[i] - umin) / cell_m))
+            b = np.int64(np.floor((v[i] - vmin) / cell_m))
+            cflat[i] = a
+            col[i] = b
+            if a + 1 > nu:
+                nu = a + 1
+            if b + 1 > nv:
+                nv = b + 1
+        for i in range(s, e):
+            cflat[i] = cflat[i] * nv + col[i]
+        hmap = np.full(nu * nv, -np.inf)
+        for i in range(s, e):
+            if h[i] > hmap[cflat[i]]:
+                hmap[cflat[i]] = h[i]
+        # separable square maximum of half-width r (outside the grid: -inf)
+        rowmax = np.empty(nu * nv)
+        for a in range(nu):
+            for b in range(nv):
+                m = -np.inf
+                for bb in range(max(0, b - r), min(nv, b + r + 1)):
+                    x = hmap[a * nv + bb]
+                    if x > m:
+                        m = x
+                rowmax[a * nv + b] = m
+        # candidates in point order
+        nc = 0
+        cand = np.empty(e - s, np.int64)
+        for i in range(s, e):
+            c = cflat[i]
+            hc = hmap[c]
+            if h[i] != hc or not np.isfinite(hc):
+                continue
+            a = c // nv
+            b = c - a * nv
+            m = -np.inf
+            for aa in range(max(0, a - r), min(nu, a + r + 1)):
+                x = rowmax[aa * nv + b]
+                if x > m:
+                    m = x
+            if hc == m and h[i] >= head_min_m and h[i] <= head_max_m:
+                cand[nc] = i
+                nc += 1
+        if nc == 0:
+            continue
+        negh = np.empty(nc)
+        for q in range(nc):
+            negh[q] = -h[cand[q]]
+        order = np.argsort(negh, kind="mergesort")
+        k0 = nk
+        for q in range(nc):
+            i = cand[order[q]]
+            ok = True
+            for j in range(k0, nk):
+                if not (np.hypot(u[i] - u[heads[j]], v[i] - v[heads[j]]) >= width_m):
+                    ok = False
+                    break
+            if ok:
+                heads[nk] = i
+                hgroup[nk] = g
+                nk += 1
+        for i in range(s, e):
+            best = 0
+            bestd = np.inf
+            for k in range(nk - k0):
+                du = u[i] - u[heads[k0 + k]]
+                dv = v[i] - v[heads[k0 + k]]
+                dk = np.sqrt(du * du + dv * dv)
+                if dk < bestd:
+                    best = k
+                    bestd = dk
+            if bestd <= radius_m:
+                labels[i] = best
+    return labels, heads[:nk].copy(), hgroup[:nk].copy()
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -1635,3 +1771,5 @@ def warm_up() -> None:
     one = np.full(1, 0.01)
     image_profile_groups(dep, 5.0, 5.0, 3.5, 3.5, hd, up, one, np.arange(0.0, 0.61, 0.02), 0.3)
     leg_profile_groups(dep, 5.0, 5.0, 3.5, 3.5, hd, up, one, one, np.arange(0.3, 0.91, 0.05), 0.35, 0.3)
+    hs = np.array([1.7, 1.6, 0.9, 1.75])
+    head_split_groups(hs, hs.copy(), hs.copy(), np.array([0, 2]), 1.3, 2.3, 0.3, 0.35, 0.05, 2)

@@ -1252,6 +1252,7 @@ def head_split_groups(
     radius_m: float = REPORT_PARAMS.person_radius_m,
     cell_m: float = REPORT_PARAMS.voxel_m,
     peak_m: float | None = None,
+    kernels: bool = False,
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
     """:func:`head_split` on many clusters at once, with the same result as one call each.
 
@@ -1276,6 +1277,9 @@ def head_split_groups(
     peak_m : float or None
         Half-width (m) of the square window in which a head must be the highest point (None:
         ``width_m / 2``, as :func:`head_split`).
+    kernels : bool
+        Run the numba kernel :func:`pointloc.humans.kernels.head_split_groups` (group by group
+        as loops, the same result); False: the numpy/OpenCV version below.
 
     Returns
     -------
@@ -1293,6 +1297,13 @@ def head_split_groups(
     empty = np.zeros(0, np.int64)
     if n == 0 or ng == 0:
         return labels, empty, empty
+    r = int(np.ceil((width_m / 2 if peak_m is None else peak_m) / cell_m))
+    if kernels:
+        from .kernels import head_split_groups as _kernel
+
+        return _kernel(np.ascontiguousarray(uv[:, 0]), np.ascontiguousarray(uv[:, 1]),
+                       np.ascontiguousarray(h, np.float64), np.ascontiguousarray(starts, np.int64),
+                       float(head_min_m), float(head_max_m), float(width_m), float(radius_m), float(cell_m), r)
     sizes = np.empty(ng, np.int64)
     np.subtract(starts[1:], starts[:-1], out=sizes[:-1])
     sizes[-1] = n - starts[-1]
@@ -1303,7 +1314,6 @@ def head_split_groups(
     gu = np.floor((u - np.minimum.reduceat(u, starts).take(gid)) / cell_m).astype(np.int64)
     gv = np.floor((v - np.minimum.reduceat(v, starts).take(gid)) / cell_m).astype(np.int64)
     nu = np.maximum.reduceat(gu, starts) + 1
-    r = int(np.ceil((width_m / 2 if peak_m is None else peak_m) / cell_m))
     width = int(np.maximum.reduceat(gv, starts).max()) + 1
     row0 = np.zeros(ng, np.int64)
     np.cumsum(nu[:-1] + r, out=row0[1:])
