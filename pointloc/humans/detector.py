@@ -783,7 +783,8 @@ class PeopleDetector:
                 cx, cy = w / 2.0, h / 2.0
             intr = (fx, fy, cx, cy)
         sz = [self.shape_limits.sigma_z(float(np.linalg.norm(hd))) for hd in heads]
-        return context_features(self._z if intr is not None else None, intr, self._floor, heads, bases, sz)
+        return context_features(self._z if intr is not None else None, intr, self._floor, heads, bases, sz,
+                                kernels=self.kernels)
 
     def _support(self, pts: NDArray[np.float32], feats: dict[str, float]) -> float:
         """1 when the candidate stands on the floor or its lower part is hidden, else 0.

@@ -60,6 +60,7 @@ def occlusion_fractions(
     bases: NDArray[np.float64],
     sigma_z: NDArray[np.float64],
     gap_m: float = 0.3,
+    kernels: bool = False,
 ) -> NDArray[np.float64]:
     """Occlusion fractions of candidates' vertical strips on the depth image.
 
@@ -80,6 +81,9 @@ def occlusion_fractions(
     gap_m : float
         Depth tolerance of "on the strip" besides three noise sigmas, metres (a body is about
         0.3 m deep, and arms and carried things reach farther).
+    kernels : bool
+        Count the samples in one numba pass (:func:`pointloc.humans.kernels.occlusion_counts`,
+        the same values) instead of the (K, R, C) numpy arrays below.
 
     Returns
     -------
@@ -99,6 +103,14 @@ def occlusion_fractions(
     t = (np.arange(OCC_ROWS) + 0.5) / OCC_ROWS  # 0..1 along the height
     lev = 0.05 + t[None, :] * np.maximum(top[:, None] - 0.05, 0.0)  # (K, R) heights
     across = np.linspace(-OCC_HALF_WIDTH_M, OCC_HALF_WIDTH_M, OCC_COLS)
+    if kernels and depth.dtype == np.float32:
+        from .kernels import occlusion_counts
+
+        band = (lev >= _BANDS[0]).astype(np.int64) + (lev >= _BANDS[1])
+        tol = gap_m + 3.0 * np.asarray(sigma_z, np.float64)
+        return occlusion_counts(depth, float(fx), float(fy), float(cx), float(cy), np.ascontiguousarray(bases, np.float64),
+                                lev, band, np.ascontiguousarray(up, np.float64), np.ascontiguousarray(right, np.float64),
+                                across, np.ascontiguousarray(tol, np.float64))
     # sample points base + up * height + right * offset, coordinate by coordinate: (K, R, C)
     x, y, z = ((bases[:, i, None, None] + up[i] * lev[:, :, None]) + right[i] * across[None, None, :]
                for i in range(3))
@@ -174,6 +186,7 @@ def context_features(
     heads: Sequence[NDArray[np.float64]],
     bases: Sequence[NDArray[np.float64]],
     sigma_z: Sequence[float],
+    kernels: bool = False,
 ) -> list[dict[str, float]]:
     """The context measures (:data:`CONTEXT_KEYS`) of all candidates of a frame.
 
@@ -188,6 +201,8 @@ def context_features(
         Head tops and floor positions of the candidates, camera frame, metres.
     sigma_z : sequence of float
         Depth noise at each candidate's range, metres.
+    kernels : bool
+        Occlusion samples counted by a numba kernel (:func:`occlusion_fractions`; same values).
 
     Returns
     -------
@@ -202,7 +217,7 @@ def context_features(
     if depth is None or intrinsics is None:
         occ = np.full((k, len(OCC_KEYS)), -1.0)
     else:
-        occ = occlusion_fractions(depth, intrinsics, floor, H, Bs, np.asarray(sigma_z, np.float64))
+        occ = occlusion_fractions(depth, intrinsics, floor, H, Bs, np.asarray(sigma_z, np.float64), kernels=kernels)
     nb = neighbour_measures(floor, H)
     vals = np.concatenate([occ, nb], axis=1).tolist()
     return [dict(zip(CONTEXT_KEYS, row)) for row in vals]

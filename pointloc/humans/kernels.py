@@ -1730,6 +1730,83 @@ def head_split_groups(u: NDArray[np.float64], v: NDArray[np.float64], h: NDArray
                 labels[i] = best
     return labels, heads[:nk].copy(), hgroup[:nk].copy()
 
+
+@numba.njit(**_NJIT)
+def occlusion_counts(depth: NDArray[np.float32], fx: float, fy: float, cx: float, cy: float,
+                     bases: NDArray[np.float64], lev: NDArray[np.float64], band: NDArray[np.int64],
+                     up: NDArray[np.float64], right: NDArray[np.float64], across: NDArray[np.float64],
+                     tol: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """The occlusion fractions of :func:`pointloc.humans.groups.occlusion_fractions` as loops.
+
+    Sample ``(k, r, c)`` is ``(bases[k] + up lev[k, r]) + right across[c]`` (the same float64
+    operations in the same order), projected with ``np.rint``; it counts when inside the image
+    with ``z > 0.1``, as *front* when the depth there is below ``z - tol[k]`` and as *on* when
+    otherwise at most ``z + tol[k]`` (NaN depth is neither).
+
+    Parameters
+    ----------
+    depth : (H, W) float32
+        Metres, NaN unknown.
+    fx, fy, cx, cy : float
+        Intrinsics, pixels.
+    bases : (K, 3) float64
+        Floor positions, camera frame, metres.
+    lev : (K, R) float64
+        Sample heights above the floor, metres.
+    band : (K, R) int64
+        Height band of each sample (0 lower, 1 middle, 2 upper).
+    up, right : (3,) float64
+        Floor normal and the floor's right axis (camera frame).
+    across : (C,) float64
+        Offsets across the view, metres.
+    tol : (K,) float64
+        Depth tolerance per candidate, metres.
+
+    Returns
+    -------
+    (K, 8) float64
+        ``front`` and ``on`` fractions of the lower, middle, upper band and overall (the order of
+        :data:`pointloc.humans.groups.OCC_KEYS`), -1 for a band without samples in the image.
+    """
+    K, R = lev.shape
+    C = across.size
+    H, W = depth.shape
+    out = np.empty((K, 8))
+    for k in range(K):
+        n = np.zeros(4)
+        nf = np.zeros(4)
+        no = np.zeros(4)
+        for r in range(R):
+            b = band[k, r]
+            for c in range(C):
+                x = (bases[k, 0] + up[0] * lev[k, r]) + right[0] * across[c]
+                y = (bases[k, 1] + up[1] * lev[k, r]) + right[1] * across[c]
+                z = (bases[k, 2] + up[2] * lev[k, r]) + right[2] * across[c]
+                if not (z > 0.1):
+                    continue
+                u = np.rint(fx * x / z + cx)
+                v = np.rint(fy * y / z + cy)
+                if not (u >= 0 and u < W and v >= 0 and v < H):
+                    continue
+                zi = np.float64(depth[np.int64(v), np.int64(u)])
+                n[b] += 1.0
+                if zi < z - tol[k]:
+                    nf[b] += 1.0
+                elif zi <= z + tol[k]:
+                    no[b] += 1.0
+        n[3] = n[0] + n[1] + n[2]
+        nf[3] = nf[0] + nf[1] + nf[2]
+        no[3] = no[0] + no[1] + no[2]
+        for j in range(4):
+            if n[j] > 0:
+                den = max(n[j], 1.0)
+                out[k, 2 * j] = nf[j] / den
+                out[k, 2 * j + 1] = no[j] / den
+            else:
+                out[k, 2 * j] = -1.0
+                out[k, 2 * j + 1] = -1.0
+    return out
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -1773,3 +1850,5 @@ def warm_up() -> None:
     leg_profile_groups(dep, 5.0, 5.0, 3.5, 3.5, hd, up, one, one, np.arange(0.3, 0.91, 0.05), 0.35, 0.3)
     hs = np.array([1.7, 1.6, 0.9, 1.75])
     head_split_groups(hs, hs.copy(), hs.copy(), np.array([0, 2]), 1.3, 2.3, 0.3, 0.35, 0.05, 2)
+    occlusion_counts(dep, 5.0, 5.0, 3.5, 3.5, hd, np.full((1, 2), 0.5), np.zeros((1, 2), np.int64), up,
+                     np.array([1.0, 0.0, 0.0]), np.array([-0.1, 0.1]), one)
