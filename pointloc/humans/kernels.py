@@ -44,6 +44,7 @@ __all__ = [
     "pairwise_sum",
     "head_split_groups",
     "occlusion_counts",
+    "torso_depth",
     "warm_up",
 ]
 
@@ -1807,6 +1808,83 @@ def occlusion_counts(depth: NDArray[np.float32], fx: float, fy: float, cx: float
                 out[k, 2 * j + 1] = -1.0
     return out
 
+
+@numba.njit(**_NJIT)
+def torso_depth(h: NDArray[np.float64], along: NDArray[np.float64], starts: NDArray[np.int64],
+                counts: NDArray[np.int64], top: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """Per candidate: the torso's depth extent.
+
+    The torso is the points with ``0.45 top <= h <= 0.8 top`` (all points when fewer than 5);
+    its depth is :func:`pointloc.humans.shape._extent` (nearest-rank 3rd to 97th percentile)
+    of ``along`` over it, as :func:`pointloc.humans.shape.shape_features_batch` measures it.
+
+    Parameters
+    ----------
+    h, along : (N,) float64
+        Heights above the floor and along-view coordinates, metres, candidates concatenated.
+    starts, counts : (G,) int64
+        Each candidate's first point and number of points.
+    top : (G,) float64
+        Head-top heights, metres.
+
+    Returns
+    -------
+    (G,) float64
+        Torso depth extents, metres.
+    """
+    G = starts.size
+    depth = np.empty(G)
+    nmax = 0
+    for q in range(G):
+        nmax = max(nmax, counts[q])
+    vals = np.empty(nmax)
+    for q in range(G):
+        s = starts[q]
+        e = s + counts[q]
+        t_lo = 0.45 * top[q]
+        t_hi = 0.8 * top[q]
+        nt = 0
+        for i in range(s, e):
+            if h[i] >= t_lo and h[i] <= t_hi:
+                vals[nt] = along[i]
+                nt += 1
+        if nt < 5:
+            nt = e - s
+            for i in range(s, e):
+                vals[i - s] = along[i]
+        if nt < 2:
+            depth[q] = 0.0
+            continue
+        m = np.float64(nt - 1)
+        i = int(np.rint(m * 3.0 / 100.0))
+        j = int(np.rint(m * 97.0 / 100.0))
+        depth[q] = _rank_value(vals, nt, j) - _rank_value(vals, nt, i)
+    return depth
+
+
+@numba.njit(**_NJIT)
+def _rank_value(vals: NDArray[np.float64], n: int, k: int) -> float:  # pragma: no cover - compiled
+    """The ``k``-th smallest (0-based) of ``vals[:n]``: ``np.sort(vals[:n])[k]``, found with a
+    sorted buffer of the ``min(k, n - 1 - k) + 1`` extreme values (cheap for ranks near an end)."""
+    low = k <= n - 1 - k
+    m = (k if low else n - 1 - k) + 1
+    buf = np.empty(m)
+    c = 0
+    for t in range(n):
+        x = vals[t] if low else -vals[t]
+        if c < m:
+            p = c
+            c += 1
+        elif x < buf[m - 1]:
+            p = m - 1
+        else:
+            continue
+        while p > 0 and buf[p - 1] > x:
+            buf[p] = buf[p - 1]
+            p -= 1
+        buf[p] = x
+    return buf[m - 1] if low else -buf[m - 1]
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -1852,3 +1930,4 @@ def warm_up() -> None:
     head_split_groups(hs, hs.copy(), hs.copy(), np.array([0, 2]), 1.3, 2.3, 0.3, 0.35, 0.05, 2)
     occlusion_counts(dep, 5.0, 5.0, 3.5, 3.5, hd, np.full((1, 2), 0.5), np.zeros((1, 2), np.int64), up,
                      np.array([1.0, 0.0, 0.0]), np.array([-0.1, 0.1]), one)
+    torso_depth(hh, hh.copy(), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8))

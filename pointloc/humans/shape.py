@@ -1039,6 +1039,8 @@ def shape_features_batch(
     rows_full = int(1.2 / cell) + 1
     hs, acs, orders, depths, tops, rs, idx = [], [], [], [], [], [], []
     off = 0
+    if kernels and n_all:
+        return _shape_features_kernels(points, heads, floor, c, B, voxel_m, rows_full, out)
     for i, (pt, hd) in enumerate(zip(points, heads)):
         p = np.asarray(pt, dtype=np.float64)
         top = float(height_above(np.asarray(hd, float)[None], floor)[0])
@@ -1070,20 +1072,86 @@ def shape_features_batch(
     cnt_all = np.array([len(a) for a in acs], np.int64)
     starts = np.zeros(G, np.int64)
     np.cumsum(cnt_all[:-1], out=starts[1:])
-    g = np.repeat(np.arange(G), cnt_all)
     h = np.concatenate(hs)
     across = np.concatenate(acs)
-    top = np.array(tops)
+    return _shape_features_grouped(h, across, np.concatenate(orders), np.array(depths), np.array(tops), rs, idx,
+                                   cnt_all, starts, voxel_m, rows_full, kernels, out)
+
+
+def _shape_features_kernels(
+    points: list[ArrayLike], heads: list[ArrayLike], floor: ArrayLike | Plane, c: NDArray[np.float64],
+    B: NDArray[np.float64], voxel_m: float, rows_full: int, out: list[dict[str, float] | None],
+) -> list[dict[str, float]]:
+    """The per-candidate part of :func:`shape_features_batch` with its matrix products taken
+    for all candidates at once (one ``P @ B.T`` and one ``P @ c[:3]`` on the concatenated points
+    give each candidate's rows exactly as its own product does) and the torso depths from
+    :func:`pointloc.humans.kernels.torso_depth`; the per-candidate across and along products
+    stay numpy matrix-vector products (their rounding is BLAS's)."""
+    from .kernels import torso_depth
+
+    cell = voxel_m
+    ps = [np.asarray(pt, dtype=np.float64) for pt in points]
+    # one (1, 3) product per head, as shape_features takes it (a stacked product rounds differently)
+    tops_all = [float(height_above(np.asarray(hd, float)[None], floor)[0]) for hd in heads]
+    idx = [i for i, (p, top) in enumerate(zip(ps, tops_all)) if len(p) and int(min(top, 1.2) / cell) + 1 == rows_full]
+    for i in range(len(ps)):
+        if not (len(ps[i]) and int(min(tops_all[i], 1.2) / cell) + 1 == rows_full):
+            out[i] = shape_features(points[i], floor, heads[i], voxel_m)
+    G = len(idx)
+    if G == 0:
+        return out  # type: ignore[return-value]
+    cnt_all = np.array([len(ps[i]) for i in idx], np.int64)
+    starts = np.zeros(G, np.int64)
+    np.cumsum(cnt_all[:-1], out=starts[1:])
+    P = np.concatenate([ps[i] for i in idx]) if G > 1 else ps[idx[0]]
+    F = P @ B.T
+    h = P @ c[:3] + c[3]
+    across = np.empty(len(P))
+    along = np.empty(len(P))
+    oa = np.empty(len(P), np.int64)
+    rs = []
+    for q, (s0, n) in enumerate(zip(starts.tolist(), cnt_all.tolist())):
+        f2 = F[s0:s0 + n, :2]
+        c2 = np.add.reduce(f2, axis=0) / n
+        r = float(np.hypot(*c2))
+        v = c2 / r if r > 1e-6 else np.array([0.0, 1.0])
+        w = np.array([-v[1], v[0]])
+        np.matmul(f2, w, out=across[s0:s0 + n])
+        np.matmul(f2, v, out=along[s0:s0 + n])
+        oa[s0:s0 + n] = np.argsort(across[s0:s0 + n])
+        oa[s0:s0 + n] += s0
+        rs.append(r)
+    top = np.array([tops_all[i] for i in idx])
+    depth = torso_depth(h, along, starts, cnt_all, top)
+    return _shape_features_grouped(h, across, oa, depth, top, rs, idx, cnt_all, starts, voxel_m, rows_full, True, out)
+
+
+#: The first keys of a :func:`shape_features_batch` dict (the profile keys follow).
+_BATCH_KEYS: tuple[str, ...] = ("height_m", "width_m", "depth_m", "head_width_m", "shoulder_width_m", "head_ratio",
+                                "coverage", "spread_m", "fill", "low_m", "top_ratio", "leg_ratio", "leg_width_m",
+                                "head_points", "head_offset_m", "range_m", "points")
+
+
+def _shape_features_grouped(
+    h: NDArray[np.float64], across: NDArray[np.float64], oa: NDArray[np.int64], depth: NDArray[np.float64],
+    top: NDArray[np.float64], rs: list[float], idx: list[int], cnt_all: NDArray[np.int64], starts: NDArray[np.int64],
+    voxel_m: float, rows_full: int, kernels: bool, out: list[dict[str, float] | None],
+) -> list[dict[str, float]]:
+    """The grouped measures of :func:`shape_features_batch` from the candidates' concatenated
+    heights ``h`` (N,), across-view coordinates ``across`` (N,) and orders ``oa`` (N,), their
+    torso depths, head-top heights and ranges (G,) (metres), written into ``out`` at ``idx``."""
+    cell = voxel_m
+    G = len(idx)
+    g = np.repeat(np.arange(G), cnt_all)
     tg = top[g]
     nf = cnt_all.astype(np.float64)
 
     def gsum(m: NDArray[np.bool_]) -> NDArray[np.int64]:
         return np.bincount(g[m], minlength=G)
 
-    oa = np.concatenate(orders)
-    depth = np.array(depths)
     lo_s = np.minimum(0.5, 0.3 * top)
-    ns = np.array([len(np.arange(a, b, 0.10)) for a, b in zip(lo_s, top)], np.int64)
+    # len(np.arange(lo, top, 0.1)) of each candidate: numpy's length ceil((stop - start) / step)
+    ns = np.maximum(np.ceil((top - lo_s) / 0.10), 0).astype(np.int64)
     if kernels:
         from .kernels import shape_groups
 
@@ -1167,31 +1235,16 @@ def shape_features_batch(
 
         P = profile_groups(across, h, starts, cnt_all, top, float(cell), rows_full)
     if kernels and len(P):
-        prof = {key: P[:, k].tolist() for k, key in enumerate(PROFILE_GROUP_COLUMNS)}
+        pkeys, pcols = PROFILE_GROUP_COLUMNS, P
     else:
-        prof = {key: col.tolist() for key, col in _profile_batch(across, h, g, starts, top, cell, G, rows_full).items()}
-    for q in range(G):
-        d = {
-            "height_m": float(top[q]),
-            "width_m": float(width[q]),
-            "depth_m": float(depth[q]),
-            "head_width_m": float(head_w[q]),
-            "shoulder_width_m": float(sh_w[q]),
-            "head_ratio": float(head_w[q] / max(sh_w[q], 1e-6)),
-            "coverage": float(coverage[q]),
-            "spread_m": float(spread[q]),
-            "fill": float(fill[q]),
-            "low_m": float(low_m[q]),
-            "top_ratio": float(top_ratio[q]),
-            "leg_ratio": float(leg_ratio[q]),
-            "leg_width_m": float(leg_width[q]),
-            "head_points": float(hcnt[q]),
-            "head_offset_m": float(head_offset[q]),
-            "range_m": rs[q],
-            "points": float(cnt_all[q]),
-        }
-        d.update({key: col[q] for key, col in prof.items()})
-        out[idx[q]] = d
+        pb = _profile_batch(across, h, g, starts, top, cell, G, rows_full)
+        pkeys, pcols = tuple(pb), np.stack(list(pb.values()), axis=1)
+    base = np.stack([top, width, depth, head_w, sh_w, head_w / np.maximum(sh_w, 1e-6), coverage, spread, fill,
+                     low_m, top_ratio, leg_ratio, leg_width, hcnt.astype(np.float64), head_offset,
+                     np.asarray(rs, np.float64), cnt_all.astype(np.float64)], axis=1)
+    keys = _BATCH_KEYS + tuple(pkeys)
+    for q, row in zip(idx, np.concatenate([base, np.asarray(pcols, np.float64).reshape(G, -1)], axis=1).tolist()):
+        out[q] = dict(zip(keys, row))
     return out  # type: ignore[return-value]
 
 
