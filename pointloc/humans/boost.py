@@ -22,12 +22,19 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 
-__all__ = ["BoostedTrees", "fit_boosted_trees", "feature_vector"]
+__all__ = ["BoostedTrees", "fit_boosted_trees", "feature_vector", "feature_matrix"]
 
 
 def feature_vector(features: dict[str, float], inputs: Sequence[str]) -> NDArray[np.float64]:
     """The named measures of a candidate as an input vector (missing or non-finite: -1)."""
     out = np.array([features.get(k, -1.0) for k in inputs], np.float64)
+    out[~np.isfinite(out)] = -1.0
+    return out
+
+
+def feature_matrix(features: Sequence[dict[str, float]], inputs: Sequence[str]) -> NDArray[np.float64]:
+    """:func:`feature_vector` of many candidates as the rows of one (K, len(inputs)) array."""
+    out = np.array([[f.get(k, -1.0) for k in inputs] for f in features], np.float64).reshape(len(features), len(inputs))
     out[~np.isfinite(out)] = -1.0
     return out
 

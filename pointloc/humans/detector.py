@@ -39,10 +39,10 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import DegenerateError, InputError
 from . import kernels as _K
 from . import stages as S
-from .boost import BoostedTrees, feature_vector
+from .boost import BoostedTrees, feature_matrix
 from .floorgrid import FloorGrid, GridParams
 from .groups import context_features
-from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, image_profile_batch, leg_profile, leg_profile_batch, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, _median, hog_box, hog_score, shape_features, shape_features_batch, shape_score
+from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, image_profile_batch, leg_profile, leg_profile_batch, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, _median, hog_box, hog_score, shape_features, shape_features_batch, shape_score, shape_score_batch
 
 __all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
 
@@ -609,12 +609,24 @@ class PeopleDetector:
         if self.classify and cands:
             for im, cx in zip(images, self._context(*self._frame_cands)):
                 im.update(cx)  # type: ignore[union-attr]
-        made = [self._make_person(pts, head, color, sh, im, base)
-                for (pts, head), sh, im, base in zip(cands, shapes, images, bases)]
+        scored: list[tuple[dict[str, float], float] | None] = [None] * len(cands)
+        if self.classify and cands:
+            # support checks, then the range checks of all candidates in one vectorised pass
+            feats_all = []
+            for (pts, _), sh, im in zip(cands, shapes, images):
+                f = dict(sh)  # type: ignore[arg-type]
+                f["support"] = self._support(pts, f)
+                f.update(im)  # type: ignore[arg-type]
+                feats_all.append(f)
+            for i, (f, (conf, checks)) in enumerate(zip(feats_all, shape_score_batch(feats_all, self.shape_limits))):
+                f.update({f"check_{k}": v for k, v in checks.items()})
+                scored[i] = (f, conf)
+        made = [self._make_person(pts, head, color, sh, im, base, sc)
+                for (pts, head), sh, im, base, sc in zip(cands, shapes, images, bases, scored)]
         if batch and made:
             # the boosted trees score all candidates of the frame in one call
             m = self.model
-            X = np.array([feature_vector(q.features, m.inputs) for q in made])
+            X = feature_matrix([q.features for q in made], m.inputs)
             z = np.clip(m.decision(X, kernels=self.kernels), -50.0, 50.0)
             for q, zi in zip(made, z):
                 q.confidence = _rescale(float(1.0 / (1.0 + np.exp(-zi))), m.threshold_p)
@@ -671,13 +683,17 @@ class PeopleDetector:
 
     def _make_person(self, pts: NDArray[np.float32], head: NDArray[np.float64], color: Any,
                      shape: dict[str, float] | None = None, image: dict[str, float] | None = None,
-                     base: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None) -> Person:
+                     base: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+                     scored: tuple[dict[str, float], float] | None = None) -> Person:
         """One candidate -> a :class:`Person` with its measures and confidence.
 
         ``shape``, ``image`` and ``base`` are the candidate's
         :func:`~pointloc.humans.shape.shape_features`, depth-image profiles
         (:meth:`_image_profile`) and :meth:`_base` when already computed for the whole frame
-        (:meth:`_classify`); they are measured here otherwise.
+        (:meth:`_classify`); they are measured here otherwise. ``scored``: the candidate's
+        measures with its support and check scores already added, and its
+        :func:`~pointloc.humans.shape.shape_score` confidence (:meth:`_classify` scores the
+        frame's candidates at once).
         """
         floor = self._floor
         c, fpos = base if base is not None else self._base(pts)
@@ -685,7 +701,9 @@ class PeopleDetector:
         conf = 1.0
         gated = False
         feats: dict[str, float] = {}
-        if self.classify:
+        if self.classify and scored is not None:
+            feats, conf = scored
+        elif self.classify:
             feats = dict(shape) if shape is not None else shape_features(pts, floor, head, self.params.voxel_m)
             feats["support"] = self._support(pts, feats)
             if image is None:
@@ -697,6 +715,7 @@ class PeopleDetector:
             feats.update(image)
             conf, checks = shape_score(feats, self.shape_limits)
             feats.update({f"check_{k}": v for k, v in checks.items()})
+        if self.classify:
             if self._batched(color):
                 conf = 0.0  # set by _classify, for all candidates at once
             elif self.classifier == "model":

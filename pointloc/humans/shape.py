@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from .stages import Plane, floor_basis, height_above
 
 __all__ = [
-    "ShapeLimits", "shape_features", "shape_score", "hog_box", "hog_score", "MODEL_INPUTS",
+    "ShapeLimits", "shape_features", "shape_score", "shape_score_batch", "hog_box", "hog_score", "MODEL_INPUTS",
     "model_inputs", "quadratic_terms", "HOG_INPUT", "PROFILE_KEYS", "IMAGE_PROFILE_KEYS", "LEG_PROFILE_KEYS",
     "PEOPLE_INPUTS", "image_profile", "leg_profile", "shape_features_batch", "image_profile_batch", "leg_profile_batch", "ShapeModel", "train_shape_model", "DEFAULT_MODEL", "REPORT_MODEL", "HOG_MODEL",
 ]
@@ -353,6 +353,74 @@ def shape_score(features: dict[str, float], limits: ShapeLimits = ShapeLimits())
     if "support" in features:
         checks["support"] = float(features["support"])
     return float(min(checks.values())), checks
+
+
+def _first_min(cols: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """Element-wise ``min(c0, c1, ...)`` with Python's rule (a later value only when smaller)."""
+    m = cols[0]
+    for c in cols[1:]:
+        m = np.where(c < m, c, m)
+    return m
+
+
+def shape_score_batch(features: list[dict[str, float]],
+                      limits: ShapeLimits = ShapeLimits()) -> list[tuple[float, dict[str, float]]]:
+    """:func:`shape_score` of many candidates at once (the same values).
+
+    Each check's logistic steps are taken on arrays of the candidates' measures (the same
+    float64 operations in the same order, ``np.exp`` element-wise); the minima follow
+    Python's ``min`` (the first of the smallest, a NaN only where it comes first).
+
+    Parameters
+    ----------
+    features : list of dict
+        Each candidate's measures (the keys :func:`shape_score` reads; ``support`` in all of
+        them or in none).
+    limits : ShapeLimits
+
+    Returns
+    -------
+    list of (float, dict)
+        :func:`shape_score`'s confidence and check scores per candidate.
+    """
+    n = len(features)
+    if n == 0:
+        return []
+    if len({"support" in f for f in features}) > 1:
+        return [shape_score(f, limits) for f in features]
+
+    def col(key: str) -> NDArray[np.float64]:
+        return np.array([f[key] for f in features], np.float64)
+
+    def above(x: NDArray[np.float64], lo: float, soft: float) -> NDArray[np.float64]:
+        return 1.0 / (1.0 + np.exp(-(x - lo) / soft))
+
+    def below(x: NDArray[np.float64], hi: float, soft: float) -> NDArray[np.float64]:
+        return 1.0 / (1.0 + np.exp(-(hi - x) / soft))
+
+    s = limits.softness
+    r = col("range_m")
+    depth_lim = limits.depth_m + 3.0 * (r * r * limits.disparity_sigma_px / limits.fb_px_m)
+    w, hw = col("width_m"), col("head_width_m")
+    with np.errstate(over="ignore"):
+        checks = {
+            "width": _first_min([above(w, limits.width_m[0], s), below(w, limits.width_m[1], s)]),
+            "depth": 1.0 / (1.0 + np.exp(-(depth_lim - col("depth_m")) / (2 * s))),
+            "head": _first_min([below(col("head_ratio"), limits.head_ratio, 0.04),
+                                above(hw, limits.head_width_m[0], s / 2), below(hw, limits.head_width_m[1], s / 2)]),
+            "coverage": above(col("coverage"), limits.coverage, 0.05),
+            "spread": below(col("spread_m"), limits.spread_m, s),
+            "fill": above(col("fill"), limits.fill, 0.04),
+            "head_solid": _first_min([above(col("head_points"), limits.head_points, 1.0),
+                                      below(col("head_offset_m"), limits.head_offset_m, s)]),
+            "points": above(col("points"), limits.min_points, 5.0),
+        }
+    if "support" in features[0]:
+        checks["support"] = col("support")
+    conf = _first_min(list(checks.values())).tolist()
+    names = list(checks)
+    rows = np.stack(list(checks.values()), axis=1).tolist()
+    return [(c, dict(zip(names, row))) for c, row in zip(conf, rows)]
 
 
 def hog_box(
