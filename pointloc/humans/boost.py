@@ -17,6 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Sequence
 
+from operator import itemgetter
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -34,7 +36,14 @@ def feature_vector(features: dict[str, float], inputs: Sequence[str]) -> NDArray
 
 def feature_matrix(features: Sequence[dict[str, float]], inputs: Sequence[str]) -> NDArray[np.float64]:
     """:func:`feature_vector` of many candidates as the rows of one (K, len(inputs)) array."""
-    out = np.array([[f.get(k, -1.0) for k in inputs] for f in features], np.float64).reshape(len(features), len(inputs))
+    get = itemgetter(*inputs)
+    rows = []
+    for f in features:
+        try:
+            rows.append(get(f))
+        except KeyError:
+            rows.append([f.get(k, -1.0) for k in inputs])
+    out = np.array(rows, np.float64).reshape(len(features), len(inputs))
     out[~np.isfinite(out)] = -1.0
     return out
 

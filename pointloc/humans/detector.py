@@ -416,6 +416,7 @@ class PeopleDetector:
         if color is not None:
             color = self._check_color(color, z.shape)
         self._z = z
+        self._px_cache = None  # pixel intrinsics, once per frame
         clock.lap("convert")
         shape = z.shape
         refit = False
@@ -483,6 +484,7 @@ class PeopleDetector:
         flat = S.cutoff(flat, self.params.cutoff_m)
         clock.lap("cutoff")
         self._z = None
+        self._px_cache = None
         return self._from_cloud(flat, False, color, clock, t0, refit_check=True)
 
     # ------------------------------------------------------------------ internals
@@ -601,7 +603,7 @@ class PeopleDetector:
             # the shape measures of all candidates of the frame in one vectorised pass
             shapes = shape_features_batch([q[0] for q in cands], [q[1] for q in cands], self._floor,
                                           self.params.voxel_m, kernels=self.kernels)  # type: ignore[assignment]
-        bases = [self._base(pts) for pts, _ in cands]
+        bases = self._bases([pts for pts, _ in cands])
         images: list[dict[str, float] | None] = [None] * len(cands)
         if self.classify and cands:
             images = self._image_profiles([q[1] for q in cands], [b[1] for b in bases])  # type: ignore[assignment]
@@ -674,6 +676,21 @@ class PeopleDetector:
         return (self.classifier == "model" and isinstance(self.model, BoostedTrees)
                 and not (self.use_hog and color is not None and self.intrinsics is not None))
 
+    def _bases(self, pts: list[NDArray[np.float32]]) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+        """:meth:`_base` of a frame's candidates (the same values; the centroids by
+        :func:`pointloc.humans.kernels.centroids32` when ``kernels``)."""
+        if not (self.kernels and pts and all(p.dtype == np.float32 and p.ndim == 2 for p in pts)):
+            return [self._base(p) for p in pts]
+        floor = self._floor
+        cnt = np.array([len(p) for p in pts], np.int64)
+        starts = np.zeros(len(pts), np.int64)
+        np.cumsum(cnt[:-1], out=starts[1:])
+        C = _K.centroids32(np.ascontiguousarray(np.concatenate(pts) if len(pts) > 1 else pts[0]), starts, cnt)
+        # one (1, 3) product per centroid, as _base takes it (a stacked product rounds differently)
+        hc = np.array([S.height_above(c[None], floor)[0] for c in C])
+        F = C - hc[:, None] * floor.normal
+        return list(zip(C, F))
+
     def _base(self, pts: NDArray[np.float32]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """A candidate's centroid (3,) and the centroid dropped onto the floor (3,), metres."""
         floor = self._floor
@@ -697,7 +714,9 @@ class PeopleDetector:
         """
         floor = self._floor
         c, fpos = base if base is not None else self._base(pts)
-        height = float(S.height_above(head[None], floor)[0])
+        # the shape measures' height_m is this same product (shape_features / shape_features_batch)
+        height = (float(shape["height_m"]) if shape is not None and shape.get("points", 0.0) > 0
+                  else float(S.height_above(head[None], floor)[0]))
         conf = 1.0
         gated = False
         feats: dict[str, float] = {}
@@ -757,16 +776,29 @@ class PeopleDetector:
             cloud=pts.copy() if self.keep_points else None,
         )
 
+    def _pixel_intrinsics(self) -> tuple[float, float, float, float]:
+        """(fx, fy, cx, cy) in pixels for the current depth frame, with the principal point the
+        detector uses (the image centre when ``principal_point == "center"``); computed once per
+        frame (``detect`` clears it)."""
+        assert self._z is not None
+        key = (self.intrinsics, self.principal_point, self._z.shape)
+        cached = getattr(self, "_px_cache", None)
+        if cached is not None and cached[0][0] is key[0] and cached[0][1:] == key[1:]:
+            return cached[1]
+        fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
+        if self.principal_point == "center":
+            h, w = self._z.shape
+            cx, cy = w / 2.0, h / 2.0
+        self._px_cache = (key, (fx, fy, cx, cy))
+        return fx, fy, cx, cy
+
     def _image_profile(self, head: NDArray[np.float64], base: NDArray[np.float64],
                        feats: dict[str, float]) -> dict[str, float]:
         """:func:`~pointloc.humans.shape.image_profile` and :func:`~pointloc.humans.shape.leg_profile`
         of a candidate on the depth image (-1s without one)."""
         if self._z is None or self.intrinsics is None:
             return {k: -1.0 for k in IMAGE_PROFILE_KEYS + LEG_PROFILE_KEYS}
-        fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
-        if self.principal_point == "center":
-            h, w = self._z.shape
-            cx, cy = w / 2.0, h / 2.0
+        fx, fy, cx, cy = self._pixel_intrinsics()
         sz = self.shape_limits.sigma_z(float(head[2]))
         out = image_profile(self._z, (fx, fy, cx, cy), head, self._floor.normal, sigma_z=sz)
         out.update(leg_profile(self._z, (fx, fy, cx, cy), base, self._floor.normal, sigma_z=sz,
@@ -778,10 +810,7 @@ class PeopleDetector:
         """:meth:`_image_profile` of all candidates of a frame at once (the same values)."""
         if self._z is None or self.intrinsics is None:
             return [{k: -1.0 for k in IMAGE_PROFILE_KEYS + LEG_PROFILE_KEYS} for _ in heads]
-        fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
-        if self.principal_point == "center":
-            h, w = self._z.shape
-            cx, cy = w / 2.0, h / 2.0
+        fx, fy, cx, cy = self._pixel_intrinsics()
         sz = [self.shape_limits.sigma_z(float(hd[2])) for hd in heads]
         up = self._floor.normal
         ims = image_profile_batch(self._z, (fx, fy, cx, cy), np.array(heads, np.float64), up, sz, kernels=self.kernels)
@@ -796,11 +825,7 @@ class PeopleDetector:
         their strips on the depth image, nearest neighbours)."""
         intr = None
         if self._z is not None and self.intrinsics is not None:
-            fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
-            if self.principal_point == "center":
-                h, w = self._z.shape
-                cx, cy = w / 2.0, h / 2.0
-            intr = (fx, fy, cx, cy)
+            intr = self._pixel_intrinsics()
         sz = [self.shape_limits.sigma_z(float(np.linalg.norm(hd))) for hd in heads]
         return context_features(self._z if intr is not None else None, intr, self._floor, heads, bases, sz,
                                 kernels=self.kernels)
@@ -818,10 +843,7 @@ class PeopleDetector:
             return 1.0
         if self._z is None or "ku" not in self._geom:
             return 0.0
-        fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
-        if self.principal_point == "center":
-            h, w = self._z.shape
-            cx, cy = w / 2.0, h / 2.0
+        fx, fy, cx, cy = self._pixel_intrinsics()
         z = self._z
         H, W = z.shape
         if self.kernels and z.dtype == np.float32:

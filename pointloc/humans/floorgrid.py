@@ -369,11 +369,19 @@ class FloorGrid:
                         end_at = np.cumsum(np.bincount(share, minlength=okc.size * nk))
                     first = np.r_[0, np.flatnonzero(np.diff(hgroup)) + 1]
                     rank = np.arange(heads.size) - np.repeat(first, np.diff(np.r_[first, heads.size]))
-                    for j in range(heads.size):
-                        sk = int(hgroup[j]) * nk + int(rank[j]) + 1
+                    segs = []
+                    for j, (hg, rk) in enumerate(zip(hgroup.tolist(), rank.tolist())):
+                        sk = hg * nk + rk + 1
                         a, b = int(end_at[sk - 1]), int(end_at[sk])
                         if b - a >= self.grid.min_person_voxels:
-                            cands.append((cp.take(order[a:b], axis=0).astype(np.float32), cp[heads[j]]))
+                            segs.append((j, a, b))
+                    if segs:
+                        # all shares in one take (each share is a contiguous slice of it)
+                        allp = cp.take(np.concatenate([order[a:b] for _, a, b in segs]), axis=0).astype(np.float32)
+                        o = 0
+                        for j, a, b in segs:
+                            cands.append((allp[o:o + b - a], cp[heads[j]]))
+                            o += b - a
             if keep_debug:
                 fd = f.astype(np.float64)
                 fd[:, 2] -= float(self.d)

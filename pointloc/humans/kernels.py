@@ -45,6 +45,7 @@ __all__ = [
     "head_split_groups",
     "occlusion_counts",
     "torso_depth",
+    "centroids32",
     "warm_up",
 ]
 
@@ -1885,6 +1886,43 @@ def _rank_value(vals: NDArray[np.float64], n: int, k: int) -> float:  # pragma: 
         buf[p] = x
     return buf[m - 1] if low else -buf[m - 1]
 
+
+@numba.njit(**_NJIT)
+def centroids32(pts: NDArray[np.float32], starts: NDArray[np.int64],
+                counts: NDArray[np.int64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """Centroid of each group of float32 points as ``np.add.reduce(p, axis=0) / len(p)`` takes it
+    (float32 sums in point order, a float32 division), returned as float64.
+
+    Parameters
+    ----------
+    pts : (N, 3) float32
+        The groups' points, concatenated, metres.
+    starts, counts : (G,) int64
+        Each group's first point and number of points (non-empty).
+
+    Returns
+    -------
+    (G, 3) float64
+        Centroids, metres.
+    """
+    G = starts.size
+    out = np.empty((G, 3))
+    for q in range(G):
+        s = starts[q]
+        n = counts[q]
+        a = np.float32(0.0)
+        b = np.float32(0.0)
+        c = np.float32(0.0)
+        for i in range(s, s + n):
+            a += pts[i, 0]
+            b += pts[i, 1]
+            c += pts[i, 2]
+        m = np.float32(n)
+        out[q, 0] = np.float64(a / m)
+        out[q, 1] = np.float64(b / m)
+        out[q, 2] = np.float64(c / m)
+    return out
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -1931,3 +1969,4 @@ def warm_up() -> None:
     occlusion_counts(dep, 5.0, 5.0, 3.5, 3.5, hd, np.full((1, 2), 0.5), np.zeros((1, 2), np.int64), up,
                      np.array([1.0, 0.0, 0.0]), np.array([-0.1, 0.1]), one)
     torso_depth(hh, hh.copy(), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8))
+    centroids32(np.ones((3, 3), np.float32), np.zeros(1, np.int64), np.full(1, 3))
