@@ -46,6 +46,7 @@ __all__ = [
     "occlusion_counts",
     "torso_depth",
     "centroids32",
+    "group_means2",
     "warm_up",
 ]
 
@@ -1923,6 +1924,37 @@ def centroids32(pts: NDArray[np.float32], starts: NDArray[np.int64],
         out[q, 2] = np.float64(c / m)
     return out
 
+
+@numba.njit(**_NJIT)
+def group_means2(F: NDArray[np.float64], starts: NDArray[np.int64],
+                 counts: NDArray[np.int64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """Mean of the first two columns of each group of rows of ``F``, as
+    ``np.add.reduce(F[s:e, :2], axis=0) / n`` takes it (sums in row order).
+
+    Parameters
+    ----------
+    F : (N, >=2) float64
+    starts, counts : (G,) int64
+        Each group's first row and number of rows (non-empty).
+
+    Returns
+    -------
+    (G, 2) float64
+    """
+    G = starts.size
+    out = np.empty((G, 2))
+    for q in range(G):
+        s = starts[q]
+        n = counts[q]
+        a = 0.0
+        b = 0.0
+        for i in range(s, s + n):
+            a += F[i, 0]
+            b += F[i, 1]
+        out[q, 0] = a / n
+        out[q, 1] = b / n
+    return out
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -1970,3 +2002,4 @@ def warm_up() -> None:
                      np.array([1.0, 0.0, 0.0]), np.array([-0.1, 0.1]), one)
     torso_depth(hh, hh.copy(), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8))
     centroids32(np.ones((3, 3), np.float32), np.zeros(1, np.int64), np.full(1, 3))
+    group_means2(np.ones((3, 3)), np.zeros(1, np.int64), np.full(1, 3))

@@ -1155,40 +1155,43 @@ def _shape_features_kernels(
     give each candidate's rows exactly as its own product does) and the torso depths from
     :func:`pointloc.humans.kernels.torso_depth`; the per-candidate across and along products
     stay numpy matrix-vector products (their rounding is BLAS's)."""
-    from .kernels import torso_depth
+    from .kernels import group_means2, torso_depth
 
     cell = voxel_m
-    ps = [np.asarray(pt, dtype=np.float64) for pt in points]
+    lens = [len(pt) for pt in points]
     # one (1, 3) product per head, as shape_features takes it (a stacked product rounds differently)
     tops_all = [float(height_above(np.asarray(hd, float)[None], floor)[0]) for hd in heads]
-    idx = [i for i, (p, top) in enumerate(zip(ps, tops_all)) if len(p) and int(min(top, 1.2) / cell) + 1 == rows_full]
-    for i in range(len(ps)):
-        if not (len(ps[i]) and int(min(tops_all[i], 1.2) / cell) + 1 == rows_full):
+    idx = [i for i, (n, top) in enumerate(zip(lens, tops_all)) if n and int(min(top, 1.2) / cell) + 1 == rows_full]
+    for i in range(len(lens)):
+        if not (lens[i] and int(min(tops_all[i], 1.2) / cell) + 1 == rows_full):
             out[i] = shape_features(points[i], floor, heads[i], voxel_m)
     G = len(idx)
     if G == 0:
         return out  # type: ignore[return-value]
-    cnt_all = np.array([len(ps[i]) for i in idx], np.int64)
+    cnt_all = np.array([lens[i] for i in idx], np.int64)
     starts = np.zeros(G, np.int64)
     np.cumsum(cnt_all[:-1], out=starts[1:])
-    P = np.concatenate([ps[i] for i in idx]) if G > 1 else ps[idx[0]]
+    P = np.concatenate([np.asarray(points[i]) for i in idx]).astype(np.float64, copy=False)
     F = P @ B.T
     h = P @ c[:3] + c[3]
+    # floor-plane centroids (each np.add.reduce(F[s:e, :2], axis=0) / n: sums in point order),
+    # ranges, and the along (v) and across (w) directions of every candidate
+    C2 = group_means2(F, starts, cnt_all)
+    R = np.hypot(C2[:, 0], C2[:, 1])
+    far = R > 1e-6
+    V = np.where(far[:, None], C2 / np.where(far, R, 1.0)[:, None], np.array([0.0, 1.0]))
+    W = np.stack([-V[:, 1], V[:, 0]], axis=1)
+    rs = R.tolist()
     across = np.empty(len(P))
     along = np.empty(len(P))
     oa = np.empty(len(P), np.int64)
-    rs = []
     for q, (s0, n) in enumerate(zip(starts.tolist(), cnt_all.tolist())):
         f2 = F[s0:s0 + n, :2]
-        c2 = np.add.reduce(f2, axis=0) / n
-        r = float(np.hypot(*c2))
-        v = c2 / r if r > 1e-6 else np.array([0.0, 1.0])
-        w = np.array([-v[1], v[0]])
-        np.matmul(f2, w, out=across[s0:s0 + n])
-        np.matmul(f2, v, out=along[s0:s0 + n])
-        oa[s0:s0 + n] = np.argsort(across[s0:s0 + n])
-        oa[s0:s0 + n] += s0
-        rs.append(r)
+        np.matmul(f2, W[q], out=across[s0:s0 + n])
+        np.matmul(f2, V[q], out=along[s0:s0 + n])
+        o = oa[s0:s0 + n]
+        o[:] = np.argsort(across[s0:s0 + n])
+        o += s0
     top = np.array([tops_all[i] for i in idx])
     depth = torso_depth(h, along, starts, cnt_all, top)
     return _shape_features_grouped(h, across, oa, depth, top, rs, idx, cnt_all, starts, voxel_m, rows_full, True, out)
