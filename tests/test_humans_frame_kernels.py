@@ -1,0 +1,183 @@
+"""The second speed round of chapter 6's per-frame chain against its numpy reference paths.
+
+Each piece moved into a numba kernel or batched over a frame's candidates
+(:func:`pointloc.humans.kernels.head_split_groups`, :func:`~pointloc.humans.kernels.occlusion_counts`,
+:func:`~pointloc.humans.kernels.torso_depth`, :func:`~pointloc.humans.kernels.centroids32`,
+:func:`~pointloc.humans.kernels.group_means2`, :func:`pointloc.humans.shape.shape_score_batch`,
+:func:`pointloc.humans.boost.feature_matrix`, ``PeopleDetector._bases``) must give what the
+code it replaces gives, bit for bit: the detections and the model's inputs must not move.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pointloc import studio
+from pointloc.humans import PeopleDetector
+from pointloc.humans import kernels as K
+from pointloc.humans import stages as S
+from pointloc.humans.boost import feature_matrix, feature_vector
+from pointloc.humans.groups import occlusion_fractions
+from pointloc.humans.shape import ShapeLimits, _extent, shape_score, shape_score_batch
+
+
+def _random_groups(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
+    uvs, hs = [], []
+    for _g in range(int(rng.integers(1, 7))):
+        n = int(rng.integers(1, 300))
+        heads = rng.uniform(-3, 3, 2) + rng.normal(0, 0.4, (int(rng.integers(1, 4)), 2))
+        lab = rng.integers(0, len(heads), n)
+        uv = heads[lab] + rng.normal(0, 0.15, (n, 2))
+        h = rng.uniform(0.2, 2.0, n) * (1 - 0.4 * np.hypot(*(uv - heads[lab]).T))
+        if rng.random() < 0.3:
+            h = np.round(h, 2)  # equal heights
+        if rng.random() < 0.3:
+            uv = np.round(uv / 0.05) * 0.05  # points on cell edges
+        uvs.append(uv)
+        hs.append(h)
+    sizes = [len(h) for h in hs]
+    starts = np.r_[0, np.cumsum(sizes)[:-1]].astype(np.int64)
+    return np.concatenate(uvs), np.concatenate(hs), starts, sizes
+
+
+@pytest.mark.parametrize("peak_m", [None, 0.10, 0.25])
+def test_head_split_kernel_equals_numpy_and_per_group_split(peak_m):
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        uv, h, starts, sizes = _random_groups(rng)
+        args = (1.3, 2.3, 0.3, 0.35, 0.05)
+        a = S.head_split_groups(uv, h, starts, *args, peak_m=peak_m, kernels=True)
+        b = S.head_split_groups(uv, h, starts, *args, peak_m=peak_m, kernels=False)
+        for x, y in zip(a, b):
+            np.testing.assert_array_equal(x, y)
+        labels, heads, group = a
+        for g, s in enumerate(starts):
+            lab_ref, heads_ref = S.head_split(uv[s:s + sizes[g]], h[s:s + sizes[g]], *args, peak_m=peak_m)
+            np.testing.assert_array_equal(labels[s:s + sizes[g]], lab_ref)
+            np.testing.assert_array_equal(heads[group == g] - s, heads_ref)
+
+
+def test_occlusion_kernel_equals_numpy():
+    rng = np.random.default_rng(9)
+    floor = S.Plane(np.array([0.0, -0.99, -0.141067, 1.25]) / np.linalg.norm([0.0, -0.99, -0.141067]))
+    up = floor.normal
+    for _ in range(20):
+        depth = rng.uniform(0.8, 6.0, (120, 160)).astype(np.float32)
+        depth[rng.random((120, 160)) < 0.2] = np.nan
+        depth[30:100, 50:90] = np.float32(rng.uniform(1.0, 3.0))
+        k = int(rng.integers(1, 12))
+        bases = np.c_[rng.uniform(-3, 3, k), np.zeros(k), rng.uniform(-0.5, 6.0, k)]
+        bases = bases - (bases @ up + floor.d)[:, None] * up  # on the floor
+        heads = bases + rng.uniform(0.0, 2.2, k)[:, None] * up
+        sz = rng.uniform(0.0, 0.05, k)
+        intr = (110.0, 110.0, 79.5, 59.5)
+        a = occlusion_fractions(depth, intr, floor, heads, bases, sz, kernels=True)
+        b = occlusion_fractions(depth, intr, floor, heads, bases, sz, kernels=False)
+        np.testing.assert_array_equal(a, b)
+
+
+def test_torso_depth_and_rank_value_equal_numpy_order_statistics():
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        n = int(rng.integers(1, 500))
+        vals = rng.normal(0, 0.2, n)
+        if rng.random() < 0.3:
+            vals = np.round(vals, 2)
+        for k in {0, n - 1, n // 2, int(rng.integers(0, n))}:
+            assert K._rank_value(vals, n, k) == np.sort(vals)[k]
+    for _ in range(50):
+        G = int(rng.integers(1, 8))
+        cnt = rng.integers(1, 300, G)
+        starts = np.r_[0, np.cumsum(cnt)[:-1]].astype(np.int64)
+        top = rng.uniform(1.0, 2.0, G)
+        h = np.concatenate([rng.uniform(0, t, c) for t, c in zip(top, cnt)])
+        along = rng.normal(0, 0.2, h.size)
+        got = K.torso_depth(h, along, starts, cnt.astype(np.int64), top)
+        for q in range(G):
+            hh, al = h[starts[q]:starts[q] + cnt[q]], along[starts[q]:starts[q] + cnt[q]]
+            torso = (hh >= 0.45 * top[q]) & (hh <= 0.8 * top[q])
+            if torso.sum() < 5:
+                torso = np.ones(len(hh), bool)
+            assert got[q] == _extent(al[torso])
+
+
+def test_centroid_kernels_equal_numpy_reductions():
+    rng = np.random.default_rng(6)
+    for _ in range(50):
+        G = int(rng.integers(1, 10))
+        cnt = rng.integers(1, 600, G).astype(np.int64)
+        starts = np.r_[0, np.cumsum(cnt)[:-1]].astype(np.int64)
+        P = (rng.normal(size=(int(cnt.sum()), 3)) * [0.3, 0.8, 2.0] + [0.0, 0.0, 4.0]).astype(np.float32)
+        C = K.centroids32(P, starts, cnt)
+        F = P.astype(np.float64) @ rng.normal(size=(3, 3))
+        M = K.group_means2(F, starts, cnt)
+        for q in range(G):
+            p = P[starts[q]:starts[q] + cnt[q]]
+            np.testing.assert_array_equal(C[q], (np.add.reduce(p, axis=0) / len(p)).astype(np.float64))
+            f = F[starts[q]:starts[q] + cnt[q]]
+            np.testing.assert_array_equal(M[q], np.add.reduce(f[:, :2], axis=0) / len(f))
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered in exp:RuntimeWarning")
+def test_shape_score_batch_equals_shape_score():
+    rng = np.random.default_rng(2)
+    keys = ("width_m", "depth_m", "head_ratio", "head_width_m", "coverage", "spread_m", "fill", "head_points",
+            "head_offset_m", "points", "range_m")
+    lim = ShapeLimits()
+    for support in (True, False):
+        feats = []
+        for _ in range(300):
+            f = {k: float(rng.uniform(0.0, 3.0)) for k in keys}
+            f["points"] = float(rng.integers(0, 200))
+            f["head_points"] = float(rng.integers(0, 20))
+            if rng.random() < 0.05:
+                f[str(rng.choice(keys))] = float("nan")
+            if rng.random() < 0.05:
+                f["width_m"] = 1e4  # overflow in the exponentials
+            if support:
+                f["support"] = float(rng.integers(0, 2))
+            feats.append(f)
+        got = shape_score_batch(feats, lim)
+        for f, (c, ch) in zip(feats, got):
+            c0, ch0 = shape_score(f, lim)
+            assert list(ch) == list(ch0)
+            for k in ch0:
+                assert ch[k] == ch0[k] or (np.isnan(ch[k]) and np.isnan(ch0[k])), k
+            assert c == c0 or (np.isnan(c) and np.isnan(c0))
+    assert shape_score_batch([], lim) == []
+
+
+def test_feature_matrix_equals_feature_vectors():
+    rng = np.random.default_rng(3)
+    inputs = [f"k{i}" for i in range(12)]
+    feats = []
+    for _ in range(40):
+        f = {k: float(rng.normal()) for k in inputs}
+        if rng.random() < 0.3:
+            del f[str(rng.choice(inputs))]
+        if rng.random() < 0.3:
+            f[str(rng.choice(inputs))] = float(rng.choice([np.nan, np.inf, -np.inf]))
+        feats.append(f)
+    X = feature_matrix(feats, inputs)
+    np.testing.assert_array_equal(X, np.array([feature_vector(f, inputs) for f in feats]))
+    assert feature_matrix([], inputs).shape == (0, len(inputs))
+
+
+def test_detector_bases_equal_per_candidate_base():
+    fr = studio.generate("people", 7105)
+    det = PeopleDetector(fr.intrinsics)
+    det.detect(fr.depth, fr.color)
+    grabbed: list = []
+    orig = det._classify
+
+    def grab(cands, color):
+        grabbed.extend(p for p, _ in cands if len(p))
+        return orig(cands, color)
+
+    det._classify = grab
+    det.detect(fr.depth, fr.color)
+    assert len(grabbed) >= 3
+    for (c, f), p in zip(det._bases(grabbed), grabbed):
+        c0, f0 = det._base(p)
+        np.testing.assert_array_equal(c, c0)
+        np.testing.assert_array_equal(f, f0)
