@@ -177,7 +177,14 @@ def test_detector_bases_equal_per_candidate_base():
     det._classify = grab
     det.detect(fr.depth, fr.color)
     assert len(grabbed) >= 3
-    for (c, f), p in zip(det._bases(grabbed), grabbed):
+    bases, packed = det._bases(grabbed)
+    for (c, f), p in zip(bases, grabbed):
         c0, f0 = det._base(p)
         np.testing.assert_array_equal(c, c0)
         np.testing.assert_array_equal(f, f0)
+    # the support checks of all candidates at once, forced on every one (as if none reached the floor)
+    lows = [{"low_m": 1.0} for _ in grabbed]
+    assert det._supports(grabbed, lows, packed) == [det._support(p, f) for p, f in zip(grabbed, lows)]
+    mixed = [{"low_m": 0.2 if i % 2 else 1.0} for i in range(len(grabbed))]
+    assert det._supports(grabbed, mixed, packed) == [det._support(p, f) for p, f in zip(grabbed, mixed)]
+    assert det._supports(grabbed, mixed, None) == [det._support(p, f) for p, f in zip(grabbed, mixed)]

@@ -603,7 +603,7 @@ class PeopleDetector:
             # the shape measures of all candidates of the frame in one vectorised pass
             shapes = shape_features_batch([q[0] for q in cands], [q[1] for q in cands], self._floor,
                                           self.params.voxel_m, kernels=self.kernels)  # type: ignore[assignment]
-        bases = self._bases([pts for pts, _ in cands])
+        bases, packed = self._bases([pts for pts, _ in cands])
         images: list[dict[str, float] | None] = [None] * len(cands)
         if self.classify and cands:
             images = self._image_profiles([q[1] for q in cands], [b[1] for b in bases])  # type: ignore[assignment]
@@ -615,9 +615,10 @@ class PeopleDetector:
         if self.classify and cands:
             # support checks, then the range checks of all candidates in one vectorised pass
             feats_all = []
-            for (pts, _), sh, im in zip(cands, shapes, images):
+            sup = self._supports([pts for pts, _ in cands], shapes, packed)  # type: ignore[arg-type]
+            for sh, im, su in zip(shapes, images, sup):
                 f = dict(sh)  # type: ignore[arg-type]
-                f["support"] = self._support(pts, f)
+                f["support"] = su
                 f.update(im)  # type: ignore[arg-type]
                 feats_all.append(f)
             for i, (f, (conf, checks)) in enumerate(zip(feats_all, shape_score_batch(feats_all, self.shape_limits))):
@@ -676,20 +677,46 @@ class PeopleDetector:
         return (self.classifier == "model" and isinstance(self.model, BoostedTrees)
                 and not (self.use_hog and color is not None and self.intrinsics is not None))
 
-    def _bases(self, pts: list[NDArray[np.float32]]) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    def _bases(self, pts: list[NDArray[np.float32]]) -> tuple[
+            list[tuple[NDArray[np.float64], NDArray[np.float64]]], tuple[Any, ...] | None]:
         """:meth:`_base` of a frame's candidates (the same values; the centroids by
-        :func:`pointloc.humans.kernels.centroids32` when ``kernels``)."""
-        if not (self.kernels and pts and all(p.dtype == np.float32 and p.ndim == 2 for p in pts)):
-            return [self._base(p) for p in pts]
+        :func:`pointloc.humans.kernels.centroids32` when ``kernels``), and the candidates' points
+        packed for the kernels ((N, 3) float32, starts, counts; None without kernels)."""
+        if not (self.kernels and pts and all(p.dtype == np.float32 and p.ndim == 2 and p.shape[1] == 3 for p in pts)):
+            return [self._base(p) for p in pts], None
         floor = self._floor
         cnt = np.array([len(p) for p in pts], np.int64)
         starts = np.zeros(len(pts), np.int64)
         np.cumsum(cnt[:-1], out=starts[1:])
-        C = _K.centroids32(np.ascontiguousarray(np.concatenate(pts) if len(pts) > 1 else pts[0]), starts, cnt)
+        P = np.ascontiguousarray(np.concatenate(pts) if len(pts) > 1 else pts[0])
+        C = _K.centroids32(P, starts, cnt)
         # one (1, 3) product per centroid, as _base takes it (a stacked product rounds differently)
         hc = np.array([S.height_above(c[None], floor)[0] for c in C])
         F = C - hc[:, None] * floor.normal
-        return list(zip(C, F))
+        return list(zip(C, F)), (P, starts, cnt)
+
+    def _supports(self, pts: list[NDArray[np.float32]], shapes: list[dict[str, float]],
+                  packed: tuple[Any, ...] | None) -> list[float]:
+        """:meth:`_support` of a frame's candidates (the same values): the image checks of the
+        candidates that do not reach the floor in one :func:`pointloc.humans.kernels.support_checks`
+        call when ``packed`` (from :meth:`_bases`) is given."""
+        lim = self.shape_limits
+        need = [i for i, sh in enumerate(shapes) if sh.get("low_m", 0.0) > lim.support_height_m]
+        out = [1.0] * len(pts)
+        if not need:
+            return out
+        z = self._z
+        if packed is None or z is None or "ku" not in self._geom or z.dtype != np.float32:
+            for i in need:
+                out[i] = self._support(pts[i], shapes[i])
+            return out
+        fx, fy, cx, cy = self._pixel_intrinsics()
+        P, starts, cnt = packed
+        got = _K.support_checks(P, starts, cnt, np.array(need, np.int64), z, fx, fy, cx, cy,
+                                float(lim.occluder_gap_m)).tolist()
+        for i, g in zip(need, got):
+            out[i] = g if g >= 0.0 else self._support(pts[i], shapes[i])
+        return out
 
     def _base(self, pts: NDArray[np.float32]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """A candidate's centroid (3,) and the centroid dropped onto the floor (3,), metres."""

@@ -47,6 +47,7 @@ __all__ = [
     "torso_depth",
     "centroids32",
     "group_means2",
+    "support_checks",
     "warm_up",
 ]
 
@@ -1955,6 +1956,36 @@ def group_means2(F: NDArray[np.float64], starts: NDArray[np.int64],
         out[q, 1] = b / n
     return out
 
+
+@numba.njit(**_NJIT)
+def support_checks(pts: NDArray[np.float32], starts: NDArray[np.int64], counts: NDArray[np.int64],
+                   which: NDArray[np.int64], z: NDArray[np.float32], fx: float, fy: float, cx: float, cy: float,
+                   gap: float) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """:func:`support_check` of the groups ``which`` of concatenated candidates' points.
+
+    Parameters
+    ----------
+    pts : (N, 3) float32
+        The candidates' points, concatenated, camera frame, metres.
+    starts, counts : (G,) int64
+        Each candidate's first point and number of points.
+    which : (M,) int64
+        The candidates to check.
+    z, fx, fy, cx, cy, gap
+        As for :func:`support_check`.
+
+    Returns
+    -------
+    (M,) float64
+        :func:`support_check` of each candidate in ``which``.
+    """
+    out = np.empty(which.size)
+    for t in range(which.size):
+        q = which[t]
+        s = starts[q]
+        out[t] = support_check(pts[s:s + counts[q]], z, fx, fy, cx, cy, gap)
+    return out
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -2003,3 +2034,5 @@ def warm_up() -> None:
     torso_depth(hh, hh.copy(), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8))
     centroids32(np.ones((3, 3), np.float32), np.zeros(1, np.int64), np.full(1, 3))
     group_means2(np.ones((3, 3)), np.zeros(1, np.int64), np.full(1, 3))
+    support_checks(np.ones((3, 3), np.float32), np.zeros(1, np.int64), np.full(1, 3), np.zeros(1, np.int64),
+                   np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3)
