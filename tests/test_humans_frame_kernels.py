@@ -188,3 +188,17 @@ def test_detector_bases_equal_per_candidate_base():
     mixed = [{"low_m": 0.2 if i % 2 else 1.0} for i in range(len(grabbed))]
     assert det._supports(grabbed, mixed, packed) == [det._support(p, f) for p, f in zip(grabbed, mixed)]
     assert det._supports(grabbed, mixed, None) == [det._support(p, f) for p, f in zip(grabbed, mixed)]
+
+
+def test_neighbour_kernel_equals_numpy():
+    from pointloc.humans.groups import neighbour_measures
+
+    rng = np.random.default_rng(12)
+    floor = S.Plane(np.array([0.0, -0.99, -0.141067, 1.25]) / np.linalg.norm([0.0, -0.99, -0.141067]))
+    for k in (0, 1, 2, 3, 7, 15):
+        for _ in range(10):
+            heads = np.c_[rng.uniform(-4, 4, k), rng.uniform(-1.5, 1.0, k), rng.uniform(0.5, 9.0, k)]
+            if k > 2 and rng.random() < 0.3:
+                heads[1] = heads[0]  # two heads at one place: equal distances
+            np.testing.assert_array_equal(neighbour_measures(floor, heads, kernels=True),
+                                          neighbour_measures(floor, heads, kernels=False))

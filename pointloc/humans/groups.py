@@ -142,7 +142,7 @@ def occlusion_fractions(
     return out
 
 
-def neighbour_measures(floor: Plane, heads: NDArray[np.float64]) -> NDArray[np.float64]:
+def neighbour_measures(floor: Plane, heads: NDArray[np.float64], kernels: bool = False) -> NDArray[np.float64]:
     """Each candidate's nearest other candidate, on the floor plane.
 
     Parameters
@@ -158,6 +158,9 @@ def neighbour_measures(floor: Plane, heads: NDArray[np.float64]) -> NDArray[np.f
         none), ``n_dh_m`` its head height minus this one's (0 when none), ``n_front_m`` how much
         nearer to the camera it stands, horizontally (0 when none), ``n_count`` other heads
         within 0.8 m.
+
+    ``kernels``: the distances and choices in one numba pass
+    (:func:`pointloc.humans.kernels.neighbours`, the same values).
     """
     k = len(heads)
     out = np.zeros((k, len(NEIGHBOUR_KEYS)))
@@ -165,6 +168,10 @@ def neighbour_measures(floor: Plane, heads: NDArray[np.float64]) -> NDArray[np.f
     if k < 2:
         return out
     f = heads @ floor_basis(floor).T  # right, forward, up - d
+    if kernels:
+        from .kernels import neighbours
+
+        return neighbours(np.ascontiguousarray(f), _NEAR_M, _FAR_M)
     d = np.hypot(f[:, None, 0] - f[None, :, 0], f[:, None, 1] - f[None, :, 1])
     np.fill_diagonal(d, np.inf)
     j = np.argmin(d, axis=1)
@@ -218,7 +225,7 @@ def context_features(
         occ = np.full((k, len(OCC_KEYS)), -1.0)
     else:
         occ = occlusion_fractions(depth, intrinsics, floor, H, Bs, np.asarray(sigma_z, np.float64), kernels=kernels)
-    nb = neighbour_measures(floor, H)
+    nb = neighbour_measures(floor, H, kernels=kernels)
     vals = np.concatenate([occ, nb], axis=1).tolist()
     return [dict(zip(CONTEXT_KEYS, row)) for row in vals]
 

@@ -48,6 +48,7 @@ __all__ = [
     "centroids32",
     "group_means2",
     "support_checks",
+    "neighbours",
     "warm_up",
 ]
 
@@ -1986,6 +1987,49 @@ def support_checks(pts: NDArray[np.float32], starts: NDArray[np.int64], counts: 
         out[t] = support_check(pts[s:s + counts[q]], z, fx, fy, cx, cy, gap)
     return out
 
+
+@numba.njit(**_NJIT)
+def neighbours(f: NDArray[np.float64], near_m: float, far_m: float) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """The neighbour measures of :func:`pointloc.humans.groups.neighbour_measures` from the heads'
+    floor-frame coordinates (the same values: ``np.hypot`` distances, the first nearest).
+
+    Parameters
+    ----------
+    f : (K, 3) float64
+        Heads in the floor frame (right, forward, up - d), metres, ``K >= 2``.
+    near_m, far_m : float
+        Counting radius and "no neighbour" distance, metres.
+
+    Returns
+    -------
+    (K, 4) float64
+        ``n_dist_m``, ``n_dh_m``, ``n_front_m``, ``n_count``.
+    """
+    k = f.shape[0]
+    out = np.zeros((k, 4))
+    for i in range(k):
+        best = np.inf
+        j = 0
+        cnt = 0
+        for t in range(k):
+            if t == i:
+                continue
+            d = np.hypot(f[i, 0] - f[t, 0], f[i, 1] - f[t, 1])
+            if d < best:
+                best = d
+                j = t
+            if d <= near_m:
+                cnt += 1
+        out[i, 0] = min(best, far_m)
+        if best > far_m:
+            out[i, 1] = 0.0
+            out[i, 2] = 0.0
+        else:
+            out[i, 1] = f[j, 2] - f[i, 2]
+            out[i, 2] = np.hypot(f[i, 0], f[i, 1]) - np.hypot(f[j, 0], f[j, 1])
+        out[i, 3] = cnt
+    return out
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -2036,3 +2080,4 @@ def warm_up() -> None:
     group_means2(np.ones((3, 3)), np.zeros(1, np.int64), np.full(1, 3))
     support_checks(np.ones((3, 3), np.float32), np.zeros(1, np.int64), np.full(1, 3), np.zeros(1, np.int64),
                    np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3)
+    neighbours(np.ones((2, 3)), 0.8, 3.0)

@@ -30,6 +30,7 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -389,8 +390,13 @@ def shape_score_batch(features: list[dict[str, float]],
     if len({"support" in f for f in features}) > 1:
         return [shape_score(f, limits) for f in features]
 
+    names_in = ["range_m", "width_m", "head_width_m", "depth_m", "head_ratio", "coverage", "spread_m", "fill",
+                "head_points", "head_offset_m", "points"] + (["support"] if "support" in features[0] else [])
+    get = itemgetter(*names_in)
+    cols = np.array([get(f) for f in features], np.float64).reshape(n, len(names_in)).T
+
     def col(key: str) -> NDArray[np.float64]:
-        return np.array([f[key] for f in features], np.float64)
+        return cols[names_in.index(key)]
 
     def above(x: NDArray[np.float64], lo: float, soft: float) -> NDArray[np.float64]:
         return 1.0 / (1.0 + np.exp(-(x - lo) / soft))
