@@ -1658,24 +1658,34 @@ def head_split_groups(u: NDArray[np.float64], v: NDArray[np.float64], h: NDArray
                 umin = u[i]
             if v[i] < vmin:
                 vmin = v[i]
-        nu = 0
-        nv = 0
+        # only points at head height or above can be (or block) a head: the grid holds those, in
+        # the bounding box of their cells (the cells stay anchored at the group's lowest corner)
+        amin = bmin = np.int64(1) << 62
+        amax = bmax = -1
+        nhigh = 0
         for i in range(s, e):
-            a = np.int64(np.floor((u[i] - umin) / cell_m))
-            b = np.int64(np.floor((v[i] - vmin) / cell_m))
-            cflat[i] = a
-            col[i] = b
-            if a + 1 > nu:
-                nu = a + 1
-            if b + 1 > nv:
-                nv = b + 1
-        for i in range(s, e):
-            cflat[i] = cflat[i] * nv + col[i]
+            if h[i] >= head_min_m:
+                a = np.int64(np.floor((u[i] - umin) / cell_m))
+                b = np.int64(np.floor((v[i] - vmin) / cell_m))
+                cflat[i] = a
+                col[i] = b
+                amin = min(amin, a)
+                amax = max(amax, a)
+                bmin = min(bmin, b)
+                bmax = max(bmax, b)
+                nhigh += 1
+        if nhigh == 0:
+            continue
+        nu = amax - amin + 1
+        nv = bmax - bmin + 1
         hmap = np.full(nu * nv, -np.inf)
         for i in range(s, e):
-            if h[i] > hmap[cflat[i]]:
-                hmap[cflat[i]] = h[i]
-        # separable square maximum of half-width r (outside the grid: -inf)
+            if h[i] >= head_min_m:
+                c = (cflat[i] - amin) * nv + (col[i] - bmin)
+                cflat[i] = c
+                if h[i] > hmap[c]:
+                    hmap[c] = h[i]
+        # separable square maximum of half-width r (outside the box: no point at head height)
         rowmax = np.empty(nu * nv)
         for a in range(nu):
             for b in range(nv):
@@ -1689,6 +1699,8 @@ def head_split_groups(u: NDArray[np.float64], v: NDArray[np.float64], h: NDArray
         nc = 0
         cand = np.empty(e - s, np.int64)
         for i in range(s, e):
+            if not (h[i] >= head_min_m):
+                continue
             c = cflat[i]
             hc = hmap[c]
             if h[i] != hc or not np.isfinite(hc):
