@@ -622,7 +622,7 @@ class PeopleDetector:
                 f.update(im)  # type: ignore[arg-type]
                 feats_all.append(f)
             for i, (f, (conf, checks)) in enumerate(zip(feats_all, shape_score_batch(feats_all, self.shape_limits))):
-                f.update({f"check_{k}": v for k, v in checks.items()})
+                f.update(zip(["check_" + k for k in checks], checks.values()))
                 scored[i] = (f, conf)
         made = [self._make_person(pts, head, color, sh, im, base, sc)
                 for (pts, head), sh, im, base, sc in zip(cands, shapes, images, bases, scored)]
@@ -631,8 +631,9 @@ class PeopleDetector:
             m = self.model
             X = feature_matrix([q.features for q in made], m.inputs)
             z = np.clip(m.decision(X, kernels=self.kernels), -50.0, 50.0)
-            for q, zi in zip(made, z):
-                q.confidence = _rescale(float(1.0 / (1.0 + np.exp(-zi))), m.threshold_p)
+            # element-wise, the same values as one candidate at a time
+            for q, pz in zip(made, (1.0 / (1.0 + np.exp(-z))).tolist()):
+                q.confidence = _rescale(pz, m.threshold_p)
         for person in made:
             (people if person.confidence >= 0.5 else rejected).append(person)
         people.sort(key=lambda q: float(np.linalg.norm(q.floor_position_m)))
