@@ -692,7 +692,9 @@ class PeopleDetector:
         P = np.ascontiguousarray(np.concatenate(pts) if len(pts) > 1 else pts[0])
         C = _K.centroids32(P, starts, cnt)
         # one (1, 3) product per centroid, as _base takes it (a stacked product rounds differently)
-        hc = np.array([S.height_above(c[None], floor)[0] for c in C])
+        cf = floor.coefficients
+        c3, c4 = cf[:3], cf[3]
+        hc = np.array([(c[None] @ c3 + c4)[0] for c in C])  # height_above's product
         F = C - hc[:, None] * floor.normal
         return list(zip(C, F)), (P, starts, cnt)
 

@@ -367,8 +367,8 @@ class FloorGrid:
                         share = np.repeat(np.arange(okc.size), sizes) * nk + (sub + 1)
                         order = stable_order(share)
                         end_at = np.cumsum(np.bincount(share, minlength=okc.size * nk))
-                    first = np.r_[0, np.flatnonzero(np.diff(hgroup)) + 1]
-                    rank = np.arange(heads.size) - np.repeat(first, np.diff(np.r_[first, heads.size]))
+                    first = np.concatenate((np.zeros(1, np.int64), np.flatnonzero(np.diff(hgroup)) + 1))
+                    rank = np.arange(heads.size) - np.repeat(first, np.diff(np.append(first, heads.size)))
                     segs = []
                     for j, (hg, rk) in enumerate(zip(hgroup.tolist(), rank.tolist())):
                         sk = hg * nk + rk + 1

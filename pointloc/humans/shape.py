@@ -1166,7 +1166,8 @@ def _shape_features_kernels(
     cell = voxel_m
     lens = [len(pt) for pt in points]
     # one (1, 3) product per head, as shape_features takes it (a stacked product rounds differently)
-    tops_all = [float(height_above(np.asarray(hd, float)[None], floor)[0]) for hd in heads]
+    c3, c4 = c[:3], c[3]
+    tops_all = [float((np.asarray(hd, float)[None] @ c3 + c4)[0]) for hd in heads]  # height_above's product
     idx = [i for i, (n, top) in enumerate(zip(lens, tops_all)) if n and int(min(top, 1.2) / cell) + 1 == rows_full]
     for i in range(len(lens)):
         if not (lens[i] and int(min(tops_all[i], 1.2) / cell) + 1 == rows_full):
