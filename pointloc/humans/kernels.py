@@ -9,6 +9,10 @@ operations in the same order (no fast-math, so no fused multiply-adds or reassoc
 same float64 sums in point order (as ``np.bincount`` takes them) and the same numbering of
 voxels and components; ``tests/test_humans_speed.py`` checks each against its numpy twin.
 
+The kernels use numpy's error model (``error_model="numpy"``): a float division by zero gives
+inf or NaN instead of raising, which lets LLVM drop the per-division zero tests from the loops
+(no kernel divides by zero on valid input, and the quotients themselves are unchanged).
+
 The kernels are compiled on first use and cached on disk (``cache=True``, in
 ``__pycache__``); a fresh checkout pays the compile once (a few seconds for all of them), and
 :func:`warm_up` runs them on a tiny input so that a benchmark's timed frames never include it.
@@ -52,7 +56,7 @@ __all__ = [
     "warm_up",
 ]
 
-_NJIT = dict(cache=True, nogil=True, boundscheck=False)
+_NJIT = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
 
 
 @numba.njit(**_NJIT)
