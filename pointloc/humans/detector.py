@@ -29,6 +29,8 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 """
 from __future__ import annotations
 
+import math
+
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -617,8 +619,8 @@ class PeopleDetector:
             feats_all = []
             sup = self._supports([pts for pts, _ in cands], shapes, packed)  # type: ignore[arg-type]
             for sh, im, su in zip(shapes, images, sup):
-                f = dict(sh)  # type: ignore[arg-type]
-                f["support"] = su
+                f = sh  # the frame's fresh shape dicts become the candidates' feature dicts
+                f["support"] = su  # type: ignore[index]
                 f.update(im)  # type: ignore[arg-type]
                 feats_all.append(f)
             for i, (f, (conf, checks)) in enumerate(zip(feats_all, shape_score_batch(feats_all, self.shape_limits))):
@@ -856,7 +858,9 @@ class PeopleDetector:
         intr = None
         if self._z is not None and self.intrinsics is not None:
             intr = self._pixel_intrinsics()
-        sz = [self.shape_limits.sigma_z(float(np.linalg.norm(hd))) for hd in heads]
+        # np.linalg.norm of a 1-D float64 vector is sqrt(x.dot(x)): the same value without its overhead
+        sz = [self.shape_limits.sigma_z(math.sqrt(float(hd.dot(hd))) if isinstance(hd, np.ndarray) and hd.ndim == 1
+                                        and hd.dtype == np.float64 else float(np.linalg.norm(hd))) for hd in heads]
         return context_features(self._z if intr is not None else None, intr, self._floor, heads, bases, sz,
                                 kernels=self.kernels)
 
