@@ -263,8 +263,10 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
         "floor cells with a point above 2.4 m dropped (numba)")
     row("Euclidean clustering", med["cluster"], o3.get("cluster"), REPORT_MS["cluster"],
         "26-connected 5 cm voxels: vertical segments + union-find, fragment join (numba) / cluster_dbscan")
-    row("head sub-clustering", med["subcluster"], o3.get("subcluster"), REPORT_MS["subcluster"], "")
-    row("shape classification", med["classify"], None, None, "not in the report; measures and profiles in numba")
+    row("head sub-clustering", med["subcluster"], o3.get("subcluster"), REPORT_MS["subcluster"],
+        "per cluster: floor-plane peaks, greedy 30 cm heads, nearest head (numba)")
+    row("shape classification", med["classify"], None, None,
+        "not in the report; measures, profiles, context, support, checks and trees per frame (numba / arrays)")
     row("total per frame", med["total"], o3.get("total"), REPORT_MS["total"],
         f"{len(frames)} frames x {repeats}; Open3D / ours = {o3.get('total', float('nan')) / med['total']:.1f}x",
         statistics.median(wall))
