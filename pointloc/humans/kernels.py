@@ -1655,6 +1655,8 @@ def head_split_groups(u: NDArray[np.float64], v: NDArray[np.float64], h: NDArray
     for g in range(ng):
         s = starts[g]
         e = starts[g + 1] if g + 1 < ng else n
+        if e <= s:
+            continue  # an empty group holds no head
         umin = u[s]
         vmin = v[s]
         for i in range(s + 1, e):
