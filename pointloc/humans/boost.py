@@ -17,17 +17,33 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Sequence
 
+from operator import itemgetter
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 
-__all__ = ["BoostedTrees", "fit_boosted_trees", "feature_vector"]
+__all__ = ["BoostedTrees", "fit_boosted_trees", "feature_vector", "feature_matrix"]
 
 
 def feature_vector(features: dict[str, float], inputs: Sequence[str]) -> NDArray[np.float64]:
     """The named measures of a candidate as an input vector (missing or non-finite: -1)."""
     out = np.array([features.get(k, -1.0) for k in inputs], np.float64)
+    out[~np.isfinite(out)] = -1.0
+    return out
+
+
+def feature_matrix(features: Sequence[dict[str, float]], inputs: Sequence[str]) -> NDArray[np.float64]:
+    """:func:`feature_vector` of many candidates as the rows of one (K, len(inputs)) array."""
+    get = itemgetter(*inputs)
+    rows = []
+    for f in features:
+        try:
+            rows.append(get(f))
+        except KeyError:
+            rows.append([f.get(k, -1.0) for k in inputs])
+    out = np.array(rows, np.float64).reshape(len(features), len(inputs))
     out[~np.isfinite(out)] = -1.0
     return out
 

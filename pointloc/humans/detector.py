@@ -29,6 +29,8 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 """
 from __future__ import annotations
 
+import math
+
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -39,10 +41,10 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import DegenerateError, InputError
 from . import kernels as _K
 from . import stages as S
-from .boost import BoostedTrees, feature_vector
+from .boost import BoostedTrees, feature_matrix
 from .floorgrid import FloorGrid, GridParams
 from .groups import context_features
-from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, image_profile_batch, leg_profile, leg_profile_batch, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, _median, hog_box, hog_score, shape_features, shape_features_batch, shape_score
+from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, image_profile_batch, leg_profile, leg_profile_batch, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, _median, hog_box, hog_score, shape_features, shape_features_batch, shape_score, shape_score_batch
 
 __all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
 
@@ -416,6 +418,7 @@ class PeopleDetector:
         if color is not None:
             color = self._check_color(color, z.shape)
         self._z = z
+        self._px_cache = None  # pixel intrinsics, once per frame
         clock.lap("convert")
         shape = z.shape
         refit = False
@@ -483,6 +486,7 @@ class PeopleDetector:
         flat = S.cutoff(flat, self.params.cutoff_m)
         clock.lap("cutoff")
         self._z = None
+        self._px_cache = None
         return self._from_cloud(flat, False, color, clock, t0, refit_check=True)
 
     # ------------------------------------------------------------------ internals
@@ -601,7 +605,7 @@ class PeopleDetector:
             # the shape measures of all candidates of the frame in one vectorised pass
             shapes = shape_features_batch([q[0] for q in cands], [q[1] for q in cands], self._floor,
                                           self.params.voxel_m, kernels=self.kernels)  # type: ignore[assignment]
-        bases = [self._base(pts) for pts, _ in cands]
+        bases, packed = self._bases([pts for pts, _ in cands])
         images: list[dict[str, float] | None] = [None] * len(cands)
         if self.classify and cands:
             images = self._image_profiles([q[1] for q in cands], [b[1] for b in bases])  # type: ignore[assignment]
@@ -609,15 +613,29 @@ class PeopleDetector:
         if self.classify and cands:
             for im, cx in zip(images, self._context(*self._frame_cands)):
                 im.update(cx)  # type: ignore[union-attr]
-        made = [self._make_person(pts, head, color, sh, im, base)
-                for (pts, head), sh, im, base in zip(cands, shapes, images, bases)]
+        scored: list[tuple[dict[str, float], float] | None] = [None] * len(cands)
+        if self.classify and cands:
+            # support checks, then the range checks of all candidates in one vectorised pass
+            feats_all = []
+            sup = self._supports([pts for pts, _ in cands], shapes, packed)  # type: ignore[arg-type]
+            for sh, im, su in zip(shapes, images, sup):
+                f = sh  # the frame's fresh shape dicts become the candidates' feature dicts
+                f["support"] = su  # type: ignore[index]
+                f.update(im)  # type: ignore[arg-type]
+                feats_all.append(f)
+            for i, (f, (conf, checks)) in enumerate(zip(feats_all, shape_score_batch(feats_all, self.shape_limits))):
+                f.update(zip(["check_" + k for k in checks], checks.values()))
+                scored[i] = (f, conf)
+        made = [self._make_person(pts, head, color, sh, im, base, sc)
+                for (pts, head), sh, im, base, sc in zip(cands, shapes, images, bases, scored)]
         if batch and made:
             # the boosted trees score all candidates of the frame in one call
             m = self.model
-            X = np.array([feature_vector(q.features, m.inputs) for q in made])
+            X = feature_matrix([q.features for q in made], m.inputs)
             z = np.clip(m.decision(X, kernels=self.kernels), -50.0, 50.0)
-            for q, zi in zip(made, z):
-                q.confidence = _rescale(float(1.0 / (1.0 + np.exp(-zi))), m.threshold_p)
+            # element-wise, the same values as one candidate at a time
+            for q, pz in zip(made, (1.0 / (1.0 + np.exp(-z))).tolist()):
+                q.confidence = _rescale(pz, m.threshold_p)
         for person in made:
             (people if person.confidence >= 0.5 else rejected).append(person)
         people.sort(key=lambda q: float(np.linalg.norm(q.floor_position_m)))
@@ -662,6 +680,49 @@ class PeopleDetector:
         return (self.classifier == "model" and isinstance(self.model, BoostedTrees)
                 and not (self.use_hog and color is not None and self.intrinsics is not None))
 
+    def _bases(self, pts: list[NDArray[np.float32]]) -> tuple[
+            list[tuple[NDArray[np.float64], NDArray[np.float64]]], tuple[Any, ...] | None]:
+        """:meth:`_base` of a frame's candidates (the same values; the centroids by
+        :func:`pointloc.humans.kernels.centroids32` when ``kernels``), and the candidates' points
+        packed for the kernels ((N, 3) float32, starts, counts; None without kernels)."""
+        if not (self.kernels and pts and all(p.dtype == np.float32 and p.ndim == 2 and p.shape[1] == 3 for p in pts)):
+            return [self._base(p) for p in pts], None
+        floor = self._floor
+        cnt = np.array([len(p) for p in pts], np.int64)
+        starts = np.zeros(len(pts), np.int64)
+        np.cumsum(cnt[:-1], out=starts[1:])
+        P = np.ascontiguousarray(np.concatenate(pts) if len(pts) > 1 else pts[0])
+        C = _K.centroids32(P, starts, cnt)
+        # one (1, 3) product per centroid, as _base takes it (a stacked product rounds differently)
+        cf = floor.coefficients
+        c3, c4 = cf[:3], cf[3]
+        hc = np.array([(c[None] @ c3 + c4)[0] for c in C])  # height_above's product
+        F = C - hc[:, None] * floor.normal
+        return list(zip(C, F)), (P, starts, cnt)
+
+    def _supports(self, pts: list[NDArray[np.float32]], shapes: list[dict[str, float]],
+                  packed: tuple[Any, ...] | None) -> list[float]:
+        """:meth:`_support` of a frame's candidates (the same values): the image checks of the
+        candidates that do not reach the floor in one :func:`pointloc.humans.kernels.support_checks`
+        call when ``packed`` (from :meth:`_bases`) is given."""
+        lim = self.shape_limits
+        need = [i for i, sh in enumerate(shapes) if sh.get("low_m", 0.0) > lim.support_height_m]
+        out = [1.0] * len(pts)
+        if not need:
+            return out
+        z = self._z
+        if packed is None or z is None or "ku" not in self._geom or z.dtype != np.float32:
+            for i in need:
+                out[i] = self._support(pts[i], shapes[i])
+            return out
+        fx, fy, cx, cy = self._pixel_intrinsics()
+        P, starts, cnt = packed
+        got = _K.support_checks(P, starts, cnt, np.array(need, np.int64), z, fx, fy, cx, cy,
+                                float(lim.occluder_gap_m)).tolist()
+        for i, g in zip(need, got):
+            out[i] = g if g >= 0.0 else self._support(pts[i], shapes[i])
+        return out
+
     def _base(self, pts: NDArray[np.float32]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """A candidate's centroid (3,) and the centroid dropped onto the floor (3,), metres."""
         floor = self._floor
@@ -671,21 +732,29 @@ class PeopleDetector:
 
     def _make_person(self, pts: NDArray[np.float32], head: NDArray[np.float64], color: Any,
                      shape: dict[str, float] | None = None, image: dict[str, float] | None = None,
-                     base: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None) -> Person:
+                     base: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+                     scored: tuple[dict[str, float], float] | None = None) -> Person:
         """One candidate -> a :class:`Person` with its measures and confidence.
 
         ``shape``, ``image`` and ``base`` are the candidate's
         :func:`~pointloc.humans.shape.shape_features`, depth-image profiles
         (:meth:`_image_profile`) and :meth:`_base` when already computed for the whole frame
-        (:meth:`_classify`); they are measured here otherwise.
+        (:meth:`_classify`); they are measured here otherwise. ``scored``: the candidate's
+        measures with its support and check scores already added, and its
+        :func:`~pointloc.humans.shape.shape_score` confidence (:meth:`_classify` scores the
+        frame's candidates at once).
         """
         floor = self._floor
         c, fpos = base if base is not None else self._base(pts)
-        height = float(S.height_above(head[None], floor)[0])
+        # the shape measures' height_m is this same product (shape_features / shape_features_batch)
+        height = (float(shape["height_m"]) if shape is not None and shape.get("points", 0.0) > 0
+                  else float(S.height_above(head[None], floor)[0]))
         conf = 1.0
         gated = False
         feats: dict[str, float] = {}
-        if self.classify:
+        if self.classify and scored is not None:
+            feats, conf = scored
+        elif self.classify:
             feats = dict(shape) if shape is not None else shape_features(pts, floor, head, self.params.voxel_m)
             feats["support"] = self._support(pts, feats)
             if image is None:
@@ -697,6 +766,7 @@ class PeopleDetector:
             feats.update(image)
             conf, checks = shape_score(feats, self.shape_limits)
             feats.update({f"check_{k}": v for k, v in checks.items()})
+        if self.classify:
             if self._batched(color):
                 conf = 0.0  # set by _classify, for all candidates at once
             elif self.classifier == "model":
@@ -738,16 +808,29 @@ class PeopleDetector:
             cloud=pts.copy() if self.keep_points else None,
         )
 
+    def _pixel_intrinsics(self) -> tuple[float, float, float, float]:
+        """(fx, fy, cx, cy) in pixels for the current depth frame, with the principal point the
+        detector uses (the image centre when ``principal_point == "center"``); computed once per
+        frame (``detect`` clears it)."""
+        assert self._z is not None
+        key = (self.intrinsics, self.principal_point, self._z.shape)
+        cached = getattr(self, "_px_cache", None)
+        if cached is not None and cached[0][0] is key[0] and cached[0][1:] == key[1:]:
+            return cached[1]
+        fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
+        if self.principal_point == "center":
+            h, w = self._z.shape
+            cx, cy = w / 2.0, h / 2.0
+        self._px_cache = (key, (fx, fy, cx, cy))
+        return fx, fy, cx, cy
+
     def _image_profile(self, head: NDArray[np.float64], base: NDArray[np.float64],
                        feats: dict[str, float]) -> dict[str, float]:
         """:func:`~pointloc.humans.shape.image_profile` and :func:`~pointloc.humans.shape.leg_profile`
         of a candidate on the depth image (-1s without one)."""
         if self._z is None or self.intrinsics is None:
             return {k: -1.0 for k in IMAGE_PROFILE_KEYS + LEG_PROFILE_KEYS}
-        fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
-        if self.principal_point == "center":
-            h, w = self._z.shape
-            cx, cy = w / 2.0, h / 2.0
+        fx, fy, cx, cy = self._pixel_intrinsics()
         sz = self.shape_limits.sigma_z(float(head[2]))
         out = image_profile(self._z, (fx, fy, cx, cy), head, self._floor.normal, sigma_z=sz)
         out.update(leg_profile(self._z, (fx, fy, cx, cy), base, self._floor.normal, sigma_z=sz,
@@ -759,10 +842,7 @@ class PeopleDetector:
         """:meth:`_image_profile` of all candidates of a frame at once (the same values)."""
         if self._z is None or self.intrinsics is None:
             return [{k: -1.0 for k in IMAGE_PROFILE_KEYS + LEG_PROFILE_KEYS} for _ in heads]
-        fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
-        if self.principal_point == "center":
-            h, w = self._z.shape
-            cx, cy = w / 2.0, h / 2.0
+        fx, fy, cx, cy = self._pixel_intrinsics()
         sz = [self.shape_limits.sigma_z(float(hd[2])) for hd in heads]
         up = self._floor.normal
         ims = image_profile_batch(self._z, (fx, fy, cx, cy), np.array(heads, np.float64), up, sz, kernels=self.kernels)
@@ -777,13 +857,12 @@ class PeopleDetector:
         their strips on the depth image, nearest neighbours)."""
         intr = None
         if self._z is not None and self.intrinsics is not None:
-            fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
-            if self.principal_point == "center":
-                h, w = self._z.shape
-                cx, cy = w / 2.0, h / 2.0
-            intr = (fx, fy, cx, cy)
-        sz = [self.shape_limits.sigma_z(float(np.linalg.norm(hd))) for hd in heads]
-        return context_features(self._z if intr is not None else None, intr, self._floor, heads, bases, sz)
+            intr = self._pixel_intrinsics()
+        # np.linalg.norm of a 1-D float64 vector is sqrt(x.dot(x)): the same value without its overhead
+        sz = [self.shape_limits.sigma_z(math.sqrt(float(hd.dot(hd))) if isinstance(hd, np.ndarray) and hd.ndim == 1
+                                        and hd.dtype == np.float64 else float(np.linalg.norm(hd))) for hd in heads]
+        return context_features(self._z if intr is not None else None, intr, self._floor, heads, bases, sz,
+                                kernels=self.kernels)
 
     def _support(self, pts: NDArray[np.float32], feats: dict[str, float]) -> float:
         """1 when the candidate stands on the floor or its lower part is hidden, else 0.
@@ -798,10 +877,7 @@ class PeopleDetector:
             return 1.0
         if self._z is None or "ku" not in self._geom:
             return 0.0
-        fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
-        if self.principal_point == "center":
-            h, w = self._z.shape
-            cx, cy = w / 2.0, h / 2.0
+        fx, fy, cx, cy = self._pixel_intrinsics()
         z = self._z
         H, W = z.shape
         if self.kernels and z.dtype == np.float32:

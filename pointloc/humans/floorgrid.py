@@ -355,7 +355,7 @@ class FloorGrid:
                 fc64 = f.take(mem, axis=0).astype(np.float64)
                 sub, heads, hgroup = head_split_groups(fc64[:, :2], fc64[:, 2], gstart, p.head_min_m, p.head_max_m,
                                                        p.subcluster_width_m, p.person_radius_m, p.voxel_m,
-                                                       peak_m=p.head_peak_m)
+                                                       peak_m=p.head_peak_m, kernels=self.kernels)
                 if heads.size:
                     fc64[:, 2] -= float(self.d)
                     cp = fc64 @ self.B  # floor frame -> camera frame
@@ -367,13 +367,21 @@ class FloorGrid:
                         share = np.repeat(np.arange(okc.size), sizes) * nk + (sub + 1)
                         order = stable_order(share)
                         end_at = np.cumsum(np.bincount(share, minlength=okc.size * nk))
-                    first = np.r_[0, np.flatnonzero(np.diff(hgroup)) + 1]
-                    rank = np.arange(heads.size) - np.repeat(first, np.diff(np.r_[first, heads.size]))
-                    for j in range(heads.size):
-                        sk = int(hgroup[j]) * nk + int(rank[j]) + 1
+                    first = np.concatenate((np.zeros(1, np.int64), np.flatnonzero(np.diff(hgroup)) + 1))
+                    rank = np.arange(heads.size) - np.repeat(first, np.diff(np.append(first, heads.size)))
+                    segs = []
+                    for j, (hg, rk) in enumerate(zip(hgroup.tolist(), rank.tolist())):
+                        sk = hg * nk + rk + 1
                         a, b = int(end_at[sk - 1]), int(end_at[sk])
                         if b - a >= self.grid.min_person_voxels:
-                            cands.append((cp.take(order[a:b], axis=0).astype(np.float32), cp[heads[j]]))
+                            segs.append((j, a, b))
+                    if segs:
+                        # all shares in one take (each share is a contiguous slice of it)
+                        allp = cp.take(np.concatenate([order[a:b] for _, a, b in segs]), axis=0).astype(np.float32)
+                        o = 0
+                        for j, a, b in segs:
+                            cands.append((allp[o:o + b - a], cp[heads[j]]))
+                            o += b - a
             if keep_debug:
                 fd = f.astype(np.float64)
                 fd[:, 2] -= float(self.d)

@@ -9,6 +9,10 @@ operations in the same order (no fast-math, so no fused multiply-adds or reassoc
 same float64 sums in point order (as ``np.bincount`` takes them) and the same numbering of
 voxels and components; ``tests/test_humans_speed.py`` checks each against its numpy twin.
 
+The kernels use numpy's error model (``error_model="numpy"``): a float division by zero gives
+inf or NaN instead of raising, which lets LLVM drop the per-division zero tests from the loops
+(no kernel divides by zero on valid input, and the quotients themselves are unchanged).
+
 The kernels are compiled on first use and cached on disk (``cache=True``, in
 ``__pycache__``); a fresh checkout pays the compile once (a few seconds for all of them), and
 :func:`warm_up` runs them on a tiny input so that a benchmark's timed frames never include it.
@@ -42,10 +46,17 @@ __all__ = [
     "image_profile_groups",
     "leg_profile_groups",
     "pairwise_sum",
+    "head_split_groups",
+    "occlusion_counts",
+    "torso_depth",
+    "centroids32",
+    "group_means2",
+    "support_checks",
+    "neighbours",
     "warm_up",
 ]
 
-_NJIT = dict(cache=True, nogil=True, boundscheck=False)
+_NJIT = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
 
 
 @numba.njit(**_NJIT)
@@ -1594,6 +1605,449 @@ def tree_decision(X: NDArray[np.float64], feature: NDArray[np.int64], threshold:
     return out
 
 
+
+@numba.njit(**_NJIT)
+def head_split_groups(u: NDArray[np.float64], v: NDArray[np.float64], h: NDArray[np.float64],
+                      starts: NDArray[np.int64], head_min_m: float, head_max_m: float, width_m: float,
+                      radius_m: float, cell_m: float, r: int) -> tuple[
+        NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
+    """:func:`pointloc.humans.stages.head_split_groups` as loops, group by group (the same result).
+
+    Each group's floor-plane grid (cells of ``cell_m`` from the group's lowest corner) holds the
+    highest point per cell; a point is a head candidate when it is the highest of its cell, its
+    cell is the highest of the ``(2 r + 1)``-cell square window around it (a separable maximum:
+    the same maximum as ``cv2.dilate``) and its height is within ``[head_min_m, head_max_m]``.
+    Candidates are taken highest first (ties in point order, as the stable sort), kept when at
+    least ``width_m`` (``np.hypot``) from the heads kept before them, and every point of the
+    group goes to its nearest head (first of equals; ``sqrt(du du + dv dv)``) within
+    ``radius_m``.
+
+    Parameters
+    ----------
+    u, v : (N,) float64
+        Floor-plane coordinates (right, forward), metres, grouped.
+    h : (N,) float64
+        Heights above the floor, metres.
+    starts : (G,) int64
+        First point of each group (increasing, groups non-empty).
+    head_min_m, head_max_m, width_m, radius_m, cell_m : float
+        As for :func:`pointloc.humans.stages.head_split`, metres.
+    r : int
+        Half-width of the peak window, cells.
+
+    Returns
+    -------
+    labels : (N,) int64
+        Head per point within its group (0..K_g-1), -1 none.
+    heads : (K,) int64
+        Head-top point indices, group by group, highest first.
+    head_group : (K,) int64
+        Group of each head.
+    """
+    n = h.size
+    ng = starts.size
+    labels = np.full(n, -1, np.int64)
+    heads = np.empty(n, np.int64)
+    hgroup = np.empty(n, np.int64)
+    nk = 0
+    cflat = np.empty(n, np.int64)
+    col = np.empty(n, np.int64)
+    for g in range(ng):
+        s = starts[g]
+        e = starts[g + 1] if g + 1 < ng else n
+        if e <= s:
+            continue  # an empty group holds no head
+        umin = u[s]
+        vmin = v[s]
+        for i in range(s + 1, e):
+            if u[i] < umin:
+                umin = u[i]
+            if v[i] < vmin:
+                vmin = v[i]
+        # only points at head height or above can be (or block) a head: the grid holds those, in
+        # the bounding box of their cells (the cells stay anchored at the group's lowest corner)
+        amin = bmin = np.int64(1) << 62
+        amax = bmax = -1
+        nhigh = 0
+        for i in range(s, e):
+            if h[i] >= head_min_m:
+                a = np.int64(np.floor((u[i] - umin) / cell_m))
+                b = np.int64(np.floor((v[i] - vmin) / cell_m))
+                cflat[i] = a
+                col[i] = b
+                amin = min(amin, a)
+                amax = max(amax, a)
+                bmin = min(bmin, b)
+                bmax = max(bmax, b)
+                nhigh += 1
+        if nhigh == 0:
+            continue
+        nu = amax - amin + 1
+        nv = bmax - bmin + 1
+        hmap = np.full(nu * nv, -np.inf)
+        for i in range(s, e):
+            if h[i] >= head_min_m:
+                c = (cflat[i] - amin) * nv + (col[i] - bmin)
+                cflat[i] = c
+                if h[i] > hmap[c]:
+                    hmap[c] = h[i]
+        # separable square maximum of half-width r (outside the box: no point at head height)
+        rowmax = np.empty(nu * nv)
+        for a in range(nu):
+            for b in range(nv):
+                m = -np.inf
+                for bb in range(max(0, b - r), min(nv, b + r + 1)):
+                    x = hmap[a * nv + bb]
+                    if x > m:
+                        m = x
+                rowmax[a * nv + b] = m
+        # candidates in point order
+        nc = 0
+        cand = np.empty(e - s, np.int64)
+        for i in range(s, e):
+            if not (h[i] >= head_min_m):
+                continue
+            c = cflat[i]
+            hc = hmap[c]
+            if h[i] != hc or not np.isfinite(hc):
+                continue
+            a = c // nv
+            b = c - a * nv
+            m = -np.inf
+            for aa in range(max(0, a - r), min(nu, a + r + 1)):
+                x = rowmax[aa * nv + b]
+                if x > m:
+                    m = x
+            if hc == m and h[i] >= head_min_m and h[i] <= head_max_m:
+                cand[nc] = i
+                nc += 1
+        if nc == 0:
+            continue
+        negh = np.empty(nc)
+        for q in range(nc):
+            negh[q] = -h[cand[q]]
+        order = np.argsort(negh, kind="mergesort")
+        k0 = nk
+        for q in range(nc):
+            i = cand[order[q]]
+            ok = True
+            for j in range(k0, nk):
+                if not (np.hypot(u[i] - u[heads[j]], v[i] - v[heads[j]]) >= width_m):
+                    ok = False
+                    break
+            if ok:
+                heads[nk] = i
+                hgroup[nk] = g
+                nk += 1
+        for i in range(s, e):
+            best = 0
+            bestd = np.inf
+            for k in range(nk - k0):
+                du = u[i] - u[heads[k0 + k]]
+                dv = v[i] - v[heads[k0 + k]]
+                dk = np.sqrt(du * du + dv * dv)
+                if dk < bestd:
+                    best = k
+                    bestd = dk
+            if bestd <= radius_m:
+                labels[i] = best
+    return labels, heads[:nk].copy(), hgroup[:nk].copy()
+
+
+@numba.njit(**_NJIT)
+def occlusion_counts(depth: NDArray[np.float32], fx: float, fy: float, cx: float, cy: float,
+                     bases: NDArray[np.float64], lev: NDArray[np.float64], band: NDArray[np.int64],
+                     up: NDArray[np.float64], right: NDArray[np.float64], across: NDArray[np.float64],
+                     tol: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """The occlusion fractions of :func:`pointloc.humans.groups.occlusion_fractions` as loops.
+
+    Sample ``(k, r, c)`` is ``(bases[k] + up lev[k, r]) + right across[c]`` (the same float64
+    operations in the same order), projected with ``np.rint``; it counts when inside the image
+    with ``z > 0.1``, as *front* when the depth there is below ``z - tol[k]`` and as *on* when
+    otherwise at most ``z + tol[k]`` (NaN depth is neither).
+
+    Parameters
+    ----------
+    depth : (H, W) float32
+        Metres, NaN unknown.
+    fx, fy, cx, cy : float
+        Intrinsics, pixels.
+    bases : (K, 3) float64
+        Floor positions, camera frame, metres.
+    lev : (K, R) float64
+        Sample heights above the floor, metres.
+    band : (K, R) int64
+        Height band of each sample (0 lower, 1 middle, 2 upper).
+    up, right : (3,) float64
+        Floor normal and the floor's right axis (camera frame).
+    across : (C,) float64
+        Offsets across the view, metres.
+    tol : (K,) float64
+        Depth tolerance per candidate, metres.
+
+    Returns
+    -------
+    (K, 8) float64
+        ``front`` and ``on`` fractions of the lower, middle, upper band and overall (the order of
+        :data:`pointloc.humans.groups.OCC_KEYS`), -1 for a band without samples in the image.
+    """
+    K, R = lev.shape
+    C = across.size
+    H, W = depth.shape
+    out = np.empty((K, 8))
+    for k in range(K):
+        n = np.zeros(4)
+        nf = np.zeros(4)
+        no = np.zeros(4)
+        for r in range(R):
+            b = band[k, r]
+            for c in range(C):
+                x = (bases[k, 0] + up[0] * lev[k, r]) + right[0] * across[c]
+                y = (bases[k, 1] + up[1] * lev[k, r]) + right[1] * across[c]
+                z = (bases[k, 2] + up[2] * lev[k, r]) + right[2] * across[c]
+                if not (z > 0.1):
+                    continue
+                u = np.rint(fx * x / z + cx)
+                v = np.rint(fy * y / z + cy)
+                if not (u >= 0 and u < W and v >= 0 and v < H):
+                    continue
+                zi = np.float64(depth[np.int64(v), np.int64(u)])
+                n[b] += 1.0
+                if zi < z - tol[k]:
+                    nf[b] += 1.0
+                elif zi <= z + tol[k]:
+                    no[b] += 1.0
+        n[3] = n[0] + n[1] + n[2]
+        nf[3] = nf[0] + nf[1] + nf[2]
+        no[3] = no[0] + no[1] + no[2]
+        for j in range(4):
+            if n[j] > 0:
+                den = max(n[j], 1.0)
+                out[k, 2 * j] = nf[j] / den
+                out[k, 2 * j + 1] = no[j] / den
+            else:
+                out[k, 2 * j] = -1.0
+                out[k, 2 * j + 1] = -1.0
+    return out
+
+
+@numba.njit(**_NJIT)
+def torso_depth(h: NDArray[np.float64], along: NDArray[np.float64], starts: NDArray[np.int64],
+                counts: NDArray[np.int64], top: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """Per candidate: the torso's depth extent.
+
+    The torso is the points with ``0.45 top <= h <= 0.8 top`` (all points when fewer than 5);
+    its depth is :func:`pointloc.humans.shape._extent` (nearest-rank 3rd to 97th percentile)
+    of ``along`` over it, as :func:`pointloc.humans.shape.shape_features_batch` measures it.
+
+    Parameters
+    ----------
+    h, along : (N,) float64
+        Heights above the floor and along-view coordinates, metres, candidates concatenated.
+    starts, counts : (G,) int64
+        Each candidate's first point and number of points.
+    top : (G,) float64
+        Head-top heights, metres.
+
+    Returns
+    -------
+    (G,) float64
+        Torso depth extents, metres.
+    """
+    G = starts.size
+    depth = np.empty(G)
+    nmax = 0
+    for q in range(G):
+        nmax = max(nmax, counts[q])
+    vals = np.empty(nmax)
+    for q in range(G):
+        s = starts[q]
+        e = s + counts[q]
+        t_lo = 0.45 * top[q]
+        t_hi = 0.8 * top[q]
+        nt = 0
+        for i in range(s, e):
+            if h[i] >= t_lo and h[i] <= t_hi:
+                vals[nt] = along[i]
+                nt += 1
+        if nt < 5:
+            nt = e - s
+            for i in range(s, e):
+                vals[i - s] = along[i]
+        if nt < 2:
+            depth[q] = 0.0
+            continue
+        m = np.float64(nt - 1)
+        i = int(np.rint(m * 3.0 / 100.0))
+        j = int(np.rint(m * 97.0 / 100.0))
+        depth[q] = _rank_value(vals, nt, j) - _rank_value(vals, nt, i)
+    return depth
+
+
+@numba.njit(**_NJIT)
+def _rank_value(vals: NDArray[np.float64], n: int, k: int) -> float:  # pragma: no cover - compiled
+    """The ``k``-th smallest (0-based) of ``vals[:n]``: ``np.sort(vals[:n])[k]``, found with a
+    sorted buffer of the ``min(k, n - 1 - k) + 1`` extreme values (cheap for ranks near an end)."""
+    low = k <= n - 1 - k
+    m = (k if low else n - 1 - k) + 1
+    buf = np.empty(m)
+    c = 0
+    for t in range(n):
+        x = vals[t] if low else -vals[t]
+        if c < m:
+            p = c
+            c += 1
+        elif x < buf[m - 1]:
+            p = m - 1
+        else:
+            continue
+        while p > 0 and buf[p - 1] > x:
+            buf[p] = buf[p - 1]
+            p -= 1
+        buf[p] = x
+    return buf[m - 1] if low else -buf[m - 1]
+
+
+@numba.njit(**_NJIT)
+def centroids32(pts: NDArray[np.float32], starts: NDArray[np.int64],
+                counts: NDArray[np.int64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """Centroid of each group of float32 points as ``np.add.reduce(p, axis=0) / len(p)`` takes it
+    (float32 sums in point order, a float32 division), returned as float64.
+
+    Parameters
+    ----------
+    pts : (N, 3) float32
+        The groups' points, concatenated, metres.
+    starts, counts : (G,) int64
+        Each group's first point and number of points (non-empty).
+
+    Returns
+    -------
+    (G, 3) float64
+        Centroids, metres.
+    """
+    G = starts.size
+    out = np.empty((G, 3))
+    for q in range(G):
+        s = starts[q]
+        n = counts[q]
+        a = np.float32(0.0)
+        b = np.float32(0.0)
+        c = np.float32(0.0)
+        for i in range(s, s + n):
+            a += pts[i, 0]
+            b += pts[i, 1]
+            c += pts[i, 2]
+        m = np.float32(n)
+        out[q, 0] = np.float64(a / m)
+        out[q, 1] = np.float64(b / m)
+        out[q, 2] = np.float64(c / m)
+    return out
+
+
+@numba.njit(**_NJIT)
+def group_means2(F: NDArray[np.float64], starts: NDArray[np.int64],
+                 counts: NDArray[np.int64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """Mean of the first two columns of each group of rows of ``F``, as
+    ``np.add.reduce(F[s:e, :2], axis=0) / n`` takes it (sums in row order).
+
+    Parameters
+    ----------
+    F : (N, >=2) float64
+    starts, counts : (G,) int64
+        Each group's first row and number of rows (non-empty).
+
+    Returns
+    -------
+    (G, 2) float64
+    """
+    G = starts.size
+    out = np.empty((G, 2))
+    for q in range(G):
+        s = starts[q]
+        n = counts[q]
+        a = 0.0
+        b = 0.0
+        for i in range(s, s + n):
+            a += F[i, 0]
+            b += F[i, 1]
+        out[q, 0] = a / n
+        out[q, 1] = b / n
+    return out
+
+
+@numba.njit(**_NJIT)
+def support_checks(pts: NDArray[np.float32], starts: NDArray[np.int64], counts: NDArray[np.int64],
+                   which: NDArray[np.int64], z: NDArray[np.float32], fx: float, fy: float, cx: float, cy: float,
+                   gap: float) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """:func:`support_check` of the groups ``which`` of concatenated candidates' points.
+
+    Parameters
+    ----------
+    pts : (N, 3) float32
+        The candidates' points, concatenated, camera frame, metres.
+    starts, counts : (G,) int64
+        Each candidate's first point and number of points.
+    which : (M,) int64
+        The candidates to check.
+    z, fx, fy, cx, cy, gap
+        As for :func:`support_check`.
+
+    Returns
+    -------
+    (M,) float64
+        :func:`support_check` of each candidate in ``which``.
+    """
+    out = np.empty(which.size)
+    for t in range(which.size):
+        q = which[t]
+        s = starts[q]
+        out[t] = support_check(pts[s:s + counts[q]], z, fx, fy, cx, cy, gap)
+    return out
+
+
+@numba.njit(**_NJIT)
+def neighbours(f: NDArray[np.float64], near_m: float, far_m: float) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """The neighbour measures of :func:`pointloc.humans.groups.neighbour_measures` from the heads'
+    floor-frame coordinates (the same values: ``np.hypot`` distances, the first nearest).
+
+    Parameters
+    ----------
+    f : (K, 3) float64
+        Heads in the floor frame (right, forward, up - d), metres, ``K >= 2``.
+    near_m, far_m : float
+        Counting radius and "no neighbour" distance, metres.
+
+    Returns
+    -------
+    (K, 4) float64
+        ``n_dist_m``, ``n_dh_m``, ``n_front_m``, ``n_count``.
+    """
+    k = f.shape[0]
+    out = np.zeros((k, 4))
+    for i in range(k):
+        best = np.inf
+        j = 0
+        cnt = 0
+        for t in range(k):
+            if t == i:
+                continue
+            d = np.hypot(f[i, 0] - f[t, 0], f[i, 1] - f[t, 1])
+            if d < best:
+                best = d
+                j = t
+            if d <= near_m:
+                cnt += 1
+        out[i, 0] = min(best, far_m)
+        if best > far_m:
+            out[i, 1] = 0.0
+            out[i, 2] = 0.0
+        else:
+            out[i, 1] = f[j, 2] - f[i, 2]
+            out[i, 2] = np.hypot(f[i, 0], f[i, 1]) - np.hypot(f[j, 0], f[j, 1])
+        out[i, 3] = cnt
+    return out
+
 def warm_up() -> None:
     """Compile (or load from the cache) every kernel by running it on a tiny input."""
     z = np.ones((2, 2), np.float32)
@@ -1635,3 +2089,13 @@ def warm_up() -> None:
     one = np.full(1, 0.01)
     image_profile_groups(dep, 5.0, 5.0, 3.5, 3.5, hd, up, one, np.arange(0.0, 0.61, 0.02), 0.3)
     leg_profile_groups(dep, 5.0, 5.0, 3.5, 3.5, hd, up, one, one, np.arange(0.3, 0.91, 0.05), 0.35, 0.3)
+    hs = np.array([1.7, 1.6, 0.9, 1.75])
+    head_split_groups(hs, hs.copy(), hs.copy(), np.array([0, 2]), 1.3, 2.3, 0.3, 0.35, 0.05, 2)
+    occlusion_counts(dep, 5.0, 5.0, 3.5, 3.5, hd, np.full((1, 2), 0.5), np.zeros((1, 2), np.int64), up,
+                     np.array([1.0, 0.0, 0.0]), np.array([-0.1, 0.1]), one)
+    torso_depth(hh, hh.copy(), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8))
+    centroids32(np.ones((3, 3), np.float32), np.zeros(1, np.int64), np.full(1, 3))
+    group_means2(np.ones((3, 3)), np.zeros(1, np.int64), np.full(1, 3))
+    support_checks(np.ones((3, 3), np.float32), np.zeros(1, np.int64), np.full(1, 3), np.zeros(1, np.int64),
+                   np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3)
+    neighbours(np.ones((2, 3)), 0.8, 3.0)

@@ -30,6 +30,7 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from operator import itemgetter
 from typing import Any
 
 import numpy as np
@@ -38,7 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 from .stages import Plane, floor_basis, height_above
 
 __all__ = [
-    "ShapeLimits", "shape_features", "shape_score", "hog_box", "hog_score", "MODEL_INPUTS",
+    "ShapeLimits", "shape_features", "shape_score", "shape_score_batch", "hog_box", "hog_score", "MODEL_INPUTS",
     "model_inputs", "quadratic_terms", "HOG_INPUT", "PROFILE_KEYS", "IMAGE_PROFILE_KEYS", "LEG_PROFILE_KEYS",
     "PEOPLE_INPUTS", "image_profile", "leg_profile", "shape_features_batch", "image_profile_batch", "leg_profile_batch", "ShapeModel", "train_shape_model", "DEFAULT_MODEL", "REPORT_MODEL", "HOG_MODEL",
 ]
@@ -353,6 +354,79 @@ def shape_score(features: dict[str, float], limits: ShapeLimits = ShapeLimits())
     if "support" in features:
         checks["support"] = float(features["support"])
     return float(min(checks.values())), checks
+
+
+def _first_min(cols: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """Element-wise ``min(c0, c1, ...)`` with Python's rule (a later value only when smaller)."""
+    m = cols[0]
+    for c in cols[1:]:
+        m = np.where(c < m, c, m)
+    return m
+
+
+def shape_score_batch(features: list[dict[str, float]],
+                      limits: ShapeLimits = ShapeLimits()) -> list[tuple[float, dict[str, float]]]:
+    """:func:`shape_score` of many candidates at once (the same values).
+
+    Each check's logistic steps are taken on arrays of the candidates' measures (the same
+    float64 operations in the same order, ``np.exp`` element-wise); the minima follow
+    Python's ``min`` (the first of the smallest, a NaN only where it comes first).
+
+    Parameters
+    ----------
+    features : list of dict
+        Each candidate's measures (the keys :func:`shape_score` reads; ``support`` in all of
+        them or in none).
+    limits : ShapeLimits
+
+    Returns
+    -------
+    list of (float, dict)
+        :func:`shape_score`'s confidence and check scores per candidate.
+    """
+    n = len(features)
+    if n == 0:
+        return []
+    if len({"support" in f for f in features}) > 1:
+        return [shape_score(f, limits) for f in features]
+
+    names_in = ["range_m", "width_m", "head_width_m", "depth_m", "head_ratio", "coverage", "spread_m", "fill",
+                "head_points", "head_offset_m", "points"] + (["support"] if "support" in features[0] else [])
+    get = itemgetter(*names_in)
+    cols = np.array([get(f) for f in features], np.float64).reshape(n, len(names_in)).T
+
+    def col(key: str) -> NDArray[np.float64]:
+        return cols[names_in.index(key)]
+
+    def above(x: NDArray[np.float64], lo: float, soft: float) -> NDArray[np.float64]:
+        return 1.0 / (1.0 + np.exp(-(x - lo) / soft))
+
+    def below(x: NDArray[np.float64], hi: float, soft: float) -> NDArray[np.float64]:
+        return 1.0 / (1.0 + np.exp(-(hi - x) / soft))
+
+    s = limits.softness
+    r = col("range_m")
+    depth_lim = limits.depth_m + 3.0 * (r * r * limits.disparity_sigma_px / limits.fb_px_m)
+    w, hw = col("width_m"), col("head_width_m")
+    with np.errstate(over="ignore"):
+        checks = {
+            "width": _first_min([above(w, limits.width_m[0], s), below(w, limits.width_m[1], s)]),
+            "depth": 1.0 / (1.0 + np.exp(-(depth_lim - col("depth_m")) / (2 * s))),
+            "head": _first_min([below(col("head_ratio"), limits.head_ratio, 0.04),
+                                above(hw, limits.head_width_m[0], s / 2), below(hw, limits.head_width_m[1], s / 2)]),
+            "coverage": above(col("coverage"), limits.coverage, 0.05),
+            "spread": below(col("spread_m"), limits.spread_m, s),
+            "fill": above(col("fill"), limits.fill, 0.04),
+            "head_solid": _first_min([above(col("head_points"), limits.head_points, 1.0),
+                                      below(col("head_offset_m"), limits.head_offset_m, s)]),
+            "points": above(col("points"), limits.min_points, 5.0),
+        }
+    if "support" in features[0]:
+        checks["support"] = col("support")
+    conf = _first_min(list(checks.values())).tolist()
+    names = list(checks)
+    rows = np.stack(list(checks.values()), axis=1).tolist()
+    return [(c, dict(zip(names, row))) for c, row in zip(conf, rows)]
 
 
 def hog_box(
@@ -1039,6 +1113,8 @@ def shape_features_batch(
     rows_full = int(1.2 / cell) + 1
     hs, acs, orders, depths, tops, rs, idx = [], [], [], [], [], [], []
     off = 0
+    if kernels and n_all:
+        return _shape_features_kernels(points, heads, floor, c, B, voxel_m, rows_full, out)
     for i, (pt, hd) in enumerate(zip(points, heads)):
         p = np.asarray(pt, dtype=np.float64)
         top = float(height_above(np.asarray(hd, float)[None], floor)[0])
@@ -1070,20 +1146,90 @@ def shape_features_batch(
     cnt_all = np.array([len(a) for a in acs], np.int64)
     starts = np.zeros(G, np.int64)
     np.cumsum(cnt_all[:-1], out=starts[1:])
-    g = np.repeat(np.arange(G), cnt_all)
     h = np.concatenate(hs)
     across = np.concatenate(acs)
-    top = np.array(tops)
+    return _shape_features_grouped(h, across, np.concatenate(orders), np.array(depths), np.array(tops), rs, idx,
+                                   cnt_all, starts, voxel_m, rows_full, kernels, out)
+
+
+def _shape_features_kernels(
+    points: list[ArrayLike], heads: list[ArrayLike], floor: ArrayLike | Plane, c: NDArray[np.float64],
+    B: NDArray[np.float64], voxel_m: float, rows_full: int, out: list[dict[str, float] | None],
+) -> list[dict[str, float]]:
+    """The per-candidate part of :func:`shape_features_batch` with its matrix products taken
+    for all candidates at once (one ``P @ B.T`` and one ``P @ c[:3]`` on the concatenated points
+    give each candidate's rows exactly as its own product does) and the torso depths from
+    :func:`pointloc.humans.kernels.torso_depth`; the per-candidate across and along products
+    stay numpy matrix-vector products (their rounding is BLAS's)."""
+    from .kernels import group_means2, torso_depth
+
+    cell = voxel_m
+    lens = [len(pt) for pt in points]
+    # one (1, 3) product per head, as shape_features takes it (a stacked product rounds differently)
+    c3, c4 = c[:3], c[3]
+    tops_all = [float((np.asarray(hd, float)[None] @ c3 + c4)[0]) for hd in heads]  # height_above's product
+    idx = [i for i, (n, top) in enumerate(zip(lens, tops_all)) if n and int(min(top, 1.2) / cell) + 1 == rows_full]
+    for i in range(len(lens)):
+        if not (lens[i] and int(min(tops_all[i], 1.2) / cell) + 1 == rows_full):
+            out[i] = shape_features(points[i], floor, heads[i], voxel_m)
+    G = len(idx)
+    if G == 0:
+        return out  # type: ignore[return-value]
+    cnt_all = np.array([lens[i] for i in idx], np.int64)
+    starts = np.zeros(G, np.int64)
+    np.cumsum(cnt_all[:-1], out=starts[1:])
+    P = np.concatenate([np.asarray(points[i]) for i in idx]).astype(np.float64, copy=False)
+    F = P @ B.T
+    h = P @ c[:3] + c[3]
+    # floor-plane centroids (each np.add.reduce(F[s:e, :2], axis=0) / n: sums in point order),
+    # ranges, and the along (v) and across (w) directions of every candidate
+    C2 = group_means2(F, starts, cnt_all)
+    R = np.hypot(C2[:, 0], C2[:, 1])
+    far = R > 1e-6
+    V = np.where(far[:, None], C2 / np.where(far, R, 1.0)[:, None], np.array([0.0, 1.0]))
+    W = np.stack([-V[:, 1], V[:, 0]], axis=1)
+    rs = R.tolist()
+    across = np.empty(len(P))
+    along = np.empty(len(P))
+    oa = np.empty(len(P), np.int64)
+    for q, (s0, n) in enumerate(zip(starts.tolist(), cnt_all.tolist())):
+        f2 = F[s0:s0 + n, :2]
+        np.matmul(f2, W[q], out=across[s0:s0 + n])
+        np.matmul(f2, V[q], out=along[s0:s0 + n])
+        o = oa[s0:s0 + n]
+        o[:] = np.argsort(across[s0:s0 + n])
+        o += s0
+    top = np.array([tops_all[i] for i in idx])
+    depth = torso_depth(h, along, starts, cnt_all, top)
+    return _shape_features_grouped(h, across, oa, depth, top, rs, idx, cnt_all, starts, voxel_m, rows_full, True, out)
+
+
+#: The first keys of a :func:`shape_features_batch` dict (the profile keys follow).
+_BATCH_KEYS: tuple[str, ...] = ("height_m", "width_m", "depth_m", "head_width_m", "shoulder_width_m", "head_ratio",
+                                "coverage", "spread_m", "fill", "low_m", "top_ratio", "leg_ratio", "leg_width_m",
+                                "head_points", "head_offset_m", "range_m", "points")
+
+
+def _shape_features_grouped(
+    h: NDArray[np.float64], across: NDArray[np.float64], oa: NDArray[np.int64], depth: NDArray[np.float64],
+    top: NDArray[np.float64], rs: list[float], idx: list[int], cnt_all: NDArray[np.int64], starts: NDArray[np.int64],
+    voxel_m: float, rows_full: int, kernels: bool, out: list[dict[str, float] | None],
+) -> list[dict[str, float]]:
+    """The grouped measures of :func:`shape_features_batch` from the candidates' concatenated
+    heights ``h`` (N,), across-view coordinates ``across`` (N,) and orders ``oa`` (N,), their
+    torso depths, head-top heights and ranges (G,) (metres), written into ``out`` at ``idx``."""
+    cell = voxel_m
+    G = len(idx)
+    g = np.repeat(np.arange(G), cnt_all)
     tg = top[g]
     nf = cnt_all.astype(np.float64)
 
     def gsum(m: NDArray[np.bool_]) -> NDArray[np.int64]:
         return np.bincount(g[m], minlength=G)
 
-    oa = np.concatenate(orders)
-    depth = np.array(depths)
     lo_s = np.minimum(0.5, 0.3 * top)
-    ns = np.array([len(np.arange(a, b, 0.10)) for a, b in zip(lo_s, top)], np.int64)
+    # len(np.arange(lo, top, 0.1)) of each candidate: numpy's length ceil((stop - start) / step)
+    ns = np.maximum(np.ceil((top - lo_s) / 0.10), 0).astype(np.int64)
     if kernels:
         from .kernels import shape_groups
 
@@ -1167,31 +1313,16 @@ def shape_features_batch(
 
         P = profile_groups(across, h, starts, cnt_all, top, float(cell), rows_full)
     if kernels and len(P):
-        prof = {key: P[:, k].tolist() for k, key in enumerate(PROFILE_GROUP_COLUMNS)}
+        pkeys, pcols = PROFILE_GROUP_COLUMNS, P
     else:
-        prof = {key: col.tolist() for key, col in _profile_batch(across, h, g, starts, top, cell, G, rows_full).items()}
-    for q in range(G):
-        d = {
-            "height_m": float(top[q]),
-            "width_m": float(width[q]),
-            "depth_m": float(depth[q]),
-            "head_width_m": float(head_w[q]),
-            "shoulder_width_m": float(sh_w[q]),
-            "head_ratio": float(head_w[q] / max(sh_w[q], 1e-6)),
-            "coverage": float(coverage[q]),
-            "spread_m": float(spread[q]),
-            "fill": float(fill[q]),
-            "low_m": float(low_m[q]),
-            "top_ratio": float(top_ratio[q]),
-            "leg_ratio": float(leg_ratio[q]),
-            "leg_width_m": float(leg_width[q]),
-            "head_points": float(hcnt[q]),
-            "head_offset_m": float(head_offset[q]),
-            "range_m": rs[q],
-            "points": float(cnt_all[q]),
-        }
-        d.update({key: col[q] for key, col in prof.items()})
-        out[idx[q]] = d
+        pb = _profile_batch(across, h, g, starts, top, cell, G, rows_full)
+        pkeys, pcols = tuple(pb), np.stack(list(pb.values()), axis=1)
+    base = np.stack([top, width, depth, head_w, sh_w, head_w / np.maximum(sh_w, 1e-6), coverage, spread, fill,
+                     low_m, top_ratio, leg_ratio, leg_width, hcnt.astype(np.float64), head_offset,
+                     np.asarray(rs, np.float64), cnt_all.astype(np.float64)], axis=1)
+    keys = _BATCH_KEYS + tuple(pkeys)
+    for q, row in zip(idx, np.concatenate([base, np.asarray(pcols, np.float64).reshape(G, -1)], axis=1).tolist()):
+        out[q] = dict(zip(keys, row))
     return out  # type: ignore[return-value]
 
 
