@@ -253,9 +253,9 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
         + (f"; SDK / ours = {sdk / org_ms:.1f}x" if sdk else ""))
     row("conversion, RealSense SDK", sdk, None, REPORT_MS["conversion (SDK)"], "rs.pointcloud().calculate + vertices")
     row("conversion, valid points", statistics.median(conv), None, None, "depth_to_points: (N, 3) of the known pixels")
-    row("cut-off + height band", med["cutoff"], None, None, "per-pixel height z G + d (floor cached); numba pass")
+    row("cut-off + height band", med["cutoff"], None, None, "per-pixel height z G + d (floor cached) and the kept pixels' floor-frame points; one numba pass")
     row("conversion + voxel grid", med["convert"] + med["voxel"], o3.get("convert", 0) + o3.get("voxel", 0),
-        REPORT_MS["voxel"], "in-band pixels; int32 keys, numba: floor points, table sums, one sort of the voxel keys")
+        REPORT_MS["voxel"], "floor points in the pass above; int32 keys, numba table sums, one sort of the voxel keys")
     row("floor check", med["floor"], None, None, "cached floor verified on a sparse grid")
     row("floor RANSAC (first frame)", statistics.median(floor_ms), o3d_floor, REPORT_MS["floor"],
         "once, then cached")

@@ -160,6 +160,32 @@ def test_band_pixels_equals_a_plain_per_pixel_test(tilt, roll, cam_h):
     np.testing.assert_array_equal(hk, z[ref] * G[ref] + np.float32(cam_h))
 
 
+@pytest.mark.parametrize("tilt,roll,cam_h,n", [(14.0, 0.0, 1.46, 120 * 160), (5.0, 8.0, 1.2, 120 * 160 - 7)])
+def test_fused_band_floor_points_kernel_equals_the_numpy_stages(tilt, roll, cam_h, n):
+    from pointloc.humans import kernels as K
+
+    rng = np.random.default_rng(7)
+    h, w = 120, 160
+    G = _tilted_floor_G(h, w, tilt, roll)[:n]
+    R = rng.uniform(-1.2, 1.2, G.size).astype(np.float32)
+    F = rng.uniform(0.5, 1.5, G.size).astype(np.float32)
+    z = rng.uniform(0.05, 8.0, G.size).astype(np.float32)
+    z[rng.random(G.size) < 0.1] = np.nan
+    z[rng.random(G.size) < 0.05] = 0.0
+    z[2000:2600] = 2.0  # a kept run (whole blocks) and a dropped one
+    z[4000:4600] = 9.0
+    x0, y0, h0, inv, ny, nh = -8.0, -1.0, 0.15, 20.0, 200, 50
+    idx, zk, hk = FG.band_pixels(z, G, cam_h, 0.15, 2.5, 6.0)
+    xr, yr, cr, kr = FG.floor_points(idx, zk, hk, R, F, x0, y0, h0, np.float32(inv), ny, nh, np.int32)
+    f32 = np.float32
+    out = [np.empty(G.size, f32) for _ in range(3)] + [np.empty(G.size, np.int32) for _ in range(2)]
+    m = K.band_floor_points(z, G, R, F, f32(cam_h), f32(0.15), f32(2.5), f32(6.0), f32(x0), f32(y0), f32(h0),
+                            f32(inv), ny, nh, *out)
+    assert m == idx.size > 0
+    for got, ref in zip(out, (xr, yr, hk, cr, kr)):
+        np.testing.assert_array_equal(got[:m], ref)
+
+
 def test_voxelize_equals_dict_of_voxels():
     rng = np.random.default_rng(5)
     n = 5000

@@ -225,15 +225,16 @@ class FloorGrid:
         centroids, the wall-cell map and the clock reading after the voxel stage.
         """
         p, b, f32 = self.params, self._buf, np.float32
-        m = _K.band_pixels(z, self.G, self.d, f32(p.min_height_m), f32(p.max_height_m), f32(p.cutoff_m),
-                           b["idx"], b["zk"], b["hk"])
+        # cut-off, height band and floor-frame coordinates in one pass (band_pixels then
+        # floor_points, the same values); its time is the "cutoff" lap, "convert" is 0
+        m = _K.band_floor_points(z, self.G, self.R, self.F, self.d, f32(p.min_height_m), f32(p.max_height_m),
+                                 f32(p.cutoff_m), f32(self.x0), f32(self.y0), f32(self.h0), self.inv, self.ny,
+                                 self.nh, b["xk"], b["yk"], b["hk"], b["cell"], b["key"])
         t1 = clock(); laps["cutoff"] = t1 - t; t = t1
+        laps["convert"] = 0.0
         if m == 0:
-            laps.update(convert=0.0, voxel=0.0, height=0.0, cluster=0.0, subcluster=0.0)
+            laps.update(voxel=0.0, height=0.0, cluster=0.0, subcluster=0.0)
             return None, np.zeros((0, 3), np.float32), b["wall"], t
-        _K.floor_points(b["idx"], b["zk"], b["hk"], m, self.R, self.F, f32(self.x0), f32(self.y0), f32(self.h0),
-                        self.inv, self.ny, self.nh, b["xk"], b["yk"], b["cell"], b["key"])
-        t1 = clock(); laps["convert"] = t1 - t; t = t1
         mid = self.grid.wall_mid_m
         drop = p.head_max_m + p.voxel_m if self.grid.drop_above_head else 0.0
         m = _K.wall_filter(b["cell"], b["key"], b["xk"], b["yk"], b["hk"], m, f32(self.grid.wall_height_m),

@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 __all__ = [
     "organized_points",
     "band_pixels",
+    "band_floor_points",
     "floor_points",
     "wall_filter",
     "voxelize",
@@ -114,8 +115,42 @@ def band_pixels(z: NDArray[np.float32], G: NDArray[np.float32], d: np.float32, l
     int
         ``m``, the pixels kept: ``lo_h <= z G + d <= hi_h`` (float32) and ``0 < z <= zc``.
     """
+    # blocks of 16 pixels: the tests of a block in one vectorisable loop, then the block is
+    # skipped (none kept), copied whole (all kept) or compacted branch-free (always write,
+    # advance when kept); kept pixels come in runs (walls, people, furniture), so most blocks
+    # take one of the first two ways
+    n = z.size
+    B = 16
+    hb = np.empty(B, np.float32)
+    kb = np.empty(B, np.bool_)
+    nb = n // B
     m = 0
-    for i in range(z.size):  # branch-free compaction: always write, advance when kept
+    for blk in range(nb):
+        s = blk * B
+        cnt = 0
+        for j in range(B):
+            zi = z[s + j]
+            h = zi * G[s + j]
+            h = h + d
+            k = (h >= lo_h) & (h <= hi_h) & (zi <= zc) & (zi > 0)
+            hb[j] = h
+            kb[j] = k
+            cnt += k
+        if cnt == 0:
+            continue
+        if cnt == B:
+            for j in range(B):
+                idx[m + j] = s + j
+                zk[m + j] = z[s + j]
+                hk[m + j] = hb[j]
+            m += B
+        else:
+            for j in range(B):
+                idx[m] = s + j
+                zk[m] = z[s + j]
+                hk[m] = hb[j]
+                m += kb[j]
+    for i in range(nb * B, n):  # the last partial block
         zi = z[i]
         h = zi * G[i]
         h = h + d
@@ -123,6 +158,73 @@ def band_pixels(z: NDArray[np.float32], G: NDArray[np.float32], d: np.float32, l
         zk[m] = zi
         hk[m] = h
         m += (h >= lo_h) & (h <= hi_h) & (zi <= zc) & (zi > 0)
+    return m
+
+
+@numba.njit(**_NJIT)
+def band_floor_points(z: NDArray[np.float32], G: NDArray[np.float32], R: NDArray[np.float32],
+                      F: NDArray[np.float32], d: np.float32, lo_h: np.float32, hi_h: np.float32,
+                      zc: np.float32, x0: np.float32, y0: np.float32, h0: np.float32, inv: np.float32,
+                      ny: int, nh: int, xk: NDArray[np.float32], yk: NDArray[np.float32],
+                      hk: NDArray[np.float32], cell: NDArray[np.int32],
+                      key: NDArray[np.int32]) -> int:  # pragma: no cover - compiled
+    """:func:`band_pixels` then :func:`floor_points` in one pass (the same values).
+
+    Parameters
+    ----------
+    z, G, R, F : (N,) float32
+        Depth (metres, NaN unknown) and the floor frame's height, right and forward per metre
+        of depth of every pixel.
+    d, lo_h, hi_h, zc : float32
+        Camera height, height band and cut-off, metres.
+    x0, y0, h0, inv : float32
+        Grid origin (metres) and inverse voxel edge (1/m).
+    ny, nh : int
+        Cells along y, voxels per cell column.
+    xk, yk, hk : (N,) float32
+        Out: floor-frame coordinates of the kept pixels, in pixel order (first ``m``), metres.
+    cell, key : (N,) int32
+        Out: their floor cell and voxel key (first ``m``).
+
+    Returns
+    -------
+    int
+        ``m``, the pixels kept (as :func:`band_pixels`).
+    """
+    n = z.size
+    B = 16
+    hb = np.empty(B, np.float32)
+    kb = np.empty(B, np.bool_)
+    nb = n // B
+    m = 0
+    nyi = np.int32(ny)
+    nhi = np.int32(nh)
+    for blk in range(nb + 1):
+        s = blk * B
+        e = min(s + B, n)
+        cnt = 0
+        for j in range(e - s):
+            zi = z[s + j]
+            h = zi * G[s + j]
+            h = h + d
+            k = (h >= lo_h) & (h <= hi_h) & (zi <= zc) & (zi > 0)
+            hb[j] = h
+            kb[j] = k
+            cnt += k
+        if cnt == 0:
+            continue
+        for j in range(e - s):  # branch-free when the block is partly kept, always written
+            i = s + j
+            zi = z[i]
+            x = zi * R[i]
+            y = zi * F[i]
+            c = np.int32((x - x0) * inv) * nyi + np.int32((y - y0) * inv)
+            xk[m] = x
+            yk[m] = y
+            hk[m] = hb[j]
+            cell[m] = c
+            key[m] = np.int32((hb[j] - h0) * inv) + np.int32(1) + c * nhi
+            m += kb[j]
     return m
 
 
@@ -2061,6 +2163,8 @@ def warm_up() -> None:
     m = band_pixels(zf, zf, f32(0.0), f32(0.0), f32(2.0), f32(6.0), idx, zk, hk)
     xk, yk = np.empty(4, np.float32), np.empty(4, np.float32)
     cell, key = np.empty(4, np.int32), np.empty(4, np.int32)
+    band_floor_points(zf, zf, zf, zf, f32(0.0), f32(0.0), f32(2.0), f32(6.0), f32(-1.0), f32(-1.0), f32(0.0),
+                      f32(20.0), 3, 3, xk, yk, hk, cell, key)
     floor_points(idx, zk, hk, m, zf, zf, f32(-1.0), f32(-1.0), f32(0.0), f32(20.0), 3, 3, xk, yk, cell, key)
     cell[:m] = 0
     key[:m] = 0
