@@ -79,7 +79,7 @@ def _dataset_rows() -> list[dict[str, Any]]:
     return rows
 
 
-def run_demo(out_dir: str | os.PathLike[str] = "pointloc-demo", trial: int = 1, people_frame: int = 20) -> DemoResult:
+def run_demo(out_dir: str | os.PathLike[str] = "pointloc-demo", trial: int = 1, people_frame: int = 30) -> DemoResult:
     """Run the demo and write its figures to ``out_dir``.
 
     Parameters
@@ -89,8 +89,8 @@ def run_demo(out_dir: str | os.PathLike[str] = "pointloc-demo", trial: int = 1, 
     trial : int
         Which ``pointing-30`` trial the mission runs on.
     people_frame : int
-        First of the three ``people-d435`` frames the detector runs on (frame 20 starts a
-        sequence with four people).
+        First of the three ``people-d435`` frames the detector runs on (frame 30 starts a
+        sequence with six people, five of them to find: one is hidden behind the others).
 
     Returns
     -------
@@ -207,6 +207,7 @@ def _demo_mission(res: DemoResult, plt: Any, trial: int) -> None:
 def _demo_people(res: DemoResult, plt: Any, first: int) -> None:
     """The people detector on three frames of the bundled D435 sequences; one figure."""
     from .humans import PeopleDetector
+    from .humans.evaluate import score_frame
     from .viz.humans import plot_detections_image
     from .viz.overview import save_figure
 
@@ -216,13 +217,16 @@ def _demo_people(res: DemoResult, plt: Any, first: int) -> None:
     frames = frames[first:first + 3]
     det = PeopleDetector(frames[0].intrinsics)
     found = [det.detect(f.depth, f.color) for f in frames]
-    s, d = frames[-1], found[-1]
+    scores = [score_frame(x, f.truth) for x, f in zip(found, frames)]
+    s, d, sc = frames[-1], found[-1], scores[-1]
     truth = s.truth.get("people", [])
     fig, ax = plt.subplots(figsize=(7, 5.2))
     plot_detections_image(s.color if s.color is not None else s.depth, d.people, s.intrinsics, ax=ax,
-                          title=f"{s.name}: {len(d.people)} people found, {len(truth)} in the truth", truth=truth)
+                          title=f"{s.name}: {sc.tp} of {sc.expected} people to find found, {sc.fp} false",
+                          truth=truth)
     res.figures.append(save_figure(fig, res.out_dir / "people-found.png"))
     plt.close(fig)
-    counts = ", ".join(f"{len(x.people)}/{len(f.truth.get('people', []))}" for x, f in zip(found, frames))
-    res.rows.append(("people found / truth (3 frames)", counts))
+    # "to find": the truth people whose head is in view, at least 30 % visible, within 6 m
+    counts = ", ".join(f"{x.tp}/{x.expected} ({x.fp} false)" for x in scores)
+    res.rows.append(("people found / to find (3 frames)", counts))
     res.rows.append(("people chain, cached floor (ms)", f"{d.timing_ms.get('total', float('nan')):.1f}"))

@@ -53,4 +53,6 @@ def test_demo_writes_figures_and_summary(tmp_path):
         with open(f, "rb") as fh:
             assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
     assert "motorcycle depth range (m)" in res["results"]
+    # frames 30-32 of people-d435: five people to find (one more hidden), all found, nothing else
+    assert res["results"]["people found / to find (3 frames)"] == ", ".join(["5/5 (0 false)"] * 3)
     assert not list((tmp_path / "out").glob(".*tmp*")), "a temporary file was left behind"

@@ -13,8 +13,8 @@ def register(sub: Any) -> None:
                        "figures to --out and print a summary table.")
     p.add_argument("--out", type=Path, default=Path("pointloc-demo"), help="output folder (default ./pointloc-demo)")
     p.add_argument("--trial", type=int, default=1, help="pointing-30 trial for the mission (default 1)")
-    p.add_argument("--people-frame", type=int, default=20,
-                   help="first of three people-d435 frames for the detector (default 20)")
+    p.add_argument("--people-frame", type=int, default=30,
+                   help="first of three people-d435 frames for the detector (default 30)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_run)
 
