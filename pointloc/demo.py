@@ -90,7 +90,8 @@ def run_demo(out_dir: str | os.PathLike[str] = "pointloc-demo", trial: int = 1, 
         Which ``pointing-30`` trial the mission runs on.
     people_frame : int
         First of the three ``people-d435`` frames the detector runs on (frame 30 starts a
-        sequence with six people, five of them to find: one is hidden behind the others).
+        sequence with six people, five of them to find: the sixth, 6 m away, is 17 % visible
+        with its head out of view).
 
     Returns
     -------
