@@ -286,20 +286,11 @@ def _choose_fingertip_right(
 ) -> NDArray[np.float64] | None:
     """Among right-image fingertip candidates, the first whose 3D fingertip is at arm's length
     from the eye (the window match first: it is sub-pixel when it is right)."""
-    ok = []
-    for c in cands:
-        if c is None or not np.all(np.isfinite(c)):
-            continue
-        d = tl[0] - c[0]
-        if d <= 0:
-            continue
-        T = view.point(tl, d)[0]
-        reach = float(np.linalg.norm(T - E))
-        ok.append((reach_m[0] <= reach <= reach_m[1], c))
-    for good, c in ok:
-        if good:
+    ok = [c for c in cands if c is not None and np.all(np.isfinite(c)) and tl[0] - c[0] > 0]
+    for c in ok:
+        if _within_reach(view, tl, E, c, reach_m):
             return c
-    return ok[0][1] if ok else None
+    return ok[0] if ok else None
 
 
 def reach_disparities(view: los.StereoView, tl: NDArray[np.float64], E: NDArray[np.float64],

@@ -19,32 +19,14 @@ from pointloc.humans import stages as S
 from pointloc.humans.boost import feature_matrix, feature_vector
 from pointloc.humans.groups import occlusion_fractions
 from pointloc.humans.shape import ShapeLimits, _extent, shape_score, shape_score_batch
-
-
-def _random_groups(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
-    uvs, hs = [], []
-    for _g in range(int(rng.integers(1, 7))):
-        n = int(rng.integers(1, 300))
-        heads = rng.uniform(-3, 3, 2) + rng.normal(0, 0.4, (int(rng.integers(1, 4)), 2))
-        lab = rng.integers(0, len(heads), n)
-        uv = heads[lab] + rng.normal(0, 0.15, (n, 2))
-        h = rng.uniform(0.2, 2.0, n) * (1 - 0.4 * np.hypot(*(uv - heads[lab]).T))
-        if rng.random() < 0.3:
-            h = np.round(h, 2)  # equal heights
-        if rng.random() < 0.3:
-            uv = np.round(uv / 0.05) * 0.05  # points on cell edges
-        uvs.append(uv)
-        hs.append(h)
-    sizes = [len(h) for h in hs]
-    starts = np.r_[0, np.cumsum(sizes)[:-1]].astype(np.int64)
-    return np.concatenate(uvs), np.concatenate(hs), starts, sizes
+from test_humans_speed import random_head_groups
 
 
 @pytest.mark.parametrize("peak_m", [None, 0.10, 0.25])
 def test_head_split_kernel_equals_numpy_and_per_group_split(peak_m):
     rng = np.random.default_rng(5)
     for _ in range(40):
-        uv, h, starts, sizes = _random_groups(rng)
+        uv, h, starts, sizes = random_head_groups(rng)
         args = (1.3, 2.3, 0.3, 0.35, 0.05)
         a = S.head_split_groups(uv, h, starts, *args, peak_m=peak_m, kernels=True)
         b = S.head_split_groups(uv, h, starts, *args, peak_m=peak_m, kernels=False)

@@ -103,27 +103,36 @@ def test_union_find_equals_scipy_components():
 
 
 # ------------------------------------------------------------------------------ heads
+def random_head_groups(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
+    """1-6 clusters of 1-299 floor-plane points around 1-3 heads each, some with equal heights or
+    points on cell edges: (uv, h, starts, sizes), the clusters contiguous."""
+    uvs, hs = [], []
+    for _g in range(int(rng.integers(1, 7))):
+        n = int(rng.integers(1, 300))
+        heads = rng.uniform(-3, 3, 2) + rng.normal(0, 0.4, (int(rng.integers(1, 4)), 2))
+        lab = rng.integers(0, len(heads), n)
+        uv = heads[lab] + rng.normal(0, 0.15, (n, 2))
+        h = rng.uniform(0.2, 2.0, n) * (1 - 0.4 * np.hypot(*(uv - heads[lab]).T))
+        if rng.random() < 0.3:
+            h = np.round(h, 2)  # equal heights
+        if rng.random() < 0.3:
+            uv = np.round(uv / 0.05) * 0.05  # points on cell edges
+        uvs.append(uv)
+        hs.append(h)
+    sizes = [len(h) for h in hs]
+    starts = np.r_[0, np.cumsum(sizes)[:-1]].astype(np.int64)
+    return np.concatenate(uvs), np.concatenate(hs), starts, sizes
+
+
 def test_head_split_groups_equals_one_head_split_per_group():
     rng = np.random.default_rng(11)
     for _ in range(40):
-        uvs, hs = [], []
-        for _g in range(int(rng.integers(1, 7))):
-            n = int(rng.integers(1, 300))
-            heads = rng.uniform(-3, 3, 2) + rng.normal(0, 0.4, (int(rng.integers(1, 4)), 2))
-            lab = rng.integers(0, len(heads), n)
-            uv = heads[lab] + rng.normal(0, 0.15, (n, 2))
-            h = rng.uniform(0.2, 1.9, n) * (1 - 0.5 * np.hypot(*(uv - heads[lab]).T))
-            if rng.random() < 0.3:
-                h = np.round(h, 2)  # equal heights
-            uvs.append(uv)
-            hs.append(h)
-        sizes = [len(h) for h in hs]
-        starts = np.r_[0, np.cumsum(sizes)[:-1]].astype(np.int64)
-        labels, heads, group = S.head_split_groups(np.concatenate(uvs), np.concatenate(hs), starts)
-        for g, (uv, h) in enumerate(zip(uvs, hs)):
-            lab_ref, heads_ref = S.head_split(uv, h)
-            np.testing.assert_array_equal(labels[starts[g]: starts[g] + sizes[g]], lab_ref)
-            np.testing.assert_array_equal(heads[group == g] - starts[g], heads_ref)
+        uv, h, starts, sizes = random_head_groups(rng)
+        labels, heads, group = S.head_split_groups(uv, h, starts)
+        for g, s in enumerate(starts):
+            lab_ref, heads_ref = S.head_split(uv[s:s + sizes[g]], h[s:s + sizes[g]])
+            np.testing.assert_array_equal(labels[s:s + sizes[g]], lab_ref)
+            np.testing.assert_array_equal(heads[group == g] - s, heads_ref)
 
 
 # ------------------------------------------------------------------------------ floor grid

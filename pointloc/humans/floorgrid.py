@@ -159,8 +159,7 @@ class FloorGrid:
         if self.kernels:
             n = self.R.size
             self._ktable = np.full(self.ncell * self.nh, -1, np.int32)  # all -1 between calls
-            self._buf = {"idx": np.empty(n, np.int32), "cell": np.empty(n, np.int32),
-                         "key": np.empty(n, np.int32), "zk": np.empty(n, np.float32),
+            self._buf = {"cell": np.empty(n, np.int32), "key": np.empty(n, np.int32),
                          "hk": np.empty(n, np.float32), "xk": np.empty(n, np.float32),
                          "yk": np.empty(n, np.float32), "wall": np.zeros(self.ncell, np.bool_),
                          "rises": np.zeros(self.ncell, np.bool_), "ctab": np.full(self.ncell, -1, np.int32)}
@@ -225,8 +224,8 @@ class FloorGrid:
         centroids, the wall-cell map and the clock reading after the voxel stage.
         """
         p, b, f32 = self.params, self._buf, np.float32
-        # cut-off, height band and floor-frame coordinates in one pass (band_pixels then
-        # floor_points, the same values); its time is the "cutoff" lap, "convert" is 0
+        # cut-off, height band and floor-frame coordinates in one pass (fastgrid.band_pixels
+        # then fastgrid.floor_points, the same values); its time is the "cutoff" lap, "convert" is 0
         m = _K.band_floor_points(z, self.G, self.R, self.F, self.d, f32(p.min_height_m), f32(p.max_height_m),
                                  f32(p.cutoff_m), f32(self.x0), f32(self.y0), f32(self.h0), self.inv, self.ny,
                                  self.nh, b["xk"], b["yk"], b["hk"], b["cell"], b["key"])

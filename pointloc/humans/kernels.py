@@ -27,9 +27,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "organized_points",
-    "band_pixels",
     "band_floor_points",
-    "floor_points",
     "wall_filter",
     "voxelize",
     "voxel_components",
@@ -94,81 +92,14 @@ def organized_points(z: NDArray[np.float32], ku: NDArray[np.float32], kv: NDArra
 
 
 @numba.njit(**_NJIT)
-def band_pixels(z: NDArray[np.float32], G: NDArray[np.float32], d: np.float32, lo_h: np.float32,
-                hi_h: np.float32, zc: np.float32, idx: NDArray[np.int32], zk: NDArray[np.float32],
-                hk: NDArray[np.float32]) -> int:  # pragma: no cover - compiled
-    """:func:`pointloc.humans.fastgrid.band_pixels` into preallocated buffers.
-
-    Parameters
-    ----------
-    z, G : (N,) float32
-        Depth (metres, NaN unknown) and height per metre of depth of every pixel.
-    d, lo_h, hi_h, zc : float32
-        Camera height, height band and cut-off, metres.
-    idx : (N,) int32
-        Out: flat indices of the kept pixels, increasing (first ``m``).
-    zk, hk : (N,) float32
-        Out: their depth and height above the floor, metres (first ``m``).
-
-    Returns
-    -------
-    int
-        ``m``, the pixels kept: ``lo_h <= z G + d <= hi_h`` (float32) and ``0 < z <= zc``.
-    """
-    # blocks of 16 pixels: the tests of a block in one vectorisable loop, then the block is
-    # skipped (none kept), copied whole (all kept) or compacted branch-free (always write,
-    # advance when kept); kept pixels come in runs (walls, people, furniture), so most blocks
-    # take one of the first two ways
-    n = z.size
-    B = 16
-    hb = np.empty(B, np.float32)
-    kb = np.empty(B, np.bool_)
-    nb = n // B
-    m = 0
-    for blk in range(nb):
-        s = blk * B
-        cnt = 0
-        for j in range(B):
-            zi = z[s + j]
-            h = zi * G[s + j]
-            h = h + d
-            k = (h >= lo_h) & (h <= hi_h) & (zi <= zc) & (zi > 0)
-            hb[j] = h
-            kb[j] = k
-            cnt += k
-        if cnt == 0:
-            continue
-        if cnt == B:
-            for j in range(B):
-                idx[m + j] = s + j
-                zk[m + j] = z[s + j]
-                hk[m + j] = hb[j]
-            m += B
-        else:
-            for j in range(B):
-                idx[m] = s + j
-                zk[m] = z[s + j]
-                hk[m] = hb[j]
-                m += kb[j]
-    for i in range(nb * B, n):  # the last partial block
-        zi = z[i]
-        h = zi * G[i]
-        h = h + d
-        idx[m] = i
-        zk[m] = zi
-        hk[m] = h
-        m += (h >= lo_h) & (h <= hi_h) & (zi <= zc) & (zi > 0)
-    return m
-
-
-@numba.njit(**_NJIT)
 def band_floor_points(z: NDArray[np.float32], G: NDArray[np.float32], R: NDArray[np.float32],
                       F: NDArray[np.float32], d: np.float32, lo_h: np.float32, hi_h: np.float32,
                       zc: np.float32, x0: np.float32, y0: np.float32, h0: np.float32, inv: np.float32,
                       ny: int, nh: int, xk: NDArray[np.float32], yk: NDArray[np.float32],
                       hk: NDArray[np.float32], cell: NDArray[np.int32],
                       key: NDArray[np.int32]) -> int:  # pragma: no cover - compiled
-    """:func:`band_pixels` then :func:`floor_points` in one pass (the same values).
+    """:func:`pointloc.humans.fastgrid.band_pixels` then :func:`~pointloc.humans.fastgrid.floor_points`
+    (int32 keys) in one pass, into preallocated buffers (the same values).
 
     Parameters
     ----------
@@ -189,7 +120,7 @@ def band_floor_points(z: NDArray[np.float32], G: NDArray[np.float32], R: NDArray
     Returns
     -------
     int
-        ``m``, the pixels kept (as :func:`band_pixels`).
+        ``m``, the pixels kept: ``lo_h <= z G + d <= hi_h`` (float32) and ``0 < z <= zc``.
     """
     n = z.size
     B = 16
@@ -226,30 +157,6 @@ def band_floor_points(z: NDArray[np.float32], G: NDArray[np.float32], R: NDArray
             key[m] = np.int32((hb[j] - h0) * inv) + np.int32(1) + c * nhi
             m += kb[j]
     return m
-
-
-@numba.njit(**_NJIT)
-def floor_points(idx: NDArray[np.int32], zk: NDArray[np.float32], hk: NDArray[np.float32], m: int,
-                 R: NDArray[np.float32], F: NDArray[np.float32], x0: np.float32, y0: np.float32,
-                 h0: np.float32, inv: np.float32, ny: int, nh: int, xk: NDArray[np.float32],
-                 yk: NDArray[np.float32], cell: NDArray[np.int32],
-                 key: NDArray[np.int32]) -> None:  # pragma: no cover - compiled
-    """:func:`pointloc.humans.fastgrid.floor_points` (int32 keys) of the first ``m`` kept pixels.
-
-    ``xk = z R``, ``yk = z F``; cell ``int((xk - x0) inv) ny + int((yk - y0) inv)``; key
-    ``cell nh + int((hk - h0) inv) + 1`` (float32 arithmetic, truncation toward zero, as
-    numpy's ``astype``). Outputs are written into ``xk``, ``yk``, ``cell``, ``key``.
-    """
-    for j in range(m):
-        i = idx[j]
-        z = zk[j]
-        x = z * R[i]
-        y = z * F[i]
-        xk[j] = x
-        yk[j] = y
-        c = np.int32((x - x0) * inv) * np.int32(ny) + np.int32((y - y0) * inv)
-        cell[j] = c
-        key[j] = np.int32((hk[j] - h0) * inv) + np.int32(1) + c * np.int32(nh)
 
 
 @numba.njit(**_NJIT)
@@ -2156,16 +2063,11 @@ def warm_up() -> None:
     k = np.zeros(2, np.float32)
     organized_points(z, k, k, np.empty((2, 2, 3), np.float32))
     zf = z.ravel()
-    idx = np.empty(4, np.int32)
-    zk = np.empty(4, np.float32)
-    hk = np.empty(4, np.float32)
     f32 = np.float32
-    m = band_pixels(zf, zf, f32(0.0), f32(0.0), f32(2.0), f32(6.0), idx, zk, hk)
-    xk, yk = np.empty(4, np.float32), np.empty(4, np.float32)
+    xk, yk, hk = np.empty(4, np.float32), np.empty(4, np.float32), np.empty(4, np.float32)
     cell, key = np.empty(4, np.int32), np.empty(4, np.int32)
-    band_floor_points(zf, zf, zf, zf, f32(0.0), f32(0.0), f32(2.0), f32(6.0), f32(-1.0), f32(-1.0), f32(0.0),
-                      f32(20.0), 3, 3, xk, yk, hk, cell, key)
-    floor_points(idx, zk, hk, m, zf, zf, f32(-1.0), f32(-1.0), f32(0.0), f32(20.0), 3, 3, xk, yk, cell, key)
+    m = band_floor_points(zf, zf, zf, zf, f32(0.0), f32(0.0), f32(2.0), f32(6.0), f32(-1.0), f32(-1.0), f32(0.0),
+                          f32(20.0), 3, 3, xk, yk, hk, cell, key)
     cell[:m] = 0
     key[:m] = 0
     wall, rises = np.zeros(1, np.bool_), np.zeros(1, np.bool_)
