@@ -253,6 +253,8 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
         + (f"; SDK / ours = {sdk / org_ms:.1f}x" if sdk else ""))
     row("conversion, RealSense SDK", sdk, None, REPORT_MS["conversion (SDK)"], "rs.pointcloud().calculate + vertices")
     row("conversion, valid points", statistics.median(conv), None, None, "depth_to_points: (N, 3) of the known pixels")
+    row("depth-step mask", med["edges"], None, None,
+        "not in the report; pixels whose 3x3 neighbourhood spans > 6 % of their depth made unknown (numba)")
     row("cut-off + height band", med["cutoff"], None, None, "per-pixel height z G + d (floor cached) and the kept pixels' floor-frame points; one numba pass")
     row("conversion + voxel grid", med["convert"] + med["voxel"], o3.get("convert", 0) + o3.get("voxel", 0),
         REPORT_MS["voxel"], "floor points in the pass above; int32 keys, numba table sums, one sort of the voxel keys")
@@ -270,9 +272,10 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
     row("total per frame", med["total"], o3.get("total"), REPORT_MS["total"],
         f"{len(frames)} frames x {repeats}; Open3D / ours = {o3.get('total', float('nan')) / med['total']:.1f}x",
         statistics.median(wall))
-    nocls = statistics.median(t - c for t, c in zip(cpu["total"], cpu["classify"]))
+    nocls = statistics.median(t - c - e for t, c, e in zip(cpu["total"], cpu["classify"], cpu["edges"]))
     row("total, report's stages only", nocls, o3.get("total"), REPORT_MS["total"],
-        f"total without shape classification; Open3D / ours = {o3.get('total', float('nan')) / nocls:.1f}x")
+        f"total without the depth-step mask and shape classification; Open3D / ours = "
+        f"{o3.get('total', float('nan')) / nocls:.1f}x")
     rdets = [PeopleDetector(s.intrinsics, timer="cpu", method="report") for s in frames]
     for d, s in zip(rdets, frames):
         d.detect(s.depth)

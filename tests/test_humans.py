@@ -6,6 +6,7 @@ import pytest
 
 from pointloc.errors import DegenerateError, InputError
 from pointloc.humans import (
+    GridParams,
     PeopleDetector,
     Plane,
     Tracker,
@@ -289,7 +290,9 @@ def test_grid_chain_matches_report_chain_and_drops_walls():
     boxes = [([-0.8, 2.8, 0.0], [-0.35, 3.1, 1.75]), ([0.5, 4.0, 0.0], [0.9, 4.3, 0.6])]
     depth, coeffs = _raycast_boxes(D435, (1.3, 10.0), boxes)
     rep = PeopleDetector(D435, classifier="none", method="report")
-    grid = PeopleDetector(D435, classifier="none", method="grid", debug=True)
+    # the same candidates as the report's chain when both see the same pixels: the grid
+    # chain's depth-step mask (GridParams.edge_ratio) off here, as the report has none
+    grid = PeopleDetector(D435, classifier="none", method="grid", debug=True, grid=GridParams(edge_ratio=0.0))
     rep.detect(depth)
     grid.detect(depth)
     a, b = rep.detect(depth), grid.detect(depth)
@@ -442,3 +445,28 @@ def test_score_frame_counts():
     summ = summarize([s, s2])
     assert summ["precision"] == pytest.approx(3 / 4) and summ["recall"] == pytest.approx(3 / 4)
     assert summ["count_exact"] == 0.5 and summ["distractor_frames"] == 0.5
+
+
+def test_depth_edges_mask_the_mixed_pixels_of_a_step_and_nothing_on_flat_surfaces():
+    # a board at 2 m in front of a wall at 3.5 m; the sensor smears the step over 3 columns
+    # of in-between depths (the "flying pixels" that join a person to what stands behind)
+    rng = np.random.default_rng(2)
+    z = np.full((60, 80), 3.5, np.float32)
+    z[:, :40] = 2.0
+    z[:, 40:43] = [2.4, 2.8, 3.2]
+    z *= (1 + rng.normal(0, 0.005, z.shape)).astype(np.float32)  # 0.5 % noise: flat stays flat
+    z[5, 5] = np.nan  # unknown pixels stay unknown and do not count
+    edge = S.depth_edges(z, 0.06)
+    cols = np.flatnonzero(edge.any(axis=0))
+    assert set(cols) == {39, 40, 41, 42, 43}  # the last board column, the smear, the first wall one
+    assert edge[:, 39:44].all()
+    m = S.mask_depth_edges(z, 0.06)
+    assert np.isnan(m[:, 39:44]).all() and np.isnan(m[5, 5])
+    keep = np.ones_like(edge)
+    keep[:, 39:44] = False
+    keep[5, 5] = False
+    np.testing.assert_array_equal(m[keep], z[keep])
+    # off (ratio large): nothing masked
+    assert not S.depth_edges(z, 10.0).any()
+    with pytest.raises(InputError):
+        S.depth_edges(np.zeros(5, np.float32), 0.06)

@@ -184,3 +184,47 @@ def test_neighbour_kernel_equals_numpy():
                 heads[1] = heads[0]  # two heads at one place: equal distances
             np.testing.assert_array_equal(neighbour_measures(floor, heads, kernels=True),
                                           neighbour_measures(floor, heads, kernels=False))
+
+
+def test_depth_edge_kernel_equals_numpy_and_a_3x3_filter():
+    from scipy import ndimage as ndi
+
+    rng = np.random.default_rng(13)
+    frames = [studio.generate("people", 31).depth.astype(np.float32)]
+    for shape in ((1, 1), (1, 7), (6, 1), (2, 3), (37, 53)):
+        z = rng.uniform(0.5, 6.0, shape).astype(np.float32)
+        for bad, p in ((np.nan, 0.1), (0.0, 0.05), (np.inf, 0.03), (-1.0, 0.03)):
+            z[rng.random(shape) < p] = bad
+        frames.append(z)
+    for z in frames:
+        got = np.empty_like(z)
+        K.mask_depth_edges(z, 0.06, got)
+        ref = S.mask_depth_edges(z, 0.06)
+        np.testing.assert_array_equal(got, ref)
+        # the reference: a 3x3 max / min of the valid depths
+        valid = (z > 0) & np.isfinite(z)
+        hi = ndi.maximum_filter(np.where(valid, z, -np.inf), 3, mode="nearest")
+        lo = ndi.minimum_filter(np.where(valid, z, np.inf), 3, mode="nearest")
+        with np.errstate(invalid="ignore"):
+            edge = valid & ((hi - lo).astype(np.float32) > np.float32(0.06) * z)
+        np.testing.assert_array_equal(S.depth_edges(z, 0.06), edge)
+        np.testing.assert_array_equal(np.isnan(ref) & ~np.isnan(z), edge)
+        keep = ~edge
+        np.testing.assert_array_equal(ref[keep], z[keep])  # everything else copied, NaN, 0, inf too
+
+
+def test_detector_edge_stage_same_with_and_without_kernels():
+    s = studio.generate("people", 32)
+    runs = []
+    for kern in (True, False):
+        d = PeopleDetector(s.intrinsics)
+        d.kernels = kern
+        d.detect(s.depth)
+        r = d.detect(s.depth)
+        assert "edges" in r.timing_ms
+        runs.append(r)
+    a, b = runs
+    assert len(a.people) == len(b.people) and len(a.rejected) == len(b.rejected)
+    for p, q in zip(a.people + a.rejected, b.people + b.rejected):
+        np.testing.assert_array_equal(p.floor_position_m, q.floor_position_m)
+        assert p.points == q.points and p.confidence == q.confidence

@@ -66,15 +66,15 @@ def test_shape_checks_beat_the_reports_chain(frames, runs):
     # takes distractors for people
     assert none["recall"] >= 0.97 and none["distractor_frames"] > 0.5 and none["precision"] < 0.5
     # the boosted-trees model (depth-image profiles, occlusion and neighbour measures, trained
-    # on seeds 5000-6399): the issue's precision and distractor bars are met (measured:
-    # precision 0.977, 1.7 % of frames)
+    # on seeds 5000-6399, the depth-step mask before the chain): the issue's precision,
+    # exact-count and distractor bars are met (measured: precision 0.989, exact count 0.900,
+    # 1.7 % of frames)
     assert model["precision"] >= 0.95
+    assert model["count_exact"] >= 0.90
     assert model["distractor_frames"] < 0.05
-    # recall and exact counts are NOT at the issue's 0.95 / 0.90 yet (measured: recall 0.925,
-    # exact count 0.850, was 0.871 / 0.767; the 7 misses are candidates the model rejects, 5
-    # of them the same 41 %-visible person behind another, in a static sequence): held here as
-    # regression guards, not as the bars
-    assert model["recall"] >= 0.92 and model["count_exact"] >= 0.83
+    # recall is NOT at the issue's 0.95 yet (measured: 0.946, 88 of 93; was 0.925 before the
+    # depth-step mask): held here as a regression guard, not as the bar
+    assert model["recall"] >= 0.94
     # ... and it beats the first version (3D chain with the linear model) on both counts
     assert model["precision"] > first["precision"] and model["recall"] > first["recall"]
 
@@ -82,8 +82,8 @@ def test_shape_checks_beat_the_reports_chain(frames, runs):
 def test_fresh_seeds_precision_and_distractors():
     """Single frames of fresh studio seeds (a part of the chapter's hold-out 7700-7759, never
     used for training or tuning): no false positive, no distractor taken for a person
-    (measured on these 8: precision 1.0, recall 0.87, exact count 0.75; before the occlusion
-    and neighbour measures 1.0, 0.91, 0.75)."""
+    (measured on these 8: precision 1.0, recall 0.96, exact count 0.875; before the depth-step
+    mask 1.0, 0.87, 0.75)."""
     from pointloc.studio.scenes import people
 
     scores = []
@@ -92,7 +92,7 @@ def test_fresh_seeds_precision_and_distractors():
         scores.append(score_frame(PeopleDetector(s.intrinsics).detect(s.depth), s.truth))
     r = summarize(scores)
     assert r["precision"] >= 0.95 and r["distractor_frames"] < 0.05
-    assert r["recall"] >= 0.85  # regression guard; the issue's 0.95 is not met (0.908 on all 60)
+    assert r["recall"] >= 0.95  # 22 of 23 here; on all 60 of 7700-7759 0.954 (other hold-outs 0.936-0.948)
 
 
 def test_boosted_trees_learn_and_round_trip():

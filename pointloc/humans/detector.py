@@ -48,8 +48,9 @@ from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, image_pr
 
 __all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
 
-#: Stage names of ``Detection.timing_ms``, in chain order.
-STAGES = ("cutoff", "convert", "voxel", "floor", "height", "cluster", "subcluster", "classify")
+#: Stage names of ``Detection.timing_ms``, in chain order (``edges``: the grid chain's
+#: depth-step mask, :attr:`GridParams.edge_ratio <pointloc.humans.floorgrid.GridParams>`).
+STAGES = ("edges", "cutoff", "convert", "voxel", "floor", "height", "cluster", "subcluster", "classify")
 
 _SQRT3 = float(np.sqrt(3.0))
 
@@ -294,12 +295,14 @@ class PeopleDetector:
         self.kernels = True
         self._fg: FloorGrid | None = None
         self._fg_key: Any = None
+        self._edge_buf: NDArray[np.float32] | None = None  # the masked frame (grid.edge_ratio), reused
         self.fixed_floor = floor is not None
         self._floor: S.Plane | None = None
         if floor is not None:
             self._floor = floor if isinstance(floor, S.Plane) else S.Plane.from_coefficients(floor)
         self._geom: dict[str, Any] = {}
         self._z: NDArray[np.float32] | None = None
+        self._z_img: NDArray[np.float32] | None = None
         self._floor_ref_grid: float = 0.0
         self._floor_ref_vox: float = 0.0
         self.refits = 0
@@ -417,9 +420,15 @@ class PeopleDetector:
             z = S.check_depth(d, self.intrinsics, depth_scale)
         if color is not None:
             color = self._check_color(color, z.shape)
+        clock.lap("convert")
+        # the depth-image measures (profiles, occlusion, support) read the frame as it came;
+        # the chain (floor check, band, voxels, clusters) reads it with its depth steps masked
+        self._z_img = z
+        if self.method == "grid" and self.grid.edge_ratio > 0:
+            z = self._mask_edges(z)
+            clock.lap("edges")
         self._z = z
         self._px_cache = None  # pixel intrinsics, once per frame
-        clock.lap("convert")
         shape = z.shape
         refit = False
         if self._floor is not None and not self.fixed_floor:
@@ -452,6 +461,22 @@ class PeopleDetector:
         det = self._cluster_and_split(vox, keys, strides, color, clock, t0)
         det.floor_refit = refit
         return det
+
+    def _mask_edges(self, z: NDArray[np.float32]) -> NDArray[np.float32]:
+        """The frame with its depth-step pixels unknown (``grid.edge_ratio``; the caller's array is not changed).
+
+        With ``kernels`` one pass of :func:`pointloc.humans.kernels.mask_depth_edges` into a
+        buffer kept between frames of one size; otherwise
+        :func:`pointloc.humans.stages.mask_depth_edges` (the same values).
+        """
+        ratio = float(self.grid.edge_ratio)
+        if not (self.kernels and z.dtype == np.float32 and z.flags.c_contiguous):
+            return S.mask_depth_edges(z, ratio)
+        buf = self._edge_buf
+        if buf is None or buf.shape != z.shape:
+            buf = self._edge_buf = np.empty(z.shape, np.float32)
+        _K.mask_depth_edges(z, ratio, buf)
+        return buf
 
     def detect_points(self, points: ArrayLike, color: NDArray[np.uint8] | None = None) -> Detection:
         """Detect people in a point cloud (camera frame, metres).
@@ -486,6 +511,7 @@ class PeopleDetector:
         flat = S.cutoff(flat, self.params.cutoff_m)
         clock.lap("cutoff")
         self._z = None
+        self._z_img = None
         self._px_cache = None
         return self._from_cloud(flat, False, color, clock, t0, refit_check=True)
 
@@ -710,7 +736,7 @@ class PeopleDetector:
         out = [1.0] * len(pts)
         if not need:
             return out
-        z = self._z
+        z = self._z_img
         if packed is None or z is None or "ku" not in self._geom or z.dtype != np.float32:
             for i in need:
                 out[i] = self._support(pts[i], shapes[i])
@@ -812,14 +838,14 @@ class PeopleDetector:
         """(fx, fy, cx, cy) in pixels for the current depth frame, with the principal point the
         detector uses (the image centre when ``principal_point == "center"``); computed once per
         frame (``detect`` clears it)."""
-        assert self._z is not None
-        key = (self.intrinsics, self.principal_point, self._z.shape)
+        assert self._z_img is not None
+        key = (self.intrinsics, self.principal_point, self._z_img.shape)
         cached = getattr(self, "_px_cache", None)
         if cached is not None and cached[0][0] is key[0] and cached[0][1:] == key[1:]:
             return cached[1]
         fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
         if self.principal_point == "center":
-            h, w = self._z.shape
+            h, w = self._z_img.shape
             cx, cy = w / 2.0, h / 2.0
         self._px_cache = (key, (fx, fy, cx, cy))
         return fx, fy, cx, cy
@@ -828,25 +854,25 @@ class PeopleDetector:
                        feats: dict[str, float]) -> dict[str, float]:
         """:func:`~pointloc.humans.shape.image_profile` and :func:`~pointloc.humans.shape.leg_profile`
         of a candidate on the depth image (-1s without one)."""
-        if self._z is None or self.intrinsics is None:
+        if self._z_img is None or self.intrinsics is None:
             return {k: -1.0 for k in IMAGE_PROFILE_KEYS + LEG_PROFILE_KEYS}
         fx, fy, cx, cy = self._pixel_intrinsics()
         sz = self.shape_limits.sigma_z(float(head[2]))
-        out = image_profile(self._z, (fx, fy, cx, cy), head, self._floor.normal, sigma_z=sz)
-        out.update(leg_profile(self._z, (fx, fy, cx, cy), base, self._floor.normal, sigma_z=sz,
+        out = image_profile(self._z_img, (fx, fy, cx, cy), head, self._floor.normal, sigma_z=sz)
+        out.update(leg_profile(self._z_img, (fx, fy, cx, cy), base, self._floor.normal, sigma_z=sz,
                                shoulder_w=out["i_sh_w"]))
         return out
 
     def _image_profiles(self, heads: list[NDArray[np.float64]],
                         bases: list[NDArray[np.float64]]) -> list[dict[str, float]]:
         """:meth:`_image_profile` of all candidates of a frame at once (the same values)."""
-        if self._z is None or self.intrinsics is None:
+        if self._z_img is None or self.intrinsics is None:
             return [{k: -1.0 for k in IMAGE_PROFILE_KEYS + LEG_PROFILE_KEYS} for _ in heads]
         fx, fy, cx, cy = self._pixel_intrinsics()
         sz = [self.shape_limits.sigma_z(float(hd[2])) for hd in heads]
         up = self._floor.normal
-        ims = image_profile_batch(self._z, (fx, fy, cx, cy), np.array(heads, np.float64), up, sz, kernels=self.kernels)
-        legs = leg_profile_batch(self._z, (fx, fy, cx, cy), np.array(bases, np.float64), up, sz,
+        ims = image_profile_batch(self._z_img, (fx, fy, cx, cy), np.array(heads, np.float64), up, sz, kernels=self.kernels)
+        legs = leg_profile_batch(self._z_img, (fx, fy, cx, cy), np.array(bases, np.float64), up, sz,
                                  [im["i_sh_w"] for im in ims], kernels=self.kernels)
         for im, lg in zip(ims, legs):
             im.update(lg)
@@ -856,12 +882,12 @@ class PeopleDetector:
         """:func:`~pointloc.humans.groups.context_features` of a frame's candidates (occlusion of
         their strips on the depth image, nearest neighbours)."""
         intr = None
-        if self._z is not None and self.intrinsics is not None:
+        if self._z_img is not None and self.intrinsics is not None:
             intr = self._pixel_intrinsics()
         # np.linalg.norm of a 1-D float64 vector is sqrt(x.dot(x)): the same value without its overhead
         sz = [self.shape_limits.sigma_z(math.sqrt(float(hd.dot(hd))) if isinstance(hd, np.ndarray) and hd.ndim == 1
                                         and hd.dtype == np.float64 else float(np.linalg.norm(hd))) for hd in heads]
-        return context_features(self._z if intr is not None else None, intr, self._floor, heads, bases, sz,
+        return context_features(self._z_img if intr is not None else None, intr, self._floor, heads, bases, sz,
                                 kernels=self.kernels)
 
     def _support(self, pts: NDArray[np.float32], feats: dict[str, float]) -> float:
@@ -875,10 +901,10 @@ class PeopleDetector:
         lim = self.shape_limits
         if feats.get("low_m", 0.0) <= lim.support_height_m:
             return 1.0
-        if self._z is None or "ku" not in self._geom:
+        if self._z_img is None or "ku" not in self._geom:
             return 0.0
         fx, fy, cx, cy = self._pixel_intrinsics()
-        z = self._z
+        z = self._z_img
         H, W = z.shape
         if self.kernels and z.dtype == np.float32:
             got = _K.support_check(np.ascontiguousarray(pts, np.float32), z, fx, fy, cx, cy, float(lim.occluder_gap_m))

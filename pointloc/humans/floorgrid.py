@@ -85,6 +85,12 @@ class GridParams:
         Join clusters smaller than ``min_cluster_points`` whose floor cells touch, and keep
         the joins that reach it (far people that depth noise broke apart;
         :meth:`FloorGrid._join_fragments`).
+    edge_ratio : float
+        Before anything else, the pixels on a depth step are made unknown
+        (:func:`pointloc.humans.stages.depth_edges`: the valid depths of the 3x3
+        neighbourhood span more than this fraction of the pixel's depth). The sensor's mixed
+        pixels along a step otherwise join a person to whoever or whatever stands behind.
+        0 turns the stage off.
     """
 
     pixel_step: int = 1
@@ -93,6 +99,7 @@ class GridParams:
     wall_mid_m: float | None = 2.05
     drop_above_head: bool = True
     join_fragments: bool = True
+    edge_ratio: float = 0.09
 
 
 class FloorGrid:

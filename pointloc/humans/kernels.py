@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 __all__ = [
     "organized_points",
+    "mask_depth_edges",
     "band_floor_points",
     "wall_filter",
     "voxelize",
@@ -2105,3 +2106,86 @@ def warm_up() -> None:
     support_checks(np.ones((3, 3), np.float32), np.zeros(1, np.int64), np.full(1, 3), np.zeros(1, np.int64),
                    np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3)
     neighbours(np.ones((2, 3)), 0.8, 3.0)
+    mask_depth_edges(dep, 0.06, np.empty_like(dep))
+
+
+@numba.njit(**_NJIT)
+def mask_depth_edges(z: NDArray[np.float32], ratio: float, out: NDArray[np.float32]) -> None:  # pragma: no cover - compiled
+    """:func:`pointloc.humans.stages.mask_depth_edges` in one pass over the rows, into ``out``.
+
+    The 3x3 max and min of the valid depths (``0 < z < inf``; others count as -inf / +inf)
+    come from the rows' 3-wide max and min, kept for three rows at a time (branch-free
+    selects, which LLVM vectorises); a valid pixel whose neighbourhood spans more than
+    ``float32(ratio) * z`` becomes NaN, every other pixel is copied.
+
+    Parameters
+    ----------
+    z : (H, W) float32
+        Depth, metres (NaN, inf, 0 and negative: unknown).
+    ratio : float
+        Largest spread of the neighbourhood as a fraction of the depth.
+    out : (H, W) float32
+        Receives the masked depth (not ``z`` itself).
+    """
+    H, W = z.shape
+    r = np.float32(ratio)
+    ninf = np.float32(-np.inf)
+    pinf = np.float32(np.inf)
+    nan = np.float32(np.nan)
+    hmax = np.empty((3, W), np.float32)
+    hmin = np.empty((3, W), np.float32)
+    a = np.empty(W + 2, np.float32)  # one row, valid depths or -inf, padded with -inf
+    b = np.empty(W + 2, np.float32)  # the same with +inf
+    a[0] = ninf
+    a[W + 1] = ninf
+    b[0] = pinf
+    b[W + 1] = pinf
+    for i in range(-1, H):
+        n = i + 1
+        if n < H:  # the 3-wide max / min of row n into slot n % 3
+            zr = z[n]
+            for j in range(W):
+                v = zr[j]
+                ok = (v > 0) & (v < pinf)
+                a[j + 1] = v if ok else ninf
+                b[j + 1] = v if ok else pinf
+            hm = hmax[n % 3]
+            hn = hmin[n % 3]
+            for j in range(W):
+                x = a[j]
+                y = a[j + 1]
+                w = a[j + 2]
+                x = x if x > y else y
+                hm[j] = x if x > w else w
+                x = b[j]
+                y = b[j + 1]
+                w = b[j + 2]
+                x = x if x < y else y
+                hn[j] = x if x < w else w
+        if i < 0:
+            continue
+        s1 = i % 3
+        s0 = (i - 1) % 3 if i > 0 else s1
+        s2 = (i + 1) % 3 if i + 1 < H else s1
+        h0 = hmax[s0]
+        h1 = hmax[s1]
+        h2 = hmax[s2]
+        l0 = hmin[s0]
+        l1 = hmin[s1]
+        l2 = hmin[s2]
+        zr = z[i]
+        orow = out[i]
+        for j in range(W):
+            x = h0[j]
+            y = h1[j]
+            w = h2[j]
+            x = x if x > y else y
+            mx = x if x > w else w
+            x = l0[j]
+            y = l1[j]
+            w = l2[j]
+            x = x if x < y else y
+            mn = x if x < w else w
+            v = zr[j]
+            edge = (v > 0) & (v < pinf) & (mx - mn > r * v)
+            orow[j] = nan if edge else v

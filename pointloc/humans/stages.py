@@ -36,6 +36,8 @@ __all__ = [
     "check_depth",
     "depth_to_points",
     "cutoff",
+    "depth_edges",
+    "mask_depth_edges",
     "voxel_grid",
     "voxel_keys",
     "voxel_grid_image",
@@ -342,6 +344,57 @@ def _as_cloud(points: ArrayLike, name: str = "points") -> NDArray[np.float32]:
     p = p.astype(np.float32, copy=False)
     ok = np.isfinite(p).all(axis=1)
     return p if ok.all() else p[ok]
+
+
+def depth_edges(depth: ArrayLike, ratio: float) -> NDArray[np.bool_]:
+    """Pixels on a depth step: the valid depths of their 3x3 neighbourhood span more than ``ratio`` of theirs.
+
+    Ours (the report has no such stage). Where a near surface ends in front of a far one the
+    sensor mixes the two: the pixels along the step get depths in between ("flying pixels")
+    that join a person to the person or wall behind in 3D, so the Euclidean clustering puts
+    both in one cluster and the head split cuts it at the half-way line between the heads. A
+    pixel whose neighbourhood spans more than ``ratio`` of its depth is on such a step (the
+    detector's 9 %, :attr:`GridParams.edge_ratio <pointloc.humans.floorgrid.GridParams>`, is
+    36 cm at 4 m: a person standing right behind another is about 40 cm farther; in studio
+    D435 frames 1 to 3 % of the pixels at 4-6 m, outlines included, span more than 6 %).
+
+    Parameters
+    ----------
+    depth : (H, W) float array
+        Depth, metres; NaN, inf, 0 and negative values are unknown.
+    ratio : float
+        Largest spread (max - min) of the valid depths in a pixel's 3x3 neighbourhood (itself
+        included; neighbours outside the image do not count), as a fraction of its depth.
+
+    Returns
+    -------
+    (H, W) bool
+        True at valid pixels on a step. Computed in float32:
+        ``(max - min) > float32(ratio) * z``.
+    """
+    z = np.asarray(depth, np.float32)
+    if z.ndim != 2:
+        raise InputError(f"depth must be an (H, W) array, got shape {z.shape}")
+    with np.errstate(invalid="ignore"):
+        valid = (z > 0) & (z < np.inf)
+    hi = np.where(valid, z, np.float32(-np.inf))
+    lo = np.where(valid, z, np.float32(np.inf))
+    # the 3x3 max / min, rows then columns, over a border of "no depth"
+    P = np.pad(hi, 1, constant_values=-np.inf)
+    r = np.maximum(np.maximum(P[:, :-2], P[:, 1:-1]), P[:, 2:])
+    hi = np.maximum(np.maximum(r[:-2], r[1:-1]), r[2:])
+    P = np.pad(lo, 1, constant_values=np.inf)
+    r = np.minimum(np.minimum(P[:, :-2], P[:, 1:-1]), P[:, 2:])
+    lo = np.minimum(np.minimum(r[:-2], r[1:-1]), r[2:])
+    with np.errstate(invalid="ignore"):
+        return valid & ((hi - lo) > np.float32(ratio) * z)
+
+
+def mask_depth_edges(depth: ArrayLike, ratio: float) -> NDArray[np.float32]:
+    """A float32 copy of ``depth`` with the :func:`depth_edges` pixels set to NaN (unknown)."""
+    z = np.array(depth, np.float32)
+    z[depth_edges(z, ratio)] = np.nan
+    return z
 
 
 def cutoff(points: ArrayLike, max_z_m: float = REPORT_PARAMS.cutoff_m, min_z_m: float = 0.0) -> NDArray[np.float32]:
