@@ -44,7 +44,7 @@ from . import stages as S
 from .boost import BoostedTrees, feature_matrix
 from .floorgrid import FloorGrid, GridParams
 from .groups import context_features
-from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, image_profile_batch, leg_profile, leg_profile_batch, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, _median, hog_box, hog_score, shape_features, shape_features_batch, shape_score, shape_score_batch
+from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, image_profile_batch, leg_profile, leg_profile_batch, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, _median, hog_box, hog_score, shape_features, shape_features_batch, shape_score, shape_score_batch, shape_feature_matrix, shape_score_columns
 
 __all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
 
@@ -52,6 +52,7 @@ __all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
 STAGES = ("cutoff", "convert", "voxel", "floor", "height", "cluster", "subcluster", "classify")
 
 _SQRT3 = float(np.sqrt(3.0))
+_IM_SH_W = _K.IMAGE_GROUP_COLUMNS.index("i_sh_w")
 
 
 def _rescale(p: float, at: float) -> float:
@@ -600,6 +601,14 @@ class PeopleDetector:
         rejected: list[Person] = []
         batch = self._batched(color)
         cands = [(pts, head) for pts, head in cands if len(pts)]
+        made: list[Person] | None = None
+        if batch and self.kernels and cands:
+            made = self._classify_arrays(cands)
+        if made is not None:
+            for person in made:
+                (people if person.confidence >= 0.5 else rejected).append(person)
+            people.sort(key=lambda q: float(np.linalg.norm(q.floor_position_m)))
+            return people, rejected
         shapes: list[dict[str, float] | None] = [None] * len(cands)
         if self.classify and cands:
             # the shape measures of all candidates of the frame in one vectorised pass
@@ -640,6 +649,101 @@ class PeopleDetector:
             (people if person.confidence >= 0.5 else rejected).append(person)
         people.sort(key=lambda q: float(np.linalg.norm(q.floor_position_m)))
         return people, rejected
+
+    def _classify_arrays(self, cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]]) -> list[Person] | None:
+        """The batched boosted-trees path of :meth:`_classify` (``kernels``) on arrays: the same
+        measures, checks and confidences, held as one (candidates, measures) array from which
+        the model's inputs are columns and each candidate's ``features`` dict is built once.
+
+        Returns the candidates as :class:`Person` (in order), or None when a candidate falls
+        outside the array path (the caller then runs the dict path, the same values).
+        """
+        pts = [q[0] for q in cands]
+        if not all(p.dtype == np.float32 and p.ndim == 2 and p.shape[1] == 3 for p in pts):
+            return None
+        floor = self._floor
+        heads = [q[1] for q in cands]
+        G = len(cands)
+        shp = shape_feature_matrix(pts, heads, floor, self.params.voxel_m)
+        if shp is None:
+            return None
+        skeys, SM = shp
+        cnt = np.array([len(p) for p in pts], np.int64)
+        starts = np.zeros(G, np.int64)
+        np.cumsum(cnt[:-1], out=starts[1:])
+        P = np.ascontiguousarray(np.concatenate(pts) if G > 1 else pts[0])
+        C = _K.centroids32(P, starts, cnt)
+        # per centroid the (1, 3) product _base takes (plane_heights: the same rounding)
+        Fp = C - _K.plane_heights(C, floor.coefficients)[:, None] * floor.normal
+        H = np.array(heads, np.float64).reshape(G, 3)
+        fpos = list(Fp)
+        # depth-image profiles
+        if self._z is None or self.intrinsics is None:
+            return None
+        fx, fy, cx, cy = self._pixel_intrinsics()
+        lim = self.shape_limits
+        if type(lim).sigma_z is not ShapeLimits.sigma_z:
+            return None
+        sz = H[:, 2] * H[:, 2] * lim.disparity_sigma_px / lim.fb_px_m  # sigma_z(head z), element-wise the same
+        up = floor.normal
+        z = self._z
+        ks = np.arange(0.0, 0.6 + 1e-9, 0.02)
+        kl = np.arange(0.3, 0.9 + 1e-9, 0.05)
+        if z.dtype != np.float32 or z.ndim != 2:
+            return None
+        IM, done = _K.image_profile_groups(z, float(fx), float(fy), float(cx), float(cy), H, up, sz, ks, 0.3)
+        if not done.all():
+            return None
+        LG, done = _K.leg_profile_groups(z, float(fx), float(fy), float(cx), float(cy), Fp, up, sz,
+                                         np.ascontiguousarray(IM[:, _IM_SH_W]), kl, 0.35, 0.3)
+        if not done.all():
+            return None
+        ctx = self._context(heads, fpos)
+        ckeys = tuple(ctx[0])
+        if any(tuple(d) != ckeys for d in ctx):
+            return None
+        CX = np.array([list(d.values()) for d in ctx], np.float64).reshape(G, len(ckeys))
+        # support checks of the candidates that do not reach the floor
+        low = SM[:, skeys.index("low_m")]
+        need = np.flatnonzero(low > lim.support_height_m)
+        sup = np.ones(G)
+        if need.size:
+            got = _K.support_checks(P, starts, cnt, need.astype(np.int64), z, fx, fy, cx, cy, float(lim.occluder_gap_m))
+            if (got < 0.0).any():
+                return None
+            sup[need] = got
+        keys = skeys + ("support",) + _K.IMAGE_GROUP_COLUMNS + _K.LEG_GROUP_COLUMNS + ckeys
+        M = np.concatenate([SM, sup[:, None], IM, LG, CX], axis=1)
+        where = dict(zip(keys, range(len(keys))))  # a repeated key: its last column, as dict updates keep
+        conf_s, names, checks = shape_score_columns(lambda k: M[:, where[k]], True, lim)
+        keys = keys + tuple("check_" + k for k in names)
+        M = np.concatenate([M, np.stack(checks, axis=1)], axis=1)
+        where = dict(zip(keys, range(len(keys))))
+        m = self.model
+        X = np.full((G, len(m.inputs)), -1.0)
+        for j, k in enumerate(m.inputs):
+            i = where.get(k)
+            if i is not None:
+                X[:, j] = M[:, i]
+        X[~np.isfinite(X)] = -1.0
+        zd = np.clip(m.decision(X, kernels=True), -50.0, 50.0)
+        pz = 1.0 / (1.0 + np.exp(-zd))
+        at = m.threshold_p
+        if at == 0.5:
+            conf = pz
+        else:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                conf = np.where(pz < at, 0.5 * pz / at, 0.5 + 0.5 * (pz - at) / (1.0 - at))
+        rows = M.tolist()
+        hi = where["height_m"]
+        out = []
+        for i, ((p, head), row, cf) in enumerate(zip(cands, rows, conf.tolist())):
+            feats = dict(zip(keys, row))
+            out.append(Person(position_m=C[i], floor_position_m=Fp[i], head_m=np.asarray(head, np.float64),
+                              height_m=float(row[hi]), points=int(len(p)), confidence=float(cf), features=feats,
+                              cloud=p.copy() if self.keep_points else None))
+        self._frame_cands = (heads, fpos)
+        return out
 
     def _cluster_and_split(
         self, vox: NDArray[np.float32], keys: NDArray[np.int64], strides: Any, color: Any, clock: _Clock,

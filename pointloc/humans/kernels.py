@@ -22,6 +22,7 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 from __future__ import annotations
 
 import numba
+import numba.extending
 import numpy as np
 from numpy.typing import NDArray
 
@@ -53,6 +54,10 @@ __all__ = [
     "support_checks",
     "neighbours",
     "warm_up",
+    "plane_heights",
+    "shape_axes",
+    "group_order",
+    "blas_products_match",
 ]
 
 _NJIT = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
@@ -2105,3 +2110,183 @@ def warm_up() -> None:
     support_checks(np.ones((3, 3), np.float32), np.zeros(1, np.int64), np.full(1, 3), np.zeros(1, np.int64),
                    np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3)
     neighbours(np.ones((2, 3)), 0.8, 3.0)
+    _warm_up_glue()
+
+
+# ---------------------------------------------------------------------- classification glue
+# The products below reproduce numpy's matrix products as OpenBLAS takes them on this
+# machine: a fused multiply-add where BLAS uses one (``llvm.fma``, exactly rounded; never
+# from fast-math). :func:`blas_products_match` checks the model against numpy at run time and
+# the callers fall back to numpy when it does not hold (another BLAS or CPU).
+
+@numba.extending.intrinsic
+def _fma(typingctx, a, b, c):  # pragma: no cover - compiled
+    """``a * b + c`` rounded once (float64)."""
+    sig = numba.core.types.float64(numba.core.types.float64, numba.core.types.float64, numba.core.types.float64)
+
+    def codegen(context, builder, signature, args):
+        from llvmlite import ir
+
+        d = ir.DoubleType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+@numba.njit(**_NJIT)
+def _dot3(x0: float, x1: float, x2: float, c0: float, c1: float, c2: float) -> float:  # pragma: no cover - compiled
+    """``(x[None] @ c)[0]`` of a float64 3-vector as numpy (OpenBLAS) takes it."""
+    return _fma(x2, c2, _fma(x1, c1, x0 * c0))
+
+
+@numba.njit(**_NJIT)
+def plane_heights(X: NDArray[np.float64], c: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """Per row ``(X[i][None] @ c[:3] + c[3])[0]``: each row's height above the plane ``c``,
+    with the rounding of one (1, 3) numpy product per row (not a stacked product's).
+
+    Parameters
+    ----------
+    X : (G, 3) float64
+        Points, camera frame, metres.
+    c : (4,) float64
+        Plane coefficients (unit normal, offset).
+
+    Returns
+    -------
+    (G,) float64
+    """
+    G = X.shape[0]
+    out = np.empty(G)
+    for i in range(G):
+        out[i] = _dot3(X[i, 0], X[i, 1], X[i, 2], c[0], c[1], c[2]) + c[3]
+    return out
+
+
+@numba.njit(**_NJIT)
+def shape_axes(F: NDArray[np.float64], starts: NDArray[np.int64],
+               counts: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                   NDArray[np.float64]]:  # pragma: no cover - compiled
+    """The per-candidate axes of :func:`pointloc.humans.shape.shape_features_batch` in one pass:
+    each candidate's floor-plane centroid (sums in point order), its range ``np.hypot``, the
+    along (``v``) and across (``w``) directions, every point's across and along coordinates as
+    the numpy matrix-vector products ``F[s:e, :2] @ w`` take them.
+
+    Parameters
+    ----------
+    F : (N, 3) float64
+        The candidates' points in the floor frame, concatenated.
+    starts, counts : (G,) int64
+        Each candidate's first point and number of points (non-empty).
+
+    Returns
+    -------
+    across, along : (N,) float64
+    ranges : (G,) float64
+        Horizontal distance of each candidate's centroid from the camera, metres.
+    """
+    G = starts.size
+    N = F.shape[0]
+    across = np.empty(N)
+    along = np.empty(N)
+    ranges = np.empty(G)
+    for q in range(G):
+        s = starts[q]
+        n = counts[q]
+        a = 0.0
+        b = 0.0
+        for i in range(s, s + n):
+            a += F[i, 0]
+            b += F[i, 1]
+        c0 = a / n
+        c1 = b / n
+        r = np.hypot(c0, c1)
+        ranges[q] = r
+        if r > 1e-6:
+            v0 = c0 / r
+            v1 = c1 / r
+        else:
+            v0 = 0.0
+            v1 = 1.0
+        w0 = -v1
+        w1 = v0
+        if n == 1:  # a one-row product is a dot product: the other fused order
+            across[s] = _fma(F[s, 1], w1, F[s, 0] * w0)
+            along[s] = _fma(F[s, 1], v1, F[s, 0] * v0)
+        else:
+            for i in range(s, s + n):
+                across[i] = _fma(F[i, 0], w0, F[i, 1] * w1)
+                along[i] = _fma(F[i, 0], v0, F[i, 1] * v1)
+    return across, along, ranges
+
+
+@numba.njit(**_NJIT)
+def group_order(flat_order: NDArray[np.int64], starts: NDArray[np.int64],
+                counts: NDArray[np.int64]) -> NDArray[np.int64]:  # pragma: no cover - compiled
+    """Each group's indices in the order of ``flat_order`` (a sort of all groups' values at
+    once): a stable partition by group, so every group's points come out sorted by value.
+
+    Parameters
+    ----------
+    flat_order : (N,) int64
+        ``np.argsort`` of the concatenated values.
+    starts, counts : (G,) int64
+        Each group's first index and size.
+
+    Returns
+    -------
+    (N,) int64
+        Global indices, group by group, each group's in increasing value.
+    """
+    G = starts.size
+    N = flat_order.size
+    grp = np.empty(N, np.int64)
+    for q in range(G):
+        for i in range(starts[q], starts[q] + counts[q]):
+            grp[i] = q
+    fill = starts.copy()
+    out = np.empty(N, np.int64)
+    for k in range(N):
+        i = flat_order[k]
+        q = grp[i]
+        out[fill[q]] = i
+        fill[q] += 1
+    return out
+
+
+_BLAS_OK: list[bool] = []
+
+
+def blas_products_match() -> bool:
+    """True when :func:`shape_axes` and :func:`plane_heights` give numpy's products bit for bit
+    here (checked once per process on random probes; False: the callers use numpy)."""
+    if not _BLAS_OK:
+        rng = np.random.default_rng(12345)
+        ok = True
+        c = rng.normal(size=4)
+        c[:3] /= np.sqrt(c[:3] @ c[:3])
+        X = rng.normal(size=(64, 3)) * 3.0
+        ref = np.array([(x[None] @ c[:3] + c[3])[0] for x in X])
+        ok &= bool(np.array_equal(plane_heights(X, c), ref))
+        F = rng.normal(size=(600, 3)) * 3.0
+        cnt = np.array([1, 2, 3, 5, 8, 17, 64, 150, 350], np.int64)
+        st = np.zeros(cnt.size, np.int64)
+        np.cumsum(cnt[:-1], out=st[1:])
+        ac, al, rs = shape_axes(F, st, cnt)
+        order = group_order(np.argsort(ac), st, cnt)
+        for s, n, r in zip(st.tolist(), cnt.tolist(), rs.tolist()):
+            f2 = F[s:s + n, :2]
+            c2 = np.add.reduce(f2, axis=0) / n
+            v = c2 / float(np.hypot(*c2))
+            w = np.array([-v[1], v[0]])
+            ok &= bool(np.array_equal(f2 @ w, ac[s:s + n]) and np.array_equal(f2 @ v, al[s:s + n])
+                       and r == float(np.hypot(*c2)) and np.array_equal(np.sort(ac[s:s + n]), ac[order[s:s + n]]))
+        _BLAS_OK.append(ok)
+    return _BLAS_OK[0]
+
+
+def _warm_up_glue() -> None:
+    plane_heights(np.ones((2, 3)), np.ones(4))
+    shape_axes(np.ones((3, 3)), np.zeros(1, np.int64), np.full(1, 3))
+    group_order(np.arange(3), np.zeros(1, np.int64), np.full(1, 3))
+    blas_products_match()

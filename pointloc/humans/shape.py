@@ -39,9 +39,9 @@ from numpy.typing import ArrayLike, NDArray
 from .stages import Plane, floor_basis, height_above
 
 __all__ = [
-    "ShapeLimits", "shape_features", "shape_score", "shape_score_batch", "hog_box", "hog_score", "MODEL_INPUTS",
+    "ShapeLimits", "shape_features", "shape_score", "shape_score_batch", "shape_score_columns", "SCORE_CHECKS", "hog_box", "hog_score", "MODEL_INPUTS",
     "model_inputs", "quadratic_terms", "HOG_INPUT", "PROFILE_KEYS", "IMAGE_PROFILE_KEYS", "LEG_PROFILE_KEYS",
-    "PEOPLE_INPUTS", "image_profile", "leg_profile", "shape_features_batch", "image_profile_batch", "leg_profile_batch", "ShapeModel", "train_shape_model", "DEFAULT_MODEL", "REPORT_MODEL", "HOG_MODEL",
+    "PEOPLE_INPUTS", "image_profile", "leg_profile", "shape_features_batch", "shape_feature_matrix", "image_profile_batch", "leg_profile_batch", "ShapeModel", "train_shape_model", "DEFAULT_MODEL", "REPORT_MODEL", "HOG_MODEL",
 ]
 
 
@@ -394,10 +394,37 @@ def shape_score_batch(features: list[dict[str, float]],
                 "head_points", "head_offset_m", "points"] + (["support"] if "support" in features[0] else [])
     get = itemgetter(*names_in)
     cols = np.array([get(f) for f in features], np.float64).reshape(n, len(names_in)).T
+    conf, names, checks = shape_score_columns(lambda key: cols[names_in.index(key)], "support" in features[0], limits)
+    rows = np.stack(checks, axis=1).tolist()
+    return [(c, dict(zip(names, row))) for c, row in zip(conf.tolist(), rows)]
 
-    def col(key: str) -> NDArray[np.float64]:
-        return cols[names_in.index(key)]
 
+#: Names of :func:`shape_score`'s checks, in order (``support`` last, when present).
+SCORE_CHECKS: tuple[str, ...] = ("width", "depth", "head", "coverage", "spread", "fill", "head_solid", "points",
+                                 "support")
+
+
+def shape_score_columns(col: Any, support: bool, limits: ShapeLimits = ShapeLimits()) -> tuple[
+        NDArray[np.float64], tuple[str, ...], list[NDArray[np.float64]]]:
+    """:func:`shape_score` of many candidates from their measures as columns (the arithmetic of
+    :func:`shape_score_batch`, which calls this).
+
+    Parameters
+    ----------
+    col : callable
+        ``col(key)`` -> (G,) float64 array of a measure (the keys :func:`shape_score` reads).
+    support : bool
+        The measures include ``support`` (then it is the last check).
+    limits : ShapeLimits
+
+    Returns
+    -------
+    confidence : (G,) float64
+    names : tuple of str
+        The checks, :data:`SCORE_CHECKS` order.
+    checks : list of (G,) float64
+        Each check's scores.
+    """
     def above(x: NDArray[np.float64], lo: float, soft: float) -> NDArray[np.float64]:
         return 1.0 / (1.0 + np.exp(-(x - lo) / soft))
 
@@ -421,12 +448,10 @@ def shape_score_batch(features: list[dict[str, float]],
                                       below(col("head_offset_m"), limits.head_offset_m, s)]),
             "points": above(col("points"), limits.min_points, 5.0),
         }
-    if "support" in features[0]:
+    if support:
         checks["support"] = col("support")
-    conf = _first_min(list(checks.values())).tolist()
-    names = list(checks)
-    rows = np.stack(list(checks.values()), axis=1).tolist()
-    return [(c, dict(zip(names, row))) for c, row in zip(conf, rows)]
+    vals = list(checks.values())
+    return _first_min(vals), tuple(checks), vals
 
 
 def hog_box(
@@ -1204,6 +1229,46 @@ def _shape_features_kernels(
     return _shape_features_grouped(h, across, oa, depth, top, rs, idx, cnt_all, starts, voxel_m, rows_full, True, out)
 
 
+def shape_feature_matrix(
+    points: list[NDArray[np.float32]], heads: list[ArrayLike], floor: Plane, voxel_m: float = 0.05,
+) -> tuple[tuple[str, ...], NDArray[np.float64]] | None:
+    """:func:`shape_features_batch` (``kernels=True``) of a frame's candidates as one array: the
+    same values, as (keys, (G, K) float64) with row ``i`` holding candidate ``i``'s measures in
+    the order of its dict, without building the dicts.
+
+    The per-candidate axes (centroid, range, across and along products, across order) and the
+    head-top heights come from :func:`pointloc.humans.kernels.shape_axes` and
+    :func:`pointloc.humans.kernels.plane_heights` (numpy's products bit for bit). Returns None
+    when that does not hold here (:func:`pointloc.humans.kernels.blas_products_match`), when
+    there are no candidates, or when a candidate is outside the common case (no points, or a
+    head top below 1.2 m): the caller then uses :func:`shape_features_batch`.
+    """
+    from .kernels import blas_products_match, group_order, plane_heights, shape_axes, torso_depth
+
+    G = len(points)
+    if G == 0 or not blas_products_match():
+        return None
+    cell = voxel_m
+    rows_full = int(1.2 / cell) + 1
+    c = floor.coefficients
+    top = plane_heights(np.asarray(heads, np.float64).reshape(G, 3), c)
+    cnt = np.array([len(pt) for pt in points], np.int64)
+    if cnt.min() == 0 or not bool(np.all(np.trunc(np.minimum(top, 1.2) / cell).astype(np.int64) + 1 == rows_full)):
+        return None
+    starts = np.zeros(G, np.int64)
+    np.cumsum(cnt[:-1], out=starts[1:])
+    P = (np.concatenate(points) if G > 1 else np.asarray(points[0])).astype(np.float64, copy=False)
+    F = P @ floor_basis(floor).T
+    h = P @ c[:3] + c[3]
+    across, along, rs = shape_axes(F, starts, cnt)
+    # one sort of all candidates' across values, split by candidate (ties in any order: the
+    # measures use the sorted values only)
+    oa = group_order(np.argsort(across), starts, cnt)
+    depth = torso_depth(h, along, starts, cnt, top)
+    return _shape_features_grouped(h, across, oa, depth, top, rs, list(range(G)), cnt, starts, voxel_m, rows_full,
+                                   True, [None] * G, as_matrix=True)  # type: ignore[return-value]
+
+
 #: The first keys of a :func:`shape_features_batch` dict (the profile keys follow).
 _BATCH_KEYS: tuple[str, ...] = ("height_m", "width_m", "depth_m", "head_width_m", "shoulder_width_m", "head_ratio",
                                 "coverage", "spread_m", "fill", "low_m", "top_ratio", "leg_ratio", "leg_width_m",
@@ -1213,11 +1278,12 @@ _BATCH_KEYS: tuple[str, ...] = ("height_m", "width_m", "depth_m", "head_width_m"
 def _shape_features_grouped(
     h: NDArray[np.float64], across: NDArray[np.float64], oa: NDArray[np.int64], depth: NDArray[np.float64],
     top: NDArray[np.float64], rs: list[float], idx: list[int], cnt_all: NDArray[np.int64], starts: NDArray[np.int64],
-    voxel_m: float, rows_full: int, kernels: bool, out: list[dict[str, float] | None],
+    voxel_m: float, rows_full: int, kernels: bool, out: list[dict[str, float] | None], as_matrix: bool = False,
 ) -> list[dict[str, float]]:
     """The grouped measures of :func:`shape_features_batch` from the candidates' concatenated
     heights ``h`` (N,), across-view coordinates ``across`` (N,) and orders ``oa`` (N,), their
-    torso depths, head-top heights and ranges (G,) (metres), written into ``out`` at ``idx``."""
+    torso depths, head-top heights and ranges (G,) (metres), written into ``out`` at ``idx``
+    (``as_matrix``: returned as (keys, (G, K) float64 rows) instead)."""
     cell = voxel_m
     G = len(idx)
     g = np.repeat(np.arange(G), cnt_all)
@@ -1321,7 +1387,10 @@ def _shape_features_grouped(
                      low_m, top_ratio, leg_ratio, leg_width, hcnt.astype(np.float64), head_offset,
                      np.asarray(rs, np.float64), cnt_all.astype(np.float64)], axis=1)
     keys = _BATCH_KEYS + tuple(pkeys)
-    for q, row in zip(idx, np.concatenate([base, np.asarray(pcols, np.float64).reshape(G, -1)], axis=1).tolist()):
+    M = np.concatenate([base, np.asarray(pcols, np.float64).reshape(G, -1)], axis=1)
+    if as_matrix:
+        return keys, M  # type: ignore[return-value]
+    for q, row in zip(idx, M.tolist()):
         out[q] = dict(zip(keys, row))
     return out  # type: ignore[return-value]
 
