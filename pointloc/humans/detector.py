@@ -305,6 +305,8 @@ class PeopleDetector:
         self._floor_ref_vox: float = 0.0
         self.refits = 0
         self._frame_cands: tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]] = ([], [])
+        self._cols_key: Any = None
+        self._cols: NDArray[np.int64] = np.zeros(0, np.int64)
 
     # ------------------------------------------------------------------ floor cache
     @property
@@ -720,11 +722,11 @@ class PeopleDetector:
         M = np.concatenate([M, np.stack(checks, axis=1)], axis=1)
         where = dict(zip(keys, range(len(keys))))
         m = self.model
-        X = np.full((G, len(m.inputs)), -1.0)
-        for j, k in enumerate(m.inputs):
-            i = where.get(k)
-            if i is not None:
-                X[:, j] = M[:, i]
+        ck = (keys, m.inputs)
+        if self._cols_key != ck:  # the model's inputs as columns of M (-1: a missing measure)
+            self._cols = np.array([where.get(k, len(keys)) for k in m.inputs], np.int64)
+            self._cols_key = ck
+        X = np.concatenate([M, np.full((G, 1), -1.0)], axis=1).take(self._cols, axis=1)
         X[~np.isfinite(X)] = -1.0
         zd = np.clip(m.decision(X, kernels=True), -50.0, 50.0)
         pz = 1.0 / (1.0 + np.exp(-zd))

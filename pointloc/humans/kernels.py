@@ -57,6 +57,7 @@ __all__ = [
     "plane_heights",
     "shape_axes",
     "group_order",
+    "shape_matrix",
     "blas_products_match",
 ]
 
@@ -1455,13 +1456,13 @@ def support_check(pts: NDArray[np.float32], z: NDArray[np.float32], fx: float, f
             if vv > vmax:
                 vmax = vv
             k += 1
-    zs.sort()
+    # the order statistics by selection (the values a sort gives, without sorting)
     h = n // 2
+    zs = np.partition(zs, h)
     if n % 2 == 1:
         zc = np.float64(zs[h])
     else:
-        zc = np.float64((zs[h - 1] + zs[h]) / np.float32(2.0))
-    u.sort()
+        zc = np.float64((zs[:h].max() + zs[h]) / np.float32(2.0))
     lims = np.empty(2, np.int64)
     for t in range(2):
         q = 25.0 if t == 0 else 75.0
@@ -1469,8 +1470,9 @@ def support_check(pts: NDArray[np.float32], z: NDArray[np.float32], fx: float, f
         i0 = min(max(int(np.floor(pos)), 0), n - 1)
         j0 = min(i0 + 1, n - 1)
         f = pos - i0
+        u = np.partition(u, i0)
         a = u[i0]
-        b = u[j0]
+        b = u[i0 + 1:].min() if j0 > i0 else a
         d = b - a
         val = b - d * (1.0 - f) if f >= 0.5 else a + d * f
         lims[t] = np.int64(np.rint(val))
@@ -2254,6 +2256,79 @@ def group_order(flat_order: NDArray[np.int64], starts: NDArray[np.int64],
     return out
 
 
+@numba.njit(**_NJIT)
+def shape_matrix(h: NDArray[np.float64], across: NDArray[np.float64], along: NDArray[np.float64],
+                 flat_order: NDArray[np.int64], starts: NDArray[np.int64], counts: NDArray[np.int64],
+                 top: NDArray[np.float64], ranges: NDArray[np.float64], cell: float,
+                 rows_full: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:  # pragma: no cover - compiled
+    """The rows of :func:`pointloc.humans.shape.shape_feature_matrix` in one call: the torso
+    depths (:func:`torso_depth`), the grouped measures (:func:`shape_groups`), the silhouette
+    profiles (:func:`profile_groups`) and the ratios of ``shape._shape_features_grouped``, with
+    the same float operations.
+
+    Parameters
+    ----------
+    h, across, along : (N,) float64
+        The candidates' heights above the floor, across- and along-view coordinates, metres.
+    flat_order : (N,) int64
+        ``np.argsort(across)`` (all candidates at once).
+    starts, counts : (G,) int64
+        Each candidate's first point and number of points.
+    top, ranges : (G,) float64
+        Head-top heights and horizontal ranges, metres.
+    cell : float
+        Voxel edge, metres.
+    rows_full : int
+        Profile rows (``int(1.2 / cell) + 1``).
+
+    Returns
+    -------
+    M : (G, 17 + 22) float64
+        ``shape._BATCH_KEYS`` then :data:`PROFILE_GROUP_COLUMNS`; the ``spread_m`` column
+        (7) is left for the caller (``np.add.reduceat`` of ``sq``).
+    sq : (N,) float64
+        ``(across - median across of its candidate) ** 2``.
+    """
+    G = starts.size
+    oa = group_order(flat_order, starts, counts)
+    depth = torso_depth(h, along, starts, counts, top)
+    ns = np.empty(G, np.int64)
+    for q in range(G):
+        lo_s = min(0.5, 0.3 * top[q])
+        ns[q] = np.int64(max(np.ceil((top[q] - lo_s) / 0.10), 0.0))
+    SG = shape_groups(h, across, oa, starts, counts, top, ns, cell)
+    PG = profile_groups(across, h, starts, counts, top, cell, rows_full)
+    M = np.empty((G, 17 + PG.shape[1]))
+    sq = np.empty(across.size)
+    for q in range(G):
+        med = SG[q, 11]
+        for i in range(starts[q], starts[q] + counts[q]):
+            d = across[i] - med
+            sq[i] = d * d
+        width, head_w, sh_w, coverage, fill = SG[q, 0], SG[q, 1], SG[q, 2], SG[q, 3], SG[q, 4]
+        top_w, cap_w, leg_w, torso_w = SG[q, 5], SG[q, 6], SG[q, 7], SG[q, 8]
+        M[q, 0] = top[q]
+        M[q, 1] = width
+        M[q, 2] = depth[q]
+        M[q, 3] = head_w
+        M[q, 4] = sh_w
+        M[q, 5] = head_w / max(sh_w, 1e-6)
+        M[q, 6] = coverage
+        M[q, 7] = 0.0
+        M[q, 8] = fill
+        M[q, 9] = SG[q, 12]
+        M[q, 10] = top_w / cap_w if np.isfinite(top_w) and np.isfinite(cap_w) else 1.0
+        M[q, 11] = leg_w / torso_w if np.isfinite(leg_w) and np.isfinite(torso_w) else 0.6
+        M[q, 12] = leg_w if np.isfinite(leg_w) else 0.2
+        M[q, 13] = np.float64(np.int64(SG[q, 9]))
+        M[q, 14] = SG[q, 10]
+        M[q, 15] = ranges[q]
+        M[q, 16] = np.float64(counts[q])
+        for k in range(PG.shape[1]):
+            M[q, 17 + k] = PG[q, k]
+    return M, sq
+
+
 _BLAS_OK: list[bool] = []
 
 
@@ -2289,4 +2364,7 @@ def _warm_up_glue() -> None:
     plane_heights(np.ones((2, 3)), np.ones(4))
     shape_axes(np.ones((3, 3)), np.zeros(1, np.int64), np.full(1, 3))
     group_order(np.arange(3), np.zeros(1, np.int64), np.full(1, 3))
+    hh = np.linspace(0.0, 1.8, 12)
+    shape_matrix(hh, hh.copy(), hh.copy(), np.arange(12), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8),
+                 np.ones(1), 0.05, 25)
     blas_products_match()

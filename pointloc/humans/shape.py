@@ -1243,7 +1243,7 @@ def shape_feature_matrix(
     there are no candidates, or when a candidate is outside the common case (no points, or a
     head top below 1.2 m): the caller then uses :func:`shape_features_batch`.
     """
-    from .kernels import blas_products_match, group_order, plane_heights, shape_axes, torso_depth
+    from .kernels import PROFILE_GROUP_COLUMNS, blas_products_match, plane_heights, shape_axes, shape_matrix
 
     G = len(points)
     if G == 0 or not blas_products_match():
@@ -1261,12 +1261,11 @@ def shape_feature_matrix(
     F = P @ floor_basis(floor).T
     h = P @ c[:3] + c[3]
     across, along, rs = shape_axes(F, starts, cnt)
-    # one sort of all candidates' across values, split by candidate (ties in any order: the
-    # measures use the sorted values only)
-    oa = group_order(np.argsort(across), starts, cnt)
-    depth = torso_depth(h, along, starts, cnt, top)
-    return _shape_features_grouped(h, across, oa, depth, top, rs, list(range(G)), cnt, starts, voxel_m, rows_full,
-                                   True, [None] * G, as_matrix=True)  # type: ignore[return-value]
+    # one sort of all candidates' across values, split by candidate in shape_matrix (ties in
+    # any order: the measures use the sorted values only)
+    M, sq = shape_matrix(h, across, along, np.argsort(across), starts, cnt, top, rs, float(cell), rows_full)
+    M[:, 7] = np.sqrt(np.add.reduceat(sq, starts) / cnt.astype(np.float64))
+    return _BATCH_KEYS + PROFILE_GROUP_COLUMNS, M
 
 
 #: The first keys of a :func:`shape_features_batch` dict (the profile keys follow).
