@@ -44,7 +44,7 @@ from . import stages as S
 from .boost import BoostedTrees, feature_matrix
 from .floorgrid import FloorGrid, GridParams
 from .groups import context_features
-from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, image_profile_batch, leg_profile, leg_profile_batch, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, _median, hog_box, hog_score, shape_features, shape_features_batch, shape_score, shape_score_batch, shape_feature_matrix, shape_score_columns
+from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, image_profile_batch, leg_profile, leg_profile_batch, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, _median, hog_box, hog_score, shape_features, shape_features_batch, shape_score, shape_score_batch, shape_feature_matrix, shape_score_matrix, SCORE_CHECKS
 
 __all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
 
@@ -53,6 +53,7 @@ STAGES = ("cutoff", "convert", "voxel", "floor", "height", "cluster", "subcluste
 
 _SQRT3 = float(np.sqrt(3.0))
 _IM_SH_W = _K.IMAGE_GROUP_COLUMNS.index("i_sh_w")
+_CHECK_KEYS = tuple("check_" + k for k in SCORE_CHECKS)
 
 
 def _rescale(p: float, at: float) -> float:
@@ -717,9 +718,9 @@ class PeopleDetector:
         keys = skeys + ("support",) + _K.IMAGE_GROUP_COLUMNS + _K.LEG_GROUP_COLUMNS + ckeys
         M = np.concatenate([SM, sup[:, None], IM, LG, CX], axis=1)
         where = dict(zip(keys, range(len(keys))))  # a repeated key: its last column, as dict updates keep
-        conf_s, names, checks = shape_score_columns(lambda k: M[:, where[k]], True, lim)
-        keys = keys + tuple("check_" + k for k in names)
-        M = np.concatenate([M, np.stack(checks, axis=1)], axis=1)
+        checks, _ = shape_score_matrix(M, where, lim)
+        keys = keys + _CHECK_KEYS
+        M = np.concatenate([M, checks], axis=1)
         where = dict(zip(keys, range(len(keys))))
         m = self.model
         ck = (keys, m.inputs)

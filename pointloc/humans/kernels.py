@@ -58,6 +58,7 @@ __all__ = [
     "shape_axes",
     "group_order",
     "shape_matrix",
+    "score_minima",
     "blas_products_match",
 ]
 
@@ -680,6 +681,10 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
     tv = np.empty(nmax, np.float64)  # torso values, sorted
     hv = np.empty(nmax, np.float64)  # head-band values, sorted
     sa = np.empty(nmax, np.float64)  # all values, sorted
+    nsmax = 1
+    for q in range(G):
+        nsmax = max(nsmax, ns[q])
+    occ = np.zeros(nsmax, np.bool_)
     for q in range(G):
         s = starts[q]
         n = counts[q]
@@ -687,14 +692,72 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
         tq = top[q]
         t_lo = 0.45 * tq
         t_hi = 0.8 * tq
-        ntorso = 0
-        for i in range(s, e):
-            if h[i] >= t_lo and h[i] <= t_hi:
-                ntorso += 1
-        few = ntorso < 5
         hb = tq - 0.18
         s_lo = tq - 0.45
         s_hi = tq - 0.28
+        lo_s = min(0.5, 0.3 * tq)
+        nsq = ns[q]
+        for k in range(nsq):
+            occ[k] = False
+        # one pass: band counts and extremes (head, shoulders, torso, top, cap, legs), the
+        # lowest point and the occupied 10 cm coverage slices (counts, extremes and flags: the
+        # same values in any order)
+        ntorso = 0
+        hmax, hmin, smax, smin = -np.inf, np.inf, -np.inf, np.inf
+        tmax, tmin, pmax, pmin, cmax, cmin, lmax, lmin = -np.inf, np.inf, -np.inf, np.inf, -np.inf, np.inf, -np.inf, np.inf
+        scnt = 0
+        pcnt = 0
+        ccnt = 0
+        lcnt = 0
+        low = np.inf
+        p_lo = tq - 0.06
+        c_lo = tq - 0.22
+        c_hi = tq - 0.10
+        for i in range(s, e):
+            hi_ = h[i]
+            a = across[i]
+            if hi_ < low:
+                low = hi_
+            if hi_ >= t_lo and hi_ <= t_hi:
+                ntorso += 1
+                if a > tmax:
+                    tmax = a
+                if a < tmin:
+                    tmin = a
+            if hi_ >= hb:
+                if a > hmax:
+                    hmax = a
+                if a < hmin:
+                    hmin = a
+            if hi_ >= s_lo and hi_ <= s_hi:
+                scnt += 1
+                if a > smax:
+                    smax = a
+                if a < smin:
+                    smin = a
+            if hi_ >= p_lo and hi_ <= tq:
+                pcnt += 1
+                if a > pmax:
+                    pmax = a
+                if a < pmin:
+                    pmin = a
+            if hi_ >= c_lo and hi_ <= c_hi:
+                ccnt += 1
+                if a > cmax:
+                    cmax = a
+                if a < cmin:
+                    cmin = a
+            if hi_ >= 0.25 and hi_ <= 0.55:
+                lcnt += 1
+                if a > lmax:
+                    lmax = a
+                if a < lmin:
+                    lmin = a
+            if hi_ >= lo_s:
+                k = int(np.floor((hi_ - lo_s) / 0.10))
+                if k >= 0 and k < nsq:
+                    occ[k] = True
+        few = ntorso < 5
         tc = 0
         hc = 0
         for p in range(n):
@@ -709,39 +772,11 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
                 hv[hc] = a
                 hc += 1
         width = _nearest_rank_extent(tv, 0, tc, 3.0, 97.0) + cell
-        # head and shoulder bands: extremes and counts
-        hmax, hmin, smax, smin = -np.inf, np.inf, -np.inf, np.inf
-        scnt = 0
-        low = np.inf
-        for i in range(s, e):
-            hi_ = h[i]
-            a = across[i]
-            if hi_ < low:
-                low = hi_
-            if hi_ >= hb:
-                if a > hmax:
-                    hmax = a
-                if a < hmin:
-                    hmin = a
-            if hi_ >= s_lo and hi_ <= s_hi:
-                scnt += 1
-                if a > smax:
-                    smax = a
-                if a < smin:
-                    smin = a
         head_w = (hmax - hmin if hc >= 2 else 0.0) + cell
         sh_w = (smax - smin if scnt >= 2 else 0.0) + cell
         if scnt == 0:
             sh_w = head_w
         # coverage: occupied 10 cm slices from min(0.5, 0.3 top) to the top
-        lo_s = min(0.5, 0.3 * tq)
-        nsq = ns[q]
-        occ = np.zeros(max(nsq, 1), np.bool_)
-        for i in range(s, e):
-            if h[i] >= lo_s:
-                k = int(np.floor((h[i] - lo_s) / 0.10))
-                if k >= 0 and k < nsq:
-                    occ[k] = True
         nocc = 0
         for k in range(nsq):
             nocc += occ[k]
@@ -772,10 +807,11 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
         out[q, 2] = sh_w
         out[q, 3] = coverage
         out[q, 4] = fill
-        out[q, 5] = _band_width(h, across, s, e, tq - 0.06, tq, cell)
-        out[q, 6] = _band_width(h, across, s, e, tq - 0.22, tq - 0.10, cell)
-        out[q, 7] = _band_width(h, across, s, e, 0.25, 0.55, cell)
-        out[q, 8] = _band_width(h, across, s, e, t_lo, t_hi, cell)
+        # the band widths of _band_width (NaN below two points)
+        out[q, 5] = pmax - pmin + cell if pcnt >= 2 else np.nan
+        out[q, 6] = cmax - cmin + cell if ccnt >= 2 else np.nan
+        out[q, 7] = lmax - lmin + cell if lcnt >= 2 else np.nan
+        out[q, 8] = tmax - tmin + cell if ntorso >= 2 else np.nan
         out[q, 9] = hc
         out[q, 10] = abs(_median_sorted(hv, 0, hc) - _median_sorted(tv, 0, tc)) if hc > 0 else 1.0
         out[q, 11] = _median_sorted(sa, 0, n)
@@ -2329,6 +2365,57 @@ def shape_matrix(h: NDArray[np.float64], across: NDArray[np.float64], along: NDA
     return M, sq
 
 
+@numba.njit(**_NJIT)
+def score_minima(E: NDArray[np.float64], support: NDArray[np.float64]) -> tuple[
+        NDArray[np.float64], NDArray[np.float64]]:  # pragma: no cover - compiled
+    """The checks and confidence of :func:`pointloc.humans.shape.shape_score` from its logistic
+    steps: Python's ``min`` of each check's steps and of all checks (the first of the smallest,
+    as ``shape._first_min``).
+
+    Parameters
+    ----------
+    E : (G, 12) float64
+        The steps in :data:`pointloc.humans.shape.SCORE_STEPS` order.
+    support : (G,) float64
+
+    Returns
+    -------
+    checks : (G, 9) float64
+        :data:`pointloc.humans.shape.SCORE_CHECKS` order.
+    conf : (G,) float64
+    """
+    G = E.shape[0]
+    checks = np.empty((G, 9))
+    conf = np.empty(G)
+    for q in range(G):
+        w = E[q, 0]
+        if E[q, 1] < w:
+            w = E[q, 1]
+        hd = E[q, 3]
+        if E[q, 4] < hd:
+            hd = E[q, 4]
+        if E[q, 5] < hd:
+            hd = E[q, 5]
+        hs = E[q, 9]
+        if E[q, 10] < hs:
+            hs = E[q, 10]
+        checks[q, 0] = w
+        checks[q, 1] = E[q, 2]
+        checks[q, 2] = hd
+        checks[q, 3] = E[q, 6]
+        checks[q, 4] = E[q, 7]
+        checks[q, 5] = E[q, 8]
+        checks[q, 6] = hs
+        checks[q, 7] = E[q, 11]
+        checks[q, 8] = support[q]
+        m = checks[q, 0]
+        for k in range(1, 9):
+            if checks[q, k] < m:
+                m = checks[q, k]
+        conf[q] = m
+    return checks, conf
+
+
 _BLAS_OK: list[bool] = []
 
 
@@ -2367,4 +2454,5 @@ def _warm_up_glue() -> None:
     hh = np.linspace(0.0, 1.8, 12)
     shape_matrix(hh, hh.copy(), hh.copy(), np.arange(12), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8),
                  np.ones(1), 0.05, 25)
+    score_minima(np.ones((1, 12)), np.ones(1))
     blas_products_match()

@@ -39,7 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 from .stages import Plane, floor_basis, height_above
 
 __all__ = [
-    "ShapeLimits", "shape_features", "shape_score", "shape_score_batch", "shape_score_columns", "SCORE_CHECKS", "hog_box", "hog_score", "MODEL_INPUTS",
+    "ShapeLimits", "shape_features", "shape_score", "shape_score_batch", "shape_score_columns", "shape_score_matrix", "SCORE_CHECKS", "SCORE_STEPS", "hog_box", "hog_score", "MODEL_INPUTS",
     "model_inputs", "quadratic_terms", "HOG_INPUT", "PROFILE_KEYS", "IMAGE_PROFILE_KEYS", "LEG_PROFILE_KEYS",
     "PEOPLE_INPUTS", "image_profile", "leg_profile", "shape_features_batch", "shape_feature_matrix", "image_profile_batch", "leg_profile_batch", "ShapeModel", "train_shape_model", "DEFAULT_MODEL", "REPORT_MODEL", "HOG_MODEL",
 ]
@@ -402,6 +402,56 @@ def shape_score_batch(features: list[dict[str, float]],
 #: Names of :func:`shape_score`'s checks, in order (``support`` last, when present).
 SCORE_CHECKS: tuple[str, ...] = ("width", "depth", "head", "coverage", "spread", "fill", "head_solid", "points",
                                  "support")
+
+
+#: The logistic steps of :func:`shape_score`: (measure, True for a lower limit), in the order
+#: :func:`pointloc.humans.kernels.score_minima` reads them.
+SCORE_STEPS: tuple[tuple[str, bool], ...] = (
+    ("width_m", True), ("width_m", False), ("depth_m", False), ("head_ratio", False), ("head_width_m", True),
+    ("head_width_m", False), ("coverage", True), ("spread_m", False), ("fill", True), ("head_points", True),
+    ("head_offset_m", False), ("points", True))
+
+
+def shape_score_matrix(M: NDArray[np.float64], where: dict[str, int],
+                       limits: ShapeLimits = ShapeLimits()) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`shape_score` of many candidates with their measures as the columns of one array,
+    ``support`` included (the same values as :func:`shape_score_columns`: every logistic step
+    ``1 / (1 + exp(-(x - lo) / soft))`` or ``1 / (1 + exp(-(hi - x) / soft))`` element-wise,
+    taken for all steps at once, and Python's minima).
+
+    Parameters
+    ----------
+    M : (G, K) float64
+        The candidates' measures.
+    where : dict
+        Column of each measure in ``M``.
+    limits : ShapeLimits
+
+    Returns
+    -------
+    checks : (G, 9) float64
+        The check scores, :data:`SCORE_CHECKS` order.
+    confidence : (G,) float64
+    """
+    from .kernels import score_minima
+
+    s = limits.softness
+    lims = [limits.width_m[0], limits.width_m[1], 0.0, limits.head_ratio, limits.head_width_m[0],
+            limits.head_width_m[1], limits.coverage, limits.spread_m, limits.fill, limits.head_points,
+            limits.head_offset_m, limits.min_points]
+    soft = np.array([s, s, 2 * s, 0.04, s / 2, s / 2, 0.05, s, 0.04, 1.0, s, 5.0])
+    lower = np.array([lo for _, lo in SCORE_STEPS])
+    X = M.take([where[k] for k, _ in SCORE_STEPS], axis=1)
+    r = M[:, where["range_m"]]
+    L = np.empty_like(X)
+    L[:] = np.array(lims, np.float64)
+    L[:, 2] = limits.depth_m + 3.0 * (r * r * limits.disparity_sigma_px / limits.fb_px_m)
+    A = np.where(lower, X, L)
+    B = np.where(lower, L, X)
+    with np.errstate(over="ignore"):
+        E = 1.0 / (1.0 + np.exp(-(A - B) / soft))
+    checks, conf = score_minima(E, np.ascontiguousarray(M[:, where["support"]]))
+    return checks, conf
 
 
 def shape_score_columns(col: Any, support: bool, limits: ShapeLimits = ShapeLimits()) -> tuple[
