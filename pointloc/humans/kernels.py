@@ -765,12 +765,11 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
             a = across[i]
             sa[p] = a
             hi_ = h[i]
-            if few or (hi_ >= t_lo and hi_ <= t_hi):
-                tv[tc] = a
-                tc += 1
-            if hi_ >= hb:
-                hv[hc] = a
-                hc += 1
+            # branch-free compaction (in across order the heights are unpredictable)
+            tv[tc] = a
+            tc += few | ((hi_ >= t_lo) & (hi_ <= t_hi))
+            hv[hc] = a
+            hc += hi_ >= hb
         width = _nearest_rank_extent(tv, 0, tc, 3.0, 97.0) + cell
         head_w = (hmax - hmin if hc >= 2 else 0.0) + cell
         sh_w = (smax - smin if scnt >= 2 else 0.0) + cell
@@ -896,8 +895,10 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
         than 128 profile columns (the caller then uses ``shape._profile_batch``).
     """
     G = starts.size
-    # the common column count of all candidates (numpy's padded grid), and the leg rows
+    # the common column count of all candidates (numpy's padded grid), and the leg rows; each
+    # point's column (kept for the passes below)
     C = 1
+    cols = np.empty(across.size, np.int64)
     for q in range(G):
         s = starts[q]
         a0 = np.inf
@@ -906,6 +907,7 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
         mx = 0
         for i in range(s, s + counts[q]):
             ca = int((across[i] - a0) / cell)
+            cols[i] = ca
             mx = max(mx, ca)
         C = max(C, mx + 1) if q > 0 else mx + 1
     if C > 128:  # wider than numpy's pairwise block: the caller uses numpy
@@ -927,12 +929,9 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
         tq = top[q]
         occ[:, :] = False
         low[:, :] = False
-        a0 = np.inf
-        for i in range(s, e):
-            a0 = min(a0, across[i])
         L = 0
         for i in range(s, e):
-            ca = int((across[i] - a0) / cell)
+            ca = cols[i]
             rr = int((tq - h[i]) / cell)
             if rr >= 0 and rr < D:
                 occ[rr, ca] = True
@@ -964,8 +963,9 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
         for r in range(kh, min(10, D)):
             nk = min(nk, width[r])
         out[q, 13] = nk / max(hw, cell)
-        # centre of each row: the occupied columns' positions summed as numpy sums them
-        for r in range(D):
+        # centre of each row: the occupied columns' positions summed as numpy sums them (rows
+        # 0 to 9, the ones used)
+        for r in range(min(10, D)):
             for k in range(C):
                 row[k] = (k * cell) if occ[r, k] else 0.0
             cs = 0.0 + pairwise_sum(row, 0, C)
@@ -1015,7 +1015,7 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
             for i in range(s, e):
                 hi_ = h[i]
                 if hi_ >= 0.2 and hi_ <= 0.6:
-                    leg[int((hi_ - 0.2) / cell), int((across[i] - a0) / cell)] = True
+                    leg[int((hi_ - 0.2) / cell), cols[i]] = True
             for r in range(L):
                 n = 1 if leg[r, 0] else 0
                 for k in range(1, C):
@@ -1646,14 +1646,16 @@ def tree_decision(X: NDArray[np.float64], feature: NDArray[np.int64], threshold:
     T = feature.shape[0]
     nint = 2 ** depth - 1
     out = np.empty(N, np.float64)
-    vals = np.empty(T, np.float64)
-    for i in range(N):
-        for t in range(T):
+    vals = np.empty((N, T), np.float64)
+    # tree by tree, the rows side by side (independent walks the CPU overlaps)
+    for t in range(T):
+        for i in range(N):
             node = 0
             for _ in range(depth):
-                node = 2 * node + 1 + (1 if X[i, feature[t, node]] > threshold[t, node] else 0)
-            vals[t] = leaf[t, node - nint]
-        out[i] = base + (0.0 + pairwise_sum_any(vals, 0, T))
+                node = 2 * node + 1 + np.int64(X[i, feature[t, node]] > threshold[t, node])
+            vals[i, t] = leaf[t, node - nint]
+    for i in range(N):
+        out[i] = base + (0.0 + pairwise_sum_any(vals[i], 0, T))
     return out
 
 
