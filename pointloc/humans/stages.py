@@ -16,6 +16,7 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -164,7 +165,7 @@ def as_intrinsics(intrinsics: Any) -> tuple[float, float, float, float]:
         if len(vals) != 4:
             raise InputError(f"intrinsics must be 4 numbers fx, fy, cx, cy, got {len(vals)}")
     fx, fy, cx, cy = (float(v) for v in vals)
-    if not all(np.isfinite([fx, fy, cx, cy])) or fx <= 0 or fy <= 0:
+    if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(cx) and math.isfinite(cy)) or fx <= 0 or fy <= 0:
         raise InputError(f"intrinsics need finite fx, fy > 0, got fx={fx} fy={fy} cx={cx} cy={cy}")
     return fx, fy, cx, cy
 
