@@ -352,10 +352,21 @@ class FloorGrid:
                     np.cumsum(sizes[:-1], out=gstart[1:])
                     mem = member[np.repeat(ok_cluster, np.diff(bounds))]
             if okc.size:
-                fc64 = f.take(mem, axis=0).astype(np.float64)
-                sub, heads, hgroup = head_split_groups(fc64[:, :2], fc64[:, 2], gstart, p.head_min_m, p.head_max_m,
-                                                       p.subcluster_width_m, p.person_radius_m, p.voxel_m,
-                                                       peak_m=p.head_peak_m, kernels=self.kernels)
+                if self.kernels:
+                    # f.take(mem).astype(float64) and its columns in one gather, then
+                    # stages.head_split_groups(kernels=True) on them
+                    fc64, u64, v64, h64 = _K.gather_members(f, mem)
+                    r = int(np.ceil((p.subcluster_width_m / 2 if p.head_peak_m is None else p.head_peak_m)
+                                    / p.voxel_m))
+                    sub, heads, hgroup = _K.head_split_groups(u64, v64, h64, np.ascontiguousarray(gstart, np.int64),
+                                                              float(p.head_min_m), float(p.head_max_m),
+                                                              float(p.subcluster_width_m), float(p.person_radius_m),
+                                                              float(p.voxel_m), r)
+                else:
+                    fc64 = f.take(mem, axis=0).astype(np.float64)
+                    sub, heads, hgroup = head_split_groups(fc64[:, :2], fc64[:, 2], gstart, p.head_min_m,
+                                                           p.head_max_m, p.subcluster_width_m, p.person_radius_m,
+                                                           p.voxel_m, peak_m=p.head_peak_m, kernels=False)
                 if heads.size:
                     fc64[:, 2] -= float(self.d)
                     cp = fc64 @ self.B  # floor frame -> camera frame
@@ -363,25 +374,33 @@ class FloorGrid:
                     nk = int(sub.max()) + 2
                     if self.kernels:
                         order, end_at = _K.share_order(sub.astype(np.int64, copy=False), sizes, nk)
+                        keep_h, nvox, idx = _K.share_segments(order, end_at, hgroup, nk,
+                                                              int(self.grid.min_person_voxels))
+                        if keep_h.size:
+                            allp = cp.take(idx, axis=0).astype(np.float32)
+                            o = 0
+                            for j, nv in zip(keep_h.tolist(), nvox.tolist()):
+                                cands.append((allp[o:o + nv], cp[heads[j]]))
+                                o += nv
                     else:
                         share = np.repeat(np.arange(okc.size), sizes) * nk + (sub + 1)
                         order = stable_order(share)
                         end_at = np.cumsum(np.bincount(share, minlength=okc.size * nk))
-                    first = np.concatenate((np.zeros(1, np.int64), np.flatnonzero(np.diff(hgroup)) + 1))
-                    rank = np.arange(heads.size) - np.repeat(first, np.diff(np.append(first, heads.size)))
-                    segs = []
-                    for j, (hg, rk) in enumerate(zip(hgroup.tolist(), rank.tolist())):
-                        sk = hg * nk + rk + 1
-                        a, b = int(end_at[sk - 1]), int(end_at[sk])
-                        if b - a >= self.grid.min_person_voxels:
-                            segs.append((j, a, b))
-                    if segs:
-                        # all shares in one take (each share is a contiguous slice of it)
-                        allp = cp.take(np.concatenate([order[a:b] for _, a, b in segs]), axis=0).astype(np.float32)
-                        o = 0
-                        for j, a, b in segs:
-                            cands.append((allp[o:o + b - a], cp[heads[j]]))
-                            o += b - a
+                        first = np.concatenate((np.zeros(1, np.int64), np.flatnonzero(np.diff(hgroup)) + 1))
+                        rank = np.arange(heads.size) - np.repeat(first, np.diff(np.append(first, heads.size)))
+                        segs = []
+                        for j, (hg, rk) in enumerate(zip(hgroup.tolist(), rank.tolist())):
+                            sk = hg * nk + rk + 1
+                            a, b = int(end_at[sk - 1]), int(end_at[sk])
+                            if b - a >= self.grid.min_person_voxels:
+                                segs.append((j, a, b))
+                        if segs:
+                            # all shares in one take (each share is a contiguous slice of it)
+                            allp = cp.take(np.concatenate([order[a:b] for _, a, b in segs]), axis=0).astype(np.float32)
+                            o = 0
+                            for j, a, b in segs:
+                                cands.append((allp[o:o + b - a], cp[heads[j]]))
+                                o += b - a
             if keep_debug:
                 fd = f.astype(np.float64)
                 fd[:, 2] -= float(self.d)

@@ -59,6 +59,8 @@ __all__ = [
     "group_order",
     "shape_matrix",
     "score_minima",
+    "gather_members",
+    "share_segments",
     "blas_products_match",
 ]
 
@@ -2418,6 +2420,90 @@ def score_minima(E: NDArray[np.float64], support: NDArray[np.float64]) -> tuple[
     return checks, conf
 
 
+@numba.njit(**_NJIT)
+def gather_members(f: NDArray[np.float32], members: NDArray[np.int64]) -> tuple[
+        NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:  # pragma: no cover - compiled
+    """``f.take(members, axis=0).astype(np.float64)`` and its three columns as contiguous arrays.
+
+    Parameters
+    ----------
+    f : (M, 3) float32
+        Voxel centroids in the floor frame (right, forward, height), metres.
+    members : (J,) int64
+        Voxels to take.
+
+    Returns
+    -------
+    fc : (J, 3) float64
+    u, v, h : (J,) float64
+        Its columns.
+    """
+    J = members.size
+    fc = np.empty((J, 3))
+    u = np.empty(J)
+    v = np.empty(J)
+    h = np.empty(J)
+    for k in range(J):
+        i = members[k]
+        a = np.float64(f[i, 0])
+        b = np.float64(f[i, 1])
+        c = np.float64(f[i, 2])
+        fc[k, 0] = a
+        fc[k, 1] = b
+        fc[k, 2] = c
+        u[k] = a
+        v[k] = b
+        h[k] = c
+    return fc, u, v, h
+
+
+@numba.njit(**_NJIT)
+def share_segments(order: NDArray[np.int64], end_at: NDArray[np.int64], head_group: NDArray[np.int64], nk: int,
+                   min_voxels: int) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
+    """The heads' shares of :meth:`pointloc.humans.floorgrid.FloorGrid.candidates` (from
+    :func:`share_order`): each head's voxels are ``order[end_at[k - 1]:end_at[k]]`` with
+    ``k = group * nk + rank + 1`` (``rank`` its place among its group's heads); the heads with at
+    least ``min_voxels`` are kept.
+
+    Returns
+    -------
+    heads : (S,) int64
+        The kept heads (indices into ``head_group``), in order.
+    sizes : (S,) int64
+        Their voxel counts.
+    idx : (sum sizes,) int64
+        Their voxels, head after head.
+    """
+    K = head_group.size
+    keep = np.empty(K, np.int64)
+    sizes = np.empty(K, np.int64)
+    lo = np.empty(K, np.int64)
+    S = 0
+    total = 0
+    rk = 0
+    for j in range(K):
+        if j > 0 and head_group[j] == head_group[j - 1]:
+            rk += 1
+        else:
+            rk = 0
+        sk = head_group[j] * nk + rk + 1
+        a = end_at[sk - 1]
+        b = end_at[sk]
+        if b - a >= min_voxels:
+            keep[S] = j
+            sizes[S] = b - a
+            lo[S] = a
+            S += 1
+            total += b - a
+    idx = np.empty(total, np.int64)
+    o = 0
+    for t in range(S):
+        for k in range(sizes[t]):
+            idx[o + k] = order[lo[t] + k]
+        o += sizes[t]
+    return keep[:S].copy(), sizes[:S].copy(), idx
+
+
 _BLAS_OK: list[bool] = []
 
 
@@ -2457,4 +2543,6 @@ def _warm_up_glue() -> None:
     shape_matrix(hh, hh.copy(), hh.copy(), np.arange(12), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8),
                  np.ones(1), 0.05, 25)
     score_minima(np.ones((1, 12)), np.ones(1))
+    gather_members(np.ones((3, 3), np.float32), np.arange(3))
+    share_segments(np.arange(3), np.arange(3), np.zeros(1, np.int64), 2, 1)
     blas_products_match()
