@@ -414,8 +414,7 @@ class PeopleDetector:
             depth_scale = getattr(self.intrinsics, "depth_scale", None)
         d = np.asarray(depth)
         if d.dtype == np.float32 and d.ndim == 2 and d.size:
-            z = d  # NaN / <= 0 are rejected by the masks below
-            S.check_depth(d[:1, :1], None)  # dtype/shape checks only
+            z = d  # NaN / <= 0 are rejected by the masks below (check_depth has nothing to reject here)
             self._check_intrinsics(d.shape)
         else:
             z = S.check_depth(d, self.intrinsics, depth_scale)
@@ -495,7 +494,6 @@ class PeopleDetector:
 
     # ------------------------------------------------------------------ internals
     def _check_intrinsics(self, shape: tuple[int, ...]) -> None:
-        S.check_depth(np.zeros((1, 1), np.float32), None)
         fx, fy, cx, cy = S.as_intrinsics(self.intrinsics)
         h, w = shape
         w_i, h_i = getattr(self.intrinsics, "width", None), getattr(self.intrinsics, "height", None)
