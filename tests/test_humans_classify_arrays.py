@@ -3,7 +3,8 @@
 ``PeopleDetector._classify_arrays`` (the boosted-trees path with ``kernels``) holds a frame's
 measures as one (candidates, measures) array; its pieces
 (:func:`pointloc.humans.shape.shape_feature_matrix` with the kernels
-:func:`~pointloc.humans.kernels.shape_axes`, :func:`~pointloc.humans.kernels.plane_heights` and
+:func:`~pointloc.humans.kernels.floor_frame`, :func:`~pointloc.humans.kernels.shape_axes`,
+:func:`~pointloc.humans.kernels.plane_heights`, :func:`~pointloc.humans.kernels.row_norms` and
 :func:`~pointloc.humans.kernels.shape_matrix`, and
 :func:`~pointloc.humans.shape.shape_score_matrix` with
 :func:`~pointloc.humans.kernels.score_minima`) must give what the dict path gives, bit for
@@ -76,9 +77,12 @@ def test_axes_and_heights_equal_numpy_products(frame_candidates) -> None:
         heads = np.array([h for _, h in cands], np.float64)
         ref = np.array([(h[None] @ c[:3] + c[3])[0] for h in heads])
         np.testing.assert_array_equal(K.plane_heights(heads, c), ref)
+        np.testing.assert_array_equal(K.row_norms(heads), [np.sqrt(h.dot(h)) for h in heads])
         cnt = np.array([len(p) for p, _ in cands], np.int64)
         starts = np.r_[0, np.cumsum(cnt)[:-1]].astype(np.int64)
-        F = np.concatenate([p for p, _ in cands]).astype(np.float64) @ floor_basis(floor).T
+        P = np.concatenate([p for p, _ in cands]).astype(np.float64)
+        F = P @ floor_basis(floor).T
+        np.testing.assert_array_equal(K.floor_frame(P, floor_basis(floor)), F)
         across, along, ranges = K.shape_axes(F, starts, cnt)
         order = K.group_order(np.argsort(across), starts, cnt)
         for q, (s, n) in enumerate(zip(starts.tolist(), cnt.tolist())):

@@ -699,7 +699,13 @@ class PeopleDetector:
                                          np.ascontiguousarray(IM[:, _IM_SH_W]), kl, 0.35, 0.3)
         if not done.all():
             return None
-        ctx = self._context(heads, fpos)
+        if all(isinstance(h, np.ndarray) and h.ndim == 1 and h.dtype == np.float64 for h in heads):
+            # _context's sigma_z of each head's range (sqrt(hd.dot(hd)), row_norms: the same values)
+            rh = _K.row_norms(H)
+            ctx = context_features(z, (fx, fy, cx, cy), floor, heads, fpos,
+                                   rh * rh * lim.disparity_sigma_px / lim.fb_px_m, kernels=True)
+        else:
+            ctx = self._context(heads, fpos)
         ckeys = tuple(ctx[0])
         if any(tuple(d) != ckeys for d in ctx):
             return None

@@ -56,6 +56,8 @@ __all__ = [
     "warm_up",
     "plane_heights",
     "shape_axes",
+    "floor_frame",
+    "row_norms",
     "group_order",
     "shape_matrix",
     "score_minima",
@@ -2504,11 +2506,34 @@ def share_segments(order: NDArray[np.int64], end_at: NDArray[np.int64], head_gro
     return keep[:S].copy(), sizes[:S].copy(), idx
 
 
+@numba.njit(**_NJIT)
+def floor_frame(P: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """``P @ B.T`` for (N, 3) points and a (3, 3) basis with numpy's (OpenBLAS ``dgemm``) rounding
+    for ``N >= 2``: each entry a fused chain over the three products."""
+    N = P.shape[0]
+    out = np.empty((N, 3))
+    for i in range(N):
+        for j in range(3):
+            out[i, j] = _dot3(P[i, 0], P[i, 1], P[i, 2], B[j, 0], B[j, 1], B[j, 2])
+    return out
+
+
+@numba.njit(**_NJIT)
+def row_norms(X: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """``math.sqrt(x.dot(x))`` of each row of (G, 3) float64 (numpy's ``ddot`` rounding)."""
+    G = X.shape[0]
+    out = np.empty(G)
+    for i in range(G):
+        out[i] = np.sqrt(_dot3(X[i, 0], X[i, 1], X[i, 2], X[i, 0], X[i, 1], X[i, 2]))
+    return out
+
+
 _BLAS_OK: list[bool] = []
 
 
 def blas_products_match() -> bool:
-    """True when :func:`shape_axes` and :func:`plane_heights` give numpy's products bit for bit
+    """True when :func:`shape_axes`, :func:`plane_heights`, :func:`floor_frame` and
+    :func:`row_norms` give numpy's products bit for bit
     here (checked once per process on random probes; False: the callers use numpy)."""
     if not _BLAS_OK:
         rng = np.random.default_rng(12345)
@@ -2531,12 +2556,21 @@ def blas_products_match() -> bool:
             w = np.array([-v[1], v[0]])
             ok &= bool(np.array_equal(f2 @ w, ac[s:s + n]) and np.array_equal(f2 @ v, al[s:s + n])
                        and r == float(np.hypot(*c2)) and np.array_equal(np.sort(ac[s:s + n]), ac[order[s:s + n]]))
+        for n in (2, 3, 17, 300, 2500):
+            Pn = (rng.normal(size=(n, 3)) * 3.0).astype(np.float32).astype(np.float64)
+            Bn = rng.normal(size=(3, 3))
+            ok &= bool(np.array_equal(floor_frame(Pn, Bn), Pn @ Bn.T))
+        import math
+
+        ok &= all(row_norms(X)[i] == math.sqrt(float(X[i].dot(X[i]))) for i in range(len(X)))
         _BLAS_OK.append(ok)
     return _BLAS_OK[0]
 
 
 def _warm_up_glue() -> None:
     plane_heights(np.ones((2, 3)), np.ones(4))
+    floor_frame(np.ones((2, 3)), np.ones((3, 3)))
+    row_norms(np.ones((2, 3)))
     shape_axes(np.ones((3, 3)), np.zeros(1, np.int64), np.full(1, 3))
     group_order(np.arange(3), np.zeros(1, np.int64), np.full(1, 3))
     hh = np.linspace(0.0, 1.8, 12)

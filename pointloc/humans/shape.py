@@ -1286,14 +1286,16 @@ def shape_feature_matrix(
     same values, as (keys, (G, K) float64) with row ``i`` holding candidate ``i``'s measures in
     the order of its dict, without building the dicts.
 
-    The per-candidate axes (centroid, range, across and along products, across order) and the
-    head-top heights come from :func:`pointloc.humans.kernels.shape_axes` and
-    :func:`pointloc.humans.kernels.plane_heights` (numpy's products bit for bit). Returns None
+    The floor-frame points, the per-candidate axes (centroid, range, across and along products)
+    and the head-top heights come from :func:`pointloc.humans.kernels.floor_frame`,
+    :func:`~pointloc.humans.kernels.shape_axes` and :func:`~pointloc.humans.kernels.plane_heights`
+    (numpy's products bit for bit), the measures from :func:`~pointloc.humans.kernels.shape_matrix`. Returns None
     when that does not hold here (:func:`pointloc.humans.kernels.blas_products_match`), when
     there are no candidates, or when a candidate is outside the common case (no points, or a
     head top below 1.2 m): the caller then uses :func:`shape_features_batch`.
     """
-    from .kernels import PROFILE_GROUP_COLUMNS, blas_products_match, plane_heights, shape_axes, shape_matrix
+    from .kernels import (PROFILE_GROUP_COLUMNS, blas_products_match, floor_frame, plane_heights, shape_axes,
+                          shape_matrix)
 
     G = len(points)
     if G == 0 or not blas_products_match():
@@ -1308,7 +1310,7 @@ def shape_feature_matrix(
     starts = np.zeros(G, np.int64)
     np.cumsum(cnt[:-1], out=starts[1:])
     P = (np.concatenate(points) if G > 1 else np.asarray(points[0])).astype(np.float64, copy=False)
-    F = P @ floor_basis(floor).T
+    F = floor_frame(P, floor_basis(floor)) if len(P) >= 2 else P @ floor_basis(floor).T
     h = P @ c[:3] + c[3]
     across, along, rs = shape_axes(F, starts, cnt)
     # one sort of all candidates' across values, split by candidate in shape_matrix (ties in
