@@ -153,3 +153,21 @@ def test_classify_arrays_equals_dict_path(frame_candidates) -> None:
                 assert (p.height_m, p.points, p.confidence) == (q.height_m, q.points, q.confidence)
                 assert list(p.features) == list(q.features)
                 assert all(_same(p.features[k], q.features[k]) for k in p.features)
+
+
+def test_detector_with_a_given_floor_equals_dict_path() -> None:
+    """A given floor (never checked, no pixel geometry): the same detections as the dict path."""
+    fr = _frames()[0]
+    ref = PeopleDetector(fr.intrinsics)
+    ref.detect(fr.depth, fr.color)
+    out = []
+    for arrays in (True, False):
+        det = PeopleDetector(fr.intrinsics, floor=ref.floor)
+        if not arrays:
+            det._classify_arrays = lambda c: None
+        out.append(det.detect(fr.depth, fr.color))
+    a, b = out
+    assert (a.count, len(a.rejected)) == (b.count, len(b.rejected))
+    for p, q in zip(a.people + a.rejected, b.people + b.rejected):
+        assert p.confidence == q.confidence and list(p.features) == list(q.features)
+        assert all(_same(p.features[k], q.features[k]) for k in p.features)

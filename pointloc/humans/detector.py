@@ -678,8 +678,9 @@ class PeopleDetector:
         Fp = C - _K.plane_heights(C, floor.coefficients)[:, None] * floor.normal
         H = np.array(heads, np.float64).reshape(G, 3)
         fpos = list(Fp)
-        # depth-image profiles
-        if self._z is None or self.intrinsics is None:
+        # depth-image profiles (and the support checks, which _support skips without the pixel
+        # geometry: a given floor, never checked)
+        if self._z is None or self.intrinsics is None or "ku" not in self._geom:
             return None
         fx, fy, cx, cy = self._pixel_intrinsics()
         lim = self.shape_limits
