@@ -5,7 +5,9 @@ whole-frame conversion of :func:`pointloc.humans.stages.depth_to_points`) writte
 loops over the pixels or points, so that a stage costs one pass over its data instead of a
 dozen numpy passes and temporaries. Every kernel returns *exactly* what the numpy version in
 :mod:`pointloc.humans.fastgrid` / :mod:`pointloc.humans.stages` returns: the same float32
-operations in the same order (no fast-math, so no fused multiply-adds or reassociation), the
+operations in the same order (no fast-math, so no fused multiply-adds or reassociation; the
+classification glue at the end fuses exactly where OpenBLAS does, to give numpy's matrix
+products, and checks that at run time, :func:`blas_products_match`), the
 same float64 sums in point order (as ``np.bincount`` takes them) and the same numbering of
 voxels and components; ``tests/test_humans_speed.py`` checks each against its numpy twin.
 
