@@ -5,7 +5,9 @@ whole-frame conversion of :func:`pointloc.humans.stages.depth_to_points`) writte
 loops over the pixels or points, so that a stage costs one pass over its data instead of a
 dozen numpy passes and temporaries. Every kernel returns *exactly* what the numpy version in
 :mod:`pointloc.humans.fastgrid` / :mod:`pointloc.humans.stages` returns: the same float32
-operations in the same order (no fast-math, so no fused multiply-adds or reassociation), the
+operations in the same order (no fast-math, so no fused multiply-adds or reassociation; the
+classification glue at the end fuses exactly where OpenBLAS does, to give numpy's matrix
+products, and checks that at run time, :func:`blas_products_match`), the
 same float64 sums in point order (as ``np.bincount`` takes them) and the same numbering of
 voxels and components; ``tests/test_humans_speed.py`` checks each against its numpy twin.
 
@@ -22,6 +24,7 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 from __future__ import annotations
 
 import numba
+import numba.extending
 import numpy as np
 from numpy.typing import NDArray
 
@@ -54,6 +57,16 @@ __all__ = [
     "support_checks",
     "neighbours",
     "warm_up",
+    "plane_heights",
+    "shape_axes",
+    "floor_frame",
+    "row_norms",
+    "group_order",
+    "shape_matrix",
+    "score_minima",
+    "gather_members",
+    "share_segments",
+    "blas_products_match",
 ]
 
 _NJIT = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
@@ -675,6 +688,10 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
     tv = np.empty(nmax, np.float64)  # torso values, sorted
     hv = np.empty(nmax, np.float64)  # head-band values, sorted
     sa = np.empty(nmax, np.float64)  # all values, sorted
+    nsmax = 1
+    for q in range(G):
+        nsmax = max(nsmax, ns[q])
+    occ = np.zeros(nsmax, np.bool_)
     for q in range(G):
         s = starts[q]
         n = counts[q]
@@ -682,37 +699,38 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
         tq = top[q]
         t_lo = 0.45 * tq
         t_hi = 0.8 * tq
-        ntorso = 0
-        for i in range(s, e):
-            if h[i] >= t_lo and h[i] <= t_hi:
-                ntorso += 1
-        few = ntorso < 5
         hb = tq - 0.18
         s_lo = tq - 0.45
         s_hi = tq - 0.28
-        tc = 0
-        hc = 0
-        for p in range(n):
-            i = order[s + p]
-            a = across[i]
-            sa[p] = a
-            hi_ = h[i]
-            if few or (hi_ >= t_lo and hi_ <= t_hi):
-                tv[tc] = a
-                tc += 1
-            if hi_ >= hb:
-                hv[hc] = a
-                hc += 1
-        width = _nearest_rank_extent(tv, 0, tc, 3.0, 97.0) + cell
-        # head and shoulder bands: extremes and counts
+        lo_s = min(0.5, 0.3 * tq)
+        nsq = ns[q]
+        for k in range(nsq):
+            occ[k] = False
+        # one pass: band counts and extremes (head, shoulders, torso, top, cap, legs), the
+        # lowest point and the occupied 10 cm coverage slices (counts, extremes and flags: the
+        # same values in any order)
+        ntorso = 0
         hmax, hmin, smax, smin = -np.inf, np.inf, -np.inf, np.inf
+        tmax, tmin, pmax, pmin, cmax, cmin, lmax, lmin = -np.inf, np.inf, -np.inf, np.inf, -np.inf, np.inf, -np.inf, np.inf
         scnt = 0
+        pcnt = 0
+        ccnt = 0
+        lcnt = 0
         low = np.inf
+        p_lo = tq - 0.06
+        c_lo = tq - 0.22
+        c_hi = tq - 0.10
         for i in range(s, e):
             hi_ = h[i]
             a = across[i]
             if hi_ < low:
                 low = hi_
+            if hi_ >= t_lo and hi_ <= t_hi:
+                ntorso += 1
+                if a > tmax:
+                    tmax = a
+                if a < tmin:
+                    tmin = a
             if hi_ >= hb:
                 if a > hmax:
                     hmax = a
@@ -724,19 +742,47 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
                     smax = a
                 if a < smin:
                     smin = a
+            if hi_ >= p_lo and hi_ <= tq:
+                pcnt += 1
+                if a > pmax:
+                    pmax = a
+                if a < pmin:
+                    pmin = a
+            if hi_ >= c_lo and hi_ <= c_hi:
+                ccnt += 1
+                if a > cmax:
+                    cmax = a
+                if a < cmin:
+                    cmin = a
+            if hi_ >= 0.25 and hi_ <= 0.55:
+                lcnt += 1
+                if a > lmax:
+                    lmax = a
+                if a < lmin:
+                    lmin = a
+            if hi_ >= lo_s:
+                k = int(np.floor((hi_ - lo_s) / 0.10))
+                if k >= 0 and k < nsq:
+                    occ[k] = True
+        few = ntorso < 5
+        tc = 0
+        hc = 0
+        for p in range(n):
+            i = order[s + p]
+            a = across[i]
+            sa[p] = a
+            hi_ = h[i]
+            # branch-free compaction (in across order the heights are unpredictable)
+            tv[tc] = a
+            tc += few | ((hi_ >= t_lo) & (hi_ <= t_hi))
+            hv[hc] = a
+            hc += hi_ >= hb
+        width = _nearest_rank_extent(tv, 0, tc, 3.0, 97.0) + cell
         head_w = (hmax - hmin if hc >= 2 else 0.0) + cell
         sh_w = (smax - smin if scnt >= 2 else 0.0) + cell
         if scnt == 0:
             sh_w = head_w
         # coverage: occupied 10 cm slices from min(0.5, 0.3 top) to the top
-        lo_s = min(0.5, 0.3 * tq)
-        nsq = ns[q]
-        occ = np.zeros(max(nsq, 1), np.bool_)
-        for i in range(s, e):
-            if h[i] >= lo_s:
-                k = int(np.floor((h[i] - lo_s) / 0.10))
-                if k >= 0 and k < nsq:
-                    occ[k] = True
         nocc = 0
         for k in range(nsq):
             nocc += occ[k]
@@ -767,10 +813,11 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
         out[q, 2] = sh_w
         out[q, 3] = coverage
         out[q, 4] = fill
-        out[q, 5] = _band_width(h, across, s, e, tq - 0.06, tq, cell)
-        out[q, 6] = _band_width(h, across, s, e, tq - 0.22, tq - 0.10, cell)
-        out[q, 7] = _band_width(h, across, s, e, 0.25, 0.55, cell)
-        out[q, 8] = _band_width(h, across, s, e, t_lo, t_hi, cell)
+        # the band widths of _band_width (NaN below two points)
+        out[q, 5] = pmax - pmin + cell if pcnt >= 2 else np.nan
+        out[q, 6] = cmax - cmin + cell if ccnt >= 2 else np.nan
+        out[q, 7] = lmax - lmin + cell if lcnt >= 2 else np.nan
+        out[q, 8] = tmax - tmin + cell if ntorso >= 2 else np.nan
         out[q, 9] = hc
         out[q, 10] = abs(_median_sorted(hv, 0, hc) - _median_sorted(tv, 0, tc)) if hc > 0 else 1.0
         out[q, 11] = _median_sorted(sa, 0, n)
@@ -855,8 +902,10 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
         than 128 profile columns (the caller then uses ``shape._profile_batch``).
     """
     G = starts.size
-    # the common column count of all candidates (numpy's padded grid), and the leg rows
+    # the common column count of all candidates (numpy's padded grid), and the leg rows; each
+    # point's column (kept for the passes below)
     C = 1
+    cols = np.empty(across.size, np.int64)
     for q in range(G):
         s = starts[q]
         a0 = np.inf
@@ -865,6 +914,7 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
         mx = 0
         for i in range(s, s + counts[q]):
             ca = int((across[i] - a0) / cell)
+            cols[i] = ca
             mx = max(mx, ca)
         C = max(C, mx + 1) if q > 0 else mx + 1
     if C > 128:  # wider than numpy's pairwise block: the caller uses numpy
@@ -886,12 +936,9 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
         tq = top[q]
         occ[:, :] = False
         low[:, :] = False
-        a0 = np.inf
-        for i in range(s, e):
-            a0 = min(a0, across[i])
         L = 0
         for i in range(s, e):
-            ca = int((across[i] - a0) / cell)
+            ca = cols[i]
             rr = int((tq - h[i]) / cell)
             if rr >= 0 and rr < D:
                 occ[rr, ca] = True
@@ -923,8 +970,9 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
         for r in range(kh, min(10, D)):
             nk = min(nk, width[r])
         out[q, 13] = nk / max(hw, cell)
-        # centre of each row: the occupied columns' positions summed as numpy sums them
-        for r in range(D):
+        # centre of each row: the occupied columns' positions summed as numpy sums them (rows
+        # 0 to 9, the ones used)
+        for r in range(min(10, D)):
             for k in range(C):
                 row[k] = (k * cell) if occ[r, k] else 0.0
             cs = 0.0 + pairwise_sum(row, 0, C)
@@ -974,7 +1022,7 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
             for i in range(s, e):
                 hi_ = h[i]
                 if hi_ >= 0.2 and hi_ <= 0.6:
-                    leg[int((hi_ - 0.2) / cell), int((across[i] - a0) / cell)] = True
+                    leg[int((hi_ - 0.2) / cell), cols[i]] = True
             for r in range(L):
                 n = 1 if leg[r, 0] else 0
                 for k in range(1, C):
@@ -1451,13 +1499,13 @@ def support_check(pts: NDArray[np.float32], z: NDArray[np.float32], fx: float, f
             if vv > vmax:
                 vmax = vv
             k += 1
-    zs.sort()
+    # the order statistics by selection (the values a sort gives, without sorting)
     h = n // 2
+    zs = np.partition(zs, h)
     if n % 2 == 1:
         zc = np.float64(zs[h])
     else:
-        zc = np.float64((zs[h - 1] + zs[h]) / np.float32(2.0))
-    u.sort()
+        zc = np.float64((zs[:h].max() + zs[h]) / np.float32(2.0))
     lims = np.empty(2, np.int64)
     for t in range(2):
         q = 25.0 if t == 0 else 75.0
@@ -1465,8 +1513,9 @@ def support_check(pts: NDArray[np.float32], z: NDArray[np.float32], fx: float, f
         i0 = min(max(int(np.floor(pos)), 0), n - 1)
         j0 = min(i0 + 1, n - 1)
         f = pos - i0
+        u = np.partition(u, i0)
         a = u[i0]
-        b = u[j0]
+        b = u[i0 + 1:].min() if j0 > i0 else a
         d = b - a
         val = b - d * (1.0 - f) if f >= 0.5 else a + d * f
         lims[t] = np.int64(np.rint(val))
@@ -1604,14 +1653,16 @@ def tree_decision(X: NDArray[np.float64], feature: NDArray[np.int64], threshold:
     T = feature.shape[0]
     nint = 2 ** depth - 1
     out = np.empty(N, np.float64)
-    vals = np.empty(T, np.float64)
-    for i in range(N):
-        for t in range(T):
+    vals = np.empty((N, T), np.float64)
+    # tree by tree, the rows side by side (independent walks the CPU overlaps)
+    for t in range(T):
+        for i in range(N):
             node = 0
             for _ in range(depth):
-                node = 2 * node + 1 + (1 if X[i, feature[t, node]] > threshold[t, node] else 0)
-            vals[t] = leaf[t, node - nint]
-        out[i] = base + (0.0 + pairwise_sum_any(vals, 0, T))
+                node = 2 * node + 1 + np.int64(X[i, feature[t, node]] > threshold[t, node])
+            vals[i, t] = leaf[t, node - nint]
+    for i in range(N):
+        out[i] = base + (0.0 + pairwise_sum_any(vals[i], 0, T))
     return out
 
 
@@ -2107,6 +2158,7 @@ def warm_up() -> None:
                    np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3)
     neighbours(np.ones((2, 3)), 0.8, 3.0)
     mask_depth_edges(dep, 0.06, 0.0, np.empty_like(dep))
+    _warm_up_glue()
 
 
 @numba.njit(**_NJIT)
@@ -2194,3 +2246,428 @@ def mask_depth_edges(z: NDArray[np.float32], ratio: float, per_m: float, out: ND
             t = r if r > qv else qv
             edge = (v > 0) & (v < pinf) & (mx - mn > t * v)
             orow[j] = nan if edge else v
+
+
+# ---------------------------------------------------------------------- classification glue
+# The products below reproduce numpy's matrix products as OpenBLAS takes them on this
+# machine: a fused multiply-add where BLAS uses one (``llvm.fma``, exactly rounded; never
+# from fast-math). :func:`blas_products_match` checks the model against numpy at run time and
+# the callers fall back to numpy when it does not hold (another BLAS or CPU).
+
+@numba.extending.intrinsic
+def _fma(typingctx, a, b, c):  # pragma: no cover - compiled
+    """``a * b + c`` rounded once (float64)."""
+    sig = numba.core.types.float64(numba.core.types.float64, numba.core.types.float64, numba.core.types.float64)
+
+    def codegen(context, builder, signature, args):
+        from llvmlite import ir
+
+        d = ir.DoubleType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+@numba.njit(**_NJIT)
+def _dot3(x0: float, x1: float, x2: float, c0: float, c1: float, c2: float) -> float:  # pragma: no cover - compiled
+    """``(x[None] @ c)[0]`` of a float64 3-vector as numpy (OpenBLAS) takes it."""
+    return _fma(x2, c2, _fma(x1, c1, x0 * c0))
+
+
+@numba.njit(**_NJIT)
+def plane_heights(X: NDArray[np.float64], c: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """Per row ``(X[i][None] @ c[:3] + c[3])[0]``: each row's height above the plane ``c``,
+    with the rounding of one (1, 3) numpy product per row (not a stacked product's).
+
+    Parameters
+    ----------
+    X : (G, 3) float64
+        Points, camera frame, metres.
+    c : (4,) float64
+        Plane coefficients (unit normal, offset).
+
+    Returns
+    -------
+    (G,) float64
+    """
+    G = X.shape[0]
+    out = np.empty(G)
+    for i in range(G):
+        out[i] = _dot3(X[i, 0], X[i, 1], X[i, 2], c[0], c[1], c[2]) + c[3]
+    return out
+
+
+@numba.njit(**_NJIT)
+def shape_axes(F: NDArray[np.float64], starts: NDArray[np.int64],
+               counts: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                   NDArray[np.float64]]:  # pragma: no cover - compiled
+    """The per-candidate axes of :func:`pointloc.humans.shape.shape_features_batch` in one pass:
+    each candidate's floor-plane centroid (sums in point order), its range ``np.hypot``, the
+    along (``v``) and across (``w``) directions, every point's across and along coordinates as
+    the numpy matrix-vector products ``F[s:e, :2] @ w`` take them.
+
+    Parameters
+    ----------
+    F : (N, 3) float64
+        The candidates' points in the floor frame, concatenated.
+    starts, counts : (G,) int64
+        Each candidate's first point and number of points (non-empty).
+
+    Returns
+    -------
+    across, along : (N,) float64
+    ranges : (G,) float64
+        Horizontal distance of each candidate's centroid from the camera, metres.
+    """
+    G = starts.size
+    N = F.shape[0]
+    across = np.empty(N)
+    along = np.empty(N)
+    ranges = np.empty(G)
+    for q in range(G):
+        s = starts[q]
+        n = counts[q]
+        a = 0.0
+        b = 0.0
+        for i in range(s, s + n):
+            a += F[i, 0]
+            b += F[i, 1]
+        c0 = a / n
+        c1 = b / n
+        r = np.hypot(c0, c1)
+        ranges[q] = r
+        if r > 1e-6:
+            v0 = c0 / r
+            v1 = c1 / r
+        else:
+            v0 = 0.0
+            v1 = 1.0
+        w0 = -v1
+        w1 = v0
+        if n == 1:  # a one-row product is a dot product: the other fused order
+            across[s] = _fma(F[s, 1], w1, F[s, 0] * w0)
+            along[s] = _fma(F[s, 1], v1, F[s, 0] * v0)
+        else:
+            for i in range(s, s + n):
+                across[i] = _fma(F[i, 0], w0, F[i, 1] * w1)
+                along[i] = _fma(F[i, 0], v0, F[i, 1] * v1)
+    return across, along, ranges
+
+
+@numba.njit(**_NJIT)
+def group_order(flat_order: NDArray[np.int64], starts: NDArray[np.int64],
+                counts: NDArray[np.int64]) -> NDArray[np.int64]:  # pragma: no cover - compiled
+    """Each group's indices in the order of ``flat_order`` (a sort of all groups' values at
+    once): a stable partition by group, so every group's points come out sorted by value.
+
+    Parameters
+    ----------
+    flat_order : (N,) int64
+        ``np.argsort`` of the concatenated values.
+    starts, counts : (G,) int64
+        Each group's first index and size.
+
+    Returns
+    -------
+    (N,) int64
+        Global indices, group by group, each group's in increasing value.
+    """
+    G = starts.size
+    N = flat_order.size
+    grp = np.empty(N, np.int64)
+    for q in range(G):
+        for i in range(starts[q], starts[q] + counts[q]):
+            grp[i] = q
+    fill = starts.copy()
+    out = np.empty(N, np.int64)
+    for k in range(N):
+        i = flat_order[k]
+        q = grp[i]
+        out[fill[q]] = i
+        fill[q] += 1
+    return out
+
+
+@numba.njit(**_NJIT)
+def shape_matrix(h: NDArray[np.float64], across: NDArray[np.float64], along: NDArray[np.float64],
+                 flat_order: NDArray[np.int64], starts: NDArray[np.int64], counts: NDArray[np.int64],
+                 top: NDArray[np.float64], ranges: NDArray[np.float64], cell: float,
+                 rows_full: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:  # pragma: no cover - compiled
+    """The rows of :func:`pointloc.humans.shape.shape_feature_matrix` in one call: the torso
+    depths (:func:`torso_depth`), the grouped measures (:func:`shape_groups`), the silhouette
+    profiles (:func:`profile_groups`) and the ratios of ``shape._shape_features_grouped``, with
+    the same float operations.
+
+    Parameters
+    ----------
+    h, across, along : (N,) float64
+        The candidates' heights above the floor, across- and along-view coordinates, metres.
+    flat_order : (N,) int64
+        ``np.argsort(across)`` (all candidates at once).
+    starts, counts : (G,) int64
+        Each candidate's first point and number of points.
+    top, ranges : (G,) float64
+        Head-top heights and horizontal ranges, metres.
+    cell : float
+        Voxel edge, metres.
+    rows_full : int
+        Profile rows (``int(1.2 / cell) + 1``).
+
+    Returns
+    -------
+    M : (G, 17 + 22) float64
+        ``shape._BATCH_KEYS`` then :data:`PROFILE_GROUP_COLUMNS`; the ``spread_m`` column
+        (7) is left for the caller (``np.add.reduceat`` of ``sq``).
+    sq : (N,) float64
+        ``(across - median across of its candidate) ** 2``.
+    """
+    G = starts.size
+    oa = group_order(flat_order, starts, counts)
+    depth = torso_depth(h, along, starts, counts, top)
+    ns = np.empty(G, np.int64)
+    for q in range(G):
+        lo_s = min(0.5, 0.3 * top[q])
+        ns[q] = np.int64(max(np.ceil((top[q] - lo_s) / 0.10), 0.0))
+    SG = shape_groups(h, across, oa, starts, counts, top, ns, cell)
+    PG = profile_groups(across, h, starts, counts, top, cell, rows_full)
+    M = np.empty((G, 17 + PG.shape[1]))
+    sq = np.empty(across.size)
+    for q in range(G):
+        med = SG[q, 11]
+        for i in range(starts[q], starts[q] + counts[q]):
+            d = across[i] - med
+            sq[i] = d * d
+        width, head_w, sh_w, coverage, fill = SG[q, 0], SG[q, 1], SG[q, 2], SG[q, 3], SG[q, 4]
+        top_w, cap_w, leg_w, torso_w = SG[q, 5], SG[q, 6], SG[q, 7], SG[q, 8]
+        M[q, 0] = top[q]
+        M[q, 1] = width
+        M[q, 2] = depth[q]
+        M[q, 3] = head_w
+        M[q, 4] = sh_w
+        M[q, 5] = head_w / max(sh_w, 1e-6)
+        M[q, 6] = coverage
+        M[q, 7] = 0.0
+        M[q, 8] = fill
+        M[q, 9] = SG[q, 12]
+        M[q, 10] = top_w / cap_w if np.isfinite(top_w) and np.isfinite(cap_w) else 1.0
+        M[q, 11] = leg_w / torso_w if np.isfinite(leg_w) and np.isfinite(torso_w) else 0.6
+        M[q, 12] = leg_w if np.isfinite(leg_w) else 0.2
+        M[q, 13] = np.float64(np.int64(SG[q, 9]))
+        M[q, 14] = SG[q, 10]
+        M[q, 15] = ranges[q]
+        M[q, 16] = np.float64(counts[q])
+        for k in range(PG.shape[1]):
+            M[q, 17 + k] = PG[q, k]
+    return M, sq
+
+
+@numba.njit(**_NJIT)
+def score_minima(E: NDArray[np.float64], support: NDArray[np.float64]) -> tuple[
+        NDArray[np.float64], NDArray[np.float64]]:  # pragma: no cover - compiled
+    """The checks and confidence of :func:`pointloc.humans.shape.shape_score` from its logistic
+    steps: Python's ``min`` of each check's steps and of all checks (the first of the smallest,
+    as ``shape._first_min``).
+
+    Parameters
+    ----------
+    E : (G, 12) float64
+        The steps in :data:`pointloc.humans.shape.SCORE_STEPS` order.
+    support : (G,) float64
+
+    Returns
+    -------
+    checks : (G, 9) float64
+        :data:`pointloc.humans.shape.SCORE_CHECKS` order.
+    conf : (G,) float64
+    """
+    G = E.shape[0]
+    checks = np.empty((G, 9))
+    conf = np.empty(G)
+    for q in range(G):
+        w = E[q, 0]
+        if E[q, 1] < w:
+            w = E[q, 1]
+        hd = E[q, 3]
+        if E[q, 4] < hd:
+            hd = E[q, 4]
+        if E[q, 5] < hd:
+            hd = E[q, 5]
+        hs = E[q, 9]
+        if E[q, 10] < hs:
+            hs = E[q, 10]
+        checks[q, 0] = w
+        checks[q, 1] = E[q, 2]
+        checks[q, 2] = hd
+        checks[q, 3] = E[q, 6]
+        checks[q, 4] = E[q, 7]
+        checks[q, 5] = E[q, 8]
+        checks[q, 6] = hs
+        checks[q, 7] = E[q, 11]
+        checks[q, 8] = support[q]
+        m = checks[q, 0]
+        for k in range(1, 9):
+            if checks[q, k] < m:
+                m = checks[q, k]
+        conf[q] = m
+    return checks, conf
+
+
+@numba.njit(**_NJIT)
+def gather_members(f: NDArray[np.float32], members: NDArray[np.int64]) -> tuple[
+        NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:  # pragma: no cover - compiled
+    """``f.take(members, axis=0).astype(np.float64)`` and its three columns as contiguous arrays.
+
+    Parameters
+    ----------
+    f : (M, 3) float32
+        Voxel centroids in the floor frame (right, forward, height), metres.
+    members : (J,) int64
+        Voxels to take.
+
+    Returns
+    -------
+    fc : (J, 3) float64
+    u, v, h : (J,) float64
+        Its columns.
+    """
+    J = members.size
+    fc = np.empty((J, 3))
+    u = np.empty(J)
+    v = np.empty(J)
+    h = np.empty(J)
+    for k in range(J):
+        i = members[k]
+        a = np.float64(f[i, 0])
+        b = np.float64(f[i, 1])
+        c = np.float64(f[i, 2])
+        fc[k, 0] = a
+        fc[k, 1] = b
+        fc[k, 2] = c
+        u[k] = a
+        v[k] = b
+        h[k] = c
+    return fc, u, v, h
+
+
+@numba.njit(**_NJIT)
+def share_segments(order: NDArray[np.int64], end_at: NDArray[np.int64], head_group: NDArray[np.int64], nk: int,
+                   min_voxels: int) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
+    """The heads' shares of :meth:`pointloc.humans.floorgrid.FloorGrid.candidates` (from
+    :func:`share_order`): each head's voxels are ``order[end_at[k - 1]:end_at[k]]`` with
+    ``k = group * nk + rank + 1`` (``rank`` its place among its group's heads); the heads with at
+    least ``min_voxels`` are kept.
+
+    Returns
+    -------
+    heads : (S,) int64
+        The kept heads (indices into ``head_group``), in order.
+    sizes : (S,) int64
+        Their voxel counts.
+    idx : (sum sizes,) int64
+        Their voxels, head after head.
+    """
+    K = head_group.size
+    keep = np.empty(K, np.int64)
+    sizes = np.empty(K, np.int64)
+    lo = np.empty(K, np.int64)
+    S = 0
+    total = 0
+    rk = 0
+    for j in range(K):
+        if j > 0 and head_group[j] == head_group[j - 1]:
+            rk += 1
+        else:
+            rk = 0
+        sk = head_group[j] * nk + rk + 1
+        a = end_at[sk - 1]
+        b = end_at[sk]
+        if b - a >= min_voxels:
+            keep[S] = j
+            sizes[S] = b - a
+            lo[S] = a
+            S += 1
+            total += b - a
+    idx = np.empty(total, np.int64)
+    o = 0
+    for t in range(S):
+        for k in range(sizes[t]):
+            idx[o + k] = order[lo[t] + k]
+        o += sizes[t]
+    return keep[:S].copy(), sizes[:S].copy(), idx
+
+
+@numba.njit(**_NJIT)
+def floor_frame(P: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """``P @ B.T`` for (N, 3) points and a (3, 3) basis with numpy's (OpenBLAS ``dgemm``) rounding
+    for ``N >= 2``: each entry a fused chain over the three products."""
+    N = P.shape[0]
+    out = np.empty((N, 3))
+    for i in range(N):
+        for j in range(3):
+            out[i, j] = _dot3(P[i, 0], P[i, 1], P[i, 2], B[j, 0], B[j, 1], B[j, 2])
+    return out
+
+
+@numba.njit(**_NJIT)
+def row_norms(X: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """``math.sqrt(x.dot(x))`` of each row of (G, 3) float64 (numpy's ``ddot`` rounding)."""
+    G = X.shape[0]
+    out = np.empty(G)
+    for i in range(G):
+        out[i] = np.sqrt(_dot3(X[i, 0], X[i, 1], X[i, 2], X[i, 0], X[i, 1], X[i, 2]))
+    return out
+
+
+_BLAS_OK: list[bool] = []
+
+
+def blas_products_match() -> bool:
+    """True when :func:`shape_axes`, :func:`plane_heights`, :func:`floor_frame` and
+    :func:`row_norms` give numpy's products bit for bit
+    here (checked once per process on random probes; False: the callers use numpy)."""
+    if not _BLAS_OK:
+        rng = np.random.default_rng(12345)
+        ok = True
+        c = rng.normal(size=4)
+        c[:3] /= np.sqrt(c[:3] @ c[:3])
+        X = rng.normal(size=(64, 3)) * 3.0
+        ref = np.array([(x[None] @ c[:3] + c[3])[0] for x in X])
+        ok &= bool(np.array_equal(plane_heights(X, c), ref))
+        F = rng.normal(size=(600, 3)) * 3.0
+        cnt = np.array([1, 2, 3, 5, 8, 17, 64, 150, 350], np.int64)
+        st = np.zeros(cnt.size, np.int64)
+        np.cumsum(cnt[:-1], out=st[1:])
+        ac, al, rs = shape_axes(F, st, cnt)
+        order = group_order(np.argsort(ac), st, cnt)
+        for s, n, r in zip(st.tolist(), cnt.tolist(), rs.tolist()):
+            f2 = F[s:s + n, :2]
+            c2 = np.add.reduce(f2, axis=0) / n
+            v = c2 / float(np.hypot(*c2))
+            w = np.array([-v[1], v[0]])
+            ok &= bool(np.array_equal(f2 @ w, ac[s:s + n]) and np.array_equal(f2 @ v, al[s:s + n])
+                       and r == float(np.hypot(*c2)) and np.array_equal(np.sort(ac[s:s + n]), ac[order[s:s + n]]))
+        for n in (2, 3, 17, 300, 2500):
+            Pn = (rng.normal(size=(n, 3)) * 3.0).astype(np.float32).astype(np.float64)
+            Bn = rng.normal(size=(3, 3))
+            ok &= bool(np.array_equal(floor_frame(Pn, Bn), Pn @ Bn.T))
+        import math
+
+        ok &= all(row_norms(X)[i] == math.sqrt(float(X[i].dot(X[i]))) for i in range(len(X)))
+        _BLAS_OK.append(ok)
+    return _BLAS_OK[0]
+
+
+def _warm_up_glue() -> None:
+    plane_heights(np.ones((2, 3)), np.ones(4))
+    floor_frame(np.ones((2, 3)), np.ones((3, 3)))
+    row_norms(np.ones((2, 3)))
+    shape_axes(np.ones((3, 3)), np.zeros(1, np.int64), np.full(1, 3))
+    group_order(np.arange(3), np.zeros(1, np.int64), np.full(1, 3))
+    hh = np.linspace(0.0, 1.8, 12)
+    shape_matrix(hh, hh.copy(), hh.copy(), np.arange(12), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8),
+                 np.ones(1), 0.05, 25)
+    score_minima(np.ones((1, 12)), np.ones(1))
+    gather_members(np.ones((3, 3), np.float32), np.arange(3))
+    share_segments(np.arange(3), np.arange(3), np.zeros(1, np.int64), 2, 1)
+    blas_products_match()
