@@ -198,10 +198,9 @@ def test_depth_edge_kernel_equals_numpy_and_a_3x3_filter():
         frames.append(z)
     for z in frames:
         got = np.empty_like(z)
-        for per_m in (0.02, 0.0):
-            K.mask_depth_edges(z, 0.06, per_m, got)
-            ref = S.mask_depth_edges(z, 0.06, per_m)
-            np.testing.assert_array_equal(got, ref)
+        K.mask_depth_edges(z, 0.06, got)
+        ref = S.mask_depth_edges(z, 0.06)
+        np.testing.assert_array_equal(got, ref)
         # the reference: a 3x3 max / min of the valid depths
         valid = (z > 0) & np.isfinite(z)
         hi = ndi.maximum_filter(np.where(valid, z, -np.inf), 3, mode="nearest")

@@ -472,13 +472,13 @@ class PeopleDetector:
         buffer kept between frames of one size; otherwise
         :func:`pointloc.humans.stages.mask_depth_edges` (the same values).
         """
-        ratio, per_m = float(self.grid.edge_ratio), float(self.grid.edge_ratio_per_m)
+        ratio = float(self.grid.edge_ratio)
         if not (self.kernels and z.dtype == np.float32 and z.flags.c_contiguous):
-            return S.mask_depth_edges(z, ratio, per_m)
+            return S.mask_depth_edges(z, ratio)
         buf = self._edge_buf
         if buf is None or buf.shape != z.shape:
             buf = self._edge_buf = np.empty(z.shape, np.float32)
-        _K.mask_depth_edges(z, ratio, per_m, buf)
+        _K.mask_depth_edges(z, ratio, buf)
         return buf
 
     def detect_points(self, points: ArrayLike, color: NDArray[np.uint8] | None = None) -> Detection:

@@ -91,9 +91,6 @@ class GridParams:
         neighbourhood span more than this fraction of the pixel's depth). The sensor's mixed
         pixels along a step otherwise join a person to whoever or whatever stands behind.
         0 turns the stage off.
-    edge_ratio_per_m : float
-        The fraction grows to this times the depth (1/m) where that is larger (stereo depth
-        noise grows with the square of the depth). 0: the same fraction at every depth.
     """
 
     pixel_step: int = 1
@@ -103,7 +100,6 @@ class GridParams:
     drop_above_head: bool = True
     join_fragments: bool = True
     edge_ratio: float = 0.09
-    edge_ratio_per_m: float = 0.0
 
 
 class FloorGrid:

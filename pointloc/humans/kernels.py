@@ -2157,18 +2157,18 @@ def warm_up() -> None:
     support_checks(np.ones((3, 3), np.float32), np.zeros(1, np.int64), np.full(1, 3), np.zeros(1, np.int64),
                    np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3)
     neighbours(np.ones((2, 3)), 0.8, 3.0)
-    mask_depth_edges(dep, 0.06, 0.0, np.empty_like(dep))
+    mask_depth_edges(dep, 0.06, np.empty_like(dep))
     _warm_up_glue()
 
 
 @numba.njit(**_NJIT)
-def mask_depth_edges(z: NDArray[np.float32], ratio: float, per_m: float, out: NDArray[np.float32]) -> None:  # pragma: no cover - compiled
+def mask_depth_edges(z: NDArray[np.float32], ratio: float, out: NDArray[np.float32]) -> None:  # pragma: no cover - compiled
     """:func:`pointloc.humans.stages.mask_depth_edges` in one pass over the rows, into ``out``.
 
     The 3x3 max and min of the valid depths (``0 < z < inf``; others count as -inf / +inf)
     come from the rows' 3-wide max and min, kept for three rows at a time (branch-free
     selects, which LLVM vectorises); a valid pixel whose neighbourhood spans more than
-    ``max(float32(ratio), float32(per_m) * z) * z`` becomes NaN, every other pixel is copied.
+    ``float32(ratio) * z`` becomes NaN, every other pixel is copied.
 
     Parameters
     ----------
@@ -2176,14 +2176,11 @@ def mask_depth_edges(z: NDArray[np.float32], ratio: float, per_m: float, out: ND
         Depth, metres (NaN, inf, 0 and negative: unknown).
     ratio : float
         Largest spread of the neighbourhood as a fraction of the depth.
-    per_m : float
-        The fraction grows to ``per_m * z`` where that is larger (1/m).
     out : (H, W) float32
         Receives the masked depth (not ``z`` itself).
     """
     H, W = z.shape
     r = np.float32(ratio)
-    q = np.float32(per_m)
     ninf = np.float32(-np.inf)
     pinf = np.float32(np.inf)
     nan = np.float32(np.nan)
@@ -2242,9 +2239,7 @@ def mask_depth_edges(z: NDArray[np.float32], ratio: float, per_m: float, out: ND
             x = x if x < y else y
             mn = x if x < w else w
             v = zr[j]
-            qv = q * v
-            t = r if r > qv else qv
-            edge = (v > 0) & (v < pinf) & (mx - mn > t * v)
+            edge = (v > 0) & (v < pinf) & (mx - mn > r * v)
             orow[j] = nan if edge else v
 
 

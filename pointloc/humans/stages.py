@@ -347,7 +347,7 @@ def _as_cloud(points: ArrayLike, name: str = "points") -> NDArray[np.float32]:
     return p if ok.all() else p[ok]
 
 
-def depth_edges(depth: ArrayLike, ratio: float, per_m: float = 0.0) -> NDArray[np.bool_]:
+def depth_edges(depth: ArrayLike, ratio: float) -> NDArray[np.bool_]:
     """Pixels on a depth step: the valid depths of their 3x3 neighbourhood span more than ``ratio`` of theirs.
 
     Ours (the report has no such stage). Where a near surface ends in front of a far one the
@@ -366,15 +366,12 @@ def depth_edges(depth: ArrayLike, ratio: float, per_m: float = 0.0) -> NDArray[n
     ratio : float
         Largest spread (max - min) of the valid depths in a pixel's 3x3 neighbourhood (itself
         included; neighbours outside the image do not count), as a fraction of its depth.
-    per_m : float
-        The fraction grows to ``per_m * z`` where that is larger (1/m): a stereo camera's depth
-        noise grows with the square of the depth, so far flat surfaces spread more.
 
     Returns
     -------
     (H, W) bool
         True at valid pixels on a step. Computed in float32:
-        ``(max - min) > max(float32(ratio), float32(per_m) * z) * z``.
+        ``(max - min) > float32(ratio) * z``.
     """
     z = np.asarray(depth, np.float32)
     if z.ndim != 2:
@@ -391,13 +388,13 @@ def depth_edges(depth: ArrayLike, ratio: float, per_m: float = 0.0) -> NDArray[n
     r = np.minimum(np.minimum(P[:, :-2], P[:, 1:-1]), P[:, 2:])
     lo = np.minimum(np.minimum(r[:-2], r[1:-1]), r[2:])
     with np.errstate(invalid="ignore"):
-        return valid & ((hi - lo) > np.maximum(np.float32(ratio), np.float32(per_m) * z) * z)
+        return valid & ((hi - lo) > np.float32(ratio) * z)
 
 
-def mask_depth_edges(depth: ArrayLike, ratio: float, per_m: float = 0.0) -> NDArray[np.float32]:
+def mask_depth_edges(depth: ArrayLike, ratio: float) -> NDArray[np.float32]:
     """A float32 copy of ``depth`` with the :func:`depth_edges` pixels set to NaN (unknown)."""
     z = np.array(depth, np.float32)
-    z[depth_edges(z, ratio, per_m)] = np.nan
+    z[depth_edges(z, ratio)] = np.nan
     return z
 
 
