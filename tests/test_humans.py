@@ -290,12 +290,25 @@ def test_grid_chain_matches_report_chain_and_drops_walls():
     boxes = [([-0.8, 2.8, 0.0], [-0.35, 3.1, 1.75]), ([0.5, 4.0, 0.0], [0.9, 4.3, 0.6])]
     depth, coeffs = _raycast_boxes(D435, (1.3, 10.0), boxes)
     rep = PeopleDetector(D435, classifier="none", method="report")
-    # the same candidates as the report's chain when both see the same pixels: the grid
-    # chain's depth-step mask (GridParams.edge_ratio) off here, as the report has none
-    grid = PeopleDetector(D435, classifier="none", method="grid", debug=True, grid=GridParams(edge_ratio=0.0))
+    # the same candidates as the report's chain when both see the same pixels and report the
+    # centroid's foot: the grid chain's depth-step mask and surface offset off here (the
+    # report has neither)
+    plain = GridParams(edge_ratio=0.0, surface_offset_m=0.0)
+    grid = PeopleDetector(D435, classifier="none", method="grid", debug=True, grid=plain)
     rep.detect(depth)
     grid.detect(depth)
     a, b = rep.detect(depth), grid.detect(depth)
+    # the surface offset moves each floor position 6.4 cm farther along the floor, nothing else
+    moved = PeopleDetector(D435, classifier="none", method="grid", grid=GridParams(edge_ratio=0.0))
+    moved.detect(depth)
+    c = moved.detect(depth)
+    assert [p.points for p in c.people] == [p.points for p in b.people]
+    for p, q in zip(b.people, c.people):
+        foot = -grid.floor.d * grid.floor.normal  # the camera's foot on the floor
+        r0, r1 = p.floor_position_m - foot, q.floor_position_m - foot
+        assert np.linalg.norm(r1) - np.linalg.norm(r0) == pytest.approx(0.064, abs=1e-9)
+        np.testing.assert_allclose(np.cross(r0, r1), 0.0, atol=1e-9)  # along the same line
+        assert abs(float(q.floor_position_m @ grid.floor.normal) + grid.floor.d) < 1e-9  # still on the floor
     assert a.clusters == b.clusters == 2
     assert a.count == b.count >= 1
     for p, q in zip(sorted(a.people, key=lambda p: p.points), sorted(b.people, key=lambda p: p.points)):
@@ -307,7 +320,7 @@ def test_grid_chain_matches_report_chain_and_drops_walls():
             ([1.1, 3.0, 0.0], [1.3, 3.3, 1.7])]
     depth, _ = _raycast_boxes(D435, (1.3, 10.0), wall)
     rep = PeopleDetector(D435, classifier="none", method="report")
-    grid = PeopleDetector(D435, classifier="none", method="grid", debug=True)
+    grid = PeopleDetector(D435, classifier="none", method="grid", debug=True, grid=plain)
     ra = [rep.detect(depth) for _ in range(2)][-1]
     rb = [grid.detect(depth) for _ in range(2)][-1]
     wc = rb.stage_data["wall_cells"]

@@ -54,7 +54,8 @@ def test_positions_and_heights_of_matched_people(frames, runs):
                 pos.append(min(d))
                 hgt.append(abs(p.height_m - t["height_m"]))
     assert len(pos) > 50
-    assert np.median(pos) < 0.08 and np.percentile(pos, 90) < 0.25
+    # measured 3.0 cm median (the surface offset: 7.1 cm without it), 90th percentile 8 cm
+    assert np.median(pos) < 0.05 and np.percentile(pos, 90) < 0.25
     assert np.median(hgt) < 0.05
 
 

@@ -180,8 +180,9 @@ plt.show()
 # - *+ HOG*: that, averaged with OpenCV's HOG people detector on the colour image;
 # - *ours, previous model*: floor-grid chain (walls dropped early) and the previous
 #   quadratic logistic shape model with its hard gates;
-# - *ours*: the same chain (with a 10 cm head window, so that touching people keep one head
-#   each) and the boosted-trees model on the voxel measures, the head, neck, shoulder and leg
+# - *ours*: the same chain (the pixels on depth steps made unknown first, so that a person
+#   is not joined in 3D to whoever stands behind; a 10 cm head window, so that touching people
+#   keep one head each) and the boosted-trees model on the voxel measures, the head, neck, shoulder and leg
 #   widths measured on the depth image itself, and context measures (how much of the
 #   candidate's strip something nearer hides, the nearest other candidate);
 # - *ours + HOG*: the previous model trained with the HOG score as one more input;
@@ -300,20 +301,25 @@ for s in frames:
 #   the baseline (`method="report"`).
 # - Ours drops walls and tall furniture as floor cells before clustering, and clusters
 #   floor-aligned voxels under one integer key; it finds the same candidates as the 3D chain
-#   (recall without checks 0.99 on `people-d435`). At about 8.1 ms a frame on one core
-#   (`pointloc bench people`) it is only about 12 % faster than the report's chain on these
-#   frames, 3.6 times faster than the Open3D-built chain, and still far from the issue's 4 ms:
-#   the per-candidate head search and shape measures cost about half of it.
+#   (recall without checks 0.99 on `people-d435`). With the per-frame stages in numba kernels
+#   it takes about 3.3 to 3.6 ms a frame on one core (`pointloc bench people`; the issue's bar
+#   4 ms), about 8 times less than the Open3D-built chain.
 # - Subsampling the image (2 px steps) is not free: far people then hold too few voxels.
 # - The boosted-trees shape model, which adds the head, neck, shoulder and leg widths measured
 #   on the depth image (a head is 15 to 20 cm, three or four 5 cm voxels but 12 or more
 #   pixels even at 5 m), lifted precision from 0.84 (the previous quadratic model) to 0.98 on
-#   `people-d435`. The 10 cm head window (touching groups keep one head per person) and the
-#   occlusion and neighbour measures, with the trees retrained on seeds 5000-6399, lift recall
-#   on `people-d435` from 0.87 to 0.92 and exact counts from 0.77 to 0.85 (precision 0.98,
-#   1.7 % distractor frames); on all 60 hold-out seeds 7700-7759 precision 0.98, recall 0.91,
-#   exact count 0.83, no distractor frame (7700-7723 alone: 0.98 / 0.88 / 0.79 / 0).
-# - The issue's precision and distractor bars are met; its 0.95 recall and 90 % exact counts
-#   are not: the misses left are people partly hidden behind another person (on
-#   `people-d435` 5 of the 7 misses are one 41 %-visible person in the frames of a static
-#   sequence), members of touching groups and a few far people whose points fall apart.
+#   `people-d435`; the 10 cm head window and the occlusion and neighbour measures lifted
+#   recall from 0.87 to 0.92.
+# - Making the pixels on depth steps unknown before the chain (mixed pixels along an outline
+#   otherwise bridge a person to the person or wall behind) lifts, with the trees retrained on
+#   seeds 5000-6399, recall on `people-d435` from 0.925 to 0.946 and exact counts from 0.85 to
+#   0.90 (precision 0.989, no distractor frame); moving each floor position 6.4 cm away from
+#   the camera (the visible surface lies in front of where a person stands) brings the median
+#   position error from 7 to 3 cm. On all 60 hold-out seeds 7700-7759 precision 0.99, recall
+#   0.95, exact count 0.92; on the new seeds 9900-9959 0.98 / 0.94 / 0.88
+#   (`docs/chapters/06-human-detection.md` has every set).
+# - The issue's precision and distractor bars are met; its 90 % exact count is met on three
+#   of the five sets (0.88 to 0.92) and its 0.95 recall on one (0.93 to 0.95): the misses
+#   left are mostly far people (5-6 m, where the D435's noise is about 15 cm) and people
+#   partly hidden behind another (on `people-d435` three of the five misses are one
+#   41 %-visible box carrier in a static sequence).

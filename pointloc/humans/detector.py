@@ -1044,6 +1044,18 @@ class PeopleDetector:
         self, people: list[Person], rejected: list[Person], nclusters: int, status: str, message: str,
         clock: _Clock, t0: float, data: dict[str, Any],
     ) -> Detection:
+        off = float(self.grid.surface_offset_m)
+        if off and self.method == "grid" and self._floor is not None and (people or rejected):
+            # the visible surface's foot -> where the person stands: off metres farther along
+            # the floor, away from the camera's foot (-d n)
+            cands = people + rejected
+            n = self._floor.normal
+            F = np.array([q.floor_position_m for q in cands], np.float64)
+            h = F + self._floor.d * n
+            r = np.sqrt(np.einsum("ij,ij->i", h, h))
+            F = F + (off / np.maximum(r, 1e-9))[:, None] * h
+            for q, f in zip(cands, F):
+                q.floor_position_m = f
         times = dict(clock.times)
         times["total"] = (clock.now() - clock.t0) * 1e3
         return Detection(

@@ -91,6 +91,12 @@ class GridParams:
         neighbourhood span more than this fraction of the pixel's depth). The sensor's mixed
         pixels along a step otherwise join a person to whoever or whatever stands behind.
         0 turns the stage off.
+    surface_offset_m : float
+        The points of a person are the surface the camera sees, so their centroid dropped onto
+        the floor lies in front of where the person stands; the reported floor position is
+        moved this far away from the camera along the floor (6.4 cm: the median offset of the
+        matched candidates from the true positions on the training seeds 5000-6399, with the
+        depth-step mask). 0: the centroid's foot as it is.
     """
 
     pixel_step: int = 1
@@ -100,6 +106,7 @@ class GridParams:
     drop_above_head: bool = True
     join_fragments: bool = True
     edge_ratio: float = 0.09
+    surface_offset_m: float = 0.064
 
 
 class FloorGrid:
