@@ -73,7 +73,9 @@ class Person:
     position_m : (3,) float64
         Centroid of the person's points, camera frame, metres.
     floor_position_m : (3,) float64
-        The centroid dropped onto the floor plane, camera frame, metres.
+        Where the person stands: the centroid dropped onto the floor plane, camera frame,
+        metres; the grid chain moves it ``GridParams.surface_offset_m`` (6.4 cm) farther from
+        the camera along the floor, since the points are the surface the camera sees.
     head_m : (3,) float64
         Head-top point, camera frame, metres.
     height_m : float
