@@ -16,9 +16,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pointloc import studio
-from pointloc.datasets import load
-from pointloc.errors import DatasetError
 from pointloc.humans import PeopleDetector
 from pointloc.humans import kernels as K
 from pointloc.humans.shape import (
@@ -29,6 +26,7 @@ from pointloc.humans.shape import (
     shape_score_matrix,
 )
 from pointloc.humans.stages import floor_basis
+from test_humans_shape_speed import grab_candidates, studio_frames
 
 
 def _same(x: float, y: float) -> bool:
@@ -36,33 +34,13 @@ def _same(x: float, y: float) -> bool:
 
 
 def _frames() -> list:
-    try:
-        frames = list(load("people-d435", check=False, limit=3))
-    except DatasetError:  # pragma: no cover - the dataset is bundled
-        frames = []
-    return frames + [studio.generate("people", seed) for seed in (7101, 7105)]
+    return studio_frames((7101, 7105))
 
 
 @pytest.fixture(scope="module")
 def frame_candidates() -> list[tuple[PeopleDetector, list, object]]:
     """(detector with its floor cached, the frame's non-empty candidates, frame) per frame."""
-    out = []
-    for fr in _frames():
-        det = PeopleDetector(fr.intrinsics)
-        det.detect(fr.depth, fr.color)  # fits and caches the floor
-        grabbed: list = []
-        orig = det._classify
-
-        def grab(cands, color, _orig=orig, _into=grabbed):
-            _into.extend(cands)
-            return _orig(cands, color)
-
-        det._classify = grab
-        det.detect(fr.depth, fr.color)
-        det._classify = orig
-        out.append((det, [(p, h) for p, h in grabbed if len(p)], fr))
-    assert sum(len(c) for _, c, _ in out) >= 30
-    return out
+    return grab_candidates(_frames())
 
 
 def test_blas_products_model_holds_here() -> None:

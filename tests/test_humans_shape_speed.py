@@ -44,19 +44,20 @@ def _close(a: dict[str, float], b: dict[str, float], what: str) -> None:
         assert abs(x - y) <= max(REL * abs(x), ABS), f"{what} {k}: reference {x!r}, batch {y!r}"
 
 
-def _frames() -> list:
+def studio_frames(seeds: tuple[int, ...]) -> list:
+    """The first three bundled ``people-d435`` frames and single studio frames of ``seeds``."""
     try:
         frames = list(load("people-d435", check=False, limit=3))
     except DatasetError:  # pragma: no cover - the dataset is bundled
         frames = []
-    return frames + [studio.generate("people", seed) for seed in (7100, 7103)]
+    return frames + [studio.generate("people", seed) for seed in seeds]
 
 
-@pytest.fixture(scope="module")
-def frame_candidates() -> list[tuple[PeopleDetector, list, object]]:
-    """(detector with its floor cached, the frame's non-empty candidates, frame) per frame."""
+def grab_candidates(frames: list) -> list[tuple[PeopleDetector, list, object]]:
+    """(detector with its floor cached, the frame's non-empty candidates, frame) per frame:
+    the candidates the detector hands to its classification on the frame's second pass."""
     out = []
-    for fr in _frames():
+    for fr in frames:
         det = PeopleDetector(fr.intrinsics)
         det.detect(fr.depth, fr.color)  # fits and caches the floor
         grabbed: list = []
@@ -72,6 +73,16 @@ def frame_candidates() -> list[tuple[PeopleDetector, list, object]]:
         out.append((det, [(p, h) for p, h in grabbed if len(p)], fr))
     assert sum(len(c) for _, c, _ in out) >= 30
     return out
+
+
+def _frames() -> list:
+    return studio_frames((7100, 7103))
+
+
+@pytest.fixture(scope="module")
+def frame_candidates() -> list[tuple[PeopleDetector, list, object]]:
+    """(detector with its floor cached, the frame's non-empty candidates, frame) per frame."""
+    return grab_candidates(_frames())
 
 
 def test_shape_features_batch_equals_reference_on_frames(frame_candidates) -> None:
