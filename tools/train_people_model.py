@@ -84,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
         with open(p, "rb") as fh:
             cache.update(pickle.load(fh))
     jobs = [(s, cache.get(s)) for s in range(lo, hi + 1)]
-    from pointloc.humans.boost import feature_vector, fit_boosted_trees
+    from pointloc.humans.boost import feature_matrix, fit_boosted_trees
     from pointloc.humans.groups import MODEL_INPUTS as INPUTS
 
     feats, labels, weights, seeds, pos, truths = [], [], [], [], [], {}
@@ -100,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
         with open(a.dump, "wb") as fh:
             pickle.dump({"seed": np.array(seeds), "features": feats, "label": np.concatenate(labels),
                          "weight": np.concatenate(weights), "position": np.concatenate(pos), "truth": truths}, fh)
-    X = np.array([feature_vector(f, INPUTS) for f in feats])
+    X = feature_matrix(feats, INPUTS)
     y = np.concatenate(labels)
     w = np.concatenate(weights)
     print(f"{len(jobs)} frames, {len(y)} candidates, {int(y.sum())} people ({int((y * w).sum())} expected)",

@@ -687,6 +687,11 @@ class PeopleDetector:
         Returns the candidates as :class:`Person` (in order), or None when a candidate falls
         outside the array path (the caller then runs the dict path, the same values).
         """
+        # the depth-image profiles and support checks need the frame and its pixel geometry (a
+        # given floor that was never checked has none: the dict path's _support skips them)
+        z = self._z_img
+        if z is None or self.intrinsics is None or "ku" not in self._geom or z.dtype != np.float32 or z.ndim != 2:
+            return None
         pts = [q[0] for q in cands]
         if not all(p.dtype == np.float32 and p.ndim == 2 and p.shape[1] == 3 for p in pts):
             return None
@@ -706,21 +711,12 @@ class PeopleDetector:
         Fp = C - _K.plane_heights(C, floor.coefficients)[:, None] * floor.normal
         H = np.array(heads, np.float64).reshape(G, 3)
         fpos = list(Fp)
-        # depth-image profiles (and the support checks, which _support skips without the pixel
-        # geometry: a given floor, never checked)
-        if self._z_img is None or self.intrinsics is None or "ku" not in self._geom:
-            return None
         fx, fy, cx, cy = self._pixel_intrinsics()
         lim = self.shape_limits
-        if type(lim).sigma_z is not ShapeLimits.sigma_z:
-            return None
-        sz = H[:, 2] * H[:, 2] * lim.disparity_sigma_px / lim.fb_px_m  # sigma_z(head z), element-wise the same
+        sz = lim.sigma_z(H[:, 2])  # the depth noise at each head's z
         up = floor.normal
-        z = self._z_img
         ks = np.arange(0.0, 0.6 + 1e-9, 0.02)
         kl = np.arange(0.3, 0.9 + 1e-9, 0.05)
-        if z.dtype != np.float32 or z.ndim != 2:
-            return None
         IM, done = _K.image_profile_groups(z, float(fx), float(fy), float(cx), float(cy), H, up, sz, ks, 0.3)
         if not done.all():
             return None
@@ -732,7 +728,7 @@ class PeopleDetector:
             # _context's sigma_z of each head's range (sqrt(hd.dot(hd)), row_norms: the same values)
             rh = _K.row_norms(H)
             ctx = context_features(z, (fx, fy, cx, cy), floor, heads, fpos,
-                                   rh * rh * lim.disparity_sigma_px / lim.fb_px_m, kernels=True)
+                                   lim.sigma_z(rh), kernels=True)
         else:
             ctx = self._context(heads, fpos)
         ckeys = tuple(ctx[0])

@@ -74,8 +74,8 @@ class ShapeLimits:
     disparity_sigma_px: float = 0.08
     fb_px_m: float = 383.0 * 0.05
 
-    def sigma_z(self, r: float) -> float:
-        """Depth noise (m) at range ``r`` (m)."""
+    def sigma_z(self, r: Any) -> Any:
+        """Depth noise (m) at range ``r`` (m): a float, or element-wise for an array of ranges."""
         return r * r * self.disparity_sigma_px / self.fb_px_m
 
 
@@ -445,7 +445,7 @@ def shape_score_matrix(M: NDArray[np.float64], where: dict[str, int],
     r = M[:, where["range_m"]]
     L = np.empty_like(X)
     L[:] = np.array(lims, np.float64)
-    L[:, 2] = limits.depth_m + 3.0 * (r * r * limits.disparity_sigma_px / limits.fb_px_m)
+    L[:, 2] = limits.depth_m + 3.0 * limits.sigma_z(r)
     A = np.where(lower, X, L)
     B = np.where(lower, L, X)
     with np.errstate(over="ignore"):
@@ -483,7 +483,7 @@ def shape_score_columns(col: Any, support: bool, limits: ShapeLimits = ShapeLimi
 
     s = limits.softness
     r = col("range_m")
-    depth_lim = limits.depth_m + 3.0 * (r * r * limits.disparity_sigma_px / limits.fb_px_m)
+    depth_lim = limits.depth_m + 3.0 * limits.sigma_z(r)
     w, hw = col("width_m"), col("head_width_m")
     with np.errstate(over="ignore"):
         checks = {
@@ -1244,9 +1244,8 @@ def _shape_features_kernels(
     c3, c4 = c[:3], c[3]
     tops_all = [float((np.asarray(hd, float)[None] @ c3 + c4)[0]) for hd in heads]  # height_above's product
     idx = [i for i, (n, top) in enumerate(zip(lens, tops_all)) if n and int(min(top, 1.2) / cell) + 1 == rows_full]
-    for i in range(len(lens)):
-        if not (lens[i] and int(min(tops_all[i], 1.2) / cell) + 1 == rows_full):
-            out[i] = shape_features(points[i], floor, heads[i], voxel_m)
+    for i in sorted(set(range(len(lens))) - set(idx)):
+        out[i] = shape_features(points[i], floor, heads[i], voxel_m)
     G = len(idx)
     if G == 0:
         return out  # type: ignore[return-value]
@@ -1329,12 +1328,11 @@ _BATCH_KEYS: tuple[str, ...] = ("height_m", "width_m", "depth_m", "head_width_m"
 def _shape_features_grouped(
     h: NDArray[np.float64], across: NDArray[np.float64], oa: NDArray[np.int64], depth: NDArray[np.float64],
     top: NDArray[np.float64], rs: list[float], idx: list[int], cnt_all: NDArray[np.int64], starts: NDArray[np.int64],
-    voxel_m: float, rows_full: int, kernels: bool, out: list[dict[str, float] | None], as_matrix: bool = False,
+    voxel_m: float, rows_full: int, kernels: bool, out: list[dict[str, float] | None],
 ) -> list[dict[str, float]]:
     """The grouped measures of :func:`shape_features_batch` from the candidates' concatenated
     heights ``h`` (N,), across-view coordinates ``across`` (N,) and orders ``oa`` (N,), their
-    torso depths, head-top heights and ranges (G,) (metres), written into ``out`` at ``idx``
-    (``as_matrix``: returned as (keys, (G, K) float64 rows) instead)."""
+    torso depths, head-top heights and ranges (G,) (metres), written into ``out`` at ``idx``."""
     cell = voxel_m
     G = len(idx)
     g = np.repeat(np.arange(G), cnt_all)
@@ -1439,8 +1437,6 @@ def _shape_features_grouped(
                      np.asarray(rs, np.float64), cnt_all.astype(np.float64)], axis=1)
     keys = _BATCH_KEYS + tuple(pkeys)
     M = np.concatenate([base, np.asarray(pcols, np.float64).reshape(G, -1)], axis=1)
-    if as_matrix:
-        return keys, M  # type: ignore[return-value]
     for q, row in zip(idx, M.tolist()):
         out[q] = dict(zip(keys, row))
     return out  # type: ignore[return-value]

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from scipy.ndimage import maximum_filter1d
+from scipy.ndimage import maximum_filter, maximum_filter1d, minimum_filter
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
@@ -380,13 +380,9 @@ def depth_edges(depth: ArrayLike, ratio: float) -> NDArray[np.bool_]:
         valid = (z > 0) & (z < np.inf)
     hi = np.where(valid, z, np.float32(-np.inf))
     lo = np.where(valid, z, np.float32(np.inf))
-    # the 3x3 max / min, rows then columns, over a border of "no depth"
-    P = np.pad(hi, 1, constant_values=-np.inf)
-    r = np.maximum(np.maximum(P[:, :-2], P[:, 1:-1]), P[:, 2:])
-    hi = np.maximum(np.maximum(r[:-2], r[1:-1]), r[2:])
-    P = np.pad(lo, 1, constant_values=np.inf)
-    r = np.minimum(np.minimum(P[:, :-2], P[:, 1:-1]), P[:, 2:])
-    lo = np.minimum(np.minimum(r[:-2], r[1:-1]), r[2:])
+    # the 3x3 max / min over a border of "no depth"
+    hi = maximum_filter(hi, size=3, mode="constant", cval=-np.inf)
+    lo = minimum_filter(lo, size=3, mode="constant", cval=np.inf)
     with np.errstate(invalid="ignore"):
         return valid & ((hi - lo) > np.float32(ratio) * z)
 
