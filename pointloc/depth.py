@@ -1244,7 +1244,7 @@ def sgm_disparity(
                         ncc_weight, colour_weight, colour_lambda)
     dmin = int(min_disparity)
     S = sgm_aggregate(C, left, p1, p2, p2_gradient, paths, p2_colour)
-    k, conf = _wta(S, subpixel, return_confidence)
+    k, conf = _wta(S, subpixel, return_confidence and not refine)  # refine: the median's support instead
     del S
     disp = (k + dmin).astype(np.float32)
     disp[:, : min(dmin, disp.shape[1])] = np.nan  # no candidate inside the right image
@@ -1387,17 +1387,18 @@ def sgm_refine(
         raise InputError(f"guide is {lab.shape[1]}x{lab.shape[0]} px but the maps are {D.shape[1]}x{D.shape[0]} px")
     if lab.shape[2] == 1:
         lab = np.concatenate([lab, np.zeros(lab.shape[:2] + (2,))], axis=2)
-    with np.errstate(invalid="ignore"):
-        valid = np.isfinite(D) & (np.abs(D - _back_disparity(D, DR)) <= tolerance_px)
     known = np.isfinite(D)
-    vs, us = np.nonzero(known)
-    every = np.column_stack([us, vs]).astype(np.int64)
+    with np.errstate(invalid="ignore"):
+        valid = known & (np.abs(D - _back_disparity(D, DR)) <= tolerance_px)
     last: NDArray[np.int64] | None = None
     if pixels is not None:
         last = np.asarray(pixels, dtype=np.int64).reshape(-1, 2)
         h, w = D.shape
         if len(last) and (last.min() < 0 or (last[:, 0] >= w).any() or (last[:, 1] >= h).any()):
             raise InputError("pixels must lie inside the maps")
+    if last is None:  # every known pixel, every pass
+        vs, us = np.nonzero(known)
+        every = np.column_stack([us, vs]).astype(np.int64)
     cur = D.copy()
     for i in range(int(passes)):
         if i == passes - 1 and last is not None:
@@ -1405,8 +1406,9 @@ def sgm_refine(
             bad = ~known[last[:, 1], last[:, 0]]
             med[bad], sup[bad] = np.nan, 0.0
             return med, sup
-        todo = every
-        if last is not None:  # only the pixels that the remaining passes read (same values)
+        if last is None:
+            todo = every
+        else:  # only the pixels that the remaining passes read (same values)
             from scipy.ndimage import binary_dilation
 
             seed = np.zeros(D.shape, dtype=bool)
@@ -1470,27 +1472,22 @@ def _sgm_match_points(
             matches[ok, 1] = pts[ok, 1]
             conf[ok] = c
         matches[~np.isfinite(matches[:, 0])] = np.nan
-        if lr_check:
-            back = matches.copy()
-            back[:, 0] = matches[:, 0] + _read_rows(disp_r, matches[:, 0], np.clip(iv, 0, h - 1))
-            good = left_right_check(pts, back, lr_tolerance_px)
-            matches[~good] = np.nan
-            conf[~good] = 0.0
-        return matches, conf
-    C = sgm_cost_volume(left, right, dmax, dmin)
-    S = sgm_aggregate(C, left)
-    if ok.any():
-        k, c = _wta(S[iv[ok], iu[ok]], subpixel, True)
-        assert c is not None
-        matches[ok, 0] = pts[ok, 0] - (k + dmin)
-        matches[ok, 1] = pts[ok, 1]
-        conf[ok] = c
-    del S
+    else:
+        C = sgm_cost_volume(left, right, dmax, dmin)
+        S = sgm_aggregate(C, left)
+        if ok.any():
+            k, c = _wta(S[iv[ok], iu[ok]], subpixel, True)
+            assert c is not None
+            matches[ok, 0] = pts[ok, 0] - (k + dmin)
+            matches[ok, 1] = pts[ok, 1]
+            conf[ok] = c
+        del S
+        disp_r = None
     if lr_check:
-        disp_r = _sgm_right_disparity(C, right, dmin, subpixel, SGM_P1, SGM_P2, SGM_P2_GRADIENT, 8)
-        vv = np.clip(iv, 0, h - 1)
+        if disp_r is None:
+            disp_r = _sgm_right_disparity(C, right, dmin, subpixel, SGM_P1, SGM_P2, SGM_P2_GRADIENT, 8)
         back = matches.copy()
-        back[:, 0] = matches[:, 0] + _read_rows(disp_r, matches[:, 0], vv)
+        back[:, 0] = matches[:, 0] + _read_rows(disp_r, matches[:, 0], np.clip(iv, 0, h - 1))
         good = left_right_check(pts, back, lr_tolerance_px)
         matches[~good] = np.nan
         conf[~good] = 0.0
