@@ -280,17 +280,16 @@ def fingertip_by_depth(
     return raw_ok[sel].mean(0), P[sel].mean(0), thr, reach_at, disparity_at
 
 
-def _choose_fingertip_right(
+def _first_within_reach(
     view: los.StereoView, tl: NDArray[np.float64], E: NDArray[np.float64],
     cands: list[NDArray[np.float64] | None], reach_m: tuple[float, float],
 ) -> NDArray[np.float64] | None:
-    """Among right-image fingertip candidates, the first whose 3D fingertip is at arm's length
-    from the eye (the window match first: it is sub-pixel when it is right)."""
-    ok = [c for c in cands if c is not None and np.all(np.isfinite(c)) and tl[0] - c[0] > 0]
-    for c in ok:
+    """Among right-image fingertip candidates (in order of preference), the first whose 3D
+    fingertip is at arm's length from the eye; None when there is none."""
+    for c in cands:
         if _within_reach(view, tl, E, c, reach_m):
             return c
-    return ok[0] if ok else None
+    return None
 
 
 def reach_disparities(view: los.StereoView, tl: NDArray[np.float64], E: NDArray[np.float64],
@@ -884,8 +883,9 @@ def locate(
             mt = _match_row(view, tl, 11, max(1.0, g - 4.0), g + 4.0)
             refined.append(mt if np.all(np.isfinite(mt)) and abs(mt[0] - c[0]) <= 3.0 else c)
         extra = [] if sgbm_cand is None else [sgbm_cand]
-        tr = _choose_fingertip_right(view, tl, E, refined + extra + [m[1]], reach_m)
-        if not _within_reach(view, tl, E, tr, reach_m):
+        found = refined + extra + [m[1]]
+        tr = _first_within_reach(view, tl, E, found, reach_m)
+        if tr is None:
             # no candidate at arm's length from the eye (the right-image hand not found and the
             # window match on the background): the search again, restricted to the
             # disparities that put the fingertip within reach
@@ -895,9 +895,9 @@ def locate(
                 c2 = feat.fingertip_in_rectified_right(view.right, model, tl, er, dr, int(fe.face[2]),
                                                        hand.area_px, g)
                 mt = _match_row(view, tl, 11, dr[0], dr[1])
-                alt = _choose_fingertip_right(view, tl, E, [c2, mt], reach_m)
-                if _within_reach(view, tl, E, alt, reach_m):
-                    tr = alt
+                tr = _first_within_reach(view, tl, E, [c2, mt], reach_m)
+        if tr is None:  # nothing within reach: the first usable candidate found
+            tr = next((c for c in found if c is not None and np.all(np.isfinite(c)) and tl[0] - c[0] > 0), None)
     hull_obj: los.Object3D | None = None
     if fingertip_method == "axis" and hull_offset_px > 0 and taper < 0.5 and los_method == "3d":
         # no clear finger end in 2D: the object whose line of sight from the eye runs through
