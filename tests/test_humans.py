@@ -291,15 +291,15 @@ def test_grid_chain_matches_report_chain_and_drops_walls():
     depth, coeffs = _raycast_boxes(D435, (1.3, 10.0), boxes)
     rep = PeopleDetector(D435, classifier="none", method="report")
     # the same candidates as the report's chain when both see the same pixels and report the
-    # centroid's foot: the grid chain's depth-step mask and surface offset off here (the
-    # report has neither)
-    plain = GridParams(edge_ratio=0.0, surface_offset_m=0.0)
+    # centroid's foot: the grid chain's depth-step mask, surface offset and column bridge off
+    # here (the report has none of them)
+    plain = GridParams(edge_ratio=0.0, surface_offset_m=0.0, bridge_voxels=0)
     grid = PeopleDetector(D435, classifier="none", method="grid", debug=True, grid=plain)
     rep.detect(depth)
     grid.detect(depth)
     a, b = rep.detect(depth), grid.detect(depth)
     # the surface offset moves each floor position 6.4 cm farther along the floor, nothing else
-    moved = PeopleDetector(D435, classifier="none", method="grid", grid=GridParams(edge_ratio=0.0))
+    moved = PeopleDetector(D435, classifier="none", method="grid", grid=GridParams(edge_ratio=0.0, bridge_voxels=0))
     moved.detect(depth)
     c = moved.detect(depth)
     assert [p.points for p in c.people] == [p.points for p in b.people]

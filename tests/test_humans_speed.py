@@ -17,17 +17,25 @@ from scipy.spatial import cKDTree
 
 from pointloc.humans import fastgrid as FG
 from pointloc.humans import stages as S
+from pointloc.errors import InputError
 from pointloc.io import DepthIntrinsics
 
 
 # ------------------------------------------------------------------------------ references
-def _flood_fill_labels(ijk: np.ndarray, min_points: int, max_points: int) -> np.ndarray:
+def _flood_fill_labels(ijk: np.ndarray, min_points: int, max_points: int, bridge: int = 0) -> np.ndarray:
     """26-connected components of integer voxels by k-d tree neighbours and BFS, numbered by
     first voxel, then relabelled by decreasing size (ties: first voxel first), -1 outside
-    [min_points, max_points]."""
+    [min_points, max_points]. With ``bridge``, two voxels of one (x, y) column at most
+    ``bridge + 1`` apart in z (at most ``bridge`` empty voxels between them) are neighbours too."""
     n = len(ijk)
     tree = cKDTree(ijk.astype(float))
     nbrs = tree.query_ball_point(ijk.astype(float), r=np.sqrt(3.0) + 1e-9)
+    if bridge:
+        column = defaultdict(list)
+        for i, (x, y, _) in enumerate(ijk.tolist()):
+            column[(x, y)].append(i)
+        for i, (x, y, z) in enumerate(ijk.tolist()):
+            nbrs[i] = list(nbrs[i]) + [j for j in column[(x, y)] if abs(int(ijk[j, 2]) - z) <= bridge + 1]
     comp = np.full(n, -1)
     ncomp = 0
     for s in range(n):
@@ -71,6 +79,47 @@ def test_grid_clusters_equal_kdtree_flood_fill(seed):
     for lo, hi in ((1, 10**9), (5, 200)):
         got = S.grid_clusters(keys.astype(np.int64), lo, hi, (ny * nh, nh, 1))
         np.testing.assert_array_equal(got, _flood_fill_labels(ijk, lo, hi))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_bridged_grid_clusters_equal_flood_fill_with_column_neighbours(seed):
+    """Vertical gaps of up to ``bridge`` empty voxels within a column are bridged, by the numpy
+    stage and the kernel alike; larger gaps, and gaps between different columns, are not."""
+    rng = np.random.default_rng(40 + seed)
+    ijk = _random_voxels(rng, int(rng.integers(50, 1500)), 24)
+    # sparse columns: drop random z bands so that many columns have gaps of 1 to 12 voxels
+    ijk = ijk[(ijk[:, 2] % 13) < rng.integers(1, 12)]
+    nh, ny = 30, 30
+    keys = (((ijk[:, 0] + 2) * ny + (ijk[:, 1] + 2)) * nh + (ijk[:, 2] + 2)).astype(np.int64)
+    strides = (ny * nh, nh, 1)
+    for bridge in (1, 3, 8):
+        for lo, hi in ((1, 10**9), (5, 200)):
+            ref = _flood_fill_labels(ijk, lo, hi, bridge)
+            np.testing.assert_array_equal(S.grid_clusters(keys, lo, hi, strides, bridge=bridge), ref)
+            np.testing.assert_array_equal(S._filter_sizes(K.voxel_components(keys, ny * nh, nh, 1, bridge), lo, hi),
+                                          ref)
+    # the bridge joins what plain 26-connectivity leaves apart on these inputs
+    assert S.grid_clusters(keys, 1, 10**9, strides, bridge=8).max() < S.grid_clusters(keys, 1, 10**9, strides).max()
+
+
+def test_grid_clusters_bridge_joins_one_column_only():
+    """A head and legs 6 voxels apart in the same column are one cluster with a bridge of 8,
+    two with 5 or none; the same gap between neighbouring columns is never bridged."""
+    legs = [(5, 5, z) for z in range(0, 10)]
+    head = [(5, 5, z) for z in range(16, 20)]
+    beside = [(6, 5, z) for z in range(16, 20)]  # the head moved one column over
+    nh, ny = 40, 20
+    def keys(v):
+        a = np.array(sorted(v))
+        return ((a[:, 0] * ny + a[:, 1]) * nh + a[:, 2] + 1).astype(np.int64)
+    st = (ny * nh, nh, 1)
+    assert S.grid_clusters(keys(legs + head), 1, 10**9, st, bridge=8).max() == 0
+    assert S.grid_clusters(keys(legs + head), 1, 10**9, st, bridge=6).max() == 0
+    assert S.grid_clusters(keys(legs + head), 1, 10**9, st, bridge=5).max() == 1
+    assert S.grid_clusters(keys(legs + head), 1, 10**9, st).max() == 1
+    assert S.grid_clusters(keys(legs + beside), 1, 10**9, st, bridge=8).max() == 1
+    with pytest.raises(InputError, match="bridge"):
+        S.grid_clusters(keys(legs), 1, 10**9, (ny * nh * 2, nh * 2, 2), bridge=2)
 
 
 def test_grid_clusters_default_packing_and_generic_strides():
@@ -262,7 +311,7 @@ def test_voxelize_without_table_matches_table():
 # ------------------------------------------------------------------------------ whole chain
 def _reference_candidates(fg, depth):
     """The floor-grid chain written plainly: per-pixel band test, dict of voxels, breadth-first
-    26-connected clusters, one head_split per cluster."""
+    26-connected clusters (with the column bridge), one head_split per cluster."""
     p, g = fg.params, fg.grid
     z = depth.ravel()
     h = z * fg.G + np.float32(fg.d)
@@ -290,6 +339,8 @@ def _reference_candidates(fg, depth):
                       hh[vox[k]].astype(float).mean()] for k in keys])
     comp = [-1] * len(keys)
     steps = [(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1) if (a, b, c) != (0, 0, 0)]
+    # the column bridge: voxels of one floor cell with at most bridge_voxels empty voxels between
+    steps += [(0, 0, c) for c in range(-g.bridge_voxels - 1, g.bridge_voxels + 2) if abs(c) > 1]
     groups = []
     for s0 in range(len(keys)):
         if comp[s0] >= 0:

@@ -20,8 +20,8 @@ frame (:meth:`FloorGrid.candidates`):
    wrap): the sorted unique int32 keys, and centroids summed by ``np.bincount``
    (:func:`~pointloc.humans.fastgrid.voxelize`);
 5. *clusters*: 26-connected components of the occupied voxels
-   (:func:`~pointloc.humans.stages.grid_clusters` with the grid's strides), the report's
-   100-voxel minimum;
+   (:func:`~pointloc.humans.stages.grid_clusters` with the grid's strides), vertical gaps of
+   up to ``bridge_voxels`` within a floor cell bridged, the report's 100-voxel minimum;
 6. *heads*: :func:`~pointloc.humans.stages.head_split` (all clusters in one pass,
    :func:`~pointloc.humans.stages.head_split_groups`) on the clusters' floor-frame voxel
    centroids (highest points within a 30 cm window, 1.3 to 2.3 m, 30 cm apart; each voxel to
@@ -97,6 +97,12 @@ class GridParams:
         moved this far away from the camera along the floor (6.4 cm: the median offset of the
         matched candidates from the true positions on the training seeds 5000-6399, with the
         depth-step mask). 0: the centroid's foot as it is.
+    bridge_voxels : int
+        Voxels of one floor cell with at most this many empty voxels between them belong to
+        one cluster (:func:`pointloc.humans.stages.grid_clusters`' ``bridge``; 8 voxels =
+        40 cm). Something nearer (an arm, a railing, another person's shoulder) hides a band of
+        a far person; without the bridge the head and the legs are two clusters, neither a
+        person. 0: plain 26-connectivity (the report's).
     """
 
     pixel_step: int = 1
@@ -107,6 +113,7 @@ class GridParams:
     join_fragments: bool = True
     edge_ratio: float = 0.09
     surface_offset_m: float = 0.064
+    bridge_voxels: int = 8
 
 
 class FloorGrid:
@@ -138,6 +145,10 @@ class FloorGrid:
             from ..errors import InputError
 
             raise InputError(f"pixel_step must be >= 1, got {grid.pixel_step}")
+        if int(grid.bridge_voxels) < 0:
+            from ..errors import InputError
+
+            raise InputError(f"bridge_voxels must be >= 0, got {grid.bridge_voxels}")
         self.shape, self.step, self.params, self.grid, self.floor = shape, s, params, grid, floor
         u = np.arange(0, w, s, dtype=np.float64)
         v = np.arange(0, h, s, dtype=np.float64)
@@ -329,14 +340,15 @@ class FloorGrid:
             t1 = clock(); laps["voxel"] = t1 - t; t = t1
         mn = 1 if self.grid.join_fragments else p.min_cluster_points
         if self.kernels:
-            comp = _K.voxel_components(uniq, self.ny * self.nh, self.nh, 1)
+            comp = _K.voxel_components(uniq, self.ny * self.nh, self.nh, 1, int(self.grid.bridge_voxels))
             if self.grid.join_fragments:
                 labels = _K.join_fragments(uniq, comp, self.nh, self.ny, int(p.min_cluster_points),
                                            int(p.max_cluster_points), self._buf["ctab"])
             else:
                 labels = _K.size_rank(comp, int(comp.max()) + 1, mn, int(p.max_cluster_points))
         else:
-            labels = grid_clusters(uniq, mn, p.max_cluster_points, (self.ny * self.nh, self.nh, 1))
+            labels = grid_clusters(uniq, mn, p.max_cluster_points, (self.ny * self.nh, self.nh, 1),
+                                   bridge=int(self.grid.bridge_voxels))
             if self.grid.join_fragments:
                 labels = self._join_fragments(uniq, labels)
         ncl = int(labels.max() + 1) if labels.size else 0

@@ -324,7 +324,7 @@ def _find(parent: NDArray[np.int64], i: int) -> int:  # pragma: no cover - compi
 
 
 @numba.njit(**_NJIT)
-def voxel_components(keys: NDArray[np.int64], sx: int, sy: int, sz: int) -> NDArray[np.int64]:  # pragma: no cover - compiled
+def voxel_components(keys: NDArray[np.int64], sx: int, sy: int, sz: int, bridge: int = 0) -> NDArray[np.int64]:  # pragma: no cover - compiled
     """26-connected components of occupied voxels, numbered by their first voxel.
 
     The same labels as :func:`pointloc.humans.stages.grid_clusters` before its size
@@ -334,6 +334,9 @@ def voxel_components(keys: NDArray[np.int64], sx: int, sy: int, sz: int) -> NDAr
     segments are in key order, so for each of the 4 forward neighbouring columns
     (``dx sx + dy sy``) one pointer walks the segments alongside and every touching pair is
     joined by union-find, each component's root its smallest segment (= its first voxel).
+    With ``bridge`` > 0, two consecutive segments of one column whose vertical gap is at most
+    ``bridge`` empty voxels are joined too (:func:`pointloc.humans.stages.grid_clusters`'
+    ``bridge``).
 
     Parameters
     ----------
@@ -342,6 +345,9 @@ def voxel_components(keys: NDArray[np.int64], sx: int, sy: int, sz: int) -> NDAr
         never wrap into another column).
     sx, sy, sz : int
         Key steps of one voxel along x, y, z (``sz`` smaller than any column step).
+    bridge : int
+        Largest vertical gap (empty voxels) bridged within a column; 0: none. Needs ``sz == 1``
+        and keys ``column sy + height`` (height bins below ``sy``).
 
     Returns
     -------
@@ -389,6 +395,16 @@ def voxel_components(keys: NDArray[np.int64], sx: int, sy: int, sz: int) -> NDAr
                     else:
                         parent[a] = b
                 q += 1
+    if bridge > 0:
+        for s in range(n - 1):
+            if bot[s + 1] - top[s] <= bridge + 1 and bot[s + 1] // sy == top[s] // sy:
+                a = _find(parent, s)
+                b = _find(parent, s + 1)
+                if a != b:
+                    if a < b:
+                        parent[b] = a
+                    else:
+                        parent[a] = b
     lab = np.empty(n, np.int64)
     k = 0
     for s in range(n):
@@ -2127,6 +2143,7 @@ def warm_up() -> None:
     table = np.full(8, -1, np.int32)
     uniq, _, _ = voxelize(key, xk, yk, hk, m, table)
     voxel_components(uniq, 4, 2, 1)
+    voxel_components(uniq, 4, 2, 1, 3)
     cell_components(uniq, np.zeros(uniq.size, np.int64), 1, 1, table)
     join_fragments(uniq, voxel_components(uniq, 4, 2, 1), 1, 1, 1, 10, table)
     size_rank(np.zeros(2, np.int64), 1, 1, 10)

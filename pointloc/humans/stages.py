@@ -895,6 +895,7 @@ def grid_clusters(
     min_points: int = REPORT_PARAMS.min_cluster_points,
     max_points: int = REPORT_PARAMS.max_cluster_points,
     strides: tuple[int, int, int] | None = None,
+    bridge: int = 0,
 ) -> NDArray[np.int64]:
     """Connected components of occupied voxels under 26-connectivity.
 
@@ -906,6 +907,10 @@ def grid_clusters(
     segment graph (:func:`union_find`) label the voxels; components are numbered by their
     first voxel, as scipy's ``connected_components`` numbers them, then relabelled by size.
 
+    With ``bridge`` > 0, two voxels of one column (the same x and y) with at most ``bridge``
+    empty voxels between them are connected too: a person seen above and below something
+    nearer (an arm, a railing, another person's shoulder) stays one cluster.
+
     Parameters
     ----------
     keys : (M,) int64
@@ -916,6 +921,9 @@ def grid_clusters(
     strides : (3,) int, optional
         Key increments of one voxel step along x, y, z (default: :func:`voxel_keys`' packing
         ``(2**40, 2**20, 1)``); keys must leave room for +-1 steps without wrapping.
+    bridge : int
+        Largest vertical gap bridged within a column, in voxels (0: plain 26-connectivity).
+        Needs ``strides[2] == 1`` (keys ``column strides[1] + height``).
 
     Returns
     -------
@@ -926,9 +934,19 @@ def grid_clusters(
     if m == 0:
         return np.zeros(0, np.int64)
     sx, sy, sz = strides if strides is not None else (1 << (2 * _KEY_BITS), 1 << _KEY_BITS, 1)
+    if bridge < 0:
+        raise InputError(f"bridge must be >= 0 voxels, got {bridge}")
     if sz != 1:
+        if bridge:
+            raise InputError(f"bridge needs a height stride of 1, got strides {(sx, sy, sz)}")
         return _filter_sizes(_voxel_components(keys, (sx, sy, sz)), min_points, max_points)
     seg, a, b = segment_graph(keys, (sx, sy, sz))
+    if bridge:
+        # consecutive segments of one column, at most `bridge` empty voxels apart
+        last = np.flatnonzero(np.diff(seg)) + 1  # first voxel of every segment but the first
+        k = np.flatnonzero((keys[last] - keys[last - 1] <= bridge + 1) & (keys[last] // sy == keys[last - 1] // sy))
+        a = np.concatenate([a, seg[last[k] - 1]])
+        b = np.concatenate([b, seg[last[k]]])
     root = union_find(int(seg[-1]) + 1, a, b)
     # number the components by their first segment (= first voxel), as scipy does
     is_root = root == np.arange(root.size, dtype=root.dtype)
