@@ -67,33 +67,33 @@ def test_shape_checks_beat_the_reports_chain(frames, runs):
     # takes distractors for people
     assert none["recall"] >= 0.97 and none["distractor_frames"] > 0.5 and none["precision"] < 0.5
     # the boosted-trees model (depth-image profiles, occlusion and neighbour measures, trained
-    # on seeds 5000-6399, the depth-step mask before the chain): the issue's precision,
-    # exact-count and distractor bars are met (measured: precision 0.989, exact count 0.900,
-    # 1.7 % of frames)
+    # on seeds 5000-6399, the depth-step mask and the column bridge in the chain): every one of
+    # the issue's accuracy bars (measured: precision 0.978, recall 0.978 = 91 of 93, exact
+    # count 0.933, distractors in 1.7 % of the frames; before the column bridge the recall was
+    # 0.946 and the exact count 0.900)
     assert model["precision"] >= 0.95
+    assert model["recall"] >= 0.95
     assert model["count_exact"] >= 0.90
     assert model["distractor_frames"] < 0.05
-    # recall is NOT at the issue's 0.95 yet (measured: 0.946, 88 of 93; was 0.925 before the
-    # depth-step mask): held here as a regression guard, not as the bar
-    assert model["recall"] >= 0.94
     # ... and it beats the first version (3D chain with the linear model) on both counts
     assert model["precision"] > first["precision"] and model["recall"] > first["recall"]
 
 
-def test_fresh_seeds_precision_and_distractors():
-    """Single frames of fresh studio seeds (a part of the chapter's hold-out 7700-7759, never
-    used for training or tuning): no false positive, no distractor taken for a person
-    (measured on these 8: precision 1.0, recall 0.96, exact count 0.875; before the depth-step
-    mask 1.0, 0.87, 0.75)."""
+def test_fresh_seeds_meet_the_accuracy_bars():
+    """Single frames of fresh studio seeds, the first 20 of the hold-out 10000-10199 (never used
+    for training or for a choice): the issue's precision, recall, exact-count and distractor
+    bars (measured on these 20: precision 1.0, recall 0.971 = 34 of 35, exact count 0.95, no
+    distractor; on all 200: 0.985, 0.977, 0.935, 2.0 %)."""
     from pointloc.studio.scenes import people
 
     scores = []
-    for seed in range(7700, 7708):
+    for seed in range(10000, 10020):
         s = people.generate(seed, sensor="d435", with_color=False)
         scores.append(score_frame(PeopleDetector(s.intrinsics).detect(s.depth), s.truth))
     r = summarize(scores)
-    assert r["precision"] >= 0.95 and r["distractor_frames"] < 0.05
-    assert r["recall"] >= 0.95  # 22 of 23 here; on all 60 of 7700-7759 0.954 (other hold-outs 0.936-0.948)
+    assert r["tp"] + r["fn"] >= 30  # enough people for the rates to mean something
+    assert r["precision"] >= 0.95 and r["recall"] >= 0.95
+    assert r["count_exact"] >= 0.90 and r["distractor_frames"] < 0.05
 
 
 def test_boosted_trees_learn_and_round_trip():

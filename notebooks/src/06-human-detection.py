@@ -315,11 +315,15 @@ for s in frames:
 #   seeds 5000-6399, recall on `people-d435` from 0.925 to 0.946 and exact counts from 0.85 to
 #   0.90 (precision 0.989, no distractor frame); moving each floor position 6.4 cm away from
 #   the camera (the visible surface lies in front of where a person stands) brings the median
-#   position error from 7 to 3 cm. On all 60 hold-out seeds 7700-7759 precision 0.99, recall
-#   0.95, exact count 0.92; on the new seeds 9900-9959 0.98 / 0.94 / 0.88
-#   (`docs/chapters/06-human-detection.md` has every set).
-# - The issue's precision and distractor bars are met; its 90 % exact count is met on three
-#   of the five sets (0.88 to 0.92) and its 0.95 recall on one (0.93 to 0.95): the misses
-#   left are mostly far people (5-6 m, where the D435's noise is about 15 cm) and people
-#   partly hidden behind another (on `people-d435` three of the five misses are one
-#   41 %-visible box carrier in a static sequence).
+#   position error from 7 to 3 cm.
+# - Bridging vertical gaps of up to 8 voxels (40 cm) within a floor cell keeps a far person
+#   whose middle is hidden behind something nearer (an arm, another person's shoulder) one
+#   cluster instead of a head and a pair of legs, neither a person: with the trees retrained,
+#   recall on `people-d435` 0.946 -> 0.978 and exact counts 0.90 -> 0.93 (precision 0.978,
+#   distractors in 1.7 % of the frames).
+# - On 200 fresh seeds never used before (10000-10199): precision 0.985, recall 0.977, exact
+#   count 0.935, distractors in 2.0 % of the frames, so the issue's accuracy bars are met on
+#   `people-d435` and on fresh seeds; over all 420 hold-out frames of the chapter 0.983 /
+#   0.968 / 0.919 / 2.4 % (`docs/chapters/06-human-detection.md` has every set). The misses
+#   left are mostly far people (5-6 m, where the D435's noise is about 15 cm) and people in
+#   touching groups.
