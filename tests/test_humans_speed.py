@@ -103,23 +103,44 @@ def test_bridged_grid_clusters_equal_flood_fill_with_column_neighbours(seed):
 
 
 def test_grid_clusters_bridge_joins_one_column_only():
-    """A head and legs 6 voxels apart in the same column are one cluster with a bridge of 8,
-    two with 5 or none; the same gap between neighbouring columns is never bridged."""
-    legs = [(5, 5, z) for z in range(0, 10)]
-    head = [(5, 5, z) for z in range(16, 20)]
-    beside = [(6, 5, z) for z in range(16, 20)]  # the head moved one column over
-    nh, ny = 40, 20
+    """A head and legs 6 voxels apart in the same column are one cluster with a bridge of 6 or
+    8, two with 5 or none (numpy stage and kernel alike). A head in the neighbouring cell, next
+    in key order (a few keys away, so a gap test on keys alone would join it), is never
+    bridged."""
+    nh, ny = 12, 20
+    legs = [(5, 5, z) for z in range(1, 4)]
+    head = [(5, 5, z) for z in range(10, 12)]  # 6 empty voxels above the legs
+    # the top of one cell and the bottom of the next: 2 keys apart, 5 voxels apart in height
+    top = [(5, 5, z) for z in range(8, 12)]
+    beside = [(5, 6, z) for z in range(1, 4)]
+    st = (ny * nh, nh, 1)
+
     def keys(v):
         a = np.array(sorted(v))
-        return ((a[:, 0] * ny + a[:, 1]) * nh + a[:, 2] + 1).astype(np.int64)
-    st = (ny * nh, nh, 1)
-    assert S.grid_clusters(keys(legs + head), 1, 10**9, st, bridge=8).max() == 0
-    assert S.grid_clusters(keys(legs + head), 1, 10**9, st, bridge=6).max() == 0
-    assert S.grid_clusters(keys(legs + head), 1, 10**9, st, bridge=5).max() == 1
-    assert S.grid_clusters(keys(legs + head), 1, 10**9, st).max() == 1
-    assert S.grid_clusters(keys(legs + beside), 1, 10**9, st, bridge=8).max() == 1
+        return ((a[:, 0] * ny + a[:, 1]) * nh + a[:, 2]).astype(np.int64)
+
+    def n_clusters(v, bridge):
+        k = keys(v)
+        a = S.grid_clusters(k, 1, 10**9, st, bridge=bridge)
+        b = S._filter_sizes(K.voxel_components(k, ny * nh, nh, 1, bridge), 1, 10**9)
+        np.testing.assert_array_equal(a, b)
+        return int(a.max()) + 1
+
+    assert keys(beside).min() - keys(top).max() == 2
+    assert [n_clusters(legs + head, b) for b in (0, 5, 6, 8)] == [2, 2, 1, 1]
+    assert [n_clusters(top + beside, b) for b in (0, 1, 3, 8)] == [2, 2, 2, 2]
     with pytest.raises(InputError, match="bridge"):
         S.grid_clusters(keys(legs), 1, 10**9, (ny * nh * 2, nh * 2, 2), bridge=2)
+    with pytest.raises(InputError, match="bridge"):
+        S.grid_clusters(keys(legs), 1, 10**9, st, bridge=-1)
+
+
+def test_floor_grid_rejects_a_negative_bridge():
+    from pointloc.humans.floorgrid import FloorGrid, GridParams
+
+    floor = S.Plane.from_coefficients([0.0, -1.0, 0.0, 1.3])
+    with pytest.raises(InputError, match="bridge_voxels"):
+        FloorGrid((48, 64), (60.0, 60.0, 32.0, 24.0), floor, S.REPORT_PARAMS, GridParams(bridge_voxels=-1))
 
 
 def test_grid_clusters_default_packing_and_generic_strides():

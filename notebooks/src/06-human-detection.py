@@ -181,8 +181,9 @@ plt.show()
 # - *ours, previous model*: floor-grid chain (walls dropped early) and the previous
 #   quadratic logistic shape model with its hard gates;
 # - *ours*: the same chain (the pixels on depth steps made unknown first, so that a person
-#   is not joined in 3D to whoever stands behind; a 10 cm head window, so that touching people
-#   keep one head each) and the boosted-trees model on the voxel measures, the head, neck, shoulder and leg
+#   is not joined in 3D to whoever stands behind; vertical gaps of up to 40 cm within a floor
+#   cell bridged, so that a person partly hidden behind something nearer stays one cluster; a
+#   10 cm head window, so that touching people keep one head each) and the boosted-trees model on the voxel measures, the head, neck, shoulder and leg
 #   widths measured on the depth image itself, and context measures (how much of the
 #   candidate's strip something nearer hides, the nearest other candidate);
 # - *ours + HOG*: the previous model trained with the HOG score as one more input;
@@ -302,8 +303,8 @@ for s in frames:
 # - Ours drops walls and tall furniture as floor cells before clustering, and clusters
 #   floor-aligned voxels under one integer key; it finds the same candidates as the 3D chain
 #   (recall without checks 0.99 on `people-d435`). With the per-frame stages in numba kernels
-#   it takes about 3.3 to 3.6 ms a frame on one core (`pointloc bench people`; the bar
-#   4 ms), about 8 times less than the Open3D-built chain.
+#   it takes about 3.9 ms a frame on one core (`pointloc bench people`, median; the issue's
+#   bar 4 ms), about 8 times less than the Open3D-built chain.
 # - Subsampling the image (2 px steps) is not free: far people then hold too few voxels.
 # - The boosted-trees shape model, which adds the head, neck, shoulder and leg widths measured
 #   on the depth image (a head is 15 to 20 cm, three or four 5 cm voxels but 12 or more
