@@ -57,6 +57,16 @@ _IM_SH_W = _K.IMAGE_GROUP_COLUMNS.index("i_sh_w")
 _CHECK_KEYS = tuple("check_" + k for k in SCORE_CHECKS)
 
 
+def _pack(pts: list[NDArray[np.float32]]) -> tuple[NDArray[np.float32], NDArray[np.int64], NDArray[np.int64]]:
+    """Candidates' points packed for the kernels: (N, 3) float32 points, each candidate's start
+    and count."""
+    cnt = np.array([len(p) for p in pts], np.int64)
+    starts = np.zeros(len(pts), np.int64)
+    np.cumsum(cnt[:-1], out=starts[1:])
+    P = np.ascontiguousarray(np.concatenate(pts) if len(pts) > 1 else pts[0])
+    return P, starts, cnt
+
+
 def _rescale(p: float, at: float) -> float:
     """Map a probability so that ``at`` becomes 0.5 (piecewise linear, 0 and 1 fixed)."""
     if at == 0.5:
@@ -702,10 +712,7 @@ class PeopleDetector:
         if shp is None:
             return None
         skeys, SM = shp
-        cnt = np.array([len(p) for p in pts], np.int64)
-        starts = np.zeros(G, np.int64)
-        np.cumsum(cnt[:-1], out=starts[1:])
-        P = np.ascontiguousarray(np.concatenate(pts) if G > 1 else pts[0])
+        P, starts, cnt = _pack(pts)
         C = _K.centroids32(P, starts, cnt)
         # per centroid the (1, 3) product _base takes (plane_heights: the same rounding)
         Fp = C - _K.plane_heights(C, floor.coefficients)[:, None] * floor.normal
@@ -824,10 +831,7 @@ class PeopleDetector:
         if not (self.kernels and pts and all(p.dtype == np.float32 and p.ndim == 2 and p.shape[1] == 3 for p in pts)):
             return [self._base(p) for p in pts], None
         floor = self._floor
-        cnt = np.array([len(p) for p in pts], np.int64)
-        starts = np.zeros(len(pts), np.int64)
-        np.cumsum(cnt[:-1], out=starts[1:])
-        P = np.ascontiguousarray(np.concatenate(pts) if len(pts) > 1 else pts[0])
+        P, starts, cnt = _pack(pts)
         C = _K.centroids32(P, starts, cnt)
         # one (1, 3) product per centroid, as _base takes it (a stacked product rounds differently)
         cf = floor.coefficients

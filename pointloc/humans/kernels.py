@@ -324,6 +324,18 @@ def _find(parent: NDArray[np.int64], i: int) -> int:  # pragma: no cover - compi
 
 
 @numba.njit(**_NJIT)
+def _union(parent: NDArray[np.int64], i: int, j: int) -> None:  # pragma: no cover - compiled
+    """Join the sets of ``i`` and ``j``, the smaller root becoming the root (so every set's
+    root is its smallest element)."""
+    a = _find(parent, i)
+    b = _find(parent, j)
+    if a < b:
+        parent[b] = a
+    elif b < a:
+        parent[a] = b
+
+
+@numba.njit(**_NJIT)
 def voxel_components(keys: NDArray[np.int64], sx: int, sy: int, sz: int, bridge: int = 0) -> NDArray[np.int64]:  # pragma: no cover - compiled
     """26-connected components of occupied voxels, numbered by their first voxel.
 
@@ -387,24 +399,12 @@ def voxel_components(keys: NDArray[np.int64], sx: int, sy: int, sz: int, bridge:
                 break
             q = j
             while q < n and bot[q] <= hi:
-                a = _find(parent, s)
-                b = _find(parent, q)
-                if a != b:
-                    if a < b:
-                        parent[b] = a
-                    else:
-                        parent[a] = b
+                _union(parent, s, q)
                 q += 1
     if bridge > 0:
         for s in range(n - 1):
             if bot[s + 1] - top[s] <= bridge + 1 and bot[s + 1] // sy == top[s] // sy:
-                a = _find(parent, s)
-                b = _find(parent, s + 1)
-                if a != b:
-                    if a < b:
-                        parent[b] = a
-                    else:
-                        parent[a] = b
+                _union(parent, s, s + 1)
     lab = np.empty(n, np.int64)
     k = 0
     for s in range(n):
@@ -462,13 +462,7 @@ def cell_components(keys: NDArray[np.int64], sel: NDArray[np.int64], nh: int, ny
         for o in (1, ny - 1, ny, ny + 1):  # the forward half of the 8 neighbours
             q = table[c + o] if c + o < table.size else -1
             if q >= 0:
-                a = _find(parent, r)
-                b = _find(parent, q)
-                if a != b:
-                    if a < b:
-                        parent[b] = a
-                    else:
-                        parent[a] = b
+                _union(parent, r, q)
     comp = np.empty(u, np.int64)
     k = 0
     for r in range(u):
@@ -643,25 +637,6 @@ def _median_sorted(vals: NDArray[np.float64], s: int, n: int) -> float:  # pragm
     return (vals[s + k - 1] + vals[s + k]) / 2.0
 
 
-@numba.njit(**_NJIT)
-def _band_width(h: NDArray[np.float64], across: NDArray[np.float64], s: int, e: int, lo: float, hi: float,
-                cell: float) -> float:  # pragma: no cover - compiled
-    mx = -np.inf
-    mn = np.inf
-    c = 0
-    for i in range(s, e):
-        if h[i] >= lo and h[i] <= hi:
-            c += 1
-            a = across[i]
-            if a > mx:
-                mx = a
-            if a < mn:
-                mn = a
-    if c >= 2:
-        return mx - mn + cell
-    return np.nan
-
-
 #: Columns of :func:`shape_groups`' output.
 SHAPE_GROUP_COLUMNS = ("width", "head_w", "sh_w", "coverage", "fill", "top_w", "cap_w", "leg_w", "torso_w",
                        "hcnt", "head_offset", "med_a", "low_m")
@@ -829,7 +804,7 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
         out[q, 2] = sh_w
         out[q, 3] = coverage
         out[q, 4] = fill
-        # the band widths of _band_width (NaN below two points)
+        # the band widths of shape.shape_features' band_width (NaN below two points)
         out[q, 5] = pmax - pmin + cell if pcnt >= 2 else np.nan
         out[q, 6] = cmax - cmin + cell if ccnt >= 2 else np.nan
         out[q, 7] = lmax - lmin + cell if lcnt >= 2 else np.nan
