@@ -108,3 +108,395 @@ def weighted_median(disp: NDArray[np.float64], valid: NDArray[np.bool_], lab: ND
                      np.ascontiguousarray(lab, dtype=np.float64), np.ascontiguousarray(pixels, dtype=np.int64),
                      int(radius), float(gamma_c), float(gamma_p), out, support)
     return out, support
+
+
+# --------------------------------------------------------------------------------------------
+# the refined semi-global matcher (pointloc.depth_sgm): cost volume, aggregation, winners
+# --------------------------------------------------------------------------------------------
+@numba.njit(cache=True, inline="always")
+def _popcount32(x: np.uint32) -> np.uint32:
+    x = x - ((x >> np.uint32(1)) & np.uint32(0x55555555))
+    x = (x & np.uint32(0x33333333)) + ((x >> np.uint32(2)) & np.uint32(0x33333333))
+    x = (x + (x >> np.uint32(4))) & np.uint32(0x0F0F0F0F)
+    x = x + (x >> np.uint32(8))
+    x = x + (x >> np.uint32(16))
+    return x & np.uint32(0x3F)
+
+
+@numba.njit(cache=True, inline="always")
+def _reflect(i: int, n: int) -> int:
+    """OpenCV's BORDER_REFLECT (fedcba|abcdef|fedcba) index inside 0..n-1."""
+    while i < 0 or i >= n:
+        if i < 0:
+            i = -i - 1
+        else:
+            i = 2 * n - i - 1
+    return i
+
+
+@numba.njit(cache=True, fastmath=True)
+def _cost_volume(L: NDArray[np.float32], R: NDArray[np.float32], mL: NDArray[np.float32], vL: NDArray[np.float32],
+                 mR: NDArray[np.float32], vR: NDArray[np.float32], cl: NDArray[np.uint32], cr: NDArray[np.uint32],
+                 Lc: NDArray[np.float32], Rc: NDArray[np.float32], lut: NDArray[np.float32], dmin: int, v0: int,
+                 u0: int, ncc_r: int, cw: float, nw: float, colw: float, coll: float, scale: float,
+                 invalid: int, out: NDArray[np.uint16]) -> None:
+    """The cost volume of :func:`pointloc.depth.sgm_cost_volume` (census codes ``cl``, ``cr`` of
+    at most 32 bits, NCC box means and variances ``mL`` ... ``vR``, colour planes ``Lc``, ``Rc``
+    (c, H, W) and, for whole-level colours, the table ``lut`` of the colour term by summed
+    absolute difference) in whole units of ``1 / scale``, for the left pixels of rows ``v0..``
+    and columns ``u0..`` of ``out`` (nv, nu, D) and disparities ``dmin..``. The right image's
+    arrays come mirrored left-right (``R[:, ::-1]``), so that the loops over the disparities,
+    innermost, read them forward, on unsigned indices (vectorised by LLVM)."""
+    h, w = L.shape
+    nv, nu, D = out.shape
+    nc = Lc.shape[0]
+    n = 2 * ncc_r + 1
+    inv_n = np.float32(1.0 / (n * n))
+    cw32, nw32, colw32, inv_l = np.float32(cw), np.float32(nw), np.float32(colw), np.float32(1.0 / coll)
+    inv_c = np.float32(1.0 / nc)
+    sc = np.float32(scale)
+    top = np.float32(invalid)
+    ulo = max(0, u0 - ncc_r)
+    uhi = min(w, u0 + nu + ncc_r)
+    T = np.empty((uhi - ulo) * D, dtype=np.float32)  # sum over the window's rows of L * R(u - d)
+    acc = np.empty(D, dtype=np.float32)
+    c = np.empty(D, dtype=np.float32)
+    use_lut = lut.shape[0] > 0
+    Lf, Rf = L.reshape(-1), R.reshape(-1)
+    mRf, vRf, crf = mR.reshape(-1), vR.reshape(-1), cr.reshape(-1)
+    Rcf = Rc.reshape(-1)
+    plane = np.uint64(h * w)
+    for v in range(v0, v0 + nv):
+        T[:] = 0.0
+        for dv in range(-ncc_r, ncc_r + 1):
+            vv = _reflect(v + dv, h)
+            for u in range(ulo, uhi):
+                lv = L[vv, u]
+                tb = np.uint64((u - ulo) * D)
+                jv = min(D - 1, u - dmin)  # disparities whose right pixel is inside the row
+                base = np.uint64(vv * w + w - 1 - (u - dmin)) if jv >= 0 else np.uint64(0)
+                for k in range(jv + 1):
+                    j = np.uint64(k)
+                    T[tb + j] += lv * Rf[base + j]
+                r0 = lv * R[vv, w - 1]
+                for k in range(max(jv + 1, 0), D):
+                    T[tb + np.uint64(k)] += r0
+        for u in range(u0, u0 + nu):
+            ob = out[v - v0, u - u0]
+            jv = min(D - 1, u - dmin)
+            for k in range(max(jv + 1, 0), D):
+                ob[k] = invalid
+            if jv < 0:
+                continue
+            acc[:] = 0.0
+            for du in range(-ncc_r, ncc_r + 1):
+                tb = np.uint64((_reflect(u + du, w) - ulo) * D)
+                for k in range(D):
+                    acc[k] += T[tb + np.uint64(k)]
+            ml, vl, cu = mL[v, u], vL[v, u], cl[v, u]
+            base = np.uint64(v * w + w - 1 - (u - dmin))
+            for k in range(jv + 1):
+                j = np.uint64(k)
+                x = base + j
+                cov = acc[k] * inv_n - ml * mRf[x]
+                ncc = cov / np.sqrt(vl * vRf[x] + np.float32(1e-2))
+                c[k] = cw32 * np.float32(_popcount32(cu ^ crf[x])) + nw32 * (np.float32(1.0) - ncc)
+            if colw > 0:
+                ad = acc  # reused: the summed absolute colour differences
+                if nc == 3:
+                    l0, l1, l2 = Lc[0, v, u], Lc[1, v, u], Lc[2, v, u]
+                    for k in range(jv + 1):
+                        x = base + np.uint64(k)
+                        ad[k] = abs(l0 - Rcf[x]) + abs(l1 - Rcf[plane + x]) + abs(l2 - Rcf[plane + plane + x])
+                else:
+                    for k in range(jv + 1):
+                        x = base + np.uint64(k)
+                        a = np.float32(0.0)
+                        for q in range(nc):
+                            a += abs(Lc[q, v, u] - Rcf[np.uint64(q) * plane + x])
+                        ad[k] = a
+                if use_lut:
+                    for k in range(jv + 1):
+                        c[k] += lut[np.uint32(ad[k] + np.float32(0.5))]
+                else:
+                    for k in range(jv + 1):
+                        c[k] += colw32 * (np.float32(1.0) - np.exp(-(ad[k] * inv_c) * inv_l))
+            for k in range(jv + 1):
+                y = c[k] * sc + np.float32(0.5)
+                y = min(max(y, np.float32(0.0)), top)
+                ob[k] = np.uint16(y)
+
+
+@numba.njit(cache=True, inline="always")
+def _vmin(x: NDArray[np.float32], o: np.uint64, n: int) -> np.float32:
+    """Minimum of ``x[o:o + n]`` with 4 running minima (numba does not vectorise a
+    min-reduction inside a loop that also stores)."""
+    m0 = x[o]
+    m1, m2, m3 = m0, m0, m0
+    k = np.uint64(0)
+    n4 = np.uint64(n - n % 4)
+    while k < n4:
+        m0 = min(m0, x[o + k])
+        m1 = min(m1, x[o + k + np.uint64(1)])
+        m2 = min(m2, x[o + k + np.uint64(2)])
+        m3 = min(m3, x[o + k + np.uint64(3)])
+        k += np.uint64(4)
+    while k < np.uint64(n):
+        m0 = min(m0, x[o + k])
+        k += np.uint64(1)
+    return min(min(m0, m1), min(m2, m3))
+
+
+@numba.njit(cache=True, inline="always")
+def _step(prev: NDArray[np.float32], po: np.uint64, mprev: np.float32, C: NDArray[np.uint16], co: np.uint64,
+          p1: np.float32, p2: np.float32, new: NDArray[np.float32], no: np.uint64, S: NDArray[np.float32],
+          D: int) -> np.float32:
+    """One SGM recursion step (Hirschmuller 2008) in whole cost units on flat arrays at the
+    offsets ``po`` (previous path costs), ``co`` (costs and sums S) and ``no`` (new path
+    costs); exact in float32 (the sums stay far below 2^24). Returns the new minimum. The
+    inner loops are branch-free float32 with unsigned indices, which LLVM vectorises."""
+    big = mprev + p2
+    one = np.uint64(1)
+    last = np.uint64(D - 1)
+    if D == 1:
+        new[no] = min(prev[po], big) - mprev + np.float32(C[co])
+    else:
+        new[no] = min(min(prev[po], prev[po + one] + p1), big) - mprev + np.float32(C[co])
+        for k in range(1, D - 1):
+            d = np.uint64(k)
+            new[no + d] = min(min(prev[po + d], min(prev[po + d - one], prev[po + d + one]) + p1), big) - mprev \
+                + np.float32(C[co + d])
+        new[no + last] = min(min(prev[po + last], prev[po + last - one] + p1), big) - mprev \
+            + np.float32(C[co + last])
+    for k in range(D):
+        d = np.uint64(k)
+        S[co + d] += new[no + d]
+    return _vmin(new, no, D)
+
+
+@numba.njit(cache=True, inline="always")
+def _start(C: NDArray[np.uint16], co: np.uint64, new: NDArray[np.float32], no: np.uint64, S: NDArray[np.float32],
+           D: int) -> np.float32:
+    for k in range(D):
+        d = np.uint64(k)
+        t = np.float32(C[co + d])
+        new[no + d] = t
+        S[co + d] += t
+    return _vmin(new, no, D)
+
+
+@numba.njit(cache=True, fastmath=True)
+def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths: int, S3: NDArray[np.float32]) -> None:
+    """Sum over ``paths`` (8 or 4) directions of the SGM path costs of C (H, W, D) into S (zeroed):
+    one pass from the top-left corner (left-to-right along rows, down the columns and
+    diagonals), one back from the bottom-right corner. ``P2`` (k, H, W) holds the large-jump
+    penalty between each pixel and its neighbour to the left (k = 0), above (1), above-left
+    (2) and above-right (3), whole units."""
+    h, w, D = C3.shape
+    C = C3.reshape(-1)
+    S = S3.reshape(-1)
+    nd = 3 if paths == 8 else 1
+    offs = np.array([1, 0, -1]) if paths == 8 else np.array([0])
+    pmap = np.array([2, 1, 3]) if paths == 8 else np.array([1])
+    f1 = np.float32(p1)
+    hbuf = np.empty(2 * D, dtype=np.float32)
+    rbuf = np.empty(2 * nd * w * D, dtype=np.float32)  # previous and current row, per direction
+    mbuf = np.empty(2 * nd * w, dtype=np.float32)
+    rowlen = nd * w * D
+    for sgn in (1, -1):
+        cur = 0
+        for i in range(h):
+            v = i if sgn > 0 else h - 1 - i
+            prv = 1 - cur
+            mh = np.float32(0.0)
+            hc = 0
+            for k in range(w):
+                u = k if sgn > 0 else w - 1 - k
+                co = np.uint64((v * w + u) * D)
+                # along the row: predecessor (v, u - sgn)
+                if k == 0:
+                    mh = _start(C, co, hbuf, np.uint64(hc * D), S, D)
+                else:
+                    p2 = P2[0, v, u] if sgn > 0 else P2[0, v, u + 1]
+                    mh = _step(hbuf, np.uint64((1 - hc) * D), mh, C, co, f1, p2, hbuf, np.uint64(hc * D), S, D)
+                hc = 1 - hc
+                # down (up) the columns and diagonals: predecessor (v - sgn, u - sgn * du)
+                for t in range(nd):
+                    uq = u - sgn * offs[t]
+                    no = np.uint64(cur * rowlen + (t * w + u) * D)
+                    if i == 0 or uq < 0 or uq >= w:
+                        mbuf[cur * nd * w + t * w + u] = _start(C, co, rbuf, no, S, D)
+                    else:
+                        # the pair's penalty is stored at its lower pixel
+                        p2 = P2[pmap[t], v, u] if sgn > 0 else P2[pmap[t], v + 1, uq]
+                        po = np.uint64(prv * rowlen + (t * w + uq) * D)
+                        mbuf[cur * nd * w + t * w + u] = _step(
+                            rbuf, po, mbuf[prv * nd * w + t * w + uq], C, co, f1, p2, rbuf, no, S, D)
+            cur = prv
+
+
+@numba.njit(cache=True)
+def _winners(S: NDArray[np.float32], dmin: int, disp: NDArray[np.float32], conf: NDArray[np.float32],
+             disp_r: NDArray[np.float32]) -> None:
+    """Winner-take-all disparities of aggregated costs S (H, W, D) with parabolic sub-pixel
+    offsets, in one pass over S: of the left pixels (``disp``; ``conf`` ``1 - best / second
+    best`` with the second best more than 2 disparities away, 0..1) and of the right pixels x,
+    whose costs are ``S[v, x + d, d]`` (``disp_r``; NaN where no disparity fits)."""
+    h, w, D = S.shape
+    best_r = np.empty(w, dtype=np.float32)
+    k_r = np.empty(w, dtype=np.int64)
+    for v in range(h):
+        best_r[:] = np.inf
+        k_r[:] = -1
+        for u in range(w):
+            best = np.float32(np.inf)
+            kb = 0
+            for j in range(D):
+                c = S[v, u, j]
+                if c < best:
+                    best = c
+                    kb = j
+                x = u - dmin - j
+                if x >= 0 and c < best_r[x]:
+                    best_r[x] = c
+                    k_r[x] = j
+            second = np.float32(np.inf)
+            for j in range(D):
+                if abs(j - kb) > 2 and S[v, u, j] < second:
+                    second = S[v, u, j]
+            conf[v, u] = 1.0 - best / second if second > 0 and second < np.inf else 1.0
+            if conf[v, u] < 0.0:
+                conf[v, u] = 0.0
+            d = float(kb)
+            if 1 <= kb <= D - 2:
+                a = float(S[v, u, kb - 1])
+                c2 = float(S[v, u, kb + 1])
+                den = a - 2.0 * float(best) + c2
+                if den > 0:
+                    d += 0.5 * (a - c2) / den
+            disp[v, u] = d + dmin
+        for x in range(w):
+            kb = k_r[x]
+            if kb < 0:
+                disp_r[v, x] = np.nan
+                continue
+            d = float(kb)
+            u = x + dmin + kb
+            if 1 <= kb <= D - 2 and u + 1 < w:
+                a = float(S[v, u - 1, kb - 1])
+                c2 = float(S[v, u + 1, kb + 1])
+                den = a - 2.0 * float(best_r[x]) + c2
+                if den > 0:
+                    d += 0.5 * (a - c2) / den
+            disp_r[v, x] = d + dmin
+
+
+@numba.njit(cache=True, fastmath=True)
+def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], lab: NDArray[np.float32],
+                          own: NDArray[np.float32], pixels: NDArray[np.int64], offsets: NDArray[np.int64], spatial: NDArray[np.float32],
+                          table: NDArray[np.float32], step: float, dlo: int, nbins: int, out: NDArray[np.float32],
+                          support: NDArray[np.float32]) -> None:
+    """Colour-guided weighted median at ``pixels`` (N, 2) (u, v) of maps padded by the
+    window's radius (``disp`` 0 and ``vote`` 0 in the padding and wherever a pixel may not
+    vote, ``vote`` 1 elsewhere; ``lab`` (H, W, 3)), over the window ``offsets`` (K, 2) (du, dv)
+    with distance weights ``spatial`` (K,) and colour weights ``exp(-dE / gamma_c)`` read from
+    ``table`` (entries ``step`` CIELab units apart, linear interpolation, 0 past its end);
+    ``own`` (H, W, unpadded) is the result where nothing votes. The
+    median's unit bin ``floor(d) - dlo`` (of ``nbins``) is found from a weight histogram, then
+    only that bin's values are sorted: the median of sorting the whole window."""
+    K = offsets.shape[0]
+    ds = np.empty(K, dtype=np.float32)
+    ws = np.empty(K, dtype=np.float32)
+    bs = np.empty(K, dtype=np.int64)
+    bd = np.empty(K, dtype=np.float32)
+    bw = np.empty(K, dtype=np.float32)
+    hist = np.zeros(nbins, dtype=np.float32)
+    sub = np.zeros(64, dtype=np.float32)
+    inv_step = np.float32(1.0 / step)
+    top = np.float32(table.shape[0] - 2)
+    r = 0
+    for k in range(K):
+        r = max(r, abs(offsets[k, 0]), abs(offsets[k, 1]))
+    for i in range(pixels.shape[0]):
+        pu = pixels[i, 0] + r
+        pv = pixels[i, 1] + r
+        l0, l1, l2 = lab[pv, pu, 0], lab[pv, pu, 1], lab[pv, pu, 2]
+        total = np.float32(0.0)
+        for k in range(K):
+            uu = pu + offsets[k, 0]
+            vv = pv + offsets[k, 1]
+            e0 = lab[vv, uu, 0] - l0
+            e1 = lab[vv, uu, 1] - l1
+            e2 = lab[vv, uu, 2] - l2
+            x = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) * inv_step
+            x = x if x < top else top
+            j = int(x)
+            f = x - np.float32(j)
+            wt = (table[j] + f * (table[j + 1] - table[j])) * spatial[k] * vote[vv, uu]
+            d = disp[vv, uu]
+            b = int(d) - dlo
+            b = b if b > 0 else 0
+            b = b if b < nbins else nbins - 1
+            ds[k] = d
+            ws[k] = wt
+            bs[k] = b
+            hist[b] += wt
+            total += wt
+        if not total > 0:
+            for k in range(K):
+                hist[bs[k]] = 0.0
+            out[i] = own[pv - r, pu - r]
+            support[i] = 0.0
+            continue
+        half = np.float32(0.5) * total
+        acc = np.float32(0.0)
+        bm = nbins - 1
+        for b in range(nbins):
+            if acc + hist[b] >= half:
+                bm = b
+                break
+            acc += hist[b]
+        # within the unit bin: 64 sub-bins, then the values of the median's sub-bin, sorted
+        base = np.float32(bm + dlo)
+        for k in range(K):
+            if bs[k] == bm:
+                q = int((ds[k] - base) * np.float32(64.0))
+                q = q if q > 0 else 0
+                q = q if q < 64 else 63
+                sub[q] += ws[k]
+                bs[k] = nbins + q  # marks the bin's values by their sub-bin
+        sm = 63
+        for q in range(64):
+            if acc + sub[q] >= half:
+                sm = q
+                break
+            acc += sub[q]
+        m = 0
+        for k in range(K):
+            if bs[k] == nbins + sm and ws[k] > 0:
+                dv, wv = ds[k], ws[k]
+                q = m
+                while q > 0 and bd[q - 1] > dv:  # insertion sort: a handful of values
+                    bd[q] = bd[q - 1]
+                    bw[q] = bw[q - 1]
+                    q -= 1
+                bd[q] = dv
+                bw[q] = wv
+                m += 1
+        med = bd[m - 1] if m > 0 else own[pv - r, pu - r]
+        for q in range(m):
+            acc += bw[q]
+            if acc >= half:
+                med = bd[q]
+                break
+        hist[bm] = 0.0
+        for q in range(64):
+            sub[q] = 0.0
+        near = np.float32(0.0)
+        for k in range(K):
+            if abs(ds[k] - med) <= 1.0:
+                near += ws[k]
+            if bs[k] < nbins:
+                hist[bs[k]] = 0.0
+        out[i] = med
+        support[i] = near / total
