@@ -475,7 +475,7 @@ def match_along_epipolar(
     points: ArrayLike,
     F: ArrayLike | None = None,
     rectified: bool = False,
-    window: int | str | Sequence[int] = 11,
+    window: int | str | Sequence[int] | None = None,
     score: Score = "ncc",
     *,
     rig: StereoRig | None = None,
@@ -486,9 +486,16 @@ def match_along_epipolar(
     shift: int = 0,
     lr_check: bool = False,
     lr_tolerance_px: float = 1.0,
-    support: Support = "box",
+    support: Support | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Find the match of each left pixel on its epipolar line in the right image.
+
+    By default a rectified pair is matched with our refined semi-global matcher
+    (``support="sgm-refined"``, :func:`sgm_refined_disparity` over the points' bounding box,
+    disparity range from a coarse pass unless given), the most accurate here; asking for a
+    window (``window``, ``score="ssd"``, ``shift``) or ``support="box"`` / ``"adaptive"`` gives
+    the window matchers (the report's SSD among them), and unrectified pairs (``F``, ``rig``)
+    always use them.
 
     Exactly one geometry is used:
 
@@ -515,8 +522,8 @@ def match_along_epipolar(
         Fundamental matrix with ``x2^T F x1 = 0``.
     rectified : bool
         Search rows of a rectified pair.
-    window : int, sequence of int, or "auto"
-        Odd window size in pixels. A sequence such as ``(41, 11)`` matches coarse to fine: the
+    window : int, sequence of int, or "auto", optional
+        Odd window size in pixels (window matchers; 11 when not given). A sequence such as ``(41, 11)`` matches coarse to fine: the
         first window searches the whole line, each later one only the 3 candidates on either
         side of the previous best (the large window finds the object, the small one places
         it without mixing in the background). ``"auto"`` grows a single window through 11, 21,
@@ -527,7 +534,9 @@ def match_along_epipolar(
     rig : StereoRig, optional
         Calibrated rig (keyword only); images as captured (distorted).
     min_disparity, max_disparity : float
-        Search range, pixels (rectified pairs and ``F`` lines).
+        Search range, pixels (rectified pairs and ``F`` lines); rectified pairs need
+        ``0 <= min_disparity <= max_disparity < width``. ``max_disparity`` defaults to the whole
+        row (window matchers) or to :func:`disparity_range`'s coarse pass (semi-global ones).
     depth_range : (float, float)
         Nearest and farthest depth searched with ``rig``, metres.
     subpixel : bool
@@ -542,8 +551,10 @@ def match_along_epipolar(
         lands within ``lr_tolerance_px`` of the starting pixel.
     lr_tolerance_px : float
         Tolerance of the left-right check, pixels.
-    support : {"box", "adaptive", "sgm", "sgm-refined"}
-        ``"box"`` (default): the square (or shiftable) window alone. ``"adaptive"``: multiple
+    support : {"box", "adaptive", "sgm", "sgm-refined"}, optional
+        Default: ``"sgm-refined"`` for a rectified pair when no window, ``score="ssd"`` or
+        ``shift`` asks for a window matcher, else ``"box"``. ``"box"``: the square (or
+        shiftable) window alone. ``"adaptive"``: multiple
         windows; each candidate's score is the mean of that box score and of
         adaptive-support-weight scores (Yoon & Kweon 2006) over the windows of
         :data:`ADAPTIVE_WINDOWS` (11 and 35 px), in which every pixel is weighted by its
@@ -551,18 +562,17 @@ def match_along_epipolar(
         distance to the centre, so that pixels of another surface hardly count near a depth
         edge. Colour images give the weights their colour; grey ones use lightness only.
         About 5 to 10 times slower than ``"box"`` (a few ms per point on a 741x500 pair with
-        80 disparities); the pipeline keeps ``"box"``. ``"sgm"`` (rectified pairs with
-        ``max_disparity`` only; ``window`` is not used, ``score`` must stay ``"ncc"`` and
-        ``shift`` 0): semi-global matching, the whole pair's census + NCC cost volume for the
+        80 disparities); the pipeline keeps ``"box"``. ``"sgm"`` (rectified pairs only;
+        ``window`` is not used, ``score`` must stay ``"ncc"`` and ``shift`` 0): semi-global matching, the whole pair's census + NCC cost volume for the
         integer disparities of the range aggregated along 8 scanline directions
         (:func:`sgm_disparity`, Hirschmuller 2008), read at each point's nearest pixel; the
         match keeps the point's v and its sub-pixel u minus the refined disparity. Costs one
         dense computation (a few seconds for 741x500 px and 81 disparities) whatever N.
-        ``"sgm-refined"`` (same conditions): :func:`sgm_refined_disparity` read the same way,
-        semi-global matching of a sharper census + NCC + colour cost from both images, then
-        the left-right check and the colour-guided weighted median of the consistent
-        disparities (:func:`sgm_refine`), which repairs the disparities smeared across depth
-        edges; about 2.3 times ``"sgm"``.
+        ``"sgm-refined"`` (same conditions): :func:`sgm_refined_disparity` over the points'
+        bounding box read the same way, semi-global matching of a sharper census + NCC +
+        colour cost (numba kernels), then the left-right check and the colour-guided weighted
+        median of the consistent disparities, which repairs the disparities smeared across
+        depth edges.
 
     Returns
     -------
@@ -581,6 +591,10 @@ def match_along_epipolar(
         Bad shapes, mismatched image sizes, several or no geometries, unknown score or window.
     """
     L, R, pts = _prepare(left, right, points)
+    if support is None:
+        asks_window = window is not None or score != "ncc" or shift != 0
+        support = "sgm-refined" if rectified and not asks_window else "box"
+    window = 11 if window is None else window
     windows = _check_window(window)
     if score not in ("ncc", "ssd"):
         raise InputError(f"score must be 'ncc' or 'ssd', got {score!r}")
@@ -592,8 +606,6 @@ def match_along_epipolar(
     if support in ("sgm", "sgm-refined"):
         if not rectified:
             raise InputError(f"support={support!r} needs a rectified pair (rectified=True)")
-        if max_disparity is None:
-            raise InputError(f"support={support!r} needs max_disparity (the cost volume spans the whole range)")
         if score != "ncc" or shift != 0:
             raise InputError(f"support={support!r} uses its own census + NCC cost: leave score='ncc' and shift=0")
     if int(shift) != shift or shift < 0:
@@ -602,6 +614,10 @@ def match_along_epipolar(
         raise InputError(f"shift ({shift} px) must not exceed half the window ({min(windows[1]) // 2} px)")
     if max_disparity is not None and max_disparity < min_disparity:
         raise InputError(f"max_disparity {max_disparity} is below min_disparity {min_disparity}")
+    if rectified and min_disparity < 0:
+        raise InputError(f"min_disparity must be >= 0 px for a rectified pair, got {min_disparity}")
+    if rectified and max_disparity is not None and max_disparity >= L.shape[1]:
+        raise InputError(f"max_disparity must be below the image width ({L.shape[1]} px), got {max_disparity}")
     zmin, zmax = depth_range
     if not 0 < zmin < zmax:
         raise InputError(f"depth_range must be 0 < near < far, got {depth_range}")
@@ -619,7 +635,6 @@ def match_along_epipolar(
     if support in ("sgm", "sgm-refined"):
         from .depth_sgm import _sgm_match_points
 
-        assert max_disparity is not None
         return _sgm_match_points(left, right, pts, min_disparity, max_disparity, subpixel, lr_check, lr_tolerance_px,
                                  refine=support == "sgm-refined")
     sup = None
@@ -842,7 +857,8 @@ def dense_disparity(
     left, right : array_like, shape (H, W) or (H, W, 3)
         Rectified images (uint8 RGB or grey), the same size.
     max_disparity : int
-        Largest disparity searched, pixels (the range is rounded up to a multiple of 16).
+        Largest disparity, pixels, below the image width (SGBM searches a multiple of 16;
+        larger results are set NaN).
     min_disparity : int
         Smallest disparity, pixels.
     block_size : int
@@ -862,8 +878,10 @@ def dense_disparity(
     """
     import cv2
 
+    from .depth_sgm import check_disparity_range
+
     L, R = _gray_pair(left, right)
-    _check_integer_range(min_disparity, max_disparity)
+    min_disparity, max_disparity = check_disparity_range(min_disparity, max_disparity, L.shape[1])
     if max_disparity <= min_disparity:
         raise InputError(f"max_disparity ({max_disparity}) must exceed min_disparity ({min_disparity})")
     if block_size < 1 or block_size % 2 == 0:
@@ -888,7 +906,8 @@ def dense_disparity(
         filt.setSigmaColor(float(wls_sigma))
         raw = filt.filter(raw, L8, disparity_map_right=raw_r)
     disp = raw.astype(np.float32) / 16.0
-    disp[raw < min_disparity * 16] = np.nan
+    # SGBM searches a multiple of 16 disparities: keep the range asked for
+    disp[(raw < min_disparity * 16) | (raw > max_disparity * 16)] = np.nan
     return disp
 
 

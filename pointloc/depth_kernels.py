@@ -335,57 +335,76 @@ def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths
             cur = prv
 
 
-@numba.njit(cache=True)
-def _winners(S: NDArray[np.float32], dmin: int, disp: NDArray[np.float32], conf: NDArray[np.float32],
+@numba.njit(cache=True, fastmath=True)
+def _winners(S3: NDArray[np.float32], dmin: int, disp: NDArray[np.float32], conf: NDArray[np.float32],
              disp_r: NDArray[np.float32]) -> None:
     """Winner-take-all disparities of aggregated costs S (H, W, D) with parabolic sub-pixel
     offsets, in one pass over S: of the left pixels (``disp``; ``conf`` ``1 - best / second
     best`` with the second best more than 2 disparities away, 0..1) and of the right pixels x,
-    whose costs are ``S[v, x + d, d]`` (``disp_r``; NaN where no disparity fits)."""
-    h, w, D = S.shape
-    best_r = np.empty(w, dtype=np.float32)
-    k_r = np.empty(w, dtype=np.int64)
+    whose costs are ``S[v, x + d, d]`` (``disp_r``; NaN where no disparity fits). The costs
+    are whole units >= 0, so their float32 bit patterns order as int32 (vectorised minima);
+    ties go to the smaller disparity."""
+    h, w, D = S3.shape
+    S = S3.reshape(-1)
+    Si = S.view(np.int32)
+    big = np.int32(0x7F000000)
+    tmp = np.empty(1, dtype=np.int32)
+    tmp_f = tmp.view(np.float32)
+    best_rm = np.empty(w, dtype=np.int32)  # mirrored: index w - 1 - x
+    k_rm = np.empty(w, dtype=np.int32)
     for v in range(h):
-        best_r[:] = np.inf
-        k_r[:] = -1
+        best_rm[:] = big
+        k_rm[:] = -1
         for u in range(w):
-            best = np.float32(np.inf)
+            o = np.uint64((v * w + u) * D)
+            best = big
+            for k in range(D):
+                c = Si[o + np.uint64(k)]
+                best = c if c < best else best
             kb = 0
-            for j in range(D):
-                c = S[v, u, j]
-                if c < best:
-                    best = c
-                    kb = j
-                x = u - dmin - j
-                if x >= 0 and c < best_r[x]:
-                    best_r[x] = c
-                    k_r[x] = j
-            second = np.float32(np.inf)
-            for j in range(D):
-                if abs(j - kb) > 2 and S[v, u, j] < second:
-                    second = S[v, u, j]
-            conf[v, u] = 1.0 - best / second if second > 0 and second < np.inf else 1.0
-            if conf[v, u] < 0.0:
-                conf[v, u] = 0.0
+            while Si[o + np.uint64(kb)] != best:
+                kb += 1
+            second = big
+            for k in range(0, kb - 2):
+                c = Si[o + np.uint64(k)]
+                second = c if c < second else second
+            for k in range(kb + 3, D):
+                c = Si[o + np.uint64(k)]
+                second = c if c < second else second
+            fb = S[o + np.uint64(kb)]
+            tmp[0] = second
+            fs = tmp_f[0]
+            cf = np.float32(1.0) - fb / fs if (second != big and fs > 0) else np.float32(1.0)
+            conf[v, u] = cf if cf > 0 else np.float32(0.0)
             d = float(kb)
             if 1 <= kb <= D - 2:
-                a = float(S[v, u, kb - 1])
-                c2 = float(S[v, u, kb + 1])
-                den = a - 2.0 * float(best) + c2
+                a = float(S[o + np.uint64(kb - 1)])
+                c2 = float(S[o + np.uint64(kb + 1)])
+                den = a - 2.0 * float(fb) + c2
                 if den > 0:
                     d += 0.5 * (a - c2) / den
             disp[v, u] = d + dmin
+            # right pixels x = u - dmin - k, mirrored index w - 1 - x = w - 1 - u + dmin + k
+            n = min(D, u - dmin + 1)
+            if n > 0:
+                mb = np.uint64(w - 1 - u + dmin)
+                for k in range(n):
+                    i = mb + np.uint64(k)
+                    c = Si[o + np.uint64(k)]
+                    better = c < best_rm[i]
+                    best_rm[i] = c if better else best_rm[i]
+                    k_rm[i] = np.int32(k) if better else k_rm[i]
         for x in range(w):
-            kb = k_r[x]
+            kb = k_rm[w - 1 - x]
             if kb < 0:
                 disp_r[v, x] = np.nan
                 continue
             d = float(kb)
             u = x + dmin + kb
             if 1 <= kb <= D - 2 and u + 1 < w:
-                a = float(S[v, u - 1, kb - 1])
-                c2 = float(S[v, u + 1, kb + 1])
-                den = a - 2.0 * float(best_r[x]) + c2
+                a = float(S3[v, u - 1, kb - 1])
+                c2 = float(S3[v, u + 1, kb + 1])
+                den = a - 2.0 * float(S3[v, u, kb]) + c2
                 if den > 0:
                     d += 0.5 * (a - c2) / den
             disp_r[v, x] = d + dmin

@@ -561,7 +561,7 @@ def _read_rows(img: NDArray[np.float64], u: NDArray[np.float64], v: NDArray[np.i
 
 
 def _sgm_match_points(
-    left: ArrayLike, right: ArrayLike, pts: NDArray[np.float64], min_disparity: float, max_disparity: float,
+    left: ArrayLike, right: ArrayLike, pts: NDArray[np.float64], min_disparity: float, max_disparity: float | None,
     subpixel: bool, lr_check: bool, lr_tolerance_px: float, refine: bool = False,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``match_along_epipolar(..., rectified=True, support="sgm")``: the aggregated volume of
@@ -569,6 +569,9 @@ def _sgm_match_points(
     ``support="sgm-refined"`` (``refine``): :func:`sgm_refined_disparity` over the points'
     bounding box (``roi``) read there, its weighted median's support as the confidence."""
     h, w = to_gray(left, "left").shape
+    if max_disparity is None:
+        lo, max_disparity = disparity_range(left, right)
+        min_disparity = max(float(min_disparity), float(lo))
     dmin, dmax = int(np.ceil(min_disparity)), int(np.floor(max_disparity))
     if dmin < 0:
         raise InputError(f"support='sgm' needs min_disparity >= 0, got {min_disparity}")
@@ -712,7 +715,8 @@ def _median_repair(dl: NDArray[np.float32], cl: NDArray[np.float32], dr: NDArray
     """The refined matcher's repair of a region's maps, in ``block``: the left-right check, then
     at the pixels within ``median_reach`` px of an inconsistent one the colour-guided weighted
     median (:func:`sgm_refine`'s weights, window ``median_radius``) of the consistent ones,
-    its support the confidence; the other pixels keep their disparity and confidence ``cl``."""
+    its support the confidence; the other pixels keep their disparity and confidence ``cl``
+    (NaN where ``cl`` is 0: no distinct minimum)."""
     import cv2
 
     from . import depth_kernels as dk
@@ -746,6 +750,7 @@ def _median_repair(dl: NDArray[np.float32], cl: NDArray[np.float32], dr: NDArray
     elif len(px):
         med, sup = _weighted_median_numpy(dl.astype(np.float64), valid, lab3.astype(np.float64), px, r,
                                           WMF_GAMMA_C, WMF_GAMMA_P)
+    disp[conf <= 0] = np.nan  # no distinct minimum (e.g. no texture at all): unknown
     if len(px):
         disp[vs, us], conf[vs, us] = med, sup
     conf[~np.isfinite(disp)] = 0.0

@@ -302,8 +302,8 @@ def test_sgm_through_match_along_epipolar_on_a_slanted_plane() -> None:
     m3, c3 = dp.match_along_epipolar(left, right, [[3.0, 50.0]], rectified=True, min_disparity=10,
                                      max_disparity=60, support="sgm")
     assert np.isnan(m3).all() and c3[0] == 0
-    for kw, msg in (({"rectified": False, "F": np.eye(3)}, "rectified"), ({"max_disparity": None}, "max_disparity"),
-                    ({"score": "ssd"}, "score"), ({"shift": 2}, "shift")):
+    for kw, msg in (({"rectified": False, "F": np.eye(3)}, "rectified"), ({"max_disparity": 320}, "width"),
+                    ({"min_disparity": -1}, "min_disparity"), ({"score": "ssd"}, "score"), ({"shift": 2}, "shift")):
         args = {"rectified": True, "max_disparity": 60, "support": "sgm", **kw}
         with pytest.raises(InputError, match=msg):
             dp.match_along_epipolar(left, right, pts, **args)
@@ -379,8 +379,6 @@ def test_sgm_refined_matcher_and_bad_input() -> None:
     assert np.allclose(m2, m)
     with pytest.raises(InputError, match="rectified"):
         dp.match_along_epipolar(left, right, pts, F=np.eye(3), support="sgm-refined")
-    with pytest.raises(InputError, match="max_disparity"):
-        dp.match_along_epipolar(left, right, pts, rectified=True, support="sgm-refined")
     with pytest.raises(InputError, match="score"):
         dp.match_along_epipolar(left, right, pts, rectified=True, max_disparity=40, support="sgm-refined",
                                 score="ssd")
