@@ -496,27 +496,121 @@ def test_dense_disparity_fronto_parallel(wls: bool) -> None:
 
 
 def test_cli_disparity(tmp_path, capsys) -> None:
+    from pointloc.camera import save_rig
+
     left, right = fronto_pair(20)
     cv2.imwrite(str(tmp_path / "l.png"), left)
     cv2.imwrite(str(tmp_path / "r.png"), right)
     out = tmp_path / "disp.npy"
-    assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "r.png"), "--max-disparity", "48",
-                 "--out", str(out), "--json"]) == 0
+    # the default: our refined matcher, its range from a coarse pass, confidence and PNG beside the map
+    assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "r.png"), "--out", str(out), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    D = np.load(out)
-    assert D.dtype == np.float32 and D.shape == (H, W) and np.isnan(D).any()
-    assert abs(np.nanmedian(D[20:-20, 60:-20]) - 20) < 0.2
-    assert 0 < summary["valid_fraction"] < 1
-    # bad input: unreadable image, mismatched sizes, wrong output name
+    D, C = np.load(out), np.load(tmp_path / "disp.confidence.npy")
+    assert D.dtype == np.float32 and D.shape == (H, W)
+    assert np.mean(np.abs(D[20:-20, 30:-20] - 20) <= 0.25) >= 0.99
+    assert C.shape == (H, W) and np.all((C >= 0) & (C <= 1)) and np.all(C[np.isnan(D)] == 0)
+    assert summary["matcher"] == "refined" and summary["valid_fraction"] > 0.9
+    assert cv2.imread(str(tmp_path / "disp.png")) is not None
+    # SGBM keeps the range asked for (it searches a multiple of 16 disparities); a rig gives metres
+    rig = StereoRig(small_rig().left, small_rig().left, Transform(np.eye(3), [-0.1, 0, 0]))
+    save_rig(tmp_path / "rig.json", rig)
+    assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "r.png"), "--matcher", "sgbm",
+                 "--max-disparity", "18", "--out", str(out), "--rig", str(tmp_path / "rig.json"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["max_px"] <= 18
+    assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "r.png"), "--rig", str(tmp_path / "rig.json"),
+                 "--depth-range", "1.0", "2.5", "--out", str(out)]) == 0  # disparities 12..30
+    assert abs(np.nanmedian(np.load(out)[20:-20, 60:-20]) - 20) < 0.2
+    capsys.readouterr()
+    # bad input, one line and exit 2 before any work: impossible ranges, unreadable image,
+    # mismatched sizes, wrong or unwritable output
+    for extra, msg in ((["--max-disparity", "100000"], "below the image width"), (["--max-disparity", "-3"], "max"),
+                       (["--max-disparity", "40", "--min-disparity", "-1"], "min_disparity"),
+                       (["--min-disparity", "4"], "needs --max-disparity"), (["--depth-range", "1", "2"], "--rig")):
+        for matcher in ("refined", "sgbm"):
+            assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "r.png"), "--matcher", matcher,
+                         "--out", str(out), *extra]) == 2, extra
+            err = capsys.readouterr().err.strip()
+            assert msg in err and len(err.splitlines()) == 1, err
     (tmp_path / "bad.png").write_bytes(b"not a png")
-    assert main(["disparity", str(tmp_path / "bad.png"), str(tmp_path / "r.png"), "--max-disparity", "48",
-                 "--out", str(out)]) == 2
+    assert main(["disparity", str(tmp_path / "bad.png"), str(tmp_path / "r.png"), "--out", str(out)]) == 2
     cv2.imwrite(str(tmp_path / "small.png"), right[:100])
-    assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "small.png"), "--max-disparity", "48",
-                 "--out", str(out)]) == 2
+    assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "small.png"), "--out", str(out)]) == 2
     assert "differ in size" in capsys.readouterr().err
-    assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "r.png"), "--max-disparity", "48",
-                 "--out", str(tmp_path / "d.txt")]) == 2
+    assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "r.png"), "--out", str(tmp_path / "d.txt")]) == 2
+    assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "r.png"),
+                 "--out", str(tmp_path / "no" / "d.npy")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_refined_kernels_match_the_numpy_reference() -> None:
+    """The numba kernels against the numpy reference of the same steps (kernels=False) on a
+    crop of Motorcycle: the same maps within 0.01 px at >= 99.9 % of the pixels, the same
+    unknown pixels, and the same accuracy against the ground truth; a grey pair too."""
+    mc = datasets.motorcycle()
+    gt = np.where(np.isfinite(mc.disparity), mc.disparity, np.nan)[180:300, 260:460]
+    L, R = mc.left[180:300, 260:460], mc.right[180:300, 260:460]
+    for l, r in ((L, R), (cv2.cvtColor(L, cv2.COLOR_RGB2GRAY), cv2.cvtColor(R, cv2.COLOR_RGB2GRAY))):
+        a, ca = dp.sgm_refined_disparity(l, r, 72, 4, return_confidence=True)
+        b, cb = dp.sgm_refined_disparity(l, r, 72, 4, return_confidence=True, kernels=False)
+        assert np.array_equal(np.isfinite(a), np.isfinite(b))
+        both = np.isfinite(a)
+        assert np.mean(np.abs(a - b)[both] <= 0.01) >= 0.999
+        assert np.mean(np.abs(ca - cb) <= 0.01) >= 0.999
+        known = np.isfinite(gt)
+        acc = [np.mean(np.abs(x - gt)[known] <= 1.0) for x in (a, b)]
+        assert abs(acc[0] - acc[1]) <= 0.001 and acc[0] >= 0.6, acc  # known pixels, occluded ones included
+    # the kernels' pieces: aggregation and winners against their references on random costs
+    from pointloc import depth_kernels as dk, depth_sgm as ds
+
+    rng = np.random.default_rng(3)
+    C = rng.integers(0, 1024, (9, 13, 7)).astype(np.uint16)
+    lab = rng.uniform(0, 60, (9, 13, 3)).astype(np.float32)
+    for paths in (4, 8):
+        S = np.zeros(C.shape, np.float32)
+        dk._aggregate(C, ds._p2_maps(lab, np.float32(307), 3072.0, 2.0, paths), 307.0, paths, S)
+        ref = ds._aggregate_numpy(C.astype(np.float32), lab, np.float32(307), 3072.0, 2.0, paths, True)
+        assert np.array_equal(S, ref), paths
+        disp, conf, disp_r = (np.empty(C.shape[:2], np.float32) for _ in range(3))
+        dk._winners(S, 5, disp, conf, disp_r)
+        assert np.allclose(disp, ds._winners_numpy(S, 5, False), atol=1e-5)
+        assert np.allclose(disp_r, ds._winners_numpy(S, 5, True), atol=1e-5, equal_nan=True)
+
+
+def test_refined_region_strips_and_ranges(monkeypatch) -> None:
+    """A region of interest, strips of rows (a small memory cap) and the automatic range give
+    the dense map's values; impossible ranges raise."""
+    from pointloc import depth_sgm as ds
+
+    mc = datasets.motorcycle()
+    L, R = mc.left[150:330, 200:520], mc.right[150:330, 200:520]
+    dense = dp.sgm_refined_disparity(L, R, 72)
+    roi = dp.sgm_refined_disparity(L, R, 72, roi=(150, 60, 100, 60))
+    inside = np.zeros(dense.shape, bool)
+    inside[60:120, 150:250] = True
+    assert np.isnan(roi[~inside]).all()
+    both = inside & np.isfinite(dense) & np.isfinite(roi)
+    assert both.sum() >= 0.9 * inside.sum() and np.mean(np.abs(roi - dense)[both] <= 0.01) >= 0.99
+    monkeypatch.setattr(ds, "SGM_MAX_BYTES", 40 * 4 * L.shape[1] * 73)  # 40-row strips
+    strips = dp.sgm_refined_disparity(L, R, 72)
+    ok = np.isfinite(dense) & np.isfinite(strips)  # the paths see 32 rows beyond a strip, not all
+    assert ok.mean() >= 0.95 and np.mean(np.abs(strips - dense)[ok] <= 0.5) >= 0.99
+    monkeypatch.undo()
+    # the range: a coarse pass covers Motorcycle's true disparities (7.2..59.9 px), a rig and
+    # depths give f T / Z
+    lo, hi = dp.disparity_range(mc.left, mc.right)
+    known = mc.disparity[np.isfinite(mc.disparity)]
+    assert lo <= np.percentile(known, 0.5) and hi >= np.percentile(known, 99.5) and hi - lo <= 90, (lo, hi)
+    rig = StereoRig(small_rig().left, small_rig().left, Transform(np.eye(3), [-0.1, 0, 0]))
+    assert dp.disparity_range(L, rig=rig, depth_range=(1.0, 3.0)) == (10, 30)
+    for kw, msg in (({"max_disparity": 320}, "width"), ({"max_disparity": -1}, "min_disparity|below"),
+                    ({"max_disparity": 10, "min_disparity": -2}, "min_disparity"),
+                    ({"max_disparity": 10.5}, "whole"), ({"max_disparity": 30, "roi": (400, 0, 10, 10)}, "roi")):
+        with pytest.raises(InputError, match=msg):
+            dp.sgm_refined_disparity(L, R, **kw)
+    with pytest.raises(InputError, match="width"):
+        dp.dense_disparity(L, R, 100000)
+    with pytest.raises(InputError, match="width"):
+        dp.match_along_epipolar(L, R, [[100.0, 50.0]], rectified=True, max_disparity=320)
 
 
 # --- the pointing target (visible surface, coarse-to-fine, the sweep) ----------------------------
