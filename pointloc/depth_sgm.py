@@ -64,10 +64,10 @@ COST_SCALE = 1024
 #: Context (px) computed around a region of interest (the aggregation's paths and the
 #: median's window read it); the right image's map also needs the disparity range to the left.
 ROI_MARGIN = 32
-#: Largest pair of 16-bit volumes (cost and aggregated cost, bytes) that
+#: Largest pair of volumes (the 16-bit cost and the float32 aggregated cost, bytes) that
 #: :func:`sgm_refined_disparity` holds at once; larger pairs run in strips of rows (each with
-#: :data:`ROI_MARGIN` rows of context).
-SGM_MAX_BYTES = 500_000_000
+#: :data:`ROI_MARGIN` rows of context), so that a 1500x1000 px pair stays below 1 GB.
+SGM_MAX_BYTES = 300_000_000
 
 
 def _shift_cols(a: NDArray[Any], d: int) -> NDArray[Any]:
@@ -955,7 +955,7 @@ def sgm_refined_disparity(
     nd = dmax - dmin + 1
     m = ROI_MARGIN
     c0, c1 = (0, w) if roi is None else (max(0, u0 - m - dmax), min(w, u1 + m))
-    row_bytes = 4 * (c1 - c0) * nd  # the cost and the aggregated volume, 16 bits each
+    row_bytes = 6 * (c1 - c0) * nd  # the cost (16 bits) and the aggregated volume (32 bits)
     strip = max(8, SGM_MAX_BYTES // max(row_bytes, 1) - 2 * m)
     disp = np.full((h, w), np.nan, dtype=np.float32)
     conf = np.zeros((h, w), dtype=np.float32)

@@ -467,10 +467,16 @@ def test_motorcycle_textured_95_percent_bar(motorcycle_within_1px) -> None:
 def test_bench_matching_rows() -> None:
     from pointloc.bench_depth import bench_matching
 
-    rows = bench_matching(20, methods={"box NCC 11 px": {"window": 11}})
-    assert [r["method"] for r in rows] == ["box NCC 11 px", "OpenCV SGBM (dense map)"]
-    assert all(r["points"] == 20 and 0 <= r["within_1px"] <= r["within_2px"] <= 1 for r in rows)
-    assert rows[0]["ms_per_1000_points"] > 0 and rows[1]["ms_per_pair"] > 0
+    rows = bench_matching(20, repeats=1, window_methods={"box NCC 11 px": {"window": 11}})
+    names = [r["method"] for r in rows]
+    assert names[0] == "OpenCV SGBM (peer)" and names[-1] == "box NCC 11 px" and len(rows) == 7
+    for r in rows:
+        assert 0 <= r["within_1px"] <= r["within_2px"] <= r["known"] <= 1 and r["ms_per_pair"] > 0
+        assert abs(r["within_2px"] + r["bad_2"] - r["known"]) < 1e-9
+    by = {r["method"]: r for r in rows}
+    assert by["ours: refined SGM, default (auto range)"]["within_1px"] >= 0.95  # the bar, all textured
+    assert by["ours: refined SGM, default (auto range)"]["within_1px"] >= by["OpenCV SGBM (peer)"]["within_1px"] + 0.05
+    assert rows[0]["x_sgbm"] == 1.0
     with pytest.raises(InputError):
         bench_matching(0)
 
@@ -590,7 +596,7 @@ def test_refined_region_strips_and_ranges(monkeypatch) -> None:
     assert np.isnan(roi[~inside]).all()
     both = inside & np.isfinite(dense) & np.isfinite(roi)
     assert both.sum() >= 0.9 * inside.sum() and np.mean(np.abs(roi - dense)[both] <= 0.01) >= 0.99
-    monkeypatch.setattr(ds, "SGM_MAX_BYTES", 40 * 4 * L.shape[1] * 73)  # 40-row strips
+    monkeypatch.setattr(ds, "SGM_MAX_BYTES", (40 + 64) * 6 * L.shape[1] * 73)  # 40-row strips
     strips = dp.sgm_refined_disparity(L, R, 72)
     ok = np.isfinite(dense) & np.isfinite(strips)  # the paths see 32 rows beyond a strip, not all
     assert ok.mean() >= 0.95 and np.mean(np.abs(strips - dense)[ok] <= 0.5) >= 0.99
