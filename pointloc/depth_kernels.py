@@ -1,10 +1,17 @@
 """Chapter 5 numba kernels (notebook ``notebooks/05-depth.ipynb``), imported lazily by
-:mod:`pointloc.depth`.
+:mod:`pointloc.depth_sgm`.
 
-:func:`weighted_median` is the colour-guided weighted median filter of a disparity map used by
-``pointloc.depth.sgm_disparity(..., refine=True)`` (and ``match_along_epipolar(...,
-support="sgm-refined")``). Compiled with ``numba.njit(cache=True)``: the first call of a
-fresh installation compiles for about a second, later processes load the cached machine code.
+The refined semi-global matcher (``pointloc.depth.sgm_refined_disparity``, the default of
+rectified pairs): :func:`_cost_volume` (census + NCC + colour cost in 16-bit whole units),
+:func:`_aggregate` (the SGM recursion along 4 or 8 paths), :func:`_winners` (both views'
+winner-take-all disparities from one volume) and :func:`_weighted_median_hist` (the
+colour-guided weighted median by a weight histogram); each has a numpy reference in
+:mod:`pointloc.depth_sgm` (``kernels=False``) that ``tests/test_depth.py`` compares it with.
+:func:`weighted_median` is the plain sorting median of ``pointloc.depth.sgm_refine``. Compiled
+with ``numba.njit(cache=True)``: the first call of a fresh installation compiles for about 15 s,
+later processes load the cached machine code. Inner loops over disparities use unsigned
+indices and float32, which LLVM vectorises (numba widens 16-bit integer arithmetic to 64 bits,
+and signed indices carry a wrap-around test).
 """
 from __future__ import annotations
 
@@ -412,7 +419,8 @@ def _winners(S3: NDArray[np.float32], dmin: int, disp: NDArray[np.float32], conf
 
 @numba.njit(cache=True, fastmath=True)
 def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], lab: NDArray[np.float32],
-                          own: NDArray[np.float32], pixels: NDArray[np.int64], offsets: NDArray[np.int64], spatial: NDArray[np.float32],
+                          own: NDArray[np.float32], pixels: NDArray[np.int64], offsets: NDArray[np.int64],
+                          spatial: NDArray[np.float32],
                           table: NDArray[np.float32], step: float, dlo: int, nbins: int, out: NDArray[np.float32],
                           support: NDArray[np.float32]) -> None:
     """Colour-guided weighted median at ``pixels`` (N, 2) (u, v) of maps padded by the

@@ -575,7 +575,8 @@ def _sgm_match_points(
     dmin, dmax = int(np.ceil(min_disparity)), int(np.floor(max_disparity))
     if dmin < 0:
         raise InputError(f"support='sgm' needs min_disparity >= 0, got {min_disparity}")
-    dmax = min(dmax, w - 1)
+    if dmax >= w:
+        raise InputError(f"max_disparity must be below the image width ({w} px), got {max_disparity}")
     if dmax < dmin:
         raise InputError(f"no integer disparity in [{min_disparity}, {max_disparity}] for support='sgm'")
     iu = np.round(pts[:, 0]).astype(np.int64)
@@ -659,6 +660,8 @@ class _Pair:
         import cv2
 
         cfg = SGM_REFINED
+        if int(cfg["census_window"]) > 5:  # the kernel's census codes have 32 bits
+            raise InputError(f"the refined matcher's census window must be 3 or 5 px, got {cfg['census_window']}")
         self.L, self.R = _gray_pair(left, right)
         k = (int(cfg["ncc_window"]),) * 2
 
@@ -677,13 +680,15 @@ class _Pair:
         self.Lp = np.ascontiguousarray(np.moveaxis(self.Lc, 2, 0))  # planar (c, H, W) for the kernel
         self.Rp = np.ascontiguousarray(np.moveaxis(self.Rc, 2, 0))
         # the right image's arrays mirrored left-right for the cost kernel
-        self.Rm, self.mRm, self.vRm, self.crm = (np.ascontiguousarray(x[:, ::-1]) for x in (self.R, self.mR, self.vR, self.cr))
+        self.Rm, self.mRm, self.vRm, self.crm = (np.ascontiguousarray(x[:, ::-1])
+                                                 for x in (self.R, self.mR, self.vR, self.cr))
         self.Rpm = np.ascontiguousarray(self.Rp[:, :, ::-1])
         nc = self.Lc.shape[2]
         self.lut = np.empty(0, dtype=np.float32)
         if np.array_equal(self.Lc, np.round(self.Lc)) and np.array_equal(self.Rc, np.round(self.Rc)):
             s = np.arange(255 * nc + 1, dtype=np.float32)  # whole-level colour differences: a table
-            self.lut = np.float32(cfg["colour_weight"]) * (1.0 - np.exp(-(s / np.float32(nc)) / np.float32(cfg["colour_lambda"])))
+            lam = np.float32(cfg["colour_lambda"])
+            self.lut = np.float32(cfg["colour_weight"]) * (1.0 - np.exp(-(s / np.float32(nc)) / lam))
         self.lab = to_lab(left, "left")
         self.left, self.right = left, right
         self.shape = self.L.shape
@@ -745,7 +750,8 @@ def _median_repair(dl: NDArray[np.float32], cl: NDArray[np.float32], dr: NDArray
         med = np.empty(len(px), dtype=np.float32)
         sup = np.empty(len(px), dtype=np.float32)
         dk._weighted_median_hist(np.pad(np.where(valid, dl, 0.0).astype(np.float32), pad),
-                                 np.pad(valid.astype(np.float32), pad), np.pad(lab3.astype(np.float32), pad + ((0, 0),)),
+                                 np.pad(valid.astype(np.float32), pad),
+                                 np.pad(lab3.astype(np.float32), pad + ((0, 0),)),
                                  np.ascontiguousarray(dl), px, offs, spatial, table, step, lo, hi - lo + 2, med, sup)
     elif len(px):
         med, sup = _weighted_median_numpy(dl.astype(np.float64), valid, lab3.astype(np.float64), px, r,

@@ -7,7 +7,10 @@
 # error of about 11 %. `pointloc.depth` keeps that method (`score="ssd"`, straight F line) and
 # adds zero-mean NCC, parabolic sub-pixel refinement, a coarse-to-fine window, the exact
 # epipolar curve of a calibrated, distorted rig, the left-right check, triangulation, the
-# error model and OpenCV's semi-global matcher for dense maps.
+# error model and OpenCV's semi-global matcher for dense maps. Rectified pairs are matched by
+# default with our refined semi-global matcher (`dp.sgm_refined_disparity`, numba kernels),
+# which beats SGBM on real pairs; the report's SSD and the window matchers stay available by
+# name and are compared below.
 
 # %%
 from pointloc.viz import setup_notebook; setup_notebook()
@@ -19,13 +22,21 @@ from pointloc.viz.stereo import plot_disparity_depth, show_disparity
 # %% [markdown]
 # ## The iPod example
 #
-# The report's worked example: f = 700 px, T = 27 cm, d = 274 px. Z = f T / d gives 68.98 cm;
-# the report printed 64.05 cm, which is what f = 650 px gives.
+# The report's worked example: f = 700 px, T = 27 cm, d = 274 px, the iPod standing 72 cm from
+# the cameras. The report printed 64.05 cm; Z = f T / d with its own numbers gives 68.98 cm
+# (64.05 cm is what f = 650 px gives). Both sit below the true 72 cm: at 72 cm the rig would
+# see d = f T / Z = 262.5 px, so the report's 274 px was itself 11.5 px (4.4 %) too large.
 
 # %%
+TRUE_CM = 72.0  # the iPod's distance in the report
+REPORT_CM = 64.05  # the depth the report printed
 z700 = dp.depth_from_disparity(274.0, 700.0, 0.27)
 z650 = dp.depth_from_disparity(274.0, 650.0, 0.27)
-print(f"f = 700 px: Z = {100 * z700:.2f} cm    f = 650 px: Z = {100 * z650:.2f} cm (the report's figure)")
+print(f"{'':>22} {'Z (cm)':>7} {'error vs 72 cm':>15}")
+for label, z_cm in (("true (report)", TRUE_CM), ("report's printed", REPORT_CM), ("ours: f T / d", 100 * z700)):
+    print(f"{label:>22} {z_cm:7.2f} {100 * (z_cm - TRUE_CM) / TRUE_CM:+14.1f}%")
+print(f"f = 650 px would give Z = {100 * z650:.2f} cm (the report's figure); at 72 cm, d = "
+      f"{dp.disparity_from_depth(TRUE_CM / 100, 700.0, 0.27):.1f} px")
 print(f"error model at that depth, sigma_d = 0.5 px: sigma_Z = {100 * dp.depth_sigma(z700, 700.0, 0.27, 0.5):.2f} cm")
 
 # %% [markdown]
@@ -122,7 +133,10 @@ plt.tight_layout(); plt.show()
 # ground-truth disparity spans at most 3 px in the window). Every method is read at the same
 # points:
 #
-# * **ours**: `support="adaptive"`: the NCC of a 9 px window shiftable by 4 px, averaged per
+# * **ours, the default**: `match_along_epipolar(left, right, points, rectified=True)` with no
+#   window asked for: the refined semi-global matcher below (`support="sgm-refined"`), over the
+#   points' bounding box, its disparity range from a coarse pass;
+# * **ours, adaptive**: `support="adaptive"`: the NCC of a 9 px window shiftable by 4 px, averaged per
 #   candidate with adaptive-support-weight NCC over 11 and 35 px windows (Yoon & Kweon 2006:
 #   each window pixel weighted by its CIELab colour distance to the centre pixel, in both
 #   images, and its distance to the centre), parabolic sub-pixel refinement;
@@ -138,8 +152,9 @@ plt.tight_layout(); plt.show()
 #   disparity becomes the colour-guided weighted median of the consistent ones within 5 px
 #   (`dp.sgm_refine`), so that near a depth edge the pixels of the point's own colour (its own
 #   surface, most often) outvote the disparity smeared across the edge
-#   (`dp.sgm_refined_disparity` is the dense map);
-# * the same shiftable 9 px window alone (`support="box"`, the default), plain NCC 11 px, and
+#   (`dp.sgm_refined_disparity` is the dense map; numba kernels, 4 paths, the right map read
+#   from the left volume, the median only near inconsistent pixels);
+# * the same shiftable 9 px window alone (`support="box"`), plain NCC 11 px, and
 #   the report's SSD 11 px;
 # * OpenCV's SGBM (with and without the WLS filter) computed densely in the same run.
 
@@ -153,6 +168,7 @@ OURS = dict(window=9, shift=4, support="adaptive")
 SGM = dict(support="sgm")
 REFINED = dict(support="sgm-refined")
 methods = {
+    "ours: default": {},
     "ours: adaptive NCC": OURS,
     "ours: semi-global": SGM,
     "ours: SGM refined": REFINED,
@@ -179,9 +195,9 @@ print(f"pixels in the sets: textured {masks['textured'].mean():.1%}, continuous 
       f"(SGBM leaves {np.isnan(sgbm).mean():.1%} unknown, counted as misses)")
 
 # %% [markdown]
-# The bar asks for 95 % within 1 px over all textured pixels. All three of ours reach it on
-# windows that lie on one surface; over the whole textured set, depth edges included, only the
-# refined semi-global matcher does. Its remaining misses are pixels near a depth edge where the
+# The bar asks for 95 % within 1 px over all textured pixels. All of ours reach it on windows
+# that lie on one surface; over the whole textured set, depth edges included, only the refined
+# semi-global matcher (the default) does. Its remaining misses are pixels near a depth edge where the
 # smear is wider than the median's window or both sides have similar colours, fine structures
 # (the background seen through the spokes and the shelves, which the smoothness fills in),
 # weak texture and slanted surfaces. Being dense, the semi-global maps can also be scored over
@@ -228,20 +244,39 @@ for label, kw in (("ours: adaptive NCC", OURS), ("ours: semi-global", SGM), ("ou
               f"of those within 1 px; {np.mean(results[name, label][~kept] <= 1.0):.1%} of the rejected were within 1 px")
 
 # %% [markdown]
-# Run time on this machine (one call per method over the 500 textured points; SGBM is one
-# dense map of the whole 741x500 pair):
+# ## Every matcher: accuracy and time per pair, SGBM beside them
+#
+# `pointloc bench depth` (`pointloc.bench_depth.bench_matching`): the dense matchers scored over
+# all textured pixels, the window matchers over the 500 points (their time per pair extrapolated
+# from the time per point to every textured pixel), the refined matcher also on a 200x200 px
+# region of interest (the region's textured pixels). `bad_2`: a disparity off by more than
+# 2 px; `known`: a disparity returned. The accuracy is the same on every machine:
+
+# %%
+from pointloc.bench_depth import bench_matching
+from pointloc.bench import format_table
+from pointloc.viz.depth_map import plot_accuracy_vs_time
+from threadpoolctl import threadpool_limits
+import cv2
+with threadpool_limits(limits=1):  # one core, as pointloc bench runs it
+    cv2.setNumThreads(1)
+    bench = bench_matching(500, repeats=3)
+    cv2.setNumThreads(0)
+print(f"{'method':>44} {'scored':>13} {'within 1 px':>12} {'within 2 px':>12} {'bad-2':>7} {'known':>7}")
+for r in bench:
+    print(f"{r['method']:>44} {r['scored']:>13} {100 * r['within_1px']:11.1f}% {100 * r['within_2px']:11.1f}% "
+          f"{100 * r['bad_2']:6.1f}% {100 * r['known']:6.1f}%")
+
+# %% [markdown]
+# The whole table with the times on this machine (one core; `x_sgbm` is the time over SGBM's in
+# the same run) and accuracy against time:
 
 # %%
 # NBVAL_IGNORE_OUTPUT
-import time
-pts = points["textured"]
-for label, kw in methods.items():
-    t0 = time.perf_counter()
-    dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, **kw)
-    print(f"{label:>24}: {1000 * (time.perf_counter() - t0) / len(pts):7.2f} ms per point")
-t0 = time.perf_counter()
-dp.dense_disparity(mc.left, mc.right, max_disparity=80)
-print(f"{'OpenCV SGBM (dense)':>24}: {1000 * (time.perf_counter() - t0):7.1f} ms per pair")
+print(format_table(bench))
+ax = plot_accuracy_vs_time(bench)
+ax.set_title("Motorcycle: share of textured pixels within 1 px against time per pair")
+plt.show()
 
 # %%
 fig, axes = plt.subplots(2, 2, figsize=(11, 7.4))
@@ -259,7 +294,7 @@ plt.tight_layout(); plt.show()
 # %%
 pts = dp.sample_pixels(masks["continuous"], 500, seed=0, margin=20)
 iu, iv = pts[:, 0].astype(int), pts[:, 1].astype(int)
-m, _ = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True, max_disparity=80, **OURS)
+m, _ = dp.match_along_epipolar(mc.left, mc.right, pts, rectified=True)  # the default: refined SGM
 z_est = dp.depth_from_disparity(pts[:, 0] - m[:, 0], mc.focal_px, mc.baseline_m, doffs=mc.doffs_px)
 z_gt = dp.depth_from_disparity(gt[iv, iu], mc.focal_px, mc.baseline_m, doffs=mc.doffs_px)
 rel = np.abs(z_est - z_gt) / z_gt
