@@ -30,10 +30,10 @@ def show_depth_map(disparity: ArrayLike, ax: Any = None, f_px: float | None = No
     if f_px is not None and baseline_m is not None:
         with np.errstate(divide="ignore", invalid="ignore"):
             X = np.where(D + doffs_px > 0, f_px * baseline_m / (D + doffs_px), np.nan)
-        label, cmap = "depth (m)", plt.get_cmap("magma_r").copy()
+        label, cmap = "depth (m)", plt.get_cmap("magma_r")
     else:
-        X, label, cmap = D, "disparity (px)", plt.get_cmap("viridis").copy()
-    cmap.set_bad("black")
+        X, label, cmap = D, "disparity (px)", plt.get_cmap("viridis")
+    cmap = cmap.with_extremes(bad="black")
     ok = np.isfinite(X)
     lo, hi = (np.percentile(X[ok], [1, 99]) if ok.any() else (0.0, 1.0))
     im = ax.imshow(np.ma.masked_invalid(X), cmap=cmap, vmin=lo, vmax=hi if hi > lo else lo + 1.0)
