@@ -141,7 +141,7 @@ def _reflect(i: int, n: int) -> int:
     return i
 
 
-@numba.njit(cache=True, fastmath=True)
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
 def _cost_volume(L: NDArray[np.float32], R: NDArray[np.float32], mL: NDArray[np.float32], vL: NDArray[np.float32],
                  mR: NDArray[np.float32], vR: NDArray[np.float32], cl: NDArray[np.uint32], cr: NDArray[np.uint32],
                  Lc: NDArray[np.float32], Rc: NDArray[np.float32], lut: NDArray[np.float32], dmin: int, v0: int,
@@ -168,6 +168,7 @@ def _cost_volume(L: NDArray[np.float32], R: NDArray[np.float32], mL: NDArray[np.
     T = np.empty((uhi - ulo) * D, dtype=np.float32)  # sum over the window's rows of L * R(u - d)
     acc = np.empty(D, dtype=np.float32)
     c = np.empty(D, dtype=np.float32)
+    ham = np.empty(D, dtype=np.int32)
     use_lut = lut.shape[0] > 0
     Lf, Rf = L.reshape(-1), R.reshape(-1)
     mRf, vRf, crf = mR.reshape(-1), vR.reshape(-1), cr.reshape(-1)
@@ -202,12 +203,14 @@ def _cost_volume(L: NDArray[np.float32], R: NDArray[np.float32], mL: NDArray[np.
                     acc[k] += T[tb + np.uint64(k)]
             ml, vl, cu = mL[v, u], vL[v, u], cl[v, u]
             base = np.uint64(v * w + w - 1 - (u - dmin))
+            for k in range(jv + 1):  # integer work apart: the float loop below then vectorises
+                ham[k] = np.int32(_popcount32(cu ^ crf[base + np.uint64(k)]))
             for k in range(jv + 1):
                 j = np.uint64(k)
                 x = base + j
                 cov = acc[k] * inv_n - ml * mRf[x]
                 ncc = cov / np.sqrt(vl * vRf[x] + np.float32(1e-2))
-                c[k] = cw32 * np.float32(_popcount32(cu ^ crf[x])) + nw32 * (np.float32(1.0) - ncc)
+                c[k] = cw32 * np.float32(ham[k]) + nw32 * (np.float32(1.0) - ncc)
             if colw > 0:
                 ad = acc  # reused: the summed absolute colour differences
                 if nc == 3:
@@ -235,29 +238,23 @@ def _cost_volume(L: NDArray[np.float32], R: NDArray[np.float32], mL: NDArray[np.
 
 
 @numba.njit(cache=True, inline="always")
-def _vmin(x: NDArray[np.float32], o: np.uint64, n: int) -> np.float32:
-    """Minimum of ``x[o:o + n]`` with 4 running minima (numba does not vectorise a
-    min-reduction inside a loop that also stores)."""
-    m0 = x[o]
-    m1, m2, m3 = m0, m0, m0
-    k = np.uint64(0)
-    n4 = np.uint64(n - n % 4)
-    while k < n4:
-        m0 = min(m0, x[o + k])
-        m1 = min(m1, x[o + k + np.uint64(1)])
-        m2 = min(m2, x[o + k + np.uint64(2)])
-        m3 = min(m3, x[o + k + np.uint64(3)])
-        k += np.uint64(4)
-    while k < np.uint64(n):
-        m0 = min(m0, x[o + k])
-        k += np.uint64(1)
-    return min(min(m0, m1), min(m2, m3))
+def _vmin(x: NDArray[np.float32], xi: NDArray[np.int32], o: np.uint64, n: int, box: NDArray[np.int32],
+          boxf: NDArray[np.float32]) -> np.float32:
+    """Minimum of ``x[o:o + n]`` (costs >= 0) through its int32 bit patterns ``xi`` (the same
+    order for non-negative floats; numba vectorises an integer min-reduction, not a float
+    one); ``box`` / ``boxf`` are a one-element int32 array and its float32 view."""
+    m = xi[o]
+    for k in range(1, n):
+        c = xi[o + np.uint64(k)]
+        m = c if c < m else m
+    box[0] = m
+    return boxf[0]
 
 
 @numba.njit(cache=True, inline="always")
 def _step(prev: NDArray[np.float32], po: np.uint64, mprev: np.float32, C: NDArray[np.uint16], co: np.uint64,
-          p1: np.float32, p2: np.float32, new: NDArray[np.float32], no: np.uint64, S: NDArray[np.float32],
-          D: int) -> np.float32:
+          p1: np.float32, p2: np.float32, new: NDArray[np.float32], newi: NDArray[np.int32], no: np.uint64,
+          S: NDArray[np.float32], D: int, box: NDArray[np.int32], boxf: NDArray[np.float32]) -> np.float32:
     """One SGM recursion step (Hirschmuller 2008) in whole cost units on flat arrays at the
     offsets ``po`` (previous path costs), ``co`` (costs and sums S) and ``no`` (new path
     costs); exact in float32 (the sums stay far below 2^24). Returns the new minimum. The
@@ -266,33 +263,37 @@ def _step(prev: NDArray[np.float32], po: np.uint64, mprev: np.float32, C: NDArra
     one = np.uint64(1)
     last = np.uint64(D - 1)
     if D == 1:
-        new[no] = min(prev[po], big) - mprev + np.float32(C[co])
+        t = min(prev[po], big) - mprev + np.float32(C[co])
+        new[no] = t
+        S[co] += t
     else:
-        new[no] = min(min(prev[po], prev[po + one] + p1), big) - mprev + np.float32(C[co])
+        t = min(min(prev[po], prev[po + one] + p1), big) - mprev + np.float32(C[co])
+        new[no] = t
+        S[co] += t
         for k in range(1, D - 1):
             d = np.uint64(k)
-            new[no + d] = min(min(prev[po + d], min(prev[po + d - one], prev[po + d + one]) + p1), big) - mprev \
+            t = min(min(prev[po + d], min(prev[po + d - one], prev[po + d + one]) + p1), big) - mprev \
                 + np.float32(C[co + d])
-        new[no + last] = min(min(prev[po + last], prev[po + last - one] + p1), big) - mprev \
-            + np.float32(C[co + last])
-    for k in range(D):
-        d = np.uint64(k)
-        S[co + d] += new[no + d]
-    return _vmin(new, no, D)
+            new[no + d] = t
+            S[co + d] += t
+        t = min(min(prev[po + last], prev[po + last - one] + p1), big) - mprev + np.float32(C[co + last])
+        new[no + last] = t
+        S[co + last] += t
+    return _vmin(new, newi, no, D, box, boxf)
 
 
 @numba.njit(cache=True, inline="always")
-def _start(C: NDArray[np.uint16], co: np.uint64, new: NDArray[np.float32], no: np.uint64, S: NDArray[np.float32],
-           D: int) -> np.float32:
+def _start(C: NDArray[np.uint16], co: np.uint64, new: NDArray[np.float32], newi: NDArray[np.int32], no: np.uint64,
+           S: NDArray[np.float32], D: int, box: NDArray[np.int32], boxf: NDArray[np.float32]) -> np.float32:
     for k in range(D):
         d = np.uint64(k)
         t = np.float32(C[co + d])
         new[no + d] = t
         S[co + d] += t
-    return _vmin(new, no, D)
+    return _vmin(new, newi, no, D, box, boxf)
 
 
-@numba.njit(cache=True, fastmath=True)
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
 def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths: int, S3: NDArray[np.float32]) -> None:
     """Sum over ``paths`` (8 or 4) directions of the SGM path costs of C (H, W, D) into S (zeroed):
     one pass from the top-left corner (left-to-right along rows, down the columns and
@@ -308,6 +309,9 @@ def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths
     f1 = np.float32(p1)
     hbuf = np.empty(2 * D, dtype=np.float32)
     rbuf = np.empty(2 * nd * w * D, dtype=np.float32)  # previous and current row, per direction
+    hbi, rbi = hbuf.view(np.int32), rbuf.view(np.int32)
+    box = np.empty(1, dtype=np.int32)
+    boxf = box.view(np.float32)
     mbuf = np.empty(2 * nd * w, dtype=np.float32)
     rowlen = nd * w * D
     for sgn in (1, -1):
@@ -322,27 +326,28 @@ def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths
                 co = np.uint64((v * w + u) * D)
                 # along the row: predecessor (v, u - sgn)
                 if k == 0:
-                    mh = _start(C, co, hbuf, np.uint64(hc * D), S, D)
+                    mh = _start(C, co, hbuf, hbi, np.uint64(hc * D), S, D, box, boxf)
                 else:
                     p2 = P2[0, v, u] if sgn > 0 else P2[0, v, u + 1]
-                    mh = _step(hbuf, np.uint64((1 - hc) * D), mh, C, co, f1, p2, hbuf, np.uint64(hc * D), S, D)
+                    mh = _step(hbuf, np.uint64((1 - hc) * D), mh, C, co, f1, p2, hbuf, hbi, np.uint64(hc * D), S, D,
+                               box, boxf)
                 hc = 1 - hc
                 # down (up) the columns and diagonals: predecessor (v - sgn, u - sgn * du)
                 for t in range(nd):
                     uq = u - sgn * offs[t]
                     no = np.uint64(cur * rowlen + (t * w + u) * D)
                     if i == 0 or uq < 0 or uq >= w:
-                        mbuf[cur * nd * w + t * w + u] = _start(C, co, rbuf, no, S, D)
+                        mbuf[cur * nd * w + t * w + u] = _start(C, co, rbuf, rbi, no, S, D, box, boxf)
                     else:
                         # the pair's penalty is stored at its lower pixel
                         p2 = P2[pmap[t], v, u] if sgn > 0 else P2[pmap[t], v + 1, uq]
                         po = np.uint64(prv * rowlen + (t * w + uq) * D)
                         mbuf[cur * nd * w + t * w + u] = _step(
-                            rbuf, po, mbuf[prv * nd * w + t * w + uq], C, co, f1, p2, rbuf, no, S, D)
+                            rbuf, po, mbuf[prv * nd * w + t * w + uq], C, co, f1, p2, rbuf, rbi, no, S, D, box, boxf)
             cur = prv
 
 
-@numba.njit(cache=True, fastmath=True)
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
 def _winners(S3: NDArray[np.float32], dmin: int, disp: NDArray[np.float32], conf: NDArray[np.float32],
              disp_r: NDArray[np.float32]) -> None:
     """Winner-take-all disparities of aggregated costs S (H, W, D) with parabolic sub-pixel
@@ -417,7 +422,7 @@ def _winners(S3: NDArray[np.float32], dmin: int, disp: NDArray[np.float32], conf
             disp_r[v, x] = d + dmin
 
 
-@numba.njit(cache=True, fastmath=True)
+@numba.njit(cache=True, fastmath=True, error_model="numpy")
 def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], lab: NDArray[np.float32],
                           own: NDArray[np.float32], pixels: NDArray[np.int64], offsets: NDArray[np.int64],
                           spatial: NDArray[np.float32],
