@@ -522,13 +522,14 @@ def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], 
                 med = bd[q]
                 break
         hist[bm] = 0.0
-        for q in range(64):
-            sub[q] = 0.0
         near = np.float32(0.0)
         for k in range(K):
             if abs(ds[k] - med) <= 1.0:
                 near += ws[k]
-            if bs[k] < nbins:
-                hist[bs[k]] = 0.0
+            b = bs[k]
+            if b < nbins:
+                hist[b] = 0.0
+            else:
+                sub[b - nbins] = 0.0
         out[i] = med
         support[i] = near / total
