@@ -941,16 +941,18 @@ def sgm_refined_disparity(
     confidence : ndarray, shape (H, W), float32
         Only with ``return_confidence``.
     """
-    pair = _Pair(left, right)
-    h, w = pair.shape
+    h, w = _gray_pair(left, right)[0].shape
     if max_disparity is None:
         if min_disparity is not None:
             raise InputError("min_disparity given without max_disparity")
         dmin, dmax = disparity_range(left, right)
     else:
         dmin, dmax = check_disparity_range(0 if min_disparity is None else min_disparity, max_disparity, w)
+    m = ROI_MARGIN
+    R0, C0 = 0, 0
     if roi is None:
         u0, v0, u1, v1 = 0, 0, w, h
+        pair = _Pair(left, right)
     else:
         if len(roi) != 4 or any(isinstance(x, bool) or int(x) != x for x in roi):
             raise InputError(f"roi must be (u, v, width, height) in whole pixels, got {roi!r}")
@@ -958,27 +960,31 @@ def sgm_refined_disparity(
         u1, v1 = min(w, int(roi[0] + roi[2])), min(h, int(roi[1] + roi[3]))
         if u1 <= u0 or v1 <= v0:
             raise InputError(f"roi {tuple(roi)} does not overlap the {w}x{h} px image")
+        # only the crop the region reads: its context rows, and to the left the range twice (the
+        # right map's columns, and the right pixels those read), so every disparity stays valid
+        R0, C0 = max(0, v0 - m), max(0, u0 - m - 2 * dmax)
+        R1, C1 = min(h, v1 + m), min(w, u1 + m)
+        pair = _Pair(np.asarray(left)[R0:R1, C0:C1], np.asarray(right)[R0:R1, C0:C1])
+    hc, wc = pair.shape
     nd = dmax - dmin + 1
-    m = ROI_MARGIN
-    c0, c1 = (0, w) if roi is None else (max(0, u0 - m - dmax), min(w, u1 + m))
+    c0, c1 = (0, wc) if roi is None else (max(0, u0 - C0 - m - dmax), min(wc, u1 - C0 + m))
     row_bytes = 6 * (c1 - c0) * nd  # the cost (16 bits) and the aggregated volume (32 bits)
     strip = max(8, SGM_MAX_BYTES // max(row_bytes, 1) - 2 * m)
     disp = np.full((h, w), np.nan, dtype=np.float32)
     conf = np.zeros((h, w), dtype=np.float32)
-    cfg = SGM_REFINED
-    for a in range(v0, v1, strip):
-        b = min(v1, a + strip)
-        r0, r1 = max(0, a - m), min(h, b + m)
+    for a in range(v0 - R0, v1 - R0, strip):  # crop coordinates
+        b = min(v1 - R0, a + strip)
+        r0, r1 = max(0, a - m), min(hc, b + m)
         dl, cl, dr = _region(pair, dmin, dmax, (r0, r1), (c0, c1), kernels)
-        block = (slice(a - r0, b - r0), slice(u0 - c0, u1 - c0))
+        block = (slice(a - r0, b - r0), slice(u0 - C0 - c0, u1 - C0 - c0))
         d, s = _median_repair(dl, cl, dr, pair.lab[r0:r1, c0:c1], block, kernels)
         if lr_check:
             vv, uu = np.mgrid[block]
             back = _read_rows(dr.astype(np.float64), uu - d.astype(np.float64), vv)
             with np.errstate(invalid="ignore"):
                 d[~(np.abs(d - back) <= lr_tolerance_px)] = np.nan
-        disp[a:b, u0:u1] = d
-        conf[a:b, u0:u1] = np.where(np.isfinite(d), s, 0.0)
+        disp[R0 + a : R0 + b, u0:u1] = d
+        conf[R0 + a : R0 + b, u0:u1] = np.where(np.isfinite(d), s, 0.0)
     if return_confidence:
         return disp, conf
     return disp
