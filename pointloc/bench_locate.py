@@ -15,12 +15,9 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
-from .pipeline import locate
+from .pipeline import STAGES, locate
 
 __all__ = ["bench_locate", "bench_section", "spacing_sweep", "spacing_seed", "STAGES"]
-
-#: Stages of :func:`pointloc.pipeline.locate`, in order (``total`` last).
-STAGES = ("face_eye", "hand", "rectify", "stereo", "los", "triangulate", "total")
 
 
 def bench_locate(samples: Sequence[Any], repeats: int = 5, warmup: int = 1, threads: int = 1,

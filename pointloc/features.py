@@ -80,6 +80,11 @@ REPORT_HUE_RANGE: tuple[float, float] = (0.01, 0.1)
 _CASCADES: dict[str, Any] = {}
 
 
+#: Side of a Haar frontal-face box over the width of MTCNN's box of the same face (median of
+#: the studio's pointing-30 trials).
+HAAR_FACE_SCALE = 1.15
+
+
 def _cascade(name: str) -> Any:
     """Load (once) one of the Haar cascades that ship with OpenCV (``cv2.data.haarcascades``)."""
     if name not in _CASCADES:
@@ -510,14 +515,21 @@ class FaceEyes:
     eye_boxes : (M, 4) int
     eye : (2,) float ``(u, v)`` pixels, or None
     eye_source : str
-        ``"cascade"`` (refined Haar eye), ``"mirrored"`` (other eye found, this one mirrored
-        about the face axis) or ``"geometry"`` (face proportions only), or ``"none"``.
+        ``"landmark"`` (MTCNN's eye landmark refined to the iris), ``"cascade"`` (refined Haar
+        eye), ``"mirrored"`` (other eye found, this one mirrored about the face axis) or
+        ``"geometry"`` (face proportions only), or ``"none"``.
+    score : float
+        The face detector's probability (MTCNN's O-Net; 1.0 for the Haar cascade).
+    landmarks : (5, 2) float or None
+        MTCNN's landmarks (image-left eye, image-right eye, nose, mouth corners), pixels.
     """
 
     face: NDArray[np.int64] | None
     eye_boxes: NDArray[np.int64] = field(default_factory=lambda: np.zeros((0, 4), np.int64))
     eye: NDArray[np.float64] | None = None
     eye_source: str = "none"
+    score: float = 1.0
+    landmarks: NDArray[np.float64] | None = None
 
 
 def _face_and_eye_rotated(
@@ -558,7 +570,7 @@ def _face_and_eye_rotated(
     return None
 
 
-def detect_face_and_eye(
+def _face_and_eye_haar(
     image: ArrayLike,
     which: Literal["right", "left"] = "right",
     scale: float = 1.0,
@@ -570,35 +582,7 @@ def detect_face_and_eye(
     small_face_px: int | None = 24,
     scale_factor: float = 1.1,
 ) -> FaceEyes:
-    """Face (largest Haar detection), eyes inside it and the chosen eye's centre.
-
-    Parameters
-    ----------
-    image : (H, W, 3) uint8 RGB
-    which : {"right", "left"}
-        The subject's eye the line of sight starts from.
-    scale, min_face_px, max_face_px : see :func:`detect_faces`
-    refine : bool
-        Move the eye from the Haar box centre to the iris (:func:`refine_eye_center`).
-    fallback : bool
-        When the eye cascade misses the chosen eye, mirror the other eye about the face's
-        vertical axis or, with no eye, place it from the face proportions.
-    rotations_deg : tuple of float
-        When no upright face is found, the skin-blob search windows are rotated by these angles
-        (degrees) and searched again: a tilted head (the report's failure case) becomes upright.
-        The face box returned is then the upright box of the same size around the face centre.
-    small_face_px : int or None
-        When no face of ``min_face_px`` or more is found, the skin-guided windows are searched
-        again for faces down to this size (a person about 3 m from the webcams), with the finer
-        scale step of :func:`detect_faces` (1.05); None skips it.
-    scale_factor : float
-        Haar scale step of the first search (1.1: 30 % less time than 1.05, the same faces found
-        on the studio trials; the eye is refined afterwards).
-
-    Returns
-    -------
-    FaceEyes
-    """
+    """The report's baseline: Haar face, Haar eyes in it (see :func:`detect_face_and_eye`)."""
     rgb = as_rgb(image)
     gray = _gray(rgb)
     faces = detect_faces(rgb, scale=scale, min_face_px=min_face_px, max_face_px=max_face_px,
@@ -637,6 +621,128 @@ def detect_face_and_eye(
         else:
             eye = guess
     return FaceEyes(face, eyes, eye, source)
+
+
+def _search_windows(rgb: NDArray[np.uint8], min_face_px: float, max_face_px: float,
+                    prior: ArrayLike | None) -> list[tuple[NDArray[np.float64], float, float]]:
+    """Where MTCNN looks first, in order: around the previous frame's face (twice its size,
+    faces 0.7-1.4 times it) and the skin-coloured blobs of :func:`face_candidates` (faces 1.2
+    to 3.2 times the blob's radius). Each is ``(roi [x, y, w, h], smallest, largest face)``."""
+    out: list[tuple[NDArray[np.float64], float, float]] = []
+    if prior is not None:
+        x, y, w, h = (float(v) for v in np.asarray(prior, float).reshape(4))
+        s = max(w, h)
+        lo, hi = max(min_face_px, 0.7 * s), min(max_face_px, 1.4 * s)
+        if lo <= hi:
+            out.append((np.array([x + w / 2 - s, y + h / 2 - s, 2 * s, 2 * s]), lo, hi))
+    for x, y, w, h, r in face_candidates(rgb, max_face_px=int(max_face_px)):
+        lo, hi = max(min_face_px, 1.2 * r), min(max_face_px, 3.2 * r)
+        if lo <= hi:
+            out.append((np.array([x, y, w, h], float), lo, hi))
+    return out
+
+
+def detect_face_and_eye(
+    image: ArrayLike,
+    which: Literal["right", "left"] = "right",
+    detector: Literal["mtcnn", "haar"] = "mtcnn",
+    min_face_px: int = 25,
+    max_face_px: int = 250,
+    prior: ArrayLike | None = None,
+    windows: bool = True,
+    accept_score: float = 0.9,
+    coarse_face_px: float = 40.0,
+    refine: bool = True,
+    **haar_kwargs: Any,
+) -> FaceEyes:
+    """The pointing person's face and the centre of the eye the line of sight starts from.
+
+    With ``detector="mtcnn"`` (the default) the face is MTCNN's (:mod:`pointloc.faces`) and the
+    eye is its eye landmark, refined to the iris (:func:`refine_eye_center`, kept when it moves
+    the landmark by less than a tenth of the face). For speed MTCNN looks first where a face is
+    likely (:func:`_search_windows`: the previous frame's face, skin-coloured blobs); a face
+    found there with a probability of ``accept_score`` or more is taken, otherwise the whole
+    image is searched, so neither a skin rule nor the windows decide whether a face exists.
+    The face box returned is square, of a Haar frontal-face box's proportions
+    (:data:`HAAR_FACE_SCALE` times MTCNN's box width).
+
+    ``detector="haar"`` is the report's method, the baseline notebook 02 compares with: the
+    frontal-face Haar cascade in skin windows, the eye cascade in the face's upper part
+    (parameters in ``haar_kwargs``: ``scale``, ``min_face_px`` (34), ``max_face_px`` (140),
+    ``fallback``, ``rotations_deg``, ``small_face_px``, ``scale_factor``).
+
+    Parameters
+    ----------
+    image : (H, W, 3) uint8 RGB
+    which : {"right", "left"}
+        The subject's eye the line of sight starts from (the subject's right eye is on the
+        image's left).
+    detector : {"mtcnn", "haar"}
+    min_face_px, max_face_px : int
+        Face sizes searched (MTCNN box side, pixels: 25 px is a person about 4 m from a 640x480
+        webcam).
+    prior : (4,) ``[x, y, w, h]``, optional
+        The face in the previous frame of a sequence (searched first).
+    windows : bool
+        Search the prior and the skin windows before the whole image.
+    accept_score : float
+        MTCNN probability that ends the search at a window.
+    coarse_face_px : float
+        The whole image is searched for faces of this size or more first, then for smaller
+        ones when none is found (pixels).
+    refine : bool
+        Refine the eye to the iris.
+
+    Returns
+    -------
+    FaceEyes
+    """
+    if which not in ("right", "left"):
+        raise InputError(f"which must be 'right' or 'left', got {which!r}")
+    if detector == "haar":
+        return _face_and_eye_haar(image, which=which, refine=refine, **haar_kwargs)
+    if detector != "mtcnn":
+        raise InputError(f"detector must be 'mtcnn' or 'haar', got {detector!r}")
+    if haar_kwargs:
+        raise InputError(f"unknown arguments for the MTCNN detector: {sorted(haar_kwargs)}")
+    from .faces import mtcnn
+
+    rgb = as_rgb(image)
+    net = mtcnn()
+    best = None
+    for roi, lo, hi in (_search_windows(rgb, min_face_px, max_face_px, prior) if windows else []):
+        found = net.detect(rgb, lo, hi, roi=roi, max_refined=2)
+        if found and (best is None or found[0].score > best.score):
+            best = found[0]
+        if best is not None and best.score >= accept_score:
+            break
+    # the whole image: near faces first (the coarse pyramid levels cost a third of the fine
+    # ones), far faces only when no near face is found
+    split = float(np.clip(coarse_face_px, min_face_px, max_face_px))
+    for lo, hi in ((split, max_face_px), (min_face_px, split)):
+        if best is not None and best.score >= accept_score:
+            break
+        found = net.detect(rgb, lo, hi) if lo < hi or lo == min_face_px else []
+        if found and (best is None or found[0].score > best.score):
+            best = found[0]
+    if best is None:
+        return FaceEyes(None)
+    x, y, w, h = best.box
+    # the Haar frontal-face box's proportions (the studio's 30 trials: 1.15 times MTCNN's box
+    # width, centred 4 % of it lower than the square about MTCNN's box), which the hand search
+    # and the skin model are measured in
+    side = HAAR_FACE_SCALE * w
+    cx, cy = x + 0.5 * w, y + 0.25 * (h - w) + 0.54 * w
+    face = np.round([cx - 0.5 * side, cy - 0.5 * side, side, side]).astype(np.int64)
+    lm = best.landmarks
+    eye = lm[0 if which == "right" else 1].copy()
+    s = 0.22 * w
+    boxes = np.array([[e[0] - s, e[1] - 0.8 * s, 2 * s, 1.6 * s] for e in lm[:2]]).round().astype(np.int64)
+    if refine:
+        r = refine_eye_center(rgb, boxes[0 if which == "right" else 1])
+        if float(np.hypot(*(r - eye))) < 0.1 * w:
+            eye = r
+    return FaceEyes(face, boxes, eye, "landmark", best.score, lm)
 
 
 # --------------------------------------------------------------------------------------------
@@ -1464,6 +1570,33 @@ def complete_hand_mask(
     return out
 
 
+def _complete_finger(rgb: NDArray[np.uint8], hm: NDArray[np.bool_], model: SkinModel,
+                     roi: tuple[int, int, int, int], w: int, complete_px: int) -> NDArray[np.bool_]:
+    """The hand blob ``hm`` completed by :func:`complete_hand_mask` (see
+    :func:`detect_hand_and_fingertip`'s ``complete_px``), or as it was."""
+    x0, y0, x1, y1 = roi
+    # kept only when it reveals a finger: a clear finger end (end_taper >= 0.5), more
+    # tapered than the blob's, from a small addition (a finger, not the arm or the
+    # background)
+    hc = complete_hand_mask(rgb, hm, model, roi, max_grow_px=complete_px)
+    # the addition must be one piece (a finger), not speckle along the outline: its
+    # largest connected part alone is added, when it holds most of the growth
+    add = (hc & ~hm)[y0:y1, x0:x1].astype(np.uint8)
+    na, alab, ast, _ = cv2.connectedComponentsWithStats(add, connectivity=8)
+    hc = hm
+    if na > 1:
+        k = 1 + int(np.argmax(ast[1:, 4]))
+        if ast[k, 4] >= max(0.6 * int(add.sum()), 0.02 * w * w):
+            hc = hm.copy()
+            hc[y0:y1, x0:x1] |= alab == k
+    n0, n1 = int(hm.sum()), int(hc.sum())
+    if n0 < n1 <= 1.5 * n0:
+        t1 = end_taper(hc)
+        if t1 >= 0.5 and t1 > end_taper(hm):
+            hm = hc
+    return hm
+
+
 def detect_hand_and_fingertip(
     image: ArrayLike,
     face_box: ArrayLike,
@@ -1475,6 +1608,7 @@ def detect_hand_and_fingertip(
     complete_px: int = 12,
     tight_skin: float = 0.7,
     wall_skin_frac: float = 0.08,
+    exclude: ArrayLike | None = None,
 ) -> tuple[Hand, NDArray[np.float64], SkinModel | None, NDArray[np.bool_]] | None:
     """Skin, the pointing hand and its fingertip, given the face and the eye.
 
@@ -1505,6 +1639,9 @@ def detect_hand_and_fingertip(
     wall_skin_frac : float
         Share of the search area above which the background is taken as skin-coloured (a hand
         and a neck cover 1-7 % of it on the studio trials).
+    exclude : (H, W) bool, optional
+        Pixels that are not the hand (a skin blob already rejected, e.g. behind the body in
+        stereo): no hand is searched there.
 
     Returns
     -------
@@ -1515,6 +1652,11 @@ def detect_hand_and_fingertip(
         raise InputError(f"skin must be 'adaptive' or 'report', got {skin!r}")
     model = fit_skin_model(rgb, face_box) if skin == "adaptive" else None
     w = int(np.asarray(face_box).reshape(4)[2])
+    keep = None if exclude is None else ~np.asarray(exclude, bool)
+    if keep is not None and keep.shape != rgb.shape[:2]:
+        raise InputError(f"exclude must be {rgb.shape[0]}x{rgb.shape[1]}, got {keep.shape}")
+    keep_s = None if keep is None else cv2.resize(keep.astype(np.uint8), (rgb.shape[1] // 2, rgb.shape[0] // 2),
+                                                   interpolation=cv2.INTER_NEAREST).astype(bool)
     fb = np.asarray(face_box, float).reshape(4)
     if coarse and w >= 24:
         # find the hand on a half-size image (4x fewer pixels), then redo its blob at full size
@@ -1522,6 +1664,8 @@ def detect_hand_and_fingertip(
         fs = np.round(fb / 2).astype(int)
         roi_s = _skin_roi(small, fs, radius_faces)
         mask_s = skin_in_roi(small, roi_s, model, int(fs[2]))
+        if keep_s is not None:
+            mask_s &= keep_s
         hs = find_hand(mask_s, fs, radius_faces=radius_faces, eye=np.asarray(eye, float) / 2)
         wall = float(mask_s[roi_s[1]:roi_s[3], roi_s[0]:roi_s[2]].mean()) > wall_skin_frac
         if (hs is None or wall) and model is not None and tight_skin < 1.0:
@@ -1530,6 +1674,8 @@ def detect_hand_and_fingertip(
             # core, the hand being nearer the face's colour than the wall
             tight = replace(model, threshold=tight_skin * model.threshold)
             mask_t = skin_in_roi(small, roi_s, tight, int(fs[2]))
+            if keep_s is not None:
+                mask_t &= keep_s
             ht = find_hand(mask_t, fs, radius_faces=radius_faces, eye=np.asarray(eye, float) / 2)
             if ht is not None:
                 hs, model = ht, tight
@@ -1540,6 +1686,8 @@ def detect_hand_and_fingertip(
         pad = max(6, w // 2)  # the thin finger may be missing from the half-size blob
         roi = (max(0, bx - pad), max(0, by - pad), min(W, bx + bw + pad), min(H, by + bh + pad))
         mask = skin_in_roi(rgb, roi, model, w)
+        if keep is not None:
+            mask &= keep
         up = cv2.resize(hs.mask.astype(np.uint8), (small.shape[1] * 2, small.shape[0] * 2),
                         interpolation=cv2.INTER_NEAREST)
         coarse_m = np.zeros((H, W), np.uint8)
@@ -1556,30 +1704,14 @@ def detect_hand_and_fingertip(
         hm = np.zeros((H, W), bool)
         hm[y0:y1, x0:x1] = lab == best
         if model is not None and complete_px > 0:
-            # kept only when it reveals a finger: a clear finger end (end_taper >= 0.5), more
-            # tapered than the blob's, from a small addition (a finger, not the arm or the
-            # background)
-            hc = complete_hand_mask(rgb, hm, model, roi, max_grow_px=complete_px)
-            # the addition must be one piece (a finger), not speckle along the outline: its
-            # largest connected part alone is added, when it holds most of the growth
-            add = (hc & ~hm)[y0:y1, x0:x1].astype(np.uint8)
-            na, alab, ast, _ = cv2.connectedComponentsWithStats(add, connectivity=8)
-            hc = hm
-            if na > 1:
-                k = 1 + int(np.argmax(ast[1:, 4]))
-                if ast[k, 4] >= max(0.6 * int(add.sum()), 0.02 * w * w):
-                    hc = hm.copy()
-                    hc[y0:y1, x0:x1] |= alab == k
-            n0, n1 = int(hm.sum()), int(hc.sum())
-            if n0 < n1 <= 1.5 * n0:
-                t1 = end_taper(hc)
-                if t1 >= 0.5 and t1 > end_taper(hm):
-                    hm = hc
+            hm = _complete_finger(rgb, hm, model, roi, w, complete_px)
         ys_, xs_ = np.nonzero(hm)
         hand = Hand(hm, np.array([xs_.mean(), ys_.mean()], float), len(xs_), hs.side,
                     np.array([xs_.min(), ys_.min(), xs_.max() - xs_.min() + 1, ys_.max() - ys_.min() + 1], np.int64))
     else:
         mask = skin_in_roi(rgb, _skin_roi(rgb, face_box, radius_faces), model, w)
+        if keep is not None:
+            mask &= keep
         found = find_hand(mask, face_box, radius_faces=radius_faces, eye=eye)
         if found is None:
             return None
@@ -1637,10 +1769,9 @@ def detect_features(
     eye_side: Literal["right", "left"] = "right",
     skin: Literal["adaptive", "report"] = "adaptive",
     fingertip_method: Literal["axis", "boundary"] = "axis",
-    face_scale: float = 1.0,
-    min_face_px: int = 34,
+    detector: Literal["mtcnn", "haar"] = "mtcnn",
     radius_faces: float = 6.5,
-    eye_fallback: bool = True,
+    **face_kwargs: Any,
 ) -> Features:
     """Face, eye, skin, pointing hand and fingertip in one image (chapter 2 chained).
 
@@ -1655,19 +1786,19 @@ def detect_features(
     skin : {"adaptive", "report"}
         Skin model learnt from the face (default) or the report's fixed thresholds.
     fingertip_method : {"axis", "boundary"}
-    face_scale, min_face_px : see :func:`detect_faces`
+    detector : {"mtcnn", "haar"}
+        The face and eye detector (:func:`detect_face_and_eye`; "haar" is the report's).
     radius_faces : float
         Search radius for the hand, in face widths.
-    eye_fallback : bool
-        See :func:`detect_face_and_eye`.
+    **face_kwargs
+        Passed to :func:`detect_face_and_eye` (e.g. ``prior``, or the Haar cascade's settings).
 
     Returns
     -------
     Features
     """
     rgb = as_rgb(image)
-    fe = detect_face_and_eye(rgb, which=eye_side, scale=face_scale, min_face_px=min_face_px,
-                             fallback=eye_fallback)
+    fe = detect_face_and_eye(rgb, which=eye_side, detector=detector, **face_kwargs)
     if fe.face is None:
         return Features("no-face")
     out = Features("ok", fe.face, fe.eye, fe.eye_source, fe.eye_boxes)

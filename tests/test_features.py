@@ -20,16 +20,69 @@ def portrait():
     return astronaut()
 
 
-def test_haar_face_and_refined_eyes_on_the_astronaut(portrait):
-    fe = F.detect_face_and_eye(portrait, which="right")
+@pytest.mark.parametrize("detector, source", [("haar", "cascade"), ("mtcnn", "landmark")])
+def test_face_and_refined_eyes_on_the_astronaut(portrait, detector, source):
+    fe = F.detect_face_and_eye(portrait, which="right", detector=detector)
     assert fe.face is not None
     x, y, w, h = fe.face
     for u, v in (ASTRONAUT_RIGHT_EYE, ASTRONAUT_LEFT_EYE):
         assert x < u < x + w and y < v < y + h
-    assert fe.eye_source == "cascade"
+    assert fe.eye_source == source
     assert np.hypot(*(fe.eye - ASTRONAUT_RIGHT_EYE)) < 3.0
-    left = F.detect_face_and_eye(portrait, which="left")
+    left = F.detect_face_and_eye(portrait, which="left", detector=detector)
     assert np.hypot(*(left.eye - ASTRONAUT_LEFT_EYE)) < 3.0
+
+
+def test_mtcnn_landmarks_and_region_search(portrait):
+    from pointloc.faces import mtcnn
+
+    faces = mtcnn().detect(portrait)
+    assert len(faces) == 1 and faces[0].score > 0.99
+    lm = faces[0].landmarks
+    # the raw landmarks (before the iris refinement) within 4 px of the hand-labelled irises
+    assert np.hypot(*(lm[0] - ASTRONAUT_RIGHT_EYE)) < 4.0 and np.hypot(*(lm[1] - ASTRONAUT_LEFT_EYE)) < 4.0
+    # searched in a region around the face only (other pyramid levels), the same face
+    x, y, w, h = faces[0].box
+    inside = mtcnn().detect(portrait, 0.7 * w, 1.4 * w, roi=[x - w / 2, y - h / 2, 2 * w, 2 * h])
+    assert len(inside) == 1 and F.box_iou(inside[0].box, faces[0].box) > 0.9
+    # a region without the face finds nothing
+    assert mtcnn().detect(portrait, 25, 250, roi=[0, 300, 200, 200]) == []
+
+
+def test_mtcnn_missing_weights(tmp_path):
+    from pointloc.errors import DataFileError
+    from pointloc.faces import MTCNN
+
+    with pytest.raises(DataFileError, match="pnet.onnx"):
+        MTCNN(model_dir=tmp_path)
+    with pytest.raises(InputError, match="face sizes"):
+        MTCNN().detect(np.zeros((100, 100, 3), np.uint8), 30, 20)
+
+
+def test_faces_on_real_photos(shared_data):
+    """Real photos (HaGRID sample sheet, 14 people, one face each): the default detector finds
+    every face with its eye inside it and no other face; the report's Haar method finds 10."""
+    import json
+
+    from pointloc.io import read_image
+
+    folder = shared_data / "real-photos"
+    truth = json.loads((folder / "truth.json").read_text())
+    found = {"mtcnn": 0, "haar": 0}
+    for name, t in truth.items():
+        img = read_image(folder / name)
+        box = t["faces"][0]
+        for det in found:
+            fe = F.detect_face_and_eye(img, detector=det)
+            if fe.face is None:
+                continue
+            # a face returned is the true one (no false face)
+            assert F.box_iou(fe.face, box) >= 0.5, (name, det)
+            found[det] += 1
+            x, y, w, h = box
+            assert x <= fe.eye[0] <= x + w and y <= fe.eye[1] <= y + h, (name, det)
+    assert found["mtcnn"] == 14
+    assert found["haar"] == 10
 
 
 def test_refinement_beats_the_haar_box_centre(portrait):
@@ -167,11 +220,14 @@ def test_faces_the_first_round_missed():
     from pointloc import datasets
 
     # pointing-30/0021: a pale face that histogram equalisation washes out (the equalised
-    # whole-image search found the checked shirt); pointing-sweep/0013: a 26 px face at 3 m
+    # whole-image search found the checked shirt), on a skin-coloured wall (no skin window
+    # holds the face: MTCNN finds it in the whole image); pointing-sweep/0013: a 26 px face
+    # at 3 m
     for s in (datasets.load("pointing-30")[21], datasets.load("pointing-sweep")[13]):
-        fe = F.detect_face_and_eye(s.left)
-        assert fe.face is not None and F.box_iou(fe.face, s.truth["face_box"]) >= 0.5, s.name
-        assert np.hypot(*(fe.eye - s.truth["eye_px"])) <= 5.0, s.name
-    # the far face needs the small-face pass
+        for det in ("mtcnn", "haar"):
+            fe = F.detect_face_and_eye(s.left, detector=det)
+            assert fe.face is not None and F.box_iou(fe.face, s.truth["face_box"]) >= 0.5, (s.name, det)
+            assert np.hypot(*(fe.eye - s.truth["eye_px"])) <= 5.0, (s.name, det)
+    # the Haar cascade needs its small-face pass for the far face
     far = datasets.load("pointing-sweep")[13]
-    assert F.detect_face_and_eye(far.left, small_face_px=None, rotations_deg=()).face is None
+    assert F.detect_face_and_eye(far.left, detector="haar", small_face_px=None, rotations_deg=()).face is None
