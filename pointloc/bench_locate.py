@@ -1,9 +1,11 @@
-"""Timing of the ``locate`` pipeline per stage (``pointloc bench``; chapters 2, 3 and 5), and
-the spacing sweep on fresh studio trials (chapter 3, ``notebooks/03-line-of-sight.ipynb``).
+"""Timing of the ``locate`` pipeline per stage beside an OpenCV peer (``pointloc bench``;
+chapters 2, 3 and 5), and the spacing sweep on fresh studio trials (chapter 3,
+``notebooks/03-line-of-sight.ipynb``).
 
-:func:`bench_locate` runs :func:`pointloc.pipeline.locate` on stereo samples several times,
-with OpenCV on one thread (the budget is one core), and returns one row per stage with the
-median and the 90th percentile in milliseconds; the lead's ``pointloc bench`` prints them.
+:func:`bench_locate` runs :func:`pointloc.pipeline.locate` and :class:`OpenCVPeer` (Haar
+cascades and a full-frame SGBM doing the same measuring steps) on stereo samples several times,
+alternating, with OpenCV on one thread (the budget is one core), and returns one row per stage
+with the median and the 90th percentile in milliseconds; ``pointloc bench`` prints them.
 :func:`spacing_sweep` measures the rate of right targets against the gap between objects on
 freshly generated trials (the bundled ``pointing-sweep`` has three per gap).
 """
@@ -17,31 +19,95 @@ import numpy as np
 from .errors import InputError
 from .pipeline import STAGES, locate
 
-__all__ = ["bench_locate", "bench_section", "spacing_sweep", "spacing_seed", "STAGES"]
+__all__ = ["bench_locate", "bench_section", "spacing_sweep", "spacing_seed", "STAGES", "OpenCVPeer", "DEPTH_STAGES"]
+
+
+#: Our stages that the peer's full-frame SGBM stands for (the depth of the eye, the fingertip and
+#: the target): their sum is the ``depth_3d`` row.
+DEPTH_STAGES = ("eye_3d", "fingertip_3d", "ray", "first_object", "triangulate")
+
+
+class OpenCVPeer:
+    """OpenCV alone doing :func:`pointloc.pipeline.locate`'s measuring steps on a pair: the
+    frontal-face Haar cascade (``haarcascade_frontalface_alt2``, the whole equalised grey image,
+    scale step 1.1, 3 neighbours, faces from 20 px) and the eye cascade in the upper half of the
+    largest face; both images rectified (``cv2.remap``, maps made once per rig); and
+    ``cv2.StereoSGBM`` (block 5) over the whole rectified pair for the disparities of
+    ``locate``'s depths (0.3-6 m, at most half the image width), from which the eye, the
+    fingertip and the target are read."""
+
+    def __init__(self) -> None:
+        import cv2
+
+        self.face = cv2.CascadeClassifier(cv2.data.haarcascades + "haarcascade_frontalface_alt2.xml")
+        self.eye = cv2.CascadeClassifier(cv2.data.haarcascades + "haarcascade_eye.xml")
+        self._maps: dict[str, Any] = {}
+
+    def _rect(self, rig: Any) -> Any:
+        import json
+
+        import cv2
+
+        key = json.dumps(rig.to_dict(), sort_keys=True)
+        if key not in self._maps:
+            r = rig.rectify(alpha=0.0)
+            fB = float(r.P1[0, 0]) * r.baseline_m
+            d_lo = int(fB / 6.0)
+            n_d = 16 * max(1, int(min(fB / 0.3, rig.left.width / 2) - d_lo) // 16)
+            self._maps[key] = ([cv2.convertMaps(*m, cv2.CV_16SC2) for m in (r.maps_left, r.maps_right)],
+                               cv2.StereoSGBM_create(minDisparity=d_lo, numDisparities=n_d, blockSize=5,
+                                                     P1=8 * 3 * 25, P2=32 * 3 * 25, uniquenessRatio=10))
+        return self._maps[key]
+
+    def run(self, left: Any, right: Any, rig: Any) -> dict[str, float]:
+        """Milliseconds of ``face_eye``, ``rectify``, ``depth_3d`` (the SGBM) and ``total``."""
+        import time
+
+        import cv2
+
+        (ml, mr), sgbm = self._rect(rig)
+        t0 = time.perf_counter()
+        g = cv2.equalizeHist(cv2.cvtColor(left, cv2.COLOR_RGB2GRAY))
+        faces = self.face.detectMultiScale(g, scaleFactor=1.1, minNeighbors=3, minSize=(20, 20))
+        if len(faces):
+            x, y, w, h = max(faces, key=lambda f: f[2])
+            self.eye.detectMultiScale(g[y:y + h // 2, x:x + w], scaleFactor=1.1, minNeighbors=3)
+        t1 = time.perf_counter()
+        L = cv2.remap(left, ml[0], ml[1], cv2.INTER_LINEAR)
+        R = cv2.remap(right, mr[0], mr[1], cv2.INTER_LINEAR)
+        t2 = time.perf_counter()
+        sgbm.compute(cv2.cvtColor(L, cv2.COLOR_RGB2GRAY), cv2.cvtColor(R, cv2.COLOR_RGB2GRAY))
+        t3 = time.perf_counter()
+        return {"face_eye": (t1 - t0) * 1e3, "rectify": (t2 - t1) * 1e3, "depth_3d": (t3 - t2) * 1e3,
+                "total": (t3 - t0) * 1e3}
 
 
 def bench_locate(samples: Sequence[Any], repeats: int = 5, warmup: int = 1, threads: int = 1,
-                 **locate_kwargs: Any) -> list[dict[str, Any]]:
-    """Per-stage wall time of :func:`pointloc.pipeline.locate`.
+                 peer: bool = True, **locate_kwargs: Any) -> list[dict[str, Any]]:
+    """Per-stage wall time of :func:`pointloc.pipeline.locate`, beside :class:`OpenCVPeer`.
 
     Parameters
     ----------
     samples : sequence of StereoSample (or objects with ``left``, ``right``, ``rig``)
     repeats : int
-        Timed runs per sample.
+        Timed runs per sample (ours and the peer's, alternating).
     warmup : int
-        Untimed runs first (cascade loading, rectification maps).
+        Untimed runs first (networks and cascades loading, rectification maps).
     threads : int
         ``cv2.setNumThreads`` during the benchmark (restored afterwards).
+    peer : bool
+        Time the OpenCV peer too.
     **locate_kwargs
         Passed to :func:`locate`.
 
     Returns
     -------
     list of dict
-        One row per stage of :data:`STAGES`: ``stage``, ``median_ms``, ``p90_ms``, ``mean_ms``,
-        ``runs`` (number of timed runs that reached the stage), plus a last row
-        ``{"stage": "image", "width": W, "height": H, "samples": n, "repeats": r}``.
+        One row per stage of :data:`STAGES` and a ``depth_3d`` row (the sum of
+        :data:`DEPTH_STAGES`): ``stage``, ``median_ms``, ``p90_ms``, ``mean_ms``, ``runs``
+        (timed runs that reached the stage), ``peer_median_ms`` and ``peer_p90_ms`` (the
+        peer's same step, None where it has none), plus a last row ``{"stage": "image",
+        "width": W, "height": H, "samples": n, "repeats": r}``.
     """
     import cv2
 
@@ -51,26 +117,38 @@ def bench_locate(samples: Sequence[Any], repeats: int = 5, warmup: int = 1, thre
         raise InputError("bench_locate needs at least one sample")
     old = cv2.getNumThreads()
     cv2.setNumThreads(int(threads))
-    times: dict[str, list[float]] = {s: [] for s in STAGES}
+    times: dict[str, list[float]] = {s: [] for s in (*STAGES, "depth_3d")}
+    ptimes: dict[str, list[float]] = {}
+    opencv = OpenCVPeer() if peer else None
     try:
         for smp in samples:
             for _ in range(warmup):
                 locate(smp.left, smp.right, smp.rig, **locate_kwargs)
+                if opencv is not None:
+                    opencv.run(smp.left, smp.right, smp.rig)
             for _ in range(repeats):
                 r = locate(smp.left, smp.right, smp.rig, **locate_kwargs)
                 for k, v in r.timing_ms.items():
                     times.setdefault(k, []).append(float(v))
+                if any(k in r.timing_ms for k in DEPTH_STAGES):
+                    times["depth_3d"].append(sum(float(r.timing_ms.get(k, 0.0)) for k in DEPTH_STAGES))
+                if opencv is not None:
+                    for k, v in opencv.run(smp.left, smp.right, smp.rig).items():
+                        ptimes.setdefault(k, []).append(v)
     finally:
         cv2.setNumThreads(old)
     rows = []
-    for st in STAGES:
+    for st in (*STAGES, "depth_3d"):
         v = np.asarray(times.get(st, []), float)
+        pv = np.asarray(ptimes.get(st, []), float)
         rows.append({
             "stage": st,
             "median_ms": float(np.median(v)) if len(v) else float("nan"),
             "p90_ms": float(np.percentile(v, 90)) if len(v) else float("nan"),
             "mean_ms": float(v.mean()) if len(v) else float("nan"),
             "runs": int(len(v)),
+            "peer_median_ms": float(np.median(pv)) if len(pv) else None,
+            "peer_p90_ms": float(np.percentile(pv, 90)) if len(pv) else None,
         })
     H, W = samples[0].left.shape[:2]
     rows.append({"stage": "image", "width": int(W), "height": int(H), "samples": len(samples), "repeats": int(repeats)})
@@ -78,9 +156,9 @@ def bench_locate(samples: Sequence[Any], repeats: int = 5, warmup: int = 1, thre
 
 
 def bench_section(quick: bool = False) -> list[dict[str, Any]]:
-    """The ``locate`` section of ``pointloc bench``: :func:`bench_locate` on the bundled
-    ``pointing-30`` trials (``quick``: the first 6 trials, one timed run each; else all 30,
-    three timed runs each)."""
+    """The ``locate`` section of ``pointloc bench``: :func:`bench_locate` beside the OpenCV peer
+    on the bundled ``pointing-30`` trials (``quick``: the first 6 trials, one timed run each;
+    else all 30, three timed runs each)."""
     from . import datasets
 
     samples = datasets.load("pointing-30")
