@@ -12,7 +12,6 @@ Points are in the rectified left camera frame (metres); pixels are rectified (u,
 """
 from __future__ import annotations
 
-from typing import Any
 
 import cv2
 import numpy as np

@@ -43,7 +43,7 @@ def show_features(image: NDArray[Any], features: Any, truth: dict[str, Any] | No
         im[features.hand.mask] = 0.5 * im[features.hand.mask] + 0.5 * np.array([1.0, 0.0, 1.0])
     ax.imshow(im)
     if features.face is not None:
-        _box(ax, features.face, "yellow", "face (Haar)")
+        _box(ax, features.face, "yellow", "face")
     for b in features.eye_boxes:
         _box(ax, b, "cyan")
     if features.eye is not None:
@@ -52,9 +52,9 @@ def show_features(image: NDArray[Any], features: Any, truth: dict[str, Any] | No
         ax.plot(*features.fingertip, "m+", ms=10, mew=2, label="fingertip")
     if truth is not None:
         ax.plot(*truth["eye_px"], "wo", mfc="none", ms=8, label="true eye")
-        ax.plot(*truth["fingertip_px"], "wo", mfc="none", ms=8, label="true fingertip")
+        ax.plot(*truth["fingertip_px"], "ws", mfc="none", ms=8, label="true fingertip")
     label_image_axes(ax, title)
-    ax.legend(loc="lower right", fontsize=7)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0.0)  # outside the image
     return ax
 
 
@@ -100,7 +100,7 @@ def show_locate(image: NDArray[Any], result: Any, ax: Any = None, title: str = "
     ax.set_xlim(-0.5, W - 0.5)
     ax.set_ylim(H - 0.5, -0.5)
     label_image_axes(ax, f"{title}: status {d['status']}")
-    ax.legend(loc="lower right", fontsize=7)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0.0)  # outside the image
     return ax
 
 
