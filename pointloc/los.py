@@ -1108,14 +1108,47 @@ def cast_ray(
     RayCast
     """
     o, dvec = line_of_sight_3d(eye_m, tip_m)
+    empty = RayCast(o, dvec, np.zeros(0), np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros((0, 3)), np.zeros(0),
+                    np.zeros(0))
+    samples = _ray_samples(view, o, dvec, eye_rect, tip_rect, skip_px, step_px, max_range_m, exclude)
+    if samples is None:
+        return empty
+    ts, uv, P, s_ray, ok = samples
+    disp, best = _match_samples(view, uv, P, ok, window, search_px, search_frac, min_ncc, min_std)
+    pts = view.point(uv, disp)
+    rel = pts - o[None, :]
+    s_pt = rel @ dvec
+    foot = o[None, :] + np.maximum(s_pt, 0)[:, None] * dvec[None, :]
+    dist = np.linalg.norm(pts - foot, axis=1)
+    res = RayCast(o, dvec, ts, uv, disp, best, pts, dist, s_pt)
+    res.ray_points = P
+    res.segments = _depth_runs(disp, pts)
+    # the ray meets the scene where it passes from in front of the visible surface to behind
+    # it: the depth of the ray's point at a pixel reaches the depth of the surface seen there
+    # (within the ray's uncertainty in front, and the object's thickness behind)
+    res.depth_gap = P[:, 2] - pts[:, 2]
+    front = tolerance_m + tolerance_per_m * np.maximum(s_ray, 0)
+    back = back_tolerance_m + tolerance_per_m * np.maximum(s_ray, 0)
+    on = np.isfinite(res.depth_gap) & (res.depth_gap >= -front) & (res.depth_gap <= back) & (s_ray > min_s_m)
+    both = on[:-1] & on[1:]
+    starts = np.flatnonzero(both & ~np.r_[False, both[:-1]])
+    res.hits = [int(i) for i in starts]
+    res.hit = res.hits[0] if res.hits else -1
+    return res
+
+
+def _ray_samples(view: StereoView, o: NDArray[np.float64], dvec: NDArray[np.float64], eye_rect: ArrayLike,
+                 tip_rect: ArrayLike, skip_px: float, step_px: float, max_range_m: float,
+                 exclude: ArrayLike | None) -> tuple[NDArray[np.float64], ...] | None:
+    """:func:`cast_ray`'s samples along the 2D line beyond the fingertip and the 3D ray's point
+    that projects onto each: ``(ts, uv, points, s along the ray, searchable)``, up to the last
+    searchable one (None without one)."""
     ray2 = line_of_sight_2d(eye_rect, tip_rect)
     H, W = view.gray_left.shape
     ts, uv = ray2.sample(W, H, step_px, ray2.t_start + skip_px)
-    empty = RayCast(o, dvec, ts[:0], uv[:0], np.zeros(0), np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0))
     if len(ts) == 0:
-        return empty
-    # the ray's point that projects onto each sample: intersect the pixel's viewing ray with
-    # the 3D line (closest points of two lines)
+        return None
+    # intersect each pixel's viewing ray with the 3D line (closest points of two lines)
     rays = np.column_stack([(uv[:, 0] - view.cx) / view.f, (uv[:, 1] - view.cy) / view.f, np.ones(len(uv))])
     rays /= np.linalg.norm(rays, axis=1, keepdims=True)
     b = rays @ dvec
@@ -1131,9 +1164,16 @@ def cast_ray(
         ok &= ~ex[ij[:, 1], ij[:, 0]]
     # stop where the ray leaves the searched range for good
     if not ok.any():
-        return empty
+        return None
     last = int(np.flatnonzero(ok)[-1]) + 1
-    ts, uv, P, s_ray, ok = ts[:last], uv[:last], P[:last], s_ray[:last], ok[:last]
+    return ts[:last], uv[:last], P[:last], s_ray[:last], ok[:last]
+
+
+def _match_samples(view: StereoView, uv: NDArray[np.float64], P: NDArray[np.float64], ok: NDArray[np.bool_],
+                   window: int, search_px: float, search_frac: float, min_ncc: float,
+                   min_std: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`cast_ray`'s samples matched in the right image near the disparity the ray
+    predicts (NCC, parabolic sub-pixel): disparities (NaN where unmatched) and best NCC."""
     d_pred = np.where(ok, view.f * view.baseline / np.maximum(P[:, 2], 1e-6), 0.0)
     half = np.ceil(search_px + search_frac * d_pred).astype(int)
     K = int(half.max()) * 2 + 1
@@ -1144,25 +1184,20 @@ def cast_ray(
     ncc[~valid_c] = -1.0
     j = np.argmax(ncc, axis=1)
     best = ncc[np.arange(len(j)), j]
-    # parabolic sub-pixel refinement
     jm, jp = np.clip(j - 1, 0, K - 1), np.clip(j + 1, 0, K - 1)
     sm, sp = ncc[np.arange(len(j)), jm], ncc[np.arange(len(j)), jp]
     denom = sm - 2 * best + sp
     frac = np.where((j > 0) & (j < K - 1) & (denom < -1e-9), 0.5 * (sm - sp) / np.where(denom < -1e-9, denom, -1.0), 0.0)
     disp = cand[np.arange(len(j)), j] + np.clip(frac, -0.5, 0.5)
     good = ok & (best >= min_ncc) & (std >= min_std)
-    disp = np.where(good, disp, np.nan)
-    pts = view.point(uv, disp)
-    rel = pts - o[None, :]
-    s_pt = rel @ dvec
-    foot = o[None, :] + np.maximum(s_pt, 0)[:, None] * dvec[None, :]
-    dist = np.linalg.norm(pts - foot, axis=1)
-    res = RayCast(o, dvec, ts, uv, disp, best, pts, dist, s_pt)
-    res.ray_points = P
-    # depth-continuous runs of matched samples
+    return np.where(good, disp, np.nan), best
+
+
+def _depth_runs(disp: NDArray[np.float64], pts: NDArray[np.float64]) -> list[tuple[int, int]]:
+    """Depth-continuous runs ``(start, stop)`` of matched samples along the ray."""
     segs: list[tuple[int, int]] = []
     start = None
-    for i in range(len(ts)):
+    for i in range(len(disp)):
         if not np.isfinite(disp[i]):
             if start is not None and i - start >= 1:
                 segs.append((start, i))
@@ -1174,20 +1209,8 @@ def cast_ray(
             segs.append((start, i))
             start = i
     if start is not None:
-        segs.append((start, len(ts)))
-    res.segments = segs
-    # the ray meets the scene where it passes from in front of the visible surface to behind
-    # it: the depth of the ray's point at a pixel reaches the depth of the surface seen there
-    # (within the ray's uncertainty in front, and the object's thickness behind)
-    res.depth_gap = P[:, 2] - pts[:, 2]
-    front = tolerance_m + tolerance_per_m * np.maximum(s_ray, 0)
-    back = back_tolerance_m + tolerance_per_m * np.maximum(s_ray, 0)
-    on = np.isfinite(res.depth_gap) & (res.depth_gap >= -front) & (res.depth_gap <= back) & (s_ray > min_s_m)
-    both = on[:-1] & on[1:]
-    starts = np.flatnonzero(both & ~np.r_[False, both[:-1]])
-    res.hits = [int(i) for i in starts]
-    res.hit = res.hits[0] if res.hits else -1
-    return res
+        segs.append((start, len(disp)))
+    return segs
 
 
 def segment_at(
@@ -1261,28 +1284,9 @@ def segment_at(
     y0, y1 = max(0, v0 - half), min(H, v0 + half + 1)
     if x1 - x0 < 5 or y1 - y0 < 5:
         return None
-    L = view.gray_left[y0:y1, x0:x1]
-    k = (window, window)
     if depth_tolerance_px is None:
         # an object of size S pixels spans about d * S / f of disparity in depth
         depth_tolerance_px = max(1.5, 0.5 * disparity * size_px / view.f)
-
-    def depth_consistent() -> NDArray[np.bool_]:
-        # NCC between the left window and the right window at the object's disparities
-        muL = cv2.blur(L, k)
-        sdL = np.sqrt(np.maximum(cv2.blur(L * L, k) - muL * muL, 0)) + 1e-3
-        best = np.full(L.shape, -1.0, np.float32)
-        dc = int(round(disparity))
-        r = int(np.ceil(depth_tolerance_px))
-        for d in range(dc - r, dc + r + 1):
-            if x0 - d < 0 or x1 - d > W:
-                continue
-            Rr = view.gray_right[y0:y1, x0 - d:x1 - d]
-            muR = cv2.blur(Rr, k)
-            sdR = np.sqrt(np.maximum(cv2.blur(Rr * Rr, k) - muR * muR, 0)) + 1e-3
-            best = np.maximum(best, (cv2.blur(L * Rr, k) - muL * muR) / (sdL * sdR))
-        return (best >= min_ncc) & (sdL >= 2.0)
-
     rgb = view.left[y0:y1, x0:x1]
     rg, ssum = _chroma(rgb)
     seed_r = 2
@@ -1290,34 +1294,74 @@ def segment_at(
     c0 = np.median(rg[sl].reshape(-1, 2), axis=0) if seed_chroma is None else np.asarray(seed_chroma, float)
     sat = float(np.hypot(c0[0] - 1 / 3, c0[1] - 1 / 3))
     if sat > 0.05:
-        # a coloured object: its texture's shades share one chromaticity
-        mask = np.hypot(rg[..., 0] - c0[0], rg[..., 1] - c0[1]) <= chroma_tolerance + 0.2 * sat
-        mask &= ssum > 40
-        if tints:
-            # the lighter squares or stripes of a two-tone texture are the colour mixed with
-            # white: their chromaticity lies on the segment from grey to the object's, nearer
-            # grey; they join the object where they are at its depth
-            o0 = np.asarray(c0, np.float32) - 1 / 3
-            o = rg - np.float32(1 / 3)
-            ratio = (o[..., 0] * o0[0] + o[..., 1] * o0[1]) / float(o0 @ o0)
-            perp = np.abs(o[..., 0] * o0[1] - o[..., 1] * o0[0]) / float(np.linalg.norm(o0))
-            tint = (ratio >= 0.3) & (ratio <= 1.4) & (perp <= chroma_tolerance) & ~mask & (ssum > 40)
-            if tint.any():
-                near = cv2.dilate(mask.astype(np.uint8), np.ones((2 * tint_reach_px + 1,) * 2, np.uint8)) > 0
-                mask |= tint & near
+        mask = _colour_mask(rg, ssum, c0, sat, chroma_tolerance, tints, tint_reach_px)
     else:
         # white, grey or black: brightness near the seed's and the object's depth
         bright = float(np.median(ssum[sl])) if seed_intensity is None else float(seed_intensity)
         mask = (ssum > 0.6 * bright) & (ssum < 1.6 * bright)
         if depth_check:
-            mask &= depth_consistent()
+            mask &= _depth_consistent(view, (x0, y0, x1, y1), disparity, depth_tolerance_px, window, min_ncc)
         mask &= np.hypot(rg[..., 0] - 1 / 3, rg[..., 1] - 1 / 3) <= 0.05
+    return _blob_at_seed(mask, rgb, (u0 - x0, v0 - y0), (x0, y0), size_px, fill_holes, classify)
+
+
+def _depth_consistent(view: StereoView, box: tuple[int, int, int, int], disparity: float, tolerance_px: float,
+                      window: int, min_ncc: float) -> NDArray[np.bool_]:
+    """Pixels of the window ``box = (x0, y0, x1, y1)`` at the object's depth: the NCC between
+    the left window and the right window at the disparities ``disparity +- tolerance_px``
+    reaches ``min_ncc`` (and the left window has texture)."""
+    x0, y0, x1, y1 = box
+    W = view.gray_left.shape[1]
+    L = view.gray_left[y0:y1, x0:x1]
+    k = (window, window)
+    muL = cv2.blur(L, k)
+    sdL = np.sqrt(np.maximum(cv2.blur(L * L, k) - muL * muL, 0)) + 1e-3
+    best = np.full(L.shape, -1.0, np.float32)
+    dc = int(round(disparity))
+    r = int(np.ceil(tolerance_px))
+    for d in range(dc - r, dc + r + 1):
+        if x0 - d < 0 or x1 - d > W:
+            continue
+        Rr = view.gray_right[y0:y1, x0 - d:x1 - d]
+        muR = cv2.blur(Rr, k)
+        sdR = np.sqrt(np.maximum(cv2.blur(Rr * Rr, k) - muR * muR, 0)) + 1e-3
+        best = np.maximum(best, (cv2.blur(L * Rr, k) - muL * muR) / (sdL * sdR))
+    return (best >= min_ncc) & (sdL >= 2.0)
+
+
+def _colour_mask(rg: NDArray[np.float32], ssum: NDArray[np.float32], c0: NDArray[np.float64], sat: float,
+                 chroma_tolerance: float, tints: bool, tint_reach_px: int) -> NDArray[np.bool_]:
+    """A coloured object's pixels: its texture's shades share one chromaticity ``c0`` (and,
+    with ``tints``, its colour mixed with white next to them)."""
+    mask = np.hypot(rg[..., 0] - c0[0], rg[..., 1] - c0[1]) <= chroma_tolerance + 0.2 * sat
+    mask &= ssum > 40
+    if tints:
+        # the lighter squares or stripes of a two-tone texture are the colour mixed with
+        # white: their chromaticity lies on the segment from grey to the object's, nearer
+        # grey; they join the object where they are at its depth
+        o0 = np.asarray(c0, np.float32) - 1 / 3
+        o = rg - np.float32(1 / 3)
+        ratio = (o[..., 0] * o0[0] + o[..., 1] * o0[1]) / float(o0 @ o0)
+        perp = np.abs(o[..., 0] * o0[1] - o[..., 1] * o0[0]) / float(np.linalg.norm(o0))
+        tint = (ratio >= 0.3) & (ratio <= 1.4) & (perp <= chroma_tolerance) & ~mask & (ssum > 40)
+        if tint.any():
+            near = cv2.dilate(mask.astype(np.uint8), np.ones((2 * tint_reach_px + 1,) * 2, np.uint8)) > 0
+            mask |= tint & near
+    return mask
+
+
+def _blob_at_seed(mask: NDArray[np.bool_], rgb: NDArray[np.uint8], seed: tuple[int, int], offset: tuple[int, int],
+                  size_px: float, fill_holes: bool, classify: bool) -> Blob | None:
+    """The connected part of ``mask`` (opened 3x3, closed 5x5) holding the ``seed`` pixel (or the
+    nearest, within half the object's size), as a :class:`Blob` in image pixels (``offset``:
+    the window's corner)."""
+    su, sv = seed
+    x0, y0 = offset
     m8 = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     m8 = cv2.morphologyEx(m8, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
     n, lab, stats, cents = cv2.connectedComponentsWithStats(m8, connectivity=8)
     if n <= 1:
         return None
-    sv, su = v0 - y0, u0 - x0
     li = int(lab[min(max(sv, 0), lab.shape[0] - 1), min(max(su, 0), lab.shape[1] - 1)])
     if li == 0:
         # the seed fell on a hole: the largest component near the seed

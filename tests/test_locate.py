@@ -476,3 +476,55 @@ def test_fingertip_out_of_reach_is_searched_again_within_reach(tmp_path):
     assert r.status == "ok" and evaluate_locate(r, s.truth)["chosen_id"] == s.truth["target_id"]
     uv = np.asarray(r.target["pixel"]) - np.asarray(s.truth["target_px"])
     assert float(np.hypot(*uv)) <= 10.0, uv
+
+
+def test_locate_config_and_stages(scenes, results):
+    from pointloc.pipeline import STAGES, LocateConfig
+
+    s, r = scenes[0], results[0]
+    # every stage ran once, kept its result, and was timed
+    assert list(r.stages) == list(STAGES[:-1]) and set(STAGES) <= set(r.timing_ms)
+    assert np.allclose(r.stages["eye_3d"][3], r.stages["rectify"].R1 @ r.eye_m, atol=1e-9)
+    # a config object and keyword settings are the same call
+    cfg = LocateConfig(los_method="2d")
+    a, b = locate(s.left, s.right, s.rig, config=cfg), locate(s.left, s.right, s.rig, los_method="2d")
+    assert a.target["method"] == b.target["method"] == "2d"
+    assert np.allclose(a.target["position_m"], b.target["position_m"], atol=1e-6)
+    with pytest.raises(InputError, match="unknown locate setting"):
+        locate(s.left, s.right, s.rig, no_such_setting=1)
+    with pytest.raises(InputError, match="LocateConfig"):
+        locate(s.left, s.right, s.rig, config={"los_method": "2d"})
+    with pytest.raises(Exception):  # frozen
+        cfg.los_method = "3d"  # type: ignore[misc]
+
+
+def test_the_previous_frames_face_is_searched_first(scenes, results):
+    # the face of the previous frame (here: the same pair) is searched first; the same face
+    s, r = scenes[0], results[0]
+    fe = F.detect_face_and_eye(s.left, prior=r.face)
+    assert F.box_iou(fe.face, r.face) > 0.8 and np.hypot(*(fe.eye - r.eye)) < 1.0
+    r2 = locate(s.left, s.right, s.rig, prior_face=r.face)
+    assert evaluate_locate(r2, s.truth)["correct"]
+    # a prior far from the face: the search goes on to the skin windows and the whole image
+    fe = F.detect_face_and_eye(s.left, prior=[5, 400, 30, 30])
+    assert F.box_iou(fe.face, s.truth["face_box"]) >= 0.5
+
+
+def test_a_target_beyond_10_cm_is_not_right(scenes, results):
+    from pointloc.pipeline import RIGHT_TARGET_MAX_ERROR_M
+
+    s, r = scenes[0], results[0]
+    e = evaluate_locate(r, s.truth)
+    assert RIGHT_TARGET_MAX_ERROR_M == 0.10 and e["correct"] and e["nearest_ok"]
+    # the located position moved 12 cm along x: still nearest the true object, but not right
+    import copy
+
+    moved = copy.deepcopy(r)
+    moved.target["position_m"] = list(np.asarray(s.truth["target_position_m"]) + [0.12, 0.0, 0.0])
+    e2 = evaluate_locate(moved, s.truth)
+    assert e2["error_m"] == pytest.approx(0.12, abs=1e-9)
+    # the other objects stay farther than 12 cm from it: the true object is still the nearest
+    near = min(np.linalg.norm(np.subtract(o["position_m"], moved.target["position_m"])) for o in s.truth["objects"]
+               if o["id"] != s.truth["target_id"])
+    assert near > 0.12
+    assert e2["nearest_ok"] and not e2["correct"]
