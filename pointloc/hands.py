@@ -132,12 +132,13 @@ def fingertip_by_depth(
 
 def _first_within_reach(
     view: los.StereoView, tl: NDArray[np.float64], E: NDArray[np.float64],
-    cands: list[NDArray[np.float64] | None], reach_m: tuple[float, float],
+    cands: list[NDArray[np.float64] | None], reach_m: tuple[float, float], max_z: float | None = None,
 ) -> NDArray[np.float64] | None:
     """Among right-image fingertip candidates (in order of preference), the first whose 3D
-    fingertip is at arm's length from the eye; None when there is none."""
+    fingertip is at arm's length from the eye (and no farther from the cameras than ``max_z``
+    metres); None when there is none."""
     for c in cands:
-        if _within_reach(view, tl, E, c, reach_m):
+        if _within_reach(view, tl, E, c, reach_m, max_z):
             return c
     return None
 
@@ -178,12 +179,14 @@ def reach_disparities(view: los.StereoView, tl: NDArray[np.float64], E: NDArray[
 
 
 def _within_reach(view: los.StereoView, tl: NDArray[np.float64], E: NDArray[np.float64],
-                  c: NDArray[np.float64] | None, reach_m: tuple[float, float]) -> bool:
-    """Whether the right-image fingertip ``c`` puts the 3D fingertip at arm's length from the eye."""
+                  c: NDArray[np.float64] | None, reach_m: tuple[float, float], max_z: float | None = None) -> bool:
+    """Whether the right-image fingertip ``c`` puts the 3D fingertip at arm's length from the eye
+    (and no farther from the cameras than ``max_z`` metres)."""
     if c is None or not np.all(np.isfinite(c)) or tl[0] - c[0] <= 0:
         return False
-    reach = float(np.linalg.norm(view.point(tl, tl[0] - c[0])[0] - E))
-    return reach_m[0] <= reach <= reach_m[1]
+    T = view.point(tl, tl[0] - c[0])[0]
+    reach = float(np.linalg.norm(T - E))
+    return reach_m[0] <= reach <= reach_m[1] and (max_z is None or float(T[2]) <= max_z)
 
 
 def fingertip_by_reach(
@@ -427,11 +430,13 @@ def _tip_in_depth(view: los.StereoView, hand: feat.Hand, model: Any, face_w: int
 def _right_tip(view: los.StereoView, hand: feat.Hand, model: Any, face_w: int, tl: NDArray[np.float64],
                er: NDArray[np.float64], E: NDArray[np.float64], cands: list[NDArray[np.float64] | None],
                extra: list[NDArray[np.float64]], m_tip: NDArray[np.float64], d_range: tuple[float, float],
-               guess_d: float | None, reach_m: tuple[float, float]) -> NDArray[np.float64] | None:
+               guess_d: float | None, reach_m: tuple[float, float],
+               max_z: float | None = None) -> NDArray[np.float64] | None:
     """The fingertip in the rectified right image among the candidates: each silhouette
     estimate refined to sub-pixel by a window match within 4 px of it, the first at arm's
-    length from the eye; else the search again within the disparities that put the tip within
-    reach; else the first usable candidate."""
+    length from the eye and no farther from the cameras than ``max_z`` (metres, None: any);
+    else the search again within the disparities that put the tip there; else the first
+    usable candidate."""
     # the fingertip of the hand segmented again in the right image (window matching at a
     # silhouette is unreliable: the background behind the finger shifts differently)
     cands = cands + [feat.fingertip_in_rectified_right(view.right, model, tl, er, d_range, face_w,
@@ -444,15 +449,18 @@ def _right_tip(view: los.StereoView, hand: feat.Hand, model: Any, face_w: int, t
         mt = match_row(view, tl, 11, max(1.0, g - 4.0), g + 4.0)
         refined.append(mt if np.all(np.isfinite(mt)) and abs(mt[0] - c[0]) <= 3.0 else c)
     found = refined + extra + [m_tip]
-    tr = _first_within_reach(view, tl, E, found, reach_m)
+    tr = _first_within_reach(view, tl, E, found, reach_m, max_z)
     if tr is None:
         # no candidate at arm's length (the right-image hand not found and the window match on
         # the background): the search again within the disparities that put the tip in reach
         dr = reach_disparities(view, tl, E, reach_m, d_range)
+        if dr is not None and max_z is not None:
+            lo = max(dr[0], view.f * view.baseline / max_z)
+            dr = (lo, dr[1]) if lo <= dr[1] else None
         if dr is not None:
             g = 0.5 * (dr[0] + dr[1])
             c2 = feat.fingertip_in_rectified_right(view.right, model, tl, er, dr, face_w, hand.area_px, g)
-            tr = _first_within_reach(view, tl, E, [c2, match_row(view, tl, 11, dr[0], dr[1])], reach_m)
+            tr = _first_within_reach(view, tl, E, [c2, match_row(view, tl, 11, dr[0], dr[1])], reach_m, max_z)
     if tr is None:  # nothing within reach: the first usable candidate found
         tr = next((c for c in found if c is not None and np.all(np.isfinite(c)) and tl[0] - c[0] > 0), None)
     return tr
@@ -484,7 +492,7 @@ def fingertip_3d(
     eye3: tuple[NDArray[np.float64], ...], d_range: tuple[float, float], fingertip_method: str = "axis",
     reach_m: tuple[float, float] = (0.35, 1.1), stereo_tip_m: float = 0.06, same_finger_m: float = 0.1,
     hull_offset_px: float = 2.0, hull_keep_unsaturated_m: float = 0.15, use_hull: bool = True,
-    exclude_hand: bool = True,
+    exclude_hand: bool = True, max_tip_z_m: float | None = None,
 ) -> Fingertip3D | None:
     """Stage: the fingertip in the rectified right image and in 3D.
 
@@ -503,6 +511,9 @@ def fingertip_3d(
     face : (4,) raw left face box
     eye3 : the result of :func:`eye_3d`
     d_range : (d_min, d_max) pixels
+    max_tip_z_m : float, optional
+        A right-image candidate putting the tip farther from the cameras than this is passed
+        over (a mismatch behind the hand), metres.
 
     Returns
     -------
@@ -530,7 +541,7 @@ def fingertip_3d(
                     tip, tl = by_reach[0], by_reach[1]
                 cands.append(by_reach[2])
         tr = _right_tip(view, hand, model, fw, tl, er, E, cands, [] if sgbm_cand is None else [sgbm_cand],
-                        m_tip, d_range, guess_d, reach_m)
+                        m_tip, d_range, guess_d, reach_m, max_tip_z_m)
     if axis and use_hull and hull_offset_px > 0 and taper < 0.5:
         hull = _hull_tip(view, hand, model, face, E, el, tip, tl, tr, d_range, guess_d, reach_m, hull_offset_px,
                          hull_keep_unsaturated_m, exclude_hand)

@@ -171,6 +171,9 @@ class LocateConfig:
         tried, metres.
     hand_attempts : int
         Skin blobs tried as the hand (none in front of the body: no hand).
+    tip_behind_hand_m : float
+        A right-image fingertip match putting the tip more than this farther from the cameras
+        than the hand blob's median depth is a mismatch and is passed over, metres.
     stereo_tip_m : float
         A blob without a clear finger end whose farthest point from the eye (in depth) is this
         much farther than the 2D tip has its tip taken from depth, metres (0: never).
@@ -216,6 +219,7 @@ class LocateConfig:
     reach_m: tuple[float, float] = (0.35, 1.1)
     hand_behind_eye_m: float = 0.15
     hand_attempts: int = 3
+    tip_behind_hand_m: float = 0.1
     stereo_tip_m: float = 0.06
     same_finger_m: float = 0.1
     hull_offset_px: float = 2.0
@@ -261,25 +265,19 @@ def _config(config: LocateConfig | None, overrides: dict[str, Any]) -> LocateCon
     return replace(cfg, **overrides) if overrides else cfg
 
 
-def _hand_behind_body(view: los.StereoView, hand: feat.Hand, eye3: tuple[NDArray[np.float64], ...],
-                      cfg: LocateConfig) -> bool:
-    """Whether the hand blob lies behind the body: its median disparity
-    (:func:`pointloc.hands.blob_disparity`, searched from half to 2.2 times the eye's, so as far
-    as twice the eye's depth) puts it more than ``hand_behind_eye_m`` farther from the cameras
-    than the eye (a skin-coloured wall, floor or piece of furniture; the pointing hand is in
-    front of the body)."""
+def _hand_depth(view: los.StereoView, hand: feat.Hand, eye3: tuple[NDArray[np.float64], ...]) -> float:
+    """The hand blob's median depth (metres, NaN when unmatched): its median disparity
+    (:func:`pointloc.hands.blob_disparity`) searched from half to 2.2 times the eye's, so as far
+    as twice the eye's depth."""
     d_eye = float(eye3[0][0] - eye3[2][0])
     d = hands.blob_disparity(view, hand.mask, (0.5 * d_eye, 2.2 * d_eye))
-    if not np.isfinite(d) or d <= 0:
-        return False
-    fB = view.f * view.baseline
-    return bool(fB / d > float(eye3[3][2]) + cfg.hand_behind_eye_m)
+    return view.f * view.baseline / d if np.isfinite(d) and d > 0 else float("nan")
 
 
 def _hand_stages(lf: NDArray[np.uint8], view_of: Callable[[], los.StereoView], fe: feat.FaceEyes, cfg: LocateConfig,
                  clock: _Clock, res: LocateResult) -> tuple[Any, ...] | None:
     """The hand in the left image, the eye in 3D, then the fingertip in 3D; the next skin blob
-    when the hand lies behind the body (:func:`_hand_behind_body`). Returns ``(view, hand, eye3,
+    when the hand's stereo depth (:func:`_hand_depth`) lies behind the body. Returns ``(view, hand, eye3,
     fingertip3d)`` or None (``res.status`` set)."""
     exclude = None
     for attempt in range(max(1, cfg.hand_attempts)):
@@ -302,16 +300,19 @@ def _hand_stages(lf: NDArray[np.uint8], view_of: Callable[[], los.StereoView], f
             res.status = "no-eye"
             return None
         res.stages["eye_3d"] = eye3
-        behind = _hand_behind_body(view, hand, eye3, cfg)
+        # a hand behind the body is a skin-coloured wall, floor or piece of furniture
+        z_hand = _hand_depth(view, hand, eye3)
         clock.tick("eye_3d")
-        if behind:  # a skin-coloured background blob (and its surroundings): the next one
+        if np.isfinite(z_hand) and z_hand > float(eye3[3][2]) + cfg.hand_behind_eye_m:
+            # the blob (and its surroundings) excluded: the next one
             k = max(9, int(fe.face[2]) // 2) | 1
             grown = cv2.dilate(hand.mask.astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool)
             exclude = grown if exclude is None else exclude | grown
             continue
         f3 = hands.fingertip_3d(view, hand, tip, model, fe.face, eye3, d_range, cfg.fingertip_method, cfg.reach_m,
                                 cfg.stereo_tip_m, cfg.same_finger_m, cfg.hull_offset_px, cfg.hull_keep_unsaturated_m,
-                                cfg.los_method == "3d", cfg.exclude_hand)
+                                cfg.los_method == "3d", cfg.exclude_hand,
+                                z_hand + cfg.tip_behind_hand_m if np.isfinite(z_hand) else None)
         clock.tick("fingertip_3d")
         if f3 is None:
             res.status = "no-hand"

@@ -528,3 +528,21 @@ def test_a_target_beyond_10_cm_is_not_right(scenes, results):
                if o["id"] != s.truth["target_id"])
     assert near > 0.12
     assert e2["nearest_ok"] and not e2["correct"]
+
+
+def test_a_fingertip_match_behind_the_hand_is_passed_over(tmp_path):
+    # fresh seed 47003: the 2D tip is right (0.2 px) but its first right-image candidate at arm's
+    # length from the eye puts it 0.5 m behind the hand (2.41 m; the hand blob's median depth
+    # 1.91 m, the true tip 1.77 m); a match behind the hand is a mismatch
+    from pointloc.studio import generate
+    from pointloc.studio.build import RIG_SEED
+
+    g = generate("pointing", 47003, rig_seed=RIG_SEED)
+    s = datasets.read_stereo_sample(write_stereo_sample(tmp_path / "47003", g.left, g.right, g.rig, g.truth,
+                                                        image_format="jpg", jpeg_quality=92))
+    true_tip = np.asarray(s.truth["fingertip_m"])
+    r = locate(s.left, s.right, s.rig)
+    assert np.linalg.norm(r.fingertip_m - true_tip) < 0.05
+    assert evaluate_locate(r, s.truth)["correct"]
+    r0 = locate(s.left, s.right, s.rig, tip_behind_hand_m=10.0)  # no depth bound from the hand
+    assert np.linalg.norm(r0.fingertip_m - true_tip) > 0.3
