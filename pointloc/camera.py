@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._fs import atomic_write_bytes, atomic_write_text
 from .errors import DataFileError, InputError
 from .transforms import Transform, as_points
 
@@ -44,25 +45,6 @@ def skew(v: ArrayLike) -> NDArray[np.float64]:
     """Cross-product matrix [v]x (3, 3) of a vector (3,)."""
     x, y, z = np.asarray(v, dtype=np.float64).reshape(3)
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-
-
-def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        with open(tmp, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` (UTF-8) to ``path`` atomically (see :func:`atomic_write_bytes`)."""
-    atomic_write_bytes(path, text.encode("utf-8"))
 
 
 @dataclass(frozen=True)
@@ -283,6 +265,10 @@ class PinholeCamera:
                        np.asarray(d.get("dist", np.zeros(5)), float))
         except KeyError as e:
             raise InputError(f"camera dict lacks key {e}") from None
+        except (TypeError, ValueError) as e:
+            if isinstance(e, InputError):
+                raise
+            raise InputError(f"camera K, dist, width and height must be numbers ({e})") from None
 
 
 @dataclass(frozen=True)
@@ -402,6 +388,8 @@ class StereoRig:
         """
         xl = self.left.normalize(uv_left)
         xr = self.right.normalize(uv_right)
+        if not (np.all(np.isfinite(xl)) and np.all(np.isfinite(xr))):
+            raise InputError("uv_left and uv_right must be finite pixel coordinates (NaN or inf given)")
         if len(xl) != len(xr):
             raise InputError(f"uv_left and uv_right differ in length: {len(xl)} vs {len(xr)}")
         P1 = np.hstack([np.eye(3), np.zeros((3, 1))])
@@ -423,6 +411,7 @@ class StereoRig:
         """
         import cv2
 
+        self.check_baseline()
         size = self.left.size
         R1, R2, P1, P2, Q, _, _ = cv2.stereoRectify(
             self.left.K, self.left.dist, self.right.K, self.right.dist, size,
@@ -451,13 +440,29 @@ class StereoRig:
     def from_dict(cls, d: dict[str, Any]) -> "StereoRig":
         """Inverse of :meth:`to_dict` (also reads calibration JSON with ``K``/``dist`` keys)."""
         try:
-            return cls(
+            rig = cls(
                 PinholeCamera.from_dict(d["left"]),
                 PinholeCamera.from_dict(d["right"]),
                 Transform(np.asarray(d["R"], float), np.asarray(d["T"], float).reshape(3)),
             )
         except KeyError as e:
             raise InputError(f"stereo rig dict lacks key {e}") from None
+        except (TypeError, ValueError) as e:
+            if isinstance(e, InputError):
+                raise
+            raise InputError(f"stereo rig R must be 3x3 numbers and T three numbers ({e})") from None
+        rig.check_baseline()
+        return rig
+
+    #: Smallest baseline a stereo rig may have, metres (a tenth of a millimetre).
+    MIN_BASELINE_M = 1e-4
+
+    def check_baseline(self) -> None:
+        """Raise :class:`~pointloc.errors.InputError` when the two optical centres coincide
+        (baseline below :attr:`MIN_BASELINE_M`): no depth can be measured with such a rig."""
+        if not self.baseline >= self.MIN_BASELINE_M:
+            raise InputError(f"stereo rig T = {self.T.tolist()} m: the baseline is "
+                             f"{self.baseline:.3g} m, the two cameras must be apart (>= 0.1 mm)")
 
 
 def read_json_object(path: str | os.PathLike[str]) -> dict[str, Any]:

@@ -613,8 +613,8 @@ def match_along_epipolar(
     Fm = None
     if F is not None:
         Fm = np.asarray(F, dtype=np.float64)
-        if Fm.shape != (3, 3) or not np.all(np.isfinite(Fm)):
-            raise InputError(f"F must be a finite (3, 3) matrix, got shape {Fm.shape}")
+        if Fm.shape != (3, 3) or not np.all(np.isfinite(Fm)) or not np.any(Fm):
+            raise InputError(f"F must be a finite, non-zero (3, 3) matrix, got shape {Fm.shape}")
 
     if support in ("sgm", "sgm-refined"):
         assert max_disparity is not None
@@ -788,6 +788,8 @@ def triangulate(
     shortest segment between the two viewing rays. Rows with NaN pixels give NaN points;
     parallel rays raise :class:`~pointloc.errors.DegenerateError` for ``"midpoint"``.
     """
+    if not isinstance(rig, StereoRig):
+        raise InputError(f"rig must be a StereoRig, got {type(rig).__name__}")
     a = as_points(uv_left, 2, "uv_left") if np.size(uv_left) else np.empty((0, 2))
     b = as_points(uv_right, 2, "uv_right") if np.size(uv_right) else np.empty((0, 2))
     if len(a) != len(b):

@@ -49,12 +49,34 @@ _RANK_TOL = 1e-9
 # input checks and normalisation
 # --------------------------------------------------------------------------------------------
 def _as_pixels(x: ArrayLike, name: str) -> NDArray[np.float64]:
-    arr = np.asarray(x, dtype=np.float64)
+    if np.iscomplexobj(x):
+        raise InputError(f"{name} must be real pixel coordinates, got complex values")
+    try:
+        arr = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be an (N, 2) array of numbers (pixels u, v)") from None
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise InputError(f"{name} must have shape (N, 2) (pixels u, v), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} holds NaN or infinite coordinates")
     return arr
+
+
+def _as_fundamental(F: ArrayLike) -> NDArray[np.float64]:
+    """``F`` as a float (3, 3) array; InputError unless it is finite, real and not all zero."""
+    if np.iscomplexobj(F):
+        raise InputError("F must be a real (3, 3) matrix, got complex values")
+    try:
+        Fm = np.asarray(F, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError("F must be a (3, 3) matrix of numbers") from None
+    if Fm.shape != (3, 3):
+        raise InputError(f"F must have shape (3, 3), got {Fm.shape}")
+    if not np.all(np.isfinite(Fm)):
+        raise InputError("F holds NaN or infinite values")
+    if not np.any(Fm):
+        raise InputError("F is all zero: no epipolar geometry")
+    return Fm
 
 
 def _as_matches(x1: ArrayLike, x2: ArrayLike, minimum: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -266,9 +288,7 @@ def epipolar_lines(F: ArrayLike, points: ArrayLike, image: str = "right") -> NDA
     ndarray, shape (N, 3)
         Line coefficients; ``|a u + b v + c|`` is then the distance of (u, v) in pixels.
     """
-    F = np.asarray(F, dtype=np.float64)
-    if F.shape != (3, 3):
-        raise InputError(f"F must have shape (3, 3), got {F.shape}")
+    F = _as_fundamental(F)
     h = _homog(_as_pixels(points, "points"))
     if image == "right":
         lines = h @ F.T
@@ -314,7 +334,7 @@ def symmetric_epipolar_distance(F: ArrayLike, x1: ArrayLike, x2: ArrayLike) -> N
 def sampson_distance(F: ArrayLike, x1: ArrayLike, x2: ArrayLike) -> NDArray[np.float64]:
     """First-order geometric (Sampson) error of each match (N,), pixels (square root taken)."""
     a, b = _as_matches(x1, x2, 1)
-    F = np.asarray(F, dtype=np.float64)
+    F = _as_fundamental(F)
     h1, h2 = _homog(a), _homog(b)
     Fx1 = h1 @ F.T
     Ftx2 = h2 @ F
@@ -328,7 +348,7 @@ def epipoles(F: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Epipoles as homogeneous 3-vectors (left ``e1`` with ``F e1 = 0``, right ``e2`` with
     ``F^T e2 = 0``), each scaled to unit norm (divide by the last entry for pixels when it is
     not ~0; ~0 means the epipole is at infinity, as for a rectified pair)."""
-    F = np.asarray(F, dtype=np.float64)
+    F = _as_fundamental(F)
     U, _, Vt = np.linalg.svd(F)
     return Vt[-1], U[:, -1]
 

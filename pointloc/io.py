@@ -39,6 +39,7 @@ __all__ = [
     "PointCloud",
     "read_point_cloud",
     "read_pcd_header",
+    "read_ply_header",
     "read_number_rows",
 ]
 
@@ -90,28 +91,54 @@ def read_image(path: PathLike, mode: Literal["rgb", "gray", "unchanged"] = "rgb"
 def write_image(path: PathLike, image: NDArray[Any], jpeg_quality: int = 92) -> None:
     """Write an RGB (H, W, 3), RGBA or grey (H, W) image atomically; format from the extension.
 
-    uint16 images are written as 16-bit PNG. JPEG quality applies to ``.jpg``/``.jpeg``.
+    Extensions: ``.png``, ``.jpg``/``.jpeg``, ``.bmp``, ``.tif``/``.tiff``. Pixels must be
+    ``uint8`` (or ``bool``), or ``uint16`` for PNG and TIFF (16-bit, e.g. depth frames). JPEG
+    quality (1-100) applies to ``.jpg``/``.jpeg``.
+
+    Raises
+    ------
+    InputError
+        Unknown extension, wrong shape, or pixels of another type (a float image in 0..1 must
+        be scaled by the caller, e.g. ``np.round(img * 255).astype(np.uint8)``).
+    DataFileError
+        When the file cannot be written.
     """
     import cv2
 
     p = Path(path)
+    ext = p.suffix.lower()
+    if ext not in _IMAGE_EXTS:
+        raise InputError(f"{p}: unknown image extension {ext!r}; use {', '.join(_IMAGE_EXTS)}")
     img = np.asarray(image)
+    if img.dtype == np.bool_:
+        img = img.astype(np.uint8) * 255
+    if img.dtype == np.uint16 and ext not in (".png", ".tif", ".tiff"):
+        raise InputError(f"{p}: 16-bit images can be written as .png or .tif only, not {ext}")
+    if img.dtype not in (np.uint8, np.uint16):
+        raise InputError(f"{p}: image pixels must be uint8 (or uint16 for PNG/TIFF), got {img.dtype}; "
+                         "scale float images to 0..255 and convert them first")
+    if not 1 <= int(jpeg_quality) <= 100:
+        raise InputError(f"jpeg_quality must be 1..100, got {jpeg_quality}")
     if img.ndim == 3 and img.shape[2] == 3:
         img = cv2.cvtColor(img, cv2.COLOR_RGB2BGR)
     elif img.ndim == 3 and img.shape[2] == 4:
         img = cv2.cvtColor(img, cv2.COLOR_RGBA2BGRA)
     elif img.ndim != 2:
         raise InputError(f"image must be (H, W), (H, W, 3) or (H, W, 4), got {img.shape}")
-    ext = p.suffix.lower()
+    if img.size == 0:
+        raise InputError(f"{p}: the image is empty (shape {img.shape})")
     params: list[int] = []
     if ext in (".jpg", ".jpeg"):
         params = [cv2.IMWRITE_JPEG_QUALITY, int(jpeg_quality)]
     elif ext == ".png":
         params = [cv2.IMWRITE_PNG_COMPRESSION, 9]
-    ok, buf = cv2.imencode(ext or ".png", img, params)
+    ok, buf = cv2.imencode(ext, img, params)
     if not ok:
         raise DataFileError(p, f"could not encode image as {ext}")
     atomic_write_bytes(p, buf.tobytes())
+
+
+_IMAGE_EXTS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
 
 
 def read_number_rows(path: PathLike, columns: int, layout: str, what: str = "rows") -> NDArray[np.float64]:
@@ -260,17 +287,32 @@ def read_depth_png(path: PathLike, depth_scale: float = 0.001) -> NDArray[np.flo
 
 
 def write_depth_png(path: PathLike, depth_m: NDArray[Any], depth_scale: float = 0.001) -> None:
-    """Write float metres (H, W) as a 16-bit PNG (NaN/inf/<=0 -> 0), atomically.
+    """Write float metres (H, W) as a 16-bit PNG (NaN/inf/<=0 -> 0, unknown), atomically.
 
     uint16 input is written as it is (already in depth units).
+
+    Raises
+    ------
+    InputError
+        ``depth_scale`` not a positive number, or a depth beyond the largest the format holds
+        (``65535 * depth_scale``, 65.535 m at 1 mm units): such a value would be clipped.
     """
     d = np.asarray(depth_m)
     if d.ndim != 2:
         raise InputError(f"depth must be (H, W), got {d.shape}")
     if d.dtype != np.uint16:
+        if not (np.isfinite(depth_scale) and depth_scale > 0):
+            raise InputError(f"depth_scale must be a positive number (metres per unit), got {depth_scale}")
+        if not np.issubdtype(d.dtype, np.number) or np.iscomplexobj(d):
+            raise InputError(f"depth must be real numbers in metres, got {d.dtype}")
         with np.errstate(invalid="ignore"):
-            units = np.where(np.isfinite(d) & (d > 0), np.round(d / depth_scale), 0)
-        d = np.clip(units, 0, 65535).astype(np.uint16)
+            known = np.isfinite(d) & (d > 0)
+            units = np.where(known, np.round(d / depth_scale), 0)
+        top = 65535 * depth_scale
+        if np.any(units > 65535):
+            raise InputError(f"depth up to {float(np.max(d[known])):.3f} m does not fit a 16-bit PNG at "
+                             f"{depth_scale} m per unit (largest {top:.3f} m); use a larger depth_scale")
+        d = units.astype(np.uint16)
     write_image(path, d)
 
 
@@ -348,6 +390,12 @@ def read_pcd_header(path: PathLike) -> dict[str, Any]:
             raise DataFileError(p, f"malformed PCD header ({e})") from None
         if len(sizes) != len(fields) or len(counts) != len(fields) or npoints != width * height:
             raise DataFileError(p, "inconsistent PCD header (FIELDS/SIZE/COUNT or POINTS != WIDTH*HEIGHT)")
+        if not {"x", "y", "z"} <= set(fields):
+            raise DataFileError(p, f"PCD has no x y z fields (FIELDS {' '.join(fields)})")
+        if npoints <= 0 or width < 0 or height < 0:
+            raise DataFileError(p, f"PCD holds no points (WIDTH {width}, HEIGHT {height})")
+        if min(sizes) <= 0 or min(counts) <= 0:
+            raise DataFileError(p, "PCD header has a SIZE or COUNT below 1")
         point_bytes = sum(s * c for s, c in zip(sizes, counts))
         if data == "binary":
             need = offset + npoints * point_bytes
@@ -365,13 +413,106 @@ def read_pcd_header(path: PathLike) -> dict[str, Any]:
                     p, f"truncated PCD: {size} bytes, compressed data needs {offset + 8 + compressed}"
                 )
         elif data == "ascii":
-            lines = sum(1 for ln in f if ln.strip())
-            if lines < npoints:
-                raise DataFileError(p, f"truncated PCD: {lines} data lines, header says {npoints}")
+            _check_ascii_rows(p, f, npoints, sum(counts), offset, "PCD")
         else:
             raise DataFileError(p, f"unknown PCD DATA type {data!r}")
     return {"width": width, "height": height, "points": npoints, "fields": fields,
             "data": data, "data_offset": offset}
+
+
+def _check_ascii_rows(p: Path, f: Any, rows: int, columns: int, offset: int, kind: str) -> None:
+    """Check that the next ``rows`` non-blank lines of ``f`` hold ``columns`` numbers each."""
+    seen = 0
+    lineno = 0
+    for raw in f:
+        lineno += 1
+        parts = raw.split()
+        if not parts:
+            continue
+        if seen == rows:
+            break
+        seen += 1
+        if len(parts) < columns:
+            raise DataFileError(p, f"{kind} data row {seen}: {len(parts)} values, the header declares {columns}")
+        try:
+            [float(v) for v in parts[:columns]]
+        except ValueError:
+            text = raw.decode("ascii", errors="replace").strip()[:40]
+            raise DataFileError(p, f"{kind} data row {seen}: not a number in {text!r}") from None
+    if seen < rows:
+        raise DataFileError(p, f"truncated {kind}: {seen} data rows, header says {rows}")
+
+
+_PLY_TYPES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2, "int16": 2,
+              "uint16": 2, "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4,
+              "double": 8, "float64": 8}
+
+
+def read_ply_header(path: PathLike) -> dict[str, Any]:
+    """Parse and check a PLY file's header; returns ``vertices``, ``format`` and ``data_offset``.
+
+    Checks that the vertex element has x, y and z, and that the data holds as many vertices as
+    the header says (binary: the file is long enough; ascii: every vertex row is numbers).
+
+    Raises
+    ------
+    DataFileError
+        Not a PLY file, a malformed header, or fewer vertices than the header declares.
+    """
+    p = _existing_file(path)
+    size = p.stat().st_size
+    with open(p, "rb") as f:
+        if f.readline().strip() != b"ply":
+            raise DataFileError(p, "not a PLY file (no 'ply' magic)")
+        offset = 4
+        fmt = None
+        elements: list[list[Any]] = []  # [name, count, [(prop, size or None for lists)]]
+        for _ in range(1000):
+            line = f.readline()
+            if not line:
+                raise DataFileError(p, "PLY header has no end_header line (truncated or not a PLY file)")
+            offset += len(line)
+            words = line.decode("ascii", errors="replace").split()
+            if not words or words[0] in ("comment", "obj_info"):
+                continue
+            try:
+                if words[0] == "format":
+                    fmt = words[1]
+                elif words[0] == "element":
+                    elements.append([words[1], int(words[2]), []])
+                elif words[0] == "property":
+                    if words[1] == "list":
+                        elements[-1][2].append((words[4], None))
+                    else:
+                        elements[-1][2].append((words[2], _PLY_TYPES[words[1]]))
+                elif words[0] == "end_header":
+                    break
+                else:
+                    raise DataFileError(p, f"malformed PLY header line {words[0]!r}")
+            except (IndexError, ValueError, KeyError) as e:
+                raise DataFileError(p, f"malformed PLY header line {' '.join(words)[:40]!r} ({e})") from None
+        else:
+            raise DataFileError(p, "PLY header has no end_header line")
+        if fmt not in ("ascii", "binary_little_endian", "binary_big_endian"):
+            raise DataFileError(p, f"unknown PLY format {fmt!r}")
+        vert = [e for e in elements if e[0] == "vertex"]
+        if not vert:
+            raise DataFileError(p, "PLY has no vertex element")
+        _, nvert, props = vert[0]
+        names = [n for n, _ in props]
+        if not {"x", "y", "z"} <= set(names):
+            raise DataFileError(p, f"PLY vertices have no x y z properties ({' '.join(names)})")
+        if nvert <= 0:
+            raise DataFileError(p, "PLY holds no vertices")
+        first = elements.index(vert[0]) == 0
+        if fmt == "ascii":
+            if first:
+                _check_ascii_rows(p, f, nvert, len(props), offset, "PLY")
+        elif first and all(sz is not None for _, sz in props):
+            need = offset + nvert * sum(sz for _, sz in props)
+            if size < need:
+                raise DataFileError(p, f"truncated PLY: {size} bytes, {nvert} vertices need {need}")
+    return {"vertices": nvert, "format": fmt, "data_offset": offset}
 
 
 def read_point_cloud(path: PathLike) -> PointCloud:
@@ -402,16 +543,21 @@ def read_point_cloud(path: PathLike) -> PointCloud:
         hdr = read_pcd_header(p)
         if hdr["height"] > 1:
             shape = (hdr["height"], hdr["width"], 3)
+        expected = hdr["points"]
     elif ext == ".ply":
-        with open(p, "rb") as f:
-            if f.read(3) != b"ply":
-                raise DataFileError(p, "not a PLY file (no 'ply' magic)")
+        expected = read_ply_header(p)["vertices"]
     else:
         raise DataFileError(p, f"unsupported point cloud extension {ext!r} (use .pcd or .ply)")
-    pc = o3d.io.read_point_cloud(str(p), remove_nan_points=False, remove_infinite_points=False)
-    pts = np.asarray(pc.points, dtype=np.float32)
+    # open3d logs its warnings on stdout, which would break `--json` output: keep it quiet (the
+    # checks above and below report every problem as a DataFileError instead)
+    with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
+        pc = o3d.io.read_point_cloud(str(p), remove_nan_points=False, remove_infinite_points=False)
+    with np.errstate(over="ignore", invalid="ignore"):  # doubles beyond float32: inf, then NaN
+        pts = np.asarray(pc.points, dtype=np.float32)
     if pts.size == 0:
         raise DataFileError(p, "no points could be read (corrupt or empty file)")
+    if len(pts) != expected:
+        raise DataFileError(p, f"read {len(pts)} points, the header declares {expected} (corrupt file)")
     cols = np.asarray(pc.colors, dtype=np.float32) if pc.has_colors() else None
     if shape is not None:
         if pts.shape[0] != shape[0] * shape[1]:

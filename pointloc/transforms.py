@@ -36,9 +36,16 @@ def as_points(points: ArrayLike, dim: int = 3, name: str = "points") -> NDArray[
     Raises
     ------
     InputError
-        If the last axis is not ``dim`` long or values are not finite numbers.
+        If the last axis is not ``dim`` long or values are not real numbers (strings, complex,
+        None). NaN is allowed (it marks missing points).
     """
-    arr = np.asarray(points, dtype=np.float64)
+    if np.iscomplexobj(points):
+        raise InputError(f"{name} must be real numbers, got complex values")
+    try:
+        arr = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be an array of numbers, got {type(points).__name__} "
+                         f"{str(points)[:40]!r}") from None
     if arr.ndim == 1:
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != dim:
@@ -111,6 +118,8 @@ class Transform:
         t = np.asarray(self.t, dtype=np.float64).reshape(-1)
         if R.shape != (3, 3) or t.shape != (3,):
             raise InputError(f"Transform needs R (3, 3) and t (3,), got {R.shape} and {t.shape}")
+        if not (np.all(np.isfinite(R)) and np.all(np.isfinite(t))):
+            raise InputError("Transform R and t must be finite numbers")
         if not is_rotation(R, atol=1e-5):
             raise InputError("Transform R is not a rotation matrix (R R^T != I or det != 1)")
         object.__setattr__(self, "R", R)

@@ -1178,6 +1178,8 @@ def euclidean_clusters(
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3:
         raise InputError(f"points must be (N, 3), got shape {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise InputError("points hold NaN or infinite coordinates; keep only the valid points")
     if not np.isfinite(tolerance_m) or tolerance_m <= 0:
         raise InputError(f"tolerance_m must be > 0, got {tolerance_m}")
     n = len(p)

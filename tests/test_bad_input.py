@@ -1,0 +1,208 @@
+"""Issue 18: every bad input and fault gets one clear line (exit 2, or 130 for Ctrl-C), no
+traceback, no hang, nothing half-written. Each test reproduces one case of the issue through
+the command line (a subprocess, as a user runs it) or the Python API."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pointloc import errors
+from pointloc.camera import StereoRig, load_rig
+from pointloc.errors import DataFileError, InputError, PointlocError
+
+REPO = Path(__file__).resolve().parent.parent
+SAMPLE = REPO / "data" / "pointing-30" / "0000"
+
+
+def cli(*args: str, cwd: Path | None = None, timeout: float = 300, read_only: bool = False,
+        env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    """Run ``pointloc ARGS`` in a fresh interpreter, as a user would.
+
+    ``read_only``: run without the root capability of writing into read-only folders (so a
+    ``chmod 555`` folder is read-only for the command even when the tests run as root).
+    """
+    cmd = [sys.executable, "-m", "pointloc", *args]
+    if read_only and os.geteuid() == 0:
+        if shutil.which("setpriv") is None:
+            pytest.skip("running as root without setpriv: a read-only folder cannot be made")
+        cmd = ["setpriv", "--bounding-set=-dac_override,-dac_read_search,-fowner", *cmd]
+    full_env = {**os.environ, "PYTHONPATH": str(REPO), "PYTHONWARNINGS": "ignore", **(env or {})}
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=cwd or REPO, env=full_env)
+
+
+def one_line_error(r: subprocess.CompletedProcess, *names: str, code: int = 2) -> str:
+    """Assert exit ``code``, no traceback, one ``pointloc ...: error:`` line naming ``names``."""
+    assert r.returncode == code, (r.returncode, r.stdout[-2000:], r.stderr[-2000:])
+    assert "Traceback" not in r.stderr and "Traceback" not in r.stdout, r.stderr[-3000:]
+    lines = [ln for ln in r.stderr.splitlines() if "error:" in ln]
+    assert len(lines) == 1, r.stderr[-3000:]
+    for n in names:
+        assert n in lines[0], (n, lines[0])
+    return lines[0]
+
+
+def _rig_dict() -> dict:
+    return json.loads((SAMPLE / "rig.json").read_text())
+
+
+# --------------------------------------------------------------------------------------------
+# rigs with a bad T
+# --------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("T", ["abc", [0, 0, 0]])
+@pytest.mark.parametrize("command", ["locate", "run"])
+def test_rig_with_bad_T_is_one_line(tmp_path, command, T):
+    d = _rig_dict()
+    d["T"] = T
+    rig = tmp_path / "rig.json"
+    rig.write_text(json.dumps(d))
+    r = cli(command, "--left", str(SAMPLE / "left.jpg"), "--right", str(SAMPLE / "right.jpg"), "--rig", str(rig))
+    line = one_line_error(r, str(rig))
+    assert "T" in line
+
+
+def test_rig_from_dict_with_zero_T_refused_before_rectify():
+    d = _rig_dict()
+    d["T"] = [0, 0, 0]
+    with pytest.raises(InputError, match="baseline"):
+        StereoRig.from_dict(d).rectify()
+    rig = load_rig(SAMPLE / "rig.json")
+    zero = StereoRig(rig.left, rig.right)  # identity left2right: both cameras at one place
+    with pytest.raises(InputError, match="baseline"):
+        zero.rectify()
+
+
+def test_rig_triangulate_nan_pixels_is_input_error():
+    rig = load_rig(SAMPLE / "rig.json")
+    with pytest.raises(InputError, match="finite"):
+        rig.triangulate([[np.nan, 10.0]], [[5.0, 10.0]])
+
+
+def test_depth_triangulate_needs_a_rig():
+    from pointloc import depth
+
+    with pytest.raises(InputError, match="StereoRig"):
+        depth.triangulate(None, [[1.0, 2.0]], [[0.0, 2.0]])
+
+
+# --------------------------------------------------------------------------------------------
+# API: arrays of the wrong kind
+# --------------------------------------------------------------------------------------------
+def test_eight_point_on_strings_and_complex():
+    from pointloc.fmatrix import eight_point
+
+    rng = np.random.default_rng(0)
+    x = rng.uniform(0, 640, (10, 2))
+    with pytest.raises(InputError, match="numbers"):
+        eight_point(x.astype(str).tolist() + [["a", "b"]], np.vstack([x, [[1, 2]]]))
+    with pytest.raises(InputError, match="complex"):
+        eight_point(x + 1j, x)
+
+
+def test_euclidean_clusters_with_nan_points():
+    from pointloc.humans.stages import euclidean_clusters
+
+    pts = np.zeros((200, 3))
+    pts[5] = np.nan
+    with pytest.raises(InputError, match="NaN"):
+        euclidean_clusters(pts)
+
+
+@pytest.mark.parametrize("F", [np.zeros((3, 3)), np.full((3, 3), np.nan)])
+def test_epipolar_functions_refuse_zero_or_nan_F(F):
+    from pointloc import depth, fmatrix
+
+    x = np.array([[10.0, 20.0], [30.0, 40.0]])
+    with pytest.raises(InputError, match="F"):
+        fmatrix.epipolar_distances(F, x, x)
+    with pytest.raises(InputError, match="F"):
+        fmatrix.epipoles(F)
+    with pytest.raises(InputError, match="F"):
+        fmatrix.sampson_distance(F, x, x)
+    img = np.zeros((60, 80), np.uint8)
+    with pytest.raises(InputError, match="F"):
+        depth.match_along_epipolar(img, img, x, F=F)
+
+
+# --------------------------------------------------------------------------------------------
+# writers
+# --------------------------------------------------------------------------------------------
+def test_write_image_unknown_extension(tmp_path):
+    from pointloc.io import write_image
+
+    with pytest.raises(InputError, match="extension"):
+        write_image(tmp_path / "x.xyz", np.zeros((4, 4, 3), np.uint8))
+    assert not list(tmp_path.iterdir())
+
+
+def test_write_image_float_image_refused(tmp_path):
+    from pointloc.io import write_image
+
+    with pytest.raises(InputError, match="uint8"):
+        write_image(tmp_path / "half.png", np.full((4, 4), 0.5))
+    assert not list(tmp_path.iterdir())
+
+
+def test_write_depth_png_scale_zero_and_clipping(tmp_path):
+    from pointloc.io import read_depth_png, write_depth_png
+
+    d = np.full((4, 4), 2.0, np.float32)
+    with pytest.raises(InputError, match="depth_scale"):
+        write_depth_png(tmp_path / "d.png", d, depth_scale=0)
+    d[0, 0] = 100.0
+    with pytest.raises(InputError, match="65.535"):
+        write_depth_png(tmp_path / "d.png", d, depth_scale=0.001)
+    assert not list(tmp_path.iterdir())
+    write_depth_png(tmp_path / "d.png", d, depth_scale=0.002)  # 100 m fits at 2 mm units
+    back = read_depth_png(tmp_path / "d.png", 0.002)
+    assert abs(back[0, 0] - 100.0) < 1e-3 and abs(back[1, 1] - 2.0) < 1e-3
+
+
+# --------------------------------------------------------------------------------------------
+# point cloud readers
+# --------------------------------------------------------------------------------------------
+_PCD_HEAD = "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH {n}\nHEIGHT 1\nPOINTS {n}\nDATA ascii\n"
+
+
+def test_ascii_pcd_with_non_numeric_value(tmp_path):
+    from pointloc.io import read_point_cloud
+
+    p = tmp_path / "alpha.pcd"
+    p.write_text(_PCD_HEAD.format(n=2) + "0 a 2\n1 2 3\n")
+    with pytest.raises(DataFileError, match="row 1: not a number"):
+        read_point_cloud(p)
+
+
+def test_ply_with_fewer_vertices_than_its_header(tmp_path):
+    from pointloc.io import read_point_cloud
+
+    head = "ply\nformat ascii 1.0\nelement vertex {n}\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
+    p = tmp_path / "short.ply"
+    p.write_text(head.format(n=100) + "1 2 3\n")
+    with pytest.raises(DataFileError, match="header says 100"):
+        read_point_cloud(p)
+    b = tmp_path / "short_bin.ply"
+    b.write_bytes(head.replace("ascii", "binary_little_endian").format(n=100).encode()
+                  + np.ones((1, 3), "<f4").tobytes())
+    with pytest.raises(DataFileError, match="truncated PLY"):
+        read_point_cloud(b)
+    ok = tmp_path / "ok.ply"
+    ok.write_text(head.format(n=2) + "1 2 3\n4 5 6\n")
+    assert read_point_cloud(ok).points.tolist() == [[1, 2, 3], [4, 5, 6]]
+
+
+def test_people_json_stdout_is_only_json_for_a_bad_cloud(tmp_path):
+    p = tmp_path / "empty.pcd"
+    p.write_text(_PCD_HEAD.format(n=0))
+    r = cli("people", str(p), "--json", "--no-progress")
+    assert r.returncode == 2
+    for line in r.stdout.splitlines():
+        json.loads(line)  # nothing but JSON on stdout (no "[Open3D WARNING]")
+    assert "Open3D" not in r.stdout
+    assert str(p) in r.stderr and "Traceback" not in r.stderr
