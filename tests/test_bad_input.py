@@ -206,3 +206,135 @@ def test_people_json_stdout_is_only_json_for_a_bad_cloud(tmp_path):
         json.loads(line)  # nothing but JSON on stdout (no "[Open3D WARNING]")
     assert "Open3D" not in r.stdout
     assert str(p) in r.stderr and "Traceback" not in r.stderr
+
+
+def run_main(capsys, *args: str) -> tuple[int, str, str]:
+    """``pointloc ARGS`` in this process (numba kernels stay compiled): code, stdout, stderr."""
+    from pointloc.cli import main
+
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err
+    return code, out, err
+
+
+PEOPLE = REPO / "data" / "people-d435"
+
+
+# --------------------------------------------------------------------------------------------
+# drive
+# --------------------------------------------------------------------------------------------
+def test_drive_obstacles_random_bytes(tmp_path):
+    f = tmp_path / "obstacles.txt"
+    f.write_bytes(np.random.default_rng(3).integers(0, 256, 300, dtype=np.uint8).tobytes())
+    one_line_error(cli("drive", "--target", "0,2", "--obstacles", str(f)), str(f))
+
+
+@pytest.mark.parametrize("target", ["1e9,1e9", "0,1e9", "0,1000", "10.5,0"])
+def test_drive_target_beyond_the_workspace(capsys, target):
+    code, out, err = run_main(capsys, "drive", "--target", target)
+    assert code == 2 and out == ""
+    assert "workspace reaches 10 m" in err and len(err.strip().splitlines()) == 1
+    code, _, err = run_main(capsys, "drive", "--target", target, "--straight")
+    assert code == 2 and "workspace" in err
+
+
+def test_drive_within_the_workspace_still_arrives(capsys):
+    code, out, _ = run_main(capsys, "drive", "--target", "0,9.5", "--json")
+    assert code == 0
+    assert json.loads(out)["arrival_error_m"] < 0.5
+
+
+def test_sim_robot_refuses_a_runaway_motion():
+    from pointloc.robot import SimRobot
+
+    with pytest.raises(InputError, match="motor degrees"):
+        SimRobot(seed=0).move_wheels(10**12, 10**12, 75)
+
+
+# --------------------------------------------------------------------------------------------
+# people
+# --------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("args, name", [
+    (["--workers", "-2"], "--workers"),
+    (["--workers", "0"], "--workers"),
+    (["--scheduler", "notanaddress"], "notanaddress"),
+    (["--floor", "0,1,0,5"], "--floor"),
+    (["--floor", "1,0,0,1.4"], "--floor"),
+    (["--intrinsics", ""], "--intrinsics"),
+])
+def test_people_bad_options(capsys, args, name):
+    code, out, err = run_main(capsys, "people", str(PEOPLE / "0000"), str(PEOPLE / "0001"), "--no-progress", *args)
+    assert code == 2 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and name in lines[0], err
+
+
+def test_people_track_goes_on_after_a_bad_frame(tmp_path, capsys):
+    shutil.copy(PEOPLE / "0000" / "intrinsics.json", tmp_path)
+    shutil.copy(PEOPLE / "0000" / "depth.png", tmp_path / "a.png")
+    (tmp_path / "b.png").write_text("not a png")
+    shutil.copy(PEOPLE / "0001" / "depth.png", tmp_path / "c.png")
+    code, out, err = run_main(capsys, "people", *(str(tmp_path / n) for n in ("a.png", "b.png", "c.png")),
+                              "--track", "--json", "--no-progress", "--classifier", "none")
+    recs = [json.loads(ln) for ln in out.splitlines()]
+    assert code == 2
+    assert [Path(r["source"]).name for r in recs] == ["a.png", "b.png", "c.png"]
+    assert [r["status"] for r in recs] == ["ok", "error", "ok"]
+    assert "b.png" in recs[1]["message"] and "b.png" in err
+
+
+def test_people_out_that_is_a_file(tmp_path, capsys):
+    f = tmp_path / "taken"
+    f.write_text("x")
+    code, out, err = run_main(capsys, "people", str(PEOPLE / "0000"), "--out", str(f), "--no-progress")
+    assert code == 2 and out == "" and "--out must be a folder" in err and str(f) in err
+    assert f.read_text() == "x"
+
+
+def test_people_read_only_out_checked_before_the_work(tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    try:
+        r = cli("people", str(PEOPLE / "0000"), "--out", str(ro / "res"), "--no-progress", read_only=True)
+    finally:
+        ro.chmod(0o755)
+    one_line_error(r, str(ro))
+    assert r.stdout == ""  # refused before any frame was processed
+    assert not (ro / "res").exists()
+
+
+def test_people_ctrl_c_saves_the_frames_done(tmp_path):
+    import signal
+
+    inputs = [str(d) for d in sorted(PEOPLE.iterdir()) if d.is_dir()] * 4
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    p = subprocess.Popen([sys.executable, "-m", "pointloc", "people", *inputs, "--out", str(tmp_path / "res"),
+                          "--no-progress", "--classifier", "none"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, start_new_session=True, env=env)
+    try:
+        for _ in range(3):  # a few frames are done
+            assert p.stdout.readline()
+        os.killpg(p.pid, signal.SIGINT)
+        out, err = p.communicate(timeout=120)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 130
+    assert "Traceback" not in err
+    assert err.strip().splitlines()[-1] == "pointloc people: interrupted"
+    assert len([ln for ln in err.splitlines() if ln.strip()]) == 1, err[-3000:]
+    saved = (tmp_path / "res" / "detections.jsonl").read_text().splitlines()
+    assert 3 <= len(saved) < len(inputs)
+    summary = json.loads((tmp_path / "res" / "summary.json").read_text())
+    assert summary["interrupted"] is True and summary["frames"] == len(saved)
+
+
+# --------------------------------------------------------------------------------------------
+# floors above the camera
+# --------------------------------------------------------------------------------------------
+def test_run_floor_above_the_camera(capsys):
+    code, out, err = run_main(capsys, "run", "--left", str(SAMPLE / "left.jpg"), "--right", str(SAMPLE / "right.jpg"),
+                              "--rig", str(SAMPLE / "rig.json"), "--floor", "0,1,0,1.45")
+    assert code == 2 and out == "" and "--floor" in err and "above the camera" in err

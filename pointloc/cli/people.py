@@ -82,41 +82,68 @@ def run(args: argparse.Namespace) -> int:
 
     if args.repeat < 1:
         raise InputError(f"--repeat must be >= 1, got {args.repeat}")
-    intr = parse_numbers(args.intrinsics, "--intrinsics", (4,)) if args.intrinsics else None
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be at least 1, got {args.workers}")
+    intr = parse_numbers(args.intrinsics, "--intrinsics", (4,)) if args.intrinsics is not None else None
     if args.depth_scale is not None and not args.depth_scale > 0:
         raise InputError(f"--depth-scale must be > 0, got {args.depth_scale}")
     kw: dict[str, Any] = {"classifier": args.classifier, "use_hog": args.hog, "method": args.method}
-    if args.floor:
-        kw["floor"] = Plane.from_coefficients(parse_numbers(args.floor, "--floor", (4,)))
-    out_dir = Path(args.out) if args.out else None
+    if args.floor is not None:
+        kw["floor"] = _floor(Plane.from_coefficients(parse_numbers(args.floor, "--floor", (4,))), args.floor)
+    out_dir = Path(args.out) if args.out is not None else None
+    if out_dir is not None:
+        from .._fs import check_output_dir
+
+        check_output_dir(out_dir, "--out")
     records: list[dict[str, Any]] = []
     errors = 0
-    for d in run_inputs(args.inputs, kw, intrinsics=intr, depth_scale=args.depth_scale, repeat=args.repeat,
-                        track=args.track, scheduler=args.scheduler, workers=args.workers,
-                        progress=not args.no_progress, backend=args.backend):
-        if d.get("status") == "error":
-            errors += 1
-            print(f"pointloc people: error: {d.get('message')}", file=sys.stderr)
-        if args.json:
-            print(json.dumps(d), flush=True)
-        else:
-            print(_line(d), flush=True)
-        if out_dir is not None:
+    interrupted = False
+    try:
+        for d in run_inputs(args.inputs, kw, intrinsics=intr, depth_scale=args.depth_scale, repeat=args.repeat,
+                            track=args.track, scheduler=args.scheduler, workers=args.workers,
+                            progress=not args.no_progress, backend=args.backend):
+            if d.get("status") == "error":
+                errors += 1
+                print(f"pointloc people: error: {d.get('message')}", file=sys.stderr)
+            if args.json:
+                print(json.dumps(d), flush=True)
+            else:
+                print(_line(d), flush=True)
             records.append(d)
-    if out_dir is not None:
-        from ..camera import atomic_write_text
-
-        out_dir.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(out_dir / "detections.jsonl", "".join(json.dumps(r) + "\n" for r in records))
-        ok = [r for r in records if r.get("status") == "ok"]
-        totals = sorted(r["timing_ms"]["total"] for r in ok if "total" in r.get("timing_ms", {}))
-        summary = {
-            "frames": len(records),
-            "ok": len(ok),
-            "no_floor": sum(r.get("status") == "no-floor" for r in records),
-            "errors": errors,
-            "people": sum(r["count"] for r in records),
-            "median_total_ms": totals[len(totals) // 2] if totals else None,
-        }
-        atomic_write_text(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+    except KeyboardInterrupt:
+        interrupted = True
+        raise
+    finally:  # also after Ctrl-C or an error: the frames done are saved
+        if out_dir is not None and (records or not sys.exc_info()[0]):
+            _save(out_dir, records, errors, interrupted)
     return 2 if errors else 0
+
+
+def _floor(plane: Any, text: str) -> Any:
+    """``plane`` (normal turned up) if the camera is above it on a floor, not a wall."""
+    if not plane.d > 0:
+        raise InputError(f"--floor {text}: the camera would be {-plane.d:.3g} m below that floor; give the floor "
+                         "under the camera, normal up (camera -y) and d = camera height, e.g. 0,-1,0,1.45")
+    if plane.angle_deg > 75:
+        raise InputError(f"--floor {text}: the normal is {plane.angle_deg:.0f} deg off the camera's up axis (-y); "
+                         "that is a wall, not a floor under the camera")
+    return plane
+
+
+def _save(out_dir: Path, records: list[dict[str, Any]], errors: int, interrupted: bool) -> None:
+    """Write ``detections.jsonl`` and ``summary.json`` (atomically) into ``out_dir``."""
+    from .._fs import atomic_write_text
+
+    atomic_write_text(out_dir / "detections.jsonl", "".join(json.dumps(r) + "\n" for r in records))
+    ok = [r for r in records if r.get("status") == "ok"]
+    totals = sorted(r["timing_ms"]["total"] for r in ok if "total" in r.get("timing_ms", {}))
+    summary = {
+        "frames": len(records),
+        "ok": len(ok),
+        "no_floor": sum(r.get("status") == "no-floor" for r in records),
+        "errors": errors,
+        "people": sum(r["count"] for r in records),
+        "median_total_ms": totals[len(totals) // 2] if totals else None,
+        "interrupted": interrupted,
+    }
+    atomic_write_text(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")

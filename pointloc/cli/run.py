@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from ..errors import InputError, PointlocError
 from ._args import parse_numbers
 
 
@@ -35,12 +36,19 @@ def _run(args: argparse.Namespace) -> int:
     from ..camera import load_rig
     from ..io import read_image
     from ..mission import run_mission
-    from ..robot import NxtRobot, load_floor
+    from ..robot import FloorFrame, NxtRobot, load_floor
 
     left, right = read_image(args.left), read_image(args.right)
     rig = load_rig(args.rig)
     # the floor under the rig: --floor, else the rig file's 'floor' entry
-    floor = parse_numbers(args.floor, "--floor", (4,)) if args.floor else load_floor(args.rig).plane_up
+    if args.floor is not None:
+        floor = parse_numbers(args.floor, "--floor", (4,))
+        try:
+            FloorFrame.from_plane(floor)
+        except PointlocError as e:
+            raise InputError(f"--floor {args.floor}: {e}") from None
+    else:
+        floor = load_floor(args.rig).plane_up
     if args.robot == "nxt":
         with NxtRobot.connect() as robot:
             res = run_mission(left, right, rig, floor, robot=robot, standoff_m=args.standoff,

@@ -64,21 +64,31 @@ def detect_frames(
     return out
 
 
+def _task_records(task: Any, kw: dict[str, Any], intrinsics: Any, depth_scale: float | None, repeat: int,
+                  track: bool, backend: str, bar: Any = None) -> Iterator[dict[str, Any]]:
+    """The records of one task (one expanded input, or a list of them tracked as one sequence).
+
+    An input that cannot be read gives one ``"error"`` record naming that input's file, and the
+    task goes on with the next input of its list (the tracker carries on across the gap).
+    """
+    from ..recordings import open_source
+
+    state: dict[str, Any] = {"tracker": Tracker() if track else None, "det": None}
+    for item in task if isinstance(task, list) else [task]:
+        try:
+            for fr in open_source(item, intrinsics, depth_scale, backend):  # streamed (live never ends)
+                yield _detect_one(fr, kw, repeat, state)
+                if bar is not None:
+                    bar.update(1)
+        except PointlocError as e:
+            yield {"source": str(item[1]), "frame": 0, "status": "error", "message": str(e), "count": 0,
+                   "people": [], "floor": None, "timing_ms": {}}
+
+
 def _run_item(item: Any, kw: dict[str, Any], intrinsics: Any, depth_scale: float | None, repeat: int,
               track: bool, backend: str) -> list[dict[str, Any]]:
     """One task: every frame of one expanded input (runs on a Dask worker)."""
-    from ..recordings import open_source
-
-    try:
-        if isinstance(item, list):
-            frames: Any = (f for it in item for f in open_source(it, intrinsics, depth_scale, backend))
-        else:
-            frames = open_source(item, intrinsics, depth_scale, backend)
-        return detect_frames(frames, kw, repeat, track)
-    except PointlocError as e:
-        src = str(item[0][1] if isinstance(item, list) else item[1])
-        return [{"source": src, "frame": 0, "status": "error", "message": str(e), "count": 0, "people": [],
-                 "floor": None, "timing_ms": {}}]
+    return list(_task_records(item, kw, intrinsics, depth_scale, repeat, track, backend))
 
 
 def dask_client(scheduler: str | None = None, workers: int | None = None) -> Any:
@@ -94,13 +104,34 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Any
     if scheduler:
         try:
             return Client(scheduler, timeout="10s")
-        except OSError as e:
-            raise InputError(f"cannot reach the Dask scheduler {scheduler!r} ({e})") from None
+        except (OSError, ValueError, TypeError) as e:
+            reason = str(e).splitlines()[0] if str(e) else e.__class__.__name__
+            raise InputError(f"cannot reach the Dask scheduler {scheduler!r} ({reason})") from None
     import os
 
+    if workers is not None and int(workers) < 1:
+        raise InputError(f"workers must be at least 1, got {workers}")
+    import logging
+    import signal
+
     n = workers or max(1, min(2, os.cpu_count() or 1))
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+    # the worker processes ignore Ctrl-C (they inherit SIG_IGN): this process alone handles it,
+    # closes the cluster and reports one line, instead of a traceback from every worker
+    main = _main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old if old is not None else signal.SIG_DFL)
     return Client(cluster)
+
+
+def _main_thread() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 def run_inputs(
@@ -168,26 +199,9 @@ def run_inputs(
         bar = tqdm(total=total, unit="frame", file=sys.stderr, desc="people", leave=False)
     try:
         if not use_dask:
-            from ..recordings import open_source
-
             for t in tasks:
-                frames: Any
-                if isinstance(t, list):
-                    frames = (f for it in t for f in open_source(it, intrinsics, depth_scale, backend))
-                else:
-                    frames = open_source(t, intrinsics, depth_scale, backend)
                 seq = track or isinstance(t, list) or t[0] in ("recording", "live")
-                state: dict[str, Any] = {"tracker": Tracker() if seq else None, "det": None}
-                try:
-                    # stream frame by frame (a live camera never ends)
-                    for fr in frames:
-                        yield _detect_one(fr, kw, repeat, state)
-                        if bar is not None:
-                            bar.update(1)
-                except PointlocError as e:
-                    src = str(t[0][1] if isinstance(t, list) else t[1])
-                    yield {"source": src, "frame": 0, "status": "error", "message": str(e), "count": 0,
-                           "people": [], "floor": None, "timing_ms": {}}
+                yield from _task_records(t, kw, intrinsics, depth_scale, repeat, seq, backend, bar)
             return
         client = dask_client(scheduler, workers)
         try:

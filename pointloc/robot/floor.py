@@ -53,8 +53,9 @@ class FloorFrame:
         InputError
             If ``plane`` is not 4 finite numbers.
         DegenerateError
-            If the normal is zero, the camera lies on the plane, or the optical axis is
-            perpendicular to the floor (no forward direction on the floor).
+            If the normal is zero, the camera lies on the plane, the plane lies above the
+            camera (camera y points down), or the optical axis is perpendicular to the floor
+            (no forward direction on the floor).
         """
         p = np.asarray(plane, dtype=np.float64).reshape(-1)
         if p.shape != (4,) or not np.all(np.isfinite(p)):
@@ -67,6 +68,9 @@ class FloorFrame:
         if abs(d) < 1e-6:
             raise DegenerateError("the camera lies on the floor plane (d = 0)")
         down = -np.sign(d) * n  # unit vector from the camera towards the floor
+        if not down[1] > 0:
+            raise DegenerateError(f"the floor plane {np.round(p, 4).tolist()} lies above the camera (its foot is "
+                                  "toward the camera's -y, which is up); give the floor under the camera")
         height = abs(d)
         foot = height * down
         z = np.array([0.0, 0.0, 1.0])

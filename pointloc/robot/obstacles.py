@@ -192,6 +192,8 @@ def load_obstacles(path: str | os.PathLike[str]) -> FloorMap:
         text = open(path, encoding="utf-8").read()
     except OSError as e:
         raise DataFileError(path, f"cannot read obstacles file ({e.strerror or e})") from None
+    except UnicodeDecodeError:
+        raise DataFileError(path, "not a text obstacles file (bytes that are not UTF-8 text)") from None
     stripped = text.lstrip()
     rows: list[list[float]] = []
     try:

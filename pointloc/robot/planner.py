@@ -39,7 +39,7 @@ from .car import NxtCar, Pose2D, integrate_wheels, wrap_angle
 from .floor import FloorFrame
 from .obstacles import FloorMap, obstacles_from_points
 
-__all__ = ["Step", "Plan", "plan_course", "plan_straight", "plan_from_scene", "steps_from_waypoints", "drive_degrees",
+__all__ = ["MAX_REACH_M", "Step", "Plan", "plan_course", "plan_straight", "plan_from_scene", "steps_from_waypoints", "drive_degrees",
            "grid_astar"]
 
 
@@ -170,6 +170,19 @@ def _xz(v: ArrayLike, name: str) -> NDArray[np.float64]:
     return arr
 
 
+#: Farthest target from the start a course may be planned to, metres: the NXT car works in a
+#: room (the stereo rig locates objects up to 3 m away); beyond this a target is a typo or a
+#: unit mistake, and planning or simulating a drive to it would run for hours.
+MAX_REACH_M = 10.0
+
+
+def _check_reach(start: Pose2D, target: NDArray[np.float64]) -> None:
+    dist = float(np.hypot(*(target - start.xz)))
+    if not dist <= MAX_REACH_M:
+        raise InputError(f"target ({target[0]:g}, {target[1]:g}) m is {dist:.4g} m from the start; the car's "
+                         f"workspace reaches {MAX_REACH_M:g} m (check the units: metres)")
+
+
 def steps_from_waypoints(
     waypoints: ArrayLike, start_pose: Pose2D, car: NxtCar, face_xz: ArrayLike | None = None,
     min_turn_deg: float = 0.5,
@@ -268,6 +281,7 @@ def plan_straight(
     car = car or NxtCar()
     start = start_pose or Pose2D()
     target = _xz(target_xz, "target_xz")
+    _check_reach(start, target)
     rel = target - start.xz
     depth = float(rel @ start.direction)
     drive = depth - standoff_m
@@ -410,6 +424,7 @@ def plan_course(
     car = car or NxtCar()
     start = start_pose or Pose2D()
     target = _xz(target_xz, "target_xz")
+    _check_reach(start, target)
     if not (math.isfinite(standoff_m) and standoff_m >= 0):
         raise InputError(f"standoff_m must be >= 0, got {standoff_m!r}")
     if not (cell_m > 0 and margin_m >= 0):

@@ -323,6 +323,9 @@ class SimRobot(Robot):
 
     source = "simulated"
 
+    #: Longest single motion simulated, seconds (a 10 m drive at the default power takes ~30 s).
+    MAX_MOTION_S = 600.0
+
     def __init__(
         self,
         car: NxtCar | None = None,
@@ -374,6 +377,9 @@ class SimRobot(Robot):
         grip = 1.0 - np.clip(self.rng.normal(self.slip, self.slip_sd, 2), 0.0, 0.5)
         mpd, track = self.car.metres_per_motor_deg, self.car.track_width_m
         duration = float(extent.max()) / speed
+        if not duration <= self.MAX_MOTION_S:
+            raise InputError(f"a motion of {max(abs(left_deg), abs(right_deg))} motor degrees would take "
+                             f"{duration:.3g} s; the simulator runs motions up to {self.MAX_MOTION_S:g} s")
         n = max(1, int(math.ceil(duration / self.dt)))
         a = math.exp(-self.dt / self.track_tau_s)
         kick = self.track_noise_deg * math.sqrt(1.0 - a * a)
