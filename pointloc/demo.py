@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from . import datasets
+from ._fs import check_output_dir
 from .errors import InputError
 
 __all__ = ["DemoResult", "run_demo"]
@@ -98,6 +99,14 @@ def run_demo(out_dir: str | os.PathLike[str] = "pointloc-demo", trial: int = 1, 
     DemoResult
         Figures written, dataset table and the summary rows.
     """
+    # every argument and the output folder are checked before any work or figure
+    n_trials = len(datasets.sample_dirs("pointing-30"))
+    if n_trials and not 0 <= trial < n_trials:
+        raise InputError(f"trial (--trial) must be 0..{n_trials - 1}, got {trial}")
+    n_frames = len(datasets.sample_dirs("people-d435"))
+    if n_frames and not 0 <= people_frame <= n_frames - 3:
+        raise InputError(f"people_frame (--people-frame) must be 0..{n_frames - 3}, got {people_frame}")
+    check_output_dir(out_dir, "--out")
     import matplotlib
 
     matplotlib.use("Agg", force=False)

@@ -55,6 +55,38 @@ def _existing_file(path: PathLike) -> Path:
     return p
 
 
+#: Largest image read, pixels (4096 x 4096 = 16.8 Mpx: a 12 Mpx phone photo passes). Webcam
+#: frames are 0.3 Mpx; the chains' run time and memory grow with the pixels (an 8000x6000 image
+#: takes minutes and gigabytes), so bigger images are refused with a message to downscale them.
+MAX_IMAGE_PIXELS = 4096 * 4096
+
+
+def _header_size(p: Path) -> tuple[int, int] | None:
+    """(width, height) from the file's header without decoding it (None when unknown)."""
+    import warnings
+
+    try:
+        from PIL import Image
+    except ImportError:  # pragma: no cover - Pillow comes with matplotlib
+        return None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # DecompressionBombWarning: the size is checked here
+            with Image.open(p) as im:
+                return (int(im.size[0]), int(im.size[1]))
+    except Image.DecompressionBombError:
+        raise DataFileError(p, f"image has over 179 Mpx; pointloc reads images up to "
+                               f"{MAX_IMAGE_PIXELS / 1e6:.1f} Mpx (4096x4096): downscale it first") from None
+    except Exception:  # not an image PIL knows: OpenCV decodes it (or says it cannot)
+        return None
+
+
+def _check_image_size(p: Path, size: tuple[int, int] | None) -> None:
+    if size is not None and size[0] * size[1] > MAX_IMAGE_PIXELS:
+        raise DataFileError(p, f"image is {size[0]}x{size[1]} ({size[0] * size[1] / 1e6:.1f} Mpx); pointloc reads "
+                               f"images up to {MAX_IMAGE_PIXELS / 1e6:.1f} Mpx (4096x4096): downscale it first")
+
+
 def read_image(path: PathLike, mode: Literal["rgb", "gray", "unchanged"] = "rgb") -> NDArray[Any]:
     """Read an image file.
 
@@ -69,7 +101,7 @@ def read_image(path: PathLike, mode: Literal["rgb", "gray", "unchanged"] = "rgb"
     Raises
     ------
     DataFileError
-        If the file is missing or cannot be decoded.
+        If the file is missing, cannot be decoded, or is larger than :data:`MAX_IMAGE_PIXELS`.
     """
     import cv2
 
@@ -77,10 +109,12 @@ def read_image(path: PathLike, mode: Literal["rgb", "gray", "unchanged"] = "rgb"
     flags = {"rgb": cv2.IMREAD_COLOR, "gray": cv2.IMREAD_GRAYSCALE, "unchanged": cv2.IMREAD_UNCHANGED}
     if mode not in flags:
         raise InputError(f"read_image mode must be rgb, gray or unchanged, got {mode!r}")
+    _check_image_size(p, _header_size(p))
     buf = np.fromfile(p, dtype=np.uint8)
     img = cv2.imdecode(buf, flags[mode]) if buf.size else None
     if img is None:
         raise DataFileError(p, "not a readable image (empty, truncated or unknown format)")
+    _check_image_size(p, (img.shape[1], img.shape[0]))
     if img.ndim == 3 and img.shape[2] == 3:
         img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
     elif img.ndim == 3 and img.shape[2] == 4:

@@ -781,6 +781,8 @@ def locate(
     LocateResult
     """
     t_all = time.perf_counter()
+    if not 0 < min_depth_m < max_depth_m:
+        raise InputError(f"depths must be 0 < min_depth_m < max_depth_m, got {min_depth_m} and {max_depth_m} m")
     lf, rt = _check_inputs(left, right, rig)
     timing: dict[str, float] = {}
 

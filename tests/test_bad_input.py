@@ -338,3 +338,113 @@ def test_run_floor_above_the_camera(capsys):
     code, out, err = run_main(capsys, "run", "--left", str(SAMPLE / "left.jpg"), "--right", str(SAMPLE / "right.jpg"),
                               "--rig", str(SAMPLE / "rig.json"), "--floor", "0,1,0,1.45")
     assert code == 2 and out == "" and "--floor" in err and "above the camera" in err
+
+
+# --------------------------------------------------------------------------------------------
+# outputs: read-only folders, a file where a folder is wanted and the reverse (checked first)
+# --------------------------------------------------------------------------------------------
+CHESS = REPO / "data" / "chessboard-stereo"
+CUBE = REPO / "data" / "cube-stereo" / "0000"
+
+
+def _commands(out: str) -> dict[str, list[str]]:
+    return {
+        "disparity": ["disparity", str(SAMPLE / "left.jpg"), str(SAMPLE / "right.jpg"), "--max-disparity", "64",
+                      "--out", out + ".npy" if not out.endswith("/") else out],
+        "calibrate chessboard": ["calibrate", "chessboard", "--left", str(CHESS / "*" / "left.jpg"),
+                                 "--right", str(CHESS / "*" / "right.jpg"), "--out", out],
+        "calibrate cube": ["calibrate", "cube", "--left", str(CUBE / "left.jpg"), "--right", str(CUBE / "right.jpg"),
+                           "--out", out],
+        "demo": ["demo", "--out", out],
+        "data build": ["data", "build", "cube", "--out", out],
+    }
+
+
+@pytest.mark.parametrize("command", ["disparity", "calibrate chessboard", "calibrate cube", "demo", "data build"])
+def test_read_only_output_folder_fails_first(tmp_path, command):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    try:
+        r = cli(*_commands(str(ro / "result"))[command], read_only=True, timeout=120)
+    finally:
+        ro.chmod(0o755)
+    one_line_error(r, str(ro))
+    assert list(ro.iterdir()) == []
+
+
+@pytest.mark.parametrize("command", ["calibrate chessboard", "calibrate cube", "disparity"])
+def test_file_output_given_a_folder(tmp_path, command):
+    folder = tmp_path / "res.npy"  # a folder, even with a file's extension
+    folder.mkdir()
+    r = cli(*_commands(str(folder))[command][:-1], str(folder), timeout=120)
+    one_line_error(r, str(folder), "folder")
+    r = cli(*_commands(str(tmp_path))[command][:-1], str(tmp_path / "new") + "/", timeout=120)
+    one_line_error(r, str(tmp_path / "new"))
+    assert [p.name for p in tmp_path.iterdir()] == ["res.npy"] and not list(folder.iterdir())
+
+
+@pytest.mark.parametrize("command", ["demo", "data build"])
+def test_folder_output_given_a_file(tmp_path, command):
+    f = tmp_path / "taken.txt"
+    f.write_text("mine")
+    r = cli(*_commands(str(f))[command], timeout=120)
+    one_line_error(r, str(f), "must be a folder")
+    assert f.read_text() == "mine" and sorted(p.name for p in tmp_path.iterdir()) == ["taken.txt"]
+
+
+def test_demo_bad_trial_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "demo"
+    code, stdout, err = run_main(capsys, "demo", "--out", str(out), "--trial", "999")
+    assert code == 2 and "--trial" in err and "0..29" in err
+    assert not out.exists()
+    code, _, err = run_main(capsys, "demo", "--out", str(out), "--people-frame", "-1")
+    assert code == 2 and "--people-frame" in err and not out.exists()
+
+
+# --------------------------------------------------------------------------------------------
+# images: too big, grey or 16-bit where colour is needed
+# --------------------------------------------------------------------------------------------
+def test_huge_image_refused_with_the_limit(tmp_path, capsys):
+    import cv2
+
+    from pointloc.io import MAX_IMAGE_PIXELS, read_image
+
+    big = tmp_path / "big.png"
+    cv2.imwrite(str(big), np.zeros((6000, 8000), np.uint8))
+    with pytest.raises(DataFileError, match=r"8000x6000 \(48.0 Mpx\).*16.8 Mpx"):
+        read_image(big)
+    assert MAX_IMAGE_PIXELS == 4096 * 4096
+    ok = tmp_path / "ok.png"
+    cv2.imwrite(str(ok), np.zeros((3000, 4000), np.uint8))  # a 12 Mpx photo passes
+    assert read_image(ok, "gray").shape == (3000, 4000)
+    code, out, err = run_main(capsys, "calibrate", "cube", "--left", str(big), "--right", str(big),
+                              "--out", str(tmp_path / "rig.json"))
+    assert code == 2 and str(big) in err and "downscale" in err
+
+
+@pytest.mark.parametrize("kind", ["grey", "grey16", "grey-as-rgb"])
+@pytest.mark.parametrize("command", ["locate", "run"])
+def test_locate_needs_colour_images(tmp_path, capsys, kind, command):
+    import cv2
+
+    rgb = cv2.imread(str(SAMPLE / "left.jpg"))
+    g = cv2.cvtColor(rgb, cv2.COLOR_BGR2GRAY)
+    img = {"grey": g, "grey16": g.astype(np.uint16) * 257, "grey-as-rgb": cv2.merge([g, g, g])}[kind]
+    left = tmp_path / "left.png"
+    cv2.imwrite(str(left), img)
+    code, out, err = run_main(capsys, command, "--left", str(left), "--right", str(SAMPLE / "right.jpg"),
+                              "--rig", str(SAMPLE / "rig.json"))
+    assert code == 2 and out == ""
+    assert str(left) in err and "--left" in err and "colour" in err
+    if kind == "grey16":
+        assert "16-bit" in err
+
+
+def test_locate_depth_range_must_be_ordered():
+    from pointloc.datasets import read_stereo_sample
+    from pointloc.pipeline import locate
+
+    s = read_stereo_sample(SAMPLE)
+    with pytest.raises(InputError, match="min_depth_m < max_depth_m"):
+        locate(s.left, s.right, s.rig, min_depth_m=5, max_depth_m=1)

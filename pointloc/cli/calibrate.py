@@ -19,6 +19,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from .._fs import check_output_file
 from ..errors import DataFileError, InputError
 
 
@@ -43,7 +44,7 @@ def register(sub: Any) -> None:
     pc.add_argument("--square", type=float, default=0.025, help="square side in metres (default 0.025)")
     pc.add_argument("--fix-aspect-ratio", action="store_true",
                     help="fx = fy (CALIB_FIX_ASPECT_RATIO, as OpenCV's published intrinsics)")
-    pc.add_argument("--out", type=Path, required=True, help="rig JSON file to write")
+    pc.add_argument("--out", required=True, help="rig JSON file to write")
     pc.add_argument("--json", action="store_true", help="print the calibration as JSON")
     pc.set_defaults(func=_chessboard)
 
@@ -61,7 +62,7 @@ def register(sub: Any) -> None:
                     "proportions (default 0.057, the standard and studio cube)")
     pk.add_argument("--distortion", choices=["none", "k1", "k1k2"], default="none",
                     help="radial distortion terms to estimate (default none)")
-    pk.add_argument("--out", type=Path, required=True, help="rig JSON file to write")
+    pk.add_argument("--out", required=True, help="rig JSON file to write")
     pk.add_argument("--json", action="store_true", help="print the calibration as JSON")
     pk.set_defaults(func=_cube)
 
@@ -104,6 +105,7 @@ def _report(calib: Any, args: argparse.Namespace) -> int:
 def _chessboard(args: argparse.Namespace) -> int:
     from ..calibration import calibrate_chessboard_stereo
 
+    check_output_file(args.out, "--out")
     left = _expand(args.left, "left")
     right = _expand(args.right, "right")
     if len(left) != len(right):
@@ -118,6 +120,7 @@ def _chessboard(args: argparse.Namespace) -> int:
 def _cube(args: argparse.Namespace) -> int:
     from ..calibration import calibrate_cube_images
 
+    check_output_file(args.out, "--out")
     calib = calibrate_cube_images(args.left, args.right, points_file=args.points,
                                   cube_size_m=args.cube_size, distortion=args.distortion)
     return _report(calib, args)

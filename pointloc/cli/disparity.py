@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from .. import depth
+from .._fs import check_output_file
 from ..errors import InputError
 from ..io import atomic_write_bytes, read_image
 
@@ -39,6 +40,7 @@ def register(sub: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.out.suffix.lower() != ".npy":
         raise InputError(f"--out must be a .npy file, got {args.out}")
+    check_output_file(args.out, "--out")
     left = read_image(args.left, "gray")
     right = read_image(args.right, "gray")
     if left.shape != right.shape:

@@ -52,7 +52,10 @@ def _fmt(v: Any, nd: int = 1) -> str:
 
 def _run(args: argparse.Namespace) -> int:
     from ..pipeline import locate_files
+    from ._args import read_colour_image
 
+    read_colour_image(args.left, "--left")
+    read_colour_image(args.right, "--right")
     res = locate_files(args.left, args.right, args.rig, eye_side=args.eye,
                        fingertip_method=args.fingertip, skin=args.skin, los_method=args.los)
     d = res.to_dict()

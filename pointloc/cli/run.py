@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError, PointlocError
-from ._args import parse_numbers
+from ._args import parse_numbers, read_colour_image
 
 
 def register(sub: Any) -> None:
@@ -34,11 +34,10 @@ def register(sub: Any) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     from ..camera import load_rig
-    from ..io import read_image
     from ..mission import run_mission
     from ..robot import FloorFrame, NxtRobot, load_floor
 
-    left, right = read_image(args.left), read_image(args.right)
+    left, right = read_colour_image(args.left, "--left"), read_colour_image(args.right, "--right")
     rig = load_rig(args.rig)
     # the floor under the rig: --floor, else the rig file's 'floor' entry
     if args.floor is not None:
