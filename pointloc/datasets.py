@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .camera import PinholeCamera, StereoRig, atomic_write_text, load_rig, read_json_object, save_rig
-from .errors import DataFileError, DatasetError, InputError
+from .errors import DataFileError, DatasetError, InputError, PointlocError
 from .io import (
     DepthIntrinsics,
     load_intrinsics,
@@ -66,6 +66,8 @@ __all__ = [
     "load",
     "sample_dirs",
     "verify",
+    "verify_folder",
+    "compare_file",
     "write_manifest",
     "read_manifest",
     "write_stereo_sample",
@@ -385,12 +387,24 @@ def fetch(name: str, progress: bool = True) -> Path:
     """Download a ``download`` dataset into :func:`cache_dir` (once) and return its folder.
 
     Every file is checked against its SHA-256 sum. This needs the internet; the tests never
-    call it.
+    reach it (offline, it raises a one-line :class:`~pointloc.errors.DatasetError`).
     """
+    import pooch
+
     info(name)
     f = _fetcher(name)
+    pooch.get_logger().setLevel("WARNING")  # no "Downloading file ..." line per file
     for fname in sorted(f.registry):
-        f.fetch(fname, progressbar=progress)
+        try:
+            f.fetch(fname, progressbar=progress)
+        except Exception as e:  # requests' connection errors, pooch's hash check, a full disk...
+            if isinstance(e, PointlocError):
+                raise
+            reason = (str(e).splitlines() or [e.__class__.__name__])[0][:160]
+            if isinstance(e, OSError) and not isinstance(e, (FileNotFoundError, PermissionError)):
+                raise DatasetError(f"cannot download {name} ({fname} from {OPENCV_SAMPLES_URL}): no internet "
+                                   f"connection? ({e.__class__.__name__})") from None
+            raise DatasetError(f"cannot fetch {name} ({fname}): {reason}") from None
     return Path(f.path)
 
 
@@ -520,12 +534,18 @@ def _sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def write_manifest(root: PathLike | None = None) -> Path:
-    """Write ``MANIFEST.sha256`` (``sha256sum`` format, sorted relative paths) under ``root``."""
+def write_manifest(root: PathLike | None = None, folders: list[str] | None = None) -> Path:
+    """Write ``MANIFEST.sha256`` (``sha256sum`` format, sorted relative paths) under ``root``.
+
+    ``folders``: list only the files of these sub-folders (default: every file under
+    ``root``). Files and folders whose name starts with a dot are never listed.
+    """
     base = Path(root) if root is not None else data_dir()
     lines = []
-    for p in sorted(base.rglob("*")):
-        if p.is_file() and p.name != MANIFEST_NAME and not p.name.startswith("."):
+    tops = [base / f for f in folders] if folders is not None else [base]
+    for p in sorted(q for t in tops for q in t.rglob("*")):
+        if (p.is_file() and p.name != MANIFEST_NAME
+                and not any(part.startswith(".") for part in p.relative_to(base).parts)):
             lines.append(f"{_sha256(p)}  {p.relative_to(base).as_posix()}")
     out = base / MANIFEST_NAME
     atomic_write_text(out, "\n".join(lines) + "\n")
@@ -579,6 +599,231 @@ def verify(name: str | None = None, root: PathLike | None = None) -> list[str]:
             if p.is_file() and p.name != MANIFEST_NAME and not p.name.startswith(".") and rel not in manifest:
                 problems.append(f"{rel}: not in the manifest")
     return problems
+
+
+# --------------------------------------------------------------------------------------------
+# checking a built folder: completeness, hashes, tolerance against the committed data
+# --------------------------------------------------------------------------------------------
+#: Tolerances of :func:`compare_file` (another CPU's rounding, not a different build):
+#: images and depth frames -- at least this fraction of pixels within ``IMAGE_LEVELS`` grey
+#: levels (depth units for 16-bit frames) of the committed image;
+IMAGE_FRACTION = 0.999
+IMAGE_LEVELS = 2
+#: JSON numbers -- within this relative difference (absolute below 1: metres, pixels);
+JSON_RTOL = 1e-6
+#: JSON integers (pixel counts such as ``visible_pixels``) -- within 1 % + 2 of the count. A
+#: count of rendered pixels moves when a rounding difference flips pixels on the object's
+#: outline; the image tolerance lets 0.1 % of a frame's pixels (307 of 640x480) differ, and an
+#: outline of a few hundred pixels may flip a band of one pixel: 1 % of a count of 10,000
+#: pixels is 100, a band a third of the outline of a 10,000-pixel blob. A larger change (e.g.
+#: 10445 -> 11616) is a different scene, not a rounding difference, and is reported.
+COUNT_RTOL = 0.01
+COUNT_ATOL = 2
+
+#: Files each sample folder holds (a stem without extension means .png, .jpg or .jpeg).
+SAMPLE_FILES = {"stereo": ("left", "right", "rig.json", "truth.json"),
+                "depth": ("depth.png", "intrinsics.json", "truth.json")}
+
+
+def _sample_kind(folder: Path) -> str | None:
+    if (folder / "depth.png").exists() or (folder / "intrinsics.json").exists():
+        return "depth"
+    if (folder / "rig.json").exists() or _image_in(folder, "left", required=False):
+        return "stereo"
+    return None
+
+
+def _compare_images(built: Path, ref: Path) -> str | None:
+    a = read_image(built, "unchanged")
+    b = read_image(ref, "unchanged")
+    if a.shape != b.shape or a.dtype != b.dtype:
+        return f"image {a.shape} {a.dtype} vs committed {b.shape} {b.dtype}"
+    diff = np.abs(a.astype(np.int32) - b.astype(np.int32))
+    if diff.ndim == 3:
+        diff = diff.max(axis=2)
+    close = float(np.mean(diff <= IMAGE_LEVELS))
+    if close < IMAGE_FRACTION:
+        return (f"{100 * (1 - close):.2f} % of pixels differ by more than {IMAGE_LEVELS} levels "
+                f"(tolerance {100 * (1 - IMAGE_FRACTION):.1f} %)")
+    return None
+
+
+def _compare_json(a: Any, b: Any, where: str = "") -> str | None:
+    if isinstance(a, bool) or isinstance(b, bool) or isinstance(a, str) or a is None or b is None:
+        return None if a == b else f"{where or 'value'}: {a!r} vs committed {b!r}"
+    if isinstance(a, int) and isinstance(b, int):
+        if abs(a - b) > COUNT_RTOL * max(abs(a), abs(b)) + COUNT_ATOL:
+            return f"{where}: {a} vs committed {b} (tolerance 1 % + {COUNT_ATOL})"
+        return None
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        if abs(a - b) > JSON_RTOL * max(abs(a), abs(b), 1.0):
+            return f"{where}: {a!r} vs committed {b!r} (tolerance {JSON_RTOL:g} relative)"
+        return None
+    if isinstance(a, dict) and isinstance(b, dict):
+        if set(a) != set(b):
+            return f"{where or 'top level'}: keys {sorted(set(a) ^ set(b))} differ"
+        for k in sorted(a):
+            bad = _compare_json(a[k], b[k], f"{where}.{k}" if where else str(k))
+            if bad:
+                return bad
+        return None
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return f"{where}: {len(a)} entries vs committed {len(b)}"
+        for i, (x, y) in enumerate(zip(a, b)):
+            bad = _compare_json(x, y, f"{where}[{i}]")
+            if bad:
+                return bad
+        return None
+    return f"{where}: {type(a).__name__} vs committed {type(b).__name__}"
+
+
+def compare_file(built: PathLike, reference: PathLike) -> str | None:
+    """Whether ``built`` matches the committed ``reference`` within the stated tolerances.
+
+    Identical bytes match. Images (PNG/JPEG, 8- or 16-bit) match when at least
+    :data:`IMAGE_FRACTION` of their pixels are within :data:`IMAGE_LEVELS` levels; JSON files
+    when they have the same keys, lengths and strings, numbers within :data:`JSON_RTOL`
+    relative and integer counts within :data:`COUNT_RTOL` + :data:`COUNT_ATOL`. Other files
+    must be identical.
+
+    Returns
+    -------
+    str or None
+        None when they match, else what differs (one line).
+    """
+    a, b = Path(built), Path(reference)
+    if _sha256(a) == _sha256(b):
+        return None
+    ext = a.suffix.lower()
+    try:
+        if ext in (".png", ".jpg", ".jpeg"):
+            return _compare_images(a, b)
+        if ext == ".json":
+            return _compare_json(json.loads(a.read_text(encoding="utf-8")), json.loads(b.read_text(encoding="utf-8")))
+    except (DataFileError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        return f"unreadable ({e})"
+    return "bytes differ"
+
+
+def _manifest_for(folder: Path) -> tuple[Path, str, dict[str, str]] | None:
+    """(root, prefix, manifest) of the manifest covering ``folder`` (itself or a parent)."""
+    for base in (folder, *folder.parents):
+        if (base / MANIFEST_NAME).is_file():
+            prefix = "" if base == folder else folder.relative_to(base).as_posix() + "/"
+            return base, prefix, read_manifest(base)
+    return None
+
+
+def _sample_folders(folder: Path, depth: int = 2) -> list[Path]:
+    if _sample_kind(folder) is not None:
+        return [folder]
+    if depth == 0 or not folder.is_dir():
+        return []
+    out: list[Path] = []
+    for sub in sorted(p for p in folder.iterdir() if p.is_dir() and not p.name.startswith(".")):
+        out += _sample_folders(sub, depth - 1)
+    return out
+
+
+def verify_folder(folder: PathLike, reference: PathLike | None = None) -> tuple[list[str], list[str]]:
+    """Check any built folder: a dataset root, one dataset, or ``data build FAMILY`` output.
+
+    1. Completeness: every sample folder holds its files (:data:`SAMPLE_FILES`) and reads
+       back; no unfinished sample (a temporary ``.NNNN.*`` folder) is left.
+    2. Hashes: every file against the manifest covering the folder (``MANIFEST.sha256`` in it
+       or a parent), and no file missing from it.
+    3. When the folder holds bundled datasets (a rebuild with ``data build --out DIR``) and is
+       not ``reference`` itself: each of their files against the committed file of
+       ``reference`` (default :func:`data_dir`, checked against its own manifest first), equal
+       or within the tolerances of :func:`compare_file`.
+
+    Returns
+    -------
+    problems : list of str
+        One line each; empty when everything checks.
+    notes : list of str
+        What was checked (counts), for the report.
+    """
+    from .studio.build import BUNDLED
+
+    root = Path(folder)
+    if not root.is_dir():
+        raise DataFileError(root, "no such folder")
+    problems: list[str] = []
+    notes: list[str] = []
+    for p in sorted(root.rglob(".*")):
+        if p.is_dir() and (".tmp" in p.name or p.name.endswith(".building")):
+            problems.append(f"{p}: unfinished sample or dataset (interrupted build)")
+    samples = _sample_folders(root)
+    for sd in samples:
+        kind = _sample_kind(sd) or "stereo"
+        for name in SAMPLE_FILES[kind]:
+            present = _image_in(sd, name, required=False) if "." not in name else (sd / name if (sd / name).is_file() else None)
+            if present is None:
+                problems.append(f"{sd / name}: missing")
+        try:
+            (read_depth_sample if kind == "depth" else read_stereo_sample)(sd)
+        except PointlocError as e:
+            problems.append(f"{sd}: unreadable sample ({e})")
+    notes.append(f"{len(samples)} sample folder(s) complete" if not problems else f"{len(samples)} sample folder(s)")
+    found = _manifest_for(root.resolve())
+    if found is None:
+        problems.append(f"{root / MANIFEST_NAME}: missing (no manifest in the folder or its parents)")
+    else:
+        base, prefix, manifest = found
+        listed = {k for k in manifest if k.startswith(prefix)}
+        for rel in sorted(listed):
+            p = base / rel
+            if not p.is_file():
+                problems.append(f"{p}: missing (listed in {base / MANIFEST_NAME})")
+            elif _sha256(p) != manifest[rel]:
+                problems.append(f"{p}: SHA-256 does not match {base / MANIFEST_NAME}")
+        for p in sorted(root.resolve().rglob("*")):
+            rel = p.relative_to(base).as_posix()
+            if (p.is_file() and p.name != MANIFEST_NAME and not any(part.startswith(".") for part in p.relative_to(base).parts)
+                    and rel not in manifest):
+                problems.append(f"{p}: not in {base / MANIFEST_NAME}")
+        notes.append(f"{len(listed)} file(s) checked against {base / MANIFEST_NAME}")
+    ref = Path(reference) if reference is not None else data_dir()
+    bundled = [n for n in BUNDLED if (root / n).is_dir()]
+    if bundled and ref.resolve() != root.resolve():
+        problems_ref, n_same, n_close = _against_reference(root, ref, bundled)
+        problems += problems_ref
+        notes.append(f"against the committed {ref}: {n_same} file(s) identical, {n_close} within tolerance "
+                     f"(images: {100 * IMAGE_FRACTION:g} % of pixels within {IMAGE_LEVELS} levels; numbers: "
+                     f"{JSON_RTOL:g} relative; pixel counts: 1 % + {COUNT_ATOL})")
+    return problems, notes
+
+
+def _against_reference(root: Path, ref: Path, names: list[str]) -> tuple[list[str], int, int]:
+    problems: list[str] = []
+    committed = read_manifest(ref)
+    n_same = n_close = 0
+    for name in names:
+        rels = sorted(k for k in committed if k.startswith(f"{name}/"))
+        if not rels:
+            problems.append(f"{name}: not in the committed manifest {ref / MANIFEST_NAME}")
+        for rel in rels:
+            mine, theirs = root / rel, ref / rel
+            if not mine.is_file():
+                problems.append(f"{mine}: missing (committed in {ref})")
+                continue
+            if not theirs.is_file() or _sha256(theirs) != committed[rel]:
+                problems.append(f"{theirs}: the committed file is missing or changed; run `pointloc data verify`")
+                continue
+            if _sha256(mine) == committed[rel]:
+                n_same += 1
+                continue
+            bad = compare_file(mine, theirs)
+            if bad:
+                problems.append(f"{mine}: differs from the committed file beyond tolerance: {bad}")
+            else:
+                n_close += 1
+        extra = {p.relative_to(root).as_posix() for p in (root / name).rglob("*")
+                 if p.is_file() and not any(q.startswith(".") for q in p.relative_to(root).parts)} - set(rels)
+        problems += [f"{root / rel}: not in the committed data" for rel in sorted(extra)]
+    return problems, n_same, n_close
 
 
 def load(

@@ -448,3 +448,178 @@ def test_locate_depth_range_must_be_ordered():
     s = read_stereo_sample(SAMPLE)
     with pytest.raises(InputError, match="min_depth_m < max_depth_m"):
         locate(s.left, s.right, s.rig, min_depth_m=5, max_depth_m=1)
+
+
+# --------------------------------------------------------------------------------------------
+# data: fetch offline, build (progress, foreign folders, Ctrl-C, two at once), verify DIR
+# --------------------------------------------------------------------------------------------
+def test_data_fetch_offline_is_one_line(tmp_path):
+    # a proxy on a closed local port: the download fails at once, nothing is ever fetched
+    env = {"POINTLOC_DATA_DIR": str(tmp_path), "HTTPS_PROXY": "http://127.0.0.1:9", "HTTP_PROXY": "http://127.0.0.1:9",
+           "https_proxy": "http://127.0.0.1:9", "http_proxy": "http://127.0.0.1:9", "NO_PROXY": "", "no_proxy": ""}
+    r = cli("data", "fetch", "opencv-stereo-chessboard", env=env, timeout=120)
+    one_line_error(r, "opencv-stereo-chessboard", "internet")
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_data_build_family_progress_and_foreign_folder(tmp_path):
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("keep me")
+    r = cli("data", "build", "cube", "--out", str(foreign))
+    one_line_error(r, str(foreign), "--force")
+    assert sorted(p.name for p in foreign.iterdir()) == ["notes.txt"]
+    r = cli("data", "build", "cube", "--out", str(foreign), "--force")
+    assert r.returncode == 0, r.stderr
+    assert "cube: 100%" in r.stderr and "1/1" in r.stderr  # tqdm on stderr
+    assert (foreign / "notes.txt").read_text() == "keep me"
+    manifest = (foreign / "MANIFEST.sha256").read_text()
+    assert "0000/truth.json" in manifest and "notes.txt" not in manifest
+    # a pointloc build folder may be built into again without --force
+    r = cli("data", "build", "cube", "--out", str(foreign), "--no-progress")
+    assert r.returncode == 0 and "%" not in r.stderr
+
+
+def _start_build(out: Path, count: int) -> subprocess.Popen:
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.Popen([sys.executable, "-m", "pointloc", "data", "build", "cube", "--count", str(count),
+                             "--out", str(out), "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True, env=env)
+
+
+def _wait_for(cond, p: subprocess.Popen, seconds: float = 240) -> None:
+    import time
+
+    t0 = time.monotonic()
+    while not cond():
+        assert p.poll() is None, p.communicate()
+        assert time.monotonic() - t0 < seconds
+        time.sleep(0.05)
+
+
+def test_data_build_ctrl_c_leaves_only_complete_samples(tmp_path):
+    import signal
+
+    out = tmp_path / "build"
+    p = _start_build(out, 5)
+    try:
+        _wait_for(lambda: (out / "0000").is_dir(), p)
+        os.killpg(p.pid, signal.SIGINT)
+        _, err = p.communicate(timeout=120)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 130 and "Traceback" not in err
+    assert err.strip().splitlines() == ["pointloc data: interrupted"]
+    names = sorted(q.name for q in out.iterdir() if q.name not in (".pointloc.lock", "MANIFEST.sha256"))
+    assert names and all(n.isdigit() for n in names) and len(names) < 5  # no temporary half sample
+    for n in names:
+        assert sorted(f.name for f in (out / n).iterdir()) == ["left.png", "rig.json", "right.png", "truth.json"]
+    # the next build cleans up and completes; verify checks every sample and hash
+    r = cli("data", "build", "cube", "--count", "2", "--out", str(out), "--no-progress")
+    assert r.returncode == 0, r.stderr
+    r = cli("data", "verify", str(out))
+    assert r.returncode == 0 and "complete" in r.stdout, r.stderr
+
+
+def test_two_data_builds_on_one_folder(tmp_path):
+    out = tmp_path / "build"
+    p = _start_build(out, 4)
+    try:
+        _wait_for(lambda: (out / ".pointloc.lock").exists(), p)
+        r = cli("data", "build", "cube", "--seed", "7", "--out", str(out), "--no-progress")
+        assert p.poll() is None  # the second build came while the first held the folder (4 renders)
+        p.communicate(timeout=240)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 0
+    one_line_error(r, str(out), "another pointloc process")
+    truths = [json.loads((out / f"{i:04d}" / "truth.json").read_text()) for i in range(4)]
+    assert [t["studio"]["seed"] for t in truths] == [0, 1, 2, 3]  # nothing of seed 7 mixed in
+    assert cli("data", "verify", str(out)).returncode == 0
+
+
+def test_data_verify_dir_finds_missing_changed_and_unfinished(tmp_path):
+    from pointloc.studio.build import build_family
+
+    out = tmp_path / "b"
+    build_family("pointing", 3, 2, out, image_format="jpg", image_size=(160, 120))
+    r = cli("data", "verify", str(out))
+    assert r.returncode == 0 and "2 sample folder(s) complete" in r.stdout
+    (out / "0001" / "right.jpg").unlink()
+    t = out / "0000" / "truth.json"
+    t.write_text(t.read_text().replace("\n", " \n", 1))
+    (out / ".0002.tmp123").mkdir()
+    r = cli("data", "verify", str(out))
+    assert r.returncode == 1
+    assert str(out / "0001" / "right") in r.stderr and "missing" in r.stderr
+    assert "0000/truth.json: SHA-256 does not match" in r.stderr
+    assert ".0002.tmp123: unfinished" in r.stderr
+
+
+def test_compare_file_tolerances(tmp_path):
+    import cv2
+
+    from pointloc.datasets import compare_file
+
+    rng = np.random.default_rng(1)
+    img = rng.integers(0, 256, (120, 160, 3), dtype=np.uint8)
+    a, b, c = tmp_path / "a.png", tmp_path / "b.png", tmp_path / "c.png"
+    cv2.imwrite(str(a), img)
+    near = img.astype(int) + rng.integers(-2, 3, img.shape)  # every pixel within 2 levels
+    near[0, :10] += 50  # and 10 of 19200 pixels (0.05 %) further off
+    cv2.imwrite(str(b), np.clip(near, 0, 255).astype(np.uint8))
+    far = img.astype(int)
+    far[:2] += 10  # 320 pixels (1.7 %) off by 10
+    cv2.imwrite(str(c), np.clip(far, 0, 255).astype(np.uint8))
+    assert compare_file(b, a) is None
+    assert "differ by more than 2 levels" in compare_file(c, a)
+    truth = {"target_m": [0.123456789, 1.5], "people": [{"visible_pixels": 10445, "name": "p1"}]}
+
+    def js(d: dict, name: str) -> Path:
+        p = tmp_path / name
+        p.write_text(json.dumps(d))
+        return p
+
+    ref = js(truth, "ref.json")
+    assert compare_file(js({**truth, "target_m": [0.123456789 * (1 + 1e-9), 1.5]}, "n1.json"), ref) is None
+    assert "1e-06 relative" in compare_file(js({**truth, "target_m": [0.1235, 1.5]}, "n2.json"), ref)
+    assert compare_file(js({**truth, "people": [{"visible_pixels": 10500, "name": "p1"}]}, "c1.json"), ref) is None
+    bad = compare_file(js({**truth, "people": [{"visible_pixels": 11616, "name": "p1"}]}, "c2.json"), ref)
+    assert "visible_pixels: 11616 vs committed 10445" in bad
+
+
+def test_bundled_build_never_rewrites_the_committed_manifest(tmp_path, monkeypatch):
+    from pointloc import datasets
+    from pointloc.studio import build
+
+    monkeypatch.setenv("POINTLOC_BUNDLED_DIR", str(tmp_path))
+    tiny = build.BundledSpec("pointing", lambda: [{"seed": 1, "image_size": (160, 120)}], "jpg", 92)
+    monkeypatch.setitem(build.BUNDLED, "pointing-30", tiny)
+    first = build.build_bundled(names=["pointing-30"], progress=False, workers=1)
+    assert first.problems and not first.replaced  # a new dataset needs --rewrite-manifest
+    assert not (tmp_path / "pointing-30").exists()
+    first = build.build_bundled(names=["pointing-30"], progress=False, workers=1, rewrite_manifest=True)
+    assert first.replaced == ["pointing-30"] and first.manifest_rewritten
+    same = build.build_bundled(names=["pointing-30"], progress=False, workers=1)
+    assert same.replaced == ["pointing-30"] and not same.problems and not same.manifest_rewritten
+    # the committed truth as another CPU might have written it: a number 1e-9 off, in tolerance
+    t = tmp_path / "pointing-30" / "0000" / "truth.json"
+    d = json.loads(t.read_text())
+    d["target_distance_m"] *= 1 + 1e-9
+    t.write_text(json.dumps(d, indent=1, sort_keys=True) + "\n")
+    datasets.write_manifest(tmp_path)
+    manifest = (tmp_path / datasets.MANIFEST_NAME).read_bytes()
+    kept = build.build_bundled(names=["pointing-30"], progress=False, workers=1)
+    assert kept.kept == ["pointing-30"] and not kept.problems
+    assert json.loads(t.read_text()) == d and (tmp_path / datasets.MANIFEST_NAME).read_bytes() == manifest
+    # beyond tolerance: reported, committed files and manifest untouched
+    d["target_distance_m"] += 0.01
+    t.write_text(json.dumps(d, indent=1, sort_keys=True) + "\n")
+    datasets.write_manifest(tmp_path)
+    manifest = (tmp_path / datasets.MANIFEST_NAME).read_bytes()
+    differ = build.build_bundled(names=["pointing-30"], progress=False, workers=1)
+    assert len(differ.problems) == 1 and "target_distance_m" in differ.problems[0]
+    assert json.loads(t.read_text()) == d and (tmp_path / datasets.MANIFEST_NAME).read_bytes() == manifest
+    assert datasets.verify("pointing-30") == []

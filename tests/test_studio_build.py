@@ -14,7 +14,7 @@ import pytest
 
 from pointloc import datasets
 from pointloc.camera import load_rig
-from pointloc.errors import InputError
+from pointloc.errors import DataFileError, InputError
 from pointloc.studio import build
 
 
@@ -27,7 +27,8 @@ def test_build_family_is_deterministic_byte_for_byte(tmp_path: Path) -> None:
     b = build.build_family("pointing", 5, 1, tmp_path / "b", image_format="jpg", image_size=(160, 120))
     assert [p.name for p in a] == ["0000"] and [p.name for p in b] == ["0000"]
     fa, fb = _files(tmp_path / "a"), _files(tmp_path / "b")
-    assert sorted(fa) == ["0000/left.jpg", "0000/rig.json", "0000/right.jpg", "0000/truth.json"]
+    assert sorted(fa) == [".pointloc.lock", "0000/left.jpg", "0000/rig.json", "0000/right.jpg", "0000/truth.json",
+                          "MANIFEST.sha256"]
     assert fa == fb
     # and the files read back as the sample that was generated
     s = datasets.read_stereo_sample(a[0])
@@ -66,7 +67,11 @@ def test_build_bundled_layout_and_manifest(tmp_path: Path, monkeypatch: pytest.M
     # a stale sample from an earlier, larger build must disappear
     (tmp_path / "pointing-30" / "0007").mkdir(parents=True)
     (tmp_path / "pointing-30" / "0007" / "truth.json").write_text("{}")
-    written = build.build_bundled(tmp_path, names=["pointing-30"], progress=False, workers=1)
+    with pytest.raises(DataFileError, match="--force"):  # a non-empty folder that is no pointloc build
+        build.build_bundled(tmp_path, names=["pointing-30"], progress=False, workers=1)
+    res = build.build_bundled(tmp_path, names=["pointing-30"], progress=False, workers=1, force=True)
+    written = res.samples
+    assert res.replaced == ["pointing-30"] and res.manifest_rewritten
     assert [p.relative_to(tmp_path).as_posix() for p in written] == ["pointing-30/0000", "pointing-30/0001"]
     assert not (tmp_path / "pointing-30" / "0007").exists()
     manifest = datasets.read_manifest(tmp_path)

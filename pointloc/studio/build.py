@@ -23,17 +23,20 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
+from .._fs import check_output_dir, folder_lock
 from ..datasets import (
+    MANIFEST_NAME,
     DepthSample,
     StereoSample,
     data_dir,
@@ -41,11 +44,12 @@ from ..datasets import (
     write_manifest,
     write_stereo_sample,
 )
-from ..errors import InputError
+from ..errors import DataFileError, InputError
 
 __all__ = [
     "BundledSpec",
     "BUNDLED",
+    "BundledBuild",
     "RIG_SEED",
     "build_bundled",
     "build_family",
@@ -210,6 +214,38 @@ def _jsonable(obj: Any) -> Any:
     return obj
 
 
+def _write_complete(folder: Path, sample: StereoSample | DepthSample, image_format: Literal["png", "jpg"],
+                    jpeg_quality: int) -> Path:
+    """Write a sample into a temporary sibling folder and rename it into place when complete,
+    so an interrupted build never leaves half a sample (a replaced sample is swapped whole)."""
+    tmp = folder.with_name(f".{folder.name}.tmp{os.getpid()}")
+    old = folder.with_name(f".{folder.name}.old{os.getpid()}")
+    try:
+        if tmp.exists():
+            shutil.rmtree(tmp)
+        write_sample(tmp, sample, image_format, jpeg_quality)
+        if folder.exists():
+            os.replace(folder, old)
+        os.replace(tmp, folder)
+    except OSError as e:
+        raise DataFileError(folder, f"cannot write the sample ({e.strerror or e})") from None
+    finally:
+        for t in (tmp, old):
+            if t.exists():
+                shutil.rmtree(t, ignore_errors=True)
+    return folder
+
+
+def _clean_unfinished(root: Path) -> None:
+    """Remove the temporary folders an interrupted (killed) build left in ``root``."""
+    if not root.is_dir():
+        return
+    for p in root.iterdir():
+        if p.is_dir() and p.name.startswith(".") and (".tmp" in p.name or ".old" in p.name
+                                                       or p.name.endswith(".building")):
+            shutil.rmtree(p, ignore_errors=True)
+
+
 def _run(jobs: list[tuple[str, dict[str, Any]]], folders: list[Path], image_format: Literal["png", "jpg"],
          jpeg_quality: int, workers: int, progress: bool, desc: str) -> list[Path]:
     from tqdm import tqdm
@@ -219,16 +255,26 @@ def _run(jobs: list[tuple[str, dict[str, Any]]], folders: list[Path], image_form
     try:
         if workers <= 1 or len(jobs) <= 1:
             for job, folder in zip(jobs, folders):
-                out.append(write_sample(folder, _generate(job), image_format, jpeg_quality))
+                out.append(_write_complete(folder, _generate(job), image_format, jpeg_quality))
                 bar.update(1)
         else:
             with ProcessPoolExecutor(max_workers=workers) as pool:
                 for sample, folder in zip(pool.map(_generate, jobs), folders):
-                    out.append(write_sample(folder, sample, image_format, jpeg_quality))
+                    out.append(_write_complete(folder, sample, image_format, jpeg_quality))
                     bar.update(1)
     finally:
         bar.close()
     return out
+
+
+def _check_out(out: Path, force: bool) -> None:
+    """The output folder can be written, and is empty or a pointloc build (or ``force``)."""
+    check_output_dir(out, "--out")
+    ours = (out / MANIFEST_NAME).is_file() or (out / ".pointloc.lock").is_file()
+    if out.is_dir() and not force and not ours:
+        if any(not p.name.startswith(".") for p in out.iterdir()):
+            raise DataFileError(out, "the folder is not empty and is not a pointloc build (no MANIFEST.sha256); "
+                                     "choose an empty folder or use --force to write into it")
 
 
 def _default_workers() -> int:
@@ -237,8 +283,12 @@ def _default_workers() -> int:
 
 def build_family(family: str, seed: int, count: int, out_dir: str | os.PathLike[str],
                  image_format: Literal["png", "jpg"] = "png", jpeg_quality: int = 92,
-                 progress: bool = False, workers: int = 1, **params: Any) -> list[Path]:
+                 progress: bool = False, workers: int = 1, force: bool = False, **params: Any) -> list[Path]:
     """Write ``count`` samples of ``family`` with seeds ``seed, seed + 1, ...``.
+
+    Each sample is written into a temporary folder and renamed into place when complete; the
+    folder is locked while the build runs (a second build into it is refused), and gets a
+    ``MANIFEST.sha256`` of its sample folders (checked by ``pointloc data verify DIR``).
 
     Parameters
     ----------
@@ -258,6 +308,8 @@ def build_family(family: str, seed: int, count: int, out_dir: str | os.PathLike[
         Show a tqdm progress bar on stderr.
     workers : int
         Worker processes rendering in parallel (results do not depend on it).
+    force : bool
+        Write into a non-empty folder that is not a pointloc build (refused otherwise).
     **params
         Passed to the family's ``generate``.
 
@@ -265,6 +317,12 @@ def build_family(family: str, seed: int, count: int, out_dir: str | os.PathLike[
     -------
     list of Path
         The sample folders written.
+
+    Raises
+    ------
+    DataFileError
+        The folder cannot be written, is a file, is locked by another build, or is a
+        non-empty foreign folder (without ``force``); checked before any rendering.
     """
     from . import FAMILIES
 
@@ -275,67 +333,163 @@ def build_family(family: str, seed: int, count: int, out_dir: str | os.PathLike[
     if image_format not in ("png", "jpg"):
         raise InputError(f"image_format must be png or jpg, got {image_format!r}")
     out = Path(out_dir)
+    _check_out(out, force)
     jobs = [(family, {"seed": int(seed) + i, **params}) for i in range(int(count))]
     folders = [out / sample_folder_name(i) for i in range(int(count))]
-    return _run(jobs, folders, image_format, jpeg_quality, workers, progress, family)
+    with folder_lock(out):
+        _clean_unfinished(out)
+        try:
+            paths = _run(jobs, folders, image_format, jpeg_quality, workers, progress, family)
+        finally:  # after Ctrl-C too: the manifest lists the complete samples
+            write_manifest(out, folders=sorted(p.name for p in out.iterdir()
+                                               if p.is_dir() and _SAMPLE_NAME.match(p.name)))
+    return paths
+
+
+_SAMPLE_NAME = re.compile(r"^[0-9]{4,}$")
+
+
+@dataclass
+class BundledBuild:
+    """What :func:`build_bundled` did.
+
+    Attributes
+    ----------
+    root : Path
+        The folder of the datasets.
+    samples : list of Path
+        Every sample folder rendered, in order (under ``root`` once swapped in).
+    replaced : list of str
+        Datasets whose folder was replaced by the new build.
+    kept : list of str
+        Datasets of the committed ``data/`` kept because the new build matches them (equal, or
+        within the tolerances of :func:`pointloc.datasets.compare_file`).
+    problems : list of str
+        Files of the new build that differ from the committed ones beyond tolerance (their
+        datasets were kept as committed unless ``rewrite_manifest``).
+    manifest_rewritten : bool
+        Whether ``root/MANIFEST.sha256`` was written.
+    """
+
+    root: Path
+    samples: list[Path] = field(default_factory=list)
+    replaced: list[str] = field(default_factory=list)
+    kept: list[str] = field(default_factory=list)
+    problems: list[str] = field(default_factory=list)
+    manifest_rewritten: bool = False
 
 
 def build_bundled(out_dir: str | os.PathLike[str] | None = None, names: Sequence[str] | None = None,
-                  progress: bool = True, workers: int | None = None) -> list[Path]:
-    """Render the bundled datasets of :data:`BUNDLED` and write the manifest.
+                  progress: bool = True, workers: int | None = None, rewrite_manifest: bool = False,
+                  force: bool = False) -> BundledBuild:
+    """Render the bundled datasets of :data:`BUNDLED`.
 
-    Each dataset's folder ``out_dir/<name>`` is replaced as a whole (built in a temporary
-    sibling folder, then swapped in), so no stale sample survives a rebuild.
+    Each dataset is built in a temporary sibling folder. Into another folder (``out_dir``) it is
+    then swapped in as a whole (no stale sample survives) and ``out_dir/MANIFEST.sha256`` is
+    written; ``pointloc data verify OUT`` then compares it with the committed data. Into the
+    repository's ``data/`` (the default) the committed manifest is never rewritten silently:
+    a dataset whose new build is byte-identical is swapped in; one that matches within the
+    stated tolerances (another CPU's rounding) keeps its committed files; one that differs
+    beyond them keeps its committed files too and is reported in ``problems`` -- unless
+    ``rewrite_manifest``, which swaps the new build in and rewrites the manifest (a deliberate
+    change of the studio).
 
     Parameters
     ----------
     out_dir : path-like, optional
         Root folder (default :func:`pointloc.datasets.data_dir`, the repository's ``data/``).
     names : sequence of str, optional
-        Datasets to build (default: all of :data:`BUNDLED`). The manifest always covers every
-        file under ``out_dir``.
+        Datasets to build (default: all of :data:`BUNDLED`).
     progress : bool
         Show a tqdm progress bar per dataset on stderr.
     workers : int, optional
         Worker processes (default: up to 2, the CPU count); the bytes written do not depend on it.
+    rewrite_manifest : bool
+        Into ``data/``: replace datasets that differ and rewrite the committed manifest.
+    force : bool
+        Into another folder: write into a non-empty folder that is not a pointloc build.
 
     Returns
     -------
-    list of Path
-        Every sample folder written, in order.
+    BundledBuild
+
+    Raises
+    ------
+    DataFileError
+        The folder cannot be written or is locked by another build (checked before rendering).
     """
+    from ..datasets import compare_file, read_manifest
+
     root = Path(out_dir) if out_dir is not None else data_dir()
     todo = list(BUNDLED) if names is None else list(names)
     unknown = [n for n in todo if n not in BUNDLED]
     if unknown:
         raise InputError(f"unknown bundled dataset(s) {', '.join(unknown)}; known: {', '.join(BUNDLED)}")
+    committed = root.resolve() == data_dir().resolve()
+    if committed:
+        check_output_dir(root, "data folder")
+    else:
+        _check_out(root, force)
     nw = _default_workers() if workers is None else max(1, int(workers))
-    root.mkdir(parents=True, exist_ok=True)
-    for name in BUNDLED:  # leftovers of an interrupted build would end up in the manifest
-        stale = root / f".{name}.building"
-        if stale.exists():
-            shutil.rmtree(stale)
-    written: list[Path] = []
-    for name in todo:
-        spec = BUNDLED[name]
-        kws = spec.samples()
-        final = root / name
-        tmp = root / f".{name}.building"
-        if tmp.exists():
-            shutil.rmtree(tmp)
-        jobs = [(spec.family, kw) for kw in kws]
-        folders = [tmp / sample_folder_name(i) for i in range(len(kws))]
-        try:
-            _run(jobs, folders, spec.image_format, spec.jpeg_quality, nw, progress, name)
-        except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
-        if final.exists():
-            shutil.rmtree(final)
-        os.replace(tmp, final)
-        written.extend(final / sample_folder_name(i) for i in range(len(kws)))
-    write_manifest(root)
-    return written
+    res = BundledBuild(root)
+    with folder_lock(root):
+        _clean_unfinished(root)  # leftovers of an interrupted build
+        manifest = read_manifest(root) if committed else {}
+        for name in todo:
+            spec = BUNDLED[name]
+            kws = spec.samples()
+            final = root / name
+            tmp = root / f".{name}.building"
+            jobs = [(spec.family, kw) for kw in kws]
+            folders = [tmp / sample_folder_name(i) for i in range(len(kws))]
+            try:
+                _run(jobs, folders, spec.image_format, spec.jpeg_quality, nw, progress, name)
+                swap = not committed or rewrite_manifest
+                if not swap:
+                    bad, same = _compare_built(tmp, final, name, manifest, compare_file)
+                    swap = same
+                    res.problems += bad
+                    if not same and not bad:
+                        res.kept.append(name)
+                if swap:
+                    if final.exists():
+                        shutil.rmtree(final)
+                    os.replace(tmp, final)
+                    res.replaced.append(name)
+            finally:
+                shutil.rmtree(tmp, ignore_errors=True)
+            res.samples.extend(final / sample_folder_name(i) for i in range(len(kws)))
+        if not committed or (rewrite_manifest and res.replaced):
+            write_manifest(root)
+            res.manifest_rewritten = True
+    return res
+
+
+def _compare_built(tmp: Path, final: Path, name: str, manifest: dict[str, str],
+                   compare: Callable[[Path, Path], str | None]) -> tuple[list[str], bool]:
+    """Problems of the build ``tmp`` against the committed dataset ``final``; and whether every
+    file is byte-identical to the committed manifest (then the swap changes nothing)."""
+    from ..datasets import _sha256
+
+    rels = sorted(k[len(name) + 1:] for k in manifest if k.startswith(f"{name}/"))
+    if not rels:
+        return [f"{final}: not in the committed manifest; build with --rewrite-manifest to add it"], False
+    built = sorted(p.relative_to(tmp).as_posix() for p in tmp.rglob("*") if p.is_file())
+    problems = [f"{final / r}: the new build has no such file" for r in sorted(set(rels) - set(built))]
+    problems += [f"{final / r}: the new build adds this file" for r in sorted(set(built) - set(rels))]
+    same = not problems
+    for r in sorted(set(rels) & set(built)):
+        if _sha256(tmp / r) == manifest[f"{name}/{r}"]:
+            continue
+        same = False
+        ref = final / r
+        if not ref.is_file() or _sha256(ref) != manifest[f"{name}/{r}"]:
+            problems.append(f"{ref}: the committed file is missing or changed (see `pointloc data verify`)")
+            continue
+        bad = compare(tmp / r, ref)
+        if bad:
+            problems.append(f"{ref}: the new build differs beyond tolerance: {bad}")
+    return problems, same
 
 
 def _range(values: list[float], fmt: str = ".2f", unit: str = "") -> str:
