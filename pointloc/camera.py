@@ -77,8 +77,16 @@ class PinholeCamera:
             dist = np.concatenate([dist, np.zeros(5 - dist.size)])
         if dist.size != 5:
             raise InputError(f"camera dist must have 5 coefficients (k1 k2 p1 p2 k3), got {dist.size}")
-        if int(self.width) <= 0 or int(self.height) <= 0:
-            raise InputError(f"camera image size must be positive, got {self.width}x{self.height}")
+        if not (0 < int(self.width) <= 65536 and 0 < int(self.height) <= 65536):
+            raise InputError(f"camera image size must be 1..65536 px a side, got {self.width}x{self.height}")
+        w, h = int(self.width), int(self.height)
+        if not (abs(K[0, 2] - w / 2) <= 10 * w and abs(K[1, 2] - h / 2) <= 10 * h
+                and K[0, 0] <= 1e6 and K[1, 1] <= 1e6 and abs(K[0, 1]) <= 1e6):
+            raise InputError(f"camera K is not a camera of a {w}x{h} image: the principal point "
+                             f"({K[0, 2]:.4g}, {K[1, 2]:.4g}) px must lie within ten image sizes of it and "
+                             f"fx, fy ({K[0, 0]:.4g}, {K[1, 1]:.4g}) px below 1e6")
+        if not np.all(np.isfinite(dist)) or np.max(np.abs(dist)) > 1e4:
+            raise InputError(f"camera dist must be finite coefficients of moderate size, got {dist.tolist()}")
         object.__setattr__(self, "K", K)
         object.__setattr__(self, "dist", dist)
         object.__setattr__(self, "width", int(self.width))
@@ -265,7 +273,7 @@ class PinholeCamera:
                        np.asarray(d.get("dist", np.zeros(5)), float))
         except KeyError as e:
             raise InputError(f"camera dict lacks key {e}") from None
-        except (TypeError, ValueError) as e:
+        except (TypeError, ValueError, OverflowError) as e:
             if isinstance(e, InputError):
                 raise
             raise InputError(f"camera K, dist, width and height must be numbers ({e})") from None
@@ -447,7 +455,7 @@ class StereoRig:
             )
         except KeyError as e:
             raise InputError(f"stereo rig dict lacks key {e}") from None
-        except (TypeError, ValueError) as e:
+        except (TypeError, ValueError, OverflowError) as e:
             if isinstance(e, InputError):
                 raise
             raise InputError(f"stereo rig R must be 3x3 numbers and T three numbers ({e})") from None
@@ -459,7 +467,11 @@ class StereoRig:
 
     def check_baseline(self) -> None:
         """Raise :class:`~pointloc.errors.InputError` when the two optical centres coincide
-        (baseline below :attr:`MIN_BASELINE_M`): no depth can be measured with such a rig."""
+        (baseline below :attr:`MIN_BASELINE_M`): no depth can be measured with such a rig; or
+        when ``T`` is over a kilometre long (a unit mistake)."""
+        if not np.max(np.abs(self.T)) <= 1e3:
+            raise InputError(f"stereo rig T = {self.T.tolist()} m: the cameras are over a kilometre apart "
+                             "(T is in metres)")
         if not self.baseline >= self.MIN_BASELINE_M:
             raise InputError(f"stereo rig T = {self.T.tolist()} m: the baseline is "
                              f"{self.baseline:.3g} m, the two cameras must be apart (>= 0.1 mm)")

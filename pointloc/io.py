@@ -257,8 +257,8 @@ class DepthIntrinsics:
                 f"intrinsics need finite fx, fy > 0 and depth_scale > 0, got fx={self.fx} "
                 f"fy={self.fy} cx={self.cx} cy={self.cy} depth_scale={self.depth_scale}"
             )
-        if int(self.width) <= 0 or int(self.height) <= 0:
-            raise InputError(f"intrinsics image size must be positive, got {self.width}x{self.height}")
+        if not (0 < int(self.width) <= 65536 and 0 < int(self.height) <= 65536):
+            raise InputError(f"intrinsics image size must be 1..65536 px a side, got {self.width}x{self.height}")
 
     def to_camera(self) -> PinholeCamera:
         """The same camera as a :class:`~pointloc.camera.PinholeCamera` (no distortion)."""
@@ -282,7 +282,7 @@ class DepthIntrinsics:
                        float(d.get("depth_scale", 0.001)))
         except KeyError as e:
             raise InputError(f"intrinsics lack key {e}") from None
-        except (TypeError, ValueError) as e:
+        except (TypeError, ValueError, OverflowError) as e:
             raise InputError(f"intrinsics hold a non-number: {e}") from None
 
 

@@ -56,7 +56,7 @@ def as_points(points: ArrayLike, dim: int = 3, name: str = "points") -> NDArray[
 def is_rotation(R: ArrayLike, atol: float = 1e-6) -> bool:
     """True when ``R`` (3, 3) is orthonormal with determinant +1 within ``atol``."""
     R = np.asarray(R, dtype=np.float64)
-    if R.shape != (3, 3) or not np.all(np.isfinite(R)):
+    if R.shape != (3, 3) or not np.all(np.isfinite(R)) or np.max(np.abs(R)) > 1 + atol:
         return False
     return bool(np.allclose(R @ R.T, np.eye(3), atol=atol) and abs(np.linalg.det(R) - 1) < atol)
 
