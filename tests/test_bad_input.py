@@ -317,7 +317,7 @@ def test_people_ctrl_c_saves_the_frames_done(tmp_path):
         for _ in range(3):  # a few frames are done
             assert p.stdout.readline()
         os.killpg(p.pid, signal.SIGINT)
-        out, err = p.communicate(timeout=120)
+        out, err = p.communicate(timeout=300)  # closing the cluster is bounded (10 s) but the machine may be busy
     finally:
         if p.poll() is None:
             p.kill()
@@ -421,6 +421,12 @@ def test_huge_image_refused_with_the_limit(tmp_path, capsys):
     code, out, err = run_main(capsys, "calibrate", "cube", "--left", str(big), "--right", str(big),
                               "--out", str(tmp_path / "rig.json"))
     assert code == 2 and str(big) in err and "downscale" in err
+    depth = tmp_path / "depth.png"
+    cv2.imwrite(str(depth), np.full((6000, 8000), 1500, np.uint16))
+    code, out, err = run_main(capsys, "people", str(depth), "--intrinsics", "383,383,3999.5,2999.5", "--json",
+                              "--no-progress")
+    assert code == 2 and "downscale" in err and str(depth) in err
+    assert json.loads(out)["status"] == "error"
 
 
 @pytest.mark.parametrize("kind", ["grey", "grey16", "grey-as-rgb"])

@@ -102,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
         for d in run_inputs(args.inputs, kw, intrinsics=intr, depth_scale=args.depth_scale, repeat=args.repeat,
                             track=args.track, scheduler=args.scheduler, workers=args.workers,
                             progress=not args.no_progress, backend=args.backend):
+            records.append(d)  # before printing: a frame shown is a frame saved, even after Ctrl-C
             if d.get("status") == "error":
                 errors += 1
                 print(f"pointloc people: error: {d.get('message')}", file=sys.stderr)
@@ -109,7 +110,6 @@ def run(args: argparse.Namespace) -> int:
                 print(json.dumps(d), flush=True)
             else:
                 print(_line(d), flush=True)
-            records.append(d)
     except KeyboardInterrupt:
         interrupted = True
         raise

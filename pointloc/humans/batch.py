@@ -120,8 +120,9 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Any
     main = _main_thread()
     old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
+        # dashboard on a free port: no "port 8787 is already in use" warning on stderr
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                               silence_logs=logging.CRITICAL)
     finally:
         if main:
             signal.signal(signal.SIGINT, old if old is not None else signal.SIG_DFL)
@@ -213,10 +214,15 @@ def run_inputs(
                 if bar is not None:
                     bar.update(len(res))
                 yield from res
-        finally:
-            client.close()
+        finally:  # bounded: after Ctrl-C a busy cluster must not keep the command waiting
+            if sys.exc_info()[0] is not None:  # interrupted: the shutdown's own complaints are noise
+                import logging
+
+                for name in ("distributed", "tornado", "asyncio"):
+                    logging.getLogger(name).setLevel(logging.CRITICAL)
+            client.close(timeout=10)
             if not scheduler and getattr(client, "cluster", None) is not None:
-                client.cluster.close()
+                client.cluster.close(timeout=10)
     finally:
         if bar is not None:
             bar.close()
