@@ -13,9 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pointloc import errors
 from pointloc.camera import StereoRig, load_rig
-from pointloc.errors import DataFileError, InputError, PointlocError
+from pointloc.errors import DataFileError, InputError
 
 REPO = Path(__file__).resolve().parent.parent
 SAMPLE = REPO / "data" / "pointing-30" / "0000"
