@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._fs import atomic_write_bytes, atomic_write_text
 from .errors import DataFileError, InputError
 from .transforms import Transform, as_points
 
@@ -44,25 +45,6 @@ def skew(v: ArrayLike) -> NDArray[np.float64]:
     """Cross-product matrix [v]x (3, 3) of a vector (3,)."""
     x, y, z = np.asarray(v, dtype=np.float64).reshape(3)
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-
-
-def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        with open(tmp, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` (UTF-8) to ``path`` atomically (see :func:`atomic_write_bytes`)."""
-    atomic_write_bytes(path, text.encode("utf-8"))
 
 
 @dataclass(frozen=True)
@@ -95,8 +77,16 @@ class PinholeCamera:
             dist = np.concatenate([dist, np.zeros(5 - dist.size)])
         if dist.size != 5:
             raise InputError(f"camera dist must have 5 coefficients (k1 k2 p1 p2 k3), got {dist.size}")
-        if int(self.width) <= 0 or int(self.height) <= 0:
-            raise InputError(f"camera image size must be positive, got {self.width}x{self.height}")
+        if not (0 < int(self.width) <= 65536 and 0 < int(self.height) <= 65536):
+            raise InputError(f"camera image size must be 1..65536 px a side, got {self.width}x{self.height}")
+        w, h = int(self.width), int(self.height)
+        if not (abs(K[0, 2] - w / 2) <= 10 * w and abs(K[1, 2] - h / 2) <= 10 * h
+                and K[0, 0] <= 1e6 and K[1, 1] <= 1e6 and abs(K[0, 1]) <= 1e6):
+            raise InputError(f"camera K is not a camera of a {w}x{h} image: the principal point "
+                             f"({K[0, 2]:.4g}, {K[1, 2]:.4g}) px must lie within ten image sizes of it and "
+                             f"fx, fy ({K[0, 0]:.4g}, {K[1, 1]:.4g}) px below 1e6")
+        if not np.all(np.isfinite(dist)) or np.max(np.abs(dist)) > 1e4:
+            raise InputError(f"camera dist must be finite coefficients of moderate size, got {dist.tolist()}")
         object.__setattr__(self, "K", K)
         object.__setattr__(self, "dist", dist)
         object.__setattr__(self, "width", int(self.width))
@@ -283,6 +273,10 @@ class PinholeCamera:
                        np.asarray(d.get("dist", np.zeros(5)), float))
         except KeyError as e:
             raise InputError(f"camera dict lacks key {e}") from None
+        except (TypeError, ValueError, OverflowError) as e:
+            if isinstance(e, InputError):
+                raise
+            raise InputError(f"camera K, dist, width and height must be numbers ({e})") from None
 
 
 @dataclass(frozen=True)
@@ -402,6 +396,8 @@ class StereoRig:
         """
         xl = self.left.normalize(uv_left)
         xr = self.right.normalize(uv_right)
+        if not (np.all(np.isfinite(xl)) and np.all(np.isfinite(xr))):
+            raise InputError("uv_left and uv_right must be finite pixel coordinates (NaN or inf given)")
         if len(xl) != len(xr):
             raise InputError(f"uv_left and uv_right differ in length: {len(xl)} vs {len(xr)}")
         P1 = np.hstack([np.eye(3), np.zeros((3, 1))])
@@ -423,6 +419,7 @@ class StereoRig:
         """
         import cv2
 
+        self.check_baseline()
         size = self.left.size
         R1, R2, P1, P2, Q, _, _ = cv2.stereoRectify(
             self.left.K, self.left.dist, self.right.K, self.right.dist, size,
@@ -451,13 +448,33 @@ class StereoRig:
     def from_dict(cls, d: dict[str, Any]) -> "StereoRig":
         """Inverse of :meth:`to_dict` (also reads calibration JSON with ``K``/``dist`` keys)."""
         try:
-            return cls(
+            rig = cls(
                 PinholeCamera.from_dict(d["left"]),
                 PinholeCamera.from_dict(d["right"]),
                 Transform(np.asarray(d["R"], float), np.asarray(d["T"], float).reshape(3)),
             )
         except KeyError as e:
             raise InputError(f"stereo rig dict lacks key {e}") from None
+        except (TypeError, ValueError, OverflowError) as e:
+            if isinstance(e, InputError):
+                raise
+            raise InputError(f"stereo rig R must be 3x3 numbers and T three numbers ({e})") from None
+        rig.check_baseline()
+        return rig
+
+    #: Smallest baseline a stereo rig may have, metres (a tenth of a millimetre).
+    MIN_BASELINE_M = 1e-4
+
+    def check_baseline(self) -> None:
+        """Raise :class:`~pointloc.errors.InputError` when the two optical centres coincide
+        (baseline below :attr:`MIN_BASELINE_M`): no depth can be measured with such a rig; or
+        when ``T`` is over a kilometre long (a unit mistake)."""
+        if not np.max(np.abs(self.T)) <= 1e3:
+            raise InputError(f"stereo rig T = {self.T.tolist()} m: the cameras are over a kilometre apart "
+                             "(T is in metres)")
+        if not self.baseline >= self.MIN_BASELINE_M:
+            raise InputError(f"stereo rig T = {self.T.tolist()} m: the baseline is "
+                             f"{self.baseline:.3g} m, the two cameras must be apart (>= 0.1 mm)")
 
 
 def read_json_object(path: str | os.PathLike[str]) -> dict[str, Any]:

@@ -262,7 +262,10 @@ def _config(config: LocateConfig | None, overrides: dict[str, Any]) -> LocateCon
     bad = sorted(set(overrides) - {f.name for f in fields(LocateConfig)})
     if bad:
         raise InputError(f"unknown locate setting(s): {', '.join(bad)}")
-    return replace(cfg, **overrides) if overrides else cfg
+    cfg = replace(cfg, **overrides) if overrides else cfg
+    if not 0 < cfg.min_depth_m < cfg.max_depth_m:
+        raise InputError(f"depths must be 0 < min_depth_m < max_depth_m, got {cfg.min_depth_m} and {cfg.max_depth_m} m")
+    return cfg
 
 
 def _hand_depth(view: los.StereoView, hand: feat.Hand, eye3: tuple[NDArray[np.float64], ...]) -> float:

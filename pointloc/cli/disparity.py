@@ -12,13 +12,13 @@ from __future__ import annotations
 import argparse
 import io as _io
 import json
-import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .. import depth
+from .._fs import check_output_file
 from ..errors import InputError
 from ..io import atomic_write_bytes, read_image
 
@@ -58,13 +58,7 @@ def _save_npy(path: Path, a: np.ndarray) -> None:
 def _check_writable(out: Path) -> None:
     if out.suffix.lower() != ".npy":
         raise InputError(f"--out must be a .npy file, got {out}")
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"--out {out}: directory {parent} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise InputError(f"--out {out}: directory {parent} is not writable")
-    if out.is_dir():
-        raise InputError(f"--out {out} is a directory")
+    check_output_file(out, "--out")
 
 
 def _range(args: argparse.Namespace, rig: Any, left: np.ndarray) -> tuple[int | None, int | None]:
