@@ -36,6 +36,9 @@ __all__ = [
     "save_intrinsics",
     "read_depth_png",
     "write_depth_png",
+    "read_pgm",
+    "write_pgm",
+    "read_depth_units",
     "PointCloud",
     "read_point_cloud",
     "read_pcd_header",
@@ -272,6 +275,93 @@ def write_depth_png(path: PathLike, depth_m: NDArray[Any], depth_scale: float = 
             units = np.where(np.isfinite(d) & (d > 0), np.round(d / depth_scale), 0)
         d = np.clip(units, 0, 65535).astype(np.uint16)
     write_image(path, d)
+
+
+# --------------------------------------------------------------------------------------------
+# 16-bit PGM depth (NYU, UC3M and many Kinect tools store depth this way)
+# --------------------------------------------------------------------------------------------
+def _pgm_tokens(data: bytes, p: Path) -> tuple[list[int], int]:
+    """The three header numbers (width, height, maxval) of a P5 file and where the raster starts."""
+    vals: list[int] = []
+    i = 2
+    n = len(data)
+    while len(vals) < 3:
+        while i < n and data[i : i + 1].isspace():
+            i += 1
+        if i < n and data[i : i + 1] == b"#":  # a comment runs to the end of the line
+            while i < n and data[i : i + 1] not in (b"\n", b"\r"):
+                i += 1
+            continue
+        j = i
+        while j < n and data[j : j + 1].isdigit():
+            j += 1
+        if j == i:
+            what = ("width", "height", "maxval")[len(vals)]
+            raise DataFileError(p, f"PGM header: bad or missing {what}")
+        vals.append(int(data[i:j]))
+        i = j
+    if i >= n or not data[i : i + 1].isspace():
+        raise DataFileError(p, "PGM header: no whitespace before the raster")
+    return vals, i + 1
+
+
+def read_pgm(path: PathLike) -> NDArray[Any]:
+    """Read a binary (P5) PGM image: uint8 (H, W) for maxval < 256, else uint16 (big-endian on disk).
+
+    Raises
+    ------
+    DataFileError
+        Not a P5 file, a bad header (size, maxval outside 1..65535), or a raster shorter than
+        the header says.
+    """
+    p = _existing_file(path)
+    data = p.read_bytes()
+    if data[:2] != b"P5":
+        kind = data[:2].decode("latin-1") if data[:1] == b"P" else "not a PGM"
+        raise DataFileError(p, f"not a binary PGM (P5) image (magic {kind!r})")
+    (w, h, maxval), start = _pgm_tokens(data, p)
+    if w < 1 or h < 1:
+        raise DataFileError(p, f"PGM header: image size {w}x{h}")
+    if not 1 <= maxval <= 65535:
+        raise DataFileError(p, f"PGM header: maxval {maxval} outside 1..65535")
+    dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
+    need = w * h * dtype.itemsize
+    if len(data) - start < need:
+        raise DataFileError(p, f"truncated PGM raster ({len(data) - start} of {need} bytes for {w}x{h})")
+    img = np.frombuffer(data, dtype, w * h, start).reshape(h, w)
+    return img.astype(np.uint16 if maxval > 255 else np.uint8)
+
+
+def write_pgm(path: PathLike, image: NDArray[Any], maxval: int | None = None) -> None:
+    """Write uint8 or uint16 (H, W) as a binary PGM (16-bit big-endian when maxval > 255), atomically."""
+    a = np.asarray(image)
+    if a.ndim != 2 or a.dtype not in (np.uint8, np.uint16):
+        raise InputError(f"PGM image must be uint8 or uint16 (H, W), got {a.dtype} {a.shape}")
+    m = int(maxval if maxval is not None else (255 if a.dtype == np.uint8 else 65535))
+    if not 1 <= m <= 65535 or int(a.max(initial=0)) > m:
+        raise InputError(f"PGM maxval {m} must be in 1..65535 and at least the image's largest value")
+    body = a.astype(">u2" if m > 255 else np.uint8).tobytes()
+    atomic_write_bytes(Path(path), f"P5\n{a.shape[1]} {a.shape[0]}\n{m}\n".encode() + body)
+
+
+def read_depth_units(path: PathLike) -> NDArray[np.uint16]:
+    """The raw depth units (uint16 (H, W), 0 = unknown) of a 16-bit PNG or a PGM depth frame.
+
+    Raises
+    ------
+    DataFileError
+        The file is not a single-channel 16-bit PNG or a PGM.
+    """
+    p = _existing_file(path)
+    if p.suffix.lower() == ".pgm":
+        raw = read_pgm(p)
+        if raw.dtype != np.uint16:
+            raise DataFileError(p, "an 8-bit PGM (maxval < 256) holds no depth in units; want a 16-bit PGM")
+        return raw
+    raw = read_image(p, "unchanged")
+    if raw.dtype != np.uint16 or raw.ndim != 2:
+        raise DataFileError(p, f"not a 16-bit single-channel depth image (got {raw.dtype}, shape {raw.shape})")
+    return raw
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ Chapter 6 (``notebooks/06-human-detection.ipynb``). Every reader yields :class:`
 (depth in float32 metres with NaN where unknown, or a point cloud, with intrinsics and an
 optional colour image), so :class:`pointloc.humans.PeopleDetector` sees one kind of input:
 
-- 16-bit depth PNG plus intrinsics and depth scale (``intrinsics.json`` next to the file, or
+- 16-bit depth PNG or PGM (binary P5, big-endian, as NYU and Kinect tools write) plus intrinsics and depth scale (``intrinsics.json`` next to the file, or
   given), and studio sample folders (``depth.png``, ``intrinsics.json``, ``color.png``,
   ``truth.json``);
 - PCD/PLY clouds, organised or not (:func:`pointloc.io.read_point_cloud`);
@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import DataFileError, DeviceError, InputError
-from .io import DepthIntrinsics, load_intrinsics, read_depth_png, read_image, read_point_cloud
+from .io import DepthIntrinsics, load_intrinsics, read_depth_units, read_image, read_point_cloud
 
 __all__ = [
     "Frame",
@@ -50,6 +50,7 @@ __all__ = [
 
 RECORDING_SUFFIXES = (".bag", ".db3")
 CLOUD_SUFFIXES = (".pcd", ".ply")
+DEPTH_SUFFIXES = (".png", ".pgm")
 
 
 @dataclass
@@ -122,12 +123,12 @@ def _intrinsics_for(
 def read_depth_frame(
     path: str | os.PathLike[str], intrinsics: Any = None, depth_scale: float | None = None, index: int = 0
 ) -> Frame:
-    """A 16-bit depth PNG as a :class:`Frame`.
+    """A 16-bit depth PNG or PGM as a :class:`Frame`.
 
     Parameters
     ----------
     path : path-like
-        The PNG (uint16, 0 = unknown).
+        The PNG or binary PGM (uint16, 0 = unknown; PGM 16-bit big-endian, maxval up to 65535).
     intrinsics : DepthIntrinsics or (fx, fy, cx, cy), optional
         Default: ``intrinsics.json`` in the same folder.
     depth_scale : float, optional
@@ -136,13 +137,10 @@ def read_depth_frame(
     p = Path(path)
     if not p.is_file():
         raise DataFileError(p, "no such depth image")
-    from .io import read_image as _ri
-
-    raw = _ri(p, "unchanged")
-    if raw.dtype != np.uint16 or raw.ndim != 2:
-        raise DataFileError(p, f"not a 16-bit single-channel depth image (got {raw.dtype}, shape {raw.shape})")
+    raw = read_depth_units(p)
     intr = _intrinsics_for(p, intrinsics, depth_scale, raw.shape)
-    depth = read_depth_png(p, intr.depth_scale)
+    depth = raw.astype(np.float32) * np.float32(intr.depth_scale)
+    depth[raw == 0] = np.nan
     color = None
     for name in ("color.png", "color.jpg"):
         c = p.parent / name
@@ -547,7 +545,7 @@ def _expand(inputs: Sequence[str | os.PathLike[str]]) -> list[Any]:
             if subs:
                 out.extend(("sample", d) for d in subs)
                 continue
-            files = sorted(f for f in p.iterdir() if f.suffix.lower() in (".png",) + CLOUD_SUFFIXES + RECORDING_SUFFIXES)
+            files = sorted(f for f in p.iterdir() if f.suffix.lower() in DEPTH_SUFFIXES + CLOUD_SUFFIXES + RECORDING_SUFFIXES)
             if not files:
                 raise DataFileError(p, "folder holds no depth frames, clouds or recordings")
             out.extend(_expand(files))
@@ -555,14 +553,14 @@ def _expand(inputs: Sequence[str | os.PathLike[str]]) -> list[Any]:
         if not p.exists():
             raise DataFileError(p, "no such file or folder")
         suf = p.suffix.lower()
-        if suf == ".png":
+        if suf in DEPTH_SUFFIXES:
             out.append(("png", p))
         elif suf in CLOUD_SUFFIXES:
             out.append(("cloud", p))
         elif suf in RECORDING_SUFFIXES:
             out.append(("recording", p))
         else:
-            raise DataFileError(p, f"unknown input type {suf!r} (want .png, .pcd, .ply, .bag, .db3 or a sample folder)")
+            raise DataFileError(p, f"unknown input type {suf!r} (want .png, .pgm, .pcd, .ply, .bag, .db3 or a sample folder)")
     return out
 
 
