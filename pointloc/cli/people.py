@@ -59,6 +59,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--backend", choices=("auto", "pyrealsense2", "rosbags"), default="auto",
                    help="RealSense recording reader")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--truth", action="store_true",
+                   help="score sample folders against their truth.json (studio or real layout): precision, "
+                   "recall, false people per frame, the misses")
     p.set_defaults(func=run)
 
 
@@ -88,6 +91,8 @@ def run(args: argparse.Namespace) -> int:
     kw: dict[str, Any] = {"classifier": args.classifier, "use_hog": args.hog, "method": args.method}
     if args.floor:
         kw["floor"] = Plane.from_coefficients(parse_numbers(args.floor, "--floor", (4,)))
+    if args.truth:
+        return _score(args, kw, intr)
     out_dir = Path(args.out) if args.out else None
     records: list[dict[str, Any]] = []
     errors = 0
@@ -120,3 +125,17 @@ def run(args: argparse.Namespace) -> int:
         }
         atomic_write_text(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
     return 2 if errors else 0
+
+
+def _score(args: argparse.Namespace, kw: dict[str, Any], intr: Any) -> int:
+    """``--truth``: the report of :func:`pointloc.humans.evaluate.report_lines` (``--json``: the summary)."""
+    from dataclasses import asdict
+
+    from ..humans.evaluate import evaluate_inputs, report_lines, summarize
+
+    scores = evaluate_inputs(args.inputs, kw, intr, args.depth_scale, progress=not args.no_progress)
+    if args.json:
+        print(json.dumps({"summary": summarize(scores), "frames": [asdict(s) for s in scores]}))
+    else:
+        print("\n".join(report_lines(scores)))
+    return 0

@@ -1,6 +1,16 @@
-"""Scoring people detections against studio ground truth (chapter 6).
+"""Scoring people detections against studio and real ground truth (chapter 6).
 
-The rule, applied alike to every method compared: a truth person counts ("is expected") when their head is visible, at least ``min_visible``
+Studio truth (``truth.json`` with a ``floor``) is scored on floor positions; real truth (the
+``uc3m-people`` layout: per person ``box_px`` [u0, v0, u1, v1], ``find``, and a frame's
+``ignore_box_px``) is scored in the image (:func:`score_real_frame`): a detection matches a
+person when its position projected into the image falls in that person's box grown by 10 px;
+every other detection outside ``ignore_box_px`` is a false person. People with ``find`` false
+(bent, squatting) may be detected or missed freely. :func:`evaluate_inputs` runs the detector
+over sample folders of either kind and :func:`report_lines` prints what ``pointloc people
+--truth`` shows; :func:`scene_of` and :func:`leave_one_scene_out` split real frames by scene
+(frame-name prefix), so a classifier is never scored on the scene it was trained on.
+
+The studio rule, applied alike to every method compared: a truth person counts ("is expected") when their head is visible, at least ``min_visible``
 of their silhouette is visible and their horizontal distance from the camera is at most
 ``max_range_m``; people who are not expected may be detected or missed freely. Detections and
 truth people are matched one to one (Hungarian algorithm) on their floor positions within
@@ -11,7 +21,9 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 """
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
@@ -20,7 +32,21 @@ from scipy.optimize import linear_sum_assignment
 
 from .detector import Detection, Person
 
-__all__ = ["FrameScore", "score_frame", "summarize", "expected_people", "explain_misses", "label_candidates"]
+__all__ = [
+    "FrameScore",
+    "score_frame",
+    "summarize",
+    "expected_people",
+    "explain_misses",
+    "label_candidates",
+    "is_real_truth",
+    "score_real_frame",
+    "describe_candidate",
+    "scene_of",
+    "leave_one_scene_out",
+    "evaluate_inputs",
+    "report_lines",
+]
 
 
 @dataclass
@@ -44,6 +70,15 @@ class FrameScore:
         Horizontal distances (m) of the matched and the missed expected people.
     position_errors : list of float
         Floor-position errors (m) of the matches.
+    name : str
+        The frame (sample folder name) when known.
+    status : str
+        The detector's status on the frame (``"ok"``, ``"no-floor"``...).
+    misses : list of dict
+        One per missed expected person: ``person`` (index in the truth), ``cause`` and, when a
+        rejected candidate lies on the person, its :func:`describe_candidate` as ``candidate``.
+    false_people : list of dict
+        :func:`describe_candidate` of each false person.
     """
 
     tp: int = 0
@@ -57,6 +92,10 @@ class FrameScore:
     fn_ranges: list[float] = field(default_factory=list)
     fp_ranges: list[float] = field(default_factory=list)
     position_errors: list[float] = field(default_factory=list)
+    name: str = ""
+    status: str = "ok"
+    misses: list[dict[str, Any]] = field(default_factory=list)
+    false_people: list[dict[str, Any]] = field(default_factory=list)
 
 
 def _ground_range(p: ArrayLike, floor: ArrayLike) -> float:
@@ -133,6 +172,7 @@ def score_frame(
             continue  # beyond the range of interest: neither right nor wrong
         sc.fp += 1
         sc.fp_ranges.append(_ground_range(D[i], floor))
+        sc.false_people.append(describe_candidate(dets[i]))
         if len(dis) and np.min(np.linalg.norm(dis - D[i], axis=1)) <= match_m:
             sc.distractor_hits += 1
     sc.count_ok = sc.fp == 0 and sc.fn == 0
@@ -147,7 +187,8 @@ def summarize(scores: Sequence[FrameScore], range_bins: Sequence[float] = (0, 2,
     dict
         ``frames``, ``tp``, ``fp``, ``fn``, ``precision``, ``recall``, ``count_exact``
         (fraction of frames), ``distractor_frames`` (fraction of frames with a distractor
-        reported as a person), ``median_position_error_m``, and ``by_range``: one row per
+        reported as a person), ``median_position_error_m``, ``false_per_frame`` (false people
+        per frame), and ``by_range``: one row per
         distance bin with ``range_m`` [lo, hi], ``tp``, ``fn``, ``fp``, ``recall``,
         ``precision``.
     """
@@ -176,6 +217,7 @@ def summarize(scores: Sequence[FrameScore], range_bins: Sequence[float] = (0, 2,
         "count_exact": sum(s.count_ok for s in scores) / n if n else float("nan"),
         "distractor_frames": sum(s.distractor_hits > 0 for s in scores) / n if n else float("nan"),
         "median_position_error_m": float(np.median(errs)) if errs else float("nan"),
+        "false_per_frame": fp / n if n else float("nan"),
         "by_range": rows,
     }
 
@@ -258,3 +300,243 @@ def label_candidates(
             lab[i] = 1
             exp_c[i] = bool(e)
     return lab, exp_c
+
+
+# --------------------------------------------------------------------------------------------
+# real truth (uc3m-people layout): boxes in the image
+# --------------------------------------------------------------------------------------------
+def is_real_truth(truth: dict[str, Any]) -> bool:
+    """True for the real layout (image boxes, ``find``), False for studio truth (it has a ``floor``)."""
+    return "floor" not in truth
+
+
+def _project(p: ArrayLike, intrinsics: Any) -> tuple[float, float]:
+    """Pixel (u, v) of a camera-frame point (x right, y down, z forward)."""
+    x, y, z = (float(v) for v in np.asarray(p, float)[:3])
+    if not z > 0:
+        return float("nan"), float("nan")
+    return intrinsics.fx * x / z + intrinsics.cx, intrinsics.fy * y / z + intrinsics.cy
+
+
+def _in_box(uv: tuple[float, float], box: Sequence[float] | None, grow_px: float) -> bool:
+    if box is None:
+        return False
+    u0, v0, u1, v1 = (float(b) for b in box)
+    return u0 - grow_px <= uv[0] <= u1 + grow_px and v0 - grow_px <= uv[1] <= v1 + grow_px
+
+
+def describe_candidate(p: Person, intrinsics: Any = None) -> dict[str, Any]:
+    """The measurements of a detection or rejected candidate that tell people from things.
+
+    Returns
+    -------
+    dict
+        ``position_m`` (centroid, camera frame), ``uv`` (its pixel, when ``intrinsics`` are
+        given), ``height_m``, ``points`` (voxels), ``p`` (the classifier's probability, i.e. the
+        confidence), and from ``features`` when present: ``width_m``, ``depth_m``,
+        ``head_width_m``, ``shoulder_width_m``, ``head_ratio``, ``range_m`` (horizontal distance).
+    """
+    f = p.features or {}
+    d: dict[str, Any] = {
+        "position_m": [round(float(v), 3) for v in p.position_m],
+        "height_m": round(float(p.height_m), 3),
+        "points": int(p.points),
+        "p": round(float(p.confidence), 4),
+    }
+    if intrinsics is not None:
+        d["uv"] = [round(v, 1) for v in _project(p.position_m, intrinsics)]
+    for k in ("width_m", "depth_m", "head_width_m", "shoulder_width_m", "head_ratio", "range_m"):
+        if k in f:
+            d[k] = round(float(f[k]), 3)
+    return d
+
+
+def score_real_frame(
+    det: Sequence[Person] | Detection,
+    truth: dict[str, Any],
+    intrinsics: Any,
+    grow_px: float = 10.0,
+    name: str = "",
+) -> FrameScore:
+    """Score one frame against real truth (image boxes; the module docstring's rule).
+
+    Detections and people are matched one to one (Hungarian algorithm; people to find win
+    over people not to find, then the nearest box centre); each person to find left unmatched
+    is a miss, with its cause: the detector's status when it is not ``"ok"``, ``"rejected"``
+    when a rejected candidate lies in the box (its measurements are kept), else ``"no
+    candidate"``.
+
+    Parameters
+    ----------
+    det : Detection or list of Person
+        A :class:`Detection` also gives the status and the rejected candidates.
+    truth : dict
+        ``people`` (``box_px`` [u0, v0, u1, v1], ``find``), ``ignore_box_px`` ([u0, v0, u1, v1] or
+        None).
+    intrinsics : DepthIntrinsics
+        The frame's camera (projects positions into the image).
+    grow_px : float
+        Margin added to every person box, pixels.
+    name : str
+        The frame's name, kept in the score.
+    """
+    dets = det.people if isinstance(det, Detection) else list(det)
+    status = det.status if isinstance(det, Detection) else "ok"
+    rejected = det.rejected if isinstance(det, Detection) else []
+    people = truth.get("people", [])
+    find = [bool(t.get("find", True)) for t in people]
+    sc = FrameScore(expected=int(sum(find)), detected=len(dets), name=name, status=status)
+    uv = [_project(p.position_m, intrinsics) for p in dets]
+    matched_d: set[int] = set()
+    matched_t: set[int] = set()
+    if dets and people:
+        cost = np.full((len(dets), len(people)), 1e6)
+        for i, q in enumerate(uv):
+            for j, t in enumerate(people):
+                if _in_box(q, t["box_px"], grow_px):
+                    u0, v0, u1, v1 = t["box_px"]
+                    c = np.hypot(q[0] - (u0 + u1) / 2, q[1] - (v0 + v1) / 2) / 1e4
+                    cost[i, j] = c - (1.0 if find[j] else 0.0)
+        rows, cols = linear_sum_assignment(cost)
+        for i, j in zip(rows, cols):
+            if cost[i, j] < 1e5:
+                matched_d.add(int(i))
+                matched_t.add(int(j))
+                if find[j]:
+                    sc.tp += 1
+                    sc.tp_ranges.append(float(np.hypot(dets[i].position_m[0], dets[i].position_m[2])))
+    for j, t in enumerate(people):
+        if not find[j] or j in matched_t:
+            continue
+        sc.fn += 1
+        miss: dict[str, Any] = {"person": j, "cause": "no candidate"}
+        if status != "ok":
+            miss["cause"] = status
+        else:
+            on = [r for r in rejected if _in_box(_project(r.position_m, intrinsics), t["box_px"], grow_px)]
+            if on:
+                best = max(on, key=lambda r: r.confidence)
+                miss["cause"] = "rejected"
+                miss["candidate"] = describe_candidate(best, intrinsics)
+        sc.misses.append(miss)
+    ignore = truth.get("ignore_box_px")
+    for i, p in enumerate(dets):
+        if i in matched_d or _in_box(uv[i], ignore, 0.0):
+            continue
+        sc.fp += 1
+        sc.fp_ranges.append(float(np.hypot(p.position_m[0], p.position_m[2])))
+        sc.false_people.append(describe_candidate(p, intrinsics))
+    sc.count_ok = sc.fp == 0 and sc.fn == 0
+    return sc
+
+
+def scene_of(name: str) -> str:
+    """The scene of a real frame from its name: the prefix before the first ``-`` (``height``,
+    ``breast``), or the whole name for ``depth-*`` frames (each lab recording is a scene)."""
+    base = str(name).rstrip("/").split("/")[-1]
+    if base.startswith("depth-"):
+        return base
+    return base.split("-", 1)[0]
+
+
+def leave_one_scene_out(names: Sequence[str]) -> list[tuple[str, list[int], list[int]]]:
+    """Leave-one-scene-out splits of frames by :func:`scene_of`.
+
+    Returns
+    -------
+    list of (scene, train, test)
+        One split per scene (sorted by name): ``test`` the indices of that scene's frames,
+        ``train`` all the others.
+    """
+    scenes = [scene_of(n) for n in names]
+    out = []
+    for s in sorted(set(scenes)):
+        test = [i for i, x in enumerate(scenes) if x == s]
+        train = [i for i, x in enumerate(scenes) if x != s]
+        out.append((s, train, test))
+    return out
+
+
+def evaluate_inputs(
+    inputs: Sequence[str],
+    detector_kwargs: dict[str, Any] | None = None,
+    intrinsics: Any = None,
+    depth_scale: float | None = None,
+    progress: bool = False,
+) -> list[FrameScore]:
+    """Run :class:`PeopleDetector` on sample folders and score each against its ``truth.json``.
+
+    Parameters
+    ----------
+    inputs : sequence of str
+        Sample folders, or folders of them (studio or real layout, :func:`is_real_truth`).
+    detector_kwargs : dict, optional
+        :class:`PeopleDetector` arguments (``intrinsics`` is taken per frame).
+    intrinsics, depth_scale :
+        Override the samples' own (see :func:`pointloc.recordings.iter_frames`).
+    progress : bool
+        A tqdm bar on stderr.
+
+    Raises
+    ------
+    InputError
+        An input frame has no truth.
+    """
+    from ..errors import InputError
+    from ..recordings import count_frames, iter_frames
+    from .detector import PeopleDetector
+
+    kw = dict(detector_kwargs or {})
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=count_frames(inputs), unit="frame", file=sys.stderr, desc="people --truth", leave=False)
+    out = []
+    try:
+        for fr in iter_frames(inputs, intrinsics, depth_scale):
+            if not fr.truth:
+                raise InputError(f"{fr.source}: no truth.json to score against (--truth wants sample folders)")
+            det = PeopleDetector(**{**kw, "intrinsics": fr.intrinsics})
+            res = det.detect(fr.depth, fr.color) if fr.depth is not None else det.detect_points(fr.points, fr.color)
+            name = Path(fr.source).name
+            if is_real_truth(fr.truth):
+                out.append(score_real_frame(res, fr.truth, fr.intrinsics, name=name))
+            else:
+                sc = score_frame(res, fr.truth)
+                sc.name, sc.status = name, res.status
+                sc.misses = [{"person": m["id"], "cause": m["cause"]} for m in explain_misses(res, fr.truth)]
+                out.append(sc)
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    return out
+
+
+def report_lines(scores: Sequence[FrameScore]) -> list[str]:
+    """What ``pointloc people --truth`` prints: the totals, false people per frame, the misses."""
+    s = summarize(scores)
+    found = s["tp"]
+    expected = found + s["fn"]
+    lines = [
+        f"{s['frames']} frames: found {found} of {expected} people to find (recall {s['recall']:.3f}), "
+        f"{s['fp']} false people (precision {s['precision']:.3f}, {s['false_per_frame']:.2f} false people a frame)",
+    ]
+    bad = [sc for sc in scores if sc.status != "ok"]
+    if bad:
+        lines.append(f"status not ok on {len(bad)} frames: " + ", ".join(f"{sc.name} ({sc.status})" for sc in bad))
+    for sc in scores:
+        for f in sc.false_people:
+            extra = "".join(f", {k[:-2].replace('_', ' ')} {f[k]:.2f} m" for k in ("width_m", "head_width_m", "range_m")
+                            if k in f)
+            lines.append(f"false person: {sc.name}: {f['height_m']:.2f} m tall{extra}, {f['points']} voxels, p {f['p']:.2f}")
+    for sc in scores:
+        for m in sc.misses:
+            why = m["cause"]
+            c = m.get("candidate")
+            if c is not None:
+                why += f" (p {c['p']:.2f}, {c['height_m']:.2f} m tall, {c['points']} voxels)"
+            lines.append(f"miss: {sc.name}: person {m['person']}: {why}")
+    return lines
