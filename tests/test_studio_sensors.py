@@ -13,12 +13,13 @@ from pointloc.studio.sensors import (
     D435,
     DEFAULT_WEBCAM_DIST,
     Kinect1,
+    KinectV1,
     capture_depth,
     capture_stereo,
     place_rig,
     webcam_rig,
 )
-from pointloc.transforms import Transform
+from pointloc.transforms import Transform, rotation_y
 
 
 def epipolar_distances(F: np.ndarray, xl: np.ndarray, xr: np.ndarray) -> np.ndarray:
@@ -175,6 +176,59 @@ def test_kinect1_disparity_is_quantised_to_eighth_pixel():
     levels = np.unique(depth[depth > 0])
     assert 3 <= len(levels) <= 12  # a handful of 3 cm steps at 3 m
     assert abs(z.std() / sensor.depth_sigma(3.0) - 1) < 0.2
+
+
+@pytest.mark.parametrize("z", [1.0, 2.5, 4.0])
+def test_kinect_v1_depth_steps_grow_with_z_squared(z):
+    """A wall at z: every reported depth is a disparity level f b / (k s), and neighbouring
+    levels are depth_step(z) apart: f b / (d - s) - f b / d, d = f b / z, i.e. about
+    z^2 s / (f b) (2.4 cm at 2.5 m with s = 1/6 px, f = 525 px, b = 75 mm)."""
+    sensor = KinectV1(width=160, height=120, cx=79.5, cy=59.5, disparity_sigma_px=0.3)
+    s, fb = sensor.subpixel_step_px, sensor.fx * sensor.baseline_m
+    assert s == pytest.approx(1 / 6) and fb == pytest.approx(39.375)
+    depth, _, _ = capture_depth(_wall_scene(z), sensor, Transform.identity(), seed=3, with_color=False)
+    zs = np.unique(depth[depth > 0]).astype(float) * sensor.depth_scale
+    assert len(zs) >= 4  # the noise (0.3 px) spreads the wall over several levels
+    k = fb / zs / s
+    # off a level by no more than the 1 mm rounding of the stored depth allows (0.5 mm in depth)
+    assert np.all(np.abs(k - np.round(k)) <= (0.5e-3 + 1e-6) * fb / (zs ** 2 * s))
+    gaps = np.diff(zs)
+    mid = 0.5 * (zs[1:] + zs[:-1])
+    # each gap between neighbouring levels is the formula's step at that depth (1 mm units)
+    d = fb / zs[:-1]
+    np.testing.assert_allclose(gaps, fb / (d - s) - fb / d, atol=1.01e-3)
+    near = np.argmin(np.abs(mid - z))
+    assert gaps[near] == pytest.approx(float(sensor.depth_step(z)), rel=0.15, abs=1.5e-3)
+    assert float(sensor.depth_step(z)) == pytest.approx(z ** 2 * s / fb, rel=0.11)
+    if z == 2.5:
+        assert 0.022 < float(sensor.depth_step(2.5)) < 0.027  # "about 2.5 cm at 2.5 m"
+
+
+def test_kinect_v1_holes_on_dark_and_shiny_surfaces_only():
+    """Three panels side by side at 2 m (grey matte, black matte facing the camera, grey glossy),
+    the side ones turned about 50 degrees: the matte grey one keeps its depth, the black and the
+    glossy ones lose patches; Kinect1 loses neither."""
+    def scene():
+        mats = [Material((0.6, 0.6, 0.6)), Material((0.03, 0.03, 0.03)), Material((0.6, 0.6, 0.6), specular=0.8)]
+        objs = [Plane((0.6, 1.2), material=m, pose=Transform(rotation_y(0.9 * (i - 1)), [0.75 * (i - 1), 0.0, 2.0]),
+                      id=i) for i, m in enumerate(mats)]
+        return Scene(objs, light=Light(direction=(0, 0, 1.0), intensity=0.5, ambient=0.4))
+
+    kw = dict(width=160, height=120, cx=79.5, cy=59.5, fx=80.0, fy=80.0)
+    for sensor, expect in ((KinectV1(**kw), True), (Kinect1(**kw), False)):
+        depth, _, r = capture_depth(scene(), sensor, Transform.identity(), seed=5, with_color=False)
+        lost = {}
+        for i in range(3):
+            m = (r.object_id == i)
+            m &= cv2.erode(m.astype(np.uint8), np.ones((9, 9), np.uint8)).astype(bool)  # away from the edges
+            lost[i] = float(np.mean(depth[m] == 0))
+        assert lost[0] < 0.02, (sensor.name, lost)
+        if expect:
+            assert lost[1] > 0.3 and lost[2] > 0.2, lost
+        else:
+            assert lost[1] < 0.02 and lost[2] < 0.02, lost
+    # the D435 and Kinect1 models have the material holes off
+    assert D435().dark_hole_prob == 0 and Kinect1().shiny_hole_prob == 0
 
 
 # --- scenes ----------------------------------------------------------------------------------

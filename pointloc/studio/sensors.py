@@ -15,7 +15,9 @@
   (occluded, or outside its field of view: the invalid band along the left image edge), at
   strong depth discontinuities, on grazing surfaces, outside ``[min_range_m, max_range_m]``
   and, increasingly, at long range. The depth error therefore grows as ``Z**2``:
-  :meth:`DepthSensor.depth_sigma`.
+  :meth:`DepthSensor.depth_sigma`, and so do the steps between the depths it can report
+  (:meth:`DepthSensor.depth_step`). :class:`KinectV1` is the Kinect v1 of real records:
+  coarser steps (2.4 cm at 2.5 m) and holes on dark and shiny surfaces too.
 
 Notebook: ``notebooks/00-studio.ipynb``; docs: ``docs/chapters/00-studio.md``.
 """
@@ -41,6 +43,7 @@ __all__ = [
     "DepthSensor",
     "D435",
     "Kinect1",
+    "KinectV1",
     "capture_depth",
 ]
 
@@ -278,6 +281,19 @@ class DepthSensor:
         Probability of a hole at ``max_range_m`` (rising linearly from ``0.6 * max_range_m``).
     color_noise_sigma : float
         Read noise of the aligned colour image, grey levels.
+    dark_albedo : float
+        Surfaces whose base albedo (mean of the material's colour) is below this lose depth
+        (0: off): the projected pattern is too faint on them. The chance of a hole rises
+        linearly from 0 at ``dark_albedo`` to ``dark_hole_prob`` at albedo 0.
+    dark_hole_prob : float
+    shiny_specular : float
+        Materials with ``specular`` at least this (and > 0) reflect the pattern away: holes
+        with a chance rising from 0 on a surface facing the camera to ``shiny_hole_prob`` at
+        45 degrees of incidence and beyond (0: off).
+    shiny_hole_prob : float
+    hole_blob_px : float
+        Spatial correlation (Gaussian sigma, pixels) of those material holes: they come in
+        patches, not single pixels.
     """
 
     name: str = "depth"
@@ -301,6 +317,11 @@ class DepthSensor:
     grazing_cos: float = 0.12
     far_dropout: float = 0.5
     color_noise_sigma: float = 1.5
+    dark_albedo: float = 0.0
+    dark_hole_prob: float = 0.0
+    shiny_specular: float = 0.0
+    shiny_hole_prob: float = 0.0
+    hole_blob_px: float = 2.0
 
     def __post_init__(self) -> None:
         if not (self.fx > 0 and self.fy > 0 and self.baseline_m > 0 and self.depth_scale > 0):
@@ -335,6 +356,19 @@ class DepthSensor:
         z = np.asarray(z, dtype=np.float64)
         sd = np.sqrt(self.disparity_sigma_px ** 2 + self.subpixel_step_px ** 2 / 12.0)
         return np.sqrt((z ** 2 * sd / self.fb) ** 2 + self.depth_scale ** 2 / 12.0)
+
+    def depth_step(self, z: ArrayLike) -> NDArray[np.float64]:
+        """Spacing (m) of the depths the sensor can report near true depth ``z`` (m).
+
+        Disparity comes in steps of ``s = subpixel_step_px``, so the reported depths are
+        ``f b / (k s)``; at ``z`` the gap between neighbouring levels (the level at ``z`` and
+        the next one farther) is ``f b / (d - s) - f b / d`` with ``d = f b / z``, i.e. about
+        ``z^2 s / (f b)``: the steps grow with ``z^2``.
+        """
+        z = np.asarray(z, dtype=np.float64)
+        s = self.subpixel_step_px
+        d = self.fb / z
+        return self.fb / (d - s) - self.fb / d
 
     def second_view_in_camera(self) -> NDArray[np.float64]:
         """Centre (3,) of the second view (IR imager / projector) in the depth camera frame."""
@@ -377,6 +411,56 @@ class Kinect1(DepthSensor):
     grazing_cos: float = 0.15
     far_dropout: float = 0.3
     color_noise_sigma: float = 2.0
+
+
+@dataclass(frozen=True)
+class KinectV1(Kinect1):
+    """The Kinect v1 as real records show it (the ``uc3m-people`` and PCL frames): the geometry
+    of :class:`Kinect1` with coarser disparity steps, 1/6 px (depth steps of
+    ``z^2 / 6 / (f b)``: 0.4 cm at 1 m, 2.4 cm at 2.5 m, 6.1 cm at 4 m; see
+    :meth:`DepthSensor.depth_step`), stronger holes at depth edges, and holes on dark
+    (albedo below 0.12) and shiny (specular 0.4 or more) surfaces, such as black lacquered
+    furniture, dark coats and screens.
+
+    :class:`Kinect1` (the ideal 1/8 px device, no material holes) renders as it always did.
+    """
+
+    name: str = "KinectV1"
+    subpixel_step_px: float = 1.0 / 6.0
+    edge_jump_px: float = 1.5
+    edge_hole_prob: float = 0.85
+    dark_albedo: float = 0.12
+    dark_hole_prob: float = 0.7
+    shiny_specular: float = 0.4
+    shiny_hole_prob: float = 0.8
+    hole_blob_px: float = 2.0
+
+
+def _material_holes(scene: Scene, sensor: DepthSensor, r: Render, cosi: NDArray[np.float64],
+                    valid: NDArray[np.bool_], seed: int) -> NDArray[np.bool_]:
+    """Patchy holes on dark and shiny surfaces (:class:`DepthSensor` ``dark_*``, ``shiny_*``)."""
+    from scipy.special import ndtr
+
+    oid = r.object_id
+    ids = np.unique(oid[valid])
+    albedo = np.ones(int(ids.max()) + 1 if ids.size else 1)
+    spec = np.zeros_like(albedo)
+    for o in scene.objects:
+        if 0 <= o.id < albedo.size:
+            albedo[o.id] = float(np.mean(o.material.color))
+            spec[o.id] = float(o.material.specular)
+    k = np.where(valid, oid, 0)
+    p = np.zeros(oid.shape, np.float64)
+    if sensor.dark_albedo > 0 and sensor.dark_hole_prob > 0:
+        a = albedo[k]
+        p = np.maximum(p, sensor.dark_hole_prob * np.clip((sensor.dark_albedo - a) / sensor.dark_albedo, 0.0, 1.0))
+    if sensor.shiny_specular > 0 and sensor.shiny_hole_prob > 0:
+        shiny = spec[k] >= sensor.shiny_specular
+        turned = np.clip((1.0 - cosi) / (1.0 - np.cos(np.radians(45.0))), 0.0, 1.0)
+        p = np.maximum(p, np.where(shiny, sensor.shiny_hole_prob * turned, 0.0))
+    # a correlated Gaussian field thresholded at the hole chance: patches, with that chance per pixel
+    u = ndtr(_correlated_noise(oid.shape, sensor.hole_blob_px, np.random.default_rng([seed, 577])).astype(np.float64))
+    return valid & (u < p)
 
 
 def _correlated_noise(shape: tuple[int, int], sigma_px: float, rng: np.random.Generator) -> NDArray[np.float32]:
@@ -472,6 +556,8 @@ def capture_depth(scene: Scene, sensor: DepthSensor, world2cam: Transform, seed:
     rays /= np.linalg.norm(rays, axis=2, keepdims=True)
     cosi = np.abs(np.einsum("hwc,hwc->hw", rays, r.normal.astype(np.float64)))
     holes |= valid & (cosi < sensor.grazing_cos)
+    if sensor.dark_hole_prob > 0 or sensor.shiny_hole_prob > 0:
+        holes |= _material_holes(scene, sensor, r, cosi, valid, seed)
     # occlusion from the second view
     idx = np.flatnonzero(valid & ~holes)
     if idx.size:
