@@ -249,3 +249,85 @@ def test_kinect1_frame():
     assert s.truth["sensor"] == "kinect1"
     # nothing is measured beyond the Kinect's range
     assert np.nanmax(s.depth) <= s.truth["max_range_m"] + 0.01
+
+
+# --- the cluttered variant (issue 15) -----------------------------------------------------------
+def small_kinect(scale: float) -> sensors.KinectV1:
+    """The real-records Kinect v1 with its 640x480 field of view at ``scale`` times the pixels per axis."""
+    w, h = int(640 * scale), int(480 * scale)
+    f = 525.0 * scale
+    return sensors.KinectV1(width=w, height=h, fx=f, fy=f, cx=(w - 1) / 2, cy=(h - 1) / 2)
+
+
+@pytest.fixture(scope="module")
+def cluttered():
+    from pointloc.studio.scenes import clutter
+
+    frames = [people.render_frame(seed, clutter=True, sensor=small_kinect(0.5), with_color=False)
+              for seed in (1, 4, 7, 8)]
+    return frames, clutter.CLUTTER_LABELS
+
+
+def test_clutter_objects_truth(cluttered):
+    """Every clutter object is a truth distractor; its visible points never rise above its truth
+    height and reach it when it is in full view; the robot is 1.25-1.35 m tall."""
+    frames, labels = cluttered
+    seen = set()
+    for s, r in frames:
+        assert s.truth["clutter"] is True and s.name.startswith("people-clutter-")
+        assert not [d for d in s.truth["distractors"] if d["label"] not in labels]
+        nrm, d0 = np.asarray(s.truth["floor"][:3]), s.truth["floor"][3]
+        for d in s.truth["distractors"]:
+            P = person_points(r, d["object_ids"])
+            # plants and coat racks are the plain family's (its coat rack's truth height leaves
+            # out the 3 cm finial ball; the bundled data keep that truth)
+            if len(P) < 30 or d["label"] in ("plant", "coat_rack"):
+                continue
+            seen.add(d["label"])
+            top = float((P @ nrm + d0).max())
+            assert top <= d["height_m"] + 0.01, d
+            if d["visible_fraction"] > 0.97 and d["box_px"][1] > 0:  # all of it in view
+                assert top >= d["height_m"] - 0.04, d
+            if d["label"] == "robot":
+                assert 1.25 <= d["height_m"] <= 1.35
+    assert len(seen) >= 5, seen  # the four frames show most of the six new kinds
+
+
+def test_clutter_people_against_walls_and_in_range(cluttered):
+    frames, _ = cluttered
+    places = []
+    for s, _ in frames:
+        walls = s.truth["room"]["walls_world_m"]
+        for p in s.truth["people"]:
+            places.append(p["placement"])
+            if p["placement"] == "free":
+                continue
+            assert 0.5 - 1e-6 <= p["ground_distance_m"] <= 5.0 + 1e-6
+            if p["placement"] == "wall":
+                x, _, z = p["floor_position_world_m"]
+                gap = min(x - walls["x0"], walls["x1"] - x, walls["z1"] - z)
+                # the back 2 to 12 cm from the wall (the foot point is half the torso in front)
+                assert p["torso_depth_m"] / 2 + 0.02 - 1e-3 <= gap <= p["torso_depth_m"] / 2 + 0.12 + 1e-3, p
+    assert places.count("wall") >= 3 and places.count("furniture") >= 2
+
+
+def test_clutter_is_seeded_and_leaves_plain_frames_alone():
+    a = people.generate(7, clutter=True, sensor=small_kinect(0.25), with_color=False)
+    b = people.generate(7, clutter=True, sensor=small_kinect(0.25), with_color=False)
+    assert np.array_equal(np.isnan(a.depth), np.isnan(b.depth)) and np.nanmax(np.abs(a.depth - b.depth)) == 0
+    assert json.dumps(a.truth) == json.dumps(b.truth)
+    plain = people.generate(7, sensor=SMALL, with_color=False)
+    again = people.generate(7, sensor=SMALL, with_color=False, clutter=False)
+    assert json.dumps(plain.truth) == json.dumps(again.truth) and "clutter" not in plain.truth
+    assert all("placement" not in p for p in plain.truth["people"])
+    with pytest.raises(InputError):
+        people.generate(7, clutter="yes")
+
+
+def test_kinect1_real_sensor_name():
+    s = people.generate(3, n_people=1, distractors=[], sensor="kinect1-real", with_color=False)
+    assert s.truth["sensor"] == "kinect1-real" and s.intrinsics.fx == pytest.approx(525.0)
+    z = s.depth[np.isfinite(s.depth)]
+    # every depth is a 1/6 px disparity level (to the 1 mm of the stored frame)
+    k = 525.0 * 0.075 / z * 6
+    assert np.all(np.abs(k - np.round(k)) <= (0.5e-3 + 1e-5) * 525.0 * 0.075 * 6 / z ** 2)

@@ -418,16 +418,18 @@ class KinectV1(Kinect1):
     """The Kinect v1 as real records show it (the ``uc3m-people`` and PCL frames): the geometry
     of :class:`Kinect1` with coarser disparity steps, 1/6 px (depth steps of
     ``z^2 / 6 / (f b)``: 0.4 cm at 1 m, 2.4 cm at 2.5 m, 6.1 cm at 4 m; see
-    :meth:`DepthSensor.depth_step`), stronger holes at depth edges, and holes on dark
-    (albedo below 0.12) and shiny (specular 0.4 or more) surfaces, such as black lacquered
-    furniture, dark coats and screens.
+    :meth:`DepthSensor.depth_step`), depth up to 6.5 m (OpenNI reports that far; the real
+    frames reach 6.4 m), more holes at depth edges, and holes on dark (albedo below 0.12) and
+    shiny (specular 0.4 or more) surfaces, such as black lacquered furniture, dark coats and
+    screens.
 
     :class:`Kinect1` (the ideal 1/8 px device, no material holes) renders as it always did.
     """
 
     name: str = "KinectV1"
     subpixel_step_px: float = 1.0 / 6.0
-    edge_jump_px: float = 1.5
+    max_range_m: float = 6.5
+    far_dropout: float = 0.2
     edge_hole_prob: float = 0.85
     dark_albedo: float = 0.12
     dark_hole_prob: float = 0.7

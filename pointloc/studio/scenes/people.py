@@ -4,13 +4,15 @@ Chapter 0 (``docs/chapters/00-studio.md``, section "People scene"), used by chap
 detection, ``notebooks/06-human-detection.ipynb``) and shown in ``notebooks/00-studio.ipynb``.
 
 A scene is a room or a corridor (floor, walls, ceiling, furniture) seen by a depth sensor
-(``"d435"`` or ``"kinect1"`` of :mod:`pointloc.studio.sensors`) mounted 1.0 to 1.5 m above the
+(``"d435"``, ``"kinect1"`` or ``"kinect1-real"`` of :mod:`pointloc.studio.sensors`) mounted 1.0 to 1.5 m above the
 floor and tilted down a little. It holds 0 to 8 articulated people (head, hair, neck, shoulder
 girdle, chest, pelvis, upper/lower arms, hands, thighs, shins and feet built from ellipsoids,
 capsules and boxes, 1.5 to 1.95 m tall with anthropometric proportions), standing or walking,
 alone or in groups close enough to touch, at 1 to 6.5 m (some beyond a 6 m depth cut-off), and
 human-sized things that are NOT people (coat rack with a coat, pillar, door frame, cabinet,
-chair, plant, tall cardboard box).
+chair, plant, tall cardboard box). ``clutter=True`` gives the cluttered variant of
+:mod:`pointloc.studio.scenes.clutter` (bookshelves, coats on hooks, office chairs, lamps, a
+robot, people against walls and beside furniture).
 
 Sequences: ``generate(seed, sequence=q, frame=f)`` for ``f = 0, 1, 2 ...`` is a 30 fps video of
 one scene. Everything but the people is static (the camera too, unless ``camera_motion`` asks
@@ -63,7 +65,7 @@ PERSON_PART_LABELS: tuple[str, ...] = (
     "foot_l", "foot_r",
 )
 
-_SENSORS = ("d435", "kinect1")
+_SENSORS = ("d435", "kinect1", "kinect1-real")
 _ROOMS = ("room", "corridor")
 _CAMERA_MOTIONS = (None, "bump", "sweep")
 
@@ -1232,6 +1234,8 @@ def _sensor(sensor: Any) -> Any:
         return sensors.D435()
     if sensor == "kinect1":
         return sensors.Kinect1()
+    if sensor == "kinect1-real":
+        return sensors.KinectV1()
     raise InputError(f"sensor must be one of {', '.join(_SENSORS)}, got {sensor!r}")
 
 
@@ -1250,6 +1254,7 @@ def render_frame(
     room_size_m: tuple[float, float] | None = None,
     walk_prob: float = 0.5,
     with_color: bool = True,
+    clutter: bool = False,
 ) -> tuple[DepthSample, rd.Render]:
     """Generate one frame like :func:`generate` and also return the noise-free render.
 
@@ -1296,6 +1301,8 @@ def render_frame(
         if not (1.8 <= room_size[0] <= 20.0 and 7.0 <= room_size[1] <= 40.0):
             raise InputError(f"room_size_m needs width 1.8..20 m and depth 7..40 m, got {room_size_m!r}")
     sens = _sensor(sensor)
+    if not isinstance(clutter, (bool, np.bool_)):
+        raise InputError(f"clutter must be True or False, got {clutter!r}")
     intr = sens.intrinsics()
     camera = intr.to_camera()
     hfov = 2 * math.atan2(intr.width / 2, intr.fx)
@@ -1303,8 +1310,20 @@ def render_frame(
     key = [int(seed)] if sequence is None else [int(seed), 7919, int(sequence)]
     rng = np.random.default_rng(key)
     ids = _Ids()
+    clutter_rng = None
+    if clutter:  # the cluttered variant: its own stream, a smaller room, a camera 0.5-1.5 m high
+        from .clutter import add_clutter, clutter_room
+
+        clutter_rng = np.random.default_rng(key + [41])
+        size_c, h_c, tilt_c, n_c = clutter_room(clutter_rng)
+        room_size = room_size if room_size is not None else size_c
+        camera_height_m = camera_height_m if camera_height_m is not None else h_c
+        camera_tilt_deg = camera_tilt_deg if camera_tilt_deg is not None else tilt_c
+        n_people = n_c if n_people is None else n_people
+        distractors = [] if distractors is None else distractors
     L = _layout(rng, room, None if n_people is None else int(n_people), distractors, hfov,
                 camera_height_m, camera_tilt_deg, ids, room_size, float(walk_prob))
+    extra = add_clutter(clutter_rng, L, ids, hfov) if clutter_rng is not None else {}
     light_rng = np.random.default_rng(key + [17])
     light = rd.Light(direction=(float(light_rng.uniform(-0.4, 0.4)), 1.0, float(light_rng.uniform(-0.3, 0.6))),
                      intensity=float(light_rng.uniform(0.55, 0.75)), ambient=float(light_rng.uniform(0.25, 0.4)))
@@ -1412,6 +1431,10 @@ def render_frame(
             "ground_distance_m": _r(math.hypot(info["foot_xz"][0] - L.cam_x, info["foot_xz"][1] - L.cam_z), 4),
             "in_range": bool(centroid[2] <= max_range),
         })
+        if clutter:
+            people_truth[-1]["placement"] = extra.get(spec.index, {}).get("placement", "free")
+            if spec.index in extra:
+                people_truth[-1]["arms"] = extra[spec.index]["arms"]
 
     dis_truth = []
     furn_truth = []
@@ -1459,7 +1482,10 @@ def render_frame(
                   "velocity_m_s": "m/s, camera frame", "heading_deg": "deg, 0 = facing away from the camera",
                   "floor": "a x + b y + c z + d = 0, camera frame, unit normal up, d = camera height"},
     }
-    name = f"people-{seed}" + ("" if sequence is None else f"-s{sequence}-f{frame:04d}")
+    if clutter:
+        truth["clutter"] = True
+        truth["room"]["walls_world_m"] = {"x0": _r(L.room.x0, 4), "x1": _r(L.room.x1, 4), "z1": _r(L.room.z1, 4)}
+    name = f"people-{'clutter-' if clutter else ''}{seed}" + ("" if sequence is None else f"-s{sequence}-f{frame:04d}")
     return DepthSample(name, None, depth, color, intr, truth), ren
 
 
@@ -1478,6 +1504,7 @@ def generate(
     room_size_m: tuple[float, float] | None = None,
     walk_prob: float = 0.5,
     with_color: bool = True,
+    clutter: bool = False,
 ) -> DepthSample:
     """Generate one depth frame of a room or corridor with people and person-sized distractors.
 
@@ -1493,9 +1520,11 @@ def generate(
         ``[]`` for none.
     room : {"room", "corridor"}
         A 5-8 m wide, 7.5-10 m deep room, or a 1.9-3 m wide, 14-25 m long corridor.
-    sensor : {"d435", "kinect1"} or pointloc.studio.sensors.DepthSensor
-        Depth sensor model of :mod:`pointloc.studio.sensors` (D435 640x480, Kinect v1 640x480),
-        or a customised sensor instance (e.g. a smaller frame for quick tests).
+    sensor : {"d435", "kinect1", "kinect1-real"} or pointloc.studio.sensors.DepthSensor
+        Depth sensor model of :mod:`pointloc.studio.sensors` (D435 640x480, Kinect v1 640x480,
+        ``"kinect1-real"`` the Kinect v1 of real records, :class:`~pointloc.studio.sensors.KinectV1`:
+        coarse depth steps, holes on dark and shiny surfaces), or a customised sensor instance
+        (e.g. a smaller frame for quick tests).
     sequence : int or None
         Sequence id: with the same ``seed`` and ``sequence``, frames share the layout and the
         people walk on (a 30 fps video). None: a single frame seeded by ``seed`` alone.
@@ -1518,6 +1547,18 @@ def generate(
         Probability that a person (or a group of two) walks rather than stands.
     with_color : bool
         Also return the aligned colour image.
+    clutter : bool
+        The cluttered variant (:mod:`pointloc.studio.scenes.clutter`): a 3.2-6 x 3.5-6.5 m room
+        (unless ``room_size_m``), a camera 0.5-1.5 m high (unless ``camera_height_m``; below
+        0.9 m it looks up to 12 degrees up, unless ``camera_tilt_deg``), 0 to 2
+        people placed as usual (unless ``n_people``), no other distractors (unless given), 4 to 8
+        clutter objects (bookshelves full of books, plants, coats on hooks and racks, office
+        chairs, cabinets, standing lamps, a cone-shaped robot: truth ``distractors``) and 1 to 3
+        more people standing against a wall or beside the clutter at 0.5-5 m (truth
+        ``placement`` ``"wall"`` / ``"furniture"``, the others ``"free"``; ``arms`` may be
+        ``"raised"`` or ``"pointing"``); truth ``clutter`` is True, ``room`` also has
+        ``walls_world_m`` (side walls ``x0``, ``x1`` and back wall ``z1``, world frame) and the
+        name is ``people-clutter-<seed>``. False (default) gives the frames the family always gave.
 
     Returns
     -------
@@ -1557,7 +1598,7 @@ def generate(
                              sequence=sequence, frame=frame, camera_height_m=camera_height_m,
                              camera_tilt_deg=camera_tilt_deg, camera_motion=camera_motion,
                              camera_bump_frame=camera_bump_frame, room_size_m=room_size_m,
-                             walk_prob=walk_prob, with_color=with_color)
+                             walk_prob=walk_prob, with_color=with_color, clutter=clutter)
     return sample
 
 
