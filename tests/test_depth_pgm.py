@@ -106,3 +106,16 @@ def test_cli_bad_pgm_exits_2(tmp_path, capsys):
     assert main(["people", str(f), "--intrinsics", "525,525,319.5,239.5", "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert "broken.pgm" in err and "truncated" in err and "Traceback" not in err
+
+
+def test_png_in_another_depth_scale_real_tum_frame(shared_data, capsys):
+    """The TUM RGB-D frame stores depth in 1/5000 m: with --depth-scale 0.0002 its office lies
+    1.5 to 8.5 m away (millimetres would put it within 1.7 m), and the chain reports nobody."""
+    f = shared_data / "depth-no-people" / "TUM_depth.png"
+    fr = read_depth_frame(f, (525.0, 525.0, 319.5, 239.5), 0.0002)
+    z = fr.depth[np.isfinite(fr.depth)]
+    assert 1.0 < np.percentile(z, 1) and np.percentile(z, 99) < 9.0 and 1.5 < np.median(z) < 5.0
+    assert main(["people", str(f), "--intrinsics", "525,525,319.5,239.5", "--depth-scale", "0.0002", "--json",
+                 "--no-progress"]) == 0
+    d = json.loads(capsys.readouterr().out.splitlines()[0])
+    assert d["status"] == "ok" and d["count"] == 0

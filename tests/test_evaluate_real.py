@@ -11,6 +11,7 @@ from pointloc.humans import Detection, Person
 from pointloc.humans.evaluate import (
     evaluate_inputs,
     is_real_truth,
+    label_real_candidates,
     leave_one_scene_out,
     report_lines,
     scene_of,
@@ -70,6 +71,25 @@ def test_real_rule_boxes_grown_by_10_px_find_and_ignore():
     assert lines[0].startswith("3 frames: found 2 of 5 people to find")
     assert sum(x.startswith("false person: f:") for x in lines) == 2
     assert "miss: f: person 2: rejected (p 0.20" in "\n".join(lines)
+
+
+def _tall(u: float, v: float, h: float) -> Person:
+    p = _at_pixel(u, v)
+    p.height_m = h
+    return p
+
+
+def test_real_candidate_labels():
+    """The person's own candidate (height nearest the measured one) is 1, the wall behind them
+    in the same box 0, a duplicate of their height -1, bent people and the ignore box -1."""
+    truth = {"people": [{"box_px": [100, 50, 200, 400], "find": True, "height_m": 1.52},
+                        {"box_px": [300, 50, 380, 300], "find": False, "height_m": 1.52}],
+             "ignore_box_px": [560, 0, 640, 480]}
+    c = [_tall(150, 200, 1.55), _tall(160, 150, 2.12), _tall(140, 250, 1.45), _tall(340, 150, 1.3),
+         _tall(600, 100, 1.6), _tall(450, 200, 1.6)]
+    assert label_real_candidates(c, truth, K).tolist() == [1, 0, -1, -1, -1, 0]
+    # nobody of the measured height in the box: no positive
+    assert label_real_candidates([_tall(150, 200, 1.9)], truth, K).tolist() == [0]
 
 
 def test_scenes_and_leave_one_scene_out():

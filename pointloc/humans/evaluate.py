@@ -41,6 +41,7 @@ __all__ = [
     "label_candidates",
     "is_real_truth",
     "score_real_frame",
+    "label_real_candidates",
     "describe_candidate",
     "scene_of",
     "leave_one_scene_out",
@@ -428,6 +429,53 @@ def score_real_frame(
         sc.false_people.append(describe_candidate(p, intrinsics))
     sc.count_ok = sc.fp == 0 and sc.fn == 0
     return sc
+
+
+def label_real_candidates(
+    candidates: Sequence[Person], truth: dict[str, Any], intrinsics: Any, grow_px: float = 10.0,
+    height_tol_m: float = 0.15,
+) -> NDArray[np.int64]:
+    """Training labels of a real frame's candidates (accepted and rejected) from image-box truth.
+
+    A person to find marks, among the candidates whose position projects into their box (grown
+    by ``grow_px``), the one whose height is nearest their measured ``height_m`` (when within
+    ``height_tol_m``; without ``height_m``, the one nearest the box centre): label 1. The other
+    candidates in that box are 0 when their height differs by more than ``height_tol_m`` (the
+    wall or furniture behind the person), else -1 (a second piece of the same person). Candidates
+    on people not to find (``find`` false) or in ``ignore_box_px`` are -1; all others 0.
+
+    Returns
+    -------
+    (N,) int64
+        1 person, 0 not a person, -1 neither (leave out of training and scoring).
+    """
+    n = len(candidates)
+    lab = np.zeros(n, np.int64)
+    uv = [_project(c.position_m, intrinsics) for c in candidates]
+    ignore = truth.get("ignore_box_px")
+    for i in range(n):
+        if _in_box(uv[i], ignore, 0.0):
+            lab[i] = -1
+    for t in truth.get("people", []):
+        inside = [i for i in range(n) if _in_box(uv[i], t["box_px"], grow_px)]
+        if not inside:
+            continue
+        if not t.get("find", True):
+            lab[inside] = -1
+            continue
+        h = t.get("height_m")
+        if h is None:
+            u0, v0, u1, v1 = t["box_px"]
+            best = min(inside, key=lambda i: np.hypot(uv[i][0] - (u0 + u1) / 2, uv[i][1] - (v0 + v1) / 2))
+            lab[best] = 1
+            continue
+        dh = {i: abs(float(candidates[i].height_m) - float(h)) for i in inside}
+        best = min(inside, key=lambda i: dh[i])
+        for i in inside:
+            if lab[i] == 1:
+                continue
+            lab[i] = 1 if (i == best and dh[i] <= height_tol_m) else (0 if dh[i] > height_tol_m else -1)
+    return lab
 
 
 def scene_of(name: str) -> str:
