@@ -133,6 +133,9 @@ def test_truth_needs_truth_files(tmp_path, repo_root, capsys):
     shutil.copy(repo_root / "data" / "people-d435" / "0010" / "depth.png", tmp_path / "d.png")
     assert main(["people", str(tmp_path / "d.png"), "--truth", "--intrinsics", "383,383,319.5,239.5", "--no-progress"]) == 2
     assert "no truth.json" in capsys.readouterr().err
+    sample = str(repo_root / "data" / "people-d435" / "0010")
+    assert main(["people", sample, "--truth", "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    assert "--out" in capsys.readouterr().err and not (tmp_path / "o").exists()
 
 
 def test_uc3m_people_real_truth(shared_data, capsys):

@@ -133,6 +133,10 @@ def _score(args: argparse.Namespace, kw: dict[str, Any], intr: Any) -> int:
 
     from ..humans.evaluate import evaluate_inputs, report_lines, summarize
 
+    other = [o for o, on in (("--out", args.out), ("--track", args.track), ("--repeat", args.repeat > 1),
+                             ("--scheduler", args.scheduler)) if on]
+    if other:
+        raise InputError(f"--truth scores sample folders one by one; it does not take {', '.join(other)}")
     scores = evaluate_inputs(args.inputs, kw, intr, args.depth_scale, progress=not args.no_progress)
     if args.json:
         print(json.dumps({"summary": summarize(scores), "frames": [asdict(s) for s in scores]}))
