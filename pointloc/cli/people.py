@@ -5,9 +5,9 @@
     pointloc people INPUT... [--intrinsics fx,fy,cx,cy] [--depth-scale S] [--floor a,b,c,d]
                     [--repeat N] [--json] [--out DIR] [--scheduler ADDRESS] [--workers N]
                     [--track] [--classifier model|rules|none] [--hog] [--method grid|report]
-                    [--backend B]
+                    [--backend B] [--truth]
 
-INPUT: 16-bit depth PNGs (with ``--intrinsics`` or an ``intrinsics.json`` beside them), PCD/PLY
+INPUT: 16-bit depth PNGs or PGMs (with ``--intrinsics`` or an ``intrinsics.json`` beside them), PCD/PLY
 clouds, ``.bag``/``.db3`` RealSense recordings, studio sample folders (or a dataset folder of
 them), or ``realsense`` for a live camera. With ``--json`` one JSON object per frame goes to
 stdout (``source``, ``frame``, ``status``, ``count``, ``people`` [``id``, ``position_m``,
@@ -41,7 +41,7 @@ def register(subparsers: Any) -> None:
         "head sub-clustering and shape checks.",
     )
     p.add_argument("inputs", nargs="+", metavar="INPUT",
-                   help="depth PNG, PCD/PLY cloud, .bag/.db3 recording, sample folder, or 'realsense'")
+                   help="depth PNG or PGM, PCD/PLY cloud, .bag/.db3 recording, sample folder, or 'realsense'")
     p.add_argument("--intrinsics", metavar="fx,fy,cx,cy", help="pinhole intrinsics of PNG frames (pixels)")
     p.add_argument("--depth-scale", type=float, metavar="S", help="metres per depth unit of PNG frames")
     p.add_argument("--floor", metavar="a,b,c,d", help="known floor plane (camera frame, metres); no RANSAC")
