@@ -159,3 +159,60 @@ def test_uc3m_people_real_truth(shared_data, capsys):
     assert out[0].startswith(f"39 frames: found {s['tp']} of 25 people to find")
     assert sum(x.startswith("false person:") for x in out) == s["fp"]
     assert sum(x.startswith("miss:") for x in out) == s["fn"]
+
+
+def test_real_misses_get_their_range_from_the_depth_in_their_box():
+    """A person to find, missed, standing 3 m away (in front of a wall at 4 m): the median depth
+    of the box's middle third puts the miss in the 3-4 m row of by_range."""
+    truth = {"people": [{"box_px": [100, 50, 220, 400], "find": True}], "ignore_box_px": None}
+    depth = np.full((480, 640), 4.0, np.float32)
+    depth[50:401, 130:191] = 3.0  # the person, narrower than their box
+    depth[60:70, 140:150] = np.nan
+    sc = score_real_frame([], truth, K, depth=depth)
+    x = (160.0 - K.cx) * 3.0 / K.fx
+    assert sc.fn == 1 and sc.fn_ranges == [pytest.approx(np.hypot(x, 3.0), abs=1e-6)]
+    row = [r for r in summarize([sc])["by_range"] if r["range_m"] == [3, 4]][0]
+    assert row["fn"] == 1 and row["recall"] == 0.0
+    assert score_real_frame([], truth, K).fn_ranges == []  # no depth: no range
+
+
+@pytest.mark.parametrize("truth, match", [
+    ({"people": [{"find": True}]}, "person 0: 'box_px'"),
+    ({"people": [{"box_px": [1, 2, 3], "find": True}]}, "person 0: 'box_px'"),
+    ({"people": {"a": 1}}, "'people' must be a list"),
+    ({"people": [], "ignore_box_px": [0, 0, "x", 4]}, "'ignore_box_px'"),
+])
+def test_bad_real_truth_is_one_line_naming_the_file(tmp_path, repo_root, capsys, truth, match):
+    import shutil
+
+    src = repo_root / "data" / "people-d435" / "0010"
+    dst = tmp_path / "frame"
+    dst.mkdir()
+    for f in ("depth.png", "intrinsics.json"):
+        shutil.copy(src / f, dst / f)
+    (dst / "truth.json").write_text(json.dumps(truth))
+    assert main(["people", str(dst), "--truth", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert match in err and "truth.json" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_truth_json_is_valid_json_when_a_ratio_is_undefined(tmp_path, repo_root, capsys):
+    """Real truth has no floor positions: the median position error (and the ratios of empty
+    range rows) are undefined, written as null (not NaN, which is not JSON)."""
+    import shutil
+
+    dst = tmp_path / "empty"
+    dst.mkdir()
+    src = repo_root / "data" / "people-d435" / "0010"
+    for f in ("depth.png", "intrinsics.json"):
+        shutil.copy(src / f, dst / f)
+    (dst / "truth.json").write_text(json.dumps({"people": [], "ignore_box_px": [0, 0, 640, 480]}))
+    assert main(["people", str(dst), "--truth", "--json", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+
+    def refuse(c):
+        raise ValueError(c)
+
+    d = json.loads(out, parse_constant=refuse)
+    assert d["summary"]["tp"] == d["summary"]["fp"] == 0 and d["summary"]["median_position_error_m"] is None
+    assert None in [r["precision"] for r in d["summary"]["by_range"]]

@@ -40,6 +40,7 @@ __all__ = [
     "explain_misses",
     "label_candidates",
     "is_real_truth",
+    "check_real_truth",
     "score_real_frame",
     "label_real_candidates",
     "describe_candidate",
@@ -311,6 +312,33 @@ def is_real_truth(truth: dict[str, Any]) -> bool:
     return "floor" not in truth
 
 
+def check_real_truth(truth: dict[str, Any], where: Any = "truth") -> None:
+    """Check the real layout (:func:`is_real_truth`) before scoring.
+
+    Raises
+    ------
+    DataFileError
+        ``people`` is not a list of dicts, a person has no ``box_px`` of four numbers
+        [u0, v0, u1, v1] (pixels), or ``ignore_box_px`` is neither None nor four numbers;
+        the message names ``where`` (the truth file).
+    """
+    from ..errors import DataFileError
+
+    def is_box(b: Any) -> bool:
+        return isinstance(b, (list, tuple)) and len(b) == 4 and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) for v in b)
+
+    people = truth.get("people", [])
+    if not isinstance(people, list) or not all(isinstance(t, dict) for t in people):
+        raise DataFileError(where, "'people' must be a list of objects")
+    for j, t in enumerate(people):
+        if not is_box(t.get("box_px")):
+            raise DataFileError(where, f"person {j}: 'box_px' must be four numbers [u0, v0, u1, v1]")
+    ign = truth.get("ignore_box_px")
+    if ign is not None and not is_box(ign):
+        raise DataFileError(where, "'ignore_box_px' must be null or four numbers [u0, v0, u1, v1]")
+
+
 def _project(p: ArrayLike, intrinsics: Any) -> tuple[float, float]:
     """Pixel (u, v) of a camera-frame point (x right, y down, z forward)."""
     x, y, z = (float(v) for v in np.asarray(p, float)[:3])
@@ -324,6 +352,24 @@ def _in_box(uv: tuple[float, float], box: Sequence[float] | None, grow_px: float
         return False
     u0, v0, u1, v1 = (float(b) for b in box)
     return u0 - grow_px <= uv[0] <= u1 + grow_px and v0 - grow_px <= uv[1] <= v1 + grow_px
+
+
+def _box_range(box: Sequence[float], depth: NDArray[np.floating], intrinsics: Any) -> float:
+    """Horizontal distance (m) of the median valid depth in the middle third (columns) of an
+    image box [u0, v0, u1, v1] (pixels) of a depth image (H, W, metres, NaN unknown); NaN when
+    none is valid."""
+    h, w = depth.shape
+    u0, v0, u1, v1 = (float(b) for b in box)
+    third = (u1 - u0) / 3.0
+    a, b = max(0, int(round(u0 + third))), min(w, int(round(u1 - third)) + 1)
+    top, bot = max(0, int(round(v0))), min(h, int(round(v1)) + 1)
+    z = depth[top:bot, a:b]
+    z = z[np.isfinite(z) & (z > 0)]
+    if z.size == 0:
+        return float("nan")
+    zm = float(np.median(z))
+    x = ((u0 + u1) / 2.0 - intrinsics.cx) * zm / intrinsics.fx
+    return float(np.hypot(x, zm))
 
 
 def describe_candidate(p: Person, intrinsics: Any = None) -> dict[str, Any]:
@@ -358,6 +404,7 @@ def score_real_frame(
     intrinsics: Any,
     grow_px: float = 10.0,
     name: str = "",
+    depth: NDArray[np.floating] | None = None,
 ) -> FrameScore:
     """Score one frame against real truth (image boxes; the module docstring's rule).
 
@@ -380,6 +427,10 @@ def score_real_frame(
         Margin added to every person box, pixels.
     name : str
         The frame's name, kept in the score.
+    depth : (H, W) float array, optional
+        The frame's depth (m, NaN unknown): gives each miss its range (``fn_ranges``, for the
+        ``by_range`` rows of :func:`summarize`), the horizontal distance of the median depth in
+        the middle third of the person's box. Without it misses have no range.
     """
     dets = det.people if isinstance(det, Detection) else list(det)
     status = det.status if isinstance(det, Detection) else "ok"
@@ -410,6 +461,10 @@ def score_real_frame(
         if not find[j] or j in matched_t:
             continue
         sc.fn += 1
+        if depth is not None:
+            r = _box_range(t["box_px"], depth, intrinsics)
+            if np.isfinite(r):
+                sc.fn_ranges.append(r)
         miss: dict[str, Any] = {"person": j, "cause": "no candidate"}
         if status != "ok":
             miss["cause"] = status
@@ -545,11 +600,14 @@ def evaluate_inputs(
         for fr in iter_frames(inputs, intrinsics, depth_scale):
             if not fr.truth:
                 raise InputError(f"{fr.source}: no truth.json to score against (--truth wants sample folders)")
+            real = is_real_truth(fr.truth)
+            if real:
+                check_real_truth(fr.truth, Path(fr.source) / "truth.json")
             det = PeopleDetector(**{**kw, "intrinsics": fr.intrinsics})
             res = det.detect(fr.depth, fr.color) if fr.depth is not None else det.detect_points(fr.points, fr.color)
             name = Path(fr.source).name
-            if is_real_truth(fr.truth):
-                out.append(score_real_frame(res, fr.truth, fr.intrinsics, name=name))
+            if real:
+                out.append(score_real_frame(res, fr.truth, fr.intrinsics, name=name, depth=fr.depth))
             else:
                 sc = score_frame(res, fr.truth)
                 sc.name, sc.status = name, res.status
