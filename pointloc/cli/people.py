@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -139,7 +140,20 @@ def _score(args: argparse.Namespace, kw: dict[str, Any], intr: Any) -> int:
         raise InputError(f"--truth scores sample folders one by one; it does not take {', '.join(other)}")
     scores = evaluate_inputs(args.inputs, kw, intr, args.depth_scale, progress=not args.no_progress)
     if args.json:
-        print(json.dumps({"summary": summarize(scores), "frames": [asdict(s) for s in scores]}))
+        doc = {"summary": summarize(scores), "frames": [asdict(s) for s in scores]}
+        print(json.dumps(_nan_to_null(doc), allow_nan=False))
     else:
         print("\n".join(report_lines(scores)))
     return 0
+
+
+def _nan_to_null(obj: Any) -> Any:
+    """``obj`` with every NaN or infinite float (an undefined precision, recall or median) as None,
+    so that ``--json`` writes valid JSON (null)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _nan_to_null(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_nan_to_null(v) for v in obj]
+    return obj
