@@ -39,6 +39,7 @@ __all__ = [
     "read_pgm",
     "write_pgm",
     "read_depth_units",
+    "depth_from_units",
     "PointCloud",
     "read_point_cloud",
     "read_pcd_header",
@@ -245,18 +246,23 @@ def load_intrinsics(path: PathLike) -> DepthIntrinsics:
 
 
 def read_depth_png(path: PathLike, depth_scale: float = 0.001) -> NDArray[np.float32]:
-    """Read a 16-bit depth PNG as float32 metres (H, W), NaN where the sensor gave 0.
+    """Read a 16-bit depth PNG (or PGM, :func:`read_depth_units`) as float32 metres (H, W),
+    NaN where the sensor gave 0; ``depth_scale`` is metres per depth unit.
 
     Raises
     ------
+    InputError
+        ``depth_scale`` is not a positive number.
     DataFileError
         If the file is not a single-channel 16-bit image.
     """
     if not (np.isfinite(depth_scale) and depth_scale > 0):
         raise InputError(f"depth_scale must be a positive number, got {depth_scale}")
-    raw = read_image(path, "unchanged")
-    if raw.dtype != np.uint16 or raw.ndim != 2:
-        raise DataFileError(path, f"not a 16-bit single-channel depth image (got {raw.dtype}, shape {raw.shape})")
+    return depth_from_units(read_depth_units(path), depth_scale)
+
+
+def depth_from_units(raw: NDArray[np.uint16], depth_scale: float) -> NDArray[np.float32]:
+    """Depth units (uint16 (H, W), 0 = unknown) as float32 metres (H, W), NaN where unknown."""
     depth = raw.astype(np.float32) * np.float32(depth_scale)
     depth[raw == 0] = np.nan
     return depth

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import DataFileError, DeviceError, InputError
-from .io import DepthIntrinsics, load_intrinsics, read_depth_units, read_image, read_point_cloud
+from .io import DepthIntrinsics, depth_from_units, load_intrinsics, read_depth_units, read_image, read_point_cloud
 
 __all__ = [
     "Frame",
@@ -139,8 +139,7 @@ def read_depth_frame(
         raise DataFileError(p, "no such depth image")
     raw = read_depth_units(p)
     intr = _intrinsics_for(p, intrinsics, depth_scale, raw.shape)
-    depth = raw.astype(np.float32) * np.float32(intr.depth_scale)
-    depth[raw == 0] = np.nan
+    depth = depth_from_units(raw, intr.depth_scale)
     color = None
     for name in ("color.png", "color.jpg"):
         c = p.parent / name
