@@ -316,3 +316,12 @@ def test_scene_generators_are_deterministic():
     assert c.truth == d.truth and c.truth != a.truth
     with pytest.raises(InputError):
         chessboard.generate(0, pattern=(8, 6))
+
+
+@pytest.mark.parametrize("bad", [{"dark_hole_prob": 1.5}, {"shiny_hole_prob": -0.1}, {"dark_albedo": 2.0},
+                                 {"hole_blob_px": 0.0}, {"shiny_specular": -1.0}])
+def test_material_hole_settings_are_checked(bad):
+    from pointloc.errors import InputError
+
+    with pytest.raises(InputError, match="KinectV1"):
+        KinectV1(**bad)

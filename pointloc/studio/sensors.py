@@ -286,11 +286,13 @@ class DepthSensor:
         (0: off): the projected pattern is too faint on them. The chance of a hole rises
         linearly from 0 at ``dark_albedo`` to ``dark_hole_prob`` at albedo 0.
     dark_hole_prob : float
+        Chance (0-1) of a hole on a black surface (albedo 0).
     shiny_specular : float
         Materials with ``specular`` at least this (and > 0) reflect the pattern away: holes
         with a chance rising from 0 on a surface facing the camera to ``shiny_hole_prob`` at
         45 degrees of incidence and beyond (0: off).
     shiny_hole_prob : float
+        Chance (0-1) of a hole on a shiny surface at 45 degrees of incidence and beyond.
     hole_blob_px : float
         Spatial correlation (Gaussian sigma, pixels) of those material holes: they come in
         patches, not single pixels.
@@ -330,6 +332,10 @@ class DepthSensor:
             raise InputError(f"{self.name}: need 0 <= min_range_m < max_range_m")
         if self.edge_window_px < 1 or self.edge_window_px % 2 == 0:
             raise InputError(f"{self.name}: edge_window_px must be odd and >= 1")
+        if not (0 <= self.dark_hole_prob <= 1 and 0 <= self.shiny_hole_prob <= 1):
+            raise InputError(f"{self.name}: dark_hole_prob and shiny_hole_prob must be in [0, 1]")
+        if not (0 <= self.dark_albedo <= 1 and self.shiny_specular >= 0 and self.hole_blob_px > 0):
+            raise InputError(f"{self.name}: need 0 <= dark_albedo <= 1, shiny_specular >= 0, hole_blob_px > 0")
 
     def camera(self) -> PinholeCamera:
         """The depth camera as a distortion-free :class:`PinholeCamera`."""
@@ -358,7 +364,8 @@ class DepthSensor:
         return np.sqrt((z ** 2 * sd / self.fb) ** 2 + self.depth_scale ** 2 / 12.0)
 
     def depth_step(self, z: ArrayLike) -> NDArray[np.float64]:
-        """Spacing (m) of the depths the sensor can report near true depth ``z`` (m).
+        """Spacing (m, shape of ``z``) of the depths the sensor can report near true depth ``z``
+        (m, any shape; valid below ``f b / s``, where the disparity is one step).
 
         Disparity comes in steps of ``s = subpixel_step_px``, so the reported depths are
         ``f b / (k s)``; at ``z`` the gap between neighbouring levels (the level at ``z`` and
