@@ -28,6 +28,9 @@ import numpy as np
 
 from ...transforms import Transform, rotation_y
 from .. import render as rd
+from .people_bodies import _random_color, _random_person, _rot_y_to, _Track
+from .people_layout import _R_PERSON
+from .people_rooms import _make_object, _mat, _Placed
 
 __all__ = ["CLUTTER_LABELS", "make_clutter_object", "add_clutter", "clutter_room"]
 
@@ -65,8 +68,6 @@ class _Parts:
                                        pose=Transform(self.R, self._at(c)), radii=tuple(float(v) for v in radii)))
 
     def cap(self, a: Sequence[float], b: Sequence[float], radius: float, m: rd.Material) -> None:
-        from .people import _rot_y_to
-
         pa, pb = self._at(a), self._at(b)
         self.prims.append(rd.Capsule(id=self.ids(), label=self.label, material=m,
                                      pose=Transform(_rot_y_to(pb - pa), (pa + pb) / 2), radius=float(radius),
@@ -82,8 +83,6 @@ class _Parts:
 
 def _coat(P: _Parts, rng: np.random.Generator, top: float, cz: float, color: Sequence[float]) -> float:
     """A coat hanging from a hook at height ``top``: shoulders, body, sleeves; returns its top (m)."""
-    from .people import _mat
-
     m = _mat(rng, color, "noise", 0.04)
     length = float(rng.uniform(0.75, 1.05))
     w = float(rng.uniform(0.40, 0.50))
@@ -107,11 +106,9 @@ def make_clutter_object(rng: np.random.Generator, ids: Any, label: str, x: float
 
     Returns
     -------
-    people._Placed
+    people_rooms._Placed
         Primitives, label, footprint (x, z), radius and height (m).
     """
-    from .people import _make_object, _mat, _Placed, _random_color
-
     if label in ("plant", "coat_rack"):
         return _make_object(rng, ids, label, x, z, yaw, room)
     P = _Parts(ids, label, x, z, yaw)
@@ -288,9 +285,9 @@ def add_clutter(rng: np.random.Generator, L: Any, ids: Any, hfov: float, n_objec
     ----------
     rng : Generator
         The clutter's own random stream.
-    L : people._Layout
+    L : people_layout._Layout
         The scene's layout (its objects and people grow).
-    ids : people._Ids
+    ids : people_rooms._Ids
         Object ids.
     hfov : float
         Horizontal field of view of the sensor, radians.
@@ -302,8 +299,6 @@ def add_clutter(rng: np.random.Generator, L: Any, ids: Any, hfov: float, n_objec
     dict
         Person index -> ``{"placement": "wall" | "furniture", "arms": ...}`` of the people added.
     """
-    from .people import _R_PERSON, _random_person, _Track
-
     n_obj = int(rng.integers(4, 9)) if n_objects is None else int(n_objects)
     n_ppl = int(rng.integers(1, 4)) if n_people is None else int(n_people)
     occ: list[tuple[np.ndarray, float]] = [(np.array([[L.cam_x, L.cam_z]]), 0.45)]
