@@ -30,6 +30,7 @@ Truth (camera frame of the depth sensor, metres), see :func:`generate`.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
@@ -37,6 +38,7 @@ from numpy.typing import NDArray
 
 from ...datasets import DepthSample
 from ...errors import InputError
+from ...io import depth_from_units
 from ...transforms import Transform, rotation_x, rotation_y
 from .. import render as rd
 from .people_bodies import _PersonSpec, _person_parts
@@ -182,6 +184,216 @@ def _sensor(sensor: Any) -> Any:
     raise InputError(f"sensor must be one of {', '.join(_SENSORS)}, got {sensor!r}")
 
 
+def _check_frame_params(seed: Any, sequence: Any, frame: Any, n_people: Any, room: str, camera_motion: Any,
+                        camera_height_m: Any, camera_tilt_deg: Any, walk_prob: Any,
+                        room_size_m: Any) -> tuple[float, float] | None:
+    """Check :func:`render_frame`'s parameters; returns ``room_size_m`` as (width, depth) in m or None.
+
+    Raises
+    ------
+    InputError
+        The first bad parameter, named.
+    """
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InputError(f"seed must be a non-negative integer, got {seed!r}")
+    if sequence is not None and (not isinstance(sequence, (int, np.integer)) or sequence < 0):
+        raise InputError(f"sequence must be None or a non-negative integer, got {sequence!r}")
+    if not isinstance(frame, (int, np.integer)) or frame < 0:
+        raise InputError(f"frame must be a non-negative integer, got {frame!r}")
+    if n_people is not None and not (0 <= int(n_people) <= 8):
+        raise InputError(f"n_people must be None or 0..8, got {n_people!r}")
+    if room not in _ROOMS:
+        raise InputError(f"room must be one of {', '.join(_ROOMS)}, got {room!r}")
+    if camera_motion not in _CAMERA_MOTIONS:
+        raise InputError(f"camera_motion must be None, 'bump' or 'sweep', got {camera_motion!r}")
+    if camera_height_m is not None and not (0.3 <= float(camera_height_m) <= 2.5):
+        raise InputError(f"camera_height_m must be 0.3..2.5 m, got {camera_height_m}")
+    if camera_tilt_deg is not None and not (-30.0 <= float(camera_tilt_deg) <= 45.0):
+        raise InputError(f"camera_tilt_deg must be -30..45 degrees, got {camera_tilt_deg}")
+    if not (0.0 <= float(walk_prob) <= 1.0):
+        raise InputError(f"walk_prob must be in 0..1, got {walk_prob!r}")
+    room_size: tuple[float, float] | None = None
+    if room_size_m is not None:
+        try:
+            room_size = (float(room_size_m[0]), float(room_size_m[1]))
+        except (TypeError, ValueError, IndexError):
+            raise InputError(f"room_size_m must be (width, depth) in metres, got {room_size_m!r}") from None
+        if not (1.8 <= room_size[0] <= 20.0 and 7.0 <= room_size[1] <= 40.0):
+            raise InputError(f"room_size_m needs width 1.8..20 m and depth 7..40 m, got {room_size_m!r}")
+    return room_size
+
+
+def _check_clutter(clutter: Any) -> None:
+    if not isinstance(clutter, (bool, np.bool_)):
+        raise InputError(f"clutter must be True or False, got {clutter!r}")
+
+
+_BodyParts = tuple[_PersonSpec, list[rd.Primitive], list[rd.Primitive], dict[str, Any]]
+
+
+def _assemble_scene(L: _Layout, light: rd.Light, t: float, first_id: int) -> tuple[rd.Scene, list[_BodyParts]]:
+    """The scene of a layout at time ``t`` (s): room, objects, then each person's body and what
+    they carry, with object ids from ``first_id`` on. Returns the scene and, per person, (spec,
+    body primitives, carried primitives, :func:`_person_parts` info)."""
+    scene = rd.Scene(objects=list(L.room.prims), light=light, background=(0.0, 0.0, 0.0))
+    for obj in L.objects:
+        for p in obj.prims:
+            scene.add(p)
+    people_parts: list[_BodyParts] = []
+    next_id = first_id
+    for spec in L.people:
+        body, carried, info = _person_parts(spec, t, next_id)
+        next_id += len(body) + len(carried)
+        for p in body + carried:
+            scene.add(p)
+        people_parts.append((spec, body, carried, info))
+    return scene, people_parts
+
+
+@dataclass
+class _Shot:
+    """What the truth of a frame is measured from: the scene, the depth camera (``camera``,
+    ``world2cam``), the noise-free render's camera-frame points ``pts`` (H, W, 3) m and
+    ``object_id`` (H, W), the floor [a, b, c, d] in the camera frame and the sensor's range (m)."""
+
+    scene: rd.Scene
+    camera: Any
+    world2cam: Transform
+    pts: NDArray[np.float64]
+    oid: NDArray[np.int32]
+    floor: list[float]
+    max_range: float
+
+    def visible_stats(self, prims: list[rd.Primitive]) -> dict[str, Any]:
+        """``visible_pixels`` of the primitives and, when any: camera-frame ``centroid`` (3,) m,
+        ``box_px`` [u, v, width, height] and ``top_visible_m`` (highest visible point above the floor)."""
+        idset = [p.id for p in prims]
+        mask = np.isin(self.oid, idset)
+        npx = int(mask.sum())
+        out: dict[str, Any] = {"visible_pixels": npx}
+        if npx:
+            P = self.pts[mask]
+            c = P.mean(axis=0)
+            rows, cols = np.nonzero(mask)
+            out["centroid"] = c
+            out["box_px"] = [int(cols.min()), int(rows.min()), int(cols.max() - cols.min() + 1),
+                             int(rows.max() - rows.min() + 1)]
+            out["top_visible_m"] = float((P @ np.asarray(self.floor[:3]) + self.floor[3]).max())
+        return out
+
+
+def _head_seen(shot: _Shot, body: list[rd.Primitive], info: dict[str, Any],
+               head_vis_fraction: float) -> tuple[NDArray[np.float64], bool, bool]:
+    """The camera-frame top of the head (3,) m, whether it projects into the image, and whether
+    it is seen: a ray to the top of the hair hits the person's head or hair, and at least 60 %
+    of the head is visible."""
+    head_top_c = shot.world2cam.apply(info["head_top_world"])
+    uv = shot.camera.project(head_top_c)
+    head_in_image = bool(np.all(np.isfinite(uv)) and shot.camera.in_image(uv[None, :])[0])
+    head_ids = {p.id for p in body if p.label.endswith(("/head", "/hair"))}
+    head_visible = False
+    if head_in_image:
+        # a ray to the top of the hair is seen on the person's head or hair
+        cw = shot.world2cam.inverse()
+        d = info["head_top_world"] - cw.t
+        tt, hid, _, _ = shot.scene.intersect(cw.t, d + d / np.linalg.norm(d) * 0.02)
+        head_visible = bool(hid[0] in head_ids and abs(tt[0] - np.linalg.norm(d)) < 0.05
+                            and head_vis_fraction >= 0.6)
+    return head_top_c, head_in_image, head_visible
+
+
+def _person_truth(shot: _Shot, L: _Layout, parts: _BodyParts, vis: tuple[float, float],
+                  head_vis: tuple[float, float]) -> dict[str, Any]:
+    """The truth entry of one person (see :func:`generate`), from their visibility ``vis``
+    (visible fraction, in-image fraction) and that of their head ``head_vis``."""
+    spec, body, carried, info = parts
+    world2cam = shot.world2cam
+    st = shot.visible_stats(body)
+    st["visible_fraction"], st["in_image_fraction"] = vis
+    foot_w = np.array([info["foot_xz"][0], 0.0, info["foot_xz"][1]])
+    foot_c = world2cam.apply(foot_w)
+    if "centroid" in st:
+        centroid = st["centroid"]
+    else:   # nothing visible: the body's centre (half the height above the foot point)
+        centroid = world2cam.apply(foot_w + np.array([0.0, -info["top"] / 2, 0.0]))
+    vel_c = world2cam.apply_direction(np.array([info["velocity_xz"][0], 0.0, info["velocity_xz"][1]]))
+    head_top_c, head_in_image, head_visible = _head_seen(shot, body, info, head_vis[0])
+    yaw_c = math.degrees(info["heading"] - L.cam_yaw)
+    return {
+        "id": int(spec.index),
+        "object_ids": [int(p.id) for p in body],
+        "carried_object_ids": [int(p.id) for p in carried],
+        "position_m": _r(centroid),
+        "floor_position_m": _r(foot_c),
+        "floor_position_world_m": _r(foot_w),
+        "height_m": _r(info["top"], 4),
+        "stature_m": _r(spec.stature, 4),
+        "shoulder_width_m": _r(spec.shoulder_width, 4),
+        "torso_depth_m": _r(spec.torso_depth, 4),
+        "head_top_m": _r(head_top_c),
+        "head_in_image": head_in_image,
+        "head_visible": head_visible,
+        "head_visible_fraction": _r(head_vis[0], 4),
+        "velocity_m_s": _r(vel_c, 4),
+        "heading_deg": _r((yaw_c + 180.0) % 360.0 - 180.0, 2),
+        "pose": "walking" if spec.track.walking else "standing",
+        "arms": ("swinging" if spec.track.walking else "hanging") if spec.arms == "hanging" else spec.arms,
+        "group": spec.group,
+        "group_kind": spec.group_kind,
+        "visible_pixels": st["visible_pixels"],
+        "top_visible_m": _r(st["top_visible_m"], 4) if "top_visible_m" in st else None,
+        "visible_fraction": _r(st["visible_fraction"], 4),
+        "in_image_fraction": _r(st["in_image_fraction"], 4),
+        "box_px": st.get("box_px"),
+        "distance_m": _r(float(np.linalg.norm(centroid)), 4),
+        "ground_distance_m": _r(math.hypot(info["foot_xz"][0] - L.cam_x, info["foot_xz"][1] - L.cam_z), 4),
+        "in_range": bool(centroid[2] <= shot.max_range),
+    }
+
+
+def _object_truth(shot: _Shot, obj: Any, visible_fraction: float) -> dict[str, Any]:
+    """The truth entry of one distractor or piece of furniture (see :func:`generate`)."""
+    st = shot.visible_stats(obj.prims)
+    st["visible_fraction"] = visible_fraction
+    foot_w = np.array([obj.xz[0], 0.0, obj.xz[1]])
+    centroid = st["centroid"] if "centroid" in st else shot.world2cam.apply(foot_w + np.array([0, -obj.height / 2, 0]))
+    return {
+        "label": obj.label,
+        "object_ids": [int(p.id) for p in obj.prims],
+        "position_m": _r(centroid),
+        "floor_position_m": _r(shot.world2cam.apply(foot_w)),
+        "height_m": _r(obj.height, 4),
+        "visible_pixels": st["visible_pixels"],
+        "visible_fraction": _r(st["visible_fraction"], 4),
+        "box_px": st.get("box_px"),
+        "distance_m": _r(float(np.linalg.norm(centroid)), 4),
+    }
+
+
+def _scene_truth(shot: _Shot, L: _Layout, people_parts: list[_BodyParts], extra: dict[int, Any] | None
+                 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]], list[dict[str, Any]]]:
+    """Truth entries of the people, the distractors and the furniture of a frame; ``extra``
+    (clutter placements, or None for plain frames) adds each person's ``placement``."""
+    heads = [[p for p in body if p.label.endswith(("/head", "/hair"))] for _, body, _, _ in people_parts]
+    vis_all = _visibility(shot.scene, [body for _, body, _, _ in people_parts] + [o.prims for o in L.objects] + heads,
+                          shot.camera, shot.world2cam)
+    vis_heads = vis_all[len(people_parts) + len(L.objects):]
+    people_truth = []
+    for k, parts in enumerate(people_parts):
+        people_truth.append(_person_truth(shot, L, parts, vis_all[k], vis_heads[k]))
+        if extra is not None:
+            spec = parts[0]
+            people_truth[-1]["placement"] = extra.get(spec.index, {}).get("placement", "free")
+            if spec.index in extra:
+                people_truth[-1]["arms"] = extra[spec.index]["arms"]
+    dis_truth = []
+    furn_truth = []
+    for k, obj in enumerate(L.objects):
+        entry = _object_truth(shot, obj, vis_all[len(people_parts) + k][0])
+        (dis_truth if obj.kind == "distractor" else furn_truth).append(entry)
+    return people_truth, dis_truth, furn_truth
+
+
 def render_frame(
     seed: int,
     n_people: int | None = None,
@@ -217,35 +429,10 @@ def render_frame(
     InputError
         Bad parameters.
     """
-    if not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InputError(f"seed must be a non-negative integer, got {seed!r}")
-    if sequence is not None and (not isinstance(sequence, (int, np.integer)) or sequence < 0):
-        raise InputError(f"sequence must be None or a non-negative integer, got {sequence!r}")
-    if not isinstance(frame, (int, np.integer)) or frame < 0:
-        raise InputError(f"frame must be a non-negative integer, got {frame!r}")
-    if n_people is not None and not (0 <= int(n_people) <= 8):
-        raise InputError(f"n_people must be None or 0..8, got {n_people!r}")
-    if room not in _ROOMS:
-        raise InputError(f"room must be one of {', '.join(_ROOMS)}, got {room!r}")
-    if camera_motion not in _CAMERA_MOTIONS:
-        raise InputError(f"camera_motion must be None, 'bump' or 'sweep', got {camera_motion!r}")
-    if camera_height_m is not None and not (0.3 <= float(camera_height_m) <= 2.5):
-        raise InputError(f"camera_height_m must be 0.3..2.5 m, got {camera_height_m}")
-    if camera_tilt_deg is not None and not (-30.0 <= float(camera_tilt_deg) <= 45.0):
-        raise InputError(f"camera_tilt_deg must be -30..45 degrees, got {camera_tilt_deg}")
-    if not (0.0 <= float(walk_prob) <= 1.0):
-        raise InputError(f"walk_prob must be in 0..1, got {walk_prob!r}")
-    room_size: tuple[float, float] | None = None
-    if room_size_m is not None:
-        try:
-            room_size = (float(room_size_m[0]), float(room_size_m[1]))
-        except (TypeError, ValueError, IndexError):
-            raise InputError(f"room_size_m must be (width, depth) in metres, got {room_size_m!r}") from None
-        if not (1.8 <= room_size[0] <= 20.0 and 7.0 <= room_size[1] <= 40.0):
-            raise InputError(f"room_size_m needs width 1.8..20 m and depth 7..40 m, got {room_size_m!r}")
+    room_size = _check_frame_params(seed, sequence, frame, n_people, room, camera_motion, camera_height_m,
+                                    camera_tilt_deg, walk_prob, room_size_m)
     sens = _sensor(sensor)
-    if not isinstance(clutter, (bool, np.bool_)):
-        raise InputError(f"clutter must be True or False, got {clutter!r}")
+    _check_clutter(clutter)
     intr = sens.intrinsics()
     camera = intr.to_camera()
     hfov = 2 * math.atan2(intr.width / 2, intr.fx)
@@ -274,130 +461,16 @@ def render_frame(
                                               np.random.default_rng(key + [23]))
 
     t = int(frame) / FPS
-    scene = rd.Scene(objects=list(L.room.prims), light=light, background=(0.0, 0.0, 0.0))
-    for obj in L.objects:
-        for p in obj.prims:
-            scene.add(p)
-    people_parts: list[tuple[_PersonSpec, list[rd.Primitive], list[rd.Primitive], dict[str, Any]]] = []
-    next_id = ids.next
-    for spec in L.people:
-        body, carried, info = _person_parts(spec, t, next_id)
-        next_id += len(body) + len(carried)
-        for p in body + carried:
-            scene.add(p)
-        people_parts.append((spec, body, carried, info))
-
+    scene, people_parts = _assemble_scene(L, light, t, ids.next)
     noise_seed = int(np.random.SeedSequence(key + [101, int(frame)]).generate_state(1)[0])
     from .. import sensors
 
     depth_u16, color, ren = sensors.capture_depth(scene, sens, world2cam, seed=noise_seed, with_color=with_color)
-    depth = depth_u16.astype(np.float32) * np.float32(intr.depth_scale)
-    depth[depth_u16 == 0] = np.nan
-
-    pts = ren.points_camera()
-    oid = ren.object_id
+    depth = depth_from_units(depth_u16, intr.depth_scale)
     max_range = float(getattr(sens, "max_range_m", getattr(sens, "max_range", 10.0)))
     floor = _plane_in_camera(world2cam)
-    nrm = np.asarray(floor[:3])
-
-    def visible_stats(prims: list[rd.Primitive]) -> dict[str, Any]:
-        idset = [p.id for p in prims]
-        mask = np.isin(oid, idset)
-        npx = int(mask.sum())
-        out: dict[str, Any] = {"visible_pixels": npx}
-        if npx:
-            P = pts[mask]
-            c = P.mean(axis=0)
-            rows, cols = np.nonzero(mask)
-            out["centroid"] = c
-            out["box_px"] = [int(cols.min()), int(rows.min()), int(cols.max() - cols.min() + 1),
-                             int(rows.max() - rows.min() + 1)]
-            out["top_visible_m"] = float((P @ nrm + floor[3]).max())
-        return out
-
-    heads = [[p for p in body if p.label.endswith(("/head", "/hair"))] for _, body, _, _ in people_parts]
-    vis_all = _visibility(scene, [body for _, body, _, _ in people_parts] + [o.prims for o in L.objects] + heads,
-                          camera, world2cam)
-    vis_heads = vis_all[len(people_parts) + len(L.objects):]
-
-    people_truth = []
-    for k, (spec, body, carried, info) in enumerate(people_parts):
-        st = visible_stats(body)
-        st["visible_fraction"], st["in_image_fraction"] = vis_all[k]
-        foot_w = np.array([info["foot_xz"][0], 0.0, info["foot_xz"][1]])
-        foot_c = world2cam.apply(foot_w)
-        if "centroid" in st:
-            centroid = st["centroid"]
-        else:   # nothing visible: the body's centre (half the height above the foot point)
-            centroid = world2cam.apply(foot_w + np.array([0.0, -info["top"] / 2, 0.0]))
-        vel_c = world2cam.apply_direction(np.array([info["velocity_xz"][0], 0.0, info["velocity_xz"][1]]))
-        head_top_c = world2cam.apply(info["head_top_world"])
-        uv = camera.project(head_top_c)
-        head_in_image = bool(np.all(np.isfinite(uv)) and camera.in_image(uv[None, :])[0])
-        head_ids = {p.id for p in body if p.label.endswith(("/head", "/hair"))}
-        head_visible = False
-        if head_in_image:
-            # a ray to the top of the hair is seen on the person's head or hair
-            cw = world2cam.inverse()
-            d = info["head_top_world"] - cw.t
-            tt, hid, _, _ = scene.intersect(cw.t, d + d / np.linalg.norm(d) * 0.02)
-            head_visible = bool(hid[0] in head_ids and abs(tt[0] - np.linalg.norm(d)) < 0.05
-                                and vis_heads[k][0] >= 0.6)
-        yaw_c = math.degrees(info["heading"] - L.cam_yaw)
-        people_truth.append({
-            "id": int(spec.index),
-            "object_ids": [int(p.id) for p in body],
-            "carried_object_ids": [int(p.id) for p in carried],
-            "position_m": _r(centroid),
-            "floor_position_m": _r(foot_c),
-            "floor_position_world_m": _r(foot_w),
-            "height_m": _r(info["top"], 4),
-            "stature_m": _r(spec.stature, 4),
-            "shoulder_width_m": _r(spec.shoulder_width, 4),
-            "torso_depth_m": _r(spec.torso_depth, 4),
-            "head_top_m": _r(head_top_c),
-            "head_in_image": head_in_image,
-            "head_visible": head_visible,
-            "head_visible_fraction": _r(vis_heads[k][0], 4),
-            "velocity_m_s": _r(vel_c, 4),
-            "heading_deg": _r((yaw_c + 180.0) % 360.0 - 180.0, 2),
-            "pose": "walking" if spec.track.walking else "standing",
-            "arms": ("swinging" if spec.track.walking else "hanging") if spec.arms == "hanging" else spec.arms,
-            "group": spec.group,
-            "group_kind": spec.group_kind,
-            "visible_pixels": st["visible_pixels"],
-            "top_visible_m": _r(st["top_visible_m"], 4) if "top_visible_m" in st else None,
-            "visible_fraction": _r(st["visible_fraction"], 4),
-            "in_image_fraction": _r(st["in_image_fraction"], 4),
-            "box_px": st.get("box_px"),
-            "distance_m": _r(float(np.linalg.norm(centroid)), 4),
-            "ground_distance_m": _r(math.hypot(info["foot_xz"][0] - L.cam_x, info["foot_xz"][1] - L.cam_z), 4),
-            "in_range": bool(centroid[2] <= max_range),
-        })
-        if clutter:
-            people_truth[-1]["placement"] = extra.get(spec.index, {}).get("placement", "free")
-            if spec.index in extra:
-                people_truth[-1]["arms"] = extra[spec.index]["arms"]
-
-    dis_truth = []
-    furn_truth = []
-    for k, obj in enumerate(L.objects):
-        st = visible_stats(obj.prims)
-        st["visible_fraction"] = vis_all[len(people_parts) + k][0]
-        foot_w = np.array([obj.xz[0], 0.0, obj.xz[1]])
-        centroid = st["centroid"] if "centroid" in st else world2cam.apply(foot_w + np.array([0, -obj.height / 2, 0]))
-        entry = {
-            "label": obj.label,
-            "object_ids": [int(p.id) for p in obj.prims],
-            "position_m": _r(centroid),
-            "floor_position_m": _r(world2cam.apply(foot_w)),
-            "height_m": _r(obj.height, 4),
-            "visible_pixels": st["visible_pixels"],
-            "visible_fraction": _r(st["visible_fraction"], 4),
-            "box_px": st.get("box_px"),
-            "distance_m": _r(float(np.linalg.norm(centroid)), 4),
-        }
-        (dis_truth if obj.kind == "distractor" else furn_truth).append(entry)
+    shot = _Shot(scene, camera, world2cam, ren.points_camera(), ren.object_id, floor, max_range)
+    people_truth, dis_truth, furn_truth = _scene_truth(shot, L, people_parts, extra if clutter else None)
 
     floor_ids = [p.id for p in L.room.prims if p.label == "floor"]
     truth = {
