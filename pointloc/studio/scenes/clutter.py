@@ -26,11 +26,10 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ...transforms import Transform, rotation_y
 from .. import render as rd
-from .people_bodies import _random_color, _random_person, _rot_y_to, _Track
+from .people_bodies import _random_color, _random_person, _Track
 from .people_layout import _R_PERSON
-from .people_rooms import _make_object, _mat, _Placed
+from .people_rooms import _make_object, _mat, _Parts, _Placed
 
 __all__ = ["CLUTTER_LABELS", "make_clutter_object", "add_clutter", "clutter_room"]
 
@@ -40,45 +39,6 @@ CLUTTER_LABELS: tuple[str, ...] = (
 )
 
 _DARK = [(0.03, 0.03, 0.035), (0.06, 0.05, 0.05), (0.1, 0.1, 0.12)]
-
-
-class _Parts:
-    """Primitives of one object standing at floor point (x, z), turned by ``yaw``; coordinates
-    in the object's frame (x right, UP, z forward) relative to that point."""
-
-    def __init__(self, ids: Any, label: str, x: float, z: float, yaw: float) -> None:
-        self.ids, self.label, self.x, self.z, self.yaw = ids, label, x, z, yaw
-        self.R = rotation_y(yaw)
-        self.prims: list[rd.Primitive] = []
-
-    def _at(self, c: Sequence[float]) -> np.ndarray:
-        return np.array([self.x, 0.0, self.z]) + self.R @ np.array([c[0], -c[1], c[2]], float)
-
-    def box(self, c: Sequence[float], size: Sequence[float], m: rd.Material, yaw: float = 0.0) -> None:
-        R = self.R @ rotation_y(yaw)
-        self.prims.append(rd.Box(id=self.ids(), label=self.label, material=m, pose=Transform(R, self._at(c)),
-                                 size=tuple(float(v) for v in size)))
-
-    def cyl(self, c: Sequence[float], radius: float, height: float, m: rd.Material) -> None:
-        self.prims.append(rd.Cylinder(id=self.ids(), label=self.label, material=m, pose=Transform(self.R, self._at(c)),
-                                      radius=float(radius), height=float(height)))
-
-    def ell(self, c: Sequence[float], radii: Sequence[float], m: rd.Material) -> None:
-        self.prims.append(rd.Ellipsoid(id=self.ids(), label=self.label, material=m,
-                                       pose=Transform(self.R, self._at(c)), radii=tuple(float(v) for v in radii)))
-
-    def cap(self, a: Sequence[float], b: Sequence[float], radius: float, m: rd.Material) -> None:
-        pa, pb = self._at(a), self._at(b)
-        self.prims.append(rd.Capsule(id=self.ids(), label=self.label, material=m,
-                                     pose=Transform(_rot_y_to(pb - pa), (pa + pb) / 2), radius=float(radius),
-                                     length=float(np.linalg.norm(pb - pa))))
-
-    def cone(self, y0: float, y1: float, r0: float, r1: float, m: rd.Material, steps: int = 6) -> None:
-        """A cone (frustum) from radius r0 at height y0 to r1 at y1, as stacked cylinders."""
-        hs = (y1 - y0) / steps
-        for i in range(steps):
-            r = r0 + (r1 - r0) * (i + 0.5) / steps
-            self.cyl((0.0, y0 + (i + 0.5) * hs, 0.0), r, hs, m)
 
 
 def _coat(P: _Parts, rng: np.random.Generator, top: float, cz: float, color: Sequence[float]) -> float:

@@ -8,14 +8,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
 from ...errors import InputError
 from ...transforms import Transform, rotation_x, rotation_y
 from .. import render as rd
-from .people_bodies import _jitter, _random_color, _rot_y_to, _u, _yaw_pose
+from .people_bodies import _jitter, _random_color, _rot_y_to, _yaw_pose
 
 #: Labels of the human-sized non-person objects (``distractors`` parameter / truth ``label``).
 DISTRACTOR_LABELS: tuple[str, ...] = (
@@ -170,155 +170,226 @@ def _mat(rng: np.random.Generator, color: Sequence[float], texture: str | None =
                        seed=int(rng.integers(1 << 30)), specular=specular)
 
 
+class _Parts:
+    """Primitives of one object standing at floor point (x, z), turned by ``yaw``; coordinates
+    in the object's frame (x right, UP, z forward) relative to that point, metres; ``yaw`` in
+    radians. ``ids`` gives each primitive its object id; every primitive is labelled ``label``."""
+
+    def __init__(self, ids: Any, label: str, x: float, z: float, yaw: float) -> None:
+        self.ids, self.label, self.x, self.z, self.yaw = ids, label, x, z, yaw
+        self.R = rotation_y(yaw)
+        self.prims: list[rd.Primitive] = []
+
+    def _at(self, c: Sequence[float]) -> np.ndarray:
+        return np.array([self.x, 0.0, self.z]) + self.R @ np.array([c[0], -c[1], c[2]], float)
+
+    def box(self, c: Sequence[float], size: Sequence[float], m: rd.Material, yaw: float = 0.0) -> None:
+        R = self.R @ rotation_y(yaw) if yaw else self.R
+        self.prims.append(rd.Box(id=self.ids(), label=self.label, material=m, pose=Transform(R, self._at(c)),
+                                 size=tuple(float(v) for v in size)))
+
+    def cyl(self, c: Sequence[float], radius: float, height: float, m: rd.Material) -> None:
+        self.prims.append(rd.Cylinder(id=self.ids(), label=self.label, material=m, pose=Transform(self.R, self._at(c)),
+                                      radius=float(radius), height=float(height)))
+
+    def ell(self, c: Sequence[float], radii: Sequence[float], m: rd.Material) -> None:
+        self.prims.append(rd.Ellipsoid(id=self.ids(), label=self.label, material=m,
+                                       pose=Transform(self.R, self._at(c)), radii=tuple(float(v) for v in radii)))
+
+    def cap(self, a: Sequence[float], b: Sequence[float], radius: float, m: rd.Material) -> None:
+        pa, pb = self._at(a), self._at(b)
+        self.prims.append(rd.Capsule(id=self.ids(), label=self.label, material=m,
+                                     pose=Transform(_rot_y_to(pb - pa), (pa + pb) / 2), radius=float(radius),
+                                     length=float(np.linalg.norm(pb - pa))))
+
+    def cone(self, y0: float, y1: float, r0: float, r1: float, m: rd.Material, steps: int = 6) -> None:
+        """A cone (frustum) from radius r0 at height y0 to r1 at y1, as stacked cylinders."""
+        hs = (y1 - y0) / steps
+        for i in range(steps):
+            r = r0 + (r1 - r0) * (i + 0.5) / steps
+            self.cyl((0.0, y0 + (i + 0.5) * hs, 0.0), r, hs, m)
+
+
+def _build_coat_rack(P: _Parts, rng: np.random.Generator, room: _Room) -> tuple[float, float]:
+    """A coat rack with a coat on one hook (and a hat on top half the time). Returns the footprint radius and the height (m)."""
+    h = float(rng.uniform(1.70, 1.85))
+    metal = _mat(rng, [(0.15, 0.12, 0.1), (0.6, 0.6, 0.62), (0.45, 0.3, 0.18)][rng.integers(3)],
+                 None, specular=0.3)
+    P.cyl((0, 0.015, 0), 0.22, 0.03, metal)
+    P.cyl((0, h / 2, 0), 0.018, h - 0.02, metal)
+    P.prims.append(rd.Sphere(id=P.ids(), label=P.label, material=metal,
+                       pose=Transform(np.eye(3), np.array([P.x, -h, P.z])), radius=0.03))
+    for a in np.arange(4) * math.pi / 2 + rng.uniform(0, math.pi / 2):
+        d = np.array([math.cos(a), 0.0, math.sin(a)])
+        P.cap((0, h - 0.12, 0), (0.14 * d[0], h - 0.05, 0.14 * d[2]), 0.01, metal)
+    coat = _mat(rng, _random_color(rng, (0.2, 0.6), (0.1, 0.6)), "noise", 0.04)
+    # a coat hanging from one hook: shoulders, body, sleeves
+    cz = 0.13
+    P.ell((0, h - 0.20, cz), (0.21, 0.07, 0.09), coat)
+    P.box((0, h - 0.62, cz), (0.42, 0.80, 0.14), coat)
+    P.cap((0.19, h - 0.24, cz), (0.21, h - 0.80, cz + 0.02), 0.045, coat)
+    P.cap((-0.19, h - 0.24, cz), (-0.21, h - 0.80, cz + 0.02), 0.045, coat)
+    if rng.uniform() < 0.5:  # a hat on the top
+        P.ell((0, h + 0.05, 0), (0.14, 0.06, 0.14), _mat(rng, _random_color(rng), "noise", 0.03))
+        h += 0.11
+    return 0.35, h
+
+
+def _build_pillar(P: _Parts, rng: np.random.Generator, room: _Room) -> tuple[float, float]:
+    """A square or round pillar from floor to ceiling. Returns the footprint radius and the height (m)."""
+    m = _mat(rng, (0.75, 0.74, 0.70), "noise", 0.3)
+    h = room.ceiling
+    if rng.uniform() < 0.5:
+        s = float(rng.uniform(0.3, 0.5))
+        P.box((0, h / 2, 0), (s, h, s), m)
+        r = s * 0.71
+    else:
+        r = float(rng.uniform(0.15, 0.3))
+        P.cyl((0, h / 2, 0), r, h, m)
+    return r + 0.05, h
+
+
+def _build_cabinet(P: _Parts, rng: np.random.Generator, room: _Room) -> tuple[float, float]:
+    """A tall cabinet with two handles. Returns the footprint radius and the height (m)."""
+    w, h, d = float(rng.uniform(0.5, 1.0)), float(rng.uniform(1.5, 2.0)), float(rng.uniform(0.4, 0.6))
+    m = _mat(rng, [(0.55, 0.40, 0.25), (0.85, 0.85, 0.82), (0.4, 0.42, 0.45), (0.2, 0.2, 0.22)][rng.integers(4)],
+             "noise", 0.15)
+    P.box((0, h / 2, 0), (w, h, d), m)
+    handle = _mat(rng, (0.7, 0.7, 0.7), None, specular=0.5)
+    for sx in (-0.04, 0.04):
+        P.box((sx, h * 0.52, d / 2 + 0.015), (0.02, 0.2, 0.03), handle)
+    return 0.5 * math.hypot(w, d) + 0.05, h
+
+
+def _build_chair(P: _Parts, rng: np.random.Generator, room: _Room) -> tuple[float, float]:
+    """A chair (a jacket over the backrest half the time). Returns the footprint radius and the height (m)."""
+    m = _mat(rng, _random_color(rng, (0.1, 0.6), (0.15, 0.7)), "noise", 0.05)
+    legs = _mat(rng, (0.2, 0.2, 0.2), None, specular=0.3)
+    seat_h = float(rng.uniform(0.43, 0.48))
+    back_top = float(rng.uniform(0.85, 1.05))
+    P.box((0, seat_h, 0), (0.46, 0.05, 0.45), m)
+    for sx in (-0.2, 0.2):
+        for sz in (-0.19, 0.19):
+            P.cyl((sx, seat_h / 2, sz), 0.015, seat_h - 0.02, legs)
+    P.box((0, (seat_h + back_top) / 2 + 0.03, -0.21), (0.44, back_top - seat_h - 0.03, 0.04), m)
+    h = back_top
+    if rng.uniform() < 0.5:  # a jacket over the backrest
+        coat = _mat(rng, _random_color(rng, (0.2, 0.6), (0.1, 0.6)), "noise", 0.04)
+        P.box((0, back_top - 0.22, -0.21), (0.48, 0.46, 0.1), coat)
+        P.ell((0, back_top - 0.02, -0.21), (0.24, 0.04, 0.07), coat)
+        h = back_top + 0.02
+    return 0.38, h
+
+
+def _build_plant(P: _Parts, rng: np.random.Generator, room: _Room) -> tuple[float, float]:
+    """A potted plant: pot, stem and 3-6 blobs of leaves. Returns the footprint radius and the height (m)."""
+    pot_r = float(rng.uniform(0.13, 0.22))
+    pot_h = float(rng.uniform(0.3, 0.45))
+    h = float(rng.uniform(1.2, 1.9))
+    pot_col = [(0.6, 0.3, 0.18), (0.85, 0.85, 0.82), (0.2, 0.2, 0.2)][rng.integers(3)]
+    P.cyl((0, pot_h / 2, 0), pot_r, pot_h, _mat(rng, pot_col, "noise", 0.1))
+    P.cyl((0, (pot_h + h * 0.6) / 2, 0), 0.02, h * 0.6 - pot_h, _mat(rng, (0.35, 0.25, 0.12), None))
+    leaf = _mat(rng, (0.18, 0.42, 0.15), "noise", 0.03, jitter=0.06)
+    span = h - pot_h
+    blobs = int(rng.integers(3, 7))
+    top = pot_h
+    for b in range(blobs):
+        fy = pot_h + span * rng.uniform(0.35, 0.85)
+        rr = (float(rng.uniform(0.16, 0.32)), float(rng.uniform(0.14, 0.26)), float(rng.uniform(0.16, 0.32)))
+        fy = min(fy, h - rr[1])
+        off = rng.uniform(-0.12, 0.12, 2)
+        P.ell((off[0], fy, off[1]), rr, leaf)
+        top = max(top, fy + rr[1])
+    return 0.38, top
+
+
+def _build_cardboard_box(P: _Parts, rng: np.random.Generator, room: _Room) -> tuple[float, float]:
+    """A tall cardboard box with tape on top. Returns the footprint radius and the height (m)."""
+    w, h, d = float(rng.uniform(0.45, 0.65)), float(rng.uniform(1.5, 1.9)), float(rng.uniform(0.3, 0.5))
+    m = _mat(rng, (0.62, 0.46, 0.30), "noise", 0.08, jitter=0.04)
+    P.box((0, h / 2, 0), (w, h, d), m)
+    tape = _mat(rng, (0.75, 0.62, 0.45), None, jitter=0.03)
+    P.box((0, h - 0.004, 0), (0.06, 0.012, d + 0.004), tape)
+    return 0.5 * math.hypot(w, d) + 0.05, h
+
+
+def _build_table(P: _Parts, rng: np.random.Generator, room: _Room) -> tuple[float, float]:
+    """A table on four legs. Returns the footprint radius and the height (m)."""
+    w, d, h = float(rng.uniform(1.0, 1.6)), float(rng.uniform(0.6, 0.9)), float(rng.uniform(0.72, 0.76))
+    m = _mat(rng, [(0.55, 0.40, 0.25), (0.85, 0.85, 0.82), (0.3, 0.3, 0.3)][rng.integers(3)], "noise", 0.2)
+    P.box((0, h - 0.015, 0), (w, 0.03, d), m)
+    for sx in (-w / 2 + 0.05, w / 2 - 0.05):
+        for sz in (-d / 2 + 0.05, d / 2 - 0.05):
+            P.box((sx, (h - 0.03) / 2, sz), (0.05, h - 0.03, 0.05), m)
+    return 0.5 * math.hypot(w, d) + 0.05, h
+
+
+def _build_shelf(P: _Parts, rng: np.random.Generator, room: _Room) -> tuple[float, float]:
+    """A low shelf with a row of books. Returns the footprint radius and the height (m)."""
+    w, h, d = float(rng.uniform(0.8, 1.6)), float(rng.uniform(0.8, 1.3)), 0.35
+    m = _mat(rng, [(0.55, 0.40, 0.25), (0.85, 0.85, 0.82)][rng.integers(2)], "noise", 0.2)
+    P.box((0, h / 2, 0), (w, h, d), m)
+    books = _mat(rng, _random_color(rng), "stripes", 0.03)
+    P.box((0, h / 2 + 0.1, d / 2 + 0.005), (w - 0.1, 0.25, 0.01), books)
+    return 0.5 * math.hypot(w, d) + 0.05, h
+
+
+def _build_sofa(P: _Parts, rng: np.random.Generator, room: _Room) -> tuple[float, float]:
+    """A sofa: seat, backrest and arms. Returns the footprint radius and the height (m)."""
+    w, d = float(rng.uniform(1.6, 2.2)), 0.85
+    m = _mat(rng, _random_color(rng, (0.1, 0.5), (0.2, 0.6)), "noise", 0.05)
+    P.box((0, 0.22, 0.05), (w, 0.44, d - 0.1), m)
+    P.box((0, 0.45, -d / 2 + 0.1), (w, 0.9, 0.2), m)
+    for sx in (-w / 2 + 0.1, w / 2 - 0.1):
+        P.box((sx, 0.32, 0.0), (0.2, 0.64, d), m)
+    return 0.5 * math.hypot(w, d) + 0.05, 0.9
+
+
+def _build_bench(P: _Parts, rng: np.random.Generator, room: _Room) -> tuple[float, float]:
+    """A bench on two legs. Returns the footprint radius and the height (m)."""
+    w = float(rng.uniform(1.2, 2.0))
+    m = _mat(rng, (0.5, 0.36, 0.22), "stripes", 0.05)
+    P.box((0, 0.44, 0), (w, 0.04, 0.38), m)
+    for sx in (-w / 2 + 0.1, w / 2 - 0.1):
+        P.box((sx, 0.21, 0), (0.05, 0.42, 0.34), _mat(rng, (0.2, 0.2, 0.2), None))
+    return 0.5 * math.hypot(w, 0.38) + 0.05, 0.46
+
+
+#: Label -> builder of the distractors and furniture of :func:`_make_object`.
+_OBJECT_BUILDERS = {
+    "coat_rack": _build_coat_rack,
+    "pillar": _build_pillar,
+    "cabinet": _build_cabinet,
+    "chair": _build_chair,
+    "plant": _build_plant,
+    "cardboard_box": _build_cardboard_box,
+    "table": _build_table,
+    "shelf": _build_shelf,
+    "sofa": _build_sofa,
+    "bench": _build_bench,
+}
+
+
 def _make_object(rng: np.random.Generator, ids: _Ids, label: str, x: float, z: float, yaw: float,
                  room: _Room) -> _Placed:
-    """Primitives of one distractor or furniture item standing at floor point (x, z)."""
-    P: list[rd.Primitive] = []
+    """Primitives of one distractor or furniture item standing at floor point (x, z) (m, world
+    frame), its front turned by ``yaw`` (radians) about the vertical.
 
-    def box(lbl: str, c: Sequence[float], size: Sequence[float], m: rd.Material, yw: float = yaw) -> None:
-        # c is in the object's frame (x right, up, forward) relative to (x, 0, z)
-        R = rotation_y(yw)
-        p = np.array([x, 0.0, z]) + R @ _u(c)
-        P.append(rd.Box(id=ids(), label=lbl, material=m, pose=Transform(R, p), size=tuple(size)))
-
-    def cyl(lbl: str, c: Sequence[float], radius: float, height: float, m: rd.Material) -> None:
-        p = np.array([x, 0.0, z]) + rotation_y(yaw) @ _u(c)
-        P.append(rd.Cylinder(id=ids(), label=lbl, material=m, pose=Transform(rotation_y(yaw), p),
-                             radius=radius, height=height))
-
-    def ell(lbl: str, c: Sequence[float], radii: Sequence[float], m: rd.Material) -> None:
-        p = np.array([x, 0.0, z]) + rotation_y(yaw) @ _u(c)
-        P.append(rd.Ellipsoid(id=ids(), label=lbl, material=m, pose=Transform(rotation_y(yaw), p),
-                              radii=tuple(radii)))
-
-    def cap(lbl: str, a: Sequence[float], b: Sequence[float], radius: float, m: rd.Material) -> None:
-        R = rotation_y(yaw)
-        pa = np.array([x, 0.0, z]) + R @ _u(a)
-        pb = np.array([x, 0.0, z]) + R @ _u(b)
-        P.append(rd.Capsule(id=ids(), label=lbl, material=m, pose=Transform(_rot_y_to(pb - pa), (pa + pb) / 2),
-                            radius=radius, length=float(np.linalg.norm(pb - pa))))
-
-    kind = "distractor" if label in DISTRACTOR_LABELS else "furniture"
-    if label == "coat_rack":
-        h = float(rng.uniform(1.70, 1.85))
-        metal = _mat(rng, [(0.15, 0.12, 0.1), (0.6, 0.6, 0.62), (0.45, 0.3, 0.18)][rng.integers(3)],
-                     None, specular=0.3)
-        cyl(label, (0, 0.015, 0), 0.22, 0.03, metal)
-        cyl(label, (0, h / 2, 0), 0.018, h - 0.02, metal)
-        P.append(rd.Sphere(id=ids(), label=label, material=metal,
-                           pose=Transform(np.eye(3), np.array([x, -h, z])), radius=0.03))
-        for a in np.arange(4) * math.pi / 2 + rng.uniform(0, math.pi / 2):
-            d = np.array([math.cos(a), 0.0, math.sin(a)])
-            cap(label, (0, h - 0.12, 0), (0.14 * d[0], h - 0.05, 0.14 * d[2]), 0.01, metal)
-        coat = _mat(rng, _random_color(rng, (0.2, 0.6), (0.1, 0.6)), "noise", 0.04)
-        # a coat hanging from one hook: shoulders, body, sleeves
-        cz = 0.13
-        ell(label, (0, h - 0.20, cz), (0.21, 0.07, 0.09), coat)
-        box(label, (0, h - 0.62, cz), (0.42, 0.80, 0.14), coat)
-        cap(label, (0.19, h - 0.24, cz), (0.21, h - 0.80, cz + 0.02), 0.045, coat)
-        cap(label, (-0.19, h - 0.24, cz), (-0.21, h - 0.80, cz + 0.02), 0.045, coat)
-        if rng.uniform() < 0.5:  # a hat on the top
-            ell(label, (0, h + 0.05, 0), (0.14, 0.06, 0.14), _mat(rng, _random_color(rng), "noise", 0.03))
-            h += 0.11
-        return _Placed(label, P, (x, z), 0.35, h, kind)
-    if label == "pillar":
-        m = _mat(rng, (0.75, 0.74, 0.70), "noise", 0.3)
-        h = room.ceiling
-        if rng.uniform() < 0.5:
-            s = float(rng.uniform(0.3, 0.5))
-            box(label, (0, h / 2, 0), (s, h, s), m)
-            r = s * 0.71
-        else:
-            r = float(rng.uniform(0.15, 0.3))
-            cyl(label, (0, h / 2, 0), r, h, m)
-        return _Placed(label, P, (x, z), r + 0.05, h, kind)
+    Raises
+    ------
+    InputError
+        An unknown ``label``.
+    """
     if label == "door_frame":
         # (x, z) is the middle of the doorway on a side wall; built in _place_door
         raise AssertionError("door frames are built by _make_door")
-    if label == "cabinet":
-        w, h, d = float(rng.uniform(0.5, 1.0)), float(rng.uniform(1.5, 2.0)), float(rng.uniform(0.4, 0.6))
-        m = _mat(rng, [(0.55, 0.40, 0.25), (0.85, 0.85, 0.82), (0.4, 0.42, 0.45), (0.2, 0.2, 0.22)][rng.integers(4)],
-                 "noise", 0.15)
-        box(label, (0, h / 2, 0), (w, h, d), m)
-        handle = _mat(rng, (0.7, 0.7, 0.7), None, specular=0.5)
-        for sx in (-0.04, 0.04):
-            box(label, (sx, h * 0.52, d / 2 + 0.015), (0.02, 0.2, 0.03), handle)
-        return _Placed(label, P, (x, z), 0.5 * math.hypot(w, d) + 0.05, h, kind)
-    if label == "chair":
-        m = _mat(rng, _random_color(rng, (0.1, 0.6), (0.15, 0.7)), "noise", 0.05)
-        legs = _mat(rng, (0.2, 0.2, 0.2), None, specular=0.3)
-        seat_h = float(rng.uniform(0.43, 0.48))
-        back_top = float(rng.uniform(0.85, 1.05))
-        box(label, (0, seat_h, 0), (0.46, 0.05, 0.45), m)
-        for sx in (-0.2, 0.2):
-            for sz in (-0.19, 0.19):
-                cyl(label, (sx, seat_h / 2, sz), 0.015, seat_h - 0.02, legs)
-        box(label, (0, (seat_h + back_top) / 2 + 0.03, -0.21), (0.44, back_top - seat_h - 0.03, 0.04), m)
-        h = back_top
-        if rng.uniform() < 0.5:  # a jacket over the backrest
-            coat = _mat(rng, _random_color(rng, (0.2, 0.6), (0.1, 0.6)), "noise", 0.04)
-            box(label, (0, back_top - 0.22, -0.21), (0.48, 0.46, 0.1), coat)
-            ell(label, (0, back_top - 0.02, -0.21), (0.24, 0.04, 0.07), coat)
-            h = back_top + 0.02
-        return _Placed(label, P, (x, z), 0.38, h, kind)
-    if label == "plant":
-        pot_r = float(rng.uniform(0.13, 0.22))
-        pot_h = float(rng.uniform(0.3, 0.45))
-        h = float(rng.uniform(1.2, 1.9))
-        pot_col = [(0.6, 0.3, 0.18), (0.85, 0.85, 0.82), (0.2, 0.2, 0.2)][rng.integers(3)]
-        cyl(label, (0, pot_h / 2, 0), pot_r, pot_h, _mat(rng, pot_col, "noise", 0.1))
-        cyl(label, (0, (pot_h + h * 0.6) / 2, 0), 0.02, h * 0.6 - pot_h, _mat(rng, (0.35, 0.25, 0.12), None))
-        leaf = _mat(rng, (0.18, 0.42, 0.15), "noise", 0.03, jitter=0.06)
-        span = h - pot_h
-        blobs = int(rng.integers(3, 7))
-        top = pot_h
-        for b in range(blobs):
-            fy = pot_h + span * rng.uniform(0.35, 0.85)
-            rr = (float(rng.uniform(0.16, 0.32)), float(rng.uniform(0.14, 0.26)), float(rng.uniform(0.16, 0.32)))
-            fy = min(fy, h - rr[1])
-            off = rng.uniform(-0.12, 0.12, 2)
-            ell(label, (off[0], fy, off[1]), rr, leaf)
-            top = max(top, fy + rr[1])
-        return _Placed(label, P, (x, z), 0.38, top, kind)
-    if label == "cardboard_box":
-        w, h, d = float(rng.uniform(0.45, 0.65)), float(rng.uniform(1.5, 1.9)), float(rng.uniform(0.3, 0.5))
-        m = _mat(rng, (0.62, 0.46, 0.30), "noise", 0.08, jitter=0.04)
-        box(label, (0, h / 2, 0), (w, h, d), m)
-        tape = _mat(rng, (0.75, 0.62, 0.45), None, jitter=0.03)
-        box(label, (0, h - 0.004, 0), (0.06, 0.012, d + 0.004), tape)
-        return _Placed(label, P, (x, z), 0.5 * math.hypot(w, d) + 0.05, h, kind)
-    # furniture
-    if label == "table":
-        w, d, h = float(rng.uniform(1.0, 1.6)), float(rng.uniform(0.6, 0.9)), float(rng.uniform(0.72, 0.76))
-        m = _mat(rng, [(0.55, 0.40, 0.25), (0.85, 0.85, 0.82), (0.3, 0.3, 0.3)][rng.integers(3)], "noise", 0.2)
-        box(label, (0, h - 0.015, 0), (w, 0.03, d), m)
-        for sx in (-w / 2 + 0.05, w / 2 - 0.05):
-            for sz in (-d / 2 + 0.05, d / 2 - 0.05):
-                box(label, (sx, (h - 0.03) / 2, sz), (0.05, h - 0.03, 0.05), m)
-        return _Placed(label, P, (x, z), 0.5 * math.hypot(w, d) + 0.05, h, kind)
-    if label == "shelf":
-        w, h, d = float(rng.uniform(0.8, 1.6)), float(rng.uniform(0.8, 1.3)), 0.35
-        m = _mat(rng, [(0.55, 0.40, 0.25), (0.85, 0.85, 0.82)][rng.integers(2)], "noise", 0.2)
-        box(label, (0, h / 2, 0), (w, h, d), m)
-        books = _mat(rng, _random_color(rng), "stripes", 0.03)
-        box(label, (0, h / 2 + 0.1, d / 2 + 0.005), (w - 0.1, 0.25, 0.01), books)
-        return _Placed(label, P, (x, z), 0.5 * math.hypot(w, d) + 0.05, h, kind)
-    if label == "sofa":
-        w, d = float(rng.uniform(1.6, 2.2)), 0.85
-        m = _mat(rng, _random_color(rng, (0.1, 0.5), (0.2, 0.6)), "noise", 0.05)
-        box(label, (0, 0.22, 0.05), (w, 0.44, d - 0.1), m)
-        box(label, (0, 0.45, -d / 2 + 0.1), (w, 0.9, 0.2), m)
-        for sx in (-w / 2 + 0.1, w / 2 - 0.1):
-            box(label, (sx, 0.32, 0.0), (0.2, 0.64, d), m)
-        return _Placed(label, P, (x, z), 0.5 * math.hypot(w, d) + 0.05, 0.9, kind)
-    if label == "bench":
-        w = float(rng.uniform(1.2, 2.0))
-        m = _mat(rng, (0.5, 0.36, 0.22), "stripes", 0.05)
-        box(label, (0, 0.44, 0), (w, 0.04, 0.38), m)
-        for sx in (-w / 2 + 0.1, w / 2 - 0.1):
-            box(label, (sx, 0.21, 0), (0.05, 0.42, 0.34), _mat(rng, (0.2, 0.2, 0.2), None))
-        return _Placed(label, P, (x, z), 0.5 * math.hypot(w, 0.38) + 0.05, 0.46, kind)
-    raise InputError(f"unknown object label {label!r}")
+    build = _OBJECT_BUILDERS.get(label)
+    if build is None:
+        raise InputError(f"unknown object label {label!r}")
+    P = _Parts(ids, label, x, z, yaw)
+    radius, height = build(P, rng, room)
+    kind = "distractor" if label in DISTRACTOR_LABELS else "furniture"
+    return _Placed(label, P.prims, (x, z), radius, height, kind)
 
 
 def _make_door(rng: np.random.Generator, ids: _Ids, side: str, room: _Room, zc: float, width: float,
