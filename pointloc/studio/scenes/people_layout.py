@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -86,7 +86,11 @@ def _layout(rng: np.random.Generator, room_kind: str, n_people: int | None,
             distractors: Sequence[str] | None, hfov: float, cam_height: float | None,
             cam_tilt: float | None, ids: _Ids, room_size: tuple[float, float] | None = None,
             walk_prob: float = 0.5) -> _Layout:
-    """Place camera, room, furniture, distractors and people (all frame-independent choices)."""
+    """Place camera, room, furniture, distractors and people (all frame-independent choices).
+
+    ``hfov`` is the sensor's horizontal field of view (radians), ``cam_height`` (m) and
+    ``cam_tilt`` (degrees) default to random ones, ``room_size`` (width, depth) m to the kind's.
+    """
     h = float(rng.uniform(1.0, 1.5)) if cam_height is None else float(cam_height)
     tilt = float(rng.uniform(4.0, 14.0)) if cam_tilt is None else float(cam_tilt)
     yaw = float(math.radians(rng.uniform(-8, 8)))
@@ -103,11 +107,31 @@ def _layout(rng: np.random.Generator, room_kind: str, n_people: int | None,
     if n_people is None:
         n_people = int(rng.integers(0, 9))
 
-    # doors first (they cut the walls): a doorway on a side wall, 1.5 .. 6.5 m ahead
-    n_doors = chosen.count("door_frame")
-    door_specs: list[tuple[str, float, float, float]] = []
     room_rng = np.random.default_rng(rng.integers(1 << 62))
     dims = _room_dims(room_rng, room_kind, cam_x, room_size)
+    door_specs = _door_specs(rng, chosen.count("door_frame"), dims, cam_x, hfov)
+    room = _build_room(room_rng, ids, room_kind, dims, door_specs)
+    L = _Layout(room, [], [], cam_x, cam_z, yaw, h, tilt)
+    occ = _Occupancy()
+    occ.add(np.array([[cam_x, cam_z]]), 0.5)
+
+    for (side, a, b, top) in door_specs:
+        p = _make_door(rng, ids, side, room, (a + b) / 2, b - a, top)
+        L.objects.append(p)
+        # keep the swing of the leaf and the doorway free
+        x_in = room.x0 + 0.5 if side == "l" else room.x1 - 0.5
+        occ.add(np.array([[x_in, (a + b) / 2], [x_in, b - 0.2]]), 0.55)
+    _place_furniture(rng, L, occ, ids, room_kind)
+    _place_distractors(rng, L, occ, ids, chosen, hfov)
+    _place_people(rng, L, occ, n_people, hfov, walk_prob)
+    return L
+
+
+def _door_specs(rng: np.random.Generator, n_doors: int, dims: Any, cam_x: float,
+                hfov: float) -> list[tuple[str, float, float, float]]:
+    """Doorways (they cut the walls, so they come first): on a side wall, 1.5 .. 6.5 m ahead;
+    each (side "l" | "r", z0, z1, top) in m, no two on one wall within 1.6 m."""
+    door_specs: list[tuple[str, float, float, float]] = []
     for i in range(n_doors):
         side = ["l", "r"][int(rng.integers(2))]
         lateral = abs((dims[0] if side == "l" else dims[1]) - cam_x)
@@ -117,20 +141,12 @@ def _layout(rng: np.random.Generator, room_kind: str, n_people: int | None,
         top = float(rng.uniform(2.0, 2.1))
         if all(abs(zc - d[1] - (d[2] - d[1]) / 2) > 1.6 or d[0] != side for d in door_specs):
             door_specs.append((side, zc - w / 2, zc + w / 2, top))
-    room = _build_room(room_rng, ids, room_kind, dims, door_specs)
-    L = _Layout(room, [], [], cam_x, cam_z, yaw, h, tilt)
-    occ = _Occupancy()
-    camxz = (cam_x, cam_z)
-    occ.add(np.array([[cam_x, cam_z]]), 0.5)
+    return door_specs
 
-    for (side, a, b, top) in door_specs:
-        p = _make_door(rng, ids, side, room, (a + b) / 2, b - a, top)
-        L.objects.append(p)
-        # keep the swing of the leaf and the doorway free
-        x_in = room.x0 + 0.5 if side == "l" else room.x1 - 0.5
-        occ.add(np.array([[x_in, (a + b) / 2], [x_in, b - 0.2]]), 0.55)
 
-    # furniture along the walls
+def _place_furniture(rng: np.random.Generator, L: _Layout, occ: _Occupancy, ids: _Ids, room_kind: str) -> None:
+    """Furniture along the walls (table, shelf, sofa in rooms; a bench in corridors), in place."""
+    room = L.room
     furniture = (["table"] if rng.uniform() < 0.6 else []) + (["shelf"] if rng.uniform() < 0.6 else [])
     furniture += ["sofa"] if (room_kind == "room" and rng.uniform() < 0.35) else []
     if room_kind == "corridor":
@@ -159,7 +175,12 @@ def _layout(rng: np.random.Generator, room_kind: str, n_people: int | None,
                     break
                 ids.next -= len(p.prims)
 
-    # free-standing distractors, mostly in view
+
+def _place_distractors(rng: np.random.Generator, L: _Layout, occ: _Occupancy, ids: _Ids,
+                       chosen: Sequence[str], hfov: float) -> None:
+    """Free-standing distractors, mostly in view (cabinets often against a side wall), in place."""
+    room = L.room
+    camxz = (L.cam_x, L.cam_z)
     for lbl in chosen:
         if lbl == "door_frame":
             continue
@@ -194,7 +215,36 @@ def _layout(rng: np.random.Generator, room_kind: str, n_people: int | None,
                 break
             ids.next = first
 
-    # people: singles and groups, standing or walking
+
+def _tracks_fit(L: _Layout, occ: _Occupancy, specs: list[_PersonSpec], tracks: list[_Track],
+                walking: bool) -> bool:
+    """Whether proposed tracks keep every person inside the room, clear of what is placed, and
+    (a standing group) the members clear of one another."""
+    camxz = (L.cam_x, L.cam_z)
+    for spec, tr in zip(specs, tracks):
+        pts = tr.samples()
+        rad = _R_ARMS_OUT if spec.arms == "out" else _R_PERSON
+        if not _inside(L.room, pts, _WALL_MARGIN if spec.arms != "out" else 0.55, camxz, 6.9) \
+                or not occ.free(pts, rad, None):
+            return False
+    size = len(specs)
+    all_ok = True
+    if size > 1 and not walking:
+        # standing group members must not interpenetrate each other
+        for i in range(size):
+            for j in range(i + 1, size):
+                pi = tracks[i].samples()
+                pj = tracks[j].samples()
+                need = 0.5 * (specs[i].shoulder_width + specs[j].shoulder_width) * 0.5
+                if _min_dist(pi, pj) < need:
+                    all_ok = False
+    return all_ok
+
+
+def _place_people(rng: np.random.Generator, L: _Layout, occ: _Occupancy, n_people: int, hfov: float,
+                  walk_prob: float) -> None:
+    """People, singles and groups, standing or walking (a walker with probability ``walk_prob``),
+    in place; a single standing person who finds no room is dropped."""
     group_id = 0
     placed = 0
     index = 0
@@ -221,24 +271,7 @@ def _layout(rng: np.random.Generator, room_kind: str, n_people: int | None,
             if tracks is None:
                 continue
             gid = group_id if size > 1 else None
-            all_ok = True
-            for spec, tr in zip(specs, tracks):
-                pts = tr.samples()
-                rad = _R_ARMS_OUT if spec.arms == "out" else _R_PERSON
-                if not _inside(room, pts, _WALL_MARGIN if spec.arms != "out" else 0.55, camxz, 6.9) \
-                        or not occ.free(pts, rad, None):
-                    all_ok = False
-                    break
-            if all_ok and size > 1 and not walking:
-                # standing group members must not interpenetrate each other
-                for i in range(size):
-                    for j in range(i + 1, size):
-                        pi = tracks[i].samples()
-                        pj = tracks[j].samples()
-                        need = 0.5 * (specs[i].shoulder_width + specs[j].shoulder_width) * 0.5
-                        if _min_dist(pi, pj) < need:
-                            all_ok = False
-            if all_ok:
+            if _tracks_fit(L, occ, specs, tracks, walking):
                 for spec, tr in zip(specs, tracks):
                     spec.track = tr
                     spec.group = gid
@@ -258,7 +291,6 @@ def _layout(rng: np.random.Generator, room_kind: str, n_people: int | None,
         else:
             # a single standing person found no room: give up on this one
             n_people -= 1
-    return L
 
 
 def _propose_tracks(rng: np.random.Generator, L: _Layout, kind: str, specs: list[_PersonSpec],
