@@ -250,31 +250,13 @@ def _arm_dirs(flex: float, abd: float, elbow: float, side: float) -> tuple[NDArr
     return d_up, d_fore / np.linalg.norm(d_fore)
 
 
-def _person_parts(spec: _PersonSpec, t: float, first_id: int
-                  ) -> tuple[list[rd.Primitive], list[rd.Primitive], dict[str, Any]]:
-    """Primitives of the person at time ``t`` (s), ids from ``first_id``.
-
-    Returns
-    -------
-    body : list of Primitive
-        Body parts (labels ``person<k>/<part>``).
-    carried : list of Primitive
-        Carried objects (a box), not part of the body.
-    info : dict
-        ``foot_xz`` (2,), ``heading`` (rad), ``top`` (m above floor), ``head_top_world`` (3,),
-        ``head_centre_world`` (3,), ``velocity_xz`` (2,) m/s.
-    """
+def _legs(spec: _PersonSpec, walked: float, walking: bool) -> dict[str, Any]:
+    """Leg joints in the person's "up" frame (x right, up, forward; m) before the feet are put
+    on the floor: ``leg`` side -> (thigh angle, knee bend, gait phase) radians, ``hip_up``,
+    ``hip_x``, ``knees`` and ``ankles`` side -> (3,), ``foot_bottom`` side -> height, and
+    ``drop``, the lowest foot's height (subtracted from every point)."""
     H = spec.stature
-    g = spec.girth
     k = H / 1.75
-    xz, heading, walked = spec.track.state(t)
-    dt = 1e-3
-    xz2 = spec.track.state(t + dt)[0]
-    xz1 = spec.track.state(t - dt)[0]
-    vel = (xz2 - xz1) / (2 * dt)
-    walking = spec.track.walking
-
-    # --- joint angles ----------------------------------------------------------------------
     hip_up = 0.50 * H
     thigh, shin = 0.215 * H, 0.246 * H
     ankle_h = 0.039 * H
@@ -287,10 +269,9 @@ def _person_parts(spec: _PersonSpec, t: float, first_id: int
             knee = math.radians(38.0) * max(0.0, math.cos(ph)) ** 2
             leg[sd] = (th, knee, ph)
     else:
-        phi = 0.0
         leg = {"r": (0.0, 0.0, 0.0), "l": (0.0, 0.0, 0.0)}
 
-    hip_x = 0.095 * k * g
+    hip_x = 0.095 * k * spec.girth
     ankles = {}
     knees = {}
     for sd, (th, knee, _) in leg.items():
@@ -302,16 +283,12 @@ def _person_parts(spec: _PersonSpec, t: float, first_id: int
         knees[sd], ankles[sd] = kn, an
     foot_bottom = {sd: ankles[sd][1] - ankle_h for sd in ankles}
     drop = min(foot_bottom.values())          # lowest foot rests on the floor
+    return {"leg": leg, "hip_up": hip_up, "hip_x": hip_x, "knees": knees, "ankles": ankles,
+            "foot_bottom": foot_bottom, "drop": drop}
 
-    def up(p: NDArray[np.float64]) -> NDArray[np.float64]:
-        q = np.array(p, float)
-        q[1] -= drop
-        return q
 
-    person2world = Transform(rotation_y(heading), np.array([xz[0], 0.0, xz[1]]))
-    Rp = person2world.R
-
-    # --- materials --------------------------------------------------------------------------
+def _clothes(spec: _PersonSpec) -> dict[str, rd.Material]:
+    """Materials of a person: ``skin``, ``hair``, ``shirt``, ``trousers``, ``shoes``, ``sleeve``."""
     seed = spec.texture_seed
     skin = rd.Material(color=spec.skin, texture="noise", texture_scale=0.03, seed=seed,
                        color2=tuple(0.85 * c for c in spec.skin))
@@ -326,57 +303,85 @@ def _person_parts(spec: _PersonSpec, t: float, first_id: int
                            color2=tuple(0.7 * c for c in spec.trousers))
     shoes = rd.Material(color=spec.shoes, specular=0.2, seed=seed + 4)
     sleeve = shirt if spec.long_sleeves else skin
+    return {"skin": skin, "hair": hair, "shirt": shirt, "trousers": trousers, "shoes": shoes, "sleeve": sleeve}
 
-    body: list[rd.Primitive] = []
-    name = f"person{spec.index}"
-    next_id = [first_id]
 
-    def new_id() -> int:
-        i = next_id[0]
-        next_id[0] += 1
+class _Body:
+    """Primitives of one person, placed from the person's "up" frame (x right, up, forward; m,
+    lowered by ``drop`` so the lowest foot touches the floor) into the world by ``person2world``;
+    ids from ``first_id`` on, labels ``<name>/<part>``."""
+
+    def __init__(self, name: str, person2world: Transform, drop: float, first_id: int) -> None:
+        self.name, self.person2world, self.drop = name, person2world, drop
+        self.Rp = person2world.R
+        self.next_id = first_id
+        self.prims: list[rd.Primitive] = []
+
+    def new_id(self) -> int:
+        i = self.next_id
+        self.next_id += 1
         return i
 
-    def local2world(p_up: NDArray[np.float64]) -> NDArray[np.float64]:
-        return person2world.apply(_u(up(p_up)))
+    def local2world(self, p_up: NDArray[np.float64]) -> NDArray[np.float64]:
+        q = np.array(p_up, float)
+        q[1] -= self.drop
+        return self.person2world.apply(_u(q))
 
-    def add_ellipsoid(part: str, centre_up: Sequence[float], radii: Sequence[float],
-                      mat: rd.Material, R_local: NDArray[np.float64] | None = None) -> None:
-        R = Rp if R_local is None else Rp @ R_local
-        body.append(rd.Ellipsoid(id=new_id(), label=f"{name}/{part}", material=mat,
-                                 pose=Transform(R, local2world(np.asarray(centre_up, float))),
-                                 radii=tuple(float(r) for r in radii)))
+    def ellipsoid(self, part: str, centre_up: Sequence[float], radii: Sequence[float],
+                  mat: rd.Material, R_local: NDArray[np.float64] | None = None) -> None:
+        R = self.Rp if R_local is None else self.Rp @ R_local
+        self.prims.append(rd.Ellipsoid(id=self.new_id(), label=f"{self.name}/{part}", material=mat,
+                                       pose=Transform(R, self.local2world(np.asarray(centre_up, float))),
+                                       radii=tuple(float(r) for r in radii)))
 
-    def add_capsule(part: str, a_up: NDArray[np.float64], b_up: NDArray[np.float64], radius: float,
-                    mat: rd.Material) -> None:
-        a, b = local2world(a_up), local2world(b_up)
+    def capsule(self, part: str, a_up: NDArray[np.float64], b_up: NDArray[np.float64], radius: float,
+                mat: rd.Material) -> None:
+        a, b = self.local2world(a_up), self.local2world(b_up)
         d = b - a
         L = float(np.linalg.norm(d))
-        body.append(rd.Capsule(id=new_id(), label=f"{name}/{part}", material=mat,
-                               pose=Transform(_rot_y_to(d), (a + b) / 2), radius=float(radius), length=L))
+        self.prims.append(rd.Capsule(id=self.new_id(), label=f"{self.name}/{part}", material=mat,
+                                     pose=Transform(_rot_y_to(d), (a + b) / 2), radius=float(radius), length=L))
 
-    # --- head and neck ----------------------------------------------------------------------
+    def box(self, part: str, centre_up: NDArray[np.float64], size: tuple[float, float, float],
+            mat: rd.Material) -> rd.Box:
+        """A box aligned with the person (not added to :attr:`prims`: carried boxes are apart)."""
+        return rd.Box(id=self.new_id(), label=f"{self.name}/{part}", material=mat,
+                      pose=Transform(self.Rp, self.local2world(centre_up)), size=size)
+
+
+def _add_head_and_trunk(B: _Body, spec: _PersonSpec, m: dict[str, rd.Material]) -> NDArray[np.float64]:
+    """Head, hair, neck, shoulder girdle, chest and pelvis; returns the head's centre (up frame)."""
+    H, g, k = spec.stature, spec.girth, spec.stature / 1.75
     ry_head = 0.066 * H
     rx_head, rz_head = 0.078 * k, 0.098 * k
     hair_ry = 0.75 * ry_head
     hair_centre = np.array([0.0, H - hair_ry, -0.018 * k])     # hair top exactly at the stature
     head_centre = np.array([0.0, H - 0.008 - ry_head, 0.0])
-    add_ellipsoid("head", head_centre, (rx_head, ry_head, rz_head), skin)
-    add_ellipsoid("hair", hair_centre, (rx_head + 0.010, hair_ry, rz_head + 0.008), hair)
-    add_capsule("neck", np.array([0.0, 0.80 * H, -0.01]), np.array([0.0, 0.885 * H, -0.005]),
-                0.052 * k * g, skin)
+    B.ellipsoid("head", head_centre, (rx_head, ry_head, rz_head), m["skin"])
+    B.ellipsoid("hair", hair_centre, (rx_head + 0.010, hair_ry, rz_head + 0.008), m["hair"])
+    B.capsule("neck", np.array([0.0, 0.80 * H, -0.01]), np.array([0.0, 0.885 * H, -0.005]),
+              0.052 * k * g, m["skin"])
 
-    # --- trunk --------------------------------------------------------------------------------
     sh_up = 0.805 * H
     sh_r = 0.058 * k * g
     sw = spec.shoulder_width
-    add_capsule("shoulders", np.array([-(sw / 2 - sh_r), sh_up, -0.01]),
-                np.array([sw / 2 - sh_r, sh_up, -0.01]), sh_r, shirt)
+    B.capsule("shoulders", np.array([-(sw / 2 - sh_r), sh_up, -0.01]),
+              np.array([sw / 2 - sh_r, sh_up, -0.01]), sh_r, m["shirt"])
     chest_r = (0.40 * sw * g, 0.145 * H, spec.torso_depth / 2)
-    add_ellipsoid("chest", (0.0, 0.685 * H, 0.0), chest_r, shirt)
+    B.ellipsoid("chest", (0.0, 0.685 * H, 0.0), chest_r, m["shirt"])
     pelvis_r = (0.098 * H * g, 0.075 * H, 0.95 * spec.torso_depth / 2)
-    add_ellipsoid("pelvis", (0.0, 0.525 * H, -0.01), pelvis_r, trousers)
+    B.ellipsoid("pelvis", (0.0, 0.525 * H, -0.01), pelvis_r, m["trousers"])
+    return head_centre
 
-    # --- arms ---------------------------------------------------------------------------------
+
+def _add_arms(B: _Body, spec: _PersonSpec, m: dict[str, rd.Material], leg: dict[str, tuple[float, float, float]],
+              walking: bool) -> dict[str, NDArray[np.float64]]:
+    """Upper arms, forearms and hands (held out, carrying, swinging with the opposite leg, or
+    hanging); returns side -> the hand's centre (up frame)."""
+    H, g, k = spec.stature, spec.girth, spec.stature / 1.75
+    sh_up = 0.805 * H
+    sh_r = 0.058 * k * g
+    sw = spec.shoulder_width
     upper, fore = 0.186 * H, 0.146 * H
     hands: dict[str, NDArray[np.float64]] = {}
     for sd in ("r", "l"):
@@ -394,42 +399,77 @@ def _person_parts(spec: _PersonSpec, t: float, first_id: int
         shoulder = np.array([side * (sw / 2 - sh_r * 1.1), sh_up - 0.02, -0.01])
         elbow_p = shoulder + upper * d_up
         wrist = elbow_p + fore * d_fore
-        add_capsule(f"upper_arm_{sd}", shoulder, elbow_p, 0.047 * k * g, shirt)
-        add_capsule(f"forearm_{sd}", elbow_p, wrist, 0.037 * k * g, sleeve)
+        B.capsule(f"upper_arm_{sd}", shoulder, elbow_p, 0.047 * k * g, m["shirt"])
+        B.capsule(f"forearm_{sd}", elbow_p, wrist, 0.037 * k * g, m["sleeve"])
         hand_c = wrist + 0.075 * k * d_fore
         hands[sd] = hand_c
         # hand: flat ellipsoid along the forearm, palm facing the body
-        add_ellipsoid(f"hand_{sd}", hand_c, (0.022 * k, 0.08 * k, 0.045 * k), skin,
-                      R_local=_rot_y_to(_u(d_fore)))
+        B.ellipsoid(f"hand_{sd}", hand_c, (0.022 * k, 0.08 * k, 0.045 * k), m["skin"],
+                    R_local=_rot_y_to(_u(d_fore)))
+    return hands
 
-    # --- legs and feet ----------------------------------------------------------------------
+
+def _add_legs(B: _Body, spec: _PersonSpec, m: dict[str, rd.Material], j: dict[str, Any]) -> None:
+    """Thighs, shins and feet from the joints of :func:`_legs`."""
+    g, k = spec.girth, spec.stature / 1.75
+    hip_x, knees, ankles = j["hip_x"], j["knees"], j["ankles"]
     for sd in ("r", "l"):
         side = 1.0 if sd == "r" else -1.0
-        hip = np.array([side * hip_x, hip_up, 0.0])
-        add_capsule(f"thigh_{sd}", hip, knees[sd], 0.075 * k * g, trousers)
-        add_capsule(f"shin_{sd}", knees[sd], ankles[sd], 0.05 * k * g, trousers)
-        fb = foot_bottom[sd]
+        hip = np.array([side * hip_x, j["hip_up"], 0.0])
+        B.capsule(f"thigh_{sd}", hip, knees[sd], 0.075 * k * g, m["trousers"])
+        B.capsule(f"shin_{sd}", knees[sd], ankles[sd], 0.05 * k * g, m["trousers"])
+        fb = j["foot_bottom"][sd]
         fh = 0.07 * k
         foot_c = np.array([side * hip_x, fb + fh / 2, ankles[sd][2] + 0.055 * k])
-        body.append(rd.Box(id=new_id(), label=f"{name}/foot_{sd}", material=shoes,
-                           pose=Transform(Rp, local2world(foot_c)),
-                           size=(0.10 * k, fh, 0.26 * k)))
+        B.prims.append(B.box(f"foot_{sd}", foot_c, (0.10 * k, fh, 0.26 * k), m["shoes"]))
+
+
+def _person_parts(spec: _PersonSpec, t: float, first_id: int
+                  ) -> tuple[list[rd.Primitive], list[rd.Primitive], dict[str, Any]]:
+    """Primitives of the person at time ``t`` (s), ids from ``first_id``.
+
+    Returns
+    -------
+    body : list of Primitive
+        Body parts (labels ``person<k>/<part>``).
+    carried : list of Primitive
+        Carried objects (a box), not part of the body.
+    info : dict
+        ``foot_xz`` (2,), ``heading`` (rad), ``top`` (m above floor), ``head_top_world`` (3,),
+        ``head_centre_world`` (3,), ``velocity_xz`` (2,) m/s.
+    """
+    H = spec.stature
+    k = H / 1.75
+    xz, heading, walked = spec.track.state(t)
+    dt = 1e-3
+    xz2 = spec.track.state(t + dt)[0]
+    xz1 = spec.track.state(t - dt)[0]
+    vel = (xz2 - xz1) / (2 * dt)
+    walking = spec.track.walking
+
+    joints = _legs(spec, walked, walking)
+    drop = joints["drop"]
+    person2world = Transform(rotation_y(heading), np.array([xz[0], 0.0, xz[1]]))
+    m = _clothes(spec)
+    B = _Body(f"person{spec.index}", person2world, drop, first_id)
+    head_centre = _add_head_and_trunk(B, spec, m)
+    hands = _add_arms(B, spec, m, joints["leg"], walking)
+    _add_legs(B, spec, m, joints)
 
     carried: list[rd.Primitive] = []
     if spec.arms == "carrying":
         mid = (hands["r"] + hands["l"]) / 2
         width = max(0.2, abs(hands["r"][0] - hands["l"][0]) - 0.05)
         c = mid + np.array([0.0, 0.02, 0.10 * k])
-        carried.append(rd.Box(id=new_id(), label=f"{name}/carried_box",
-                              material=rd.Material(color=(0.62, 0.45, 0.28), texture="noise",
-                                                   texture_scale=0.05, seed=seed + 5),
-                              pose=Transform(Rp, local2world(c)), size=(width, 0.24, 0.28)))
+        carried.append(B.box("carried_box", c, (width, 0.24, 0.28),
+                             rd.Material(color=(0.62, 0.45, 0.28), texture="noise", texture_scale=0.05,
+                                         seed=spec.texture_seed + 5)))
 
     top = H - drop
     info = {
         "foot_xz": xz, "heading": heading, "top": top, "drop": drop,
-        "head_top_world": local2world(np.array([0.0, H, -0.018 * k])),
-        "head_centre_world": local2world(head_centre),
+        "head_top_world": B.local2world(np.array([0.0, H, -0.018 * k])),
+        "head_centre_world": B.local2world(head_centre),
         "velocity_xz": vel, "walking": walking,
     }
-    return body, carried, info
+    return B.prims, carried, info
