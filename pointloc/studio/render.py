@@ -512,23 +512,15 @@ class Render:
         return p
 
 
-def _render_pass(scene: Scene, camera: PinholeCamera, world2cam: Transform, rs: _RaySet,
-                 shadows: bool, soft: bool = False) -> tuple[NDArray[Any], ...]:
-    """Shade the rays of ``rs``.
-
-    Returns per-ray colour (N, 3), t (N,), object index (N,), camera normal (N, 3), light
-    visibility (N,) (1 lit, 0 shadowed, fractions with ``soft``, -1 facing away / background)
-    and the estimated penumbra half-width in pixels at shadowed rays (N,).
-    ``soft`` samples the light's disc with ``light.shadow_samples`` shadow rays per ray.
-    """
+def _nearest_hits(objs: Sequence[Primitive], world2cam: Transform, rs: _RaySet
+                  ) -> tuple[NDArray[np.float64], NDArray[np.intp], list[Transform]]:
+    """The nearest hit of every ray of ``rs`` (camera frame): its t (N,) (inf: nothing), the
+    index (N,) of the object hit (-1: nothing), and each object's ``obj2cam``. Each object is
+    intersected only with the rays of the tiles its projected bounds overlap."""
     N = len(rs.dirs)
-    vis_all = np.full(N, -1.0)
-    pen_all = np.zeros(N)
-    objs = scene.objects
-    cam2world = world2cam.inverse()
     best_t = np.full(N, np.inf)
     best_k = np.full(N, -1, np.intp)
-    obj2cams = []
+    obj2cams: list[Transform] = []
     for k, obj in enumerate(objs):
         o2c = world2cam @ obj.pose
         obj2cams.append(o2c)
@@ -554,6 +546,57 @@ def _render_pass(scene: Scene, camera: PinholeCamera, world2cam: Transform, rs: 
             sel = cand[better]
             best_t[sel] = t[better]
             best_k[sel] = k
+    return best_t, best_k, obj2cams
+
+
+def _surfaces(objs: Sequence[Primitive], obj2cams: list[Transform], dirs_h: NDArray[np.float64],
+              t_h: NDArray[np.float64], k_h: NDArray[np.intp], camera: PinholeCamera
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """At the hits (M) of rays ``dirs_h`` (M, 3) (camera frame) at ``t_h`` (M,) on objects
+    ``k_h`` (M,): the world normal facing the camera (M, 3), the albedo (M, 3) (textures
+    filtered for the pixel footprint) and the specular weight (M,)."""
+    n_w = np.zeros((len(k_h), 3))
+    alb = np.zeros((len(k_h), 3))
+    spec = np.zeros(len(k_h))
+    for k in np.unique(k_h):
+        obj = objs[k]
+        m = np.flatnonzero(k_h == k)
+        c2o = obj2cams[k].inverse()
+        dl = _mul3(dirs_h[m], c2o.R.T)
+        pl = c2o.t + t_h[m, None] * dl
+        nl, uv, st = obj._surface_local(pl)
+        flip = np.einsum("ij,ij->i", nl, dl) > 0
+        nl[flip] *= -1
+        n_w[m] = _mul3(nl, obj.pose.R.T)
+        mat = obj.material
+        minif = 0.0
+        if mat.is_image:
+            if obj.is_infinite:
+                uv = mat.tiled_uv(uv)
+            ext = obj._uv_extent_m()
+            zmed = float(np.median(t_h[m] * dirs_h[m, 2]))
+            tex_px = mat._mips[0].shape[1] / ext[0] if mat._mips else 0.0
+            minif = tex_px * zmed / camera.fx
+        alb[m] = mat.albedo(pl, uv, st, minif, solid_noise=isinstance(obj, _EllipsoidSurface))
+        spec[m] = mat.specular
+    return n_w, alb, spec
+
+
+def _render_pass(scene: Scene, camera: PinholeCamera, world2cam: Transform, rs: _RaySet,
+                 shadows: bool, soft: bool = False) -> tuple[NDArray[Any], ...]:
+    """Shade the rays of ``rs``.
+
+    Returns per-ray colour (N, 3), t (N,), object index (N,), camera normal (N, 3), light
+    visibility (N,) (1 lit, 0 shadowed, fractions with ``soft``, -1 facing away / background)
+    and the estimated penumbra half-width in pixels at shadowed rays (N,).
+    ``soft`` samples the light's disc with ``light.shadow_samples`` shadow rays per ray.
+    """
+    N = len(rs.dirs)
+    vis_all = np.full(N, -1.0)
+    pen_all = np.zeros(N)
+    objs = scene.objects
+    cam2world = world2cam.inverse()
+    best_t, best_k, obj2cams = _nearest_hits(objs, world2cam, rs)
 
     rgb = np.empty((N, 3))
     rgb[:] = np.asarray(scene.background, float)
@@ -566,30 +609,7 @@ def _render_pass(scene: Scene, camera: PinholeCamera, world2cam: Transform, rs: 
         k_h = best_k[hit_idx]
         origin_w = cam2world.t
         p_w = origin_w + _mul3(t_h[:, None] * dirs_h, cam2world.R.T)
-        n_w = np.zeros((len(hit_idx), 3))
-        alb = np.zeros((len(hit_idx), 3))
-        spec = np.zeros(len(hit_idx))
-        for k in np.unique(k_h):
-            obj = objs[k]
-            m = np.flatnonzero(k_h == k)
-            c2o = obj2cams[k].inverse()
-            dl = _mul3(dirs_h[m], c2o.R.T)
-            pl = c2o.t + t_h[m, None] * dl
-            nl, uv, st = obj._surface_local(pl)
-            flip = np.einsum("ij,ij->i", nl, dl) > 0
-            nl[flip] *= -1
-            n_w[m] = _mul3(nl, obj.pose.R.T)
-            mat = obj.material
-            minif = 0.0
-            if mat.is_image:
-                if obj.is_infinite:
-                    uv = mat.tiled_uv(uv)
-                ext = obj._uv_extent_m()
-                zmed = float(np.median(t_h[m] * dirs_h[m, 2]))
-                tex_px = mat._mips[0].shape[1] / ext[0] if mat._mips else 0.0
-                minif = tex_px * zmed / camera.fx
-            alb[m] = mat.albedo(pl, uv, st, minif, solid_noise=isinstance(obj, _EllipsoidSurface))
-            spec[m] = mat.specular
+        n_w, alb, spec = _surfaces(objs, obj2cams, dirs_h, t_h, k_h, camera)
         to_l, dist_l = light.to_light(p_w)
         lam = np.einsum("ij,ij->i", n_w, to_l)
         lit = lam > 0
