@@ -358,78 +358,63 @@ def build_scene(
                           f"(last problem: {last_error})")
 
 
-def _attempt_layout(rng: np.random.Generator, rig: StereoRig, world2left: Transform,
-                    n_objects: int | None, target_distance_m: float | None, spacing_m: float,
-                    row_gap_m: float | None, arm: str | None, eye: str, occlusion: bool,
-                    head_tilt_deg: float, skin_distractors: bool, zrange: tuple[float, float],
-                    skin_tone: str | None, sweep: str | None, rig_height_m: float,
-                    rig_tilt_deg: float) -> PointingScene:
-    CL, CR = _camera_centres(rig, world2left)
-    mid_x = float((CL[0] + CR[0]) / 2)
-    arm_ = arm or ("right" if rng.random() < 0.5 else "left")
-    # the person's right side is the cameras' -x when facing them
-    side = -1.0 if arm_ == "right" else 1.0
-    n = int(n_objects) if n_objects is not None else int(rng.integers(3, 7))
-    H = float(rng.uniform(1.60, 1.82))
-    tone = skin_tone or list(SKIN_TONES)[int(rng.integers(len(SKIN_TONES)))]
+def _target_position(rng: np.random.Generator, rig: StereoRig, world2left: Transform, tgt: _Obj, D: float,
+                     CL: NDArray[np.float64], mid_x: float, side: float, rig_height_m: float
+                     ) -> tuple[NDArray[np.float64], float | None]:
+    """Where the target goes for a requested distance ``D`` (m) from the left camera: on a
+    stand (nearer than 1.7 m) or on the table, seen by both cameras. Returns the position (3,)
+    (world, m) and, on the table, the person's new z (m; None on a stand).
 
-    # ---- objects ----
-    kinds = ["phone"] + [["mug", "ball", "box"][int(k)] for k in rng.integers(0, 3, n - 1)]
-    rng.shuffle(kinds)
-    colors = list(rng.permutation(list(OBJECT_COLORS)))[:n]
-    objs = [_make_object(k, str(c), rng) for k, c in zip(kinds, colors)]
-    target_idx = int(rng.integers(n))
-    tgt = objs[target_idx]
-
-    # ---- the person's place ----
-    zp = float(rng.uniform(*zrange))
+    Raises
+    ------
+    DegenerateError
+        No such position in 50 tries.
+    """
     target_pos: NDArray[np.float64] | None = None
-    if target_distance_m is not None:
-        # put the target on a stand (near) or on the table, at the requested distance
-        D = float(target_distance_m)
-        if D < 1.7:
-            tgt.support = "stand"
-            u = rng.uniform(0.35, 0.65) * rig.left.width if D > 0.9 else None
-            for _ in range(50):
-                if u is None:  # very near: between the two cameras, so both see it
-                    dirx = (mid_x - CL[0]) / D + rng.uniform(-0.02, 0.02)
-                    vrow = rng.uniform(0.7, 0.85) * rig.left.height
-                    ray = world2left.inverse().apply_direction(rig.left.pixel_rays([rig.left.cx, vrow]))
-                    ray = _unit(ray + np.array([dirx, 0.0, 0.0]))
-                else:
-                    vrow = rng.uniform(0.6, 0.8) * rig.left.height
-                    ray = world2left.inverse().apply_direction(rig.left.pixel_rays([u, vrow]))
-                p = CL + D * _unit(ray)
-                if -p[1] - tgt.size[1] / 2 > 0.3 and _in_both(rig, world2left, p, 25):
-                    target_pos = p
-                    break
-            if target_pos is None:
-                raise DegenerateError("no visible stand position at the requested distance")
-        else:
-            tgt.support = "table"
-            top = float(np.mean(_TABLE_TOP_M))
-            cy_ = top + tgt.size[1] / 2
-            dy = rig_height_m - cy_
-            for _ in range(50):
-                dx = rng.uniform(0.05, 0.6) * side + (mid_x - CL[0]) * 0.5
-                rest = D * D - dy * dy - dx * dx
-                if rest <= 0:
-                    continue
-                p = np.array([CL[0] + dx, -cy_, CL[2] + np.sqrt(rest)])
-                if _in_both(rig, world2left, p, 30) and p[2] >= _TABLE_NEAR_Z + 0.1:
-                    target_pos = p
-                    break
-            if target_pos is None:
-                raise DegenerateError("no visible table position at the requested distance")
-            zp = float(target_pos[2]) + rng.uniform(0.35, 0.6)
-        tgt.position = target_pos
+    zp: float | None = None
+    if D < 1.7:
+        tgt.support = "stand"
+        u = rng.uniform(0.35, 0.65) * rig.left.width if D > 0.9 else None
+        for _ in range(50):
+            if u is None:  # very near: between the two cameras, so both see it
+                dirx = (mid_x - CL[0]) / D + rng.uniform(-0.02, 0.02)
+                vrow = rng.uniform(0.7, 0.85) * rig.left.height
+                ray = world2left.inverse().apply_direction(rig.left.pixel_rays([rig.left.cx, vrow]))
+                ray = _unit(ray + np.array([dirx, 0.0, 0.0]))
+            else:
+                vrow = rng.uniform(0.6, 0.8) * rig.left.height
+                ray = world2left.inverse().apply_direction(rig.left.pixel_rays([u, vrow]))
+            p = CL + D * _unit(ray)
+            if -p[1] - tgt.size[1] / 2 > 0.3 and _in_both(rig, world2left, p, 25):
+                target_pos = p
+                break
+        if target_pos is None:
+            raise DegenerateError("no visible stand position at the requested distance")
+    else:
+        tgt.support = "table"
+        top = float(np.mean(_TABLE_TOP_M))
+        cy_ = top + tgt.size[1] / 2
+        dy = rig_height_m - cy_
+        for _ in range(50):
+            dx = rng.uniform(0.05, 0.6) * side + (mid_x - CL[0]) * 0.5
+            rest = D * D - dy * dy - dx * dx
+            if rest <= 0:
+                continue
+            p = np.array([CL[0] + dx, -cy_, CL[2] + np.sqrt(rest)])
+            if _in_both(rig, world2left, p, 30) and p[2] >= _TABLE_NEAR_Z + 0.1:
+                target_pos = p
+                break
+        if target_pos is None:
+            raise DegenerateError("no visible table position at the requested distance")
+        zp = float(target_pos[2]) + rng.uniform(0.35, 0.6)
+    return target_pos, zp
 
-    # the person stands a little to the side opposite to where the arm points, behind a
-    # counter-height table that reaches from in front of them toward the pointing side
-    xp = mid_x - side * rng.uniform(0.25, 0.55)
-    if target_pos is not None and tgt.support == "table":
-        xp = float(target_pos[0]) - side * rng.uniform(0.45, 0.8)
-    person_pos = np.array([xp, 0.0, zp])
+
+def _table(rng: np.random.Generator, xp: float, zp: float, side: float, tgt: _Obj,
+           target_pos: NDArray[np.float64] | None, target_distance_m: float | None) -> dict[str, float]:
+    """The counter-height table in front of the person standing at (xp, zp) (m), reaching toward
+    the pointing side ``side`` (+-1), grown to hold a table target: ``x0``, ``x1``, ``z0``,
+    ``z1``, ``top`` (m, world)."""
     table_top = (float(rng.uniform(*_TABLE_TOP_M)) if target_distance_m is None or tgt.support != "table"
                  else float(np.mean(_TABLE_TOP_M)))
     t_inner = xp - side * float(rng.uniform(0.1, 0.3))
@@ -440,29 +425,51 @@ def _attempt_layout(rng: np.random.Generator, rig: StereoRig, world2left: Transf
         table["x0"] = min(table["x0"], target_pos[0] - 0.2)
         table["x1"] = max(table["x1"], target_pos[0] + 0.2)
         table["z1"] = max(table["z1"], target_pos[2] + 0.25)
+    return table
 
-    # ---- place the objects ----
-    placed: list[_Obj] = [tgt] if target_pos is not None else []
-    row: list[_Obj] = []
-    if row_gap_m is not None:
-        # the target between two neighbours on the table, surfaces row_gap_m apart along x
-        if tgt in placed:
-            raise InputError("row_gap_m and target_distance_m cannot be combined")
-        neigh = [o for o in objs if o is not tgt][:2]
-        row = [neigh[0], tgt, neigh[1]]
-        total = sum(2 * o.half_width_x() for o in row) + 2 * row_gap_m
-        x_start = rng.uniform(table["x0"] + 0.05, max(table["x0"] + 0.05, table["x1"] - total - 0.05))
-        zrow = rng.uniform(table["z0"] + 0.12, max(table["z0"] + 0.13, min(table["z1"] - 0.12, zp + 0.1)))
-        x = x_start
-        for o in row:
-            hw = o.half_width_x()
-            o.position = np.array([x + hw, -(table["top"] + o.size[1] / 2), zrow])
-            o.support = "table"
-            x += 2 * hw + row_gap_m
-            placed.append(o)
-        for o in row:
-            if not _in_both(rig, world2left, o.position, 20):
-                raise DegenerateError("row object outside the views")
+
+def _place_row(rng: np.random.Generator, rig: StereoRig, world2left: Transform, objs: list[_Obj], tgt: _Obj,
+               placed: list[_Obj], table: dict[str, float], row_gap_m: float, zp: float) -> list[_Obj]:
+    """The target between two neighbours on the table, surfaces ``row_gap_m`` (m) apart along
+    x; appends them to ``placed`` and returns the row (left to right).
+
+    Raises
+    ------
+    InputError
+        Combined with a target distance. DegenerateError: a row object outside the views.
+    """
+    if tgt in placed:
+        raise InputError("row_gap_m and target_distance_m cannot be combined")
+    neigh = [o for o in objs if o is not tgt][:2]
+    row = [neigh[0], tgt, neigh[1]]
+    total = sum(2 * o.half_width_x() for o in row) + 2 * row_gap_m
+    x_start = rng.uniform(table["x0"] + 0.05, max(table["x0"] + 0.05, table["x1"] - total - 0.05))
+    zrow = rng.uniform(table["z0"] + 0.12, max(table["z0"] + 0.13, min(table["z1"] - 0.12, zp + 0.1)))
+    x = x_start
+    for o in row:
+        hw = o.half_width_x()
+        o.position = np.array([x + hw, -(table["top"] + o.size[1] / 2), zrow])
+        o.support = "table"
+        x += 2 * hw + row_gap_m
+        placed.append(o)
+    for o in row:
+        if not _in_both(rig, world2left, o.position, 20):
+            raise DegenerateError("row object outside the views")
+    return row
+
+
+def _place_others(rng: np.random.Generator, rig: StereoRig, world2left: Transform, objs: list[_Obj],
+                  placed: list[_Obj], table: dict[str, float], CL: NDArray[np.float64], xp: float, zp: float,
+                  spacing_m: float) -> None:
+    """Every object not yet in ``placed``: on the table, or now and then on a narrow stand nearer
+    the cameras; in both views, clear of the person (out of arm's reach) and at least
+    ``spacing_m`` (m) from the others. Appends to ``placed``.
+
+    Raises
+    ------
+    DegenerateError
+        An object found no place in 60 tries.
+    """
     for o in objs:
         if o in placed:
             continue
@@ -492,15 +499,12 @@ def _attempt_layout(rng: np.random.Generator, rig: StereoRig, world2left: Transf
                 break
         else:
             raise DegenerateError("could not place every object with the requested spacing")
-    if row_gap_m is None and target_distance_m is None:
-        # prefer a target the arm can reach naturally (in front of or beside the person)
-        # (objects on the table first: the report's trials pointed at things on a table)
-        perm = [int(i) for i in rng.permutation(n)]
-        order = [i for i in perm if objs[i].support == "table"] + [i for i in perm if objs[i].support != "table"]
-    else:
-        order = [target_idx]
 
-    # ---- room ----
+
+def _room(rng: np.random.Generator, table: dict[str, float], placed: list[_Obj], side: float, mid_x: float,
+          skin_distractors: bool) -> list[Primitive]:
+    """The static primitives: floor, back and side walls, the table on its legs, the stands of
+    stand objects and, with ``skin_distractors``, a wooden door and a cardboard box."""
     floor_wood = rng.random() < 0.5
     floor_mat = (Material(_lin((150, 100, 60)), "stripes", float(rng.uniform(0.09, 0.14)), 0.05,
                           int(rng.integers(1 << 30)), _lin((120, 78, 45)))
@@ -549,6 +553,66 @@ def _attempt_layout(rng: np.random.Generator, rig: StereoRig, world2left: Transf
                                                                        _lin((170, 125, 85))),
                            size=cb, pose=Transform(rotation_y(float(rng.uniform(-0.4, 0.4))),
                                                    [cbx, -cb[1] / 2, back_z - 0.5])))
+    return statics
+
+
+def _attempt_layout(rng: np.random.Generator, rig: StereoRig, world2left: Transform,
+                    n_objects: int | None, target_distance_m: float | None, spacing_m: float,
+                    row_gap_m: float | None, arm: str | None, eye: str, occlusion: bool,
+                    head_tilt_deg: float, skin_distractors: bool, zrange: tuple[float, float],
+                    skin_tone: str | None, sweep: str | None, rig_height_m: float,
+                    rig_tilt_deg: float) -> PointingScene:
+    CL, CR = _camera_centres(rig, world2left)
+    mid_x = float((CL[0] + CR[0]) / 2)
+    arm_ = arm or ("right" if rng.random() < 0.5 else "left")
+    # the person's right side is the cameras' -x when facing them
+    side = -1.0 if arm_ == "right" else 1.0
+    n = int(n_objects) if n_objects is not None else int(rng.integers(3, 7))
+    H = float(rng.uniform(1.60, 1.82))
+    tone = skin_tone or list(SKIN_TONES)[int(rng.integers(len(SKIN_TONES)))]
+
+    # ---- objects ----
+    kinds = ["phone"] + [["mug", "ball", "box"][int(k)] for k in rng.integers(0, 3, n - 1)]
+    rng.shuffle(kinds)
+    colors = list(rng.permutation(list(OBJECT_COLORS)))[:n]
+    objs = [_make_object(k, str(c), rng) for k, c in zip(kinds, colors)]
+    target_idx = int(rng.integers(n))
+    tgt = objs[target_idx]
+
+    # ---- the person's place ----
+    zp = float(rng.uniform(*zrange))
+    target_pos: NDArray[np.float64] | None = None
+    if target_distance_m is not None:
+        target_pos, zp_table = _target_position(rng, rig, world2left, tgt, float(target_distance_m), CL, mid_x,
+                                                side, rig_height_m)
+        if zp_table is not None:
+            zp = zp_table
+        tgt.position = target_pos
+
+    # the person stands a little to the side opposite to where the arm points, behind a
+    # counter-height table that reaches from in front of them toward the pointing side
+    xp = mid_x - side * rng.uniform(0.25, 0.55)
+    if target_pos is not None and tgt.support == "table":
+        xp = float(target_pos[0]) - side * rng.uniform(0.45, 0.8)
+    person_pos = np.array([xp, 0.0, zp])
+    table = _table(rng, xp, zp, side, tgt, target_pos, target_distance_m)
+
+    # ---- place the objects ----
+    placed: list[_Obj] = [tgt] if target_pos is not None else []
+    row: list[_Obj] = []
+    if row_gap_m is not None:
+        row = _place_row(rng, rig, world2left, objs, tgt, placed, table, row_gap_m, zp)
+    _place_others(rng, rig, world2left, objs, placed, table, CL, xp, zp, spacing_m)
+    if row_gap_m is None and target_distance_m is None:
+        # prefer a target the arm can reach naturally (in front of or beside the person)
+        # (objects on the table first: the report's trials pointed at things on a table)
+        perm = [int(i) for i in rng.permutation(n)]
+        order = [i for i in perm if objs[i].support == "table"] + [i for i in perm if objs[i].support != "table"]
+    else:
+        order = [target_idx]
+
+    # ---- room ----
+    statics = _room(rng, table, placed, side, mid_x, skin_distractors)
 
     # ---- the person, aimed at the target ----
     to_cam = CL - person_pos
