@@ -81,6 +81,75 @@ def _sticker_pose(face: str, centre: NDArray[np.float64]) -> Transform:
     return Transform(np.column_stack([r, d, -n]), centre)
 
 
+def _add_table(scene: Scene, distance_m: float, table_height_m: float, seed: int) -> None:
+    """A wooden table (1.0 x 0.7 m top on four legs) under the cube, ``distance_m`` ahead."""
+    top_t = 0.03
+    tz = distance_m + 0.1
+    wood = Material((0.45, 0.28, 0.14), texture="noise", texture_scale=0.03, seed=seed + 5,
+                    color2=(0.30, 0.17, 0.08))
+    scene.add(Box((1.0, top_t, 0.7), label="table", material=wood,
+                  pose=Transform(np.eye(3), [0.0, -table_height_m + top_t / 2, tz])))
+    for sx in (-0.45, 0.45):
+        for sz in (-0.3, 0.3):
+            hleg = table_height_m - top_t
+            scene.add(Box((0.04, hleg, 0.04), label="table", material=wood,
+                          pose=Transform(np.eye(3), [sx, -hleg / 2, tz + sz])))
+
+
+def _sticker_colors(rng: np.random.Generator, scrambled: bool) -> dict[str, list[str]]:
+    """Face -> the colour names of its 9 stickers: the centres keep the solved colours, the
+    others are a shuffle of 8 of each colour (scrambled) or solved."""
+    if scrambled:
+        pool = [c for c in STICKER_COLORS for _ in range(8)]
+        rng.shuffle(pool)
+    colors: dict[str, list[str]] = {}
+    k = 0
+    for f in _FACE_ORDER:
+        row = []
+        for s in range(9):
+            if s == 4 or not scrambled:
+                row.append(_SOLVED[f])
+            else:
+                row.append(pool[k])
+                k += 1
+        colors[f] = row
+    return colors
+
+
+def _add_stickers(scene: Scene, cube2world: Transform, colors: dict[str, list[str]], size_m: float,
+                  sticker_m: float) -> tuple[dict[str, list[int]], dict[str, NDArray[np.float64]]]:
+    """Add the 54 stickers; returns face -> their 9 object ids, and face -> their corners (9, 4, 3)
+    in the cube frame (m)."""
+    sticker_ids: dict[str, list[int]] = {}
+    corners: dict[str, NDArray[np.float64]] = {}
+    for f in _FACE_ORDER:
+        cs = sticker_corners(f, size_m, sticker_m)
+        corners[f] = cs
+        ids = []
+        for s in range(9):
+            c = cs[s].mean(axis=0)
+            mat = Material(STICKER_COLORS[colors[f][s]], specular=0.15)
+            ids.append(scene.add(Plane((sticker_m, sticker_m), label=f"sticker-{f}{s}", material=mat,
+                                       pose=cube2world @ _sticker_pose(f, c))))
+        sticker_ids[f] = ids
+    return sticker_ids, corners
+
+
+def _faces_seen(cube2cams: tuple[Transform, ...], size_m: float) -> list[str]:
+    """The faces every camera (``cube2cam`` each) sees from the outside."""
+    faces = []
+    for f in _FACE_ORDER:
+        n = np.asarray(FACE_NORMALS[f])
+        fc = n * size_m / 2
+        ok = True
+        for c2c in cube2cams:
+            cam_in_cube = c2c.inverse().t
+            ok &= bool(np.dot(n, cam_in_cube - fc) > 0)
+        if ok:
+            faces.append(f)
+    return faces
+
+
 def generate(seed: int, size_m: float = 0.057, sticker_m: float = 0.0165, scrambled: bool = True,
              yaw_deg: float | None = None, distance_m: float = 0.45, rig: StereoRig | None = None,
              rig_seed: int | None = None, table_height_m: float = 0.74, rig_above_m: float = 0.25,
@@ -138,63 +207,18 @@ def generate(seed: int, size_m: float = 0.057, sticker_m: float = 0.0165, scramb
     scene = Scene(light=Light(direction=tuple(ld), intensity=float(rng.uniform(0.55, 0.75)),
                               ambient=float(rng.uniform(0.28, 0.4))), background=(0.5, 0.5, 0.5))
     add_room(scene, seed=seed, wall_z=distance_m + 1.5)
-    # table: top and four legs
-    top_t = 0.03
-    tz = distance_m + 0.1
-    wood = Material((0.45, 0.28, 0.14), texture="noise", texture_scale=0.03, seed=seed + 5,
-                    color2=(0.30, 0.17, 0.08))
-    scene.add(Box((1.0, top_t, 0.7), label="table", material=wood,
-                  pose=Transform(np.eye(3), [0.0, -table_height_m + top_t / 2, tz])))
-    for sx in (-0.45, 0.45):
-        for sz in (-0.3, 0.3):
-            hleg = table_height_m - top_t
-            scene.add(Box((0.04, hleg, 0.04), label="table", material=wood,
-                          pose=Transform(np.eye(3), [sx, -hleg / 2, tz + sz])))
+    _add_table(scene, distance_m, table_height_m, seed)
     cube_id = scene.add(Box((size_m,) * 3, label="cube", pose=cube2world,
                             material=Material((0.015, 0.015, 0.015), specular=0.25)))
-    # sticker colours
-    if scrambled:
-        pool = [c for c in STICKER_COLORS for _ in range(8)]
-        rng.shuffle(pool)
-    colors: dict[str, list[str]] = {}
-    k = 0
-    for f in _FACE_ORDER:
-        row = []
-        for s in range(9):
-            if s == 4 or not scrambled:
-                row.append(_SOLVED[f])
-            else:
-                row.append(pool[k])
-                k += 1
-        colors[f] = row
-    sticker_ids: dict[str, list[int]] = {}
-    corners: dict[str, NDArray[np.float64]] = {}
-    for f in _FACE_ORDER:
-        cs = sticker_corners(f, size_m, sticker_m)
-        corners[f] = cs
-        ids = []
-        for s in range(9):
-            c = cs[s].mean(axis=0)
-            mat = Material(STICKER_COLORS[colors[f][s]], specular=0.15)
-            ids.append(scene.add(Plane((sticker_m, sticker_m), label=f"sticker-{f}{s}", material=mat,
-                                       pose=cube2world @ _sticker_pose(f, c))))
-        sticker_ids[f] = ids
+    colors = _sticker_colors(rng, scrambled)
+    sticker_ids, corners = _add_stickers(scene, cube2world, colors, size_m, sticker_m)
     left, right, rend_l, rend_r = capture_stereo(scene, rig, world2left, noise_sigma=noise_sigma,
                                        exposure=float(rng.uniform(0.9, 1.1)), seed=seed,
                                        supersample=supersample)
     # faces that both cameras see from the outside
     cube2left = world2left @ cube2world
     cube2right = rig.left2right @ cube2left
-    faces = []
-    for f in _FACE_ORDER:
-        n = np.asarray(FACE_NORMALS[f])
-        fc = n * size_m / 2
-        ok = True
-        for c2c in (cube2left, cube2right):
-            cam_in_cube = c2c.inverse().t
-            ok &= bool(np.dot(n, cam_in_cube - fc) > 0)
-        if ok:
-            faces.append(f)
+    faces = _faces_seen((cube2left, cube2right), size_m)
     pts = np.concatenate([corners[f].reshape(-1, 3) for f in faces]) if faces else np.zeros((0, 3))
     p_left = cube2left.apply(pts) if len(pts) else pts
     lp, rp = rig.project(p_left) if len(pts) else (pts[:, :2], pts[:, :2])
