@@ -3,7 +3,7 @@ the floor fit of the frames without a floor, and the frames with nobody in them.
 
 ::
 
-    python tools/diagnose_people_real.py [--data ../shared/data] [--iterations 256 4096]
+    python tools/diagnose_people_real.py [--data DIR] [--iterations 256 4096]
 
 For each ``uc3m-people`` frame it prints the candidates (accepted ``ACC`` or rejected ``rej``),
 labelled by :func:`pointloc.humans.evaluate.label_real_candidates` (``person``, ``thing``,
@@ -16,9 +16,9 @@ frames. Reads the shared data only; writes nothing.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
-
 
 from pointloc.errors import DegenerateError
 from pointloc.humans import PeopleDetector
@@ -87,7 +87,9 @@ def empty_frames(folder: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--data", default=str(Path(__file__).resolve().parents[1].parent / "shared" / "data"))
+    ap.add_argument("--data", default=os.environ.get("POINTLOC_SHARED_DATA")
+                    or str(Path(__file__).resolve().parents[1].parent / "shared" / "data"),
+                    help="the shared data (default $POINTLOC_SHARED_DATA or ../shared/data)")
     ap.add_argument("--iterations", type=int, nargs="*", default=[256, 1024, 4096])
     a = ap.parse_args(argv)
     root = Path(a.data)
