@@ -580,10 +580,18 @@ def evaluate_inputs(
     progress : bool
         A tqdm bar on stderr.
 
+    Returns
+    -------
+    list of FrameScore
+        One per frame, in input order, with ``name`` (the folder), ``status``, ``misses`` and
+        ``false_people``.
+
     Raises
     ------
     InputError
         An input frame has no truth.
+    DataFileError
+        A real ``truth.json`` is malformed (:func:`check_real_truth`).
     """
     from ..errors import InputError
     from ..recordings import count_frames, iter_frames
