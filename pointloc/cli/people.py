@@ -5,9 +5,9 @@
     pointloc people INPUT... [--intrinsics fx,fy,cx,cy] [--depth-scale S] [--floor a,b,c,d]
                     [--repeat N] [--json] [--out DIR] [--scheduler ADDRESS] [--workers N]
                     [--track] [--classifier model|rules|none] [--hog] [--method grid|report]
-                    [--backend B]
+                    [--backend B] [--truth]
 
-INPUT: 16-bit depth PNGs (with ``--intrinsics`` or an ``intrinsics.json`` beside them), PCD/PLY
+INPUT: 16-bit depth PNGs or PGMs (with ``--intrinsics`` or an ``intrinsics.json`` beside them), PCD/PLY
 clouds, ``.bag``/``.db3`` RealSense recordings, studio sample folders (or a dataset folder of
 them), or ``realsense`` for a live camera. With ``--json`` one JSON object per frame goes to
 stdout (``source``, ``frame``, ``status``, ``count``, ``people`` [``id``, ``position_m``,
@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -41,7 +42,7 @@ def register(subparsers: Any) -> None:
         "head sub-clustering and shape checks.",
     )
     p.add_argument("inputs", nargs="+", metavar="INPUT",
-                   help="depth PNG, PCD/PLY cloud, .bag/.db3 recording, sample folder, or 'realsense'")
+                   help="depth PNG or PGM, PCD/PLY cloud, .bag/.db3 recording, sample folder, or 'realsense'")
     p.add_argument("--intrinsics", metavar="fx,fy,cx,cy", help="pinhole intrinsics of PNG frames (pixels)")
     p.add_argument("--depth-scale", type=float, metavar="S", help="metres per depth unit of PNG frames")
     p.add_argument("--floor", metavar="a,b,c,d", help="known floor plane (camera frame, metres); no RANSAC")
@@ -59,6 +60,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--backend", choices=("auto", "pyrealsense2", "rosbags"), default="auto",
                    help="RealSense recording reader")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--truth", action="store_true",
+                   help="score sample folders against their truth.json (studio or real layout): precision, "
+                   "recall, false people per frame, the misses")
     p.set_defaults(func=run)
 
 
@@ -90,6 +94,8 @@ def run(args: argparse.Namespace) -> int:
     kw: dict[str, Any] = {"classifier": args.classifier, "use_hog": args.hog, "method": args.method}
     if args.floor is not None:
         kw["floor"] = _floor(Plane.from_coefficients(parse_numbers(args.floor, "--floor", (4,))), args.floor)
+    if args.truth:
+        return _score(args, kw, intr)
     out_dir = Path(args.out) if args.out is not None else None
     if out_dir is not None:
         from .._fs import check_output_dir
@@ -147,3 +153,34 @@ def _save(out_dir: Path, records: list[dict[str, Any]], errors: int, interrupted
         "interrupted": interrupted,
     }
     atomic_write_text(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+
+
+def _score(args: argparse.Namespace, kw: dict[str, Any], intr: Any) -> int:
+    """``--truth``: the report of :func:`pointloc.humans.evaluate.report_lines` (``--json``: the summary)."""
+    from dataclasses import asdict
+
+    from ..humans.evaluate import evaluate_inputs, report_lines, summarize
+
+    other = [o for o, on in (("--out", args.out), ("--track", args.track), ("--repeat", args.repeat > 1),
+                             ("--scheduler", args.scheduler)) if on]
+    if other:
+        raise InputError(f"--truth scores sample folders one by one; it does not take {', '.join(other)}")
+    scores = evaluate_inputs(args.inputs, kw, intr, args.depth_scale, progress=not args.no_progress)
+    if args.json:
+        doc = {"summary": summarize(scores), "frames": [asdict(s) for s in scores]}
+        print(json.dumps(_nan_to_null(doc), allow_nan=False))
+    else:
+        print("\n".join(report_lines(scores)))
+    return 0
+
+
+def _nan_to_null(obj: Any) -> Any:
+    """``obj`` with every NaN or infinite float (an undefined precision, recall or median) as None,
+    so that ``--json`` writes valid JSON (null)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _nan_to_null(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_nan_to_null(v) for v in obj]
+    return obj

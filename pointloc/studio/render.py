@@ -47,6 +47,9 @@ from numpy.typing import ArrayLike, NDArray
 from ..camera import PinholeCamera
 from ..errors import InputError
 from ..transforms import Transform, as_points
+from .materials import Material, linear_to_srgb, srgb_to_linear, value_noise
+from .primitives import (Box, Capsule, Cylinder, Ellipsoid, Plane, Primitive, Sphere, _dot3, _EllipsoidSurface,
+                         _EPS_T, _mul3)
 
 __all__ = [
     "Material",
@@ -67,713 +70,9 @@ __all__ = [
     "add_room",
     "value_noise",
 ]
-
-_EPS_T = 1e-9        # smallest accepted ray parameter (m) for primary rays
 _SHADOW_OFFSET = 2e-4  # shadow-ray origin offset along the normal (m)
 _TILE = 16           # culling tile size (pixels)
 _SHININESS = 32.0    # Blinn-Phong exponent of specular materials
-
-
-def _mul3(a: NDArray[np.float64], M: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``a @ M`` for points (N, 3) and a (3, 3) matrix, without BLAS.
-
-    Three fused column sums are faster and steadier than a multithreaded BLAS call on a busy
-    machine (and independent of the BLAS build, hence bit-reproducible).
-    """
-    a = np.asarray(a)
-    out = np.empty((a.shape[0], 3), dtype=np.result_type(a.dtype, np.float64))
-    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
-    for j in range(3):
-        out[:, j] = a0 * M[0, j] + a1 * M[1, j] + a2 * M[2, j]
-    return out
-
-
-def _dot3(a: NDArray[np.float64], v: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``a @ v`` for points (N, 3) and a vector (3,), without BLAS."""
-    return a[:, 0] * v[0] + a[:, 1] * v[1] + a[:, 2] * v[2]
-
-
-# ------------------------------------------------------------------------------------------
-# colour helpers
-# ------------------------------------------------------------------------------------------
-def srgb_to_linear(x: ArrayLike) -> NDArray[np.float32]:
-    """sRGB-encoded values 0..1 (any shape) to linear intensity 0..1 (gamma 2.2 curve)."""
-    return np.power(np.clip(np.asarray(x, dtype=np.float32), 0.0, 1.0), np.float32(2.2))
-
-
-def linear_to_srgb(x: ArrayLike, gamma: float = 2.2) -> NDArray[np.float32]:
-    """Linear intensity 0..1 (any shape) to display-encoded values 0..1 (``x ** (1/gamma)``)."""
-    return np.power(np.clip(np.asarray(x, dtype=np.float32), 0.0, 1.0), np.float32(1.0 / gamma))
-
-
-_NOISE_TABLES: dict[tuple[int, int, int], NDArray[np.float32]] = {}
-_TABLE_SIZE = {2: 256, 3: 32}
-
-
-def _noise_table(dim: int, seed: int, octave: int) -> NDArray[np.float32]:
-    """Flat periodic lattice of uniform values (256^2 for 2D, 32^3 for 3D), cached."""
-    key = (dim, int(seed), octave)
-    tab = _NOISE_TABLES.get(key)
-    if tab is None:
-        n = _TABLE_SIZE[dim]
-        tab = np.random.default_rng([int(seed) & 0x7FFFFFFF, octave, dim, 9173]).random(n ** dim).astype(np.float32)
-        _NOISE_TABLES[key] = tab
-    return tab
-
-
-def value_noise(points: ArrayLike, seed: int = 0, octaves: int = 3) -> NDArray[np.float32]:
-    """Smooth fractal value noise in [0, 1] at 2D or 3D points (N, 2|3) given in texture periods.
-
-    Multilinear interpolation (smoothstep weights) of a seeded periodic lattice (period 256
-    texture periods in 2D, 32 in 3D), ``octaves`` octaves of doubling frequency and halving
-    amplitude. Deterministic for a given ``seed``.
-    """
-    p = np.asarray(points, dtype=np.float64)
-    dim = p.shape[1]
-    if dim not in (2, 3):
-        raise InputError(f"value_noise needs (N, 2) or (N, 3) points, got {p.shape}")
-    n = _TABLE_SIZE[dim]
-    mask = n - 1
-    total = np.zeros(len(p), np.float32)
-    amp, norm = 1.0, 0.0
-    for o in range(octaves):
-        q = p * (2.0 ** o) + 17.31 * o
-        f = np.floor(q)
-        w = (q - f).astype(np.float32)
-        w = w * w * (3.0 - 2.0 * w)
-        i = f.astype(np.int64)
-        tab = _noise_table(dim, seed, o)
-        acc = np.zeros(len(p), np.float32)
-        i0 = [(i[:, k] & mask) for k in range(dim)]
-        i1 = [((i[:, k] + 1) & mask) for k in range(dim)]
-        if dim == 2:
-            for dx in (0, 1):
-                ix = (i1[0] if dx else i0[0]) * n
-                wx = w[:, 0] if dx else 1.0 - w[:, 0]
-                for dy in (0, 1):
-                    wy = w[:, 1] if dy else 1.0 - w[:, 1]
-                    acc += wx * wy * tab[ix + (i1[1] if dy else i0[1])]
-        else:
-            for dx in (0, 1):
-                ix = (i1[0] if dx else i0[0]) * (n * n)
-                wx = w[:, 0] if dx else 1.0 - w[:, 0]
-                for dy in (0, 1):
-                    ixy = ix + (i1[1] if dy else i0[1]) * n
-                    wxy = wx * (w[:, 1] if dy else 1.0 - w[:, 1])
-                    for dz in (0, 1):
-                        wz = w[:, 2] if dz else 1.0 - w[:, 2]
-                        acc += wxy * wz * tab[ixy + (i1[2] if dz else i0[2])]
-        total += np.float32(amp) * acc
-        norm += amp
-        amp *= 0.5
-    return total / np.float32(norm)
-
-
-# ------------------------------------------------------------------------------------------
-# materials
-# ------------------------------------------------------------------------------------------
-@dataclass(eq=False)
-class Material:
-    """Surface appearance.
-
-    Parameters
-    ----------
-    color : (r, g, b) floats 0..1
-        Base albedo (linear).
-    texture : None, "checker", "noise", "stripes" or ndarray (H, W, 3)
-        ``None``: flat colour. ``"checker"``/``"stripes"``: alternate ``color`` and ``color2``
-        in squares/bands of ``texture_scale`` metres measured on the surface. ``"noise"``:
-        smooth fractal value noise between ``color2`` and ``color`` with features about
-        ``texture_scale`` metres across (gives correlation matchers something to lock on to).
-        An image (uint8 sRGB, or float sRGB 0..1) is UV-mapped (see the module docstring); it is
-        linearised with gamma 2.2 and mip-mapped against aliasing.
-    texture_scale : float
-        Metres per texture period (procedural textures; tiling of images on infinite planes).
-    specular : float
-        Strength of a white Blinn-Phong highlight (0 = matte).
-    seed : int
-        Seed of the procedural texture.
-    color2 : (r, g, b) or None
-        Second colour of procedural textures; default ``0.25 * color``.
-    texture_offset : (2,) floats
-        Shift (m) added to the surface coordinates before ``"checker"``/``"stripes"`` lookup
-        (e.g. to put a square corner at a chosen point of a plane).
-    """
-
-    color: tuple[float, float, float] = (0.7, 0.7, 0.7)
-    texture: Any = None
-    texture_scale: float = 0.05
-    specular: float = 0.0
-    seed: int = 0
-    color2: tuple[float, float, float] | None = None
-    texture_offset: tuple[float, float] = (0.0, 0.0)
-
-    def __post_init__(self) -> None:
-        c = np.asarray(self.color, dtype=np.float64).reshape(-1)
-        if c.shape != (3,) or np.any(c < 0) or np.any(c > 1):
-            raise InputError(f"Material color must be 3 floats in 0..1, got {self.color}")
-        self._c1 = c
-        self._c2 = 0.25 * c if self.color2 is None else np.asarray(self.color2, float).reshape(3)
-        self._mips: list[NDArray[np.float32]] | None = None
-        if isinstance(self.texture, np.ndarray):
-            img = self.texture
-            if img.ndim == 2:
-                img = np.repeat(img[:, :, None], 3, axis=2)
-            if img.ndim != 3 or img.shape[2] not in (3, 4):
-                raise InputError(f"Material texture image must be (H, W, 3), got {self.texture.shape}")
-            img = img[:, :, :3]
-            f = img.astype(np.float32) / 255.0 if img.dtype == np.uint8 else img.astype(np.float32)
-            self._mips = _mip_pyramid(srgb_to_linear(f))
-        elif self.texture not in (None, "checker", "noise", "stripes"):
-            raise InputError(f"Material texture must be None, 'checker', 'noise', 'stripes' or an "
-                             f"image array, got {self.texture!r}")
-        if not self.texture_scale > 0:
-            raise InputError(f"Material texture_scale must be > 0, got {self.texture_scale}")
-
-    @property
-    def is_image(self) -> bool:
-        """True when the texture is an image."""
-        return self._mips is not None
-
-    def albedo(self, p_local: NDArray[np.float64], uv: NDArray[np.float64],
-               st: NDArray[np.float64], texels_per_unit: float = 0.0,
-               solid_noise: bool = False) -> NDArray[np.float64]:
-        """Albedo (N, 3) at local surface points (N, 3) with UV (N, 2) and metric coords (N, 2).
-
-        ``texels_per_unit`` (image textures only): image texels per UV unit per pixel of the
-        render, i.e. the minification factor used to pick a mip level. ``solid_noise``: evaluate
-        ``"noise"`` in 3D at ``p_local`` (seamless on curved surfaces) instead of in 2D at ``st``.
-        """
-        n = len(p_local)
-        if self.texture is None:
-            return np.broadcast_to(self._c1, (n, 3)).copy()
-        if self._mips is not None:
-            return self._sample_image(uv, texels_per_unit)
-        s = self.texture_scale
-        st = st + np.asarray(self.texture_offset, float)
-        if self.texture == "checker":
-            k = (np.floor(st[:, 0] / s) + np.floor(st[:, 1] / s)) % 2
-        elif self.texture == "stripes":
-            k = np.floor(st[:, 0] / s) % 2
-        else:
-            k = 1.0 - value_noise((p_local if solid_noise else st) / s, self.seed).astype(np.float64)
-            k = np.clip((k - 0.5) * 1.8 + 0.5, 0.0, 1.0)
-        k = k[:, None]
-        return self._c1 * (1.0 - k) + self._c2 * k
-
-    def _sample_image(self, uv: NDArray[np.float64], minification: float) -> NDArray[np.float64]:
-        assert self._mips is not None
-        level = int(np.clip(np.floor(np.log2(max(minification, 1e-9))), 0, len(self._mips) - 1)) \
-            if minification > 1 else 0
-        img = self._mips[level]
-        H, W = img.shape[:2]
-        u, v = uv[:, 0], uv[:, 1]
-        inside = (u >= 0) & (u <= 1) & (v >= 0) & (v <= 1)
-        out = np.broadcast_to(self._c1, (len(uv), 3)).copy()
-        if not np.any(inside):
-            return out
-        x = np.clip(u[inside] * W - 0.5, 0, W - 1)
-        y = np.clip(v[inside] * H - 0.5, 0, H - 1)
-        x0 = np.minimum(np.floor(x).astype(np.int64), W - 2 if W > 1 else 0)
-        y0 = np.minimum(np.floor(y).astype(np.int64), H - 2 if H > 1 else 0)
-        x1 = np.minimum(x0 + 1, W - 1)
-        y1 = np.minimum(y0 + 1, H - 1)
-        fx = (x - x0)[:, None]
-        fy = (y - y0)[:, None]
-        top = img[y0, x0] * (1 - fx) + img[y0, x1] * fx
-        bot = img[y1, x0] * (1 - fx) + img[y1, x1] * fx
-        out[inside] = top * (1 - fy) + bot * fy
-        return out
-
-    def tiled_uv(self, uv: NDArray[np.float64]) -> NDArray[np.float64]:
-        """UV in metres (infinite planes) wrapped into one image period of ``texture_scale``."""
-        return np.mod(uv / self.texture_scale, 1.0)
-
-
-def _mip_pyramid(img: NDArray[np.float32]) -> list[NDArray[np.float32]]:
-    """Image pyramid by 2x2 box averaging down to a few texels."""
-    levels = [img]
-    while min(levels[-1].shape[:2]) >= 4:
-        a = levels[-1]
-        h, w = (a.shape[0] // 2) * 2, (a.shape[1] // 2) * 2
-        a = a[:h, :w]
-        levels.append(0.25 * (a[0::2, 0::2] + a[1::2, 0::2] + a[0::2, 1::2] + a[1::2, 1::2]))
-    return levels
-
-
-# ------------------------------------------------------------------------------------------
-# primitives
-# ------------------------------------------------------------------------------------------
-def _default_material() -> Material:
-    return Material()
-
-
-@dataclass(eq=False, kw_only=True)
-class Primitive:
-    """Base of the primitives: ``id``, ``label``, ``material``, ``pose`` (object2world) and
-    ``casts_shadow`` (False for room boundaries: a directional light stands for daylight or
-    ceiling lights and must not be blocked by the walls of the room it lights).
-
-    Subclasses implement the geometry in their local frame (centred on the object):
-    ``_t_local`` (ray parameter of the first hit), ``_surface_local`` (normal, UV and metric
-    surface coordinates at hit points) and ``_local_half_extents``.
-    """
-
-    id: int = -1
-    label: str = ""
-    material: Material = field(default_factory=_default_material)
-    pose: Transform = field(default_factory=Transform.identity)
-    casts_shadow: bool = True
-
-    # -- geometry in the local frame (overridden) --
-    def _t_local(self, o: NDArray[np.float64], d: NDArray[np.float64]) -> NDArray[np.float64]:
-        raise NotImplementedError
-
-    def _surface_local(self, p: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        raise NotImplementedError
-
-    def _local_half_extents(self) -> NDArray[np.float64]:
-        raise NotImplementedError
-
-    def _uv_extent_m(self) -> tuple[float, float]:
-        """Approximate surface size (m) spanned by the unit UV range, for mip-level choice."""
-        h = self._local_half_extents()
-        return float(2 * h.max()), float(2 * h.max())
-
-    @property
-    def is_infinite(self) -> bool:
-        """True for an unbounded primitive (infinite plane)."""
-        return False
-
-    # -- public API --
-    def local_corners(self) -> NDArray[np.float64]:
-        """The 8 corners (8, 3) of the local bounding box, local frame, metres."""
-        h = self._local_half_extents()
-        s = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], float)
-        return s * h
-
-    def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """World-frame axis-aligned bounds ``(min (3,), max (3,))`` in metres (inf if unbounded)."""
-        if self.is_infinite:
-            lo = np.full(3, -np.inf)
-            hi = np.full(3, np.inf)
-            n = self.pose.R[:, 2]
-            for a in range(3):  # an axis-aligned infinite plane is bounded along its normal
-                if abs(abs(n[a]) - 1.0) < 1e-12:
-                    lo[a] = hi[a] = self.pose.t[a]
-            return lo, hi
-        c = self.pose.apply(self.local_corners())
-        return c.min(axis=0), c.max(axis=0)
-
-    def bounding_sphere(self) -> tuple[NDArray[np.float64], float]:
-        """Centre (3,) in the world frame and radius (m) of a sphere enclosing the object."""
-        return self.pose.t.copy(), float(np.linalg.norm(self._local_half_extents()))
-
-    def _to_local(self, origins: NDArray[np.float64], dirs: NDArray[np.float64]
-                  ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        R, t = self.pose.R, self.pose.t
-        return _mul3(origins - t, R), _mul3(dirs, R)
-
-    def intersect(self, origins: ArrayLike, dirs: ArrayLike
-                  ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """Intersect world rays with the primitive.
-
-        Parameters
-        ----------
-        origins, dirs : array_like, shape (N, 3)
-            Ray origins (m) and directions (unit or not; ``t`` is in units of ``|dir|``) in the
-            world frame.
-
-        Returns
-        -------
-        t : ndarray (N,)
-            Ray parameter of the first hit in front of the origin, ``inf`` where missed.
-        normal : ndarray (N, 3)
-            Outward unit surface normal at the hit, world frame (zeros where missed).
-        uv : ndarray (N, 2)
-            Texture coordinates of the hit (NaN where missed).
-        """
-        o = as_points(origins, name="origins")
-        d = as_points(dirs, name="dirs")
-        o, d = np.broadcast_arrays(o, d)
-        ol, dl = self._to_local(o, d)
-        t = self._t_local(ol, dl)
-        hit = np.isfinite(t)
-        normal = np.zeros((len(t), 3))
-        uv = np.full((len(t), 2), np.nan)
-        if np.any(hit):
-            p = ol[hit] + t[hit, None] * dl[hit]
-            n_l, uv_h, _ = self._surface_local(p)
-            normal[hit] = _mul3(n_l, self.pose.R.T)
-            uv[hit] = uv_h
-        return t, normal, uv
-
-
-def _quadratic_first(a: NDArray[np.float64], b: NDArray[np.float64], c: NDArray[np.float64]
-                     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Roots of ``a t^2 + 2 b t + c = 0`` (near, far); NaN where no real root."""
-    disc = b * b - a * c
-    with np.errstate(invalid="ignore", divide="ignore"):
-        sq = np.sqrt(disc)
-        # numerically stable form
-        q = -(b + np.copysign(sq, b))
-        r1 = q / a
-        r2 = c / q
-    t0 = np.fmin(r1, r2)
-    t1 = np.fmax(r1, r2)
-    bad = ~(disc >= 0)
-    t0[bad] = np.nan
-    t1[bad] = np.nan
-    return t0, t1
-
-
-
-
-def _tube_hits(o: NDArray[np.float64], d: NDArray[np.float64], r: float,
-               half: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Ray parameters (near, far) where rays (N, 3) meet the open tube x^2 + z^2 = r^2,
-    |y| <= half (local frame); NaN where they miss it."""
-    ox, oy, oz = o[:, 0], o[:, 1], o[:, 2]
-    dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
-    a = dx * dx + dz * dz
-    b = ox * dx + oz * dz
-    c = ox * ox + oz * oz - r * r
-    t0, t1 = _quadratic_first(a, b, np.broadcast_to(c, a.shape))
-    with np.errstate(invalid="ignore"):
-        t0 = np.where(np.abs(oy + t0 * dy) <= half, t0, np.nan)
-        t1 = np.where(np.abs(oy + t1 * dy) <= half, t1, np.nan)
-    return t0, t1
-
-def _pick(*cands: NDArray[np.float64], eps: float = _EPS_T) -> NDArray[np.float64]:
-    """Smallest candidate > eps per ray (inf when none)."""
-    best = np.full(cands[0].shape, np.inf)
-    for c in cands:
-        ok = c > eps
-        best = np.where(ok & (c < best), c, best)
-    return best
-
-
-@dataclass(eq=False)
-class Plane(Primitive):
-    """Plane ``z = 0`` of the local frame, normal +z; a ``size`` (w, h) rectangle along local
-    x and y, or infinite when ``size`` is None.
-
-    UV: finite planes ``u = x / w + 0.5``, ``v = y / h + 0.5`` (an image covers the rectangle,
-    columns along +x, rows along +y); infinite planes use ``(x, y)`` in metres, images tile
-    with period ``material.texture_scale``.
-    """
-
-    size: tuple[float, float] | None = None
-
-    def __post_init__(self) -> None:
-        if self.size is not None:
-            w, h = (float(v) for v in self.size)
-            if not (w > 0 and h > 0):
-                raise InputError(f"Plane size must be positive, got {self.size}")
-
-    @property
-    def is_infinite(self) -> bool:
-        return self.size is None
-
-    def _local_half_extents(self) -> NDArray[np.float64]:
-        if self.size is None:
-            return np.array([np.inf, np.inf, 0.0])
-        return np.array([self.size[0] / 2, self.size[1] / 2, 0.0])
-
-    def _uv_extent_m(self) -> tuple[float, float]:
-        if self.size is None:
-            return self.material.texture_scale, self.material.texture_scale
-        return float(self.size[0]), float(self.size[1])
-
-    def bounding_sphere(self) -> tuple[NDArray[np.float64], float]:
-        if self.size is None:
-            return self.pose.t.copy(), float("inf")
-        return super().bounding_sphere()
-
-    def _t_local(self, o: NDArray[np.float64], d: NDArray[np.float64]) -> NDArray[np.float64]:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = -o[:, 2] / d[:, 2]
-        t = np.where(t > _EPS_T, t, np.inf)
-        if self.size is not None:
-            with np.errstate(invalid="ignore"):
-                x = o[:, 0] + t * d[:, 0]
-                y = o[:, 1] + t * d[:, 1]
-                inside = (np.abs(x) <= self.size[0] / 2) & (np.abs(y) <= self.size[1] / 2)
-            t = np.where(inside, t, np.inf)
-        return t
-
-    def _surface_local(self, p: NDArray[np.float64]):
-        n = np.zeros_like(p)
-        n[:, 2] = 1.0
-        st = p[:, :2].copy()
-        if self.size is None:
-            uv = st.copy()
-        else:
-            uv = np.column_stack([p[:, 0] / self.size[0] + 0.5, p[:, 1] / self.size[1] + 0.5])
-        return n, uv, st
-
-
-@dataclass(eq=False)
-class Box(Primitive):
-    """Box of edge lengths ``size`` (sx, sy, sz) metres centred on the local origin.
-
-    UV per face: the two in-face local coordinates (in axis order) mapped to 0..1 across the
-    face; an image texture repeats on every face.
-    """
-
-    size: tuple[float, float, float] = (0.1, 0.1, 0.1)
-
-    def __post_init__(self) -> None:
-        s = np.asarray(self.size, float).reshape(-1)
-        if s.shape != (3,) or np.any(s <= 0):
-            raise InputError(f"Box size must be 3 positive lengths, got {self.size}")
-        self._half = s / 2
-
-    def _local_half_extents(self) -> NDArray[np.float64]:
-        return self._half.copy()
-
-    def _t_local(self, o: NDArray[np.float64], d: NDArray[np.float64]) -> NDArray[np.float64]:
-        h = self._half
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inv = 1.0 / d
-            t1 = (-h - o) * inv
-            t2 = (h - o) * inv
-        lo = np.fmin(t1, t2)
-        hi = np.fmax(t1, t2)
-        tmin = np.max(lo, axis=1)
-        tmax = np.min(hi, axis=1)
-        with np.errstate(invalid="ignore"):
-            hit = (tmax >= tmin) & (tmax > _EPS_T)
-        t = np.where(tmin > _EPS_T, tmin, tmax)
-        return np.where(hit, t, np.inf)
-
-    def _surface_local(self, p: NDArray[np.float64]):
-        h = self._half
-        r = np.abs(p) / h
-        ax = np.argmax(r, axis=1)
-        n = np.zeros_like(p)
-        idx = np.arange(len(p))
-        n[idx, ax] = np.where(p[idx, ax] < 0, -1.0, 1.0)
-        other = np.array([[1, 2], [0, 2], [0, 1]])[ax]
-        st = np.column_stack([p[idx, other[:, 0]], p[idx, other[:, 1]]])
-        hs = np.column_stack([h[other[:, 0]], h[other[:, 1]]])
-        uv = st / (2 * hs) + 0.5
-        return n, uv, st
-
-
-def _sphere_uv(q: NDArray[np.float64], span: NDArray[np.float64]) -> NDArray[np.float64]:
-    lon = np.arctan2(q[:, 0], -q[:, 2])
-    lat = np.arcsin(np.clip(q[:, 1], -1.0, 1.0))
-    return np.column_stack([0.5 + lon / span[0], 0.5 + lat / span[1]])
-
-
-class _EllipsoidSurface:
-    """Geometry shared by :class:`Ellipsoid` and :class:`Sphere` (needs ``_r`` and ``_span``)."""
-
-    _r: NDArray[np.float64]
-    _span: NDArray[np.float64]
-    pose: Transform
-    material: Material
-
-    def _init_shape(self, radii: ArrayLike, span_deg: ArrayLike, name: str) -> None:
-        r = np.asarray(radii, float).reshape(-1)
-        if r.shape != (3,) or np.any(~(r > 0)):
-            raise InputError(f"{name} radii must be positive lengths, got {radii}")
-        span = np.radians(np.asarray(span_deg, float).reshape(-1))
-        if span.shape != (2,) or np.any(~(span > 0)) or span[0] > 2 * np.pi or span[1] > np.pi:
-            raise InputError(f"uv_span_deg must be (0..360, 0..180] degrees, got {span_deg}")
-        self._r = r
-        self._span = span
-
-    def _local_half_extents(self) -> NDArray[np.float64]:
-        return self._r.copy()
-
-    def _uv_extent_m(self) -> tuple[float, float]:
-        rm = float(np.mean(self._r))
-        return float(self._span[0] * rm), float(self._span[1] * rm)
-
-    def _t_local(self, o: NDArray[np.float64], d: NDArray[np.float64]) -> NDArray[np.float64]:
-        os_ = o / self._r
-        ds = d / self._r
-        a = np.einsum("ij,ij->i", ds, ds)
-        b = np.einsum("ij,ij->i", np.broadcast_to(os_, ds.shape), ds)
-        c = np.einsum("ij,ij->i", os_, os_) - 1.0
-        t0, t1 = _quadratic_first(a, b, np.broadcast_to(c, a.shape))
-        return _pick(t0, t1)
-
-    def _surface_local(self, p: NDArray[np.float64]):
-        n = p / (self._r ** 2)
-        n /= np.linalg.norm(n, axis=1, keepdims=True)
-        q = p / self._r
-        q /= np.linalg.norm(q, axis=1, keepdims=True)
-        uv = _sphere_uv(q, self._span)
-        rm = float(np.mean(self._r))
-        st = np.column_stack([(uv[:, 0] - 0.5) * self._span[0] * rm, (uv[:, 1] - 0.5) * self._span[1] * rm])
-        return n, uv, st
-
-    # -- UV inversion --
-    def local_point_from_uv(self, uv: ArrayLike) -> NDArray[np.float64]:
-        """Local-frame surface points (N, 3) (or (3,)) of texture coordinates (N, 2) (or (2,))."""
-        arr = np.asarray(uv, dtype=np.float64)
-        single = arr.ndim == 1
-        uvs = as_points(arr, 2, "uv")
-        lon = (uvs[:, 0] - 0.5) * self._span[0]
-        lat = (uvs[:, 1] - 0.5) * self._span[1]
-        q = np.column_stack([np.sin(lon) * np.cos(lat), np.sin(lat), -np.cos(lon) * np.cos(lat)])
-        p = q * self._r
-        return p[0] if single else p
-
-    def surface_point_from_uv(self, uv: ArrayLike) -> NDArray[np.float64]:
-        """World points (N, 3) (or (3,)) where texture coordinates (N, 2) (or (2,)) land, m."""
-        arr = np.asarray(uv, dtype=np.float64)
-        p = self.local_point_from_uv(arr)
-        return self.pose.apply(p)
-
-    def surface_point_from_pixel(self, xy: ArrayLike, image_size: tuple[int, int] | None = None
-                                 ) -> NDArray[np.float64]:
-        """World points (N, 3) (or (3,)) of texture-image pixels (x=column, y=row) (N, 2).
-
-        ``image_size`` is (width, height) of the image; default: the material's texture.
-        """
-        arr = np.asarray(xy, dtype=np.float64)
-        if image_size is None:
-            if not isinstance(self.material.texture, np.ndarray):
-                raise InputError("surface_point_from_pixel needs image_size or an image texture")
-            image_size = (self.material.texture.shape[1], self.material.texture.shape[0])
-        W, H = image_size
-        uv = (arr + 0.5) / np.array([W, H], float)
-        return self.surface_point_from_uv(uv)
-
-
-
-@dataclass(eq=False)
-class Ellipsoid(_EllipsoidSurface, Primitive):
-    """Ellipsoid with semi-axes ``radii`` (rx, ry, rz) metres along the local axes.
-
-    UV: longitude/latitude about the FRONT (local -z), see the module docstring;
-    ``uv_span_deg`` (longitude span, latitude span) in degrees is the angular region the unit
-    UV square (an image texture) covers.
-    """
-
-    radii: tuple[float, float, float] = (0.1, 0.1, 0.1)
-    uv_span_deg: tuple[float, float] = (120.0, 120.0)
-
-    def __post_init__(self) -> None:
-        self._init_shape(self.radii, self.uv_span_deg, "Ellipsoid")
-
-
-@dataclass(eq=False)
-class Sphere(_EllipsoidSurface, Primitive):
-    """Sphere of ``radius`` metres; same UV mapping (and helpers) as :class:`Ellipsoid`."""
-
-    radius: float = 0.1
-    uv_span_deg: tuple[float, float] = (120.0, 120.0)
-
-    def __post_init__(self) -> None:
-        self._init_shape((self.radius,) * 3, self.uv_span_deg, "Sphere")
-
-
-@dataclass(eq=False)
-class Cylinder(Primitive):
-    """Closed cylinder of ``radius`` and ``height`` metres, axis along local y, centred.
-
-    UV: side ``u = 0.5 + atan2(x, -z) / (2 pi)`` (0.5 at the front, local -z), ``v = y / height
-    + 0.5``; caps ``u = x / (2 r) + 0.5``, ``v = z / (2 r) + 0.5``.
-    """
-
-    radius: float = 0.05
-    height: float = 0.1
-
-    def __post_init__(self) -> None:
-        if not (self.radius > 0 and self.height > 0):
-            raise InputError(f"Cylinder radius and height must be > 0, got {self.radius}, {self.height}")
-
-    def _local_half_extents(self) -> NDArray[np.float64]:
-        return np.array([self.radius, self.height / 2, self.radius])
-
-    def _uv_extent_m(self) -> tuple[float, float]:
-        return float(2 * np.pi * self.radius), float(self.height)
-
-    def _t_local(self, o: NDArray[np.float64], d: NDArray[np.float64]) -> NDArray[np.float64]:
-        r, hh = self.radius, self.height / 2
-        ox, oy, oz = o[:, 0], o[:, 1], o[:, 2]
-        dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
-        t0, t1 = _tube_hits(o, d, r, hh)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            tc = []
-            for ycap in (-hh, hh):
-                tt = (ycap - oy) / dy
-                x = ox + tt * dx
-                z = oz + tt * dz
-                tc.append(np.where(x * x + z * z <= r * r, tt, np.nan))
-        return _pick(t0, t1, *tc)
-
-    def _surface_local(self, p: NDArray[np.float64]):
-        r, hh = self.radius, self.height / 2
-        rad = np.hypot(p[:, 0], p[:, 2])
-        cap = np.abs(np.abs(p[:, 1]) - hh) < np.abs(rad - r)
-        n = np.zeros_like(p)
-        side = ~cap
-        n[side, 0] = p[side, 0] / np.maximum(rad[side], 1e-12)
-        n[side, 2] = p[side, 2] / np.maximum(rad[side], 1e-12)
-        n[cap, 1] = np.sign(p[cap, 1])
-        ang = np.arctan2(p[:, 0], -p[:, 2])
-        uv = np.column_stack([0.5 + ang / (2 * np.pi), p[:, 1] / self.height + 0.5])
-        st = np.column_stack([ang * r, p[:, 1]])
-        uv[cap] = np.column_stack([p[cap, 0] / (2 * r) + 0.5, p[cap, 2] / (2 * r) + 0.5])
-        st[cap] = p[cap][:, [0, 2]]
-        return n, uv, st
-
-
-@dataclass(eq=False)
-class Capsule(Primitive):
-    """Capsule: cylinder of ``radius`` around local y with hemispherical ends whose centres are
-    ``length`` metres apart (total length ``length + 2 radius``), centred.
-
-    UV: ``u = 0.5 + atan2(x, -z) / (2 pi)``, ``v = (y + length / 2 + radius) / (length + 2
-    radius)``.
-    """
-
-    radius: float = 0.04
-    length: float = 0.3
-
-    def __post_init__(self) -> None:
-        if not (self.radius > 0 and self.length >= 0):
-            raise InputError(f"Capsule radius must be > 0 and length >= 0, got {self.radius}, {self.length}")
-
-    def _local_half_extents(self) -> NDArray[np.float64]:
-        return np.array([self.radius, self.length / 2 + self.radius, self.radius])
-
-    def _uv_extent_m(self) -> tuple[float, float]:
-        return float(2 * np.pi * self.radius), float(self.length + 2 * self.radius)
-
-    def _t_local(self, o: NDArray[np.float64], d: NDArray[np.float64]) -> NDArray[np.float64]:
-        r, hl = self.radius, self.length / 2
-        oy, dy = o[:, 1], d[:, 1]
-        cands = list(_tube_hits(o, d, r, hl))
-        aa = np.einsum("ij,ij->i", d, d)
-        for yc in (-hl, hl):
-            oc = o - np.array([0.0, yc, 0.0])
-            bb = np.einsum("ij,ij->i", np.broadcast_to(oc, d.shape), d)
-            cc = np.broadcast_to(np.einsum("ij,ij->i", oc, oc) - r * r, aa.shape)
-            s0, s1 = _quadratic_first(aa, bb, cc)
-            with np.errstate(invalid="ignore"):
-                ys = oy + s0 * dy
-                s0 = np.where(ys * np.sign(yc if yc != 0 else 1) >= abs(yc) - 1e-15, s0, np.nan) if yc != 0 else s0
-                ys = oy + s1 * dy
-                s1 = np.where(ys * np.sign(yc if yc != 0 else 1) >= abs(yc) - 1e-15, s1, np.nan) if yc != 0 else s1
-            cands += [s0, s1]
-        return _pick(*cands)
-
-    def _surface_local(self, p: NDArray[np.float64]):
-        r, hl = self.radius, self.length / 2
-        yc = np.clip(p[:, 1], -hl, hl)
-        n = p - np.column_stack([np.zeros(len(p)), yc, np.zeros(len(p))])
-        n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
-        ang = np.arctan2(p[:, 0], -p[:, 2])
-        uv = np.column_stack([0.5 + ang / (2 * np.pi), (p[:, 1] + hl + r) / (self.length + 2 * r)])
-        st = np.column_stack([ang * r, p[:, 1]])
-        return n, uv, st
 
 
 # ------------------------------------------------------------------------------------------
@@ -1213,23 +512,15 @@ class Render:
         return p
 
 
-def _render_pass(scene: Scene, camera: PinholeCamera, world2cam: Transform, rs: _RaySet,
-                 shadows: bool, soft: bool = False) -> tuple[NDArray[Any], ...]:
-    """Shade the rays of ``rs``.
-
-    Returns per-ray colour (N, 3), t (N,), object index (N,), camera normal (N, 3), light
-    visibility (N,) (1 lit, 0 shadowed, fractions with ``soft``, -1 facing away / background)
-    and the estimated penumbra half-width in pixels at shadowed rays (N,).
-    ``soft`` samples the light's disc with ``light.shadow_samples`` shadow rays per ray.
-    """
+def _nearest_hits(objs: Sequence[Primitive], world2cam: Transform, rs: _RaySet
+                  ) -> tuple[NDArray[np.float64], NDArray[np.intp], list[Transform]]:
+    """The nearest hit of every ray of ``rs`` (camera frame): its t (N,) (inf: nothing), the
+    index (N,) of the object hit (-1: nothing), and each object's ``obj2cam``. Each object is
+    intersected only with the rays of the tiles its projected bounds overlap."""
     N = len(rs.dirs)
-    vis_all = np.full(N, -1.0)
-    pen_all = np.zeros(N)
-    objs = scene.objects
-    cam2world = world2cam.inverse()
     best_t = np.full(N, np.inf)
     best_k = np.full(N, -1, np.intp)
-    obj2cams = []
+    obj2cams: list[Transform] = []
     for k, obj in enumerate(objs):
         o2c = world2cam @ obj.pose
         obj2cams.append(o2c)
@@ -1255,6 +546,57 @@ def _render_pass(scene: Scene, camera: PinholeCamera, world2cam: Transform, rs: 
             sel = cand[better]
             best_t[sel] = t[better]
             best_k[sel] = k
+    return best_t, best_k, obj2cams
+
+
+def _surfaces(objs: Sequence[Primitive], obj2cams: list[Transform], dirs_h: NDArray[np.float64],
+              t_h: NDArray[np.float64], k_h: NDArray[np.intp], camera: PinholeCamera
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """At the hits (M) of rays ``dirs_h`` (M, 3) (camera frame) at ``t_h`` (M,) on objects
+    ``k_h`` (M,): the world normal facing the camera (M, 3), the albedo (M, 3) (textures
+    filtered for the pixel footprint) and the specular weight (M,)."""
+    n_w = np.zeros((len(k_h), 3))
+    alb = np.zeros((len(k_h), 3))
+    spec = np.zeros(len(k_h))
+    for k in np.unique(k_h):
+        obj = objs[k]
+        m = np.flatnonzero(k_h == k)
+        c2o = obj2cams[k].inverse()
+        dl = _mul3(dirs_h[m], c2o.R.T)
+        pl = c2o.t + t_h[m, None] * dl
+        nl, uv, st = obj._surface_local(pl)
+        flip = np.einsum("ij,ij->i", nl, dl) > 0
+        nl[flip] *= -1
+        n_w[m] = _mul3(nl, obj.pose.R.T)
+        mat = obj.material
+        minif = 0.0
+        if mat.is_image:
+            if obj.is_infinite:
+                uv = mat.tiled_uv(uv)
+            ext = obj._uv_extent_m()
+            zmed = float(np.median(t_h[m] * dirs_h[m, 2]))
+            tex_px = mat._mips[0].shape[1] / ext[0] if mat._mips else 0.0
+            minif = tex_px * zmed / camera.fx
+        alb[m] = mat.albedo(pl, uv, st, minif, solid_noise=isinstance(obj, _EllipsoidSurface))
+        spec[m] = mat.specular
+    return n_w, alb, spec
+
+
+def _render_pass(scene: Scene, camera: PinholeCamera, world2cam: Transform, rs: _RaySet,
+                 shadows: bool, soft: bool = False) -> tuple[NDArray[Any], ...]:
+    """Shade the rays of ``rs``.
+
+    Returns per-ray colour (N, 3), t (N,), object index (N,), camera normal (N, 3), light
+    visibility (N,) (1 lit, 0 shadowed, fractions with ``soft``, -1 facing away / background)
+    and the estimated penumbra half-width in pixels at shadowed rays (N,).
+    ``soft`` samples the light's disc with ``light.shadow_samples`` shadow rays per ray.
+    """
+    N = len(rs.dirs)
+    vis_all = np.full(N, -1.0)
+    pen_all = np.zeros(N)
+    objs = scene.objects
+    cam2world = world2cam.inverse()
+    best_t, best_k, obj2cams = _nearest_hits(objs, world2cam, rs)
 
     rgb = np.empty((N, 3))
     rgb[:] = np.asarray(scene.background, float)
@@ -1267,30 +609,7 @@ def _render_pass(scene: Scene, camera: PinholeCamera, world2cam: Transform, rs: 
         k_h = best_k[hit_idx]
         origin_w = cam2world.t
         p_w = origin_w + _mul3(t_h[:, None] * dirs_h, cam2world.R.T)
-        n_w = np.zeros((len(hit_idx), 3))
-        alb = np.zeros((len(hit_idx), 3))
-        spec = np.zeros(len(hit_idx))
-        for k in np.unique(k_h):
-            obj = objs[k]
-            m = np.flatnonzero(k_h == k)
-            c2o = obj2cams[k].inverse()
-            dl = _mul3(dirs_h[m], c2o.R.T)
-            pl = c2o.t + t_h[m, None] * dl
-            nl, uv, st = obj._surface_local(pl)
-            flip = np.einsum("ij,ij->i", nl, dl) > 0
-            nl[flip] *= -1
-            n_w[m] = _mul3(nl, obj.pose.R.T)
-            mat = obj.material
-            minif = 0.0
-            if mat.is_image:
-                if obj.is_infinite:
-                    uv = mat.tiled_uv(uv)
-                ext = obj._uv_extent_m()
-                zmed = float(np.median(t_h[m] * dirs_h[m, 2]))
-                tex_px = mat._mips[0].shape[1] / ext[0] if mat._mips else 0.0
-                minif = tex_px * zmed / camera.fx
-            alb[m] = mat.albedo(pl, uv, st, minif, solid_noise=isinstance(obj, _EllipsoidSurface))
-            spec[m] = mat.specular
+        n_w, alb, spec = _surfaces(objs, obj2cams, dirs_h, t_h, k_h, camera)
         to_l, dist_l = light.to_light(p_w)
         lam = np.einsum("ij,ij->i", n_w, to_l)
         lit = lam > 0
