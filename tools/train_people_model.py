@@ -1,4 +1,4 @@
-"""Train the people detector's boosted-trees shape model and write pointloc/humans/people_model.py.
+"""Train the people detector's boosted-trees shape model and write pointloc/humans/models/people.json.
 
 Chapter 6. Training frames are single studio ``people`` frames (D435) of seeds that no
 evaluation uses (default 5000-6399; ``people-d435`` is seed 0 sequences, the chapter's
@@ -74,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="5000-6399", help="first-last training seeds")
     ap.add_argument("--cache", nargs="*", default=[], help="pickles of generated frames")
-    ap.add_argument("--out", default=str(ROOT / "pointloc" / "humans" / "people_model.py"))
+    ap.add_argument("--out", default=str(ROOT / "pointloc" / "humans" / "models" / "people.json"))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--dump", default="", help="also pickle the candidates (seed, features, label, weight)")
     a = ap.parse_args(argv)
@@ -106,46 +106,17 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(jobs)} frames, {len(y)} candidates, {int(y.sum())} people ({int((y * w).sum())} expected)",
           file=sys.stderr)
     model = fit_boosted_trees(X, y, INPUTS, w, **SETTINGS)
-    d = model.to_dict()
-    lines = [
-        '"""The people detector\'s default shape model (chapter 6), written by tools/train_people_model.py.',
-        "",
-        f"Boosted trees (:class:`pointloc.humans.boost.BoostedTrees`, {SETTINGS['n_trees']} trees of depth "
-        f"{SETTINGS['depth']}) trained on the",
-        f"{len(y)} grid-chain candidates ({int((y * w).sum())} expected people) of studio ``people`` D435 frames of",
-        f"seeds {lo}-{hi} (single frames). Do not edit: re-run the tool.",
-        "",
-        "Notebook: ``notebooks/06-human-detection.ipynb``.",
-        '"""',
-        "from __future__ import annotations",
-        "",
-        "from .boost import BoostedTrees",
-        "from .groups import MODEL_INPUTS as INPUTS",
-        "",
-        '__all__ = ["INPUTS", "PEOPLE_MODEL"]',
-        "",
+    training = {
+        "tool": "tools/train_people_model.py",
+        "fit": "pointloc.humans.boost.fit_boosted_trees",
+        "settings": SETTINGS,
+        "data": {"scene": "studio people", "sensor": "d435", "seeds": [lo, hi], "frames": len(jobs),
+                 "candidates": int(len(y)), "expected_people": int((y * w).sum()), "single_frames": True},
+    }
+    from pointloc.humans.boost import model_json
+    from pointloc.camera import atomic_write_text
 
-        f"_BASE = {d['base']!r}",
-        f"_DEPTH = {d['depth']!r}",
-        "_FEATURE = [",
-        *[f"    {row!r}," for row in d["feature"]],
-        "]",
-        "_THRESHOLD = [",
-        *[f"    {[float(v) for v in row]!r}," for row in d["threshold"]],
-        "]",
-        "_LEAF = [",
-        *[f"    {[float(f'{v:.6g}') for v in row]!r}," for row in d["leaf"]],
-        "]",
-        "",
-        "#: The default model of :class:`pointloc.humans.PeopleDetector` (``classifier=\"model\"``, grid chain).",
-        "PEOPLE_MODEL = BoostedTrees.from_dict({",
-        '    "inputs": INPUTS, "base": _BASE, "depth": _DEPTH, "feature": _FEATURE, "threshold": _THRESHOLD,',
-        f'    "leaf": _LEAF, "threshold_p": {d["threshold_p"]!r},',
-        "})",
-        "",
-    ]
-    text = "\n".join(lines).replace("inf,", "float('inf'),").replace("inf]", "float('inf')]")
-    Path(a.out).write_text(text)
+    atomic_write_text(Path(a.out), model_json(model, training))
     print(f"wrote {a.out}", file=sys.stderr)
     return 0
 

@@ -7,7 +7,7 @@ quantiles; its leaves add to the log-odds that a candidate is a person. Training
 deterministic (no sampling). :class:`BoostedTrees` evaluates all trees of a model at once
 (one gather per tree level), so scoring a candidate costs a few tens of microseconds.
 
-The detector's default model (:data:`pointloc.humans.people_model.PEOPLE_MODEL`) is trained by
+The detector's default model (``pointloc/humans/models/people.json``, :func:`load_model`) is trained by
 ``tools/train_people_model.py`` on studio frames of seeds the evaluation never uses.
 
 Notebook: ``notebooks/06-human-detection.ipynb``.
@@ -128,10 +128,61 @@ class BoostedTrees:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "BoostedTrees":
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict` (a ``None`` threshold is ``inf``: a node that does not split)."""
+        thr = np.array([[np.inf if v is None else v for v in row] for row in d["threshold"]], np.float64)
         return cls(tuple(d["inputs"]), float(d["base"]), int(d["depth"]),
-                   np.asarray(d["feature"], np.int64), np.asarray(d["threshold"], np.float64),
+                   np.asarray(d["feature"], np.int64), thr,
                    np.asarray(d["leaf"], np.float64), float(d.get("threshold_p", 0.5)))
+
+
+def load_model(name: str = "people") -> BoostedTrees:
+    """A model shipped with the package: ``pointloc/humans/models/NAME.json`` (package data, read
+    with :mod:`importlib.resources`; the file also records its training data, seeds and settings).
+
+    Raises
+    ------
+    InputError
+        No model of that name.
+    """
+    import json
+    from importlib import resources
+
+    if name in _MODELS:
+        return _MODELS[name]
+    f = resources.files("pointloc.humans") / "models" / f"{name}.json"
+    if not f.is_file():
+        raise InputError(f"no people model named {name!r} (pointloc/humans/models/{name}.json)")
+    _MODELS[name] = m = BoostedTrees.from_dict(json.loads(f.read_text()))
+    return m
+
+
+_MODELS: dict[str, BoostedTrees] = {}
+
+
+def robust_thresholds(threshold: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Split thresholds moved up by 1e-9 relative (1e-12 absolute near 0): a measure equal to a
+    training value (quantised widths, counts) then falls on its training side on every machine,
+    whatever the last bits of its arithmetic."""
+    t = np.array(threshold, np.float64)
+    fin = np.isfinite(t)
+    t[fin] = t[fin] + 1e-9 * np.maximum(np.abs(t[fin]), 1e-3)
+    return t
+
+
+def model_json(model: BoostedTrees, training: dict[str, Any]) -> str:
+    """The text of a model file (:func:`load_model`): the trees, one per line, and ``training``
+    (tool, settings, data seeds)."""
+    import json
+
+    d = model.to_dict()
+    d["threshold"] = [[v if np.isfinite(v) else None for v in row] for row in model.threshold.tolist()]
+    head = {"format": "pointloc.people.boosted-trees/1", "training": training,
+            **{k: d[k] for k in ("inputs", "base", "depth", "threshold_p")}}
+    parts = ["  " + json.dumps({k: v}, indent=2)[1:-1].strip().replace("\n", "\n  ") for k, v in head.items()]
+    for k in ("feature", "threshold", "leaf"):
+        rows = ",\n    ".join(json.dumps(r, separators=(",", ":")) for r in d[k])
+        parts.append(f'  "{k}": [\n    {rows}\n  ]')
+    return "{\n" + ",\n".join(parts) + "\n}\n"
 
 
 def _apply(X: NDArray[np.float64], feat: NDArray[np.int64], thr: NDArray[np.float64], depth: int) -> NDArray[np.int64]:
@@ -225,7 +276,7 @@ def fit_boosted_trees(
                 if not np.isfinite(gain[j, b]) or gain[j, b] <= 1e-12:
                     continue
                 feat[t, nid] = j
-                thr[t, nid] = edges[j][b]
+                thr[t, nid] = robust_thresholds(edges[j][b])
                 sel = np.flatnonzero(node == nid)
                 node[sel] = 2 * nid + 1 + (X[sel, j] > edges[j][b])
             stay = (node >= 2 ** lev - 1) & (node < 2 ** (lev + 1) - 1)

@@ -283,9 +283,9 @@ class PeopleDetector:
         self.classify = classifier != "none"
         if model is None:
             if method == "grid":
-                from .people_model import PEOPLE_MODEL
+                from .boost import load_model
 
-                model = PEOPLE_MODEL
+                model = load_model("people")
             else:
                 model = REPORT_MODEL
         self.model = model
@@ -714,8 +714,8 @@ class PeopleDetector:
         skeys, SM = shp
         P, starts, cnt = _pack(pts)
         C = _K.centroids32(P, starts, cnt)
-        # per centroid the (1, 3) product _base takes (plane_heights: the same rounding)
-        Fp = C - _K.plane_heights(C, floor.coefficients)[:, None] * floor.normal
+        cf = floor.coefficients
+        Fp = C - (C @ cf[:3] + cf[3])[:, None] * floor.normal
         H = np.array(heads, np.float64).reshape(G, 3)
         fpos = list(Fp)
         fx, fy, cx, cy = self._pixel_intrinsics()
@@ -732,8 +732,7 @@ class PeopleDetector:
         if not done.all():
             return None
         if all(isinstance(h, np.ndarray) and h.ndim == 1 and h.dtype == np.float64 for h in heads):
-            # _context's sigma_z of each head's range (sqrt(hd.dot(hd)), row_norms: the same values)
-            rh = _K.row_norms(H)
+            rh = np.sqrt(np.einsum("ij,ij->i", H, H))
             ctx = context_features(z, (fx, fy, cx, cy), floor, heads, fpos,
                                    lim.sigma_z(rh), kernels=True)
         else:
@@ -866,7 +865,7 @@ class PeopleDetector:
     def _base(self, pts: NDArray[np.float32]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """A candidate's centroid (3,) and the centroid dropped onto the floor (3,), metres."""
         floor = self._floor
-        c = (np.add.reduce(pts, axis=0) / len(pts)).astype(np.float64)  # pts.mean(axis=0), without its overhead
+        c = pts.mean(axis=0, dtype=np.float64)
         hc = float(S.height_above(c[None], floor)[0])
         return c, c - hc * floor.normal
 

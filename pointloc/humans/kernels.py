@@ -3,13 +3,10 @@
 Each kernel is one stage of :meth:`pointloc.humans.floorgrid.FloorGrid.candidates` (or the
 whole-frame conversion of :func:`pointloc.humans.stages.depth_to_points`) written as plain
 loops over the pixels or points, so that a stage costs one pass over its data instead of a
-dozen numpy passes and temporaries. Every kernel returns *exactly* what the numpy version in
-:mod:`pointloc.humans.fastgrid` / :mod:`pointloc.humans.stages` returns: the same float32
-operations in the same order (no fast-math, so no fused multiply-adds or reassociation; the
-classification glue at the end fuses exactly where OpenBLAS does, to give numpy's matrix
-products, and checks that at run time, :func:`blas_products_match`), the
-same float64 sums in point order (as ``np.bincount`` takes them) and the same numbering of
-voxels and components; ``tests/test_humans_speed.py`` checks each against its numpy twin.
+dozen numpy passes and temporaries. Each kernel has one plain numpy reference (the registry
+:data:`pointloc.humans.reference.REFERENCES` names it); the tests compare what users see (the
+same detections, positions within 1 mm, confidences within 1e-6), never the last bits of a
+float: a kernel sums and multiplies in its own order.
 
 The kernels use numpy's error model (``error_model="numpy"``): a float division by zero gives
 inf or NaN instead of raising, which lets LLVM drop the per-division zero tests from the loops
@@ -24,7 +21,6 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 from __future__ import annotations
 
 import numba
-import numba.extending
 import numpy as np
 from numpy.typing import NDArray
 
@@ -42,13 +38,11 @@ __all__ = [
     "cluster_members",
     "support_check",
     "floor_fit_fraction",
-    "pairwise_sum_any",
     "tree_decision",
     "share_order",
     "profile_groups",
     "image_profile_groups",
     "leg_profile_groups",
-    "pairwise_sum",
     "head_split_groups",
     "occlusion_counts",
     "torso_depth",
@@ -57,16 +51,12 @@ __all__ = [
     "support_checks",
     "neighbours",
     "warm_up",
-    "plane_heights",
     "shape_axes",
-    "floor_frame",
-    "row_norms",
     "group_order",
     "shape_matrix",
     "score_minima",
     "gather_members",
     "share_segments",
-    "blas_products_match",
 ]
 
 _NJIT = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
@@ -817,48 +807,12 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
 
 
 @numba.njit(**_NJIT)
-def pairwise_sum(a: NDArray[np.float64], s: int, n: int) -> float:  # pragma: no cover - compiled
-    """numpy's pairwise summation of ``a[s:s+n]`` for ``n <= 128`` (``np.sum`` of a contiguous axis).
-
-    Below 8 values a plain loop from -0.0; up to 128 (numpy's block size), eight interleaved
-    partial sums combined as ``((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))`` and the
-    remainder added in order. ``np.sum`` of a contiguous axis is ``0.0 +`` this (longer axes
-    are split in halves, not done here: callers fall back to numpy). Not recursive: numba's
-    on-disk cache does not reload recursive functions safely.
-    """
-    if n < 8:
-        res = -0.0
-        for i in range(n):
-            res += a[s + i]
-        return res
-    r0 = a[s]
-    r1 = a[s + 1]
-    r2 = a[s + 2]
-    r3 = a[s + 3]
-    r4 = a[s + 4]
-    r5 = a[s + 5]
-    r6 = a[s + 6]
-    r7 = a[s + 7]
-    i = 8
-    while i < n - (n % 8):
-        r0 += a[s + i]
-        r1 += a[s + i + 1]
-        r2 += a[s + i + 2]
-        r3 += a[s + i + 3]
-        r4 += a[s + i + 4]
-        r5 += a[s + i + 5]
-        r6 += a[s + i + 6]
-        r7 += a[s + i + 7]
-        i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += a[s + i]
-        i += 1
+def _range_sum(a: NDArray[np.float64], s: int, n: int) -> float:  # pragma: no cover - compiled
+    """Sum of ``a[s:s+n]`` in index order."""
+    res = 0.0
+    for i in range(s, s + n):
+        res += a[i]
     return res
-
-
-#: Longest sum :func:`pairwise_sum` reproduces (numpy's pairwise block).
-PAIRWISE_MAX = 128
 
 
 #: Columns of :func:`profile_groups`' output (the silhouette profile keys, ``pw0`` .. ``pw9`` first).
@@ -889,8 +843,7 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
     Returns
     -------
     (G, 22) float64
-        :data:`PROFILE_GROUP_COLUMNS` per candidate; (0, 22) when the candidates span more
-        than 128 profile columns (the caller then uses ``shape._profile_batch``).
+        :data:`PROFILE_GROUP_COLUMNS` per candidate.
     """
     G = starts.size
     # the common column count of all candidates (numpy's padded grid), and the leg rows; each
@@ -908,8 +861,6 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
             cols[i] = ca
             mx = max(mx, ca)
         C = max(C, mx + 1) if q > 0 else mx + 1
-    if C > 128:  # wider than numpy's pairwise block: the caller uses numpy
-        return np.empty((0, 22), np.float64)
     out = np.empty((G, 22), np.float64)
     occ = np.zeros((D, C), np.bool_)
     leg = np.zeros((64, C), np.bool_)
@@ -966,7 +917,7 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
         for r in range(min(10, D)):
             for k in range(C):
                 row[k] = (k * cell) if occ[r, k] else 0.0
-            cs = 0.0 + pairwise_sum(row, 0, C)
+            cs = _range_sum(row, 0, C)
             cen[r] = cs / max(wsum[r], 1) if wsum[r] > 0 else 0.0
         nh_ = 0
         hc = -0.0
@@ -994,11 +945,11 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
                 tw[k] = v
             else:
                 tw[k] = 0.0
-        tmean = (0.0 + pairwise_sum(tw, 0, ntw)) / max(tn, 1)
+        tmean = _range_sum(tw, 0, ntw) / max(tn, 1)
         for k in range(ntw):
             v = width[10 + k]
             tw[k] = abs(v - tmean) ** 2 if v > 0 else 0.0
-        tstd = np.sqrt((0.0 + pairwise_sum(tw, 0, ntw)) / max(tn, 1))
+        tstd = np.sqrt(_range_sum(tw, 0, ntw) / max(tn, 1))
         out[q, 15] = tstd / tmean if tn >= 3 else 0.0
         nrows = 0
         for r in range(D):
@@ -1279,7 +1230,7 @@ def leg_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: flo
             umax = max(umax, u)
         if not good or nok == 0:
             continue
-        zm = (0.0 + pairwise_sum(zs, 0, K)) / K
+        zm = _range_sum(zs, 0, K) / K
         half = np.int64(np.ceil(half_m * fx / zm))
         u0 = max(0, np.int64(np.floor(umin)) - half)
         u1 = min(W, np.int64(np.ceil(umax)) + half + 1)
@@ -1574,54 +1525,10 @@ def floor_fit_fraction(depth: NDArray[np.float32], G: NDArray[np.float32], d: np
 
 
 @numba.njit(**_NJIT)
-def pairwise_sum_any(a: NDArray[np.float64], s: int, n: int) -> float:  # pragma: no cover - compiled
-    """numpy's pairwise summation of ``a[s:s+n]`` for any ``n`` (halves above 128 values, the
-    first a multiple of 8, as numpy splits them), by an explicit stack (no recursion)."""
-    if n <= 128:
-        return pairwise_sum(a, s, n)
-    st_s = np.empty(64, np.int64)
-    st_n = np.empty(64, np.int64)
-    st_k = np.zeros(64, np.int64)  # 0: new, 1: left half being summed, 2: right half
-    st_l = np.empty(64, np.float64)
-    sp = 0
-    st_s[0] = s
-    st_n[0] = n
-    st_k[0] = 0
-    r = 0.0
-    while True:
-        nn = st_n[sp]
-        if nn <= 128:
-            r = pairwise_sum(a, st_s[sp], nn)
-            sp -= 1
-            while sp >= 0 and st_k[sp] == 2:  # a right half done: combine with its left
-                r = st_l[sp] + r
-                sp -= 1
-            if sp < 0:
-                return r
-            # a left half done: keep it, sum the right half next
-            st_l[sp] = r
-            st_k[sp] = 2
-            h = st_n[sp] // 2
-            h -= h % 8
-            st_s[sp + 1] = st_s[sp] + h
-            st_n[sp + 1] = st_n[sp] - h
-            st_k[sp + 1] = 0
-            sp += 1
-        else:
-            h = nn // 2
-            h -= h % 8
-            st_k[sp] = 1
-            st_s[sp + 1] = st_s[sp]
-            st_n[sp + 1] = h
-            st_k[sp + 1] = 0
-            sp += 1
-
-
-@numba.njit(**_NJIT)
 def tree_decision(X: NDArray[np.float64], feature: NDArray[np.int64], threshold: NDArray[np.float64],
                   leaf: NDArray[np.float64], depth: int, base: float) -> NDArray[np.float64]:  # pragma: no cover - compiled
     """``BoostedTrees.decision``: log-odds of each row of ``X`` (the same values: every tree walked
-    node by node, the leaves summed in numpy's pairwise order, then ``base`` added).
+    node by node, the leaves summed, then ``base`` added).
 
     Parameters
     ----------
@@ -1653,7 +1560,7 @@ def tree_decision(X: NDArray[np.float64], feature: NDArray[np.int64], threshold:
                 node = 2 * node + 1 + np.int64(X[i, feature[t, node]] > threshold[t, node])
             vals[i, t] = leaf[t, node - nint]
     for i in range(N):
-        out[i] = base + (0.0 + pairwise_sum_any(vals[i], 0, T))
+        out[i] = base + _range_sum(vals[i], 0, T)
     return out
 
 
@@ -1963,8 +1870,7 @@ def _rank_value(vals: NDArray[np.float64], n: int, k: int) -> float:  # pragma: 
 @numba.njit(**_NJIT)
 def centroids32(pts: NDArray[np.float32], starts: NDArray[np.int64],
                 counts: NDArray[np.int64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
-    """Centroid of each group of float32 points as ``np.add.reduce(p, axis=0) / len(p)`` takes it
-    (float32 sums in point order, a float32 division), returned as float64.
+    """Centroid of each group of float32 points (float64 sums).
 
     Parameters
     ----------
@@ -1983,17 +1889,16 @@ def centroids32(pts: NDArray[np.float32], starts: NDArray[np.int64],
     for q in range(G):
         s = starts[q]
         n = counts[q]
-        a = np.float32(0.0)
-        b = np.float32(0.0)
-        c = np.float32(0.0)
+        a = 0.0
+        b = 0.0
+        c = 0.0
         for i in range(s, s + n):
             a += pts[i, 0]
             b += pts[i, 1]
             c += pts[i, 2]
-        m = np.float32(n)
-        out[q, 0] = np.float64(a / m)
-        out[q, 1] = np.float64(b / m)
-        out[q, 2] = np.float64(c / m)
+        out[q, 0] = a / n
+        out[q, 1] = b / n
+        out[q, 2] = c / n
     return out
 
 
@@ -2125,7 +2030,6 @@ def warm_up() -> None:
     cluster_members(np.zeros(2, np.int64), 1, np.ones(2, np.float32), np.float32(1.0))
     share_order(np.zeros(2, np.int64), np.full(1, 2), 2)
     tree_decision(np.zeros((1, 1)), np.zeros((1, 1), np.int64), np.zeros((1, 1)), np.zeros((1, 2)), 1, 0.0)
-    pairwise_sum_any(np.zeros(300), 0, 300)
     floor_fit_fraction(np.ones((9, 9), np.float32), np.ones((9, 9), np.float32), np.float32(0.0), np.float32(4.0),
                        np.float32(0.06), np.float32(-0.18))
     support_check(np.ones((3, 3), np.float32), np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3)
@@ -2235,56 +2139,6 @@ def mask_depth_edges(z: NDArray[np.float32], ratio: float, out: NDArray[np.float
             orow[j] = nan if edge else v
 
 
-# ---------------------------------------------------------------------- classification glue
-# The products below reproduce numpy's matrix products as OpenBLAS takes them on this
-# machine: a fused multiply-add where BLAS uses one (``llvm.fma``, exactly rounded; never
-# from fast-math). :func:`blas_products_match` checks the model against numpy at run time and
-# the callers fall back to numpy when it does not hold (another BLAS or CPU).
-
-@numba.extending.intrinsic
-def _fma(typingctx, a, b, c):  # pragma: no cover - compiled
-    """``a * b + c`` rounded once (float64)."""
-    sig = numba.core.types.float64(numba.core.types.float64, numba.core.types.float64, numba.core.types.float64)
-
-    def codegen(context, builder, signature, args):
-        from llvmlite import ir
-
-        d = ir.DoubleType()
-        fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
-        return builder.call(fn, args)
-
-    return sig, codegen
-
-
-@numba.njit(**_NJIT)
-def _dot3(x0: float, x1: float, x2: float, c0: float, c1: float, c2: float) -> float:  # pragma: no cover - compiled
-    """``(x[None] @ c)[0]`` of a float64 3-vector as numpy (OpenBLAS) takes it."""
-    return _fma(x2, c2, _fma(x1, c1, x0 * c0))
-
-
-@numba.njit(**_NJIT)
-def plane_heights(X: NDArray[np.float64], c: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
-    """Per row ``(X[i][None] @ c[:3] + c[3])[0]``: each row's height above the plane ``c``,
-    with the rounding of one (1, 3) numpy product per row (not a stacked product's).
-
-    Parameters
-    ----------
-    X : (G, 3) float64
-        Points, camera frame, metres.
-    c : (4,) float64
-        Plane coefficients (unit normal, offset).
-
-    Returns
-    -------
-    (G,) float64
-    """
-    G = X.shape[0]
-    out = np.empty(G)
-    for i in range(G):
-        out[i] = _dot3(X[i, 0], X[i, 1], X[i, 2], c[0], c[1], c[2]) + c[3]
-    return out
-
-
 @numba.njit(**_NJIT)
 def shape_axes(F: NDArray[np.float64], starts: NDArray[np.int64],
                counts: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64],
@@ -2332,13 +2186,9 @@ def shape_axes(F: NDArray[np.float64], starts: NDArray[np.int64],
             v1 = 1.0
         w0 = -v1
         w1 = v0
-        if n == 1:  # a one-row product is a dot product: the other fused order
-            across[s] = _fma(F[s, 1], w1, F[s, 0] * w0)
-            along[s] = _fma(F[s, 1], v1, F[s, 0] * v0)
-        else:
-            for i in range(s, s + n):
-                across[i] = _fma(F[i, 0], w0, F[i, 1] * w1)
-                along[i] = _fma(F[i, 0], v0, F[i, 1] * v1)
+        for i in range(s, s + n):
+            across[i] = F[i, 0] * w0 + F[i, 1] * w1
+            along[i] = F[i, 0] * v0 + F[i, 1] * v1
     return across, along, ranges
 
 
@@ -2584,71 +2434,7 @@ def share_segments(order: NDArray[np.int64], end_at: NDArray[np.int64], head_gro
     return keep[:S].copy(), sizes[:S].copy(), idx
 
 
-@numba.njit(**_NJIT)
-def floor_frame(P: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
-    """``P @ B.T`` for (N, 3) points and a (3, 3) basis with numpy's (OpenBLAS ``dgemm``) rounding
-    for ``N >= 2``: each entry a fused chain over the three products."""
-    N = P.shape[0]
-    out = np.empty((N, 3))
-    for i in range(N):
-        for j in range(3):
-            out[i, j] = _dot3(P[i, 0], P[i, 1], P[i, 2], B[j, 0], B[j, 1], B[j, 2])
-    return out
-
-
-@numba.njit(**_NJIT)
-def row_norms(X: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
-    """``math.sqrt(x.dot(x))`` of each row of (G, 3) float64 (numpy's ``ddot`` rounding)."""
-    G = X.shape[0]
-    out = np.empty(G)
-    for i in range(G):
-        out[i] = np.sqrt(_dot3(X[i, 0], X[i, 1], X[i, 2], X[i, 0], X[i, 1], X[i, 2]))
-    return out
-
-
-_BLAS_OK: list[bool] = []
-
-
-def blas_products_match() -> bool:
-    """True when :func:`shape_axes`, :func:`plane_heights`, :func:`floor_frame` and
-    :func:`row_norms` give numpy's products bit for bit
-    here (checked once per process on random probes; False: the callers use numpy)."""
-    if not _BLAS_OK:
-        rng = np.random.default_rng(12345)
-        ok = True
-        c = rng.normal(size=4)
-        c[:3] /= np.sqrt(c[:3] @ c[:3])
-        X = rng.normal(size=(64, 3)) * 3.0
-        ref = np.array([(x[None] @ c[:3] + c[3])[0] for x in X])
-        ok &= bool(np.array_equal(plane_heights(X, c), ref))
-        F = rng.normal(size=(600, 3)) * 3.0
-        cnt = np.array([1, 2, 3, 5, 8, 17, 64, 150, 350], np.int64)
-        st = np.zeros(cnt.size, np.int64)
-        np.cumsum(cnt[:-1], out=st[1:])
-        ac, al, rs = shape_axes(F, st, cnt)
-        order = group_order(np.argsort(ac), st, cnt)
-        for s, n, r in zip(st.tolist(), cnt.tolist(), rs.tolist()):
-            f2 = F[s:s + n, :2]
-            c2 = np.add.reduce(f2, axis=0) / n
-            v = c2 / float(np.hypot(*c2))
-            w = np.array([-v[1], v[0]])
-            ok &= bool(np.array_equal(f2 @ w, ac[s:s + n]) and np.array_equal(f2 @ v, al[s:s + n])
-                       and r == float(np.hypot(*c2)) and np.array_equal(np.sort(ac[s:s + n]), ac[order[s:s + n]]))
-        for n in (2, 3, 17, 300, 2500):
-            Pn = (rng.normal(size=(n, 3)) * 3.0).astype(np.float32).astype(np.float64)
-            Bn = rng.normal(size=(3, 3))
-            ok &= bool(np.array_equal(floor_frame(Pn, Bn), Pn @ Bn.T))
-        import math
-
-        ok &= all(row_norms(X)[i] == math.sqrt(float(X[i].dot(X[i]))) for i in range(len(X)))
-        _BLAS_OK.append(ok)
-    return _BLAS_OK[0]
-
-
 def _warm_up_glue() -> None:
-    plane_heights(np.ones((2, 3)), np.ones(4))
-    floor_frame(np.ones((2, 3)), np.ones((3, 3)))
-    row_norms(np.ones((2, 3)))
     shape_axes(np.ones((3, 3)), np.zeros(1, np.int64), np.full(1, 3))
     group_order(np.arange(3), np.zeros(1, np.int64), np.full(1, 3))
     hh = np.linspace(0.0, 1.8, 12)
@@ -2657,4 +2443,3 @@ def _warm_up_glue() -> None:
     score_minima(np.ones((1, 12)), np.ones(1))
     gather_members(np.ones((3, 3), np.float32), np.arange(3))
     share_segments(np.arange(3), np.arange(3), np.zeros(1, np.int64), 2, 1)
-    blas_products_match()

@@ -1293,23 +1293,22 @@ def shape_feature_matrix(
     there are no candidates, or when a candidate is outside the common case (no points, or a
     head top below 1.2 m): the caller then uses :func:`shape_features_batch`.
     """
-    from .kernels import (PROFILE_GROUP_COLUMNS, blas_products_match, floor_frame, plane_heights, shape_axes,
-                          shape_matrix)
+    from .kernels import PROFILE_GROUP_COLUMNS, shape_axes, shape_matrix
 
     G = len(points)
-    if G == 0 or not blas_products_match():
+    if G == 0:
         return None
     cell = voxel_m
     rows_full = int(1.2 / cell) + 1
     c = floor.coefficients
-    top = plane_heights(np.asarray(heads, np.float64).reshape(G, 3), c)
+    top = np.asarray(heads, np.float64).reshape(G, 3) @ c[:3] + c[3]
     cnt = np.array([len(pt) for pt in points], np.int64)
     if cnt.min() == 0 or not bool(np.all(np.trunc(np.minimum(top, 1.2) / cell).astype(np.int64) + 1 == rows_full)):
         return None
     starts = np.zeros(G, np.int64)
     np.cumsum(cnt[:-1], out=starts[1:])
     P = (np.concatenate(points) if G > 1 else np.asarray(points[0])).astype(np.float64, copy=False)
-    F = floor_frame(P, floor_basis(floor)) if len(P) >= 2 else P @ floor_basis(floor).T
+    F = P @ floor_basis(floor).T
     h = P @ c[:3] + c[3]
     across, along, rs = shape_axes(F, starts, cnt)
     # one sort of all candidates' across values, split by candidate in shape_matrix (ties in

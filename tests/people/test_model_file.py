@@ -1,0 +1,54 @@
+"""The people model is data: ``pointloc/humans/models/people.json`` (chapter 6)."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pointloc.errors import InputError
+from pointloc.humans.boost import BoostedTrees, load_model, model_json
+
+
+def _walk(M: BoostedTrees, X: np.ndarray) -> np.ndarray:
+    """Each tree walked node by node (the plain reference of the tree kernel)."""
+    ref = np.empty(len(X))
+    for i, x in enumerate(X):
+        z = M.base
+        for t in range(M.feature.shape[0]):
+            node = 0
+            for _ in range(M.depth):
+                node = 2 * node + 1 + int(x[M.feature[t, node]] > M.threshold[t, node])
+            z += M.leaf[t, node - (2 ** M.depth - 1)]
+        ref[i] = z
+    return ref
+
+
+def test_model_file_records_its_training_and_loads():
+    from importlib import resources
+
+    raw = json.loads((resources.files("pointloc.humans") / "models" / "people.json").read_text())
+    tr = raw["training"]
+    assert tr["data"]["seeds"] == [5000, 6399] and tr["settings"]["n_trees"] == 300
+    M = load_model("people")
+    assert M.feature.shape == (300, 15) and M.leaf.shape == (300, 16) and len(M.inputs) == 69
+    with pytest.raises(InputError, match="no people model"):
+        load_model("nobody")
+
+
+def test_tree_kernel_and_numpy_gathers_equal_a_tree_walk():
+    M = load_model("people")
+    rng = np.random.default_rng(5)
+    X = rng.normal(0.0, 1.0, (25, len(M.inputs)))
+    fin = M.threshold[np.isfinite(M.threshold)]
+    X[:5] = rng.choice(fin, (5, len(M.inputs)))  # values on the thresholds themselves
+    ref = _walk(M, X)
+    np.testing.assert_allclose(M.decision(X), ref, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(M.decision(X, kernels=False), ref, rtol=0, atol=1e-9)
+
+
+def test_model_json_round_trips():
+    M = load_model("people")
+    M2 = BoostedTrees.from_dict(json.loads(model_json(M, {"tool": "test"})))
+    X = np.random.default_rng(1).normal(size=(40, len(M.inputs)))
+    np.testing.assert_allclose(M2.decision(X), M.decision(X), rtol=0, atol=1e-12)
