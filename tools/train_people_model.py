@@ -47,10 +47,8 @@ def candidates_of(depth: Any, intrinsics: Any, truth: dict[str, Any]) -> tuple[l
     from pointloc.humans import PeopleDetector
     from pointloc.humans.evaluate import label_candidates
 
-    from pointloc.humans.shape import DEFAULT_MODEL
-
-    # the measures do not depend on the classifier: any model will do while collecting them
-    det = PeopleDetector(intrinsics, classifier="rules", model=DEFAULT_MODEL)
+    # the measures do not depend on the classifier: the rules will do while collecting them
+    det = PeopleDetector(intrinsics, classifier="rules")
     r = det.detect(depth)
     cands = r.people + r.rejected
     lab, exp = label_candidates(cands, truth)

@@ -79,15 +79,15 @@ class BoostedTrees:
     leaf: NDArray[np.float64]
     threshold_p: float = 0.5
 
-    def decision(self, X: ArrayLike, kernels: bool = True) -> NDArray[np.float64]:
+    def decision(self, X: ArrayLike, backend: str = "numba") -> NDArray[np.float64]:
         """Log-odds of each row of ``X`` (N, len(inputs)).
 
-        ``kernels``: walk the trees in a numba kernel
-        (:func:`pointloc.humans.kernels.tree_decision`, the same values: the leaves are summed
-        in numpy's pairwise order); False: the flat numpy gathers below.
+        ``backend="numba"``: walk the trees in the kernel
+        :func:`pointloc.humans.kernels.tree_decision`; ``"numpy"``: the flat numpy gathers below
+        (its reference).
         """
         X = np.ascontiguousarray(np.atleast_2d(np.asarray(X, np.float64)))
-        if kernels and X.ndim == 2 and X.shape[1] == len(self.inputs):
+        if backend == "numba" and X.ndim == 2 and X.shape[1] == len(self.inputs):
             from .kernels import tree_decision
 
             return tree_decision(X, np.ascontiguousarray(self.feature, np.int64),
@@ -112,8 +112,7 @@ class BoostedTrees:
     def probability(self, features: dict[str, float], limits: Any = None) -> float:
         """Probability (0..1) that a candidate with these measures is a person.
 
-        ``limits`` is accepted for the same call as :meth:`pointloc.humans.shape.ShapeModel.probability`
-        and not used.
+        ``limits`` is accepted and not used.
         """
         z = float(self.decision(feature_vector(features, self.inputs)[None])[0])
         return float(1.0 / (1.0 + np.exp(-np.clip(z, -50.0, 50.0))))

@@ -39,12 +39,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DegenerateError, InputError
+from . import classify as C
 from . import kernels as _K
 from . import stages as S
-from .boost import BoostedTrees, feature_matrix
+from .boost import BoostedTrees, feature_matrix, load_model
+from .classify import FrameView
 from .floorgrid import FloorGrid, GridParams
-from .groups import context_features
-from .shape import IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, image_profile, image_profile_batch, leg_profile, leg_profile_batch, DEFAULT_MODEL, HOG_MODEL, REPORT_MODEL, ShapeLimits, ShapeModel, percentiles, _median, hog_box, hog_score, shape_features, shape_features_batch, shape_score, shape_score_batch, shape_feature_matrix, shape_score_matrix, SCORE_CHECKS
+from .shape import SCORE_CHECKS, ShapeLimits, hog_box, hog_score
 
 __all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
 
@@ -53,25 +54,7 @@ __all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
 STAGES = ("edges", "cutoff", "convert", "voxel", "floor", "height", "cluster", "subcluster", "classify")
 
 _SQRT3 = float(np.sqrt(3.0))
-_IM_SH_W = _K.IMAGE_GROUP_COLUMNS.index("i_sh_w")
 _CHECK_KEYS = tuple("check_" + k for k in SCORE_CHECKS)
-
-
-def _pack(pts: list[NDArray[np.float32]]) -> tuple[NDArray[np.float32], NDArray[np.int64], NDArray[np.int64]]:
-    """Candidates' points packed for the kernels: (N, 3) float32 points, each candidate's start
-    and count."""
-    cnt = np.array([len(p) for p in pts], np.int64)
-    starts = np.zeros(len(pts), np.int64)
-    np.cumsum(cnt[:-1], out=starts[1:])
-    P = np.ascontiguousarray(np.concatenate(pts) if len(pts) > 1 else pts[0])
-    return P, starts, cnt
-
-
-def _rescale(p: float, at: float) -> float:
-    """Map a probability so that ``at`` becomes 0.5 (piecewise linear, 0 and 1 fixed)."""
-    if at == 0.5:
-        return p
-    return 0.5 * p / at if p < at else 0.5 + 0.5 * (p - at) / (1.0 - at)
 
 
 @dataclass
@@ -240,16 +223,13 @@ class PeopleDetector:
         Point clouds without pixel structure always use ``"report"``.
     grid : GridParams
         Parameters of the grid chain.
-    model : BoostedTrees or ShapeModel, optional
-        The ``"model"`` classifier (default: the boosted trees
-        :data:`~pointloc.humans.people_model.PEOPLE_MODEL` for ``method="grid"``, the first
-        version's logistic :data:`~pointloc.humans.shape.REPORT_MODEL` for ``"report"``;
-        :data:`~pointloc.humans.shape.DEFAULT_MODEL` is the previous grid-chain model). Hard
-        gates apply to the logistic models only.
-    hog_model : ShapeModel, optional
-        The model used with ``use_hog`` (shape measures plus the HOG score as inputs; default
-        :data:`~pointloc.humans.shape.HOG_MODEL` for ``"grid"``; for ``"report"``, or when
-        None, the shape and HOG confidences are averaged).
+    model : BoostedTrees, optional
+        The ``"model"`` classifier (default: the boosted trees of
+        ``pointloc/humans/models/people.json``, :func:`~pointloc.humans.boost.load_model`).
+    backend : {"numba", "numpy"}
+        ``"numba"`` (default): the per-frame stages and measures in the compiled kernels of
+        :mod:`pointloc.humans.kernels`; ``"numpy"``: their plain numpy references
+        (:data:`pointloc.humans.reference.REFERENCES`; the same detections, slower).
     """
 
     def __init__(
@@ -268,8 +248,8 @@ class PeopleDetector:
         timer: str = "wall",
         method: str = "grid",
         grid: GridParams = GridParams(),
-        model: ShapeModel | None = None,
-        hog_model: ShapeModel | None = None,
+        model: BoostedTrees | None = None,
+        backend: str = "numba",
     ) -> None:
         self.intrinsics = intrinsics
         if intrinsics is not None:
@@ -281,15 +261,10 @@ class PeopleDetector:
             raise InputError(f"classifier must be 'model', 'rules' or 'none', got {classifier!r}")
         self.classifier = classifier
         self.classify = classifier != "none"
-        if model is None:
-            if method == "grid":
-                from .boost import load_model
-
-                model = load_model("people")
-            else:
-                model = REPORT_MODEL
-        self.model = model
-        self.hog_model = hog_model if hog_model is not None else (HOG_MODEL if method == "grid" else None)
+        self.model = model if model is not None else load_model("people")
+        if backend not in ("numba", "numpy"):
+            raise InputError(f"backend must be 'numba' or 'numpy', got {backend!r}")
+        self.backend = backend
         self.use_hog = use_hog
         self.hog_threshold = hog_threshold
         self.keep_points = keep_points
@@ -304,9 +279,6 @@ class PeopleDetector:
             raise InputError(f"method must be 'grid' or 'report', got {method!r}")
         self.method = method
         self.grid = grid
-        #: Run the per-frame stages as numba kernels (:mod:`pointloc.humans.kernels`; the same
-        #: results as the numpy paths, which run when this is set False).
-        self.kernels = True
         self._fg: FloorGrid | None = None
         self._fg_key: Any = None
         self._edge_buf: NDArray[np.float32] | None = None  # the masked frame (grid.edge_ratio), reused
@@ -320,7 +292,6 @@ class PeopleDetector:
         self._floor_ref_grid: float = 0.0
         self._floor_ref_vox: float = 0.0
         self.refits = 0
-        self._frame_cands: tuple[list[NDArray[np.float64]], list[NDArray[np.float64]]] = ([], [])
         self._cols_key: Any = None
         self._cols: NDArray[np.int64] = np.zeros(0, np.int64)
 
@@ -382,7 +353,7 @@ class PeopleDetector:
     def _floor_fit_fraction(self, depth: NDArray[np.float32]) -> tuple[float, float]:
         """(inlier fraction, below fraction) of the cached floor on a sparse pixel grid."""
         g = self._geom
-        if self.kernels and depth.dtype == np.float32 and g["G"].shape == depth.shape:
+        if self.backend == "numba" and depth.dtype == np.float32 and g["G"].shape == depth.shape:
             thr = 2.0 * self.params.floor_threshold_m
             return _K.floor_fit_fraction(depth, g["G"], np.float32(self._floor.d), np.float32(min(4.0, self.params.cutoff_m)),
                                          np.float32(thr), np.float32(-3.0 * thr))
@@ -480,12 +451,12 @@ class PeopleDetector:
     def _mask_edges(self, z: NDArray[np.float32]) -> NDArray[np.float32]:
         """The frame with its depth-step pixels unknown (``grid.edge_ratio``; the caller's array is not changed).
 
-        With ``kernels`` one pass of :func:`pointloc.humans.kernels.mask_depth_edges` into a
+        With ``backend="numba"`` one pass of :func:`pointloc.humans.kernels.mask_depth_edges` into a
         buffer kept between frames of one size; otherwise
         :func:`pointloc.humans.stages.mask_depth_edges` (the same values).
         """
         ratio = float(self.grid.edge_ratio)
-        if not (self.kernels and z.dtype == np.float32 and z.flags.c_contiguous):
+        if not (self.backend == "numba" and z.dtype == np.float32 and z.flags.c_contiguous):
             return S.mask_depth_edges(z, ratio)
         buf = self._edge_buf
         if buf is None or buf.shape != z.shape:
@@ -614,9 +585,9 @@ class PeopleDetector:
         intr = S.as_intrinsics(self.intrinsics)
         if self.principal_point == "center":
             intr = (intr[0], intr[1], z.shape[1] / 2.0, z.shape[0] / 2.0)
-        key = (z.shape, intr, tuple(self._floor.coefficients), self.params, self.grid, self.kernels)
+        key = (z.shape, intr, tuple(self._floor.coefficients), self.params, self.grid, self.backend)
         if self._fg is None or self._fg_key != key:
-            self._fg = FloorGrid(z.shape, intr, self._floor, self.params, self.grid, kernels=self.kernels)
+            self._fg = FloorGrid(z.shape, intr, self._floor, self.params, self.grid, backend=self.backend)
             self._fg_key = key
         clock.t = clock.now()
         cands, nclusters, data, laps = self._fg.candidates(z, keep_debug=self.debug, now=clock.now)
@@ -632,156 +603,62 @@ class PeopleDetector:
     ) -> tuple[list[Person], list[Person]]:
         """Candidates (points, head) -> accepted people (nearest first) and rejected ones.
 
-        Each candidate's measures are its shape features, its depth-image profiles and the
-        frame's context measures (:func:`~pointloc.humans.groups.context_features`: occlusion
-        of its strip, nearest other candidate), all measured for the frame's candidates at once.
+        The measures of all candidates of the frame (:mod:`pointloc.humans.classify`) by the
+        numba kernels (``backend="numba"``; the numpy reference where a candidate is outside
+        their case) or by the numpy reference (``backend="numpy"``), then the confidences.
         """
+        cands = [(pts, head) for pts, head in cands if len(pts)]
+        if not cands:
+            return [], []
+        floor = self._floor
+        n = len(cands)
+        rows: list[dict[str, float]] = [{} for _ in range(n)]
+        conf = np.ones(n)
+        if self.classify:
+            intr = self._pixel_intrinsics() if self._z_img is not None and self.intrinsics is not None else None
+            fv = FrameView(self._z_img, intr, floor, self.params.voxel_m, self.shape_limits)
+            got = C.measure_numba(cands, fv) if self.backend == "numba" else None
+            if got is not None:
+                keys, M, cen, fpos = got
+                X = self._columns(keys, M)
+                rows = [dict(zip(keys, r)) for r in M.tolist()]
+            else:
+                rows, cen, fpos = C.measure_numpy(cands, fv)
+                X = feature_matrix(rows, self.model.inputs) if self.classifier == "model" else None
+            if self.classifier == "model":
+                conf = C.probabilities(self.model, X, self.backend)
+            else:  # the range checks: the smallest check score
+                conf = np.array([min(r[k] for k in _CHECK_KEYS if k in r) for r in rows])
+            heights = [r["height_m"] for r in rows]
+        else:
+            cen, fpos = C._bases([p for p, _ in cands], floor)
+            heights = [float(S.height_above(np.asarray(h, np.float64)[None], floor)[0]) for _, h in cands]
+        if self.use_hog and color is not None and self.intrinsics is not None:
+            for i, (pts, _) in enumerate(cands):
+                box = hog_box(pts, self.intrinsics, color.shape[:2])
+                score = hog_score(color, box) if box is not None else float("-inf")
+                hog_conf = float(1.0 / (1.0 + np.exp(-(score - self.hog_threshold) / 0.5)))
+                rows[i]["hog_score"] = score
+                rows[i]["check_hog"] = hog_conf
+                conf[i] = 0.5 * (conf[i] + hog_conf) if self.classify else hog_conf
         people: list[Person] = []
         rejected: list[Person] = []
-        batch = self._batched(color)
-        cands = [(pts, head) for pts, head in cands if len(pts)]
-        made: list[Person] | None = None
-        if batch and self.kernels and cands:
-            made = self._classify_arrays(cands)
-        if made is not None:
-            for person in made:
-                (people if person.confidence >= 0.5 else rejected).append(person)
-            people.sort(key=lambda q: float(np.linalg.norm(q.floor_position_m)))
-            return people, rejected
-        shapes: list[dict[str, float] | None] = [None] * len(cands)
-        if self.classify and cands:
-            # the shape measures of all candidates of the frame in one vectorised pass
-            shapes = shape_features_batch([q[0] for q in cands], [q[1] for q in cands], self._floor,
-                                          self.params.voxel_m, kernels=self.kernels)  # type: ignore[assignment]
-        bases, packed = self._bases([pts for pts, _ in cands])
-        images: list[dict[str, float] | None] = [None] * len(cands)
-        if self.classify and cands:
-            images = self._image_profiles([q[1] for q in cands], [b[1] for b in bases])  # type: ignore[assignment]
-        self._frame_cands = ([q[1] for q in cands], [b[1] for b in bases])
-        if self.classify and cands:
-            for im, cx in zip(images, self._context(*self._frame_cands)):
-                im.update(cx)  # type: ignore[union-attr]
-        scored: list[tuple[dict[str, float], float] | None] = [None] * len(cands)
-        if self.classify and cands:
-            # support checks, then the range checks of all candidates in one vectorised pass
-            feats_all = []
-            sup = self._supports([pts for pts, _ in cands], shapes, packed)  # type: ignore[arg-type]
-            for sh, im, su in zip(shapes, images, sup):
-                f = sh  # the frame's fresh shape dicts become the candidates' feature dicts
-                f["support"] = su  # type: ignore[index]
-                f.update(im)  # type: ignore[arg-type]
-                feats_all.append(f)
-            for i, (f, (conf, checks)) in enumerate(zip(feats_all, shape_score_batch(feats_all, self.shape_limits))):
-                f.update(zip(["check_" + k for k in checks], checks.values()))
-                scored[i] = (f, conf)
-        made = [self._make_person(pts, head, color, sh, im, base, sc)
-                for (pts, head), sh, im, base, sc in zip(cands, shapes, images, bases, scored)]
-        if batch and made:
-            # the boosted trees score all candidates of the frame in one call
-            m = self.model
-            X = feature_matrix([q.features for q in made], m.inputs)
-            z = np.clip(m.decision(X, kernels=self.kernels), -50.0, 50.0)
-            # element-wise, the same values as one candidate at a time
-            for q, pz in zip(made, (1.0 / (1.0 + np.exp(-z))).tolist()):
-                q.confidence = _rescale(pz, m.threshold_p)
-        for person in made:
-            (people if person.confidence >= 0.5 else rejected).append(person)
+        for i, ((pts, head), cf) in enumerate(zip(cands, conf.tolist())):
+            q = Person(position_m=cen[i], floor_position_m=fpos[i], head_m=np.asarray(head, np.float64),
+                       height_m=float(heights[i]), points=int(len(pts)), confidence=float(cf), features=rows[i],
+                       cloud=pts.copy() if self.keep_points else None)
+            (people if q.confidence >= 0.5 else rejected).append(q)
         people.sort(key=lambda q: float(np.linalg.norm(q.floor_position_m)))
         return people, rejected
 
-    def _classify_arrays(self, cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]]) -> list[Person] | None:
-        """The batched boosted-trees path of :meth:`_classify` (``kernels``) on arrays: the same
-        measures, checks and confidences, held as one (candidates, measures) array from which
-        the model's inputs are columns and each candidate's ``features`` dict is built once.
-
-        Returns the candidates as :class:`Person` (in order), or None when a candidate falls
-        outside the array path (the caller then runs the dict path, the same values).
-        """
-        # the depth-image profiles and support checks need the frame and its pixel geometry (a
-        # given floor that was never checked has none: the dict path's _support skips them)
-        z = self._z_img
-        if z is None or self.intrinsics is None or "ku" not in self._geom or z.dtype != np.float32 or z.ndim != 2:
-            return None
-        pts = [q[0] for q in cands]
-        if not all(p.dtype == np.float32 and p.ndim == 2 and p.shape[1] == 3 for p in pts):
-            return None
-        floor = self._floor
-        heads = [q[1] for q in cands]
-        G = len(cands)
-        shp = shape_feature_matrix(pts, heads, floor, self.params.voxel_m)
-        if shp is None:
-            return None
-        skeys, SM = shp
-        P, starts, cnt = _pack(pts)
-        C = _K.centroids32(P, starts, cnt)
-        cf = floor.coefficients
-        Fp = C - (C @ cf[:3] + cf[3])[:, None] * floor.normal
-        H = np.array(heads, np.float64).reshape(G, 3)
-        fpos = list(Fp)
-        fx, fy, cx, cy = self._pixel_intrinsics()
-        lim = self.shape_limits
-        sz = lim.sigma_z(H[:, 2])  # the depth noise at each head's z
-        up = floor.normal
-        ks = np.arange(0.0, 0.6 + 1e-9, 0.02)
-        kl = np.arange(0.3, 0.9 + 1e-9, 0.05)
-        IM, done = _K.image_profile_groups(z, float(fx), float(fy), float(cx), float(cy), H, up, sz, ks, 0.3)
-        if not done.all():
-            return None
-        LG, done = _K.leg_profile_groups(z, float(fx), float(fy), float(cx), float(cy), Fp, up, sz,
-                                         np.ascontiguousarray(IM[:, _IM_SH_W]), kl, 0.35, 0.3)
-        if not done.all():
-            return None
-        if all(isinstance(h, np.ndarray) and h.ndim == 1 and h.dtype == np.float64 for h in heads):
-            rh = np.sqrt(np.einsum("ij,ij->i", H, H))
-            ctx = context_features(z, (fx, fy, cx, cy), floor, heads, fpos,
-                                   lim.sigma_z(rh), kernels=True)
-        else:
-            ctx = self._context(heads, fpos)
-        ckeys = tuple(ctx[0])
-        if any(tuple(d) != ckeys for d in ctx):
-            return None
-        CX = np.array([list(d.values()) for d in ctx], np.float64).reshape(G, len(ckeys))
-        # support checks of the candidates that do not reach the floor
-        low = SM[:, skeys.index("low_m")]
-        need = np.flatnonzero(low > lim.support_height_m)
-        sup = np.ones(G)
-        if need.size:
-            got = _K.support_checks(P, starts, cnt, need.astype(np.int64), z, fx, fy, cx, cy, float(lim.occluder_gap_m))
-            if (got < 0.0).any():
-                return None
-            sup[need] = got
-        keys = skeys + ("support",) + _K.IMAGE_GROUP_COLUMNS + _K.LEG_GROUP_COLUMNS + ckeys
-        M = np.concatenate([SM, sup[:, None], IM, LG, CX], axis=1)
-        where = dict(zip(keys, range(len(keys))))  # a repeated key: its last column, as dict updates keep
-        checks, _ = shape_score_matrix(M, where, lim)
-        keys = keys + _CHECK_KEYS
-        M = np.concatenate([M, checks], axis=1)
-        where = dict(zip(keys, range(len(keys))))
-        m = self.model
-        ck = (keys, m.inputs)
-        if self._cols_key != ck:  # the model's inputs as columns of M (-1: a missing measure)
-            self._cols = np.array([where.get(k, len(keys)) for k in m.inputs], np.int64)
+    def _columns(self, keys: tuple[str, ...], M: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The model's inputs as columns of the measures ``M`` (a missing measure: -1)."""
+        ck = (keys, self.model.inputs)
+        if self._cols_key != ck:
+            where = dict(zip(keys, range(len(keys))))  # a repeated key: its last column, as dict updates keep
+            self._cols = np.array([where.get(k, len(keys)) for k in self.model.inputs], np.int64)
             self._cols_key = ck
-        X = np.concatenate([M, np.full((G, 1), -1.0)], axis=1).take(self._cols, axis=1)
-        X[~np.isfinite(X)] = -1.0
-        zd = np.clip(m.decision(X, kernels=True), -50.0, 50.0)
-        pz = 1.0 / (1.0 + np.exp(-zd))
-        at = m.threshold_p
-        if at == 0.5:
-            conf = pz
-        else:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                conf = np.where(pz < at, 0.5 * pz / at, 0.5 + 0.5 * (pz - at) / (1.0 - at))
-        rows = M.tolist()
-        hi = where["height_m"]
-        out = []
-        for i, ((p, head), row, cf) in enumerate(zip(cands, rows, conf.tolist())):
-            feats = dict(zip(keys, row))
-            out.append(Person(position_m=C[i], floor_position_m=Fp[i], head_m=np.asarray(head, np.float64),
-                              height_m=float(row[hi]), points=int(len(p)), confidence=float(cf), features=feats,
-                              cloud=p.copy() if self.keep_points else None))
-        self._frame_cands = (heads, fpos)
-        return out
+        return np.concatenate([M, np.full((len(M), 1), -1.0)], axis=1).take(self._cols, axis=1)
 
     def _cluster_and_split(
         self, vox: NDArray[np.float32], keys: NDArray[np.int64], strides: Any, color: Any, clock: _Clock,
@@ -817,136 +694,6 @@ class PeopleDetector:
         data = {"voxels": vox, "kept": keep, "labels": labels} if self.debug else {}
         return self._finish(people, rejected, nclusters, "ok", "", clock, t0, data)
 
-    def _batched(self, color: Any) -> bool:
-        """The confidences come from one batched call of the boosted trees (no HOG input)."""
-        return (self.classifier == "model" and isinstance(self.model, BoostedTrees)
-                and not (self.use_hog and color is not None and self.intrinsics is not None))
-
-    def _bases(self, pts: list[NDArray[np.float32]]) -> tuple[
-            list[tuple[NDArray[np.float64], NDArray[np.float64]]], tuple[Any, ...] | None]:
-        """:meth:`_base` of a frame's candidates (the same values; the centroids by
-        :func:`pointloc.humans.kernels.centroids32` when ``kernels``), and the candidates' points
-        packed for the kernels ((N, 3) float32, starts, counts; None without kernels)."""
-        if not (self.kernels and pts and all(p.dtype == np.float32 and p.ndim == 2 and p.shape[1] == 3 for p in pts)):
-            return [self._base(p) for p in pts], None
-        floor = self._floor
-        P, starts, cnt = _pack(pts)
-        C = _K.centroids32(P, starts, cnt)
-        # one (1, 3) product per centroid, as _base takes it (a stacked product rounds differently)
-        cf = floor.coefficients
-        c3, c4 = cf[:3], cf[3]
-        hc = np.array([(c[None] @ c3 + c4)[0] for c in C])  # height_above's product
-        F = C - hc[:, None] * floor.normal
-        return list(zip(C, F)), (P, starts, cnt)
-
-    def _supports(self, pts: list[NDArray[np.float32]], shapes: list[dict[str, float]],
-                  packed: tuple[Any, ...] | None) -> list[float]:
-        """:meth:`_support` of a frame's candidates (the same values): the image checks of the
-        candidates that do not reach the floor in one :func:`pointloc.humans.kernels.support_checks`
-        call when ``packed`` (from :meth:`_bases`) is given."""
-        lim = self.shape_limits
-        need = [i for i, sh in enumerate(shapes) if sh.get("low_m", 0.0) > lim.support_height_m]
-        out = [1.0] * len(pts)
-        if not need:
-            return out
-        z = self._z_img
-        if packed is None or z is None or "ku" not in self._geom or z.dtype != np.float32:
-            for i in need:
-                out[i] = self._support(pts[i], shapes[i])
-            return out
-        fx, fy, cx, cy = self._pixel_intrinsics()
-        P, starts, cnt = packed
-        got = _K.support_checks(P, starts, cnt, np.array(need, np.int64), z, fx, fy, cx, cy,
-                                float(lim.occluder_gap_m)).tolist()
-        for i, g in zip(need, got):
-            out[i] = g if g >= 0.0 else self._support(pts[i], shapes[i])
-        return out
-
-    def _base(self, pts: NDArray[np.float32]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """A candidate's centroid (3,) and the centroid dropped onto the floor (3,), metres."""
-        floor = self._floor
-        c = pts.mean(axis=0, dtype=np.float64)
-        hc = float(S.height_above(c[None], floor)[0])
-        return c, c - hc * floor.normal
-
-    def _make_person(self, pts: NDArray[np.float32], head: NDArray[np.float64], color: Any,
-                     shape: dict[str, float] | None = None, image: dict[str, float] | None = None,
-                     base: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
-                     scored: tuple[dict[str, float], float] | None = None) -> Person:
-        """One candidate -> a :class:`Person` with its measures and confidence.
-
-        ``shape``, ``image`` and ``base`` are the candidate's
-        :func:`~pointloc.humans.shape.shape_features`, depth-image profiles
-        (:meth:`_image_profile`) and :meth:`_base` when already computed for the whole frame
-        (:meth:`_classify`); they are measured here otherwise. ``scored``: the candidate's
-        measures with its support and check scores already added, and its
-        :func:`~pointloc.humans.shape.shape_score` confidence (:meth:`_classify` scores the
-        frame's candidates at once).
-        """
-        floor = self._floor
-        c, fpos = base if base is not None else self._base(pts)
-        # the shape measures' height_m is this same product (shape_features / shape_features_batch)
-        height = (float(shape["height_m"]) if shape is not None and shape.get("points", 0.0) > 0
-                  else float(S.height_above(head[None], floor)[0]))
-        conf = 1.0
-        gated = False
-        feats: dict[str, float] = {}
-        if self.classify and scored is not None:
-            feats, conf = scored
-        elif self.classify:
-            feats = dict(shape) if shape is not None else shape_features(pts, floor, head, self.params.voxel_m)
-            feats["support"] = self._support(pts, feats)
-            if image is None:
-                image = self._image_profile(head, fpos, feats)
-                # the neighbours are the other candidates of the frame being classified
-                hs, bs = self._frame_cands
-                others = [i for i, hd in enumerate(hs) if not np.array_equal(hd, head)]
-                image.update(self._context([head] + [hs[i] for i in others], [fpos] + [bs[i] for i in others])[0])
-            feats.update(image)
-            conf, checks = shape_score(feats, self.shape_limits)
-            feats.update({f"check_{k}": v for k, v in checks.items()})
-        if self.classify:
-            if self._batched(color):
-                conf = 0.0  # set by _classify, for all candidates at once
-            elif self.classifier == "model":
-                conf = self.model.probability(feats, self.shape_limits)
-                if isinstance(self.model, BoostedTrees):
-                    # the trees were trained on every candidate, gates and all: no hard gates;
-                    # their acceptance probability maps to the detector's 0.5
-                    conf = _rescale(conf, self.model.threshold_p)
-                # hard gates of the logistic models: shapes no person has (floating, head wider than shoulders, a pole,
-                # a wide flat top, a flat top no narrower than the shoulders)
-                lim = self.shape_limits
-                if not isinstance(self.model, BoostedTrees) and (feats["support"] < 0.5 or feats["head_ratio"] > lim.gate_head_ratio
-                        or feats["width_m"] < lim.gate_width_m
-                        or (feats["head_width_m"] > lim.gate_head_width_m and feats["head_ratio"] > 0.7)
-                        or (feats["top_ratio"] >= lim.gate_top_ratio and feats["head_ratio"] >= 1.0)):
-                    conf = min(conf, 0.25)
-                    gated = True
-        if self.use_hog and color is not None and self.intrinsics is not None:
-            box = hog_box(pts, self.intrinsics, color.shape[:2])
-            score = hog_score(color, box) if box is not None else float("-inf")
-            hog_conf = float(1.0 / (1.0 + np.exp(-(score - self.hog_threshold) / 0.5)))
-            feats["hog_score"] = score
-            feats["check_hog"] = hog_conf
-            if self.classifier == "model" and self.hog_model is not None:
-                # the model trained with the HOG score as one more input
-                conf = self.hog_model.probability(feats, self.shape_limits)
-                if gated:
-                    conf = min(conf, 0.25)
-            else:
-                conf = 0.5 * (conf + hog_conf) if self.classify else hog_conf
-        return Person(
-            position_m=c,
-            floor_position_m=fpos,
-            head_m=np.asarray(head, np.float64),
-            height_m=height,
-            points=int(len(pts)),
-            confidence=float(conf),
-            features=feats,
-            cloud=pts.copy() if self.keep_points else None,
-        )
-
     def _pixel_intrinsics(self) -> tuple[float, float, float, float]:
         """(fx, fy, cx, cy) in pixels for the current depth frame, with the principal point the
         detector uses (the image centre when ``principal_point == "center"``); computed once per
@@ -962,84 +709,6 @@ class PeopleDetector:
             cx, cy = w / 2.0, h / 2.0
         self._px_cache = (key, (fx, fy, cx, cy))
         return fx, fy, cx, cy
-
-    def _image_profile(self, head: NDArray[np.float64], base: NDArray[np.float64],
-                       feats: dict[str, float]) -> dict[str, float]:
-        """:func:`~pointloc.humans.shape.image_profile` and :func:`~pointloc.humans.shape.leg_profile`
-        of a candidate on the depth image (-1s without one)."""
-        if self._z_img is None or self.intrinsics is None:
-            return {k: -1.0 for k in IMAGE_PROFILE_KEYS + LEG_PROFILE_KEYS}
-        fx, fy, cx, cy = self._pixel_intrinsics()
-        sz = self.shape_limits.sigma_z(float(head[2]))
-        out = image_profile(self._z_img, (fx, fy, cx, cy), head, self._floor.normal, sigma_z=sz)
-        out.update(leg_profile(self._z_img, (fx, fy, cx, cy), base, self._floor.normal, sigma_z=sz,
-                               shoulder_w=out["i_sh_w"]))
-        return out
-
-    def _image_profiles(self, heads: list[NDArray[np.float64]],
-                        bases: list[NDArray[np.float64]]) -> list[dict[str, float]]:
-        """:meth:`_image_profile` of all candidates of a frame at once (the same values)."""
-        if self._z_img is None or self.intrinsics is None:
-            return [{k: -1.0 for k in IMAGE_PROFILE_KEYS + LEG_PROFILE_KEYS} for _ in heads]
-        fx, fy, cx, cy = self._pixel_intrinsics()
-        sz = [self.shape_limits.sigma_z(float(hd[2])) for hd in heads]
-        up = self._floor.normal
-        ims = image_profile_batch(self._z_img, (fx, fy, cx, cy), np.array(heads, np.float64), up, sz, kernels=self.kernels)
-        legs = leg_profile_batch(self._z_img, (fx, fy, cx, cy), np.array(bases, np.float64), up, sz,
-                                 [im["i_sh_w"] for im in ims], kernels=self.kernels)
-        for im, lg in zip(ims, legs):
-            im.update(lg)
-        return ims
-
-    def _context(self, heads: list[NDArray[np.float64]], bases: list[NDArray[np.float64]]) -> list[dict[str, float]]:
-        """:func:`~pointloc.humans.groups.context_features` of a frame's candidates (occlusion of
-        their strips on the depth image, nearest neighbours)."""
-        intr = None
-        if self._z_img is not None and self.intrinsics is not None:
-            intr = self._pixel_intrinsics()
-        # np.linalg.norm of a 1-D float64 vector is sqrt(x.dot(x)): the same value without its overhead
-        sz = [self.shape_limits.sigma_z(math.sqrt(float(hd.dot(hd))) if isinstance(hd, np.ndarray) and hd.ndim == 1
-                                        and hd.dtype == np.float64 else float(np.linalg.norm(hd))) for hd in heads]
-        return context_features(self._z_img if intr is not None else None, intr, self._floor, heads, bases, sz,
-                                kernels=self.kernels)
-
-    def _support(self, pts: NDArray[np.float32], feats: dict[str, float]) -> float:
-        """1 when the candidate stands on the floor or its lower part is hidden, else 0.
-
-        A person's points reach down to the floor unless something in front hides the legs;
-        a candidate that floats (a window, a picture, a coat on a hook) has neither. The check
-        looks at the depth pixels just below the candidate's lowest image row: hidden when most
-        of them are clearly nearer than the candidate.
-        """
-        lim = self.shape_limits
-        if feats.get("low_m", 0.0) <= lim.support_height_m:
-            return 1.0
-        if self._z_img is None or "ku" not in self._geom:
-            return 0.0
-        fx, fy, cx, cy = self._pixel_intrinsics()
-        z = self._z_img
-        H, W = z.shape
-        if self.kernels and z.dtype == np.float32:
-            got = _K.support_check(np.ascontiguousarray(pts, np.float32), z, fx, fy, cx, cy, float(lim.occluder_gap_m))
-            if got >= 0.0:
-                return got
-        p = pts[pts[:, 2] > 1e-3]
-        u = fx * p[:, 0] / p[:, 2] + cx
-        v = fy * p[:, 1] / p[:, 2] + cy
-        zc = _median(p[:, 2])  # np.median's value
-        u0, u1 = (int(round(q)) for q in percentiles(u, (25.0, 75.0)))
-        v0 = int(np.ceil(v.max())) + 1
-        v1 = v0 + int(np.ceil(0.3 * fy / max(zc, 0.1)))
-        u0, u1 = max(0, u0), min(W, u1 + 1)
-        v0, v1 = max(0, v0), min(H, v1)
-        if u1 <= u0 or v1 <= v0:
-            return 1.0  # the lower body is out of the image: not evidence against a person
-        strip = z[v0:v1, u0:u1]
-        fin = np.isfinite(strip)
-        if fin.sum() < 5:
-            return 1.0  # no depth there (holes, out of range): unknown, not evidence
-        hidden = float(np.mean(strip[fin] < zc - lim.occluder_gap_m))
-        return 1.0 if hidden >= 0.5 else 0.0
 
     def _finish(
         self, people: list[Person], rejected: list[Person], nclusters: int, status: str, message: str,

@@ -26,7 +26,7 @@ Clustering is :func:`pointloc.humans.stages.grid_clusters` and the head sub-clus
 
 The detector runs the numba twins of these stages (:mod:`pointloc.humans.kernels`, the same
 results, one pass each); these numpy versions are the reference they are tested against and
-the path taken when ``FloorGrid(..., kernels=False)`` or the grid is too large for a dense table.
+the path taken when ``FloorGrid(..., backend="numpy")`` or the grid is too large for a dense table.
 
 Notebook: ``notebooks/06-human-detection.ipynb``.
 """

@@ -34,7 +34,7 @@ Steps 1 to 5 and the bookkeeping of step 6 run as numba kernels
 (:mod:`pointloc.humans.kernels`: one pass over the pixels, one over the kept points, a dense
 key table, segment union-find, counting sorts) with preallocated buffers per grid; they give
 exactly what the numpy stages of :mod:`pointloc.humans.fastgrid` give (``FloorGrid(...,
-kernels=False)`` runs those, and ``tests/test_humans_speed.py`` compares the two).
+backend="numpy")`` runs those, and ``tests/people/test_grid_chain_stages.py`` compares the two).
 
 Notebook: ``notebooks/06-human-detection.ipynb``.
 """
@@ -131,13 +131,13 @@ class FloorGrid:
         The chain's parameters (cut-off, voxel edge, height band, head limits, sub-cluster
         width).
     grid : GridParams
-    kernels : bool
-        Run the per-frame stages as numba kernels (:mod:`pointloc.humans.kernels`; the same
-        results as the numpy stages, which run when False).
+    backend : {"numba", "numpy"}
+        Run the per-frame stages as numba kernels (:mod:`pointloc.humans.kernels`) or as their
+        numpy references (:mod:`pointloc.humans.fastgrid`).
     """
 
     def __init__(self, shape: tuple[int, int], intrinsics: tuple[float, float, float, float], floor: Plane,
-                 params: Any, grid: GridParams = GridParams(), kernels: bool = True) -> None:
+                 params: Any, grid: GridParams = GridParams(), backend: str = "numba") -> None:
         h, w = shape
         fx, fy, cx, cy = intrinsics
         s = int(grid.pixel_step)
@@ -175,10 +175,9 @@ class FloorGrid:
         self.ncell = self.nx * self.ny
         self._table: NDArray[np.int32] | None = None  # key -> voxel scratch table (voxelize)
         self.key_dtype = np.int32 if self.ncell * self.nh < 2**31 else np.int64
-        #: Run the stages as the numba kernels of :mod:`pointloc.humans.kernels` (the same
-        #: results as the numpy stages of :mod:`pointloc.humans.fastgrid`, which run when this
-        #: is False or the grid is too large for a dense key table).
-        self.kernels = bool(kernels) and self.ncell * self.nh <= _TABLE_MAX
+        #: The stages run as the numba kernels (``backend="numba"`` and a grid small enough
+        #: for a dense key table), else as the numpy stages of :mod:`pointloc.humans.fastgrid`.
+        self.kernels = backend == "numba" and self.ncell * self.nh <= _TABLE_MAX
         self._ktable: NDArray[np.int32] | None = None
         self._buf: dict[str, NDArray[Any]] = {}
         if self.kernels:
@@ -380,7 +379,7 @@ class FloorGrid:
             if okc.size:
                 if self.kernels:
                     # f.take(mem).astype(float64) and its columns in one gather, then
-                    # stages.head_split_groups(kernels=True) on them
+                    # stages.head_split_groups(backend="numba") on them
                     fc64, u64, v64, h64 = _K.gather_members(f, mem)
                     r = int(np.ceil((p.subcluster_width_m / 2 if p.head_peak_m is None else p.head_peak_m)
                                     / p.voxel_m))
@@ -392,7 +391,7 @@ class FloorGrid:
                     fc64 = f.take(mem, axis=0).astype(np.float64)
                     sub, heads, hgroup = head_split_groups(fc64[:, :2], fc64[:, 2], gstart, p.head_min_m,
                                                            p.head_max_m, p.subcluster_width_m, p.person_radius_m,
-                                                           p.voxel_m, peak_m=p.head_peak_m, kernels=False)
+                                                           p.voxel_m, peak_m=p.head_peak_m)
                 if heads.size:
                     fc64[:, 2] -= float(self.d)
                     cp = fc64 @ self.B  # floor frame -> camera frame

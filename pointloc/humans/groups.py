@@ -60,7 +60,7 @@ def occlusion_fractions(
     bases: NDArray[np.float64],
     sigma_z: NDArray[np.float64],
     gap_m: float = 0.3,
-    kernels: bool = False,
+    backend: str = "numpy",
 ) -> NDArray[np.float64]:
     """Occlusion fractions of candidates' vertical strips on the depth image.
 
@@ -81,9 +81,10 @@ def occlusion_fractions(
     gap_m : float
         Depth tolerance of "on the strip" besides three noise sigmas, metres (a body is about
         0.3 m deep, and arms and carried things reach farther).
-    kernels : bool
-        Count the samples in one numba pass (:func:`pointloc.humans.kernels.occlusion_counts`,
-        the same values) instead of the (K, R, C) numpy arrays below.
+    backend : {"numpy", "numba"}
+        ``"numba"``: count the samples in one pass of
+        :func:`pointloc.humans.kernels.occlusion_counts`; ``"numpy"``: the (K, R, C) numpy
+        arrays below (its reference).
 
     Returns
     -------
@@ -103,7 +104,7 @@ def occlusion_fractions(
     t = (np.arange(OCC_ROWS) + 0.5) / OCC_ROWS  # 0..1 along the height
     lev = 0.05 + t[None, :] * np.maximum(top[:, None] - 0.05, 0.0)  # (K, R) heights
     across = np.linspace(-OCC_HALF_WIDTH_M, OCC_HALF_WIDTH_M, OCC_COLS)
-    if kernels and depth.dtype == np.float32:
+    if backend == "numba" and depth.dtype == np.float32:
         from .kernels import occlusion_counts
 
         band = (lev >= _BANDS[0]).astype(np.int64) + (lev >= _BANDS[1])
@@ -142,7 +143,7 @@ def occlusion_fractions(
     return out
 
 
-def neighbour_measures(floor: Plane, heads: NDArray[np.float64], kernels: bool = False) -> NDArray[np.float64]:
+def neighbour_measures(floor: Plane, heads: NDArray[np.float64], backend: str = "numpy") -> NDArray[np.float64]:
     """Each candidate's nearest other candidate, on the floor plane.
 
     Parameters
@@ -159,8 +160,8 @@ def neighbour_measures(floor: Plane, heads: NDArray[np.float64], kernels: bool =
         nearer to the camera it stands, horizontally (0 when none), ``n_count`` other heads
         within 0.8 m.
 
-    ``kernels``: the distances and choices in one numba pass
-    (:func:`pointloc.humans.kernels.neighbours`, the same values).
+    ``backend="numba"``: the distances and choices in one pass of
+    :func:`pointloc.humans.kernels.neighbours` (the numpy code below is its reference).
     """
     k = len(heads)
     out = np.zeros((k, len(NEIGHBOUR_KEYS)))
@@ -168,7 +169,7 @@ def neighbour_measures(floor: Plane, heads: NDArray[np.float64], kernels: bool =
     if k < 2:
         return out
     f = heads @ floor_basis(floor).T  # right, forward, up - d
-    if kernels:
+    if backend == "numba":
         from .kernels import neighbours
 
         return neighbours(np.ascontiguousarray(f), _NEAR_M, _FAR_M)
@@ -193,7 +194,7 @@ def context_features(
     heads: Sequence[NDArray[np.float64]],
     bases: Sequence[NDArray[np.float64]],
     sigma_z: Sequence[float],
-    kernels: bool = False,
+    backend: str = "numpy",
 ) -> list[dict[str, float]]:
     """The context measures (:data:`CONTEXT_KEYS`) of all candidates of a frame.
 
@@ -208,8 +209,8 @@ def context_features(
         Head tops and floor positions of the candidates, camera frame, metres.
     sigma_z : sequence of float
         Depth noise at each candidate's range, metres.
-    kernels : bool
-        Occlusion samples counted by a numba kernel (:func:`occlusion_fractions`; same values).
+    backend : {"numpy", "numba"}
+        As for :func:`occlusion_fractions` and :func:`neighbour_measures`.
 
     Returns
     -------
@@ -224,8 +225,8 @@ def context_features(
     if depth is None or intrinsics is None:
         occ = np.full((k, len(OCC_KEYS)), -1.0)
     else:
-        occ = occlusion_fractions(depth, intrinsics, floor, H, Bs, np.asarray(sigma_z, np.float64), kernels=kernels)
-    nb = neighbour_measures(floor, H, kernels=kernels)
+        occ = occlusion_fractions(depth, intrinsics, floor, H, Bs, np.asarray(sigma_z, np.float64), backend=backend)
+    nb = neighbour_measures(floor, H, backend=backend)
     vals = np.concatenate([occ, nb], axis=1).tolist()
     return [dict(zip(CONTEXT_KEYS, row)) for row in vals]
 
@@ -236,7 +237,7 @@ def _model_inputs() -> tuple[str, ...]:
     return tuple(PEOPLE_INPUTS) + CONTEXT_KEYS
 
 
-#: Inputs of the boosted-trees model (:data:`pointloc.humans.people_model.PEOPLE_MODEL`): the
+#: Inputs of the boosted-trees model (``pointloc/humans/models/people.json``): the
 #: shape measures and depth-image profiles (:data:`pointloc.humans.shape.PEOPLE_INPUTS`) plus
 #: the context measures (:data:`CONTEXT_KEYS`).
 MODEL_INPUTS: tuple[str, ...] = _model_inputs()

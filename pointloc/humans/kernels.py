@@ -47,7 +47,6 @@ __all__ = [
     "occlusion_counts",
     "torso_depth",
     "centroids32",
-    "group_means2",
     "support_checks",
     "neighbours",
     "warm_up",
@@ -636,7 +635,7 @@ SHAPE_GROUP_COLUMNS = ("width", "head_w", "sh_w", "coverage", "fill", "top_w", "
 def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDArray[np.int64],
                  starts: NDArray[np.int64], counts: NDArray[np.int64], top: NDArray[np.float64],
                  ns: NDArray[np.int64], cell: float) -> NDArray[np.float64]:  # pragma: no cover - compiled
-    """The grouped measures of :func:`pointloc.humans.shape.shape_features_batch`, candidate by
+    """The grouped measures of :func:`pointloc.humans.shape.shape_features`, candidate by
     candidate in one pass each (the same values: order statistics, counts, extremes and
     the same float operations).
 
@@ -1002,7 +1001,7 @@ IMAGE_GROUP_COLUMNS = ("i_head_w", "i_neck_w", "i_sh_w", "i_neck_ratio", "i_head
 def image_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: float, cy: float,
                          heads: NDArray[np.float64], up: NDArray[np.float64], sigma_z: NDArray[np.float64],
                          ks: NDArray[np.float64], tol_m: float) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:  # pragma: no cover - compiled
-    """``shape.image_profile_batch``'s profiles, one candidate at a time (the same values).
+    """:func:`pointloc.humans.shape.image_profile` of many candidates, one at a time.
 
     Parameters
     ----------
@@ -1171,7 +1170,7 @@ def leg_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: flo
                        bases: NDArray[np.float64], up: NDArray[np.float64], sigma_z: NDArray[np.float64],
                        shoulder_w: NDArray[np.float64], ks: NDArray[np.float64], half_m: float,
                        tol_m: float) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:  # pragma: no cover - compiled
-    """``shape.leg_profile_batch``'s profiles, one candidate at a time (the same values).
+    """:func:`pointloc.humans.shape.leg_profile` of many candidates, one at a time.
 
     Parameters
     ----------
@@ -1393,13 +1392,13 @@ def share_order(sub: NDArray[np.int64], sizes: NDArray[np.int64],
 
 @numba.njit(**_NJIT)
 def support_check(pts: NDArray[np.float32], z: NDArray[np.float32], fx: float, fy: float, cx: float, cy: float,
-                  gap: float) -> float:  # pragma: no cover - compiled
-    """The image part of ``PeopleDetector._support`` (the same value, numpy's float32 rounding).
+                  gap: float, strip_m: float) -> float:  # pragma: no cover - compiled
+    """The image part of :func:`pointloc.humans.classify.support`.
 
-    Projects the candidate's points (those with ``z > 1e-3``, compared in float32) to pixels in
-    float32, takes the 25-75 % columns and the rows from just below its lowest pixel down 30 cm
-    (at the median depth), and reports whether most of that strip's depths are nearer than the
-    median by more than ``gap``.
+    Projects the candidate's points (those with ``z > 1e-3``) to pixels, takes the 25-75 %
+    columns and the rows from just below its lowest pixel down ``strip_m`` (at the median
+    depth), and reports whether most of that strip's depths are nearer than the median by more
+    than ``gap``.
 
     Parameters
     ----------
@@ -1409,8 +1408,8 @@ def support_check(pts: NDArray[np.float32], z: NDArray[np.float32], fx: float, f
         The depth frame, metres, NaN unknown.
     fx, fy, cx, cy : float
         Intrinsics, pixels.
-    gap : float
-        ``ShapeLimits.occluder_gap_m``, metres.
+    gap, strip_m : float
+        ``ShapeLimits.occluder_gap_m`` and ``ShapeLimits.support_strip_m``, metres.
 
     Returns
     -------
@@ -1462,7 +1461,7 @@ def support_check(pts: NDArray[np.float32], z: NDArray[np.float32], fx: float, f
         val = b - d * (1.0 - f) if f >= 0.5 else a + d * f
         lims[t] = np.int64(np.rint(val))
     v0 = np.int64(np.ceil(vmax)) + 1
-    v1 = v0 + np.int64(np.ceil(0.3 * fy / max(zc, 0.1)))
+    v1 = v0 + np.int64(np.ceil(strip_m * fy / max(zc, 0.1)))
     u0 = max(0, lims[0])
     u1 = min(W, lims[1] + 1)
     v0 = max(0, v0)
@@ -1797,7 +1796,7 @@ def torso_depth(h: NDArray[np.float64], along: NDArray[np.float64], starts: NDAr
 
     The torso is the points with ``0.45 top <= h <= 0.8 top`` (all points when fewer than 5);
     its depth is :func:`pointloc.humans.shape._extent` (nearest-rank 3rd to 97th percentile)
-    of ``along`` over it, as :func:`pointloc.humans.shape.shape_features_batch` measures it.
+    of ``along`` over it, as :func:`pointloc.humans.shape.shape_features` measures it.
 
     Parameters
     ----------
@@ -1903,40 +1902,9 @@ def centroids32(pts: NDArray[np.float32], starts: NDArray[np.int64],
 
 
 @numba.njit(**_NJIT)
-def group_means2(F: NDArray[np.float64], starts: NDArray[np.int64],
-                 counts: NDArray[np.int64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
-    """Mean of the first two columns of each group of rows of ``F``, as
-    ``np.add.reduce(F[s:e, :2], axis=0) / n`` takes it (sums in row order).
-
-    Parameters
-    ----------
-    F : (N, >=2) float64
-    starts, counts : (G,) int64
-        Each group's first row and number of rows (non-empty).
-
-    Returns
-    -------
-    (G, 2) float64
-    """
-    G = starts.size
-    out = np.empty((G, 2))
-    for q in range(G):
-        s = starts[q]
-        n = counts[q]
-        a = 0.0
-        b = 0.0
-        for i in range(s, s + n):
-            a += F[i, 0]
-            b += F[i, 1]
-        out[q, 0] = a / n
-        out[q, 1] = b / n
-    return out
-
-
-@numba.njit(**_NJIT)
 def support_checks(pts: NDArray[np.float32], starts: NDArray[np.int64], counts: NDArray[np.int64],
                    which: NDArray[np.int64], z: NDArray[np.float32], fx: float, fy: float, cx: float, cy: float,
-                   gap: float) -> NDArray[np.float64]:  # pragma: no cover - compiled
+                   gap: float, strip_m: float) -> NDArray[np.float64]:  # pragma: no cover - compiled
     """:func:`support_check` of the groups ``which`` of concatenated candidates' points.
 
     Parameters
@@ -1947,7 +1915,7 @@ def support_checks(pts: NDArray[np.float32], starts: NDArray[np.int64], counts: 
         Each candidate's first point and number of points.
     which : (M,) int64
         The candidates to check.
-    z, fx, fy, cx, cy, gap
+    z, fx, fy, cx, cy, gap, strip_m
         As for :func:`support_check`.
 
     Returns
@@ -1959,7 +1927,7 @@ def support_checks(pts: NDArray[np.float32], starts: NDArray[np.int64], counts: 
     for t in range(which.size):
         q = which[t]
         s = starts[q]
-        out[t] = support_check(pts[s:s + counts[q]], z, fx, fy, cx, cy, gap)
+        out[t] = support_check(pts[s:s + counts[q]], z, fx, fy, cx, cy, gap, strip_m)
     return out
 
 
@@ -2032,7 +2000,7 @@ def warm_up() -> None:
     tree_decision(np.zeros((1, 1)), np.zeros((1, 1), np.int64), np.zeros((1, 1)), np.zeros((1, 2)), 1, 0.0)
     floor_fit_fraction(np.ones((9, 9), np.float32), np.ones((9, 9), np.float32), np.float32(0.0), np.float32(4.0),
                        np.float32(0.06), np.float32(-0.18))
-    support_check(np.ones((3, 3), np.float32), np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3)
+    support_check(np.ones((3, 3), np.float32), np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3, 0.3)
     hh = np.linspace(0.0, 1.8, 12)
     shape_groups(hh, hh.copy(), np.arange(12), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8),
                  np.full(1, 15), 0.05)
@@ -2049,9 +2017,8 @@ def warm_up() -> None:
                      np.array([1.0, 0.0, 0.0]), np.array([-0.1, 0.1]), one)
     torso_depth(hh, hh.copy(), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8))
     centroids32(np.ones((3, 3), np.float32), np.zeros(1, np.int64), np.full(1, 3))
-    group_means2(np.ones((3, 3)), np.zeros(1, np.int64), np.full(1, 3))
     support_checks(np.ones((3, 3), np.float32), np.zeros(1, np.int64), np.full(1, 3), np.zeros(1, np.int64),
-                   np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3)
+                   np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3, 0.3)
     neighbours(np.ones((2, 3)), 0.8, 3.0)
     mask_depth_edges(dep, 0.06, np.empty_like(dep))
     _warm_up_glue()
@@ -2143,7 +2110,7 @@ def mask_depth_edges(z: NDArray[np.float32], ratio: float, out: NDArray[np.float
 def shape_axes(F: NDArray[np.float64], starts: NDArray[np.int64],
                counts: NDArray[np.int64]) -> tuple[NDArray[np.float64], NDArray[np.float64],
                                                    NDArray[np.float64]]:  # pragma: no cover - compiled
-    """The per-candidate axes of :func:`pointloc.humans.shape.shape_features_batch` in one pass:
+    """The per-candidate axes of :func:`pointloc.humans.shape.shape_features` in one pass:
     each candidate's floor-plane centroid (sums in point order), its range ``np.hypot``, the
     along (``v``) and across (``w``) directions, every point's across and along coordinates as
     the numpy matrix-vector products ``F[s:e, :2] @ w`` take them.

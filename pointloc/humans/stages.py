@@ -1320,17 +1320,9 @@ def head_split_groups(
     radius_m: float = REPORT_PARAMS.person_radius_m,
     cell_m: float = REPORT_PARAMS.voxel_m,
     peak_m: float | None = None,
-    kernels: bool = False,
+    backend: str = "numpy",
 ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
-    """:func:`head_split` on many clusters at once, with the same result as one call each.
-
-    The clusters' points are contiguous groups. Each group keeps its own floor-plane grid
-    (anchored at its lowest corner, as :func:`head_split` anchors it); the grids are stacked
-    row-wise in one canvas with ``ceil(width_m / 2 / cell_m)`` empty rows between them, so one
-    square maximum filter (``cv2.dilate``) finds the local peaks of all groups without mixing them. The
-    candidates' pairwise distances are computed in one call and the greedy choice of heads
-    (highest first, ``width_m`` apart) runs on them; every point then goes to the nearest head
-    of its group within ``radius_m``.
+    """:func:`head_split` on many clusters at once.
 
     Parameters
     ----------
@@ -1345,9 +1337,9 @@ def head_split_groups(
     peak_m : float or None
         Half-width (m) of the square window in which a head must be the highest point (None:
         ``width_m / 2``, as :func:`head_split`).
-    kernels : bool
-        Run the numba kernel :func:`pointloc.humans.kernels.head_split_groups` (group by group
-        as loops, the same result); False: the numpy/OpenCV version below.
+    backend : {"numpy", "numba"}
+        ``"numba"``: the kernel :func:`pointloc.humans.kernels.head_split_groups`; ``"numpy"``:
+        :func:`head_split` group by group (its reference).
 
     Returns
     -------
@@ -1365,85 +1357,21 @@ def head_split_groups(
     empty = np.zeros(0, np.int64)
     if n == 0 or ng == 0:
         return labels, empty, empty
-    r = int(np.ceil((width_m / 2 if peak_m is None else peak_m) / cell_m))
-    if kernels:
+    if backend == "numba":
         from .kernels import head_split_groups as _kernel
 
+        r = int(np.ceil((width_m / 2 if peak_m is None else peak_m) / cell_m))
         return _kernel(np.ascontiguousarray(uv[:, 0]), np.ascontiguousarray(uv[:, 1]),
                        np.ascontiguousarray(h, np.float64), np.ascontiguousarray(starts, np.int64),
                        float(head_min_m), float(head_max_m), float(width_m), float(radius_m), float(cell_m), r)
-    sizes = np.empty(ng, np.int64)
-    np.subtract(starts[1:], starts[:-1], out=sizes[:-1])
-    sizes[-1] = n - starts[-1]
-    gid = np.repeat(np.arange(ng), sizes)
-    u = np.ascontiguousarray(uv[:, 0])
-    v = np.ascontiguousarray(uv[:, 1])
-    # 1. peaks: highest point of its cell and of the (2r+1)^2 cell window around it
-    gu = np.floor((u - np.minimum.reduceat(u, starts).take(gid)) / cell_m).astype(np.int64)
-    gv = np.floor((v - np.minimum.reduceat(v, starts).take(gid)) / cell_m).astype(np.int64)
-    nu = np.maximum.reduceat(gu, starts) + 1
-    width = int(np.maximum.reduceat(gv, starts).max()) + 1
-    row0 = np.zeros(ng, np.int64)
-    np.cumsum(nu[:-1] + r, out=row0[1:])
-    rows = int(row0[-1] + nu[-1])
-    flat = row0.take(gid)
-    flat += gu
-    flat *= width
-    flat += gv
-    hmap = np.full(rows * width, -np.inf)
-    np.maximum.at(hmap, flat, h)
-    top_in_cell = h == hmap.take(flat)
-    hmap = hmap.reshape(rows, width)
-    import cv2  # its dilation is the same square maximum filter, with -inf outside
-
-    mx = cv2.dilate(hmap, np.ones((2 * r + 1, 2 * r + 1), np.uint8), borderType=cv2.BORDER_CONSTANT,
-                    borderValue=-np.inf)
-    peak_cell = (hmap == mx) & np.isfinite(hmap)
-    cand = np.flatnonzero(peak_cell.ravel().take(flat) & top_in_cell)
-    cand = cand[(h[cand] >= head_min_m) & (h[cand] <= head_max_m)]
-    if cand.size == 0:
-        return labels, empty, empty
-    cand = cand[np.lexsort((-h[cand], gid[cand]))]  # by group, then highest first (stable)
-    # 2. heads: greedily, highest first, at least width_m from the heads kept in the group
-    cu, cv = u[cand], v[cand]
-    far = (np.hypot(cu[:, None] - cu[None, :], cv[:, None] - cv[None, :]) >= width_m).tolist()
-    cg = gid[cand].tolist()
-    kept: list[int] = []
-    group_heads: list[int] = []
-    cur = -1
-    for i, gi in enumerate(cg):
-        if gi != cur:
-            cur, group_heads = gi, []
-        row = far[i]
-        if all(row[j] for j in group_heads):
-            group_heads.append(i)
-            kept.append(i)
-    heads = cand[kept]
-    head_group = gid[heads]
-    # 3. every point to the nearest head of its group, within radius_m
-    counts = np.bincount(head_group, minlength=ng)
-    kmax = int(counts.max())
-    first = np.zeros(ng, np.int64)
-    np.cumsum(counts[:-1], out=first[1:])
-    rank = np.arange(heads.size) - first[head_group]
-    hu = np.full((kmax, ng), np.inf)
-    hw = np.full((kmax, ng), np.inf)
-    hu[rank, head_group] = u[heads]
-    hw[rank, head_group] = v[heads]
-    pts = np.flatnonzero(counts.take(gid) > 0)
-    pg, pu, pv = gid.take(pts), u.take(pts), v.take(pts)
-    best = np.zeros(pts.size, np.int64)
-    bestd = np.full(pts.size, np.inf)
-    for k in range(kmax):  # nearest head (first of equals), as argmin over the distances
-        du = pu - hu[k].take(pg)
-        dv = pv - hw[k].take(pg)
-        dk = np.sqrt(du * du + dv * dv)
-        closer = dk < bestd
-        best[closer] = k
-        bestd[closer] = dk[closer]
-    ok = bestd <= radius_m
-    labels[pts[ok]] = best[ok]
-    return labels, heads, head_group
+    ends = np.append(starts[1:], n)
+    heads, groups = [], []
+    for g, (s0, e0) in enumerate(zip(starts.tolist(), ends.tolist())):
+        lab, hd = head_split(uv[s0:e0], h[s0:e0], head_min_m, head_max_m, width_m, radius_m, cell_m, peak_m=peak_m)
+        labels[s0:e0] = lab
+        heads.append(np.asarray(hd, np.int64) + s0)
+        groups.append(np.full(len(hd), g, np.int64))
+    return labels, np.concatenate(heads), np.concatenate(groups)
 
 
 def head_subclusters_bins(

@@ -22,8 +22,7 @@ def _pair(intrinsics, frames):
     """Each frame through one detector per backend (floor cached after the first frame)."""
     out = {}
     for backend in ("numba", "numpy"):
-        det = PeopleDetector(intrinsics)
-        det.kernels = backend == "numba"
+        det = PeopleDetector(intrinsics, backend=backend)
         with warnings.catch_warnings():
             warnings.simplefilter("error")  # no backend may print numpy warnings (notebook stderr)
             out[backend] = [det.detect(z) for z in frames]

@@ -44,7 +44,7 @@ def test_tree_kernel_and_numpy_gathers_equal_a_tree_walk():
     X[:5] = rng.choice(fin, (5, len(M.inputs)))  # values on the thresholds themselves
     ref = _walk(M, X)
     np.testing.assert_allclose(M.decision(X), ref, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(M.decision(X, kernels=False), ref, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(M.decision(X, backend="numpy"), ref, rtol=0, atol=1e-9)
 
 
 def test_model_json_round_trips():
@@ -52,3 +52,25 @@ def test_model_json_round_trips():
     M2 = BoostedTrees.from_dict(json.loads(model_json(M, {"tool": "test"})))
     X = np.random.default_rng(1).normal(size=(40, len(M.inputs)))
     np.testing.assert_allclose(M2.decision(X), M.decision(X), rtol=0, atol=1e-12)
+
+
+def test_every_kernel_has_one_registered_reference():
+    import importlib
+
+    from pointloc.humans import kernels
+    from pointloc.humans.reference import REFERENCES
+
+    public = {k for k in kernels.__all__ if k != "warm_up"}
+    assert public == set(REFERENCES)
+    for ref in REFERENCES.values():
+        path = ref.split(" ")[0]
+        mod, _, name = path.rpartition(".")
+        while mod and name:
+            try:
+                obj = importlib.import_module(mod)
+                break
+            except ImportError:
+                mod, _, first = mod.rpartition(".")
+                name = first + "." + name
+        for part in name.split("."):
+            obj = getattr(obj, part)  # the reference exists

@@ -18,7 +18,7 @@ from pointloc.recordings import (
     write_realsense_recording,
 )
 
-from test_humans import D435, _raycast_boxes
+from test_chain_stages import D435, _raycast_boxes
 
 SMALL = DepthIntrinsics(96.0, 96.0, 79.5, 59.5, 160, 120, 0.001)
 

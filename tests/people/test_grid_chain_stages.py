@@ -460,7 +460,7 @@ def test_floor_grid_kernels_equal_numpy_stages():
         det.detect(s.depth)
         fg = det._fg
         assert fg.kernels
-        ref = FloorGrid(fg.shape, S.as_intrinsics(s.intrinsics), fg.floor, fg.params, fg.grid, kernels=False)
+        ref = FloorGrid(fg.shape, S.as_intrinsics(s.intrinsics), fg.floor, fg.params, fg.grid, backend="numpy")
         for depth in (s.depth, np.where(np.arange(s.depth.shape[1]) < 200, np.float32(np.nan), s.depth)):
             depth = depth.astype(np.float32)
             a, na, da, _ = fg.candidates(depth, keep_debug=True)
@@ -509,8 +509,8 @@ def test_floor_fit_fraction_kernel_equals_numpy():
     for depth in (s.depth, s.depth * np.float32(1.07), np.roll(s.depth, 40, axis=0),
                   np.where(rng.random(s.depth.shape) < 0.5, np.float32(np.nan), s.depth).astype(np.float32),
                   np.full(s.depth.shape, np.nan, np.float32)):
-        det.kernels = True
+        det.backend = "numba"
         a = det._floor_fit_fraction(depth)
-        det.kernels = False
+        det.backend = "numpy"
         b = det._floor_fit_fraction(depth)
         assert a == pytest.approx(b, abs=1e-3)  # one pixel of the sparse grid either way

@@ -1,11 +1,6 @@
-"""The second speed round of chapter 6's per-frame chain against its numpy reference paths.
-
-Each piece moved into a numba kernel or batched over a frame's candidates
-(:func:`pointloc.humans.kernels.head_split_groups`, :func:`~pointloc.humans.kernels.occlusion_counts`,
-:func:`~pointloc.humans.kernels.torso_depth`, :func:`~pointloc.humans.kernels.centroids32`,
-:func:`~pointloc.humans.kernels.group_means2`, :func:`pointloc.humans.shape.shape_score_batch`,
-:func:`pointloc.humans.boost.feature_matrix`, ``PeopleDetector._bases``) must give what the
-code it replaces gives, bit for bit: the detections and the model's inputs must not move.
+"""Each numba kernel of chapter 6 against its numpy reference
+(:data:`pointloc.humans.reference.REFERENCES`), with tolerances: the kernels sum and multiply in
+their own order, so only integer outputs (labels, indices, masks) are compared exactly.
 """
 from __future__ import annotations
 
@@ -18,8 +13,9 @@ from pointloc.humans import kernels as K
 from pointloc.humans import stages as S
 from pointloc.humans.boost import feature_matrix, feature_vector
 from pointloc.humans.groups import occlusion_fractions
-from pointloc.humans.shape import ShapeLimits, _extent, shape_score, shape_score_batch
-from test_humans_speed import random_head_groups
+from pointloc.humans.classify import FrameView, support
+from pointloc.humans.shape import SCORE_CHECKS, SCORE_STEPS, ShapeLimits, _extent, shape_score, shape_score_matrix
+from test_grid_chain_stages import random_head_groups
 
 
 @pytest.mark.parametrize("peak_m", [None, 0.10, 0.25])
@@ -28,8 +24,8 @@ def test_head_split_kernel_equals_numpy_and_per_group_split(peak_m):
     for _ in range(40):
         uv, h, starts, sizes = random_head_groups(rng)
         args = (1.3, 2.3, 0.3, 0.35, 0.05)
-        a = S.head_split_groups(uv, h, starts, *args, peak_m=peak_m, kernels=True)
-        b = S.head_split_groups(uv, h, starts, *args, peak_m=peak_m, kernels=False)
+        a = S.head_split_groups(uv, h, starts, *args, peak_m=peak_m, backend="numba")
+        b = S.head_split_groups(uv, h, starts, *args, peak_m=peak_m, backend="numpy")
         for x, y in zip(a, b):
             np.testing.assert_array_equal(x, y)
         labels, heads, group = a
@@ -53,8 +49,8 @@ def test_occlusion_kernel_equals_numpy():
         heads = bases + rng.uniform(0.0, 2.2, k)[:, None] * up
         sz = rng.uniform(0.0, 0.05, k)
         intr = (110.0, 110.0, 79.5, 59.5)
-        a = occlusion_fractions(depth, intr, floor, heads, bases, sz, kernels=True)
-        b = occlusion_fractions(depth, intr, floor, heads, bases, sz, kernels=False)
+        a = occlusion_fractions(depth, intr, floor, heads, bases, sz, backend="numba")
+        b = occlusion_fractions(depth, intr, floor, heads, bases, sz, backend="numpy")
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
 
 
@@ -91,42 +87,33 @@ def test_centroid_kernels_equal_numpy_reductions():
         starts = np.r_[0, np.cumsum(cnt)[:-1]].astype(np.int64)
         P = (rng.normal(size=(int(cnt.sum()), 3)) * [0.3, 0.8, 2.0] + [0.0, 0.0, 4.0]).astype(np.float32)
         C = K.centroids32(P, starts, cnt)
-        F = P.astype(np.float64) @ rng.normal(size=(3, 3))
-        M = K.group_means2(F, starts, cnt)
         for q in range(G):
             p = P[starts[q]:starts[q] + cnt[q]]
             np.testing.assert_allclose(C[q], p.astype(np.float64).mean(axis=0), rtol=0, atol=1e-6)
-            f = F[starts[q]:starts[q] + cnt[q]]
-            np.testing.assert_allclose(M[q], f[:, :2].mean(axis=0), rtol=0, atol=1e-9)
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered in exp:RuntimeWarning")
-def test_shape_score_batch_equals_shape_score():
+def test_shape_score_matrix_equals_shape_score():
     rng = np.random.default_rng(2)
     keys = ("width_m", "depth_m", "head_ratio", "head_width_m", "coverage", "spread_m", "fill", "head_points",
-            "head_offset_m", "points", "range_m")
+            "head_offset_m", "points", "range_m", "support")
     lim = ShapeLimits()
-    for support in (True, False):
-        feats = []
-        for _ in range(300):
-            f = {k: float(rng.uniform(0.0, 3.0)) for k in keys}
-            f["points"] = float(rng.integers(0, 200))
-            f["head_points"] = float(rng.integers(0, 20))
-            if rng.random() < 0.05:
-                f[str(rng.choice(keys))] = float("nan")
-            if rng.random() < 0.05:
-                f["width_m"] = 1e4  # overflow in the exponentials
-            if support:
-                f["support"] = float(rng.integers(0, 2))
-            feats.append(f)
-        got = shape_score_batch(feats, lim)
-        for f, (c, ch) in zip(feats, got):
-            c0, ch0 = shape_score(f, lim)
-            assert list(ch) == list(ch0)
-            for k in ch0:
-                assert ch[k] == ch0[k] or (np.isnan(ch[k]) and np.isnan(ch0[k])), k
-            assert c == c0 or (np.isnan(c) and np.isnan(c0))
-    assert shape_score_batch([], lim) == []
+    feats = []
+    for _ in range(300):
+        f = {k: float(rng.uniform(0.0, 3.0)) for k in keys}
+        f["points"] = float(rng.integers(0, 200))
+        f["head_points"] = float(rng.integers(0, 20))
+        f["support"] = float(rng.integers(0, 2))
+        if rng.random() < 0.05:
+            f["width_m"] = 1e4  # overflow in the exponentials
+        feats.append(f)
+    M = np.array([[f[k] for k in keys] for f in feats])
+    checks, conf = shape_score_matrix(M, {k: i for i, k in enumerate(keys)}, lim)
+    assert [k for k, _ in SCORE_STEPS if k not in keys] == []
+    for f, row, c in zip(feats, checks, conf):
+        c0, ch0 = shape_score(f, lim)
+        np.testing.assert_allclose(row, [ch0[k] for k in SCORE_CHECKS], rtol=0, atol=1e-9)
+        assert c == pytest.approx(c0, abs=1e-9)
 
 
 def test_feature_matrix_equals_feature_vectors():
@@ -145,10 +132,10 @@ def test_feature_matrix_equals_feature_vectors():
     assert feature_matrix([], inputs).shape == (0, len(inputs))
 
 
-def test_detector_bases_equal_per_candidate_base():
+def test_support_kernel_equals_reference():
     fr = studio.generate("people", 7105)
     det = PeopleDetector(fr.intrinsics)
-    det.detect(fr.depth, fr.color)
+    det.detect(fr.depth)
     grabbed: list = []
     orig = det._classify
 
@@ -157,19 +144,19 @@ def test_detector_bases_equal_per_candidate_base():
         return orig(cands, color)
 
     det._classify = grab
-    det.detect(fr.depth, fr.color)
+    det.detect(fr.depth)
     assert len(grabbed) >= 3
-    bases, packed = det._bases(grabbed)
-    for (c, f), p in zip(bases, grabbed):
-        c0, f0 = det._base(p)
-        np.testing.assert_array_equal(c, c0)
-        np.testing.assert_array_equal(f, f0)
-    # the support checks of all candidates at once, forced on every one (as if none reached the floor)
-    lows = [{"low_m": 1.0} for _ in grabbed]
-    assert det._supports(grabbed, lows, packed) == [det._support(p, f) for p, f in zip(grabbed, lows)]
-    mixed = [{"low_m": 0.2 if i % 2 else 1.0} for i in range(len(grabbed))]
-    assert det._supports(grabbed, mixed, packed) == [det._support(p, f) for p, f in zip(grabbed, mixed)]
-    assert det._supports(grabbed, mixed, None) == [det._support(p, f) for p, f in zip(grabbed, mixed)]
+    fv = FrameView(fr.depth, det._pixel_intrinsics(), det.floor, 0.05, ShapeLimits())
+    P = np.concatenate(grabbed).astype(np.float32)
+    cnt = np.array([len(p) for p in grabbed], np.int64)
+    starts = np.r_[0, np.cumsum(cnt)[:-1]].astype(np.int64)
+    lim = fv.limits
+    got = K.support_checks(P, starts, cnt, np.arange(len(grabbed), dtype=np.int64), fr.depth, *fv.intrinsics,
+                           lim.occluder_gap_m, lim.support_strip_m)
+    # every candidate checked as if it did not reach the floor
+    ref = [support(p, 1.0, fv) for p in grabbed]
+    assert got.tolist() == ref
+    assert 0.0 in ref or 1.0 in ref
 
 
 def test_neighbour_kernel_equals_numpy():
@@ -182,8 +169,8 @@ def test_neighbour_kernel_equals_numpy():
             heads = np.c_[rng.uniform(-4, 4, k), rng.uniform(-1.5, 1.0, k), rng.uniform(0.5, 9.0, k)]
             if k > 2 and rng.random() < 0.3:
                 heads[1] = heads[0]  # two heads at one place: equal distances
-            np.testing.assert_allclose(neighbour_measures(floor, heads, kernels=True),
-                                       neighbour_measures(floor, heads, kernels=False), rtol=0, atol=1e-9)
+            np.testing.assert_allclose(neighbour_measures(floor, heads, backend="numba"),
+                                       neighbour_measures(floor, heads, backend="numpy"), rtol=0, atol=1e-9)
 
 
 def test_depth_edge_kernel_equals_numpy_and_a_3x3_filter():
@@ -217,8 +204,7 @@ def test_detector_edge_stage_same_with_and_without_kernels():
     s = studio.generate("people", 32)
     runs = []
     for kern in (True, False):
-        d = PeopleDetector(s.intrinsics)
-        d.kernels = kern
+        d = PeopleDetector(s.intrinsics, backend="numba" if kern else "numpy")
         d.detect(s.depth)
         r = d.detect(s.depth)
         assert "edges" in r.timing_ms

@@ -172,7 +172,7 @@ def test_low_ceiling_is_not_a_wall():
     """A ceiling 2.45 m high (inside the 2.5 m height band; studio rooms have ceilings from
     2.4 m) used to turn every floor cell under it into a "wall", dropping the person-sized
     box standing there; walls must also rise through 2.05-2.4 m."""
-    from test_humans import D435, _raycast_boxes
+    from test_chain_stages import D435, _raycast_boxes
 
     boxes = [([-0.25, 4.0, 0.0], [0.2, 4.3, 1.75]), ([-4.0, 1.0, 2.45], [4.0, 9.0, 2.7])]
     depth, _ = _raycast_boxes(D435, (1.3, 10.0), boxes)
