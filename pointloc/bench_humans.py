@@ -195,7 +195,7 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
         Rows with ``stage``, ``ours_ms`` (median CPU ms), ``ours_wall_ms``, ``open3d_ms``,
         ``report_ms`` and ``note``.
     """
-    from .humans import STAGES, GridParams, PeopleDetector
+    from .humans import STAGES, PeopleConfig, PeopleDetector
     from .humans.kernels import warm_up
 
     frames = list(frames) if frames is not None else default_frames()
@@ -254,7 +254,7 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
     row("conversion, RealSense SDK", sdk, None, REPORT_MS["conversion (SDK)"], "rs.pointcloud().calculate + vertices")
     row("conversion, valid points", statistics.median(conv), None, None, "depth_to_points: (N, 3) of the known pixels")
     row("depth-step mask", med["edges"], None, None,
-        f"not in the report; pixels whose 3x3 neighbourhood spans > {100 * GridParams().edge_ratio:g} % of their depth made unknown (numba)")
+        f"not in the report; pixels whose 3x3 neighbourhood spans > {100 * PeopleConfig().cutoff.edge_ratio:g} % of their depth made unknown (numba)")
     row("cut-off + height band", med["cutoff"], None, None, "per-pixel height z G + d (floor cached) and the kept pixels' floor-frame points; one numba pass")
     row("conversion + voxel grid", med["convert"] + med["voxel"], o3.get("convert", 0) + o3.get("voxel", 0),
         REPORT_MS["voxel"], "floor points in the pass above; int32 keys, numba table sums, one sort of the voxel keys")
@@ -276,7 +276,7 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
     row("total, report's stages only", nocls, o3.get("total"), REPORT_MS["total"],
         f"total without the depth-step mask and shape classification; Open3D / ours = "
         f"{o3.get('total', float('nan')) / nocls:.1f}x")
-    rdets = [PeopleDetector(s.intrinsics, timer="cpu", method="report") for s in frames]
+    rdets = [PeopleDetector(s.intrinsics, PeopleConfig(method="report"), timer="cpu") for s in frames]
     for d, s in zip(rdets, frames):
         d.detect(s.depth)
     rep = [d.detect(s.depth).timing_ms["total"] for _ in range(max(1, repeats // 2)) for d, s in zip(rdets, frames)]

@@ -37,15 +37,17 @@ print("sequences:", sorted({s.truth["sequence"] for s in samples}),
 
 # %% [markdown]
 # ## Appendix 1: the variables
-# The report's values are the defaults of `pointloc.humans.Params`; where it gives none
-# (RANSAC threshold, height band, maximum cluster size) the value is ours.
+# Every setting of the chain lives in one object, `pointloc.humans.PeopleConfig` (saved as
+# JSON beside the model); its defaults are the report's values where it gives one. The
+# report's parameters, and a few of ours:
 
 # %%
-report = {"cutoff_m": "6 m", "voxel_m": "5 cm", "floor_max_angle_deg": "30 deg",
-          "cluster_tolerance_m": "5 cm", "min_cluster_points": "100", "head_bin_points": "100",
-          "head_min_m": "1.3 m", "head_max_m": "2.3 m", "subcluster_width_m": "30 cm"}
-for k, v in REPORT_PARAMS.to_dict().items():
-    print(f"{k:<22}{v!s:>8}   {'report: ' + report[k] if k in report else 'ours'}")
+from pointloc.humans import describe
+for row in describe():
+    if row["report"] or row["name"] in ("floor.threshold_m", "grid.min_height_m", "grid.max_height_m",
+                                        "grid.max_cluster_points"):
+        print(f"{row['name']:<28}{row['value']!s:>8} {row['unit']:<7}"
+              f"{'report: ' + row['report'] if row['report'] else 'ours'}")
 
 # %% [markdown]
 # ## Figures 9 to 12: conversion, stretching, cut-off, voxel grid
@@ -176,48 +178,39 @@ plt.show()
 #
 # - *baseline*: the report's chain (3D voxel clustering, head sub-clusters), no checks;
 # - *+ shape checks*: the same with hand-set range checks (`classifier="rules"`);
-# - *+ shape model (1st)*: the first version's linear model on the same chain;
 # - *+ HOG*: that, averaged with OpenCV's HOG people detector on the colour image;
-# - *ours, previous model*: floor-grid chain (walls dropped early) and the previous
-#   quadratic logistic shape model with its hard gates;
-# - *ours*: the same chain (the pixels on depth steps made unknown first, so that a person
+# - *report chain, our model*: the report's chain with our boosted-trees model;
+# - *ours*: the floor-grid chain (walls dropped early (the pixels on depth steps made unknown first, so that a person
 #   is not joined in 3D to whoever stands behind; vertical gaps of up to 40 cm within a floor
 #   cell bridged, so that a person partly hidden behind something nearer stays one cluster; a
 #   10 cm head window, so that touching people keep one head each) and the boosted-trees model on the voxel measures, the head, neck, shoulder and leg
 #   widths measured on the depth image itself, and context measures (how much of the
 #   candidate's strip something nearer hides, the nearest other candidate);
-# - *ours + HOG*: the previous model trained with the HOG score as one more input;
+# - *ours + HOG*: ours averaged with the HOG check;
 # - *ours, 2 px steps*: ours on every 2nd row and column (what subsampling would cost).
 
 # %%
 def run_variant(args):
-    name, kw = args
+    name, changes = args
     from pointloc import datasets as ds
-    from pointloc.humans import PeopleDetector
-    from pointloc.humans.floorgrid import GridParams
+    from pointloc.humans import PeopleConfig, PeopleDetector
     from pointloc.humans.evaluate import score_frame, summarize
-    if kw.pop("step2", False):
-        kw["grid"] = GridParams(pixel_step=2)
-    if kw.pop("previous", False):
-        from pointloc.humans.shape import DEFAULT_MODEL
-        kw["model"] = DEFAULT_MODEL
-    hog = kw.get("use_hog", False)
+    cfg = PeopleConfig().replace(**changes)
     scores, det, seq = [], None, object()
     for s in ds.load("people-d435", check=False):
         if s.truth["sequence"] != seq:  # one detector per sequence: the floor stays cached
-            det, seq = PeopleDetector(s.intrinsics, **kw), s.truth["sequence"]
-        r = det.detect(s.depth, s.color if hog else None)
+            det, seq = PeopleDetector(s.intrinsics, cfg), s.truth["sequence"]
+        r = det.detect(s.depth, s.color if cfg.classifier.hog else None)
         scores.append(score_frame(r, s.truth))
     return name, summarize(scores)
 
-variants = [("baseline (report)", {"method": "report", "classifier": "none"}),
-            ("+ shape checks", {"method": "report", "classifier": "rules"}),
-            ("+ shape model (1st)", {"method": "report"}),
-            ("+ HOG", {"method": "report", "use_hog": True}),
-            ("ours, previous model", {"previous": True}),
+variants = [("baseline (report)", {"method": "report", "classifier": {"kind": "none"}}),
+            ("+ shape checks", {"method": "report", "classifier": {"kind": "rules"}}),
+            ("+ HOG", {"method": "report", "classifier": {"kind": "rules", "hog": True}}),
+            ("report chain, model", {"method": "report"}),
             ("ours", {}),
-            ("ours + HOG", {"use_hog": True, "previous": True}),
-            ("ours, 2 px steps", {"step2": True})]
+            ("ours + HOG", {"classifier": {"hog": True}}),
+            ("ours, 2 px steps", {"voxel": {"pixel_step": 2}})]
 results = dict(map_frames(run_variant, variants, workers=2))
 def table(results):
     print(f"{'variant':<22}{'precision':>10}{'recall':>8}{'exact count':>13}{'distractor frames':>19}{'pos. error':>12}")
@@ -239,12 +232,11 @@ def run_fresh(seed):
     from pointloc.humans import PeopleDetector
     from pointloc.humans.evaluate import score_frame, explain_misses
     s = people.generate(seed, sensor="d435", with_color=False)
+    from pointloc.humans import PeopleConfig
     out = {}
-    from pointloc.humans.shape import DEFAULT_MODEL
-    for name, kw in (("baseline (report)", {"method": "report", "classifier": "none"}),
-                     ("+ shape model (1st)", {"method": "report"}), ("ours, previous model", {"model": DEFAULT_MODEL}),
-                     ("ours", {})):
-        r = PeopleDetector(s.intrinsics, **kw).detect(s.depth)
+    for name, changes in (("baseline (report)", {"method": "report", "classifier": {"kind": "none"}}),
+                          ("report chain, model", {"method": "report"}), ("ours", {})):
+        r = PeopleDetector(s.intrinsics, PeopleConfig().replace(**changes)).detect(s.depth)
         out[name] = (score_frame(r, s.truth), explain_misses(r, s.truth) if name == "ours" else [])
     return out
 

@@ -51,9 +51,11 @@ def register(subparsers: Any) -> None:
     p.add_argument("--scheduler", metavar="ADDRESS", help="address of an existing Dask scheduler")
     p.add_argument("--workers", type=int, metavar="N", help="local Dask worker processes (default: up to 2)")
     p.add_argument("--track", action="store_true", help="track people across the list of input files")
-    p.add_argument("--classifier", choices=("model", "rules", "none"), default="model",
+    p.add_argument("--config", default="", help="people config: a JSON file (PeopleConfig.to_json) or the name "
+                   "of one beside the models (default: the built-in settings)")
+    p.add_argument("--classifier", choices=("model", "rules", "none"), default=None,
                    help="how people are told from human-sized things (default: model)")
-    p.add_argument("--method", choices=("grid", "report"), default="grid",
+    p.add_argument("--method", choices=("grid", "report"), default=None,
                    help="our floor-grid chain (default) or the report's 3D chain (baseline)")
     p.add_argument("--hog", action="store_true", help="add OpenCV's HOG check on the colour image when present")
     p.add_argument("--backend", choices=("auto", "pyrealsense2", "rosbags"), default="auto",
@@ -85,7 +87,13 @@ def run(args: argparse.Namespace) -> int:
     intr = parse_numbers(args.intrinsics, "--intrinsics", (4,)) if args.intrinsics else None
     if args.depth_scale is not None and not args.depth_scale > 0:
         raise InputError(f"--depth-scale must be > 0, got {args.depth_scale}")
-    kw: dict[str, Any] = {"classifier": args.classifier, "use_hog": args.hog, "method": args.method}
+    from ..humans.config import PeopleConfig, load_config
+
+    base = load_config(args.config) if args.config else PeopleConfig()
+    cfg = base.replace(method=args.method or base.method,
+                       classifier={"kind": args.classifier or base.classifier.kind,
+                                   "hog": bool(args.hog or base.classifier.hog)})
+    kw: dict[str, Any] = {"config": cfg}
     if args.floor:
         kw["floor"] = Plane.from_coefficients(parse_numbers(args.floor, "--floor", (4,)))
     out_dir = Path(args.out) if args.out else None

@@ -5,6 +5,8 @@ The report's chain on a RealSense D435 (640x480, 30 fps), redone on numpy arrays
 - :mod:`~pointloc.humans.stages`: each stage as a function (depth to points, cut-off, voxel
   grid, RANSAC floor, height filter, Euclidean clustering, head sub-clustering) with the
   report's Appendix 1 values as defaults (:data:`REPORT_PARAMS`);
+- :mod:`~pointloc.humans.config`: :class:`PeopleConfig`, every setting of the chain in one
+  frozen object (units, one sentence each, the report's values), saved and loaded as JSON;
 - :mod:`~pointloc.humans.floorgrid`: our chain once the floor is cached (height band per pixel,
   floor-aligned voxels under one integer key, walls dropped as floor cells above any head);
 - :mod:`~pointloc.humans.detector`: :class:`PeopleDetector`, the whole chain with a cached
@@ -25,7 +27,8 @@ from __future__ import annotations
 
 from .detector import STAGES, Detection, PeopleDetector, Person
 from .floorgrid import FloorGrid, GridParams
-from .shape import ShapeLimits, hog_box, hog_score, shape_features, shape_score
+from .config import PeopleConfig, describe, load_config, save_config
+from .shape import hog_box, hog_score, shape_features, shape_score
 from .stages import (
     REPORT_PARAMS,
     Params,
@@ -53,7 +56,10 @@ __all__ = [
     "Person",
     "FloorGrid",
     "GridParams",
-    "ShapeLimits",
+    "PeopleConfig",
+    "describe",
+    "load_config",
+    "save_config",
     "hog_box",
     "hog_score",
     "shape_features",

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from . import kernels as _K
 from .groups import context_features
 from .shape import (
-    IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, SCORE_CHECKS, ShapeLimits, image_profile, leg_profile, percentiles,
+    IMAGE_PROFILE_KEYS, LEG_PROFILE_KEYS, SCORE_CHECKS, ShapeConfig, image_profile, leg_profile, percentiles,
     shape_feature_matrix, shape_features, shape_score, shape_score_matrix,
 )
 from .stages import Plane
@@ -51,14 +51,14 @@ class FrameView:
     floor : Plane
     voxel_m : float
         Voxel edge, metres.
-    limits : ShapeLimits
+    limits : ShapeConfig
     """
 
     depth: NDArray[np.float32] | None
     intrinsics: tuple[float, float, float, float] | None
     floor: Plane
     voxel_m: float
-    limits: ShapeLimits
+    limits: ShapeConfig
 
     @property
     def has_image(self) -> bool:

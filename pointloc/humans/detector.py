@@ -44,8 +44,9 @@ from . import kernels as _K
 from . import stages as S
 from .boost import BoostedTrees, feature_matrix, load_model
 from .classify import FrameView
-from .floorgrid import FloorGrid, GridParams
-from .shape import SCORE_CHECKS, ShapeLimits, hog_box, hog_score
+from .config import PeopleConfig
+from .floorgrid import FloorGrid, grid_of
+from .shape import SCORE_CHECKS, ShapeConfig, hog_box, hog_score
 
 __all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
 
@@ -188,97 +189,64 @@ class PeopleDetector:
     ----------
     intrinsics : DepthIntrinsics or (fx, fy, cx, cy), optional
         Needed for depth frames (not for point clouds).
-    params : Params
-        Chain parameters (the report's values by default).
+    config : PeopleConfig, optional
+        Every setting of the chain (:class:`~pointloc.humans.config.PeopleConfig`; default: the
+        report's values where it gives one, ours elsewhere).
+    model : BoostedTrees, optional
+        The ``classifier.kind == "model"`` classifier (default: the model file named by
+        ``config.classifier.model``, :func:`~pointloc.humans.boost.load_model`).
     floor : Plane or (4,), optional
         A known floor; it is then never fitted nor checked.
-    classifier : {"model", "rules", "none"}
-        How candidates are told from human-sized things: ``"model"`` (default) a model on the
-        shape measures (``model``), ``"rules"``
-        the hand-set range checks (:func:`~pointloc.humans.shape.shape_score`), ``"none"``
-        every head sub-cluster is a person (the report's behaviour).
-    use_hog : bool
-        Also run OpenCV's HOG people detector on each candidate's box in the colour image when
-        one is passed to :meth:`detect`; the confidence is then the mean of the shape and HOG
-        confidences.
-    hog_threshold : float
-        SVM score at which the HOG confidence is 0.5.
-    keep_points : bool
-        Keep each person's points (``Person.cloud``).
-    principal_point : {"camera", "center"}
-        See :func:`stages.depth_to_points`.
-    shape_limits : ShapeLimits
-        Ranges of the shape checks.
-    debug : bool
-        Keep the intermediate arrays in ``Detection.stage_data``.
-    seed : int
-        RANSAC seed.
-    timer : {"wall", "cpu"}
-        Stage timings in wall-clock time or in this thread's CPU time (the latter is not
-        inflated when other processes share the core).
-    method : {"grid", "report"}
-        ``"grid"`` (default): our chain on the top-down floor grid
-        (:mod:`pointloc.humans.floorgrid`) once the floor is known; ``"report"``: the report's
-        order (voxel grid, 3D Euclidean clustering, head sub-clustering) on voxel centroids.
-        Point clouds without pixel structure always use ``"report"``.
-    grid : GridParams
-        Parameters of the grid chain.
-    model : BoostedTrees, optional
-        The ``"model"`` classifier (default: the boosted trees of
-        ``pointloc/humans/models/people.json``, :func:`~pointloc.humans.boost.load_model`).
     backend : {"numba", "numpy"}
         ``"numba"`` (default): the per-frame stages and measures in the compiled kernels of
         :mod:`pointloc.humans.kernels`; ``"numpy"``: their plain numpy references
         (:data:`pointloc.humans.reference.REFERENCES`; the same detections, slower).
+    keep_points : bool
+        Keep each person's points (``Person.cloud``).
+    debug : bool
+        Keep the intermediate arrays in ``Detection.stage_data``.
+    timer : {"wall", "cpu"}
+        Stage timings in wall-clock time or in this thread's CPU time (the latter is not
+        inflated when other processes share the core).
     """
 
     def __init__(
         self,
         intrinsics: Any = None,
-        params: S.Params = S.REPORT_PARAMS,
-        floor: S.Plane | ArrayLike | None = None,
-        classifier: str = "model",
-        use_hog: bool = False,
-        hog_threshold: float = 0.0,
-        keep_points: bool = False,
-        principal_point: str = "camera",
-        shape_limits: ShapeLimits = ShapeLimits(),
-        debug: bool = False,
-        seed: int = 0,
-        timer: str = "wall",
-        method: str = "grid",
-        grid: GridParams = GridParams(),
+        config: PeopleConfig | None = None,
         model: BoostedTrees | None = None,
+        *,
+        floor: S.Plane | ArrayLike | None = None,
         backend: str = "numba",
+        keep_points: bool = False,
+        debug: bool = False,
+        timer: str = "wall",
     ) -> None:
         self.intrinsics = intrinsics
         if intrinsics is not None:
             S.as_intrinsics(intrinsics)
-        if principal_point not in ("camera", "center"):
-            raise InputError(f"principal_point must be 'camera' or 'center', got {principal_point!r}")
-        self.params = params
-        if classifier not in ("model", "rules", "none"):
-            raise InputError(f"classifier must be 'model', 'rules' or 'none', got {classifier!r}")
-        self.classifier = classifier
-        self.classify = classifier != "none"
-        self.model = model if model is not None else load_model("people")
+        cfg = config if config is not None else PeopleConfig()
+        if not isinstance(cfg, PeopleConfig):
+            raise InputError(f"config must be a PeopleConfig, got {type(cfg).__name__}")
+        self.config = cfg
+        self.params = S.params_of(cfg)
+        self.grid = grid_of(cfg)
+        self.shape_limits = cfg.shape
+        self.classifier = cfg.classifier.kind
+        self.classify = self.classifier != "none"
+        self.use_hog = cfg.classifier.hog
+        self.principal_point = cfg.cutoff.principal_point
+        self.method = cfg.method
+        self.seed = cfg.floor.seed
+        self.model = model if model is not None else load_model(cfg.classifier.model)
         if backend not in ("numba", "numpy"):
             raise InputError(f"backend must be 'numba' or 'numpy', got {backend!r}")
         self.backend = backend
-        self.use_hog = use_hog
-        self.hog_threshold = hog_threshold
         self.keep_points = keep_points
-        self.principal_point = principal_point
-        self.shape_limits = shape_limits
         self.debug = debug
-        self.seed = seed
         if timer not in ("wall", "cpu"):
             raise InputError(f"timer must be 'wall' or 'cpu', got {timer!r}")
         self.timer = timer
-        if method not in ("grid", "report"):
-            raise InputError(f"method must be 'grid' or 'report', got {method!r}")
-        self.method = method
-        self.grid = grid
         self._fg: FloorGrid | None = None
         self._fg_key: Any = None
         self._edge_buf: NDArray[np.float32] | None = None  # the masked frame (grid.edge_ratio), reused
@@ -354,19 +322,22 @@ class PeopleDetector:
         """(inlier fraction, below fraction) of the cached floor on a sparse pixel grid."""
         g = self._geom
         if self.backend == "numba" and depth.dtype == np.float32 and g["G"].shape == depth.shape:
-            thr = 2.0 * self.params.floor_threshold_m
-            return _K.floor_fit_fraction(depth, g["G"], np.float32(self._floor.d), np.float32(min(4.0, self.params.cutoff_m)),
-                                         np.float32(thr), np.float32(-3.0 * thr))
+            fc = self.config.floor
+            thr = fc.check_inlier_factor * fc.threshold_m
+            return _K.floor_fit_fraction(depth, g["G"], np.float32(self._floor.d),
+                                         np.float32(min(fc.check_max_z_m, self.params.cutoff_m)),
+                                         np.float32(thr), np.float32(-fc.check_below_factor * thr))
         sub = g["sub"]
         z = depth[sub]
         G = g["G"][sub]
-        ok = np.isfinite(z) & (z <= min(4.0, self.params.cutoff_m))
+        fc = self.config.floor
+        ok = np.isfinite(z) & (z <= min(fc.check_max_z_m, self.params.cutoff_m))
         n = int(ok.sum())
         if n == 0:
             return 0.0, 0.0
         h = z[ok] * G[ok] + np.float32(self._floor.d)
-        thr = 2.0 * self.params.floor_threshold_m
-        return float(np.mean(np.abs(h) < thr)), float(np.mean(h < -3.0 * thr))
+        thr = fc.check_inlier_factor * fc.threshold_m
+        return float(np.mean(np.abs(h) < thr)), float(np.mean(h < -fc.check_below_factor * thr))
 
     # ------------------------------------------------------------------ main entry points
     def detect(
@@ -420,7 +391,8 @@ class PeopleDetector:
         if self._floor is not None and not self.fixed_floor:
             self._bounds(shape)
             inl, below = self._floor_fit_fraction(z)
-            if below > 0.03 or inl < 0.35 * self._floor_ref_grid:
+            fc = self.config.floor
+            if below > fc.refit_below or inl < fc.refit_inliers * self._floor_ref_grid:
                 self._floor = None
                 refit = True
             clock.lap("floor")
@@ -554,9 +526,11 @@ class PeopleDetector:
         refit = False
         if self._floor is not None and refit_check and not self.fixed_floor:
             h = S.height_above(vox, self._floor)
-            inl = float(np.mean(np.abs(h) < 2 * p.floor_threshold_m))
-            below = float(np.mean(h < -6 * p.floor_threshold_m))
-            if below > 0.03 or inl < 0.35 * self._floor_ref_vox:
+            fc = self.config.floor
+            thr = fc.check_inlier_factor * fc.threshold_m
+            inl = float(np.mean(np.abs(h) < thr))
+            below = float(np.mean(h < -fc.check_below_factor * thr))
+            if below > fc.refit_below or inl < fc.refit_inliers * self._floor_ref_vox:
                 self._floor = None
         if self._floor is None:
             try:
@@ -571,7 +545,8 @@ class PeopleDetector:
             self.refits += 1
             refit = True
             h = S.height_above(vox, floor)
-            self._floor_ref_vox = float(np.mean(np.abs(h) < 2 * p.floor_threshold_m))
+            fc = self.config.floor
+            self._floor_ref_vox = float(np.mean(np.abs(h) < fc.check_inlier_factor * fc.threshold_m))
             clock.lap("floor")
         if self.method == "grid" and self._z is not None:
             det = self._grid_chain(self._z, color, clock, t0)
@@ -637,7 +612,8 @@ class PeopleDetector:
             for i, (pts, _) in enumerate(cands):
                 box = hog_box(pts, self.intrinsics, color.shape[:2])
                 score = hog_score(color, box) if box is not None else float("-inf")
-                hog_conf = float(1.0 / (1.0 + np.exp(-(score - self.hog_threshold) / 0.5)))
+                cc = self.config.classifier
+                hog_conf = float(1.0 / (1.0 + np.exp(-(score - cc.hog_threshold) / cc.hog_softness)))
                 rows[i]["hog_score"] = score
                 rows[i]["check_hog"] = hog_conf
                 conf[i] = 0.5 * (conf[i] + hog_conf) if self.classify else hog_conf
@@ -647,7 +623,7 @@ class PeopleDetector:
             q = Person(position_m=cen[i], floor_position_m=fpos[i], head_m=np.asarray(head, np.float64),
                        height_m=float(heights[i]), points=int(len(pts)), confidence=float(cf), features=rows[i],
                        cloud=pts.copy() if self.keep_points else None)
-            (people if q.confidence >= 0.5 else rejected).append(q)
+            (people if q.confidence >= self.config.classifier.accept else rejected).append(q)
         people.sort(key=lambda q: float(np.linalg.norm(q.floor_position_m)))
         return people, rejected
 

@@ -48,6 +48,7 @@ from numpy.typing import NDArray
 
 from . import kernels as _K
 from .fastgrid import band_pixels, floor_points, stable_order, voxelize, wall_points
+from .config import PeopleConfig
 from .stages import Plane, floor_basis, grid_clusters, head_split_groups
 
 __all__ = ["GridParams", "FloorGrid"]
@@ -59,7 +60,8 @@ _TABLE_MAX = 1 << 22
 
 @dataclass(frozen=True)
 class GridParams:
-    """Parameters of the floor-grid chain that the report's chain does not have (ours).
+    """Parameters of the floor-grid chain that the report's chain does not have (ours): a flat
+    view of a :class:`~pointloc.humans.config.PeopleConfig` (:func:`grid_of`).
 
     Attributes
     ----------
@@ -105,15 +107,25 @@ class GridParams:
         person. 0: plain 26-connectivity (the report's).
     """
 
-    pixel_step: int = 1
-    wall_height_m: float = 2.4
-    min_person_voxels: int = 30
-    wall_mid_m: float | None = 2.05
-    drop_above_head: bool = True
-    join_fragments: bool = True
-    edge_ratio: float = 0.09
-    surface_offset_m: float = 0.064
-    bridge_voxels: int = 8
+    pixel_step: int
+    wall_height_m: float
+    min_person_voxels: int
+    wall_mid_m: float | None
+    drop_above_head: bool
+    join_fragments: bool
+    edge_ratio: float
+    surface_offset_m: float
+    bridge_voxels: int
+
+
+def grid_of(config: PeopleConfig) -> GridParams:
+    """The floor grid's parameters of a config."""
+    g = config.grid
+    return GridParams(pixel_step=config.voxel.pixel_step, wall_height_m=g.wall_height_m,
+                      min_person_voxels=g.min_person_voxels, wall_mid_m=g.wall_mid_m,
+                      drop_above_head=g.drop_above_head, join_fragments=g.join_fragments,
+                      edge_ratio=config.cutoff.edge_ratio, surface_offset_m=g.surface_offset_m,
+                      bridge_voxels=g.bridge_voxels)
 
 
 class FloorGrid:
@@ -137,7 +149,8 @@ class FloorGrid:
     """
 
     def __init__(self, shape: tuple[int, int], intrinsics: tuple[float, float, float, float], floor: Plane,
-                 params: Any, grid: GridParams = GridParams(), backend: str = "numba") -> None:
+                 params: Any, grid: GridParams | None = None, backend: str = "numba") -> None:
+        grid = grid if grid is not None else grid_of(PeopleConfig())
         h, w = shape
         fx, fy, cx, cy = intrinsics
         s = int(grid.pixel_step)

@@ -1409,7 +1409,7 @@ def support_check(pts: NDArray[np.float32], z: NDArray[np.float32], fx: float, f
     fx, fy, cx, cy : float
         Intrinsics, pixels.
     gap, strip_m : float
-        ``ShapeLimits.occluder_gap_m`` and ``ShapeLimits.support_strip_m``, metres.
+        ``ShapeConfig.occluder_gap_m`` and ``ShapeConfig.support_strip_m``, metres.
 
     Returns
     -------

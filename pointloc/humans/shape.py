@@ -29,61 +29,19 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .config import ShapeConfig
 from .stages import Plane, floor_basis, height_above
 
 __all__ = [
-    "ShapeLimits", "shape_features", "shape_score", "shape_score_matrix", "SCORE_CHECKS", "SCORE_STEPS", "hog_box",
+    "ShapeConfig", "shape_features", "shape_score", "shape_score_matrix", "SCORE_CHECKS", "SCORE_STEPS", "hog_box",
     "hog_score", "PROFILE_KEYS", "IMAGE_PROFILE_KEYS", "LEG_PROFILE_KEYS", "PEOPLE_INPUTS", "image_profile",
     "leg_profile", "shape_feature_matrix",
 ]
-
-
-@dataclass(frozen=True)
-class ShapeLimits:
-    """Ranges of the shape checks (ours; metres).
-
-    ``disparity_sigma_px`` and ``fb_px_m`` (focal length times baseline) model the depth noise
-    ``sigma_z = r^2 sigma_d / (f b)`` that stretches people along the view (D435: 0.08 px and
-    383 px x 0.05 m).
-    """
-
-    width_m: tuple[float, float] = (0.22, 0.85)
-    depth_m: float = 0.55
-    head_ratio: float = 0.78
-    head_width_m: tuple[float, float] = (0.10, 0.40)
-    coverage: float = 0.55
-    spread_m: float = 0.40
-    fill: float = 0.6
-    head_points: int = 6
-    head_offset_m: float = 0.2
-    min_points: int = 40
-    gate_head_ratio: float = 1.25
-    gate_width_m: float = 0.12
-    gate_head_width_m: float = 0.42
-    gate_top_ratio: float = 0.98
-    support_height_m: float = 0.5
-    occluder_gap_m: float = 0.25
-    softness: float = 0.04
-    disparity_sigma_px: float = 0.08
-    fb_px_m: float = 383.0 * 0.05
-    support_strip_m: float = 0.3
-    body_tol_m: float = 0.3
-    profile_down_m: float = 0.6
-    profile_step_m: float = 0.02
-    leg_half_m: float = 0.35
-    leg_low_m: float = 0.3
-    leg_high_m: float = 0.9
-    leg_step_m: float = 0.05
-
-    def sigma_z(self, r: Any) -> Any:
-        """Depth noise (m) at range ``r`` (m): a float, or element-wise for an array of ranges."""
-        return r * r * self.disparity_sigma_px / self.fb_px_m
 
 
 #: Keys added by the silhouette profile (:func:`_profile`).
@@ -325,7 +283,7 @@ def _above(x: float, lo: float, soft: float) -> float:
     return float(1.0 / (1.0 + np.exp(-(x - lo) / soft)))
 
 
-def shape_score(features: dict[str, float], limits: ShapeLimits = ShapeLimits()) -> tuple[float, dict[str, float]]:
+def shape_score(features: dict[str, float], limits: ShapeConfig = ShapeConfig()) -> tuple[float, dict[str, float]]:
     """Confidence (0..1) that a sub-cluster is a person, and the score of each check.
 
     Each check is a logistic step at its limit (``limits.softness`` wide); the confidence is
@@ -377,7 +335,7 @@ SCORE_STEPS: tuple[tuple[str, bool], ...] = (
 
 
 def shape_score_matrix(M: NDArray[np.float64], where: dict[str, int],
-                       limits: ShapeLimits = ShapeLimits()) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+                       limits: ShapeConfig = ShapeConfig()) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """:func:`shape_score` of many candidates with their measures as the columns of one array,
     ``support`` included (the same values as :func:`shape_score_columns`: every logistic step
     ``1 / (1 + exp(-(x - lo) / soft))`` or ``1 / (1 + exp(-(hi - x) / soft))`` element-wise,
@@ -389,7 +347,7 @@ def shape_score_matrix(M: NDArray[np.float64], where: dict[str, int],
         The candidates' measures.
     where : dict
         Column of each measure in ``M``.
-    limits : ShapeLimits
+    limits : ShapeConfig
 
     Returns
     -------

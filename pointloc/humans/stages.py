@@ -28,6 +28,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from .config import PeopleConfig
 from ..errors import DegenerateError, InputError
 
 __all__ = [
@@ -68,7 +69,9 @@ _KEY_MASK = (1 << _KEY_BITS) - 1
 
 @dataclass(frozen=True)
 class Params:
-    """Parameters of the chain (the report's Appendix 1 where it gives a value).
+    """The stage functions' parameters, a flat view of a
+    :class:`~pointloc.humans.config.PeopleConfig` (:func:`params_of`; the settings, their units
+    and the report's values are documented there).
 
     Attributes
     ----------
@@ -116,32 +119,44 @@ class Params:
         be ``subcluster_width_m`` apart.
     """
 
-    cutoff_m: float = 6.0
-    voxel_m: float = 0.05
-    floor_threshold_m: float = 0.03
-    floor_iterations: int = 256
-    floor_max_angle_deg: float = 30.0
-    floor_min_support: int = 150
-    floor_planes: int = 5
-    min_height_m: float = 0.15
-    max_height_m: float = 2.5
-    cluster_tolerance_m: float = 0.05
-    min_cluster_points: int = 100
-    max_cluster_points: int = 25000
-    head_bin_points: int = 100
-    head_min_m: float = 1.3
-    head_max_m: float = 2.3
-    subcluster_width_m: float = 0.30
-    person_radius_m: float = 0.45
-    head_peak_m: float = 0.10
+    cutoff_m: float
+    voxel_m: float
+    floor_threshold_m: float
+    floor_iterations: int
+    floor_max_angle_deg: float
+    floor_min_support: int
+    floor_planes: int
+    min_height_m: float
+    max_height_m: float
+    cluster_tolerance_m: float
+    min_cluster_points: int
+    max_cluster_points: int
+    head_bin_points: int
+    head_min_m: float
+    head_max_m: float
+    subcluster_width_m: float
+    person_radius_m: float
+    head_peak_m: float
 
     def to_dict(self) -> dict[str, Any]:
         """The parameters as a plain dict."""
         return asdict(self)
 
 
-#: The report's values (and ours where it gives none); the detector's defaults.
-REPORT_PARAMS = Params()
+def params_of(config: PeopleConfig) -> Params:
+    """The stage parameters of a config."""
+    c, g, f = config, config.grid, config.floor
+    return Params(cutoff_m=c.cutoff.max_z_m, voxel_m=c.voxel.edge_m, floor_threshold_m=f.threshold_m,
+                  floor_iterations=f.iterations, floor_max_angle_deg=f.max_angle_deg, floor_min_support=f.min_support,
+                  floor_planes=f.planes, min_height_m=g.min_height_m, max_height_m=g.max_height_m,
+                  cluster_tolerance_m=g.cluster_tolerance_m, min_cluster_points=g.min_cluster_points,
+                  max_cluster_points=g.max_cluster_points, head_bin_points=g.head_bin_points,
+                  head_min_m=g.head_min_m, head_max_m=g.head_max_m, subcluster_width_m=g.subcluster_width_m,
+                  person_radius_m=g.person_radius_m, head_peak_m=g.head_peak_m)
+
+
+#: The report's values (and ours where it gives none): :func:`params_of` the default config.
+REPORT_PARAMS = params_of(PeopleConfig())
 
 
 # --------------------------------------------------------------------------------------------

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pointloc import datasets
-from pointloc.humans import GridParams, PeopleDetector, Tracker
+from pointloc.humans import PeopleConfig, PeopleDetector, Tracker
 from pointloc.humans.boost import BoostedTrees, fit_boosted_trees
 from pointloc.humans.evaluate import score_frame, summarize
 from pointloc.humans.shape import image_profile, leg_profile
@@ -23,13 +23,13 @@ def frames():
 def runs(frames):
     """Each classifier over every frame, one detector per sequence (floor cached)."""
     out = {}
-    for name, kw in (("none", {"classifier": "none"}), ("model", {}),
-                     ("report", {"method": "report"})):
+    for name, cfg in (("none", PeopleConfig().replace(classifier={"kind": "none"})), ("model", PeopleConfig()),
+                      ("report", PeopleConfig(method="report"))):
         res = []
         det, seq = None, object()
         for s in frames:
             if s.truth["sequence"] != seq:
-                det, seq = PeopleDetector(s.intrinsics, **kw), s.truth["sequence"]
+                det, seq = PeopleDetector(s.intrinsics, cfg), s.truth["sequence"]
             res.append(det.detect(s.depth))
         out[name] = res
     return out
@@ -176,8 +176,9 @@ def test_low_ceiling_is_not_a_wall():
 
     boxes = [([-0.25, 4.0, 0.0], [0.2, 4.3, 1.75]), ([-4.0, 1.0, 2.45], [4.0, 9.0, 2.7])]
     depth, _ = _raycast_boxes(D435, (1.3, 10.0), boxes)
-    old = PeopleDetector(D435, classifier="none", grid=GridParams(wall_mid_m=None, drop_above_head=False))
-    new = PeopleDetector(D435, classifier="none", debug=True)
+    none = PeopleConfig().replace(classifier={"kind": "none"})
+    old = PeopleDetector(D435, none.replace(grid={"wall_mid_m": None, "drop_above_head": False}))
+    new = PeopleDetector(D435, none, debug=True)
     a = [old.detect(depth) for _ in range(2)][-1]
     b = [new.detect(depth) for _ in range(2)][-1]
     assert a.count == 0

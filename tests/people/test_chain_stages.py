@@ -6,7 +6,7 @@ import pytest
 
 from pointloc.errors import DegenerateError, InputError
 from pointloc.humans import (
-    GridParams,
+    PeopleConfig,
     PeopleDetector,
     Plane,
     Tracker,
@@ -25,6 +25,8 @@ from pointloc.humans.evaluate import score_frame, summarize
 from pointloc.io import DepthIntrinsics, read_depth_png, read_point_cloud
 
 D435 = DepthIntrinsics(383.0, 383.0, 319.5, 239.5, 640, 480, 0.001)
+
+NONE = PeopleConfig().replace(classifier={"kind": "none"})  # every head sub-cluster a person
 
 
 def _floor_depth(intr: DepthIntrinsics, cam_h: float = 1.3, tilt_deg: float = 10.0, far: float = 30.0):
@@ -266,7 +268,7 @@ def test_detector_on_box_scene_fast_path_equals_full_chain():
     voxels, clusters and candidates."""
     boxes = [([-0.8, 2.8, 0.0], [-0.35, 3.1, 1.75]), ([0.5, 4.0, 0.0], [0.9, 4.3, 0.6])]
     depth, coeffs = _raycast_boxes(D435, (1.3, 10.0), boxes)
-    det = PeopleDetector(D435, classifier="none", debug=True, method="report")
+    det = PeopleDetector(D435, NONE.replace(method="report"), debug=True)
     r1 = det.detect(depth)
     assert r1.status == "ok" and r1.floor_refit
     np.testing.assert_allclose(r1.floor.coefficients, coeffs, atol=3e-3)
@@ -289,17 +291,17 @@ def test_grid_chain_matches_report_chain_and_drops_walls():
     a cluster, and its top edge gives "heads")."""
     boxes = [([-0.8, 2.8, 0.0], [-0.35, 3.1, 1.75]), ([0.5, 4.0, 0.0], [0.9, 4.3, 0.6])]
     depth, coeffs = _raycast_boxes(D435, (1.3, 10.0), boxes)
-    rep = PeopleDetector(D435, classifier="none", method="report")
+    rep = PeopleDetector(D435, NONE.replace(method="report"))
     # the same candidates as the report's chain when both see the same pixels and report the
     # centroid's foot: the grid chain's depth-step mask, surface offset and column bridge off
     # here (the report has none of them)
-    plain = GridParams(edge_ratio=0.0, surface_offset_m=0.0, bridge_voxels=0)
-    grid = PeopleDetector(D435, classifier="none", method="grid", debug=True, grid=plain)
+    plain = NONE.replace(cutoff={"edge_ratio": 0.0}, grid={"surface_offset_m": 0.0, "bridge_voxels": 0})
+    grid = PeopleDetector(D435, plain, debug=True)
     rep.detect(depth)
     grid.detect(depth)
     a, b = rep.detect(depth), grid.detect(depth)
     # the surface offset moves each floor position 6.4 cm farther along the floor, nothing else
-    moved = PeopleDetector(D435, classifier="none", method="grid", grid=GridParams(edge_ratio=0.0, bridge_voxels=0))
+    moved = PeopleDetector(D435, NONE.replace(cutoff={"edge_ratio": 0.0}, grid={"bridge_voxels": 0}))
     moved.detect(depth)
     c = moved.detect(depth)
     assert [p.points for p in c.people] == [p.points for p in b.people]
@@ -319,8 +321,8 @@ def test_grid_chain_matches_report_chain_and_drops_walls():
     wall = [([-0.8, 2.8, 0.0], [-0.35, 3.1, 1.75]), ([1.5, 2.0, 0.0], [1.6, 5.0, 2.6]),
             ([1.1, 3.0, 0.0], [1.3, 3.3, 1.7])]
     depth, _ = _raycast_boxes(D435, (1.3, 10.0), wall)
-    rep = PeopleDetector(D435, classifier="none", method="report")
-    grid = PeopleDetector(D435, classifier="none", method="grid", debug=True, grid=plain)
+    rep = PeopleDetector(D435, NONE.replace(method="report"))
+    grid = PeopleDetector(D435, plain, debug=True)
     ra = [rep.detect(depth) for _ in range(2)][-1]
     rb = [grid.detect(depth) for _ in range(2)][-1]
     wc = rb.stage_data["wall_cells"]
@@ -339,7 +341,7 @@ def test_box_is_not_a_person_with_shape_checks():
     boxes = [([-0.8, 2.8, 0.0], [-0.35, 3.1, 1.75])]
     depth, _ = _raycast_boxes(D435, (1.3, 10.0), boxes)
     for clf in ("model", "rules"):
-        r = PeopleDetector(D435, classifier=clf).detect(depth)
+        r = PeopleDetector(D435, NONE.replace(classifier={"kind": clf})).detect(depth)
         assert r.count == 0 and len(r.rejected) >= 1
 
 
@@ -401,7 +403,7 @@ def test_laptop_on_carpet_and_tum_no_people(shared_data):
     pc = read_point_cloud(shared_data / "depth-no-people" / "laptop_on_carpet.pcd")
     r = PeopleDetector().detect_points(pc.points)
     assert r.count == 0 and r.status == "no-floor"  # the carpet is tilted 46 deg from horizontal
-    r = PeopleDetector(params=S.Params(floor_max_angle_deg=50)).detect_points(pc.points)
+    r = PeopleDetector(config=PeopleConfig().replace(floor={"max_angle_deg": 50})).detect_points(pc.points)
     assert r.status == "ok" and r.count == 0 and r.floor.angle_deg == pytest.approx(46, abs=3)
     z = read_depth_png(shared_data / "depth-no-people" / "TUM_depth.png", 1 / 5000)
     for intr in ((525.0, 525.0, 319.5, 239.5), (517.3, 516.5, 318.6, 255.3)):

@@ -15,6 +15,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from pointloc.humans import PeopleConfig
 from pointloc.humans import fastgrid as FG
 from pointloc.humans import stages as S
 from pointloc.errors import InputError
@@ -136,11 +137,13 @@ def test_grid_clusters_bridge_joins_one_column_only():
 
 
 def test_floor_grid_rejects_a_negative_bridge():
-    from pointloc.humans.floorgrid import FloorGrid, GridParams
+    import dataclasses
+
+    from pointloc.humans.floorgrid import FloorGrid, grid_of
 
     floor = S.Plane.from_coefficients([0.0, -1.0, 0.0, 1.3])
     with pytest.raises(InputError, match="bridge_voxels"):
-        FloorGrid((48, 64), (60.0, 60.0, 32.0, 24.0), floor, S.REPORT_PARAMS, GridParams(bridge_voxels=-1))
+        FloorGrid((48, 64), (60.0, 60.0, 32.0, 24.0), floor, S.REPORT_PARAMS, dataclasses.replace(grid_of(PeopleConfig()), bridge_voxels=-1))
 
 
 def test_grid_clusters_default_packing_and_generic_strides():

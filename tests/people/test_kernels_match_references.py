@@ -14,7 +14,7 @@ from pointloc.humans import stages as S
 from pointloc.humans.boost import feature_matrix, feature_vector
 from pointloc.humans.groups import occlusion_fractions
 from pointloc.humans.classify import FrameView, support
-from pointloc.humans.shape import SCORE_CHECKS, SCORE_STEPS, ShapeLimits, _extent, shape_score, shape_score_matrix
+from pointloc.humans.shape import SCORE_CHECKS, SCORE_STEPS, ShapeConfig, _extent, shape_score, shape_score_matrix
 from test_grid_chain_stages import random_head_groups
 
 
@@ -97,7 +97,7 @@ def test_shape_score_matrix_equals_shape_score():
     rng = np.random.default_rng(2)
     keys = ("width_m", "depth_m", "head_ratio", "head_width_m", "coverage", "spread_m", "fill", "head_points",
             "head_offset_m", "points", "range_m", "support")
-    lim = ShapeLimits()
+    lim = ShapeConfig()
     feats = []
     for _ in range(300):
         f = {k: float(rng.uniform(0.0, 3.0)) for k in keys}
@@ -146,7 +146,7 @@ def test_support_kernel_equals_reference():
     det._classify = grab
     det.detect(fr.depth)
     assert len(grabbed) >= 3
-    fv = FrameView(fr.depth, det._pixel_intrinsics(), det.floor, 0.05, ShapeLimits())
+    fv = FrameView(fr.depth, det._pixel_intrinsics(), det.floor, 0.05, ShapeConfig())
     P = np.concatenate(grabbed).astype(np.float32)
     cnt = np.array([len(p) for p in grabbed], np.int64)
     starts = np.r_[0, np.cumsum(cnt)[:-1]].astype(np.int64)
