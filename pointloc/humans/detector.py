@@ -48,7 +48,7 @@ from .config import PeopleConfig
 from .floorgrid import FloorGrid, grid_of
 from .shape import SCORE_CHECKS, ShapeConfig, hog_box, hog_score
 
-__all__ = ["Person", "Detection", "PeopleDetector", "STAGES"]
+__all__ = ["Person", "Detection", "PeopleDetector", "STAGES", "json_ready"]
 
 #: Stage names of ``Detection.timing_ms``, in chain order (``edges``: the grid chain's
 #: depth-step mask, :attr:`GridParams.edge_ratio <pointloc.humans.floorgrid.GridParams>`).
@@ -56,6 +56,27 @@ STAGES = ("edges", "cutoff", "convert", "voxel", "floor", "height", "cluster", "
 
 _SQRT3 = float(np.sqrt(3.0))
 _CHECK_KEYS = tuple("check_" + k for k in SCORE_CHECKS)
+
+
+#: Decimals of the JSON results (0.1 mm, 1e-4 of a confidence or a millisecond).
+JSON_DIGITS = 4
+
+
+def json_ready(value: Any, digits: int = JSON_DIGITS) -> Any:
+    """``value`` with every float (also inside arrays, lists, tuples and dicts) rounded to
+    ``digits`` decimals and numpy scalars made Python numbers: the one rounding of the people
+    results (:meth:`Person.to_dict`, :meth:`Detection.to_dict`)."""
+    if isinstance(value, dict):
+        return {k: json_ready(v, digits) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [json_ready(v, digits) for v in (value.tolist() if isinstance(value, np.ndarray) else value)]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return round(float(value), digits)
+    return value
 
 
 @dataclass
@@ -98,14 +119,8 @@ class Person:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: ``id``, ``position_m``, ``floor_position_m``, ``height_m``, ``points``, ``confidence``."""
-        return {
-            "id": self.id,
-            "position_m": [round(float(v), 4) for v in self.position_m],
-            "floor_position_m": [round(float(v), 4) for v in self.floor_position_m],
-            "height_m": round(float(self.height_m), 4),
-            "points": int(self.points),
-            "confidence": round(float(self.confidence), 4),
-        }
+        return json_ready({"id": self.id, "position_m": self.position_m, "floor_position_m": self.floor_position_m,
+                           "height_m": self.height_m, "points": self.points, "confidence": self.confidence})
 
 
 @dataclass
@@ -160,8 +175,8 @@ class Detection:
             "status": self.status,
             "count": self.count,
             "people": [p.to_dict() for p in self.people],
-            "floor": None if self.floor is None else [round(v, 6) for v in self.floor.to_list()],
-            "timing_ms": {k: round(float(v), 4) for k, v in self.timing_ms.items()},
+            "floor": None if self.floor is None else json_ready(self.floor.to_list(), 6),
+            "timing_ms": json_ready(self.timing_ms),
         }
         if self.message:
             out["message"] = self.message

@@ -74,3 +74,17 @@ def test_every_kernel_has_one_registered_reference():
                 name = first + "." + name
         for part in name.split("."):
             obj = getattr(obj, part)  # the reference exists
+
+
+def test_results_have_one_json_rounding():
+    from pointloc.humans.detector import Detection, Person, json_ready
+    from pointloc.humans.stages import Plane
+
+    p = Person(position_m=np.array([0.123456, -1.0, 2.0]), floor_position_m=np.array([0.1, 1.2, 2.0000049]),
+               head_m=np.zeros(3), height_m=np.float64(1.712345), points=np.int64(300), confidence=0.987654321)
+    d = Detection([p], floor=Plane.from_coefficients([0.0, -1.0, 0.0, 1.23456789]), timing_ms={"total": 2.345678})
+    out = json.loads(json.dumps(d.to_dict("x", 3)))
+    assert out["people"][0] == {"id": None, "position_m": [0.1235, -1.0, 2.0], "floor_position_m": [0.1, 1.2, 2.0],
+                                "height_m": 1.7123, "points": 300, "confidence": 0.9877}
+    assert out["floor"] == [0.0, -1.0, 0.0, 1.234568] and out["timing_ms"] == {"total": 2.3457}
+    assert json_ready({"a": (np.float32(0.5), True)}) == {"a": [0.5, True]}
