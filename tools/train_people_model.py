@@ -38,6 +38,9 @@ ROOT = Path(__file__).resolve().parents[1]
 #: Fit settings (chosen by two-fold cross-validation over the training seeds, split by parity).
 SETTINGS = dict(n_trees=300, depth=4, learning_rate=0.05, l2=1.0, min_leaf=5, n_bins=32, threshold_p=0.4)
 
+#: Seed of scikit-learn's fit (``--fit sklearn``).
+SKLEARN_SEED = 0
+
 
 def candidates_of(depth: Any, intrinsics: Any, truth: dict[str, Any]) -> tuple[list[dict[str, float]], Any, Any, Any]:
     """(feature dicts, labels (N,) 0/1, weights (N,), floor positions (N, 3)) of one frame's candidates.
@@ -75,6 +78,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default=str(ROOT / "pointloc" / "humans" / "models" / "people.json"))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--dump", default="", help="also pickle the candidates (seed, features, label, weight)")
+    ap.add_argument("--fit", choices=("sklearn", "ours"), default="sklearn",
+                    help="scikit-learn's GradientBoostingClassifier exported to the kernel's trees (default), or "
+                         "pointloc.humans.boost.fit_boosted_trees (the shipped model's fit)")
     a = ap.parse_args(argv)
     lo, hi = (int(v) for v in a.seeds.split("-"))
     cache: dict[int, tuple] = {}
@@ -103,10 +109,23 @@ def main(argv: list[str] | None = None) -> int:
     w = np.concatenate(weights)
     print(f"{len(jobs)} frames, {len(y)} candidates, {int(y.sum())} people ({int((y * w).sum())} expected)",
           file=sys.stderr)
-    model = fit_boosted_trees(X, y, INPUTS, w, **SETTINGS)
+    if a.fit == "sklearn":
+        from sklearn.ensemble import GradientBoostingClassifier
+
+        from pointloc.humans.boost import from_sklearn
+
+        clf = GradientBoostingClassifier(n_estimators=SETTINGS["n_trees"], max_depth=SETTINGS["depth"],
+                                         learning_rate=SETTINGS["learning_rate"],
+                                         min_samples_leaf=SETTINGS["min_leaf"], random_state=SKLEARN_SEED)
+        clf.fit(X, y, sample_weight=w)
+        model = from_sklearn(clf, INPUTS, SETTINGS["threshold_p"])
+        fit = f"sklearn.ensemble.GradientBoostingClassifier (random_state={SKLEARN_SEED})"
+    else:
+        model = fit_boosted_trees(X, y, INPUTS, w, **SETTINGS)
+        fit = "pointloc.humans.boost.fit_boosted_trees"
     training = {
         "tool": "tools/train_people_model.py",
-        "fit": "pointloc.humans.boost.fit_boosted_trees",
+        "fit": fit,
         "settings": SETTINGS,
         "data": {"scene": "studio people", "sensor": "d435", "seeds": [lo, hi], "frames": len(jobs),
                  "candidates": int(len(y)), "expected_people": int((y * w).sum()), "single_frames": True},

@@ -24,7 +24,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 
-__all__ = ["BoostedTrees", "fit_boosted_trees", "feature_vector", "feature_matrix"]
+__all__ = ["BoostedTrees", "fit_boosted_trees", "feature_vector", "feature_matrix", "from_sklearn", "load_model",
+           "model_json"]
 
 
 def feature_vector(features: dict[str, float], inputs: Sequence[str]) -> NDArray[np.float64]:
@@ -156,6 +157,51 @@ def load_model(name: str = "people") -> BoostedTrees:
 
 
 _MODELS: dict[str, BoostedTrees] = {}
+
+
+def from_sklearn(clf: Any, inputs: Sequence[str], threshold_p: float = 0.5) -> BoostedTrees:
+    """A fitted scikit-learn ``GradientBoostingClassifier`` (binary, log-loss) as the complete
+    depth-``max_depth`` trees that :func:`pointloc.humans.kernels.tree_decision` evaluates.
+
+    A leaf of the scikit-learn tree above the full depth becomes a node that sends everything
+    left (threshold ``inf``) down to the full depth; the leaf values are scaled by the learning
+    rate; ``base`` is the classifier's initial log-odds. scikit-learn compares ``float32(x) <=
+    threshold``; the exported trees compare ``x > threshold`` in float64, the same wherever
+    ``x`` is a float32 value (the measures are float32 depths and voxel centroids at heart).
+
+    Raises
+    ------
+    InputError
+        Not a fitted binary classifier on ``len(inputs)`` inputs.
+    """
+    est = getattr(clf, "estimators_", None)
+    if est is None or est.ndim != 2 or est.shape[1] != 1 or getattr(clf, "n_features_in_", -1) != len(inputs):
+        raise InputError(f"expected a fitted binary GradientBoostingClassifier on {len(inputs)} inputs")
+    depth = int(clf.max_depth)
+    T = est.shape[0]
+    nint = 2 ** depth - 1
+    feat = np.zeros((T, nint), np.int64)
+    thr = np.full((T, nint), np.inf)
+    leaf = np.zeros((T, 2 ** depth))
+    lr = float(clf.learning_rate)
+    for t in range(T):
+        tr = est[t, 0].tree_
+        stack = [(0, 0, 0)]  # (position in the complete tree, scikit-learn node, level)
+        while stack:
+            k, n, lev = stack.pop()
+            is_leaf = tr.children_left[n] == -1
+            if lev == depth:
+                leaf[t, k - nint] = lr * float(tr.value[n].ravel()[0])
+                continue
+            if is_leaf:
+                stack += [(2 * k + 1, n, lev + 1), (2 * k + 2, n, lev + 1)]
+            else:
+                feat[t, k] = int(tr.feature[n])
+                thr[t, k] = float(tr.threshold[n])
+                stack += [(2 * k + 1, int(tr.children_left[n]), lev + 1), (2 * k + 2, int(tr.children_right[n]), lev + 1)]
+    x0 = np.zeros((1, len(inputs)))
+    base = float(clf.decision_function(x0)[0]) - lr * float(sum(e[0].predict(x0)[0] for e in est))
+    return BoostedTrees(tuple(inputs), base, depth, feat, thr, leaf, float(threshold_p))
 
 
 def robust_thresholds(threshold: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -88,3 +88,25 @@ def test_results_have_one_json_rounding():
                                 "height_m": 1.7123, "points": 300, "confidence": 0.9877}
     assert out["floor"] == [0.0, -1.0, 0.0, 1.234568] and out["timing_ms"] == {"total": 2.3457}
     assert json_ready({"a": (np.float32(0.5), True)}) == {"a": [0.5, True]}
+
+
+def test_sklearn_gradient_boosting_round_trips_through_the_export():
+    """A scikit-learn fit exported to the kernel's arrays gives scikit-learn's probabilities."""
+    sk = pytest.importorskip("sklearn.ensemble")
+    from pointloc.humans.boost import from_sklearn
+
+    rng = np.random.default_rng(3)
+    X = rng.normal(size=(600, 6)).astype(np.float32).astype(np.float64)
+    X[:, 4] = np.round(X[:, 4] * 4) / 4  # a quantised measure: values on the thresholds
+    y = ((X[:, 0] ** 2 + X[:, 1] ** 2 < 1.2) ^ (X[:, 4] > 0.5)).astype(int)
+    clf = sk.GradientBoostingClassifier(n_estimators=60, max_depth=4, learning_rate=0.1, min_samples_leaf=20,
+                                        random_state=0).fit(X, y)
+    M = from_sklearn(clf, [f"x{i}" for i in range(6)], threshold_p=0.4)
+    Xt = rng.normal(size=(300, 6)).astype(np.float32).astype(np.float64)
+    Xt[:, 4] = np.round(Xt[:, 4] * 4) / 4
+    ref = clf.predict_proba(Xt)[:, 1]
+    for backend in ("numba", "numpy"):
+        p = 1.0 / (1.0 + np.exp(-M.decision(Xt, backend=backend)))
+        np.testing.assert_allclose(p, ref, rtol=0, atol=1e-9)
+    M2 = BoostedTrees.from_dict(json.loads(model_json(M, {"fit": "sklearn"})))
+    np.testing.assert_allclose(M2.decision(Xt), M.decision(Xt), rtol=0, atol=1e-12)
