@@ -49,6 +49,7 @@ nav:
       - "5 Depth notebook": notebooks/05-depth.ipynb
       - "6 People from depth": chapters/06-human-detection.md
       - "6 People notebook": notebooks/06-human-detection.ipynb
+      - "6 People history": history/06-human-detection-rounds.md
       - "7 Robot motion": chapters/07-robot-motion.md
       - "7 Robot notebook": notebooks/07-robot-motion.ipynb
   - API:

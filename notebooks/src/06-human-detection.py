@@ -8,12 +8,14 @@
 # for people, a floor fit that needs an open view, and parameters tuned to one room.
 #
 # `pointloc.humans` redoes each stage as a numpy function and keeps the report's chain as the
-# baseline (`PeopleDetector(method="report")`). Ours (`method="grid"`, the default) works on
+# baseline (`PeopleDetector(intrinsics, PeopleConfig(method="report"))`; every setting is a
+# field of `PeopleConfig`). Ours (`method="grid"`, the default) works on
 # the depth image once the floor is cached: cut-off and height band per pixel, voxels aligned
 # with the floor under one integer key, walls and tall furniture dropped as floor cells holding
 # anything above 2.4 m (and rising through 2.05-2.4 m: a low ceiling is not a wall) before
 # clustering; a shape model (boosted trees on voxel and depth-image measures of each
-# candidate, trained on studio seeds 5000-5599, disjoint from every test set) tells people
+# candidate, trained on studio seeds 5000-6399, disjoint from every test set, shipped as the
+# data file `pointloc/humans/models/people.json`) tells people
 # from coat racks, pillars and boxes; a floor-plane tracker keeps ids. This notebook redraws the report's
 # Figures 9 to 21 on the bundled `people-d435` frames (studio D435 frames with exact truth),
 # prints its Appendix 1 variables and Appendix 2 times beside ours, and measures precision and
@@ -294,14 +296,13 @@ for s in frames:
 #   the baseline (`method="report"`).
 # - Ours drops walls and tall furniture as floor cells before clustering, and clusters
 #   floor-aligned voxels under one integer key; it finds the same candidates as the 3D chain
-#   (recall without checks 0.99 on `people-d435`). With the per-frame stages in numba kernels
-#   it takes about 3.9 ms a frame on one core (`pointloc bench people`, median; the issue's
-#   bar 4 ms), about 8 times less than the Open3D-built chain.
+#   (recall without checks 0.99 on `people-d435`). The per-frame stages run as numba kernels
+#   (`backend="numba"`, default) or as their plain numpy references (`backend="numpy"`), with
+#   the same detections; `pointloc bench people` times the chain beside an Open3D-built one.
 # - Subsampling the image (2 px steps) is not free: far people then hold too few voxels.
 # - The boosted-trees shape model, which adds the head, neck, shoulder and leg widths measured
 #   on the depth image (a head is 15 to 20 cm, three or four 5 cm voxels but 12 or more
-#   pixels even at 5 m), lifted precision from 0.84 (the previous quadratic model) to 0.98 on
-#   `people-d435`; the 10 cm head window and the occlusion and neighbour measures lifted
+#   pixels even at 5 m), lifted precision to 0.98 on `people-d435`; the 10 cm head window and the occlusion and neighbour measures lifted
 #   recall from 0.87 to 0.92.
 # - Making the pixels on depth steps unknown before the chain (mixed pixels along an outline
 #   otherwise bridge a person to the person or wall behind) lifts, with the trees retrained on
