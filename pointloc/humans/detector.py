@@ -29,8 +29,6 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 """
 from __future__ import annotations
 
-import math
-
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -46,7 +44,7 @@ from .boost import BoostedTrees, feature_matrix, load_model
 from .classify import FrameView
 from .config import PeopleConfig
 from .floorgrid import FloorGrid, grid_of
-from .shape import SCORE_CHECKS, ShapeConfig, hog_box, hog_score
+from .shape import SCORE_CHECKS, hog_box, hog_score
 
 __all__ = ["Person", "Detection", "PeopleDetector", "STAGES", "json_ready"]
 

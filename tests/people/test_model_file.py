@@ -60,7 +60,7 @@ def test_every_kernel_has_one_registered_reference():
     from pointloc.humans import kernels
     from pointloc.humans.reference import REFERENCES
 
-    public = {k for k in kernels.__all__ if k != "warm_up"}
+    public = {k for k in kernels.__all__ if callable(getattr(kernels, k)) and k != "warm_up"}
     assert public == set(REFERENCES)
     for ref in REFERENCES.values():
         path = ref.split(" ")[0]
