@@ -96,10 +96,14 @@ def dask_client(scheduler: str | None = None, workers: int | None = None) -> Any
             return Client(scheduler, timeout="10s")
         except OSError as e:
             raise InputError(f"cannot reach the Dask scheduler {scheduler!r} ({e})") from None
+    import logging
     import os
 
     n = workers or max(1, min(2, os.cpu_count() or 1))
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+    # silence_logs: the local cluster's own chatter (a worker that takes more than the nanny's
+    # 4 s to exit on a loaded machine is killed with a warning) stays out of stderr
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                           silence_logs=logging.ERROR)
     return Client(cluster)
 
 
