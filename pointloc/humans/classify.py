@@ -148,7 +148,7 @@ def measure_numpy(cands: list[Cand], fv: FrameView) -> tuple[list[dict[str, floa
     ctx = _context(heads, Fp, fv, "numpy")
     out = []
     for (p, h), fp, cx in zip(cands, Fp, ctx):
-        f = shape_features(p, fv.floor, h, fv.voxel_m)
+        f = shape_features(p, fv.floor, h, fv.voxel_m, fv.limits)
         f["support"] = support(p, f["low_m"], fv)
         f.update(_image_profiles(h, fp, fv))
         f.update(cx)
@@ -168,7 +168,7 @@ def measure_numba(cands: list[Cand], fv: FrameView) -> tuple[tuple[str, ...], ND
     pts = [p for p, _ in cands]
     heads = np.array([h for _, h in cands], np.float64).reshape(len(cands), 3)
     floor, lim, z = fv.floor, fv.limits, fv.depth
-    shp = shape_feature_matrix(pts, list(heads), floor, fv.voxel_m)
+    shp = shape_feature_matrix(pts, list(heads), floor, fv.voxel_m, lim)
     if shp is None:
         return None
     skeys, SM = shp

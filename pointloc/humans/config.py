@@ -113,6 +113,25 @@ class GridConfig:
 class ShapeConfig:
     """The candidates' measures and the range checks (``classifier.kind == "rules"``)."""
 
+    torso_band: tuple[float, float] = _f((0.45, 0.8), "1", "The torso: the points between these fractions of "
+                                         "the head-top height above the floor.")
+    torso_min_points: int = _f(5, "voxels", "Fewer torso points than this: the whole candidate is the torso.")
+    head_band_m: float = _f(0.18, "m", "The head: the points within this of the head top.")
+    shoulder_band_m: tuple[float, float] = _f((0.28, 0.45), "m", "The shoulders: the points between these "
+                                              "depths below the head top.")
+    top_band_m: float = _f(0.06, "m", "The top of the head: the points within this of the head top.")
+    cap_band_m: tuple[float, float] = _f((0.10, 0.22), "m", "Below the top (top_ratio): the points between "
+                                         "these depths below the head top.")
+    leg_band_m: tuple[float, float] = _f((0.25, 0.55), "m", "The legs: the points between these heights above "
+                                         "the floor.")
+    coverage_low_m: float = _f(0.5, "m", "Coverage slices start at the lower of this height and "
+                               "coverage_low_frac of the head-top height.")
+    coverage_low_frac: float = _f(0.3, "1", "See coverage_low_m.")
+    slice_m: float = _f(0.10, "m", "Height of the coverage slices.")
+    width_percentiles: tuple[float, float] = _f((3.0, 97.0), "%", "The torso width spans these percentiles "
+                                                "(nearest rank) of the across-view coordinates.")
+    fill_percentiles: tuple[float, float] = _f((10.0, 90.0), "%", "The fill rectangle spans these percentiles "
+                                               "of the torso's across-view coordinates.")
     width_m: tuple[float, float] = _f((0.22, 0.85), "m", "Torso width across the view a person has.")
     depth_m: float = _f(0.55, "m", "Largest extent along the view of the torso (plus 3 sigma_z).")
     head_ratio: float = _f(0.78, "1", "Largest head width over shoulder width.")
@@ -140,6 +159,18 @@ class ShapeConfig:
     leg_low_m: float = _f(0.3, "m", "Lowest row of the leg profile above the floor.")
     leg_high_m: float = _f(0.9, "m", "Highest row of the leg profile above the floor.")
     leg_step_m: float = _f(0.05, "m", "Step of the leg profile.")
+
+    def bands(self) -> Any:
+        """The measures' bands as the float64 array the shape kernels read (the order of
+        :data:`pointloc.humans.kernels.measures.BAND_FIELDS`)."""
+        import numpy as np
+
+        return np.array([self.torso_band[0], self.torso_band[1], self.head_band_m, self.shoulder_band_m[1],
+                         self.shoulder_band_m[0], self.coverage_low_m, self.coverage_low_frac, self.top_band_m,
+                         self.cap_band_m[1], self.cap_band_m[0], self.leg_band_m[0], self.leg_band_m[1],
+                         self.slice_m, self.width_percentiles[0], self.width_percentiles[1],
+                         self.fill_percentiles[0], self.fill_percentiles[1], float(self.torso_min_points)],
+                        np.float64)
 
     def sigma_z(self, r: Any) -> Any:
         """Depth noise (m) at range ``r`` (m), ``r^2 sigma_d / (f b)``: a float, or element-wise."""

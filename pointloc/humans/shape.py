@@ -35,7 +35,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .config import ShapeConfig
-from .stages import Plane, floor_basis, height_above
+from .stages import REPORT_PARAMS, Plane, floor_basis, height_above
+
+#: The default shape settings.
+DEFAULT_SHAPE = ShapeConfig()
 
 __all__ = [
     "ShapeConfig", "shape_features", "shape_score", "shape_score_matrix", "SCORE_CHECKS", "SCORE_STEPS", "hog_box",
@@ -91,7 +94,8 @@ def _extent(x: NDArray[np.float64], lo: float = 3.0, hi: float = 97.0) -> float:
 
 
 def shape_features(
-    points: ArrayLike, floor: ArrayLike | Plane, head: ArrayLike | None = None, voxel_m: float = 0.05
+    points: ArrayLike, floor: ArrayLike | Plane, head: ArrayLike | None = None, voxel_m: float = REPORT_PARAMS.voxel_m,
+    config: ShapeConfig = DEFAULT_SHAPE,
 ) -> dict[str, float]:
     """Shape measures of one candidate person (a head sub-cluster).
 
@@ -105,6 +109,8 @@ def shape_features(
         Head-top point; the highest point when omitted.
     voxel_m : float
         Grid step of the points (sets the width resolution).
+    config : ShapeConfig
+        The bands (torso, head, shoulders, top, cap, legs, coverage slices, percentiles).
 
     Returns
     -------
@@ -132,30 +138,32 @@ def shape_features(
     w = np.array([-v[1], v[0]])
     across = f[:, :2] @ w
     along = f[:, :2] @ v
-    torso = (h >= 0.45 * top) & (h <= 0.8 * top)
-    if torso.sum() < 5:
+    cf = config
+    t_lo, t_hi = cf.torso_band[0] * top, cf.torso_band[1] * top
+    torso = (h >= t_lo) & (h <= t_hi)
+    if torso.sum() < cf.torso_min_points:
         torso = np.ones(n, bool)
-    width = _extent(across[torso]) + voxel_m
-    depth = _extent(along[torso])
-    head_band = h >= top - 0.18
-    sh_band = (h >= top - 0.45) & (h <= top - 0.28)
+    width = _extent(across[torso], *cf.width_percentiles) + voxel_m
+    depth = _extent(along[torso], *cf.width_percentiles)
+    head_band = h >= top - cf.head_band_m
+    sh_band = (h >= top - cf.shoulder_band_m[1]) & (h <= top - cf.shoulder_band_m[0])
     head_w = _extent(across[head_band], 0, 100) + voxel_m
     sh_w = _extent(across[sh_band], 0, 100) + voxel_m if sh_band.any() else head_w
-    lo = min(0.5, 0.3 * top)
-    slices = np.arange(lo, top, 0.10)
+    lo = min(cf.coverage_low_m, cf.coverage_low_frac * top)
+    slices = np.arange(lo, top, cf.slice_m)
     occ = np.zeros(slices.size, bool)
     if slices.size:
-        k = np.floor((h[h >= lo] - lo) / 0.10).astype(np.int64)
+        k = np.floor((h[h >= lo] - lo) / cf.slice_m).astype(np.int64)
         k = k[(k >= 0) & (k < slices.size)]
         occ[k] = True
     # fill: occupied (across, height) cells of the torso's bounding rectangle
-    if torso.sum() >= 5:
-        a0, a1 = percentiles(across[torso], (10.0, 90.0))
+    if torso.sum() >= cf.torso_min_points:
+        a0, a1 = percentiles(across[torso], cf.fill_percentiles)
         tb = torso & (across >= a0) & (across <= a1)
         ca = np.floor((across[tb] - a0) / voxel_m).astype(np.int64)
-        ch = np.floor((h[tb] - 0.45 * top) / voxel_m).astype(np.int64)
+        ch = np.floor((h[tb] - t_lo) / voxel_m).astype(np.int64)
         na = max(1, int(np.floor((a1 - a0) / voxel_m)) + 1)
-        nh = max(1, int(np.floor(0.35 * top / voxel_m)) + 1)
+        nh = max(1, int(np.floor((cf.torso_band[1] - cf.torso_band[0]) * top / voxel_m)) + 1)
         occ2 = np.zeros((na, nh), bool)
         occ2[np.clip(ca, 0, na - 1), np.clip(ch, 0, nh - 1)] = True
         fill = float(occ2.mean())
@@ -167,10 +175,10 @@ def shape_features(
             return float("nan")
         return float(across[sel].max() - across[sel].min()) + voxel_m
 
-    top_w = band_width(top - 0.06, top)
-    cap_w = band_width(top - 0.22, top - 0.10)
-    leg_w = band_width(0.25, 0.55)
-    torso_w = band_width(0.45 * top, 0.8 * top)
+    top_w = band_width(top - cf.top_band_m, top)
+    cap_w = band_width(top - cf.cap_band_m[1], top - cf.cap_band_m[0])
+    leg_w = band_width(*cf.leg_band_m)
+    torso_w = band_width(t_lo, t_hi)
     prof = _profile(across, h, top, voxel_m)
     head_pts = int(head_band.sum())
     head_offset = abs(_median(across[head_band]) - _median(across[torso])) if head_pts else 1.0
@@ -695,7 +703,8 @@ PEOPLE_INPUTS: tuple[str, ...] = (
 # all candidates of a frame at once (the numba path)
 # --------------------------------------------------------------------------------------------
 def shape_feature_matrix(
-    points: list[NDArray[np.float32]], heads: list[ArrayLike], floor: Plane, voxel_m: float = 0.05,
+    points: list[NDArray[np.float32]], heads: list[ArrayLike], floor: Plane, voxel_m: float = REPORT_PARAMS.voxel_m,
+    config: ShapeConfig = DEFAULT_SHAPE,
 ) -> tuple[tuple[str, ...], NDArray[np.float64]] | None:
     """:func:`shape_features` of a frame's candidates by the numba kernels, as one array
     (keys, (G, K) float64) with row ``i`` holding candidate ``i``'s measures.
@@ -726,7 +735,8 @@ def shape_feature_matrix(
     across, along, rs = shape_axes(F, starts, cnt)
     # one sort of all candidates' across values, split by candidate in shape_matrix (ties in
     # any order: the measures use the sorted values only)
-    M, sq = shape_matrix(h, across, along, np.argsort(across), starts, cnt, top, rs, float(cell), rows_full)
+    M, sq = shape_matrix(h, across, along, np.argsort(across), starts, cnt, top, rs, float(cell), rows_full,
+                         config.bands())
     M[:, 7] = np.sqrt(np.add.reduceat(sq, starts) / cnt.astype(np.float64))
     return _BATCH_KEYS + PROFILE_GROUP_COLUMNS, M
 

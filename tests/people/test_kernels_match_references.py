@@ -70,7 +70,7 @@ def test_torso_depth_and_rank_value_equal_numpy_order_statistics():
         top = rng.uniform(1.0, 2.0, G)
         h = np.concatenate([rng.uniform(0, t, c) for t, c in zip(top, cnt)])
         along = rng.normal(0, 0.2, h.size)
-        got = K.torso_depth(h, along, starts, cnt.astype(np.int64), top)
+        got = K.torso_depth(h, along, starts, cnt.astype(np.int64), top, ShapeConfig().bands())
         for q in range(G):
             hh, al = h[starts[q]:starts[q] + cnt[q]], along[starts[q]:starts[q] + cnt[q]]
             torso = (hh >= 0.45 * top[q]) & (hh <= 0.8 * top[q])

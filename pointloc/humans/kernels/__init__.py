@@ -68,8 +68,9 @@ def warm_up() -> None:
                        np.float32(0.06), np.float32(-0.18))
     support_check(np.ones((3, 3), np.float32), np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3, 0.3)
     hh = np.linspace(0.0, 1.8, 12)
+    bands = np.ones(18)
     shape_groups(hh, hh.copy(), np.arange(12), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8),
-                 np.full(1, 15), 0.05)
+                 np.full(1, 15), 0.05, bands)
     profile_groups(hh, hh.copy(), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8), 0.05, 25)
     dep = np.full((8, 8), 2.0, np.float32)
     up = np.array([0.0, -1.0, 0.0])
@@ -81,7 +82,7 @@ def warm_up() -> None:
     head_split_groups(hs, hs.copy(), hs.copy(), np.array([0, 2]), 1.3, 2.3, 0.3, 0.35, 0.05, 2)
     occlusion_counts(dep, 5.0, 5.0, 3.5, 3.5, hd, np.full((1, 2), 0.5), np.zeros((1, 2), np.int64), up,
                      np.array([1.0, 0.0, 0.0]), np.array([-0.1, 0.1]), one)
-    torso_depth(hh, hh.copy(), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8))
+    torso_depth(hh, hh.copy(), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8), bands)
     centroids32(np.ones((3, 3), np.float32), np.zeros(1, np.int64), np.full(1, 3))
     support_checks(np.ones((3, 3), np.float32), np.zeros(1, np.int64), np.full(1, 3), np.zeros(1, np.int64),
                    np.ones((8, 8), np.float32), 5.0, 5.0, 3.5, 3.5, 0.3, 0.3)
@@ -95,7 +96,7 @@ def _warm_up_glue() -> None:
     group_order(np.arange(3), np.zeros(1, np.int64), np.full(1, 3))
     hh = np.linspace(0.0, 1.8, 12)
     shape_matrix(hh, hh.copy(), hh.copy(), np.arange(12), np.zeros(1, np.int64), np.full(1, 12), np.full(1, 1.8),
-                 np.ones(1), 0.05, 25)
+                 np.ones(1), 0.05, 25, np.ones(18))
     score_minima(np.ones((1, 12)), np.ones(1))
     gather_members(np.ones((3, 3), np.float32), np.arange(3))
     share_segments(np.arange(3), np.arange(3), np.zeros(1, np.int64), 2, 1)

@@ -52,6 +52,11 @@ def _median_sorted(vals: NDArray[np.float64], s: int, n: int) -> float:  # pragm
 
 
 #: Columns of :func:`shape_groups`' output.
+#: The bands the shape kernels read from ``B`` (``ShapeConfig.bands()``), in order.
+BAND_FIELDS = ("torso_lo_frac", "torso_hi_frac", "head_band_m", "shoulder_far_m", "shoulder_near_m", "coverage_low_m",
+               "coverage_low_frac", "top_band_m", "cap_far_m", "cap_near_m", "leg_lo_m", "leg_hi_m", "slice_m",
+               "width_pct_lo", "width_pct_hi", "fill_pct_lo", "fill_pct_hi", "torso_min_points")
+
 SHAPE_GROUP_COLUMNS = ("width", "head_w", "sh_w", "coverage", "fill", "top_w", "cap_w", "leg_w", "torso_w",
                        "hcnt", "head_offset", "med_a", "low_m")
 
@@ -59,7 +64,7 @@ SHAPE_GROUP_COLUMNS = ("width", "head_w", "sh_w", "coverage", "fill", "top_w", "
 @numba.njit(**_NJIT)
 def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDArray[np.int64],
                  starts: NDArray[np.int64], counts: NDArray[np.int64], top: NDArray[np.float64],
-                 ns: NDArray[np.int64], cell: float) -> NDArray[np.float64]:  # pragma: no cover - compiled
+                 ns: NDArray[np.int64], cell: float, B: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
     """The grouped measures of :func:`pointloc.humans.shape.shape_features`, candidate by
     candidate in one pass each (the same values: order statistics, counts, extremes and
     the same float operations).
@@ -79,6 +84,8 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
         10 cm coverage slices per candidate (``len(np.arange(lo, top, 0.1))``).
     cell : float
         Voxel edge, metres.
+    B : (18,) float64
+        The bands, :data:`BAND_FIELDS` (``ShapeConfig.bands()``).
 
     Returns
     -------
@@ -102,12 +109,12 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
         n = counts[q]
         e = s + n
         tq = top[q]
-        t_lo = 0.45 * tq
-        t_hi = 0.8 * tq
-        hb = tq - 0.18
-        s_lo = tq - 0.45
-        s_hi = tq - 0.28
-        lo_s = min(0.5, 0.3 * tq)
+        t_lo = B[0] * tq
+        t_hi = B[1] * tq
+        hb = tq - B[2]
+        s_lo = tq - B[3]
+        s_hi = tq - B[4]
+        lo_s = min(B[5], B[6] * tq)
         nsq = ns[q]
         for k in range(nsq):
             occ[k] = False
@@ -122,9 +129,9 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
         ccnt = 0
         lcnt = 0
         low = np.inf
-        p_lo = tq - 0.06
-        c_lo = tq - 0.22
-        c_hi = tq - 0.10
+        p_lo = tq - B[7]
+        c_lo = tq - B[8]
+        c_hi = tq - B[9]
         for i in range(s, e):
             hi_ = h[i]
             a = across[i]
@@ -159,17 +166,17 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
                     cmax = a
                 if a < cmin:
                     cmin = a
-            if hi_ >= 0.25 and hi_ <= 0.55:
+            if hi_ >= B[10] and hi_ <= B[11]:
                 lcnt += 1
                 if a > lmax:
                     lmax = a
                 if a < lmin:
                     lmin = a
             if hi_ >= lo_s:
-                k = int(np.floor((hi_ - lo_s) / 0.10))
+                k = int(np.floor((hi_ - lo_s) / B[12]))
                 if k >= 0 and k < nsq:
                     occ[k] = True
-        few = ntorso < 5
+        few = ntorso < B[17]
         tc = 0
         hc = 0
         for p in range(n):
@@ -182,7 +189,7 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
             tc += few | ((hi_ >= t_lo) & (hi_ <= t_hi))
             hv[hc] = a
             hc += hi_ >= hb
-        width = _nearest_rank_extent(tv, 0, tc, 3.0, 97.0) + cell
+        width = _nearest_rank_extent(tv, 0, tc, B[13], B[14]) + cell
         head_w = (hmax - hmin if hc >= 2 else 0.0) + cell
         sh_w = (smax - smin if scnt >= 2 else 0.0) + cell
         if scnt == 0:
@@ -194,18 +201,18 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
         coverage = nocc / max(nsq, 1) if nsq > 0 else 0.0
         # fill of the torso rectangle (10 to 90 % across, 0.45 to 0.8 of the height)
         fill = 0.0
-        if tc >= 5:
-            a0 = _interp_percentile(tv, 0, tc, 10.0)
-            a1 = _interp_percentile(tv, 0, tc, 90.0)
+        if tc >= B[17]:
+            a0 = _interp_percentile(tv, 0, tc, B[15])
+            a1 = _interp_percentile(tv, 0, tc, B[16])
             na = max(1, int(np.floor((a1 - a0) / cell)) + 1)
-            nhh = max(1, int(np.floor(0.35 * tq / cell)) + 1)
+            nhh = max(1, int(np.floor((B[1] - B[0]) * tq / cell)) + 1)
             cells = np.zeros(na * nhh, np.bool_)
             for i in range(s, e):
                 hi_ = h[i]
                 a = across[i]
                 if (few or (hi_ >= t_lo and hi_ <= t_hi)) and a >= a0 and a <= a1:
                     ca = int(np.floor((a - a0) / cell))
-                    ch = int(np.floor((hi_ - 0.45 * tq) / cell))
+                    ch = int(np.floor((hi_ - t_lo) / cell))
                     ca = min(max(ca, 0), na - 1)
                     ch = min(max(ch, 0), nhh - 1)
                     cells[ca * nhh + ch] = True
@@ -459,8 +466,9 @@ def tree_decision(X: NDArray[np.float64], feature: NDArray[np.int64], threshold:
 
 @numba.njit(**_NJIT)
 def torso_depth(h: NDArray[np.float64], along: NDArray[np.float64], starts: NDArray[np.int64],
-                counts: NDArray[np.int64], top: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
-    """Per candidate: the torso's depth extent.
+                counts: NDArray[np.int64], top: NDArray[np.float64],
+                B: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
+    """Per candidate: the torso's depth extent (``B``: the bands, :data:`BAND_FIELDS`).
 
     The torso is the points with ``0.45 top <= h <= 0.8 top`` (all points when fewer than 5);
     its depth is :func:`pointloc.humans.shape._extent` (nearest-rank 3rd to 97th percentile)
@@ -489,14 +497,14 @@ def torso_depth(h: NDArray[np.float64], along: NDArray[np.float64], starts: NDAr
     for q in range(G):
         s = starts[q]
         e = s + counts[q]
-        t_lo = 0.45 * top[q]
-        t_hi = 0.8 * top[q]
+        t_lo = B[0] * top[q]
+        t_hi = B[1] * top[q]
         nt = 0
         for i in range(s, e):
             if h[i] >= t_lo and h[i] <= t_hi:
                 vals[nt] = along[i]
                 nt += 1
-        if nt < 5:
+        if nt < B[17]:
             nt = e - s
             for i in range(s, e):
                 vals[i - s] = along[i]
@@ -504,8 +512,8 @@ def torso_depth(h: NDArray[np.float64], along: NDArray[np.float64], starts: NDAr
             depth[q] = 0.0
             continue
         m = np.float64(nt - 1)
-        i = int(np.rint(m * 3.0 / 100.0))
-        j = int(np.rint(m * 97.0 / 100.0))
+        i = int(np.rint(m * B[13] / 100.0))
+        j = int(np.rint(m * B[14] / 100.0))
         depth[q] = _rank_value(vals, nt, j) - _rank_value(vals, nt, i)
     return depth
 
@@ -660,7 +668,7 @@ def group_order(flat_order: NDArray[np.int64], starts: NDArray[np.int64],
 def shape_matrix(h: NDArray[np.float64], across: NDArray[np.float64], along: NDArray[np.float64],
                  flat_order: NDArray[np.int64], starts: NDArray[np.int64], counts: NDArray[np.int64],
                  top: NDArray[np.float64], ranges: NDArray[np.float64], cell: float,
-                 rows_full: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:  # pragma: no cover - compiled
+                 rows_full: int, B: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:  # pragma: no cover - compiled
     """The rows of :func:`pointloc.humans.shape.shape_feature_matrix` in one call: the torso
     depths (:func:`torso_depth`), the grouped measures (:func:`shape_groups`), the silhouette
     profiles (:func:`profile_groups`) and the ratios of ``shape._shape_features_grouped``, with
@@ -691,12 +699,12 @@ def shape_matrix(h: NDArray[np.float64], across: NDArray[np.float64], along: NDA
     """
     G = starts.size
     oa = group_order(flat_order, starts, counts)
-    depth = torso_depth(h, along, starts, counts, top)
+    depth = torso_depth(h, along, starts, counts, top, B)
     ns = np.empty(G, np.int64)
     for q in range(G):
-        lo_s = min(0.5, 0.3 * top[q])
-        ns[q] = np.int64(max(np.ceil((top[q] - lo_s) / 0.10), 0.0))
-    SG = shape_groups(h, across, oa, starts, counts, top, ns, cell)
+        lo_s = min(B[5], B[6] * top[q])
+        ns[q] = np.int64(max(np.ceil((top[q] - lo_s) / B[12]), 0.0))
+    SG = shape_groups(h, across, oa, starts, counts, top, ns, cell, B)
     PG = profile_groups(across, h, starts, counts, top, cell, rows_full)
     M = np.empty((G, 17 + PG.shape[1]))
     sq = np.empty(across.size)
