@@ -126,7 +126,7 @@ plt.tight_layout(); plt.show()
 # shelves: no head is that high), then clusters the remaining floor-aligned 5 cm voxels: two
 # occupied voxels that touch (26-connectivity) join. Every pair of points closer than 5 cm is joined, as in PCL's Euclidean clustering;
 # on voxel centroids it acts as a tolerance between one and sqrt(3) voxel edges (tested in
-# `tests/test_humans.py`). Sub-clustering finds heads (local height maxima 1.3 to 2.3 m, 30 cm
+# `tests/people/test_chain_stages.py`). Sub-clustering finds heads (local height maxima 1.3 to 2.3 m, 30 cm
 # apart) and gives each point to the nearest head, which splits groups that touch.
 
 # %%
