@@ -284,6 +284,85 @@ class FloorGrid:
         t1 = clock(); laps["voxel"] = t1 - t
         return uniq, f, b["wall"], t1
 
+    def _split_heads(self, f: NDArray[np.float32], labels: NDArray[np.int64],
+                     ncl: int) -> list[tuple[NDArray[np.float32], NDArray[np.float64]]]:
+        """Step 6: the head sub-clusters of the clusters ``labels`` of the floor-frame voxels
+        ``f`` (N, 3): (camera-frame points (M, 3) float32, head (3,)) per head share."""
+        p = self.params
+        cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]] = []
+        # the voxels of each cluster, cluster by cluster; only clusters reaching the head
+        # band (their highest voxel centroid) can hold a head
+        if self.kernels:
+            mem, gstart, sizes = _K.cluster_members(labels, ncl, np.ascontiguousarray(f[:, 2]),
+                                                    np.float32(p.head_min_m))
+            okc = sizes
+        else:
+            member = np.flatnonzero(labels >= 0)
+            member = member[stable_order(labels[member])]
+            bounds = np.searchsorted(labels[member], np.arange(ncl + 1))
+            if ncl:
+                top = np.maximum.reduceat(f[:, 2].take(member), bounds[:-1])
+                ok_cluster = top >= np.float32(p.head_min_m)
+                okc = np.flatnonzero(ok_cluster)
+            else:
+                okc = np.zeros(0, np.int64)
+            if okc.size:
+                sizes = bounds[okc + 1] - bounds[okc]
+                gstart = np.zeros(okc.size, np.int64)
+                np.cumsum(sizes[:-1], out=gstart[1:])
+                mem = member[np.repeat(ok_cluster, np.diff(bounds))]
+        if okc.size:
+            if self.kernels:
+                # f.take(mem).astype(float64) and its columns in one gather, then
+                # stages.head_split_groups(backend="numba") on them
+                fc64, u64, v64, h64 = _K.gather_members(f, mem)
+                r = int(np.ceil((p.subcluster_width_m / 2 if p.head_peak_m is None else p.head_peak_m)
+                                / p.voxel_m))
+                sub, heads, hgroup = _K.head_split_groups(u64, v64, h64, np.ascontiguousarray(gstart, np.int64),
+                                                          float(p.head_min_m), float(p.head_max_m),
+                                                          float(p.subcluster_width_m), float(p.person_radius_m),
+                                                          float(p.voxel_m), r)
+            else:
+                fc64 = f.take(mem, axis=0).astype(np.float64)
+                sub, heads, hgroup = head_split_groups(fc64[:, :2], fc64[:, 2], gstart, p.head_min_m,
+                                                       p.head_max_m, p.subcluster_width_m, p.person_radius_m,
+                                                       p.voxel_m, peak_m=p.head_peak_m)
+            if heads.size:
+                fc64[:, 2] -= float(self.d)
+                cp = fc64 @ self.B  # floor frame -> camera frame
+                # each head's share: the voxels of its group with its label, in voxel order
+                nk = int(sub.max()) + 2
+                if self.kernels:
+                    order, end_at = _K.share_order(sub.astype(np.int64, copy=False), sizes, nk)
+                    keep_h, nvox, idx = _K.share_segments(order, end_at, hgroup, nk,
+                                                          int(self.grid.min_person_voxels))
+                    if keep_h.size:
+                        allp = cp.take(idx, axis=0).astype(np.float32)
+                        o = 0
+                        for j, nv in zip(keep_h.tolist(), nvox.tolist()):
+                            cands.append((allp[o:o + nv], cp[heads[j]]))
+                            o += nv
+                else:
+                    share = np.repeat(np.arange(okc.size), sizes) * nk + (sub + 1)
+                    order = stable_order(share)
+                    end_at = np.cumsum(np.bincount(share, minlength=okc.size * nk))
+                    first = np.concatenate((np.zeros(1, np.int64), np.flatnonzero(np.diff(hgroup)) + 1))
+                    rank = np.arange(heads.size) - np.repeat(first, np.diff(np.append(first, heads.size)))
+                    segs = []
+                    for j, (hg, rk) in enumerate(zip(hgroup.tolist(), rank.tolist())):
+                        sk = hg * nk + rk + 1
+                        a, b = int(end_at[sk - 1]), int(end_at[sk])
+                        if b - a >= self.grid.min_person_voxels:
+                            segs.append((j, a, b))
+                    if segs:
+                        # all shares in one take (each share is a contiguous slice of it)
+                        allp = cp.take(np.concatenate([order[a:b] for _, a, b in segs]), axis=0).astype(np.float32)
+                        o = 0
+                        for j, a, b in segs:
+                            cands.append((allp[o:o + b - a], cp[heads[j]]))
+                            o += b - a
+        return cands
+
     def candidates(self, depth: NDArray[np.float32], keep_debug: bool = False, now: Any = None) -> tuple[
             list[tuple[NDArray[np.float32], NDArray[np.float64]]], int, dict[str, Any], dict[str, float]]:
         """People candidates of one frame.
@@ -368,77 +447,7 @@ class FloorGrid:
         cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]] = []
         debug: dict[str, Any] = {}
         if ncl or keep_debug:
-            # the voxels of each cluster, cluster by cluster; only clusters reaching the head
-            # band (their highest voxel centroid) can hold a head
-            if self.kernels:
-                mem, gstart, sizes = _K.cluster_members(labels, ncl, np.ascontiguousarray(f[:, 2]),
-                                                        np.float32(p.head_min_m))
-                okc = sizes
-            else:
-                member = np.flatnonzero(labels >= 0)
-                member = member[stable_order(labels[member])]
-                bounds = np.searchsorted(labels[member], np.arange(ncl + 1))
-                if ncl:
-                    top = np.maximum.reduceat(f[:, 2].take(member), bounds[:-1])
-                    ok_cluster = top >= np.float32(p.head_min_m)
-                    okc = np.flatnonzero(ok_cluster)
-                else:
-                    okc = np.zeros(0, np.int64)
-                if okc.size:
-                    sizes = bounds[okc + 1] - bounds[okc]
-                    gstart = np.zeros(okc.size, np.int64)
-                    np.cumsum(sizes[:-1], out=gstart[1:])
-                    mem = member[np.repeat(ok_cluster, np.diff(bounds))]
-            if okc.size:
-                if self.kernels:
-                    # f.take(mem).astype(float64) and its columns in one gather, then
-                    # stages.head_split_groups(backend="numba") on them
-                    fc64, u64, v64, h64 = _K.gather_members(f, mem)
-                    r = int(np.ceil((p.subcluster_width_m / 2 if p.head_peak_m is None else p.head_peak_m)
-                                    / p.voxel_m))
-                    sub, heads, hgroup = _K.head_split_groups(u64, v64, h64, np.ascontiguousarray(gstart, np.int64),
-                                                              float(p.head_min_m), float(p.head_max_m),
-                                                              float(p.subcluster_width_m), float(p.person_radius_m),
-                                                              float(p.voxel_m), r)
-                else:
-                    fc64 = f.take(mem, axis=0).astype(np.float64)
-                    sub, heads, hgroup = head_split_groups(fc64[:, :2], fc64[:, 2], gstart, p.head_min_m,
-                                                           p.head_max_m, p.subcluster_width_m, p.person_radius_m,
-                                                           p.voxel_m, peak_m=p.head_peak_m)
-                if heads.size:
-                    fc64[:, 2] -= float(self.d)
-                    cp = fc64 @ self.B  # floor frame -> camera frame
-                    # each head's share: the voxels of its group with its label, in voxel order
-                    nk = int(sub.max()) + 2
-                    if self.kernels:
-                        order, end_at = _K.share_order(sub.astype(np.int64, copy=False), sizes, nk)
-                        keep_h, nvox, idx = _K.share_segments(order, end_at, hgroup, nk,
-                                                              int(self.grid.min_person_voxels))
-                        if keep_h.size:
-                            allp = cp.take(idx, axis=0).astype(np.float32)
-                            o = 0
-                            for j, nv in zip(keep_h.tolist(), nvox.tolist()):
-                                cands.append((allp[o:o + nv], cp[heads[j]]))
-                                o += nv
-                    else:
-                        share = np.repeat(np.arange(okc.size), sizes) * nk + (sub + 1)
-                        order = stable_order(share)
-                        end_at = np.cumsum(np.bincount(share, minlength=okc.size * nk))
-                        first = np.concatenate((np.zeros(1, np.int64), np.flatnonzero(np.diff(hgroup)) + 1))
-                        rank = np.arange(heads.size) - np.repeat(first, np.diff(np.append(first, heads.size)))
-                        segs = []
-                        for j, (hg, rk) in enumerate(zip(hgroup.tolist(), rank.tolist())):
-                            sk = hg * nk + rk + 1
-                            a, b = int(end_at[sk - 1]), int(end_at[sk])
-                            if b - a >= self.grid.min_person_voxels:
-                                segs.append((j, a, b))
-                        if segs:
-                            # all shares in one take (each share is a contiguous slice of it)
-                            allp = cp.take(np.concatenate([order[a:b] for _, a, b in segs]), axis=0).astype(np.float32)
-                            o = 0
-                            for j, a, b in segs:
-                                cands.append((allp[o:o + b - a], cp[heads[j]]))
-                                o += b - a
+            cands = self._split_heads(f, labels, ncl)
             if keep_debug:
                 fd = f.astype(np.float64)
                 fd[:, 2] -= float(self.d)
