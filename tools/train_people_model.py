@@ -1,4 +1,4 @@
-"""Train the people detector's boosted-trees shape model and write pointloc/humans/people_model.py.
+"""Train the people detector's boosted-trees shape model and write pointloc/humans/models/people.json.
 
 Chapter 6. Training frames are single studio ``people`` frames (D435) of seeds that no
 evaluation uses (default 5000-6399; ``people-d435`` is seed 0 sequences, the chapter's
@@ -38,6 +38,9 @@ ROOT = Path(__file__).resolve().parents[1]
 #: Fit settings (chosen by two-fold cross-validation over the training seeds, split by parity).
 SETTINGS = dict(n_trees=300, depth=4, learning_rate=0.05, l2=1.0, min_leaf=5, n_bins=32, threshold_p=0.4)
 
+#: Seed of scikit-learn's fit (``--fit sklearn``).
+SKLEARN_SEED = 0
+
 
 def candidates_of(depth: Any, intrinsics: Any, truth: dict[str, Any]) -> tuple[list[dict[str, float]], Any, Any, Any]:
     """(feature dicts, labels (N,) 0/1, weights (N,), floor positions (N, 3)) of one frame's candidates.
@@ -47,10 +50,8 @@ def candidates_of(depth: Any, intrinsics: Any, truth: dict[str, Any]) -> tuple[l
     from pointloc.humans import PeopleDetector
     from pointloc.humans.evaluate import label_candidates
 
-    from pointloc.humans.shape import DEFAULT_MODEL
-
-    # the measures do not depend on the classifier: any model will do while collecting them
-    det = PeopleDetector(intrinsics, classifier="rules", model=DEFAULT_MODEL)
+    # the measures do not depend on the classifier: the rules will do while collecting them
+    det = PeopleDetector(intrinsics, classifier="rules")
     r = det.detect(depth)
     cands = r.people + r.rejected
     lab, exp = label_candidates(cands, truth)
@@ -74,9 +75,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="5000-6399", help="first-last training seeds")
     ap.add_argument("--cache", nargs="*", default=[], help="pickles of generated frames")
-    ap.add_argument("--out", default=str(ROOT / "pointloc" / "humans" / "people_model.py"))
+    ap.add_argument("--out", default=str(ROOT / "pointloc" / "humans" / "models" / "people.json"))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--dump", default="", help="also pickle the candidates (seed, features, label, weight)")
+    ap.add_argument("--fit", choices=("sklearn", "ours"), default="sklearn",
+                    help="scikit-learn's GradientBoostingClassifier exported to the kernel's trees (default), or "
+                         "pointloc.humans.boost.fit_boosted_trees (the shipped model's fit)")
     a = ap.parse_args(argv)
     lo, hi = (int(v) for v in a.seeds.split("-"))
     cache: dict[int, tuple] = {}
@@ -105,47 +109,31 @@ def main(argv: list[str] | None = None) -> int:
     w = np.concatenate(weights)
     print(f"{len(jobs)} frames, {len(y)} candidates, {int(y.sum())} people ({int((y * w).sum())} expected)",
           file=sys.stderr)
-    model = fit_boosted_trees(X, y, INPUTS, w, **SETTINGS)
-    d = model.to_dict()
-    lines = [
-        '"""The people detector\'s default shape model (chapter 6), written by tools/train_people_model.py.',
-        "",
-        f"Boosted trees (:class:`pointloc.humans.boost.BoostedTrees`, {SETTINGS['n_trees']} trees of depth "
-        f"{SETTINGS['depth']}) trained on the",
-        f"{len(y)} grid-chain candidates ({int((y * w).sum())} expected people) of studio ``people`` D435 frames of",
-        f"seeds {lo}-{hi} (single frames). Do not edit: re-run the tool.",
-        "",
-        "Notebook: ``notebooks/06-human-detection.ipynb``.",
-        '"""',
-        "from __future__ import annotations",
-        "",
-        "from .boost import BoostedTrees",
-        "from .groups import MODEL_INPUTS as INPUTS",
-        "",
-        '__all__ = ["INPUTS", "PEOPLE_MODEL"]',
-        "",
+    if a.fit == "sklearn":
+        from sklearn.ensemble import GradientBoostingClassifier
 
-        f"_BASE = {d['base']!r}",
-        f"_DEPTH = {d['depth']!r}",
-        "_FEATURE = [",
-        *[f"    {row!r}," for row in d["feature"]],
-        "]",
-        "_THRESHOLD = [",
-        *[f"    {[float(v) for v in row]!r}," for row in d["threshold"]],
-        "]",
-        "_LEAF = [",
-        *[f"    {[float(f'{v:.6g}') for v in row]!r}," for row in d["leaf"]],
-        "]",
-        "",
-        "#: The default model of :class:`pointloc.humans.PeopleDetector` (``classifier=\"model\"``, grid chain).",
-        "PEOPLE_MODEL = BoostedTrees.from_dict({",
-        '    "inputs": INPUTS, "base": _BASE, "depth": _DEPTH, "feature": _FEATURE, "threshold": _THRESHOLD,',
-        f'    "leaf": _LEAF, "threshold_p": {d["threshold_p"]!r},',
-        "})",
-        "",
-    ]
-    text = "\n".join(lines).replace("inf,", "float('inf'),").replace("inf]", "float('inf')]")
-    Path(a.out).write_text(text)
+        from pointloc.humans.boost import from_sklearn
+
+        clf = GradientBoostingClassifier(n_estimators=SETTINGS["n_trees"], max_depth=SETTINGS["depth"],
+                                         learning_rate=SETTINGS["learning_rate"],
+                                         min_samples_leaf=SETTINGS["min_leaf"], random_state=SKLEARN_SEED)
+        clf.fit(X, y, sample_weight=w)
+        model = from_sklearn(clf, INPUTS, SETTINGS["threshold_p"])
+        fit = f"sklearn.ensemble.GradientBoostingClassifier (random_state={SKLEARN_SEED})"
+    else:
+        model = fit_boosted_trees(X, y, INPUTS, w, **SETTINGS)
+        fit = "pointloc.humans.boost.fit_boosted_trees"
+    training = {
+        "tool": "tools/train_people_model.py",
+        "fit": fit,
+        "settings": SETTINGS,
+        "data": {"scene": "studio people", "sensor": "d435", "seeds": [lo, hi], "frames": len(jobs),
+                 "candidates": int(len(y)), "expected_people": int((y * w).sum()), "single_frames": True},
+    }
+    from pointloc.humans.boost import model_json
+    from pointloc.camera import atomic_write_text
+
+    atomic_write_text(Path(a.out), model_json(model, training))
     print(f"wrote {a.out}", file=sys.stderr)
     return 0
 

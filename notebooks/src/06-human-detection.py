@@ -8,12 +8,14 @@
 # for people, a floor fit that needs an open view, and parameters tuned to one room.
 #
 # `pointloc.humans` redoes each stage as a numpy function and keeps the report's chain as the
-# baseline (`PeopleDetector(method="report")`). Ours (`method="grid"`, the default) works on
+# baseline (`PeopleDetector(intrinsics, PeopleConfig(method="report"))`; every setting is a
+# field of `PeopleConfig`). Ours (`method="grid"`, the default) works on
 # the depth image once the floor is cached: cut-off and height band per pixel, voxels aligned
 # with the floor under one integer key, walls and tall furniture dropped as floor cells holding
 # anything above 2.4 m (and rising through 2.05-2.4 m: a low ceiling is not a wall) before
 # clustering; a shape model (boosted trees on voxel and depth-image measures of each
-# candidate, trained on studio seeds 5000-5599, disjoint from every test set) tells people
+# candidate, trained on studio seeds 5000-6399, disjoint from every test set, shipped as the
+# data file `pointloc/humans/models/people.json`) tells people
 # from coat racks, pillars and boxes; a floor-plane tracker keeps ids. This notebook redraws the report's
 # Figures 9 to 21 on the bundled `people-d435` frames (studio D435 frames with exact truth),
 # prints its Appendix 1 variables and Appendix 2 times beside ours, and measures precision and
@@ -37,15 +39,17 @@ print("sequences:", sorted({s.truth["sequence"] for s in samples}),
 
 # %% [markdown]
 # ## Appendix 1: the variables
-# The report's values are the defaults of `pointloc.humans.Params`; where it gives none
-# (RANSAC threshold, height band, maximum cluster size) the value is ours.
+# Every setting of the chain lives in one object, `pointloc.humans.PeopleConfig` (saved as
+# JSON beside the model); its defaults are the report's values where it gives one. The
+# report's parameters, and a few of ours:
 
 # %%
-report = {"cutoff_m": "6 m", "voxel_m": "5 cm", "floor_max_angle_deg": "30 deg",
-          "cluster_tolerance_m": "5 cm", "min_cluster_points": "100", "head_bin_points": "100",
-          "head_min_m": "1.3 m", "head_max_m": "2.3 m", "subcluster_width_m": "30 cm"}
-for k, v in REPORT_PARAMS.to_dict().items():
-    print(f"{k:<22}{v!s:>8}   {'report: ' + report[k] if k in report else 'ours'}")
+from pointloc.humans import describe
+for row in describe():
+    if row["report"] or row["name"] in ("floor.threshold_m", "grid.min_height_m", "grid.max_height_m",
+                                        "grid.max_cluster_points"):
+        print(f"{row['name']:<28}{row['value']!s:>8} {row['unit']:<7}"
+              f"{'report: ' + row['report'] if row['report'] else 'ours'}")
 
 # %% [markdown]
 # ## Figures 9 to 12: conversion, stretching, cut-off, voxel grid
@@ -122,7 +126,7 @@ plt.tight_layout(); plt.show()
 # shelves: no head is that high), then clusters the remaining floor-aligned 5 cm voxels: two
 # occupied voxels that touch (26-connectivity) join. Every pair of points closer than 5 cm is joined, as in PCL's Euclidean clustering;
 # on voxel centroids it acts as a tolerance between one and sqrt(3) voxel edges (tested in
-# `tests/test_humans.py`). Sub-clustering finds heads (local height maxima 1.3 to 2.3 m, 30 cm
+# `tests/people/test_chain_stages.py`). Sub-clustering finds heads (local height maxima 1.3 to 2.3 m, 30 cm
 # apart) and gives each point to the nearest head, which splits groups that touch.
 
 # %%
@@ -176,48 +180,39 @@ plt.show()
 #
 # - *baseline*: the report's chain (3D voxel clustering, head sub-clusters), no checks;
 # - *+ shape checks*: the same with hand-set range checks (`classifier="rules"`);
-# - *+ shape model (1st)*: the first version's linear model on the same chain;
 # - *+ HOG*: that, averaged with OpenCV's HOG people detector on the colour image;
-# - *ours, previous model*: floor-grid chain (walls dropped early) and the previous
-#   quadratic logistic shape model with its hard gates;
-# - *ours*: the same chain (the pixels on depth steps made unknown first, so that a person
+# - *report chain, our model*: the report's chain with our boosted-trees model;
+# - *ours*: the floor-grid chain (walls dropped early (the pixels on depth steps made unknown first, so that a person
 #   is not joined in 3D to whoever stands behind; vertical gaps of up to 40 cm within a floor
 #   cell bridged, so that a person partly hidden behind something nearer stays one cluster; a
 #   10 cm head window, so that touching people keep one head each) and the boosted-trees model on the voxel measures, the head, neck, shoulder and leg
 #   widths measured on the depth image itself, and context measures (how much of the
 #   candidate's strip something nearer hides, the nearest other candidate);
-# - *ours + HOG*: the previous model trained with the HOG score as one more input;
+# - *ours + HOG*: ours averaged with the HOG check;
 # - *ours, 2 px steps*: ours on every 2nd row and column (what subsampling would cost).
 
 # %%
 def run_variant(args):
-    name, kw = args
+    name, changes = args
     from pointloc import datasets as ds
-    from pointloc.humans import PeopleDetector
-    from pointloc.humans.floorgrid import GridParams
+    from pointloc.humans import PeopleConfig, PeopleDetector
     from pointloc.humans.evaluate import score_frame, summarize
-    if kw.pop("step2", False):
-        kw["grid"] = GridParams(pixel_step=2)
-    if kw.pop("previous", False):
-        from pointloc.humans.shape import DEFAULT_MODEL
-        kw["model"] = DEFAULT_MODEL
-    hog = kw.get("use_hog", False)
+    cfg = PeopleConfig().replace(**changes)
     scores, det, seq = [], None, object()
     for s in ds.load("people-d435", check=False):
         if s.truth["sequence"] != seq:  # one detector per sequence: the floor stays cached
-            det, seq = PeopleDetector(s.intrinsics, **kw), s.truth["sequence"]
-        r = det.detect(s.depth, s.color if hog else None)
+            det, seq = PeopleDetector(s.intrinsics, cfg), s.truth["sequence"]
+        r = det.detect(s.depth, s.color if cfg.classifier.hog else None)
         scores.append(score_frame(r, s.truth))
     return name, summarize(scores)
 
-variants = [("baseline (report)", {"method": "report", "classifier": "none"}),
-            ("+ shape checks", {"method": "report", "classifier": "rules"}),
-            ("+ shape model (1st)", {"method": "report"}),
-            ("+ HOG", {"method": "report", "use_hog": True}),
-            ("ours, previous model", {"previous": True}),
+variants = [("baseline (report)", {"method": "report", "classifier": {"kind": "none"}}),
+            ("+ shape checks", {"method": "report", "classifier": {"kind": "rules"}}),
+            ("+ HOG", {"method": "report", "classifier": {"kind": "rules", "hog": True}}),
+            ("report chain, model", {"method": "report"}),
             ("ours", {}),
-            ("ours + HOG", {"use_hog": True, "previous": True}),
-            ("ours, 2 px steps", {"step2": True})]
+            ("ours + HOG", {"classifier": {"hog": True}}),
+            ("ours, 2 px steps", {"voxel": {"pixel_step": 2}})]
 results = dict(map_frames(run_variant, variants, workers=2))
 def table(results):
     print(f"{'variant':<22}{'precision':>10}{'recall':>8}{'exact count':>13}{'distractor frames':>19}{'pos. error':>12}")
@@ -239,12 +234,11 @@ def run_fresh(seed):
     from pointloc.humans import PeopleDetector
     from pointloc.humans.evaluate import score_frame, explain_misses
     s = people.generate(seed, sensor="d435", with_color=False)
+    from pointloc.humans import PeopleConfig
     out = {}
-    from pointloc.humans.shape import DEFAULT_MODEL
-    for name, kw in (("baseline (report)", {"method": "report", "classifier": "none"}),
-                     ("+ shape model (1st)", {"method": "report"}), ("ours, previous model", {"model": DEFAULT_MODEL}),
-                     ("ours", {})):
-        r = PeopleDetector(s.intrinsics, **kw).detect(s.depth)
+    for name, changes in (("baseline (report)", {"method": "report", "classifier": {"kind": "none"}}),
+                          ("report chain, model", {"method": "report"}), ("ours", {})):
+        r = PeopleDetector(s.intrinsics, PeopleConfig().replace(**changes)).detect(s.depth)
         out[name] = (score_frame(r, s.truth), explain_misses(r, s.truth) if name == "ours" else [])
     return out
 
@@ -302,14 +296,13 @@ for s in frames:
 #   the baseline (`method="report"`).
 # - Ours drops walls and tall furniture as floor cells before clustering, and clusters
 #   floor-aligned voxels under one integer key; it finds the same candidates as the 3D chain
-#   (recall without checks 0.99 on `people-d435`). With the per-frame stages in numba kernels
-#   it takes about 3.9 ms a frame on one core (`pointloc bench people`, median; the issue's
-#   bar 4 ms), about 8 times less than the Open3D-built chain.
+#   (recall without checks 0.99 on `people-d435`). The per-frame stages run as numba kernels
+#   (`backend="numba"`, default) or as their plain numpy references (`backend="numpy"`), with
+#   the same detections; `pointloc bench people` times the chain beside an Open3D-built one.
 # - Subsampling the image (2 px steps) is not free: far people then hold too few voxels.
 # - The boosted-trees shape model, which adds the head, neck, shoulder and leg widths measured
 #   on the depth image (a head is 15 to 20 cm, three or four 5 cm voxels but 12 or more
-#   pixels even at 5 m), lifted precision from 0.84 (the previous quadratic model) to 0.98 on
-#   `people-d435`; the 10 cm head window and the occlusion and neighbour measures lifted
+#   pixels even at 5 m), lifted precision to 0.98 on `people-d435`; the 10 cm head window and the occlusion and neighbour measures lifted
 #   recall from 0.87 to 0.92.
 # - Making the pixels on depth steps unknown before the chain (mixed pixels along an outline
 #   otherwise bridge a person to the person or wall behind) lifts, with the trees retrained on

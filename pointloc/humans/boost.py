@@ -7,7 +7,7 @@ quantiles; its leaves add to the log-odds that a candidate is a person. Training
 deterministic (no sampling). :class:`BoostedTrees` evaluates all trees of a model at once
 (one gather per tree level), so scoring a candidate costs a few tens of microseconds.
 
-The detector's default model (:data:`pointloc.humans.people_model.PEOPLE_MODEL`) is trained by
+The detector's default model (``pointloc/humans/models/people.json``, :func:`load_model`) is trained by
 ``tools/train_people_model.py`` on studio frames of seeds the evaluation never uses.
 
 Notebook: ``notebooks/06-human-detection.ipynb``.
@@ -24,7 +24,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 
-__all__ = ["BoostedTrees", "fit_boosted_trees", "feature_vector", "feature_matrix"]
+__all__ = ["BoostedTrees", "fit_boosted_trees", "feature_vector", "feature_matrix", "from_sklearn", "load_model",
+           "model_json"]
 
 
 def feature_vector(features: dict[str, float], inputs: Sequence[str]) -> NDArray[np.float64]:
@@ -79,15 +80,15 @@ class BoostedTrees:
     leaf: NDArray[np.float64]
     threshold_p: float = 0.5
 
-    def decision(self, X: ArrayLike, kernels: bool = True) -> NDArray[np.float64]:
+    def decision(self, X: ArrayLike, backend: str = "numba") -> NDArray[np.float64]:
         """Log-odds of each row of ``X`` (N, len(inputs)).
 
-        ``kernels``: walk the trees in a numba kernel
-        (:func:`pointloc.humans.kernels.tree_decision`, the same values: the leaves are summed
-        in numpy's pairwise order); False: the flat numpy gathers below.
+        ``backend="numba"``: walk the trees in the kernel
+        :func:`pointloc.humans.kernels.tree_decision`; ``"numpy"``: the flat numpy gathers below
+        (its reference).
         """
         X = np.ascontiguousarray(np.atleast_2d(np.asarray(X, np.float64)))
-        if kernels and X.ndim == 2 and X.shape[1] == len(self.inputs):
+        if backend == "numba" and X.ndim == 2 and X.shape[1] == len(self.inputs):
             from .kernels import tree_decision
 
             return tree_decision(X, np.ascontiguousarray(self.feature, np.int64),
@@ -112,8 +113,7 @@ class BoostedTrees:
     def probability(self, features: dict[str, float], limits: Any = None) -> float:
         """Probability (0..1) that a candidate with these measures is a person.
 
-        ``limits`` is accepted for the same call as :meth:`pointloc.humans.shape.ShapeModel.probability`
-        and not used.
+        ``limits`` is accepted and not used.
         """
         z = float(self.decision(feature_vector(features, self.inputs)[None])[0])
         return float(1.0 / (1.0 + np.exp(-np.clip(z, -50.0, 50.0))))
@@ -128,10 +128,106 @@ class BoostedTrees:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "BoostedTrees":
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict` (a ``None`` threshold is ``inf``: a node that does not split)."""
+        thr = np.array([[np.inf if v is None else v for v in row] for row in d["threshold"]], np.float64)
         return cls(tuple(d["inputs"]), float(d["base"]), int(d["depth"]),
-                   np.asarray(d["feature"], np.int64), np.asarray(d["threshold"], np.float64),
+                   np.asarray(d["feature"], np.int64), thr,
                    np.asarray(d["leaf"], np.float64), float(d.get("threshold_p", 0.5)))
+
+
+def load_model(name: str = "people") -> BoostedTrees:
+    """A model shipped with the package: ``pointloc/humans/models/NAME.json`` (package data, read
+    with :mod:`importlib.resources`; the file also records its training data, seeds and settings).
+
+    Raises
+    ------
+    InputError
+        No model of that name.
+    """
+    import json
+    from importlib import resources
+
+    if name in _MODELS:
+        return _MODELS[name]
+    f = resources.files("pointloc.humans") / "models" / f"{name}.json"
+    if not f.is_file():
+        raise InputError(f"no people model named {name!r} (pointloc/humans/models/{name}.json)")
+    _MODELS[name] = m = BoostedTrees.from_dict(json.loads(f.read_text()))
+    return m
+
+
+_MODELS: dict[str, BoostedTrees] = {}
+
+
+def from_sklearn(clf: Any, inputs: Sequence[str], threshold_p: float = 0.5) -> BoostedTrees:
+    """A fitted scikit-learn ``GradientBoostingClassifier`` (binary, log-loss) as the complete
+    depth-``max_depth`` trees that :func:`pointloc.humans.kernels.tree_decision` evaluates.
+
+    A leaf of the scikit-learn tree above the full depth becomes a node that sends everything
+    left (threshold ``inf``) down to the full depth; the leaf values are scaled by the learning
+    rate; ``base`` is the classifier's initial log-odds. scikit-learn compares ``float32(x) <=
+    threshold``; the exported trees compare ``x > threshold`` in float64, the same wherever
+    ``x`` is a float32 value (the measures are float32 depths and voxel centroids at heart).
+
+    Raises
+    ------
+    InputError
+        Not a fitted binary classifier on ``len(inputs)`` inputs.
+    """
+    est = getattr(clf, "estimators_", None)
+    if est is None or est.ndim != 2 or est.shape[1] != 1 or getattr(clf, "n_features_in_", -1) != len(inputs):
+        raise InputError(f"expected a fitted binary GradientBoostingClassifier on {len(inputs)} inputs")
+    depth = int(clf.max_depth)
+    T = est.shape[0]
+    nint = 2 ** depth - 1
+    feat = np.zeros((T, nint), np.int64)
+    thr = np.full((T, nint), np.inf)
+    leaf = np.zeros((T, 2 ** depth))
+    lr = float(clf.learning_rate)
+    for t in range(T):
+        tr = est[t, 0].tree_
+        stack = [(0, 0, 0)]  # (position in the complete tree, scikit-learn node, level)
+        while stack:
+            k, n, lev = stack.pop()
+            is_leaf = tr.children_left[n] == -1
+            if lev == depth:
+                leaf[t, k - nint] = lr * float(tr.value[n].ravel()[0])
+                continue
+            if is_leaf:
+                stack += [(2 * k + 1, n, lev + 1), (2 * k + 2, n, lev + 1)]
+            else:
+                feat[t, k] = int(tr.feature[n])
+                thr[t, k] = float(tr.threshold[n])
+                stack += [(2 * k + 1, int(tr.children_left[n]), lev + 1), (2 * k + 2, int(tr.children_right[n]), lev + 1)]
+    x0 = np.zeros((1, len(inputs)))
+    base = float(clf.decision_function(x0)[0]) - lr * float(sum(e[0].predict(x0)[0] for e in est))
+    return BoostedTrees(tuple(inputs), base, depth, feat, thr, leaf, float(threshold_p))
+
+
+def robust_thresholds(threshold: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Split thresholds moved up by 1e-9 relative (1e-12 absolute near 0): a measure equal to a
+    training value (quantised widths, counts) then falls on its training side on every machine,
+    whatever the last bits of its arithmetic."""
+    t = np.array(threshold, np.float64)
+    fin = np.isfinite(t)
+    t[fin] = t[fin] + 1e-9 * np.maximum(np.abs(t[fin]), 1e-3)
+    return t
+
+
+def model_json(model: BoostedTrees, training: dict[str, Any]) -> str:
+    """The text of a model file (:func:`load_model`): the trees, one per line, and ``training``
+    (tool, settings, data seeds)."""
+    import json
+
+    d = model.to_dict()
+    d["threshold"] = [[v if np.isfinite(v) else None for v in row] for row in model.threshold.tolist()]
+    head = {"format": "pointloc.people.boosted-trees/1", "training": training,
+            **{k: d[k] for k in ("inputs", "base", "depth", "threshold_p")}}
+    parts = ["  " + json.dumps({k: v}, indent=2)[1:-1].strip().replace("\n", "\n  ") for k, v in head.items()]
+    for k in ("feature", "threshold", "leaf"):
+        rows = ",\n    ".join(json.dumps(r, separators=(",", ":")) for r in d[k])
+        parts.append(f'  "{k}": [\n    {rows}\n  ]')
+    return "{\n" + ",\n".join(parts) + "\n}\n"
 
 
 def _apply(X: NDArray[np.float64], feat: NDArray[np.int64], thr: NDArray[np.float64], depth: int) -> NDArray[np.int64]:
@@ -225,7 +321,7 @@ def fit_boosted_trees(
                 if not np.isfinite(gain[j, b]) or gain[j, b] <= 1e-12:
                     continue
                 feat[t, nid] = j
-                thr[t, nid] = edges[j][b]
+                thr[t, nid] = robust_thresholds(edges[j][b])
                 sel = np.flatnonzero(node == nid)
                 node[sel] = 2 * nid + 1 + (X[sel, j] > edges[j][b])
             stay = (node >= 2 ** lev - 1) & (node < 2 ** (lev + 1) - 1)

@@ -34,7 +34,7 @@ Steps 1 to 5 and the bookkeeping of step 6 run as numba kernels
 (:mod:`pointloc.humans.kernels`: one pass over the pixels, one over the kept points, a dense
 key table, segment union-find, counting sorts) with preallocated buffers per grid; they give
 exactly what the numpy stages of :mod:`pointloc.humans.fastgrid` give (``FloorGrid(...,
-kernels=False)`` runs those, and ``tests/test_humans_speed.py`` compares the two).
+backend="numpy")`` runs those, and ``tests/people/test_grid_chain_stages.py`` compares the two).
 
 Notebook: ``notebooks/06-human-detection.ipynb``.
 """
@@ -48,6 +48,7 @@ from numpy.typing import NDArray
 
 from . import kernels as _K
 from .fastgrid import band_pixels, floor_points, stable_order, voxelize, wall_points
+from .config import PeopleConfig
 from .stages import Plane, floor_basis, grid_clusters, head_split_groups
 
 __all__ = ["GridParams", "FloorGrid"]
@@ -59,7 +60,8 @@ _TABLE_MAX = 1 << 22
 
 @dataclass(frozen=True)
 class GridParams:
-    """Parameters of the floor-grid chain that the report's chain does not have (ours).
+    """Parameters of the floor-grid chain that the report's chain does not have (ours): a flat
+    view of a :class:`~pointloc.humans.config.PeopleConfig` (:func:`grid_of`).
 
     Attributes
     ----------
@@ -105,15 +107,25 @@ class GridParams:
         person. 0: plain 26-connectivity (the report's).
     """
 
-    pixel_step: int = 1
-    wall_height_m: float = 2.4
-    min_person_voxels: int = 30
-    wall_mid_m: float | None = 2.05
-    drop_above_head: bool = True
-    join_fragments: bool = True
-    edge_ratio: float = 0.09
-    surface_offset_m: float = 0.064
-    bridge_voxels: int = 8
+    pixel_step: int
+    wall_height_m: float
+    min_person_voxels: int
+    wall_mid_m: float | None
+    drop_above_head: bool
+    join_fragments: bool
+    edge_ratio: float
+    surface_offset_m: float
+    bridge_voxels: int
+
+
+def grid_of(config: PeopleConfig) -> GridParams:
+    """The floor grid's parameters of a config."""
+    g = config.grid
+    return GridParams(pixel_step=config.voxel.pixel_step, wall_height_m=g.wall_height_m,
+                      min_person_voxels=g.min_person_voxels, wall_mid_m=g.wall_mid_m,
+                      drop_above_head=g.drop_above_head, join_fragments=g.join_fragments,
+                      edge_ratio=config.cutoff.edge_ratio, surface_offset_m=g.surface_offset_m,
+                      bridge_voxels=g.bridge_voxels)
 
 
 class FloorGrid:
@@ -131,13 +143,14 @@ class FloorGrid:
         The chain's parameters (cut-off, voxel edge, height band, head limits, sub-cluster
         width).
     grid : GridParams
-    kernels : bool
-        Run the per-frame stages as numba kernels (:mod:`pointloc.humans.kernels`; the same
-        results as the numpy stages, which run when False).
+    backend : {"numba", "numpy"}
+        Run the per-frame stages as numba kernels (:mod:`pointloc.humans.kernels`) or as their
+        numpy references (:mod:`pointloc.humans.fastgrid`).
     """
 
     def __init__(self, shape: tuple[int, int], intrinsics: tuple[float, float, float, float], floor: Plane,
-                 params: Any, grid: GridParams = GridParams(), kernels: bool = True) -> None:
+                 params: Any, grid: GridParams | None = None, backend: str = "numba") -> None:
+        grid = grid if grid is not None else grid_of(PeopleConfig())
         h, w = shape
         fx, fy, cx, cy = intrinsics
         s = int(grid.pixel_step)
@@ -175,10 +188,9 @@ class FloorGrid:
         self.ncell = self.nx * self.ny
         self._table: NDArray[np.int32] | None = None  # key -> voxel scratch table (voxelize)
         self.key_dtype = np.int32 if self.ncell * self.nh < 2**31 else np.int64
-        #: Run the stages as the numba kernels of :mod:`pointloc.humans.kernels` (the same
-        #: results as the numpy stages of :mod:`pointloc.humans.fastgrid`, which run when this
-        #: is False or the grid is too large for a dense key table).
-        self.kernels = bool(kernels) and self.ncell * self.nh <= _TABLE_MAX
+        #: The stages run as the numba kernels (``backend="numba"`` and a grid small enough
+        #: for a dense key table), else as the numpy stages of :mod:`pointloc.humans.fastgrid`.
+        self.kernels = backend == "numba" and self.ncell * self.nh <= _TABLE_MAX
         self._ktable: NDArray[np.int32] | None = None
         self._buf: dict[str, NDArray[Any]] = {}
         if self.kernels:
@@ -272,6 +284,85 @@ class FloorGrid:
         t1 = clock(); laps["voxel"] = t1 - t
         return uniq, f, b["wall"], t1
 
+    def _split_heads(self, f: NDArray[np.float32], labels: NDArray[np.int64],
+                     ncl: int) -> list[tuple[NDArray[np.float32], NDArray[np.float64]]]:
+        """Step 6: the head sub-clusters of the clusters ``labels`` of the floor-frame voxels
+        ``f`` (N, 3): (camera-frame points (M, 3) float32, head (3,)) per head share."""
+        p = self.params
+        cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]] = []
+        # the voxels of each cluster, cluster by cluster; only clusters reaching the head
+        # band (their highest voxel centroid) can hold a head
+        if self.kernels:
+            mem, gstart, sizes = _K.cluster_members(labels, ncl, np.ascontiguousarray(f[:, 2]),
+                                                    np.float32(p.head_min_m))
+            okc = sizes
+        else:
+            member = np.flatnonzero(labels >= 0)
+            member = member[stable_order(labels[member])]
+            bounds = np.searchsorted(labels[member], np.arange(ncl + 1))
+            if ncl:
+                top = np.maximum.reduceat(f[:, 2].take(member), bounds[:-1])
+                ok_cluster = top >= np.float32(p.head_min_m)
+                okc = np.flatnonzero(ok_cluster)
+            else:
+                okc = np.zeros(0, np.int64)
+            if okc.size:
+                sizes = bounds[okc + 1] - bounds[okc]
+                gstart = np.zeros(okc.size, np.int64)
+                np.cumsum(sizes[:-1], out=gstart[1:])
+                mem = member[np.repeat(ok_cluster, np.diff(bounds))]
+        if okc.size:
+            if self.kernels:
+                # f.take(mem).astype(float64) and its columns in one gather, then
+                # stages.head_split_groups(backend="numba") on them
+                fc64, u64, v64, h64 = _K.gather_members(f, mem)
+                r = int(np.ceil((p.subcluster_width_m / 2 if p.head_peak_m is None else p.head_peak_m)
+                                / p.voxel_m))
+                sub, heads, hgroup = _K.head_split_groups(u64, v64, h64, np.ascontiguousarray(gstart, np.int64),
+                                                          float(p.head_min_m), float(p.head_max_m),
+                                                          float(p.subcluster_width_m), float(p.person_radius_m),
+                                                          float(p.voxel_m), r)
+            else:
+                fc64 = f.take(mem, axis=0).astype(np.float64)
+                sub, heads, hgroup = head_split_groups(fc64[:, :2], fc64[:, 2], gstart, p.head_min_m,
+                                                       p.head_max_m, p.subcluster_width_m, p.person_radius_m,
+                                                       p.voxel_m, peak_m=p.head_peak_m)
+            if heads.size:
+                fc64[:, 2] -= float(self.d)
+                cp = fc64 @ self.B  # floor frame -> camera frame
+                # each head's share: the voxels of its group with its label, in voxel order
+                nk = int(sub.max()) + 2
+                if self.kernels:
+                    order, end_at = _K.share_order(sub.astype(np.int64, copy=False), sizes, nk)
+                    keep_h, nvox, idx = _K.share_segments(order, end_at, hgroup, nk,
+                                                          int(self.grid.min_person_voxels))
+                    if keep_h.size:
+                        allp = cp.take(idx, axis=0).astype(np.float32)
+                        o = 0
+                        for j, nv in zip(keep_h.tolist(), nvox.tolist()):
+                            cands.append((allp[o:o + nv], cp[heads[j]]))
+                            o += nv
+                else:
+                    share = np.repeat(np.arange(okc.size), sizes) * nk + (sub + 1)
+                    order = stable_order(share)
+                    end_at = np.cumsum(np.bincount(share, minlength=okc.size * nk))
+                    first = np.concatenate((np.zeros(1, np.int64), np.flatnonzero(np.diff(hgroup)) + 1))
+                    rank = np.arange(heads.size) - np.repeat(first, np.diff(np.append(first, heads.size)))
+                    segs = []
+                    for j, (hg, rk) in enumerate(zip(hgroup.tolist(), rank.tolist())):
+                        sk = hg * nk + rk + 1
+                        a, b = int(end_at[sk - 1]), int(end_at[sk])
+                        if b - a >= self.grid.min_person_voxels:
+                            segs.append((j, a, b))
+                    if segs:
+                        # all shares in one take (each share is a contiguous slice of it)
+                        allp = cp.take(np.concatenate([order[a:b] for _, a, b in segs]), axis=0).astype(np.float32)
+                        o = 0
+                        for j, a, b in segs:
+                            cands.append((allp[o:o + b - a], cp[heads[j]]))
+                            o += b - a
+        return cands
+
     def candidates(self, depth: NDArray[np.float32], keep_debug: bool = False, now: Any = None) -> tuple[
             list[tuple[NDArray[np.float32], NDArray[np.float64]]], int, dict[str, Any], dict[str, float]]:
         """People candidates of one frame.
@@ -356,77 +447,7 @@ class FloorGrid:
         cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]] = []
         debug: dict[str, Any] = {}
         if ncl or keep_debug:
-            # the voxels of each cluster, cluster by cluster; only clusters reaching the head
-            # band (their highest voxel centroid) can hold a head
-            if self.kernels:
-                mem, gstart, sizes = _K.cluster_members(labels, ncl, np.ascontiguousarray(f[:, 2]),
-                                                        np.float32(p.head_min_m))
-                okc = sizes
-            else:
-                member = np.flatnonzero(labels >= 0)
-                member = member[stable_order(labels[member])]
-                bounds = np.searchsorted(labels[member], np.arange(ncl + 1))
-                if ncl:
-                    top = np.maximum.reduceat(f[:, 2].take(member), bounds[:-1])
-                    ok_cluster = top >= np.float32(p.head_min_m)
-                    okc = np.flatnonzero(ok_cluster)
-                else:
-                    okc = np.zeros(0, np.int64)
-                if okc.size:
-                    sizes = bounds[okc + 1] - bounds[okc]
-                    gstart = np.zeros(okc.size, np.int64)
-                    np.cumsum(sizes[:-1], out=gstart[1:])
-                    mem = member[np.repeat(ok_cluster, np.diff(bounds))]
-            if okc.size:
-                if self.kernels:
-                    # f.take(mem).astype(float64) and its columns in one gather, then
-                    # stages.head_split_groups(kernels=True) on them
-                    fc64, u64, v64, h64 = _K.gather_members(f, mem)
-                    r = int(np.ceil((p.subcluster_width_m / 2 if p.head_peak_m is None else p.head_peak_m)
-                                    / p.voxel_m))
-                    sub, heads, hgroup = _K.head_split_groups(u64, v64, h64, np.ascontiguousarray(gstart, np.int64),
-                                                              float(p.head_min_m), float(p.head_max_m),
-                                                              float(p.subcluster_width_m), float(p.person_radius_m),
-                                                              float(p.voxel_m), r)
-                else:
-                    fc64 = f.take(mem, axis=0).astype(np.float64)
-                    sub, heads, hgroup = head_split_groups(fc64[:, :2], fc64[:, 2], gstart, p.head_min_m,
-                                                           p.head_max_m, p.subcluster_width_m, p.person_radius_m,
-                                                           p.voxel_m, peak_m=p.head_peak_m, kernels=False)
-                if heads.size:
-                    fc64[:, 2] -= float(self.d)
-                    cp = fc64 @ self.B  # floor frame -> camera frame
-                    # each head's share: the voxels of its group with its label, in voxel order
-                    nk = int(sub.max()) + 2
-                    if self.kernels:
-                        order, end_at = _K.share_order(sub.astype(np.int64, copy=False), sizes, nk)
-                        keep_h, nvox, idx = _K.share_segments(order, end_at, hgroup, nk,
-                                                              int(self.grid.min_person_voxels))
-                        if keep_h.size:
-                            allp = cp.take(idx, axis=0).astype(np.float32)
-                            o = 0
-                            for j, nv in zip(keep_h.tolist(), nvox.tolist()):
-                                cands.append((allp[o:o + nv], cp[heads[j]]))
-                                o += nv
-                    else:
-                        share = np.repeat(np.arange(okc.size), sizes) * nk + (sub + 1)
-                        order = stable_order(share)
-                        end_at = np.cumsum(np.bincount(share, minlength=okc.size * nk))
-                        first = np.concatenate((np.zeros(1, np.int64), np.flatnonzero(np.diff(hgroup)) + 1))
-                        rank = np.arange(heads.size) - np.repeat(first, np.diff(np.append(first, heads.size)))
-                        segs = []
-                        for j, (hg, rk) in enumerate(zip(hgroup.tolist(), rank.tolist())):
-                            sk = hg * nk + rk + 1
-                            a, b = int(end_at[sk - 1]), int(end_at[sk])
-                            if b - a >= self.grid.min_person_voxels:
-                                segs.append((j, a, b))
-                        if segs:
-                            # all shares in one take (each share is a contiguous slice of it)
-                            allp = cp.take(np.concatenate([order[a:b] for _, a, b in segs]), axis=0).astype(np.float32)
-                            o = 0
-                            for j, a, b in segs:
-                                cands.append((allp[o:o + b - a], cp[heads[j]]))
-                                o += b - a
+            cands = self._split_heads(f, labels, ncl)
             if keep_debug:
                 fd = f.astype(np.float64)
                 fd[:, 2] -= float(self.d)
