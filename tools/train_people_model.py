@@ -47,11 +47,11 @@ def candidates_of(depth: Any, intrinsics: Any, truth: dict[str, Any]) -> tuple[l
 
     ``depth`` is the (H, W) float32 frame in metres, ``intrinsics`` its DepthIntrinsics.
     """
-    from pointloc.humans import PeopleDetector
+    from pointloc.humans import PeopleConfig, PeopleDetector
     from pointloc.humans.evaluate import label_candidates
 
     # the measures do not depend on the classifier: the rules will do while collecting them
-    det = PeopleDetector(intrinsics, classifier="rules")
+    det = PeopleDetector(intrinsics, PeopleConfig().replace(classifier={"kind": "rules"}))
     r = det.detect(depth)
     cands = r.people + r.rejected
     lab, exp = label_candidates(cands, truth)
