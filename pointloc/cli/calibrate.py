@@ -4,12 +4,21 @@
 
     pointloc calibrate chessboard --left 'left*.jpg' --right 'right*.jpg' --pattern 9x6 \\
         --square 0.025 --out rig.json [--fix-aspect-ratio] [--json]
+    pointloc calibrate chessboard --live --left SRC --right SRC --pattern 9x6 --square 0.025 \\
+        --out rig.json [--poses 12] [--min-move 0.05]
     pointloc calibrate cube --left L.png --right R.png [--points FILE] --out rig.json \\
         [--distortion none|k1|k1k2] [--json]
 
 The rig file is :func:`pointloc.camera.save_rig`'s format (loads back with
 :func:`pointloc.camera.load_rig`) with ``rms``, ``left``/``right`` (``K``, ``dist``, ...),
 ``R``, ``T`` and ``baseline_m``; ``--json`` prints the same object on stdout.
+
+``chessboard --live``: ``--left``/``--right`` are sources (camera index, video file or
+image-sequence pattern) read as timestamp-paired pairs; a pair is kept when the board is found in
+both images in a new pose (its four outer corners moved on average more than ``--min-move`` of
+the image diagonal from every kept view), until ``--poses`` views are kept, then the pair is
+calibrated from them (:func:`pointloc.live.collect_chessboard_views`). At the end of the streams
+or on Ctrl-C it calibrates from the views kept so far (at least 3).
 """
 from __future__ import annotations
 
@@ -45,6 +54,14 @@ def register(sub: Any) -> None:
                     help="fx = fy (CALIB_FIX_ASPECT_RATIO, as OpenCV's published intrinsics)")
     pc.add_argument("--out", type=Path, required=True, help="rig JSON file to write")
     pc.add_argument("--json", action="store_true", help="print the calibration as JSON")
+    pc.add_argument("--live", action="store_true",
+                    help="--left/--right are live sources (camera index, video file or image-sequence "
+                    "pattern): grab views until the board has been seen in --poses poses")
+    pc.add_argument("--poses", type=int, default=12, metavar="N",
+                    help="with --live: distinct board poses to collect (default 12)")
+    pc.add_argument("--min-move", type=float, default=0.05, metavar="F",
+                    help="with --live: a new pose moves the board's outer corners by this fraction of "
+                    "the image diagonal on average (default 0.05)")
     pc.set_defaults(func=_chessboard)
 
     pk = csub.add_parser("cube", help="DLT calibration from one stereo view of a Rubik's cube",
@@ -104,13 +121,37 @@ def _report(calib: Any, args: argparse.Namespace) -> int:
 def _chessboard(args: argparse.Namespace) -> int:
     from ..calibration import calibrate_chessboard_stereo
 
+    if not args.square > 0:
+        raise InputError(f"--square must be positive, got {args.square}")
+    if args.live:
+        return _chessboard_live(args)
     left = _expand(args.left, "left")
     right = _expand(args.right, "right")
     if len(left) != len(right):
         raise InputError(f"--left gives {len(left)} images but --right gives {len(right)}")
-    if not args.square > 0:
-        raise InputError(f"--square must be positive, got {args.square}")
     calib = calibrate_chessboard_stereo(left, right, args.pattern, args.square,
+                                        fix_aspect_ratio=args.fix_aspect_ratio)
+    return _report(calib, args)
+
+
+def _chessboard_live(args: argparse.Namespace) -> int:
+    import sys
+
+    from ..calibration import calibrate_chessboard_stereo
+    from ..live import StereoCapture, collect_chessboard_views, stop_on_interrupt
+
+    if len(args.left) != 1 or len(args.right) != 1:
+        raise InputError("with --live, --left and --right take one source each")
+    if args.poses < 3:
+        raise InputError(f"--poses must be at least 3, got {args.poses}")
+    if not 0 <= args.min_move < 1:
+        raise InputError(f"--min-move must be a fraction in [0, 1), got {args.min_move}")
+    if not args.out.parent.is_dir():
+        raise DataFileError(args.out.parent, "folder of --out does not exist")
+    with StereoCapture(args.left[0], args.right[0]) as cap, stop_on_interrupt() as stop:
+        lefts, rights, seen = collect_chessboard_views(cap, args.pattern, args.poses, args.min_move, stop=stop)
+    print(f"chessboard seen in {len(lefts)} distinct pose(s) of {seen} pair(s)", file=sys.stderr)
+    calib = calibrate_chessboard_stereo(lefts, rights, args.pattern, args.square,
                                         fix_aspect_ratio=args.fix_aspect_ratio)
     return _report(calib, args)
 

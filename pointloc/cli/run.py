@@ -1,4 +1,11 @@
-"""``pointloc run``: the whole mission for one stereo pair: locate, plan, drive."""
+"""``pointloc run``: the whole mission for one stereo pair: locate, plan, drive.
+
+``--live`` (:mod:`pointloc.live`): ``--left``/``--right`` are sources (camera index, video file
+or image-sequence pattern); every pair is located and printed as one JSON line, and each time a
+new target is confirmed (the same over ``--confirm`` pairs) the mission is run on that pair and
+its result added to the line as ``mission``; ``--out`` writes an overlay video; Ctrl-C ends
+after the current pair with everything so far saved.
+"""
 from __future__ import annotations
 
 import argparse
@@ -7,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ._args import parse_numbers
+from .locate import add_live_arguments, run_live_command
 
 
 def register(sub: Any) -> None:
@@ -17,8 +25,9 @@ def register(sub: Any) -> None:
         "and drive it on the simulator or an NXT brick. The floor plane under the rig (camera "
         "height and tilt, measured at set-up) comes from --floor or from a 'floor' entry of the "
         "rig file.")
-    p.add_argument("--left", required=True, type=Path, help="left image")
-    p.add_argument("--right", required=True, type=Path, help="right image")
+    p.add_argument("--left", required=True, type=Path,
+                   help="left image (with --live: camera index, video file or image-sequence pattern)")
+    p.add_argument("--right", required=True, type=Path, help="right image (with --live: as --left)")
     p.add_argument("--rig", required=True, type=Path, help="rig JSON (pointloc calibrate)")
     p.add_argument("--floor", metavar="A,B,C,D",
                    help="floor plane in the left camera frame, metres, normal up (--floor=-0.0,-0.99,... "
@@ -28,6 +37,7 @@ def register(sub: Any) -> None:
     p.add_argument("--straight", action="store_true", help="the report's straight drive instead of a planned course")
     p.add_argument("--seed", type=int, default=0, help="simulator seed (default 0)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
+    add_live_arguments(p)
     p.set_defaults(func=_run)
 
 
@@ -37,10 +47,24 @@ def _run(args: argparse.Namespace) -> int:
     from ..mission import run_mission
     from ..robot import NxtRobot, load_floor
 
-    left, right = read_image(args.left), read_image(args.right)
-    rig = load_rig(args.rig)
     # the floor under the rig: --floor, else the rig file's 'floor' entry
     floor = parse_numbers(args.floor, "--floor", (4,)) if args.floor else load_floor(args.rig).plane_up
+    if args.live:
+        def mission(pair: Any, rig: Any) -> Any:
+            if args.robot == "nxt":
+                with NxtRobot.connect() as robot:
+                    return run_mission(pair.left, pair.right, rig, floor, robot=robot, standoff_m=args.standoff,
+                                       straight=args.straight, seed=args.seed)
+            return run_mission(pair.left, pair.right, rig, floor, standoff_m=args.standoff,
+                               straight=args.straight, seed=args.seed)
+
+        return run_live_command(args, mission=mission)
+    if args.out is not None:
+        from ..errors import InputError
+
+        raise InputError("--out (an overlay video) needs --live")
+    left, right = read_image(args.left), read_image(args.right)
+    rig = load_rig(args.rig)
     if args.robot == "nxt":
         with NxtRobot.connect() as robot:
             res = run_mission(left, right, rig, floor, robot=robot, standoff_m=args.standoff,

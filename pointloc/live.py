@@ -1,0 +1,537 @@
+"""Live stereo (pipeline layer): two captures paired by timestamp, every pair located, a target
+confirmed over a few frames, an overlay video, and chessboard views collected for calibration.
+
+Used by ``pointloc locate --live``, ``pointloc run --live`` and ``pointloc calibrate chessboard
+--live`` (the CLI only parses arguments). A source ``SRC`` is what ``cv2.VideoCapture`` opens: a
+camera index (``0``), a video file (``left.avi``) or an image-sequence pattern
+(``left_%04d.png``).
+
+Capture and pairing (:class:`StereoCapture`)
+    Both captures are ``grab()``-bed first and only then ``retrieve()``-d (decoded), so the two
+    exposures are as close in time as the devices allow. Each grabbed frame carries a
+    timestamp: the backend's ``CAP_PROP_POS_MSEC`` (a file's presentation time; a V4L2
+    camera's buffer time, monotonic clock), or for a camera whose backend gives none the host's
+    monotonic clock at ``grab()``. Two frames are a pair when their timestamps differ by at most
+    ``max_skew_ms`` (default half the frame period of the faster stream); otherwise the older
+    frame is dropped and its side grabbed again, until they agree or a stream ends.
+
+Confirmation (:class:`TargetConfirmer`)
+    A target is *confirmed* when the last ``n_frames`` pairs (default :data:`CONFIRM_FRAMES` = 5,
+    a quarter of a second at 20 pairs a second) all located a target with the same label and
+    positions within ``tolerance_m`` (default 5 cm) of their median. A pair without a target
+    breaks the run.
+
+Chessboard views (:func:`collect_chessboard_views`)
+    A pair is kept when the board is found in both images and its pose is new: the four outer
+    corners of the left view lie on average more than ``min_move`` (default 5 %) of the image
+    diagonal from those of every view kept so far. Collection stops at ``n_poses`` views
+    (default 12) or at the end of the streams.
+
+Ctrl-C (:func:`stop_on_interrupt`) ends the loop after the current pair: the JSON lines written
+so far are whole and the overlay video is finalised and moved into place.
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import signal
+import sys
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from .camera import StereoRig
+from .errors import DataFileError, DegenerateError, InputError
+
+__all__ = ["CONFIRM_FRAMES", "FramePair", "StereoCapture", "TargetConfirmer", "OverlayWriter",
+           "LiveSummary", "stop_on_interrupt", "run_live", "collect_chessboard_views",
+           "draw_overlay"]
+
+#: Pairs a target must stay the same over to be confirmed (:class:`TargetConfirmer`).
+CONFIRM_FRAMES = 5
+_DEFAULT_FPS = 30.0
+
+
+def _open(spec: str, side: str) -> tuple[cv2.VideoCapture, bool]:
+    """A ``cv2.VideoCapture`` of a camera index, a video file or an image-sequence pattern;
+    also whether it is a camera."""
+    spec = str(spec)
+    is_camera = spec.isdigit()
+    if is_camera:
+        cap = cv2.VideoCapture(int(spec))
+    else:
+        if "%" not in spec and not Path(spec).is_file():
+            raise DataFileError(spec, f"no such {side} video file (SRC is a camera index, a video "
+                                      "file or an image-sequence pattern like left_%04d.png)")
+        cap = cv2.VideoCapture(spec)
+    if not cap.isOpened():
+        what = f"camera {spec}" if is_camera else spec
+        raise DataFileError(what, f"cannot open the {side} source")
+    return cap, is_camera
+
+
+def _fps(cap: cv2.VideoCapture) -> float:
+    f = float(cap.get(cv2.CAP_PROP_FPS))
+    return f if math.isfinite(f) and 1.0 <= f <= 1000.0 else _DEFAULT_FPS
+
+
+@dataclass
+class FramePair:
+    """One simultaneous stereo pair.
+
+    Attributes
+    ----------
+    index : int
+        Pair number from 0.
+    t_left_ms, t_right_ms : float
+        The two frames' timestamps, milliseconds.
+    left, right : (H, W, 3) uint8 RGB
+    """
+
+    index: int
+    t_left_ms: float
+    t_right_ms: float
+    left: NDArray[np.uint8]
+    right: NDArray[np.uint8]
+
+
+class StereoCapture:
+    """Two ``cv2.VideoCapture`` sources read as timestamp-paired stereo pairs.
+
+    Parameters
+    ----------
+    left, right : str
+        Camera index, video file or image-sequence pattern.
+    max_skew_ms : float, optional
+        Largest timestamp difference of a pair (default half the frame period of the faster
+        stream).
+
+    Raises
+    ------
+    pointloc.errors.DataFileError
+        A source does not exist or cannot be opened.
+    """
+
+    def __init__(self, left: str, right: str, max_skew_ms: float | None = None) -> None:
+        self._caps: list[cv2.VideoCapture] = []
+        cl, self._cam_l = _open(left, "left")
+        self._caps.append(cl)
+        try:
+            cr, self._cam_r = _open(right, "right")
+        except Exception:
+            cl.release()
+            raise
+        self._caps.append(cr)
+        self.fps = max(_fps(cl), _fps(cr))
+        if max_skew_ms is not None and not max_skew_ms >= 0:
+            raise InputError(f"max_skew_ms must be >= 0, got {max_skew_ms}")
+        self.max_skew_ms = 0.5e3 / self.fps if max_skew_ms is None else float(max_skew_ms)
+        self.dropped = [0, 0]
+        self._count = 0
+
+    def _grab(self, side: int) -> float | None:
+        cap = self._caps[side]
+        if not cap.grab():
+            return None
+        host = time.monotonic() * 1e3
+        t = float(cap.get(cv2.CAP_PROP_POS_MSEC))
+        camera = self._cam_l if side == 0 else self._cam_r
+        if camera and not t > 0:
+            return host
+        return t
+
+    def read(self) -> FramePair | None:
+        """The next pair, or None at the end of either stream."""
+        tl, tr = self._grab(0), self._grab(1)
+        while tl is not None and tr is not None and abs(tl - tr) > self.max_skew_ms:
+            if tl < tr:  # the left frame is older: drop it
+                self.dropped[0] += 1
+                tl = self._grab(0)
+            else:
+                self.dropped[1] += 1
+                tr = self._grab(1)
+        if tl is None or tr is None:
+            return None
+        ims = []
+        for cap in self._caps:
+            ok, bgr = cap.retrieve()
+            if not ok or bgr is None:
+                return None
+            ims.append(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB))
+        pair = FramePair(self._count, tl, tr, ims[0], ims[1])
+        self._count += 1
+        return pair
+
+    def __iter__(self) -> Iterator[FramePair]:
+        while (p := self.read()) is not None:
+            yield p
+
+    def release(self) -> None:
+        for c in self._caps:
+            c.release()
+
+    def __enter__(self) -> StereoCapture:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.release()
+
+
+class TargetConfirmer:
+    """Confirms a target that stays the same over ``n_frames`` consecutive pairs.
+
+    Parameters
+    ----------
+    n_frames : int
+        Pairs in a row (default :data:`CONFIRM_FRAMES`).
+    tolerance_m : float
+        Largest distance of a pair's target position from the run's median, metres.
+    """
+
+    def __init__(self, n_frames: int = CONFIRM_FRAMES, tolerance_m: float = 0.05) -> None:
+        if n_frames < 1:
+            raise InputError(f"confirmation needs at least 1 frame, got {n_frames}")
+        if not tolerance_m > 0:
+            raise InputError(f"confirmation tolerance must be positive, got {tolerance_m}")
+        self.n_frames, self.tolerance_m = int(n_frames), float(tolerance_m)
+        self._run: deque[tuple[str, NDArray[np.float64]]] = deque(maxlen=self.n_frames)
+
+    def update(self, target: dict[str, Any] | None) -> dict[str, Any] | None:
+        """Add one pair's target (:attr:`pointloc.pipeline.LocateResult.target` or None).
+
+        Returns
+        -------
+        dict or None
+            ``label``, ``position_m`` (the median of the run, metres) and ``frames`` when the
+            last ``n_frames`` targets agree; None otherwise.
+        """
+        pos = None if target is None else target.get("position_m")
+        if pos is None:
+            self._run.clear()
+            return None
+        p = np.asarray(pos, dtype=np.float64)
+        label = str(target.get("label"))
+        if self._run and self._run[-1][0] != label:
+            self._run.clear()
+        self._run.append((label, p))
+        if len(self._run) < self.n_frames:
+            return None
+        P = np.array([q for _, q in self._run])
+        med = np.median(P, axis=0)
+        if np.max(np.linalg.norm(P - med, axis=1)) > self.tolerance_m:
+            return None
+        return {"label": label, "position_m": [round(float(v), 4) for v in med],
+                "frames": self.n_frames}
+
+
+def _same_target(a: dict[str, Any] | None, b: dict[str, Any] | None, tol: float) -> bool:
+    if a is None or b is None:
+        return a is b
+    d = np.linalg.norm(np.subtract(a["position_m"], b["position_m"]))
+    return a["label"] == b["label"] and bool(d <= tol)
+
+
+class OverlayWriter:
+    """An overlay video written to a temporary file beside ``path`` and moved into place by
+    :meth:`close` (so an interrupted run leaves a finished, playable file).
+
+    Parameters
+    ----------
+    path : path
+        ``.avi`` (Motion JPEG) or ``.mp4`` (MPEG-4 part 2); its folder is made when missing.
+    fps : float
+        Frame rate written in the file.
+
+    Raises
+    ------
+    pointloc.errors.DataFileError
+        The folder cannot be made or written, or OpenCV cannot write the file.
+    """
+
+    _FOURCC = {".avi": "MJPG", ".mp4": "mp4v"}
+
+    def __init__(self, path: str | os.PathLike[str], fps: float) -> None:
+        self.path = Path(path)
+        suffix = self.path.suffix.lower()
+        if suffix not in self._FOURCC:
+            raise InputError(f"--out {self.path}: the video must end in .avi or .mp4")
+        folder = self.path.parent
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise DataFileError(folder, f"cannot make the overlay video's folder ({e.strerror})") from None
+        if not os.access(folder, os.W_OK):
+            raise DataFileError(folder, "folder of the overlay video is not writable")
+        self._tmp = folder / f".{self.path.stem}.part{suffix}"
+        self.fps = float(fps)
+        self._fourcc = cv2.VideoWriter_fourcc(*self._FOURCC[suffix])
+        self._writer: cv2.VideoWriter | None = None
+        self.frames = 0
+
+    def write(self, bgr: NDArray[np.uint8]) -> None:
+        """Append one BGR frame (the first fixes the size)."""
+        if self._writer is None:
+            h, w = bgr.shape[:2]
+            self._writer = cv2.VideoWriter(str(self._tmp), self._fourcc, self.fps, (w, h))
+            if not self._writer.isOpened():
+                raise DataFileError(self.path, "OpenCV cannot write this video")
+        self._writer.write(bgr)
+        self.frames += 1
+
+    def close(self) -> None:
+        """Finalise the file and move it into place (nothing is written without frames)."""
+        if self._writer is not None:
+            self._writer.release()
+            self._writer = None
+            os.replace(self._tmp, self.path)
+
+
+def draw_overlay(rgb: NDArray[np.uint8], result: Any, confirmed: dict[str, Any] | None = None,
+                 fps: float | None = None) -> NDArray[np.uint8]:
+    """The left frame with the located features drawn (BGR, for ``cv2.VideoWriter``).
+
+    Face box (blue), eye (cyan), fingertip (magenta), the line of sight from the eye through the
+    fingertip to the target, the target's box (yellow; green and ``CONFIRMED`` once confirmed),
+    the status and the frame rate.
+    """
+    img = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
+    if result.face is not None:
+        x, y, w, h = (int(v) for v in result.face)
+        cv2.rectangle(img, (x, y), (x + w, y + h), (255, 128, 0), 2)
+    pts = {}
+    for name, p, col in (("eye", result.eye, (255, 255, 0)), ("tip", result.fingertip, (255, 0, 255))):
+        if p is not None and np.all(np.isfinite(p)):
+            pts[name] = (int(round(p[0])), int(round(p[1])))
+            cv2.circle(img, pts[name], 4, col, -1)
+    t = result.target
+    good = confirmed is not None
+    if t is not None:
+        col = (0, 200, 0) if good else (0, 220, 255)
+        if "eye" in pts and t.get("pixel") is not None:
+            cv2.line(img, pts["eye"], (int(t["pixel"][0]), int(t["pixel"][1])), col, 1, cv2.LINE_AA)
+        if t.get("box") is not None:
+            x, y, w, h = (int(v) for v in t["box"])
+            cv2.rectangle(img, (x, y), (x + w, y + h), col, 3 if good else 2)
+            text = t.get("label", "")
+            if t.get("distance_m") is not None:
+                text += f" {t['distance_m']:.2f} m"
+            cv2.putText(img, text, (x, max(12, y - 6)), cv2.FONT_HERSHEY_SIMPLEX, 0.5, col, 1, cv2.LINE_AA)
+    status = result.status + (" CONFIRMED " + confirmed["label"] if good else "")
+    cv2.putText(img, status, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 2, cv2.LINE_AA)
+    if fps is not None:
+        cv2.putText(img, f"{fps:.1f} pairs/s", (8, img.shape[0] - 10), cv2.FONT_HERSHEY_SIMPLEX, 0.5,
+                    (255, 255, 255), 1, cv2.LINE_AA)
+    return img
+
+
+@contextlib.contextmanager
+def stop_on_interrupt() -> Iterator[threading.Event]:
+    """While active, Ctrl-C (SIGINT) sets the yielded event instead of raising, so a loop can end
+    after the current item; a second Ctrl-C interrupts at once."""
+    stop = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        if stop.is_set():
+            raise KeyboardInterrupt
+        stop.set()
+
+    old = signal.signal(signal.SIGINT, handler)
+    try:
+        yield stop
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+@dataclass
+class LiveSummary:
+    """What :func:`run_live` did: ``pairs`` located, ``seconds`` of wall time, ``fps`` (pairs a
+    second), ``dropped`` frames [left, right], ``confirmed`` targets (each new one once, with
+    its first ``pair``), ``missions`` run, and whether it was ``interrupted``."""
+
+    pairs: int = 0
+    seconds: float = 0.0
+    dropped: list[int] = field(default_factory=lambda: [0, 0])
+    confirmed: list[dict[str, Any]] = field(default_factory=list)
+    missions: int = 0
+    interrupted: bool = False
+
+    @property
+    def fps(self) -> float:
+        return self.pairs / self.seconds if self.seconds > 0 else 0.0
+
+
+def run_live(
+    capture: StereoCapture,
+    rig: StereoRig,
+    lines: IO[str] | None = None,
+    video: OverlayWriter | None = None,
+    confirm_frames: int = CONFIRM_FRAMES,
+    confirm_tolerance_m: float = 0.05,
+    mission: Callable[[FramePair], Any] | None = None,
+    stop: threading.Event | None = None,
+    max_pairs: int | None = None,
+    progress: bool = True,
+    **locate_kwargs: Any,
+) -> LiveSummary:
+    """Locate every pair of a stereo capture (:func:`pointloc.pipeline.locate`).
+
+    Parameters
+    ----------
+    capture : StereoCapture
+    rig : StereoRig
+        Calibration of the pair (its image size must be the frames').
+    lines : text stream, optional
+        Receives one JSON object a pair (flushed): ``pair``, ``t_left_ms``, ``t_right_ms``,
+        the :meth:`pointloc.pipeline.LocateResult.to_dict` keys, ``confirmed`` (see
+        :class:`TargetConfirmer`) and, when a mission ran on this pair, ``mission``.
+    video : OverlayWriter, optional
+        Receives :func:`draw_overlay` of every pair; closed (finalised) at the end.
+    confirm_frames, confirm_tolerance_m
+        :class:`TargetConfirmer` settings.
+    mission : callable, optional
+        Called with the pair each time a *new* target is confirmed (``pointloc run --live``:
+        plan and drive there); its result's ``to_dict()`` goes in that pair's line.
+    stop : threading.Event, optional
+        Checked before each pair (:func:`stop_on_interrupt`).
+    max_pairs : int, optional
+        Stop after this many pairs.
+    progress : bool
+        A tqdm bar with the rate on stderr.
+    **locate_kwargs
+        Passed to :func:`pointloc.pipeline.locate`.
+
+    Returns
+    -------
+    LiveSummary
+    """
+    from tqdm import tqdm
+
+    from .pipeline import locate
+
+    confirmer = TargetConfirmer(confirm_frames, confirm_tolerance_m)
+    summary = LiveSummary()
+    last: dict[str, Any] | None = None
+    bar = tqdm(unit="pair", file=sys.stderr, disable=not progress, desc="live")
+    t0 = time.perf_counter()
+    try:
+        while not (stop is not None and stop.is_set()):
+            if max_pairs is not None and summary.pairs >= max_pairs:
+                break
+            pair = capture.read()
+            if pair is None:
+                break
+            res = locate(pair.left, pair.right, rig, **locate_kwargs)
+            conf = confirmer.update(res.target)
+            d: dict[str, Any] = {"pair": pair.index, "t_left_ms": round(pair.t_left_ms, 3),
+                                 "t_right_ms": round(pair.t_right_ms, 3), **res.to_dict(),
+                                 "confirmed": conf}
+            if conf is not None and not _same_target(conf, last, confirm_tolerance_m):
+                summary.confirmed.append({**conf, "pair": pair.index})
+                if mission is not None:
+                    d["mission"] = mission(pair).to_dict()
+                    summary.missions += 1
+            if conf is not None:
+                last = conf
+            summary.pairs += 1
+            elapsed = time.perf_counter() - t0
+            if video is not None:
+                video.write(draw_overlay(pair.left, res, conf, summary.pairs / elapsed))
+            if lines is not None:
+                lines.write(json.dumps(d) + "\n")
+                lines.flush()
+            bar.update(1)
+    finally:
+        summary.seconds = time.perf_counter() - t0
+        summary.dropped = list(capture.dropped)
+        summary.interrupted = stop is not None and stop.is_set()
+        bar.close()
+        if video is not None:
+            video.close()
+    return summary
+
+
+def _outer_corners(corners: NDArray[np.float64], pattern: tuple[int, int]) -> NDArray[np.float64]:
+    cols, rows = pattern
+    g = corners.reshape(rows, cols, 2)
+    return np.array([g[0, 0], g[0, -1], g[-1, -1], g[-1, 0]])
+
+
+def collect_chessboard_views(
+    capture: StereoCapture,
+    pattern: tuple[int, int] | str = (9, 6),
+    n_poses: int = 12,
+    min_move: float = 0.05,
+    stop: threading.Event | None = None,
+    progress: bool = True,
+) -> tuple[list[NDArray[np.uint8]], list[NDArray[np.uint8]], int]:
+    """Pairs showing a chessboard in ``n_poses`` distinct poses (rule in the module docstring).
+
+    Parameters
+    ----------
+    capture : StereoCapture
+    pattern : (int, int) or "9x6"
+        Inner corners (columns, rows).
+    n_poses : int
+        Views to collect.
+    min_move : float
+        Mean displacement of the board's four outer corners (left image) from every kept view,
+        as a fraction of the image diagonal, for a view to count as a new pose.
+    stop : threading.Event, optional
+        Checked before each pair.
+    progress : bool
+        A tqdm bar of the views kept, on stderr.
+
+    Returns
+    -------
+    left, right : lists of (H, W, 3) uint8 RGB
+        The kept pairs.
+    seen : int
+        Pairs looked at.
+    """
+    from tqdm import tqdm
+
+    from .calibration import _parse_pattern, find_chessboard_corners
+
+    pat = _parse_pattern(pattern)
+    if n_poses < 3:
+        raise InputError(f"a stereo calibration needs at least 3 poses, got {n_poses}")
+    kept: list[NDArray[np.float64]] = []
+    lefts: list[NDArray[np.uint8]] = []
+    rights: list[NDArray[np.uint8]] = []
+    seen = 0
+    with tqdm(total=n_poses, unit="pose", file=sys.stderr, disable=not progress, desc="chessboard") as bar:
+        while len(kept) < n_poses and not (stop is not None and stop.is_set()):
+            pair = capture.read()
+            if pair is None:
+                break
+            seen += 1
+            cl = find_chessboard_corners(pair.left, pat)
+            if cl is None:
+                continue
+            diag = math.hypot(*pair.left.shape[:2])
+            q = _outer_corners(cl, pat) / diag
+            if any(np.mean(np.linalg.norm(q - k, axis=1)) <= min_move for k in kept):
+                continue
+            if find_chessboard_corners(pair.right, pat) is None:
+                continue
+            kept.append(q)
+            lefts.append(pair.left)
+            rights.append(pair.right)
+            bar.update(1)
+    if len(lefts) < 3:
+        raise DegenerateError(f"the chessboard {pat[0]}x{pat[1]} was seen in {len(lefts)} distinct "
+                              f"pose(s) of {seen} pair(s); a calibration needs at least 3")
+    return lefts, rights, seen

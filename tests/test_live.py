@@ -1,0 +1,260 @@
+"""Live stereo (pointloc.live, ``locate/run --live``, ``calibrate chessboard --live``) on video
+files made by the studio: two pointing scenes rendered once each and exposed frame by frame with
+fresh sensor noise (the webcams' read and photon noise), written as Motion-JPEG AVI pairs; the
+bundled studio chessboard views for the live calibration."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from pointloc import datasets
+from pointloc.camera import save_rig
+from pointloc.cli import main
+from pointloc.errors import DataFileError, DegenerateError, InputError
+from pointloc.live import StereoCapture, TargetConfirmer, collect_chessboard_views
+
+REPO = Path(__file__).resolve().parent.parent
+#: Two studio pointing scenes (the pointing-30 rig, rig_seed 2009) and the frames each is held.
+SCENES = (3000, 3003)
+HOLD = 30
+
+
+def write_video(path: Path, frames: list[np.ndarray], fps: float = 20.0) -> None:
+    """RGB frames to a Motion-JPEG AVI (quality 95)."""
+    h, w = frames[0].shape[:2]
+    wr = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), fps, (w, h))
+    wr.set(cv2.VIDEOWRITER_PROP_QUALITY, 95)
+    for f in frames:
+        wr.write(cv2.cvtColor(f, cv2.COLOR_RGB2BGR))
+    wr.release()
+
+
+def studio_frames(seed: int, n: int) -> tuple[list[np.ndarray], list[np.ndarray], dict, object]:
+    """A pointing scene rendered once and exposed ``n`` times with new noise per frame."""
+    from pointloc.studio.scenes import pointing
+    from pointloc.studio.sensors import expose
+
+    ps = pointing.build_scene(seed, rig_seed=2009)
+    _, _, rl, rr = pointing.render_scene(ps, seed, noise_sigma=0.0, supersample=1)
+    rng = np.random.default_rng(seed)
+    lefts = [expose(rl.rgb, ps.rig.left, rng, 2.0, ps.exposure) for _ in range(n)]
+    rights = [expose(rr.rgb, ps.rig.right, rng, 2.0, ps.exposure * 0.97) for _ in range(n)]
+    return lefts, rights, ps.truth, ps.rig
+
+
+@pytest.fixture(scope="module")
+def pointing_videos(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    """left.avi / right.avi: scene 3000 for 30 frames, then scene 3003 for 30; the rig file."""
+    d = tmp_path_factory.mktemp("live")
+    L, R, truths = [], [], []
+    for seed in SCENES:
+        lf, rf, truth, rig = studio_frames(seed, HOLD)
+        L += lf
+        R += rf
+        truths.append(truth)
+    write_video(d / "left.avi", L)
+    write_video(d / "right.avi", R)
+    save_rig(d / "rig.json", rig)
+    # the rig file of `pointloc run` also holds the floor under the rig
+    rj = json.loads((d / "rig.json").read_text())
+    rj["floor"] = truths[0]["floor"]
+    (d / "rig.json").write_text(json.dumps(rj))
+    return {"dir": d, "truths": truths}
+
+
+def _lines(text: str) -> list[dict]:
+    return [json.loads(s) for s in text.splitlines() if s.strip()]
+
+
+def _check_confirmed(lines: list[dict], truths: list[dict]) -> None:
+    """Every confirmed target is the scene's true target (label, within 5 cm); each scene's
+    target is confirmed; none before the 5th pair of a scene."""
+    first = {}
+    for d in lines:
+        c = d["confirmed"]
+        if c is None:
+            continue
+        k = d["pair"] // HOLD
+        t = truths[k]
+        tgt = next(o for o in t["objects"] if o["id"] == t["target_id"])
+        assert c["label"].split()[0] == tgt["color_name"], (d["pair"], c)
+        assert np.linalg.norm(np.subtract(c["position_m"], t["target_position_m"])) < 0.05, (d["pair"], c)
+        first.setdefault(k, d["pair"] - k * HOLD)
+    assert sorted(first) == [0, 1]
+    assert min(first.values()) >= 4  # five pairs of the same target before confirming
+
+
+def test_locate_live_video_pair(pointing_videos: dict, capsys: pytest.CaptureFixture[str]) -> None:
+    d = pointing_videos["dir"]
+    out = d / "overlay" / "locate.avi"
+    rc = main(["locate", "--live", "--left", str(d / "left.avi"), "--right", str(d / "right.avi"),
+               "--rig", str(d / "rig.json"), "--out", str(out)])
+    cap = capsys.readouterr()
+    assert rc == 0
+    lines = _lines(cap.out)
+    assert [x["pair"] for x in lines] == list(range(2 * HOLD))
+    assert all(x["t_left_ms"] == x["t_right_ms"] for x in lines)  # same-rate files: same times
+    assert "pairs/s" in cap.err
+    _check_confirmed(lines, pointing_videos["truths"])
+    v = cv2.VideoCapture(str(out))
+    n = 0
+    while True:
+        ok, im = v.read()
+        if not ok:
+            break
+        assert im.shape == (480, 640, 3)
+        n += 1
+    assert n == 2 * HOLD
+    assert not list(out.parent.glob(".*part*"))  # the temporary file was moved into place
+
+
+def test_run_live_one_mission_per_new_target(pointing_videos: dict, capsys: pytest.CaptureFixture[str]) -> None:
+    d = pointing_videos["dir"]
+    rc = main(["run", "--live", "--left", str(d / "left.avi"), "--right", str(d / "right.avi"),
+               "--rig", str(d / "rig.json")])
+    assert rc == 0
+    lines = _lines(capsys.readouterr().out)
+    missions = [x for x in lines if "mission" in x]
+    assert len(missions) == 2  # one per scene, when its target is first confirmed
+    for m in missions:
+        assert m["confirmed"] is not None
+        assert m["mission"]["status"] == "ok"
+        # the course ends short of the confirmed target (the default stand-off is 25 cm)
+        assert m["mission"]["arrival_error_m"] < 0.1
+
+
+def test_locate_live_ctrl_c_saves_everything(pointing_videos: dict, tmp_path: Path) -> None:
+    """SIGINT about 2 s into a long run: exit 0, whole JSON lines, a playable video of as many
+    frames as lines."""
+    d = pointing_videos["dir"]
+    # a longer stream: the 60 frames four times over, as an image sequence of the left and right
+    for side in ("left", "right"):
+        v = cv2.VideoCapture(str(d / f"{side}.avi"))
+        frames = []
+        while (r := v.read())[0]:
+            frames.append(r[1])
+        for i, f in enumerate(frames * 4):
+            cv2.imwrite(str(tmp_path / f"{side}_{i:04d}.png"), f)
+    out, jl = tmp_path / "ov.avi", tmp_path / "pairs.jsonl"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    with open(jl, "w") as fh:
+        p = subprocess.Popen([sys.executable, "-m", "pointloc", "locate", "--live",
+                              "--left", str(tmp_path / "left_%04d.png"), "--right", str(tmp_path / "right_%04d.png"),
+                              "--rig", str(d / "rig.json"), "--out", str(out)],
+                             stdout=fh, stderr=subprocess.PIPE, env=env, text=True)
+        t0 = time.monotonic()
+        while jl.stat().st_size == 0 and p.poll() is None and time.monotonic() - t0 < 120:
+            time.sleep(0.05)
+        time.sleep(2.0)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=120)
+    assert p.returncode == 0, err
+    assert "interrupted" in err
+    lines = _lines(jl.read_text())
+    assert 0 < len(lines) < 240
+    assert [x["pair"] for x in lines] == list(range(len(lines)))
+    v = cv2.VideoCapture(str(out))
+    n = 0
+    while v.read()[0]:
+        n += 1
+    assert n == len(lines)
+
+
+def test_pairing_by_timestamp(tmp_path: Path) -> None:
+    """A 20 fps left stream against a 40 fps right one: every other right frame is dropped and
+    each pair holds the frames of the same instant (grey level = time in 50 ms steps)."""
+    def frames(n: int, step: int) -> list[np.ndarray]:
+        return [np.full((48, 64, 3), (10 * (i // step)) % 250, np.uint8) for i in range(n)]
+
+    write_video(tmp_path / "l.avi", frames(10, 1), fps=20)
+    write_video(tmp_path / "r.avi", frames(20, 2), fps=40)
+    with StereoCapture(str(tmp_path / "l.avi"), str(tmp_path / "r.avi")) as cap:
+        assert cap.max_skew_ms == pytest.approx(12.5)
+        pairs = list(cap)
+        assert cap.dropped == [0, 9]  # the right stream's last frame is never reached
+    assert len(pairs) == 10
+    for k, p in enumerate(pairs):
+        assert p.t_left_ms == pytest.approx(50.0 * k) and p.t_right_ms == pytest.approx(50.0 * k)
+        assert abs(int(p.left[24, 32, 0]) - 10 * k) <= 2 and abs(int(p.right[24, 32, 0]) - 10 * k) <= 2
+
+
+def test_confirmer_rules() -> None:
+    c = TargetConfirmer(n_frames=3, tolerance_m=0.05)
+    box = {"label": "red box", "position_m": [0.0, 0.0, 1.0]}
+    assert c.update(box) is None and c.update(box) is None
+    got = c.update({"label": "red box", "position_m": [0.01, 0.0, 1.0]})
+    assert got is not None and got["label"] == "red box" and np.allclose(got["position_m"], [0, 0, 1])
+    assert c.update(None) is None  # a pair without a target breaks the run
+    assert c.update(box) is None and c.update(box) is None
+    assert c.update({"label": "blue ball", "position_m": [0.0, 0.0, 1.0]}) is None  # new label
+    c2 = TargetConfirmer(n_frames=3, tolerance_m=0.05)
+    for z in (1.0, 1.0, 1.2):  # same label, one position 20 cm off
+        res = c2.update({"label": "red box", "position_m": [0.0, 0.0, z]})
+    assert res is None
+    with pytest.raises(InputError):
+        TargetConfirmer(n_frames=0)
+
+
+@pytest.fixture(scope="module")
+def chessboard_videos(tmp_path_factory: pytest.TempPathFactory) -> dict:
+    """The 15 bundled studio chessboard views, each held for 3 frames."""
+    d = tmp_path_factory.mktemp("board")
+    samples = datasets.load("chessboard-stereo")
+    write_video(d / "left.avi", [s.left for s in samples for _ in range(3)])
+    write_video(d / "right.avi", [s.right for s in samples for _ in range(3)])
+    return {"dir": d, "rig": samples[0].rig}
+
+
+def test_calibrate_chessboard_live(chessboard_videos: dict, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    d, rig = chessboard_videos["dir"], chessboard_videos["rig"]
+    out = tmp_path / "rig.json"
+    rc = main(["calibrate", "chessboard", "--live", "--left", str(d / "left.avi"), "--right",
+               str(d / "right.avi"), "--pattern", "9x6", "--square", "0.025", "--poses", "10",
+               "--out", str(out), "--json"])
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    assert "10 distinct pose(s)" in cap.err
+    got = json.loads(out.read_text())
+    assert got["n_views"] == 10
+    assert abs(got["baseline_m"] - rig.baseline) < 0.002
+    fx = np.asarray(got["left"]["K"])[0, 0]
+    assert abs(fx / rig.left.fx - 1) < 0.01
+
+
+def test_chessboard_views_skip_repeated_poses(chessboard_videos: dict) -> None:
+    d = chessboard_videos["dir"]
+    with StereoCapture(str(d / "left.avi"), str(d / "right.avi")) as cap:
+        lefts, rights, seen = collect_chessboard_views(cap, "9x6", n_poses=40, progress=False)
+    # each view is held 3 frames: the repeats never count; at most the 15 poses are kept
+    assert seen == 45 and 10 <= len(lefts) <= 15 and len(lefts) == len(rights)
+
+
+def test_too_few_poses(tmp_path: Path) -> None:
+    s = datasets.load("chessboard-stereo")[:2]
+    write_video(tmp_path / "l.avi", [x.left for x in s for _ in range(4)])
+    write_video(tmp_path / "r.avi", [x.right for x in s for _ in range(4)])
+    with StereoCapture(str(tmp_path / "l.avi"), str(tmp_path / "r.avi")) as cap:
+        with pytest.raises(DegenerateError, match="2 distinct pose"):
+            collect_chessboard_views(cap, "9x6", progress=False)
+
+
+def test_live_bad_sources(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rig = REPO / "data" / "pointing-30" / "0000" / "rig.json"
+    with pytest.raises(DataFileError, match="nope.avi"):
+        StereoCapture(str(tmp_path / "nope.avi"), str(tmp_path / "nope.avi"))
+    rc = main(["locate", "--live", "--left", str(tmp_path / "nope.avi"), "--right", "x.avi", "--rig", str(rig)])
+    assert rc == 2 and "nope.avi" in capsys.readouterr().err
+    rc = main(["locate", "--live", "--left", str(REPO / "data/pointing-30/%04d/left.jpg"), "--right",
+               str(REPO / "data/pointing-30/%04d/right.jpg"), "--rig", str(rig), "--out", str(tmp_path / "o.mkv")])
+    assert rc == 2 and ".avi or .mp4" in capsys.readouterr().err
+    rc = main(["locate", "--left", "a.jpg", "--right", "b.jpg", "--rig", str(rig), "--out", str(tmp_path / "o.avi")])
+    assert rc == 2 and "needs --live" in capsys.readouterr().err
