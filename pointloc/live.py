@@ -358,11 +358,14 @@ def stop_on_interrupt() -> Iterator[threading.Event]:
 @dataclass
 class LiveSummary:
     """What :func:`run_live` did: ``pairs`` located, ``seconds`` of wall time, ``fps`` (pairs a
-    second), ``dropped`` frames [left, right], ``confirmed`` targets (each new one once, with
-    its first ``pair``), ``missions`` run, and whether it was ``interrupted``."""
+    second), ``locate_ms`` (the median :func:`pointloc.pipeline.locate` time of a pair; the rest
+    of a pair's time is capture, overlay and writing), ``dropped`` frames [left, right],
+    ``confirmed`` targets (each new one once, with its first ``pair``), ``missions`` run, and
+    whether it was ``interrupted``."""
 
     pairs: int = 0
     seconds: float = 0.0
+    locate_ms: float = float("nan")
     dropped: list[int] = field(default_factory=lambda: [0, 0])
     confirmed: list[dict[str, Any]] = field(default_factory=list)
     missions: int = 0
@@ -425,6 +428,7 @@ def run_live(
     summary = LiveSummary()
     last: dict[str, Any] | None = None
     bar = tqdm(unit="pair", file=sys.stderr, disable=not progress, desc="live")
+    times: list[float] = []
     t0 = time.perf_counter()
     try:
         while not (stop is not None and stop.is_set()):
@@ -434,6 +438,7 @@ def run_live(
             if pair is None:
                 break
             res = locate(pair.left, pair.right, rig, **locate_kwargs)
+            times.append(res.timing_ms.get("total", float("nan")))
             conf = confirmer.update(res.target)
             d: dict[str, Any] = {"pair": pair.index, "t_left_ms": round(pair.t_left_ms, 3),
                                  "t_right_ms": round(pair.t_right_ms, 3), **res.to_dict(),
@@ -455,6 +460,8 @@ def run_live(
             bar.update(1)
     finally:
         summary.seconds = time.perf_counter() - t0
+        if times:
+            summary.locate_ms = float(np.median(times))
         summary.dropped = list(capture.dropped)
         summary.interrupted = stop is not None and stop.is_set()
         bar.close()
