@@ -5,6 +5,8 @@
 #                               and the strict docs build
 #   bash scripts/run.sh install only the set-up
 #   bash scripts/run.sh docs    build the site into ./site
+#   bash scripts/run.sh lab     install what is missing, then JupyterLab on notebooks/ (tools/lab.py;
+#                               extra arguments go to it, e.g. --no-browser --port 8890, or --check)
 # The set-up: the Debian packages open3d and offscreen VTK need (scripts/setup-system.sh), then
 # a virtual environment in .venv (or $VENV) with the package and its extras, re-done whenever
 # pyproject.toml changes.
@@ -21,7 +23,7 @@ install() {
     fi
     bash scripts/setup-system.sh
     [ -x "$PY" ] || python3 -m venv "$VENV"
-    "$PY" -m pip install -q --disable-pip-version-check -e ".[test,docs,devices]"
+    "$PY" -m pip install -q --disable-pip-version-check -e ".[test,docs,devices,notebooks]"
     touch "$STAMP"
 }
 
@@ -35,5 +37,6 @@ case "${1:-}" in
         "$VENV/bin/mkdocs" build --strict --quiet --site-dir "$VENV/site"
         ;;
     docs) install; "$VENV/bin/mkdocs" build --strict --site-dir site ;;
-    *) echo "usage: bash scripts/run.sh install|demo|test|docs" >&2; exit 2 ;;
+    lab) install; exec "$PY" tools/lab.py "${@:2}" ;;
+    *) echo "usage: bash scripts/run.sh install|demo|test|docs|lab" >&2; exit 2 ;;
 esac
