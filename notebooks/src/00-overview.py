@@ -51,15 +51,33 @@ for d in datasets.list_datasets():
 left = PinholeCamera.from_intrinsics(700.0, 700.0, 319.5, 239.5, 640, 480)
 right = PinholeCamera.from_intrinsics(700.0, 700.0, 319.5, 239.5, 640, 480)
 rig = StereoRig(left, right, Transform(rotation_y(np.radians(-3.0)), [-0.27, 0.0, 0.0]))
-X = np.array([[0.10, 0.25, 0.72]])  # a target 72 cm in front of the left camera (the report's iPod)
+X = np.array([[0.10, 0.12, 0.72]])  # a target 72 cm in front of the left camera
 ul, ur = rig.project(X)
 print("baseline (m):", round(rig.baseline, 4))
+print("inside both images:", bool(left.in_image(ul)[0] and right.in_image(ur)[0]))
 print("left pixel (u, v):", ul[0].round(2), " right pixel:", ur[0].round(2))
 print("disparity (px):", round(float(ul[0, 0] - ur[0, 0]), 2))
 print("triangulated (m):", rig.triangulate(ul, ur)[0].round(4))
 F = rig.fundamental_matrix()
 print("F (x_r^T F x_l = 0, ||F|| = 1):\n", F)
-print("epipolar residual:", float(np.append(ur[0], 1) @ F @ np.append(ul[0], 1)))
+print("epipolar residual |x_r^T F x_l| below 1e-9:", abs(float(np.append(ur[0], 1) @ F @ np.append(ul[0], 1))) < 1e-9)
+
+# %% [markdown]
+# The report's worked example (chapter 5): an iPod seen with f = 700 px, T = 27 cm and a
+# disparity of **274 px** in a parallel (rectified) pair, Z = f T / d. The same numbers here:
+# the iPod placed where the disparity is 274 px, inside both images. Z is 68.98 cm; the report
+# printed 64.05 cm, which is what f = 650 px gives (notebook 05 tells the story).
+
+# %%
+parallel = StereoRig(left, right, Transform(np.eye(3), [-0.27, 0.0, 0.0]))
+Z = 700.0 * 0.27 / 274.0
+ipod = np.array([[0.10, 0.12, Z]])
+il, ir = parallel.project(ipod)
+print("iPod left pixel (u, v):", il[0].round(2), " right pixel:", ir[0].round(2),
+      " inside both images:", bool(left.in_image(il)[0] and right.in_image(ir)[0]))
+d = float(il[0, 0] - ir[0, 0])
+print(f"disparity {d:.2f} px (report 274 px); Z = f T / d = {700.0 * 0.27 / d * 100:.2f} cm "
+      f"(report printed 64.05 cm: f = 650 px gives {650.0 * 0.27 / d * 100:.2f} cm)")
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(10, 4))
@@ -92,3 +110,22 @@ print(f"at (u, v) = (370, 250): d = {d:.3f} px -> Z = {994.978 * 0.193001 / (d +
 fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
 show_image(m.left, ax=axes[0], title="Motorcycle, left")
 show_depth(z, ax=axes[1], title="depth from ground-truth disparity")
+
+# %% [markdown]
+# ## The pointing scene in 3D
+# A bundled studio trial located by `pointloc.locate` (the lazy front door: `import pointloc`
+# loads OpenCV only now): the two cameras' viewing pyramids (cut at 0.4 m), the eye, the
+# fingertip, the line of sight and the target, in the left camera frame (metres). In JupyterLab
+# opened with `bash scripts/run.sh lab` the view turns with the mouse; here it is a still image.
+
+# %%
+from pointloc.viz.interactive import show_3d, stereo_scene_plotter
+
+trial = datasets.load("pointing-30")[0]
+res = pointloc.locate(trial.left, trial.right, trial.rig)
+t = res.target
+print(f"status {res.status}: {t['label']} at {np.round(t['position_m'], 3)} m, "
+      f"{t['distance_m']:.3f} m away (true centre {np.round(trial.truth['target_position_m'], 3)} m)")
+others = np.array([o["position_m"] for o in trial.truth["objects"] if o["id"] != trial.truth["target_id"]])
+plotter, legend = stereo_scene_plotter(trial.rig, res.eye_m, res.fingertip_m, t["position_m"], others)
+ax = show_3d(plotter, legend, title="pointing-30/0000: rig, line of sight and target (left camera frame, m)")

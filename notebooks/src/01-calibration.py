@@ -231,35 +231,34 @@ print(f"{len(W21)} points: fx_l {hand.rig.left.fx:.1f} px ({fl:+.2f} %), fx_r {h
 # with published left intrinsics (13 views, `CALIB_FIX_ASPECT_RATIO`): fx = fy = 535.9157 px,
 # principal point (342.28, 235.57), and a baseline of about 83.6 mm. Each camera is calibrated
 # alone, then `cv2.stereoCalibrate` with `CALIB_FIX_INTRINSIC`. This cell reads the real
-# recordings in `../shared/data` (or `$POINTLOC_SHARED_DATA`) and is skipped where they are
-# absent; nothing after it uses its results.
+# recordings in `../shared/data` (or `$POINTLOC_SHARED_DATA`); where they are absent (a fresh
+# clone) it prints what it needs and does nothing; nothing after it uses its results.
 
 # %%
 # needs: shared-data
-import os
+from pointloc.viz import shared_data
 
-# the real recordings next to the repository (the notebook runs in notebooks/)
-shared = Path(os.environ.get("POINTLOC_SHARED_DATA", Path.cwd().resolve().parent.parent / "shared" / "data"))
-shared = shared / "opencv-stereo-chessboard"
-left_files = sorted(map(str, shared.glob("left*.jpg")))
-right_files = sorted(map(str, shared.glob("right*.jpg")))
-zhang = cal.calibrate_chessboard_stereo(left_files, right_files, (9, 6), 0.025, fix_aspect_ratio=True)
-Kl = zhang.rig.left.K
-print(f"{zhang.n_views} pairs; left: fx = fy = {Kl[0, 0]:.2f} px (published 535.92, "
-      f"{100 * (Kl[0, 0] / 535.9157 - 1):+.2f} %), cx {Kl[0, 2]:.2f}, cy {Kl[1, 2]:.2f} "
-      f"(published 342.28, 235.57), RMS {zhang.left.rms_px:.3f} px")
-print("left dist =", zhang.rig.left.dist)
-print(f"right: fx = fy = {zhang.rig.right.fx:.2f} px, RMS {zhang.right.rms_px:.3f} px")
-print(f"stereo RMS {zhang.rms_px:.3f} px; T = {zhang.rig.T} m; baseline "
-      f"{zhang.baseline_m * 1000:.2f} mm (published about 83.6 mm)")
+shared = shared_data("opencv-stereo-chessboard", "OpenCV's left01..14.jpg and right01..14.jpg")
+if shared is not None:
+    left_files = sorted(map(str, shared.glob("left*.jpg")))
+    right_files = sorted(map(str, shared.glob("right*.jpg")))
+    zhang = cal.calibrate_chessboard_stereo(left_files, right_files, (9, 6), 0.025, fix_aspect_ratio=True)
+    Kl = zhang.rig.left.K
+    print(f"{zhang.n_views} pairs; left: fx = fy = {Kl[0, 0]:.2f} px (published 535.92, "
+          f"{100 * (Kl[0, 0] / 535.9157 - 1):+.2f} %), cx {Kl[0, 2]:.2f}, cy {Kl[1, 2]:.2f} "
+          f"(published 342.28, 235.57), RMS {zhang.left.rms_px:.3f} px")
+    print("left dist =", zhang.rig.left.dist)
+    print(f"right: fx = fy = {zhang.rig.right.fx:.2f} px, RMS {zhang.right.rms_px:.3f} px")
+    print(f"stereo RMS {zhang.rms_px:.3f} px; T = {zhang.rig.T} m; baseline "
+          f"{zhang.baseline_m * 1000:.2f} mm (published about 83.6 mm)")
 
-fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
-corners = cal.find_chessboard_corners(left_files[0], (9, 6))
-plot_chessboard_corners(read_image(left_files[0], mode="gray"), corners, ax=axs[0],
-                        title="left01.jpg: 54 inner corners")
-plot_rig_top_view(zhang.rig, ax=axs[1], size_m=0.03,
-                  title=f"Zhang: baseline {zhang.baseline_m * 1000:.1f} mm")
-plt.tight_layout()
+    fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
+    corners = cal.find_chessboard_corners(left_files[0], (9, 6))
+    plot_chessboard_corners(read_image(left_files[0], mode="gray"), corners, ax=axs[0],
+                            title="left01.jpg: 54 inner corners")
+    plot_rig_top_view(zhang.rig, ax=axs[1], size_m=0.03,
+                      title=f"Zhang: baseline {zhang.baseline_m * 1000:.1f} mm")
+    plt.tight_layout()
 
 # %% [markdown]
 # ## 8. Zhang on the studio's chessboards: the very rig that filmed the cube

@@ -21,6 +21,7 @@ import numpy as np
 import cv2
 import matplotlib.pyplot as plt
 from pointloc import datasets, fmatrix as fm
+from pointloc.viz import shared_data
 from pointloc.viz.stereo import show_epipolar_lines, plot_error_curves
 
 # %% [markdown]
@@ -29,27 +30,26 @@ from pointloc.viz.stereo import show_epipolar_lines, plot_error_curves
 # On the hand-checked matches of each pair (10 to 13 of them), the median of the symmetric
 # epipolar distance `(d(x1, F^T x2) + d(x2, F x1)) / 2`. The published figures (from the
 # data's README) are on the right. The cells of this section read the real pairs in
-# `../shared/data` (or `$POINTLOC_SHARED_DATA`) and are skipped where they are absent; the
-# studio sections below use nothing they define.
+# `../shared/data` (or `$POINTLOC_SHARED_DATA`); where they are absent (a fresh clone) the first
+# says what they need and they do nothing; the studio sections below use nothing they define.
 
 # %%
 # needs: shared-data
-# the real recordings next to the repository (the notebook runs in notebooks/)
-SHARED = Path(os.environ.get("POINTLOC_SHARED_DATA", Path.cwd().resolve().parent.parent / "shared" / "data"))
-VGG = SHARED / "vgg-fundamental"
+VGG = shared_data("vgg-fundamental", "the VGG / KU Leuven pairs booksh, castle, kampa, corr")
 PAIRS = ["booksh", "castle", "kampa", "corr"]
-print("VGG pairs found:", all((VGG / f"{p}_pts.txt").is_file() for p in PAIRS))
 PUBLISHED = {"booksh": (0.34, 3.47), "castle": (0.22, 0.38), "kampa": (0.52, 1.49), "corr": (0.026, 0.031)}
 rows = []
-pairs = {p: fm.load_vgg_pairs(VGG, p) for p in PAIRS}
-print(f"{'pair':8} {'N':>3} {'normalised':>11} {'published':>10} {'plain':>8} {'published':>10} {'plain/norm':>10}")
-for p, s in pairs.items():
-    lab = s["labels"]
-    x1, x2 = s["x1"][lab], s["x2"][lab]
-    dn = np.median(fm.symmetric_epipolar_distance(fm.eight_point(x1, x2), x1, x2))
-    dp_ = np.median(fm.symmetric_epipolar_distance(fm.eight_point(x1, x2, normalize=False), x1, x2))
-    rows.append((p, dn, dp_))
-    print(f"{p:8} {lab.sum():3d} {dn:11.3f} {PUBLISHED[p][0]:10.3f} {dp_:8.3f} {PUBLISHED[p][1]:10.3f} {dp_ / dn:10.1f}")
+pairs = {} if VGG is None else {p: fm.load_vgg_pairs(VGG, p) for p in PAIRS}
+if pairs:
+    print("VGG pairs found:", all((VGG / f"{p}_pts.txt").is_file() for p in PAIRS))
+    print(f"{'pair':8} {'N':>3} {'normalised':>11} {'published':>10} {'plain':>8} {'published':>10} {'plain/norm':>10}")
+    for p, s in pairs.items():
+        lab = s["labels"]
+        x1, x2 = s["x1"][lab], s["x2"][lab]
+        dn = np.median(fm.symmetric_epipolar_distance(fm.eight_point(x1, x2), x1, x2))
+        dp_ = np.median(fm.symmetric_epipolar_distance(fm.eight_point(x1, x2, normalize=False), x1, x2))
+        rows.append((p, dn, dp_))
+        print(f"{p:8} {lab.sum():3d} {dn:11.3f} {PUBLISHED[p][0]:10.3f} {dp_:8.3f} {PUBLISHED[p][1]:10.3f} {dp_ / dn:10.1f}")
 
 # %% [markdown]
 # An estimated F, printed like the report's (castle, 12 labelled matches, unit norm), and the
@@ -58,16 +58,17 @@ for p, s in pairs.items():
 
 # %%
 # needs: shared-data
-s = pairs["castle"]
-x1, x2 = s["x1"][s["labels"]], s["x2"][s["labels"]]
-F_plain = fm.eight_point(x1, x2, normalize=False)
-F_norm = fm.eight_point(x1, x2)
-print("plain eight-point F =\n", np.array2string(F_plain, precision=6, suppress_small=False))
-print("normalised F =\n", np.array2string(F_norm, precision=6, suppress_small=False))
-for p, s in pairs.items():
-    a, b = s["x1"][s["labels"]].astype(np.float32), s["x2"][s["labels"]].astype(np.float32)
-    F_cv, _ = cv2.findFundamentalMat(a, b, cv2.FM_8POINT)
-    print(f"{p:8} ||F_ours - F_opencv|| / ||F|| = {fm.f_difference(fm.eight_point(a, b), F_cv):.1e}")
+if pairs:  # the real pairs (the first cell of this section says when they are absent)
+    s = pairs["castle"]
+    x1, x2 = s["x1"][s["labels"]], s["x2"][s["labels"]]
+    F_plain = fm.eight_point(x1, x2, normalize=False)
+    F_norm = fm.eight_point(x1, x2)
+    print("plain eight-point F =\n", np.array2string(F_plain, precision=6, suppress_small=False))
+    print("normalised F =\n", np.array2string(F_norm, precision=6, suppress_small=False))
+    for p, s in pairs.items():
+        a, b = s["x1"][s["labels"]].astype(np.float32), s["x2"][s["labels"]].astype(np.float32)
+        F_cv, _ = cv2.findFundamentalMat(a, b, cv2.FM_8POINT)
+        print(f"{p:8} ||F_ours - F_opencv|| / ||F|| = {fm.f_difference(fm.eight_point(a, b), F_cv):.1e}")
 
 # %% [markdown]
 # Figure: the epipolar lines of the labelled castle matches in the right image (normalised F);
@@ -75,13 +76,14 @@ for p, s in pairs.items():
 
 # %%
 # needs: shared-data
-fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-left_img = cv2.cvtColor(cv2.imread(str(pairs["castle"]["left"])), cv2.COLOR_BGR2RGB)
-right_img = cv2.cvtColor(cv2.imread(str(pairs["castle"]["right"])), cv2.COLOR_BGR2RGB)
-axes[0].imshow(left_img); axes[0].plot(x1[:, 0], x1[:, 1], "y+", ms=10, mew=2)
-axes[0].set_title("castle, left: labelled points"); axes[0].set_xlabel("u (px)"); axes[0].set_ylabel("v (px)")
-show_epipolar_lines(right_img, F_norm, x1, x2, ax=axes[1], title="right: their epipolar lines (normalised F)")
-plt.tight_layout(); plt.show()
+if pairs:  # the real pairs (the first cell of this section says when they are absent)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    left_img = cv2.cvtColor(cv2.imread(str(pairs["castle"]["left"])), cv2.COLOR_BGR2RGB)
+    right_img = cv2.cvtColor(cv2.imread(str(pairs["castle"]["right"])), cv2.COLOR_BGR2RGB)
+    axes[0].imshow(left_img); axes[0].plot(x1[:, 0], x1[:, 1], "y+", ms=10, mew=2)
+    axes[0].set_title("castle, left: labelled points"); axes[0].set_xlabel("u (px)"); axes[0].set_ylabel("v (px)")
+    show_epipolar_lines(right_img, F_norm, x1, x2, ax=axes[1], title="right: their epipolar lines (normalised F)")
+    plt.tight_layout(); plt.show()
 
 # %% [markdown]
 # ## Matches with outliers: RANSAC
@@ -99,21 +101,22 @@ plt.tight_layout(); plt.show()
 
 # %%
 # needs: shared-data
-SEEDS = range(5)
-print(f"{'pair':8} {'N':>4} {'ours seed 0':>12} {'inliers':>8} {'ours seeds 0-4 median / worst':>30} "
-      f"{'OpenCV':>8} {'inliers':>8} {'worst / OpenCV':>15}")
-for p, s in pairs.items():
-    lab = s["labels"]
-    runs = [fm.ransac(s["x1"], s["x2"], 1.0, seed=k) for k in SEEDS]
-    meds = [np.median(fm.symmetric_epipolar_distance(r.F, s["x1"][lab], s["x2"][lab])) for r in runs]
-    cv_meds = []
-    for k in SEEDS:
-        cv2.setRNGSeed(k)
-        F_cv, m_cv = cv2.findFundamentalMat(s["x1"], s["x2"], cv2.FM_RANSAC, 1.0, 0.999)
-        cv_meds.append(np.median(fm.symmetric_epipolar_distance(F_cv, s["x1"][lab], s["x2"][lab])))
-    assert max(cv_meds) == min(cv_meds)  # OpenCV ignores the seed
-    print(f"{p:8} {len(lab):4d} {meds[0]:12.3f} {runs[0].inliers.sum():8d} {np.median(meds):15.3f} / {max(meds):6.3f}"
-          f"       {cv_meds[0]:8.3f} {int(m_cv.sum()):8d} {max(meds) / cv_meds[0]:15.2f}")
+if pairs:  # the real pairs (the first cell of this section says when they are absent)
+    SEEDS = range(5)
+    print(f"{'pair':8} {'N':>4} {'ours seed 0':>12} {'inliers':>8} {'ours seeds 0-4 median / worst':>30} "
+          f"{'OpenCV':>8} {'inliers':>8} {'worst / OpenCV':>15}")
+    for p, s in pairs.items():
+        lab = s["labels"]
+        runs = [fm.ransac(s["x1"], s["x2"], 1.0, seed=k) for k in SEEDS]
+        meds = [np.median(fm.symmetric_epipolar_distance(r.F, s["x1"][lab], s["x2"][lab])) for r in runs]
+        cv_meds = []
+        for k in SEEDS:
+            cv2.setRNGSeed(k)
+            F_cv, m_cv = cv2.findFundamentalMat(s["x1"], s["x2"], cv2.FM_RANSAC, 1.0, 0.999)
+            cv_meds.append(np.median(fm.symmetric_epipolar_distance(F_cv, s["x1"][lab], s["x2"][lab])))
+        assert max(cv_meds) == min(cv_meds)  # OpenCV ignores the seed
+        print(f"{p:8} {len(lab):4d} {meds[0]:12.3f} {runs[0].inliers.sum():8d} {np.median(meds):15.3f} / {max(meds):6.3f}"
+              f"       {cv_meds[0]:8.3f} {int(m_cv.sum()):8d} {max(meds) / cv_meds[0]:15.2f}")
 
 # %% [markdown]
 # What each step does, seed 0 (labelled-match median, px): plain MSAC with a least-squares
@@ -121,17 +124,18 @@ for p, s in pairs.items():
 
 # %%
 # needs: shared-data
-STEPS = {"MSAC + re-fit": dict(local_optimization=False, degeneracy_check=False, refine=False, robust_refine=False),
-         "+ LO": dict(degeneracy_check=False, refine=False, robust_refine=False),
-         "+ DEGENSAC": dict(refine=False, robust_refine=False),
-         "+ Sampson refine": dict(robust_refine=False),
-         "+ robust polish (default)": {}}
-print(f"{'pair':8}" + "".join(f"{k:>27}" for k in STEPS))
-for p, s in pairs.items():
-    lab = s["labels"]
-    row = [np.median(fm.symmetric_epipolar_distance(fm.ransac(s["x1"], s["x2"], 1.0, seed=0, **kw).F, s["x1"][lab], s["x2"][lab]))
-           for kw in STEPS.values()]
-    print(f"{p:8}" + "".join(f"{v:27.3f}" for v in row))
+if pairs:  # the real pairs (the first cell of this section says when they are absent)
+    STEPS = {"MSAC + re-fit": dict(local_optimization=False, degeneracy_check=False, refine=False, robust_refine=False),
+             "+ LO": dict(degeneracy_check=False, refine=False, robust_refine=False),
+             "+ DEGENSAC": dict(refine=False, robust_refine=False),
+             "+ Sampson refine": dict(robust_refine=False),
+             "+ robust polish (default)": {}}
+    print(f"{'pair':8}" + "".join(f"{k:>27}" for k in STEPS))
+    for p, s in pairs.items():
+        lab = s["labels"]
+        row = [np.median(fm.symmetric_epipolar_distance(fm.ransac(s["x1"], s["x2"], 1.0, seed=0, **kw).F, s["x1"][lab], s["x2"][lab]))
+               for kw in STEPS.values()]
+        print(f"{p:8}" + "".join(f"{v:27.3f}" for v in row))
 
 # %% [markdown]
 # `booksh` (a bookshelf) is the hard pair: its 40 distinct putative matches crowd the middle
@@ -234,3 +238,34 @@ axes[0].set_title("left image: the target"); axes[0].set_xlabel("u (px)"); axes[
 show_epipolar_lines(sample.right, F21, t_left, t_right, ax=axes[1], colors=["yellow"], linewidth=1.5,
                     title="right image: the target's epipolar line")
 plt.tight_layout(); plt.show()
+
+# %% [markdown]
+# ## The RANSAC threshold on the studio rig (a slider)
+#
+# 150 matches of room points seen by the studio rig, 0.5 px of noise, and 45 of them (30 %)
+# replaced by random wrong matches. `fm.ransac` with the inlier threshold t: how many matches
+# it keeps, how many of the 45 wrong ones slip in, and the median epipolar error on 200 other,
+# noise-free matches. In JupyterLab opened with `bash scripts/run.sh lab` this is a slider;
+# here every value is printed in turn.
+
+# %%
+from pointloc.viz.interactive import threshold_slider
+
+rng = np.random.default_rng(11)
+P = np.column_stack([rng.uniform(-1.5, 1.5, 1200), rng.uniform(-1.0, 1.0, 1200), rng.uniform(0.5, 4.0, 1200)])
+a, b = rig.project(P)
+ok = rig.left.in_image(a, 5) & rig.right.in_image(b, 5)
+a, b = a[ok], b[ok]
+ha, hb = a[150:350], b[150:350]
+ma, mb = a[:150] + rng.normal(0, 0.5, (150, 2)), b[:150] + rng.normal(0, 0.5, (150, 2))
+wrong = rng.choice(150, 45, replace=False)
+mb[wrong] = np.column_stack([rng.uniform(0, 640, 45), rng.uniform(0, 480, 45)])
+
+def ransac_at(v):
+    r = fm.ransac(ma, mb, v, seed=0)
+    err = np.median(fm.symmetric_epipolar_distance(r.F, ha, hb))
+    print(f"t = {v:4.2f} px: {int(r.inliers.sum()):3d} inliers, {int(r.inliers[wrong].sum()):2d} of the 45 "
+          f"wrong matches among them, held-out median error {err:.2f} px")
+
+threshold_slider(ransac_at, [0.25, 0.5, 1.0, 2.0, 4.0, 8.0], 1.0, description="t (px)",
+                 static_values=[0.25, 0.5, 1.0, 2.0, 4.0, 8.0])

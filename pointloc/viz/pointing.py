@@ -10,7 +10,7 @@ from typing import Any, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import label_image_axes, new_axes
+from . import label_image_axes, legend_outside, new_axes
 
 __all__ = ["show_features", "show_locate", "plot_rate_vs", "show_ray_profile", "show_fingertip_depth"]
 
@@ -52,9 +52,9 @@ def show_features(image: NDArray[Any], features: Any, truth: dict[str, Any] | No
         ax.plot(*features.fingertip, "m+", ms=10, mew=2, label="fingertip")
     if truth is not None:
         ax.plot(*truth["eye_px"], "wo", mfc="none", ms=8, label="true eye")
-        ax.plot(*truth["fingertip_px"], "wo", mfc="none", ms=8, label="true fingertip")
+        ax.plot(*truth["fingertip_px"], "ws", mfc="none", ms=8, label="true fingertip")
     label_image_axes(ax, title)
-    ax.legend(loc="lower right", fontsize=7)
+    legend_outside(ax)
     return ax
 
 
@@ -100,7 +100,7 @@ def show_locate(image: NDArray[Any], result: Any, ax: Any = None, title: str = "
     ax.set_xlim(-0.5, W - 0.5)
     ax.set_ylim(H - 0.5, -0.5)
     label_image_axes(ax, f"{title}: status {d['status']}")
-    ax.legend(loc="lower right", fontsize=7)
+    legend_outside(ax)
     return ax
 
 
@@ -118,7 +118,7 @@ def plot_rate_vs(x: ArrayLike, rates: dict[str, ArrayLike], xlabel: str, ax: Any
     ax.set_ylabel("correct target (%)")
     if title:
         ax.set_title(title)
-    ax.legend(fontsize=8)
+    legend_outside(ax, fontsize=8)
     ax.grid(alpha=0.3)
     return ax
 
@@ -133,7 +133,7 @@ def show_ray_profile(cast: Any, ax: Any = None, title: str = "3D line of sight c
     ax.set_xlabel("position along the 2D line of sight (px from the eye)")
     ax.set_ylabel("depth Z (m)")
     ax.set_title(title)
-    ax.legend(fontsize=8)
+    legend_outside(ax, fontsize=8)
     return ax
 
 
@@ -167,5 +167,5 @@ def show_fingertip_depth(image: NDArray[Any], hand_mask: NDArray[Any], tips: dic
     ax.set_xlim(x0 - 0.5, x1 - 0.5)
     ax.set_ylim(y1 - 0.5, y0 - 0.5)
     label_image_axes(ax, title)
-    ax.legend(fontsize=7, loc="lower left")
+    legend_outside(ax)
     return ax

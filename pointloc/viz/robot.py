@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import new_axes
+from . import legend_outside, new_axes
 
 __all__ = ["plot_floor_map", "plot_course", "plot_arrival_errors", "plot_pose"]
 
@@ -120,5 +120,5 @@ def plot_arrival_errors(
     if labels is not None:
         ax.set_xticks(x)
         ax.set_xticklabels(labels, rotation=90, fontsize=6)
-    ax.legend(fontsize=7)
+    legend_outside(ax)
     return ax

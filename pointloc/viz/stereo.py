@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import label_image_axes, new_axes
+from . import label_image_axes, legend_outside, new_axes
 
 __all__ = ["show_epipolar_lines", "plot_disparity_depth", "plot_error_curves", "show_disparity"]
 
@@ -134,7 +134,7 @@ def plot_disparity_depth(
     ax.set_xlabel("disparity d (px)")
     ax.set_ylabel("depth Z (m)")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    legend_outside(ax, fontsize=8)
     if title:
         ax.set_title(title)
     return ax
@@ -159,7 +159,7 @@ def plot_error_curves(
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    legend_outside(ax, fontsize=8)
     if title:
         ax.set_title(title)
     return ax

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from . import label_image_axes, new_axes
+from . import label_image_axes, legend_outside, new_axes
 
 __all__ = ["show_stereo_truth", "show_depth_truth", "show_render_depth"]
 
@@ -82,7 +82,7 @@ def show_stereo_truth(sample: Any, view: str = "left", ax: Any = None, title: st
         _points(ax, tr["right_px" if right else "left_px"], "red", "inner corners", True)
     ax.set_xlim(-0.5, sample.left.shape[1] - 0.5)
     ax.set_ylim(sample.left.shape[0] - 0.5, -0.5)
-    ax.legend(loc="lower right", fontsize=6, framealpha=0.6)
+    legend_outside(ax, fontsize=6)
     return ax
 
 
