@@ -136,6 +136,7 @@ def _demo_mission(res: DemoResult, plt: Any, trial: int) -> None:
 
     from .mission import run_mission, true_floor_map
     from .robot import FloorFrame
+    from .viz import legend_outside
     from .viz.overview import save_figure
     from .viz.pointing import show_locate
     from .viz.robot import plot_course, plot_floor_map
@@ -190,7 +191,7 @@ def _demo_mission(res: DemoResult, plt: Any, trial: int) -> None:
         ax.set_xlabel("x on the floor (m)")
         ax.set_ylabel("z on the floor (m)")
         ax.set_aspect("equal")
-        ax.legend(fontsize=7, loc="upper left")
+        legend_outside(ax)
         ax.set_title("top-down course: obstacles, plan, simulated drive")
         res.figures.append(save_figure(fig, res.out_dir / "course-top-down.png"))
         plt.close(fig)

@@ -8,7 +8,7 @@
 # and what each bundled dataset in `data/` holds. It calls the package only.
 
 # %%
-from pointloc.viz import setup_notebook; setup_notebook()
+from pointloc.viz import legend_outside, setup_notebook; setup_notebook()
 import time
 import numpy as np
 import matplotlib.pyplot as plt
@@ -99,7 +99,7 @@ ax = plt.figure(figsize=(5, 3.4)).gca()
 zz = np.linspace(Z.min(), Z.max(), 100)
 ax.plot(zz, f * B / zz, "-", label=f"f B / Z (f = {f:.0f} px, B = {100 * B:.1f} cm)")
 ax.plot(Z, disp, "o", label="target centre (truth)")
-ax.set_xlabel("depth Z (m)"); ax.set_ylabel("disparity u_left - u_right (px)"); ax.legend(); plt.show()
+ax.set_xlabel("depth Z (m)"); ax.set_ylabel("disparity u_left - u_right (px)"); legend_outside(ax); plt.show()
 print("requested distance (m):", [s.truth["sweep_value"] for s in ds])
 print("disparity (px):", np.round(disp, 1))
 print("gaps (cm):", sorted({round(100 * s.truth["sweep_value"]) for s in sweep if s.truth["sweep"] == "spacing"}))

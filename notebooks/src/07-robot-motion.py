@@ -10,7 +10,7 @@
 # `pointloc run` / `pointloc demo`) and measures where the simulated car stops.
 
 # %%
-from pointloc.viz import setup_notebook; setup_notebook()
+from pointloc.viz import legend_outside, setup_notebook; setup_notebook()
 import json
 import math
 import numpy as np
@@ -94,7 +94,7 @@ plot_course(straight, ex_straight, ax=ax, color="tab:orange", label="report: str
 plot_course(course, ex_course, ax=ax, color="tab:blue", label="planned course")
 plot_pose(course.start_pose, ax=ax, label="start (below the left camera)")
 ax.set_title(f"trial {names[trial]}: top view (x = goal, arrow = simulated final pose)")
-ax.legend(fontsize=7, loc="lower right")
+legend_outside(ax)
 ax.set_xlim(-1.2, 1.2)
 plt.show()
 
@@ -120,7 +120,7 @@ plot_floor_map(busy, ax=ax, clearance_m=busy_course.required_clearance_m, target
 plot_course(busy_straight, ax=ax, color="tab:orange",
             label="report: straight ahead")
 plot_course(busy_course, busy_ex, ax=ax, color="tab:blue", label="planned course")
-ax.legend(fontsize=7, loc="lower right")
+legend_outside(ax)
 ax.set_title("seeded layout: A* course with the car's radius + 3 cm clearance")
 plt.show()
 
@@ -157,7 +157,7 @@ plot_floor_map(map7, ax=ax, target_xz=plan7.target_xz)
 plot_course(plan_straight(plan7.target_xz, car, obstacles=map7), ax=ax, color="tab:orange", label="report: straight ahead")
 plot_course(plan7, ex7, ax=ax, color="tab:blue", label="planned course")
 ax.set_xlim(-1.5, 1.5); ax.set_ylim(-0.2, 3.0)
-ax.legend(fontsize=7, loc="lower right")
+legend_outside(ax)
 ax.set_title("trial 0001: obstacles from the scene's 3D points (2 cm cells)")
 plt.show()
 
@@ -313,6 +313,6 @@ for k, (x, z, r) in enumerate(map5.circles):
     ax.add_patch(plt.Circle((x, z), r, fill=False, color="k", lw=1.2, label="true obstacles" if k == 0 else None))
 plot_course(m5.plan, m5.execution, ax=ax, color="tab:blue", label="planned course (from the images)")
 ax.set_xlim(-1.5, 1.5); ax.set_ylim(-0.2, 3.0)
-ax.legend(fontsize=7, loc="lower right")
+legend_outside(ax)
 ax.set_title("trial 0005: obstacle map from the images (grey) and the true obstacles (black)")
 plt.show()
