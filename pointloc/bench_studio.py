@@ -2,6 +2,13 @@
 
 Used by ``pointloc bench`` (section ``render``, :mod:`pointloc.bench`); the target of the
 issue is a stereo pair in under 1 s. Chapter 0 (``docs/chapters/00-studio.md``).
+
+The peer, in the same run: VTK through pyvista, off screen (EGL, Mesa's software rasteriser
+held to one thread by ``LP_NUM_THREADS=1``), rendering the same scene (every primitive
+tessellated, the same cameras' intrinsics and poses, the same directional light) as a stereo
+pair of images read back to memory, with and without VTK's shadow maps. It draws flat colours
+(no procedural textures, no lens distortion, no anti-aliasing): a rasteriser's cost for the
+same geometry, not the same pictures.
 """
 from __future__ import annotations
 
@@ -11,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["pointing_like_scene", "bench_render", "bench_section"]
+__all__ = ["pointing_like_scene", "bench_render", "vtk_peer", "bench_section"]
 
 
 def pointing_like_scene(seed: int = 0) -> Any:
@@ -141,6 +148,93 @@ def bench_render(repeats: int = 5) -> list[dict[str, Any]]:
     return rows
 
 
+def _vtk_mesh(pv: Any, obj: Any) -> Any:
+    """A pyvista mesh of one studio primitive in world coordinates (None for unknown kinds)."""
+    from .studio import render as rd
+
+    if isinstance(obj, rd.Plane):
+        w, h = obj.size if obj.size is not None else (30.0, 30.0)
+        m = pv.Plane(center=(0, 0, 0), direction=(0, 0, 1), i_size=w, j_size=h, i_resolution=1, j_resolution=1)
+    elif isinstance(obj, rd.Box):
+        sx, sy, sz = (float(v) / 2 for v in obj.size)
+        m = pv.Box(bounds=(-sx, sx, -sy, sy, -sz, sz))
+    elif isinstance(obj, rd.Cylinder):
+        m = pv.Cylinder(center=(0, 0, 0), direction=(0, 1, 0), radius=obj.radius, height=obj.height, resolution=48)
+    elif isinstance(obj, rd.Capsule):
+        half = obj.length / 2
+        m = pv.Cylinder(center=(0, 0, 0), direction=(0, 1, 0), radius=obj.radius, height=obj.length,
+                        resolution=32, capping=False)
+        for y in (-half, half):
+            m = m.merge(pv.Sphere(radius=obj.radius, center=(0, y, 0), theta_resolution=32, phi_resolution=16))
+    elif isinstance(obj, rd.Sphere):
+        m = pv.Sphere(radius=obj.radius, theta_resolution=48, phi_resolution=24)
+    elif isinstance(obj, rd.Ellipsoid):
+        m = pv.ParametricEllipsoid(*obj.radii, u_res=48, v_res=24)
+    else:
+        return None
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = obj.pose.R, obj.pose.t
+    return m.transform(T, inplace=False)
+
+
+def vtk_peer(repeats: int = 5) -> list[dict[str, Any]]:
+    """The peer rows: :func:`pointing_like_scene` rendered by VTK (pyvista, EGL) as a stereo
+    pair read back to memory, plain and with shadow maps (see the module docstring).
+
+    Returns
+    -------
+    list of dict
+        Rows like :func:`bench_render`'s, ``case`` starting with ``peer:``.
+    """
+    import os
+
+    os.environ["LP_NUM_THREADS"] = "1"  # Mesa's llvmpipe on one thread, read at context creation
+    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+    import pyvista as pv
+
+    scene, rig, w2l = pointing_like_scene()
+    rows: list[dict[str, Any]] = []
+    for shadows in (False, True):
+        pl = pv.Plotter(off_screen=True, window_size=[rig.left.width, rig.left.height], lighting="none")
+        for obj in scene.objects:
+            m = _vtk_mesh(pv, obj)
+            if m is not None:
+                c = np.clip(np.asarray(obj.material.color, float), 0, 1) ** (1 / 2.2)  # linear to sRGB
+                pl.add_mesh(m, color=c, smooth_shading=True)
+        L = scene.light
+        d = np.asarray(L.direction if L.direction is not None else (0.3, 1.0, 0.5), float)  # from the light
+        light = pv.Light(light_type="scene light", intensity=float(L.intensity))
+        light.positional = False
+        light.position, light.focal_point = tuple(-10.0 * d / np.linalg.norm(d)), (0.0, 0.0, 0.0)
+        pl.add_light(light)
+        pl.add_light(pv.Light(light_type="headlight", intensity=float(L.ambient)))
+        if shadows:
+            pl.enable_shadows()
+        pl.set_background(tuple(float(v) ** (1 / 2.2) for v in scene.background))
+        views = [(rig.left, w2l), (rig.right, rig.left2right @ w2l)]
+
+        def pair(pl: Any = pl, views: Any = views) -> None:
+            for cam, w2c in views:
+                c2w = w2c.inverse()
+                centre = c2w.t
+                pl.camera.position = tuple(centre)
+                pl.camera.focal_point = tuple(centre + c2w.R[:, 2])
+                pl.camera.up = tuple(-c2w.R[:, 1])  # camera y is down
+                pl.camera.view_angle = float(np.degrees(2 * np.arctan(cam.height / (2 * cam.fy))))
+                pl.render()
+                pl.screenshot(return_img=True)
+
+        pair()  # first frame: context, shaders, buffers
+        ts, cs = _time(pair, repeats)
+        pl.close()
+        rows.append({"case": "peer: VTK/pyvista (EGL, llvmpipe 1 thread), stereo pair" +
+                     (", shadow maps" if shadows else ", no shadows"),
+                     "median_s": statistics.median(ts), "min_s": min(ts), "cpu_median_s": statistics.median(cs),
+                     "repeats": repeats, "target_s": None})
+    return rows
+
+
 def bench_section(quick: bool = False) -> list[dict[str, Any]]:
-    """Entry point of ``pointloc bench`` (section ``render``)."""
-    return bench_render(repeats=2 if quick else 5)
+    """Entry point of ``pointloc bench`` (section ``render``): ours, then the VTK peer."""
+    repeats = 2 if quick else 5
+    return bench_render(repeats=repeats) + vtk_peer(repeats=repeats)
