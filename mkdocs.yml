@@ -3,6 +3,8 @@ site_description: Pointing-based object localisation with a stereo pair, and peo
 repo_name: pointloc
 docs_dir: docs
 strict: true
+hooks:
+  - tools/mkdocs_toc.py
 theme:
   name: material
   features: [navigation.sections, content.code.copy]
