@@ -88,8 +88,10 @@ def new_axes(ax: Any = None, figsize: tuple[float, float] = (6.4, 4.8), **kwargs
 
 def legend_outside(ax: Any, fontsize: float = 7, **kwargs: Any) -> Any:
     """The Axes' legend outside its data, to the right of the plot (so it never covers the data);
-    ``tight_layout`` and ``bbox_inches="tight"`` make room for it. Returns the legend."""
-    kw = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0, "fontsize": fontsize}
+    ``tight_layout`` and ``bbox_inches="tight"`` make room for it. A light grey box, so white
+    markers (the truth drawn on images) stay visible. Returns the legend."""
+    kw = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0, "fontsize": fontsize,
+          "facecolor": "0.82", "framealpha": 1.0}
     return ax.legend(**{**kw, **kwargs})
 
 
