@@ -357,14 +357,16 @@ def stop_on_interrupt() -> Iterator[threading.Event]:
 
 @dataclass
 class LiveSummary:
-    """What :func:`run_live` did: ``pairs`` located, ``seconds`` of wall time, ``fps`` (pairs a
-    second), ``locate_ms`` (the median :func:`pointloc.pipeline.locate` time of a pair; the rest
+    """What :func:`run_live` did: ``pairs`` located, ``seconds`` of wall time and
+    ``cpu_seconds`` of process CPU time (the steadier figure on a shared machine), ``fps``
+    (pairs a second), ``locate_ms`` (the median :func:`pointloc.pipeline.locate` time of a pair; the rest
     of a pair's time is capture, overlay and writing), ``dropped`` frames [left, right],
     ``confirmed`` targets (each new one once, with its first ``pair``), ``missions`` run, and
     whether it was ``interrupted``."""
 
     pairs: int = 0
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
     locate_ms: float = float("nan")
     dropped: list[int] = field(default_factory=lambda: [0, 0])
     confirmed: list[dict[str, Any]] = field(default_factory=list)
@@ -429,7 +431,7 @@ def run_live(
     last: dict[str, Any] | None = None
     bar = tqdm(unit="pair", file=sys.stderr, disable=not progress, desc="live")
     times: list[float] = []
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         while not (stop is not None and stop.is_set()):
             if max_pairs is not None and summary.pairs >= max_pairs:
@@ -460,6 +462,7 @@ def run_live(
             bar.update(1)
     finally:
         summary.seconds = time.perf_counter() - t0
+        summary.cpu_seconds = time.process_time() - c0
         if times:
             summary.locate_ms = float(np.median(times))
         summary.dropped = list(capture.dropped)

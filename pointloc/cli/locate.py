@@ -91,8 +91,9 @@ def run_live_command(args: argparse.Namespace, mission: Any = None, **locate_kwa
             s = run_live(cap, rig, lines=sys.stdout, video=video, confirm_frames=args.confirm,
                          mission=mission and (lambda pair: mission(pair, rig)), stop=stop,
                          max_pairs=args.max_pairs, **locate_kwargs)
-    print(f"{s.pairs} pairs in {s.seconds:.2f} s: {s.fps:.1f} pairs/s (locate {s.locate_ms:.1f} ms a pair, "
-          f"median); dropped {s.dropped[0]} left, "
+    per_cpu = s.pairs / s.cpu_seconds if s.cpu_seconds > 0 else 0.0
+    print(f"{s.pairs} pairs in {s.seconds:.2f} s: {s.fps:.1f} pairs/s, {per_cpu:.1f} per CPU second "
+          f"(locate {s.locate_ms:.1f} ms a pair, median); dropped {s.dropped[0]} left, "
           f"{s.dropped[1]} right frame(s); {len(s.confirmed)} target(s) confirmed"
           + (f", {s.missions} mission(s)" if mission else "")
           + (f"; wrote {args.out}" if args.out is not None and s.pairs else "")
