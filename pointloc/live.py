@@ -68,7 +68,13 @@ def _open(spec: str, side: str) -> tuple[cv2.VideoCapture, bool]:
     spec = str(spec)
     is_camera = spec.isdigit()
     if is_camera:
-        cap = cv2.VideoCapture(int(spec))
+        log = cv2.utils.logging
+        level = log.getLogLevel()
+        log.setLogLevel(log.LOG_LEVEL_ERROR)  # a missing camera: our one line, not OpenCV's warnings
+        try:
+            cap = cv2.VideoCapture(int(spec))
+        finally:
+            log.setLogLevel(level)
     else:
         if "%" not in spec and not Path(spec).is_file():
             raise DataFileError(spec, f"no such {side} video file (SRC is a camera index, a video "

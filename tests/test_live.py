@@ -251,6 +251,8 @@ def test_live_bad_sources(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     rig = REPO / "data" / "pointing-30" / "0000" / "rig.json"
     with pytest.raises(DataFileError, match="nope.avi"):
         StereoCapture(str(tmp_path / "nope.avi"), str(tmp_path / "nope.avi"))
+    with pytest.raises(DataFileError, match="camera 99"):
+        StereoCapture("99", "98")  # no such camera
     rc = main(["locate", "--live", "--left", str(tmp_path / "nope.avi"), "--right", "x.avi", "--rig", str(rig)])
     assert rc == 2 and "nope.avi" in capsys.readouterr().err
     rc = main(["locate", "--live", "--left", str(REPO / "data/pointing-30/%04d/left.jpg"), "--right",
