@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["pointing_like_scene", "bench_render", "vtk_peer", "bench_section"]
+__all__ = ["pointing_like_scene", "bench_render", "vtk_plotter", "vtk_view", "vtk_peer", "bench_section"]
 
 
 def pointing_like_scene(seed: int = 0) -> Any:
@@ -177,6 +177,50 @@ def _vtk_mesh(pv: Any, obj: Any) -> Any:
     return m.transform(T, inplace=False)
 
 
+def vtk_plotter(scene: Any, size: tuple[int, int], shadows: bool = False) -> Any:
+    """A pyvista off-screen plotter holding a studio scene: every primitive tessellated
+    (:func:`_vtk_mesh`) in its flat colour, the scene's directional light plus its ambient as a
+    headlight, optionally VTK's shadow maps. ``size`` is (width, height) in pixels."""
+    import os
+
+    os.environ["LP_NUM_THREADS"] = "1"  # Mesa's llvmpipe on one thread, read at context creation
+    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+    import pyvista as pv
+
+    pl = pv.Plotter(off_screen=True, window_size=list(size), lighting="none")
+    for obj in scene.objects:
+        m = _vtk_mesh(pv, obj)
+        if m is not None:
+            c = np.clip(np.asarray(obj.material.color, float), 0, 1) ** (1 / 2.2)  # linear to sRGB
+            pl.add_mesh(m, color=c, smooth_shading=True)
+    L = scene.light
+    d = np.asarray(L.direction if L.direction is not None else (0.3, 1.0, 0.5), float)  # from the light
+    light = pv.Light(light_type="scene light", intensity=float(L.intensity))
+    light.positional = False
+    light.position, light.focal_point = tuple(-10.0 * d / np.linalg.norm(d)), (0.0, 0.0, 0.0)
+    pl.add_light(light)
+    pl.add_light(pv.Light(light_type="headlight", intensity=float(L.ambient)))
+    if shadows:
+        pl.enable_shadows()
+    pl.set_background(tuple(float(v) ** (1 / 2.2) for v in scene.background))
+    return pl
+
+
+def vtk_view(pl: Any, camera: Any, world2cam: Any) -> None:
+    """Point the plotter's camera like a :class:`pointloc.camera.PinholeCamera` at ``world2cam``:
+    its centre, axes (y down), vertical field of view from ``fy`` and its principal point (as
+    VTK's window centre, in normalised device coordinates)."""
+    c2w = world2cam.inverse()
+    centre = c2w.t
+    cam = pl.camera
+    cam.position = tuple(centre)
+    cam.focal_point = tuple(centre + c2w.R[:, 2])
+    cam.up = tuple(-c2w.R[:, 1])  # camera y is down
+    cam.view_angle = float(np.degrees(2 * np.arctan(camera.height / (2 * camera.fy))))
+    w, h = camera.width, camera.height
+    cam.SetWindowCenter(1.0 - 2.0 * (camera.cx + 0.5) / w, 2.0 * (camera.cy + 0.5) / h - 1.0)
+
+
 def vtk_peer(repeats: int = 5) -> list[dict[str, Any]]:
     """The peer rows: :func:`pointing_like_scene` rendered by VTK (pyvista, EGL) as a stereo
     pair read back to memory, plain and with shadow maps (see the module docstring).
@@ -186,41 +230,15 @@ def vtk_peer(repeats: int = 5) -> list[dict[str, Any]]:
     list of dict
         Rows like :func:`bench_render`'s, ``case`` starting with ``peer:``.
     """
-    import os
-
-    os.environ["LP_NUM_THREADS"] = "1"  # Mesa's llvmpipe on one thread, read at context creation
-    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
-    import pyvista as pv
-
     scene, rig, w2l = pointing_like_scene()
+    views = [(rig.left, w2l), (rig.right, rig.left2right @ w2l)]
     rows: list[dict[str, Any]] = []
     for shadows in (False, True):
-        pl = pv.Plotter(off_screen=True, window_size=[rig.left.width, rig.left.height], lighting="none")
-        for obj in scene.objects:
-            m = _vtk_mesh(pv, obj)
-            if m is not None:
-                c = np.clip(np.asarray(obj.material.color, float), 0, 1) ** (1 / 2.2)  # linear to sRGB
-                pl.add_mesh(m, color=c, smooth_shading=True)
-        L = scene.light
-        d = np.asarray(L.direction if L.direction is not None else (0.3, 1.0, 0.5), float)  # from the light
-        light = pv.Light(light_type="scene light", intensity=float(L.intensity))
-        light.positional = False
-        light.position, light.focal_point = tuple(-10.0 * d / np.linalg.norm(d)), (0.0, 0.0, 0.0)
-        pl.add_light(light)
-        pl.add_light(pv.Light(light_type="headlight", intensity=float(L.ambient)))
-        if shadows:
-            pl.enable_shadows()
-        pl.set_background(tuple(float(v) ** (1 / 2.2) for v in scene.background))
-        views = [(rig.left, w2l), (rig.right, rig.left2right @ w2l)]
+        pl = vtk_plotter(scene, (rig.left.width, rig.left.height), shadows)
 
-        def pair(pl: Any = pl, views: Any = views) -> None:
+        def pair(pl: Any = pl) -> None:
             for cam, w2c in views:
-                c2w = w2c.inverse()
-                centre = c2w.t
-                pl.camera.position = tuple(centre)
-                pl.camera.focal_point = tuple(centre + c2w.R[:, 2])
-                pl.camera.up = tuple(-c2w.R[:, 1])  # camera y is down
-                pl.camera.view_angle = float(np.degrees(2 * np.arctan(cam.height / (2 * cam.fy))))
+                vtk_view(pl, cam, w2c)
                 pl.render()
                 pl.screenshot(return_img=True)
 
