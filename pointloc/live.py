@@ -33,9 +33,11 @@ so far are whole and the overlay video is finalised and moved into place.
 from __future__ import annotations
 
 import contextlib
+import glob
 import json
 import math
 import os
+import re
 import signal
 import sys
 import threading
@@ -62,24 +64,33 @@ CONFIRM_FRAMES = 5
 _DEFAULT_FPS = 30.0
 
 
+@contextlib.contextmanager
+def _quiet_opencv() -> Iterator[None]:
+    """OpenCV's own log lowered to errors (a missing camera or an unwritable video: our one-line
+    error, not the backends' warnings)."""
+    log = cv2.utils.logging
+    level = log.getLogLevel()
+    log.setLogLevel(log.LOG_LEVEL_ERROR)
+    try:
+        yield
+    finally:
+        log.setLogLevel(level)
+
+
 def _open(spec: str, side: str) -> tuple[cv2.VideoCapture, bool]:
     """A ``cv2.VideoCapture`` of a camera index, a video file or an image-sequence pattern;
     also whether it is a camera."""
     spec = str(spec)
     is_camera = spec.isdigit()
-    if is_camera:
-        log = cv2.utils.logging
-        level = log.getLogLevel()
-        log.setLogLevel(log.LOG_LEVEL_ERROR)  # a missing camera: our one line, not OpenCV's warnings
-        try:
-            cap = cv2.VideoCapture(int(spec))
-        finally:
-            log.setLogLevel(level)
-    else:
+    if not is_camera:
         if "%" not in spec and not Path(spec).is_file():
             raise DataFileError(spec, f"no such {side} video file (SRC is a camera index, a video "
                                       "file or an image-sequence pattern like left_%04d.png)")
-        cap = cv2.VideoCapture(spec)
+        numbered = re.sub(r"%0?\d*d", "*", glob.escape(spec))
+        if "%" in spec and numbered != glob.escape(spec) and not glob.glob(numbered):
+            raise DataFileError(spec, f"no file matches the {side} image-sequence pattern")
+    with _quiet_opencv():
+        cap = cv2.VideoCapture(int(spec) if is_camera else spec)
     if not cap.isOpened():
         what = f"camera {spec}" if is_camera else spec
         raise DataFileError(what, f"cannot open the {side} source")
@@ -251,22 +262,29 @@ class OverlayWriter:
     """An overlay video written to a temporary file beside ``path`` and moved into place by
     :meth:`close` (so an interrupted run leaves a finished, playable file).
 
+    The video is opened at construction, so an ``--out`` that cannot be written fails before any
+    work.
+
     Parameters
     ----------
     path : path
         ``.avi`` (Motion JPEG) or ``.mp4`` (MPEG-4 part 2); its folder is made when missing.
     fps : float
         Frame rate written in the file.
+    size : (int, int)
+        Frame width and height, pixels (the left camera's image size).
 
     Raises
     ------
+    pointloc.errors.InputError
+        ``path`` does not end in ``.avi`` or ``.mp4``.
     pointloc.errors.DataFileError
-        The folder cannot be made or written, or OpenCV cannot write the file.
+        The folder cannot be made or written, or OpenCV cannot write the file there.
     """
 
     _FOURCC = {".avi": "MJPG", ".mp4": "mp4v"}
 
-    def __init__(self, path: str | os.PathLike[str], fps: float) -> None:
+    def __init__(self, path: str | os.PathLike[str], fps: float, size: tuple[int, int]) -> None:
         self.path = Path(path)
         suffix = self.path.suffix.lower()
         if suffix not in self._FOURCC:
@@ -280,26 +298,43 @@ class OverlayWriter:
             raise DataFileError(folder, "folder of the overlay video is not writable")
         self._tmp = folder / f".{self.path.stem}.part{suffix}"
         self.fps = float(fps)
-        self._fourcc = cv2.VideoWriter_fourcc(*self._FOURCC[suffix])
-        self._writer: cv2.VideoWriter | None = None
+        self.size = (int(size[0]), int(size[1]))
         self.frames = 0
+        with _quiet_opencv():
+            writer = cv2.VideoWriter(str(self._tmp), cv2.VideoWriter_fourcc(*self._FOURCC[suffix]),
+                                     self.fps, self.size)
+        if not writer.isOpened():
+            writer.release()
+            self._tmp.unlink(missing_ok=True)
+            raise DataFileError(self.path, "cannot write the overlay video there")
+        self._writer: cv2.VideoWriter | None = writer
 
     def write(self, bgr: NDArray[np.uint8]) -> None:
-        """Append one BGR frame (the first fixes the size)."""
+        """Append one (H, W, 3) uint8 BGR frame of the video's size."""
         if self._writer is None:
-            h, w = bgr.shape[:2]
-            self._writer = cv2.VideoWriter(str(self._tmp), self._fourcc, self.fps, (w, h))
-            if not self._writer.isOpened():
-                raise DataFileError(self.path, "OpenCV cannot write this video")
+            raise InputError(f"the overlay video {self.path} is closed")
+        if (bgr.shape[1], bgr.shape[0]) != self.size:
+            raise InputError(f"overlay frame of {bgr.shape[1]}x{bgr.shape[0]} px for a video of "
+                             f"{self.size[0]}x{self.size[1]} px ({self.path})")
         self._writer.write(bgr)
         self.frames += 1
 
     def close(self) -> None:
-        """Finalise the file and move it into place (nothing is written without frames)."""
-        if self._writer is not None:
-            self._writer.release()
-            self._writer = None
+        """Finalise the file and move it into place (without frames nothing is left behind)."""
+        if self._writer is None:
+            return
+        self._writer.release()
+        self._writer = None
+        if self.frames:
             os.replace(self._tmp, self.path)
+        else:
+            self._tmp.unlink(missing_ok=True)
+
+    def __enter__(self) -> OverlayWriter:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
 
 
 def draw_overlay(rgb: NDArray[np.uint8], result: Any, confirmed: dict[str, Any] | None = None,

@@ -260,3 +260,21 @@ def test_live_bad_sources(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     assert rc == 2 and ".avi or .mp4" in capsys.readouterr().err
     rc = main(["locate", "--left", "a.jpg", "--right", "b.jpg", "--rig", str(rig), "--out", str(tmp_path / "o.avi")])
     assert rc == 2 and "needs --live" in capsys.readouterr().err
+    with pytest.raises(DataFileError, match="no file matches"):
+        StereoCapture(str(tmp_path / "l_%04d.png"), str(tmp_path / "r_%04d.png"))
+
+
+@pytest.mark.parametrize("out", ["/proc/overlay.avi", "a-file/overlay.avi"])
+def test_live_unwritable_out_fails_before_any_pair(out: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    """An overlay video that cannot be written (a folder OpenCV cannot write in, even as root;
+    a folder that is a file) is a one-line error, exit 2, before the first pair is located."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "a-file").write_text("")
+    rig = REPO / "data" / "pointing-30" / "0000" / "rig.json"
+    seq = str(REPO / "data/pointing-30/%04d/{}.jpg")
+    rc = main(["locate", "--live", "--left", seq.format("left"), "--right", seq.format("right"),
+               "--rig", str(rig), "--out", out])
+    cap = capsys.readouterr()
+    assert rc == 2 and cap.out == ""
+    assert cap.err.count("\n") == 1 and "overlay" in cap.err

@@ -86,7 +86,8 @@ def run_live_command(args: argparse.Namespace, mission: Any = None, **locate_kwa
         raise InputError(f"--max-pairs must be at least 1, got {args.max_pairs}")
     rig = load_rig(args.rig)
     with StereoCapture(str(args.left), str(args.right), args.max_skew_ms) as cap:
-        video = OverlayWriter(args.out, cap.fps) if args.out is not None else None
+        size = (rig.left.width, rig.left.height)
+        video = OverlayWriter(args.out, cap.fps, size) if args.out is not None else None
         with stop_on_interrupt() as stop:
             s = run_live(cap, rig, lines=sys.stdout, video=video, confirm_frames=args.confirm,
                          mission=mission and (lambda pair: mission(pair, rig)), stop=stop,
