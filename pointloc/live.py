@@ -27,6 +27,9 @@ Chessboard views (:func:`collect_chessboard_views`)
     diagonal from those of every view kept so far. Collection stops at ``n_poses`` views
     (default 12) or at the end of the streams.
 
+The overlay drawn on each frame of the video is the caller's (``pointloc locate --live`` passes
+:func:`pointloc.viz.live.draw_overlay`): this module draws nothing.
+
 Ctrl-C (:func:`stop_on_interrupt`) ends the loop after the current pair: the JSON lines written
 so far are whole and the overlay video is finalised and moved into place.
 """
@@ -56,8 +59,7 @@ from .camera import StereoRig
 from .errors import DataFileError, DegenerateError, InputError
 
 __all__ = ["CONFIRM_FRAMES", "FramePair", "StereoCapture", "TargetConfirmer", "OverlayWriter",
-           "LiveSummary", "stop_on_interrupt", "run_live", "collect_chessboard_views",
-           "draw_overlay"]
+           "LiveSummary", "stop_on_interrupt", "run_live", "collect_chessboard_views"]
 
 #: Pairs a target must stay the same over to be confirmed (:class:`TargetConfirmer`).
 CONFIRM_FRAMES = 5
@@ -337,44 +339,6 @@ class OverlayWriter:
         self.close()
 
 
-def draw_overlay(rgb: NDArray[np.uint8], result: Any, confirmed: dict[str, Any] | None = None,
-                 fps: float | None = None) -> NDArray[np.uint8]:
-    """The left frame with the located features drawn (BGR, for ``cv2.VideoWriter``).
-
-    Face box (blue), eye (cyan), fingertip (magenta), the line of sight from the eye through the
-    fingertip to the target, the target's box (yellow; green and ``CONFIRMED`` once confirmed),
-    the status and the frame rate.
-    """
-    img = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
-    if result.face is not None:
-        x, y, w, h = (int(v) for v in result.face)
-        cv2.rectangle(img, (x, y), (x + w, y + h), (255, 128, 0), 2)
-    pts = {}
-    for name, p, col in (("eye", result.eye, (255, 255, 0)), ("tip", result.fingertip, (255, 0, 255))):
-        if p is not None and np.all(np.isfinite(p)):
-            pts[name] = (int(round(p[0])), int(round(p[1])))
-            cv2.circle(img, pts[name], 4, col, -1)
-    t = result.target
-    good = confirmed is not None
-    if t is not None:
-        col = (0, 200, 0) if good else (0, 220, 255)
-        if "eye" in pts and t.get("pixel") is not None:
-            cv2.line(img, pts["eye"], (int(t["pixel"][0]), int(t["pixel"][1])), col, 1, cv2.LINE_AA)
-        if t.get("box") is not None:
-            x, y, w, h = (int(v) for v in t["box"])
-            cv2.rectangle(img, (x, y), (x + w, y + h), col, 3 if good else 2)
-            text = t.get("label", "")
-            if t.get("distance_m") is not None:
-                text += f" {t['distance_m']:.2f} m"
-            cv2.putText(img, text, (x, max(12, y - 6)), cv2.FONT_HERSHEY_SIMPLEX, 0.5, col, 1, cv2.LINE_AA)
-    status = result.status + (" CONFIRMED " + confirmed["label"] if good else "")
-    cv2.putText(img, status, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 2, cv2.LINE_AA)
-    if fps is not None:
-        cv2.putText(img, f"{fps:.1f} pairs/s", (8, img.shape[0] - 10), cv2.FONT_HERSHEY_SIMPLEX, 0.5,
-                    (255, 255, 255), 1, cv2.LINE_AA)
-    return img
-
-
 @contextlib.contextmanager
 def stop_on_interrupt() -> Iterator[threading.Event]:
     """While active, Ctrl-C (SIGINT) sets the yielded event instead of raising, so a loop can end
@@ -424,6 +388,7 @@ def run_live(
     rig: StereoRig,
     lines: IO[str] | None = None,
     video: OverlayWriter | None = None,
+    overlay: Callable[[NDArray[np.uint8], Any, dict[str, Any] | None, float], NDArray[np.uint8]] | None = None,
     confirm_frames: int = CONFIRM_FRAMES,
     confirm_tolerance_m: float = 0.05,
     mission: Callable[[FramePair], Any] | None = None,
@@ -444,7 +409,13 @@ def run_live(
         the :meth:`pointloc.pipeline.LocateResult.to_dict` keys, ``confirmed`` (see
         :class:`TargetConfirmer`) and, when a mission ran on this pair, ``mission``.
     video : OverlayWriter, optional
-        Receives :func:`draw_overlay` of every pair; closed (finalised) at the end.
+        Receives a frame a pair; closed (finalised) at the end.
+    overlay : callable, optional
+        ``overlay(left, result, confirmed, fps)`` -> the (H, W, 3) uint8 BGR frame written to
+        ``video`` (``left`` (H, W, 3) uint8 RGB, the pair's
+        :class:`pointloc.pipeline.LocateResult`, the confirmed target or None, pairs a second so
+        far), e.g. :func:`pointloc.viz.live.draw_overlay`; without it the left frames are written
+        as they are.
     confirm_frames, confirm_tolerance_m
         :class:`TargetConfirmer` settings.
     mission : callable, optional
@@ -496,7 +467,9 @@ def run_live(
             summary.pairs += 1
             elapsed = time.perf_counter() - t0
             if video is not None:
-                video.write(draw_overlay(pair.left, res, conf, summary.pairs / elapsed))
+                fps = summary.pairs / elapsed
+                video.write(overlay(pair.left, res, conf, fps) if overlay is not None
+                            else cv2.cvtColor(pair.left, cv2.COLOR_RGB2BGR))
             if lines is not None:
                 lines.write(json.dumps(d) + "\n")
                 lines.flush()

@@ -79,6 +79,7 @@ def run_live_command(args: argparse.Namespace, mission: Any = None, **locate_kwa
     from ..camera import load_rig
     from ..errors import InputError
     from ..live import OverlayWriter, StereoCapture, run_live, stop_on_interrupt
+    from ..viz.live import draw_overlay
 
     if args.confirm < 1:
         raise InputError(f"--confirm must be at least 1, got {args.confirm}")
@@ -89,7 +90,7 @@ def run_live_command(args: argparse.Namespace, mission: Any = None, **locate_kwa
         size = (rig.left.width, rig.left.height)
         video = OverlayWriter(args.out, cap.fps, size) if args.out is not None else None
         with stop_on_interrupt() as stop:
-            s = run_live(cap, rig, lines=sys.stdout, video=video, confirm_frames=args.confirm,
+            s = run_live(cap, rig, lines=sys.stdout, video=video, overlay=draw_overlay, confirm_frames=args.confirm,
                          mission=mission and (lambda pair: mission(pair, rig)), stop=stop,
                          max_pairs=args.max_pairs, **locate_kwargs)
     per_cpu = s.pairs / s.cpu_seconds if s.cpu_seconds > 0 else 0.0
