@@ -1,6 +1,7 @@
 """pointloc.viz.interactive and the notebook helpers: the static fallbacks nbval and the docs see."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -24,13 +25,19 @@ def test_static_slider_runs_each_value(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 def test_interactive_flag_follows_setup(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.delenv("POINTLOC_INTERACTIVE", raising=False)
-    setup_notebook()
-    assert not is_interactive()
-    setup_notebook(interactive=True)
-    assert is_interactive()
-    setup_notebook(interactive=False)
-    assert not is_interactive()
+    import matplotlib
+
+    # setup_notebook writes os.environ, matplotlib's rcParams and numpy's print options: the
+    # other tests see them unchanged
+    monkeypatch.setattr(os, "environ", {k: v for k, v in os.environ.items() if k != "POINTLOC_INTERACTIVE"})
+    monkeypatch.setattr(matplotlib, "rcParams", matplotlib.rcParams.copy())
+    with np.printoptions():
+        setup_notebook()
+        assert not is_interactive()
+        setup_notebook(interactive=True)
+        assert is_interactive()
+        setup_notebook(interactive=False)
+        assert not is_interactive()
 
 
 def test_static_3d_scene_legend_outside(monkeypatch: pytest.MonkeyPatch) -> None:
