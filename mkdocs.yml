@@ -3,6 +3,9 @@ site_description: Pointing-based object localisation with a stereo pair, and peo
 repo_name: pointloc
 docs_dir: docs
 strict: true
+validation:
+  links:
+    anchors: warn   # a link to a missing #anchor fails the strict build
 hooks:
   - tools/mkdocs_toc.py
 theme:
