@@ -17,9 +17,12 @@ Capture and pairing (:class:`StereoCapture`)
 
 Confirmation (:class:`TargetConfirmer`)
     A target is *confirmed* when the last ``n_frames`` pairs (default :data:`CONFIRM_FRAMES` = 5,
-    a quarter of a second at 20 pairs a second) all located a target with the same label and
-    positions within ``tolerance_m`` (default 5 cm) of their median. A pair without a target
-    breaks the run.
+    a quarter of a second at 20 pairs a second) all located a target of the same colour at
+    positions within ``tolerance_m`` (default 5 cm) of their median; its label is the run's most
+    frequent one. The shape word of a label is not compared: it is judged from the object's
+    outline in each frame and flickers between frames of one still object ("yellow ball",
+    "yellow cylinder"), which kept such a target from ever being confirmed. A pair without a
+    target breaks the run.
 
 Chessboard views (:func:`collect_chessboard_views`)
     A pair is kept when the board is found in both images and its pose is new: the four outer
@@ -207,7 +210,8 @@ class StereoCapture:
 
 
 class TargetConfirmer:
-    """Confirms a target that stays the same over ``n_frames`` consecutive pairs.
+    """Confirms a target that stays the same (colour and position) over ``n_frames`` consecutive
+    pairs (the rule in the module docstring).
 
     Parameters
     ----------
@@ -223,7 +227,7 @@ class TargetConfirmer:
         if not tolerance_m > 0:
             raise InputError(f"confirmation tolerance must be positive, got {tolerance_m}")
         self.n_frames, self.tolerance_m = int(n_frames), float(tolerance_m)
-        self._run: deque[tuple[str, NDArray[np.float64]]] = deque(maxlen=self.n_frames)
+        self._run: deque[tuple[str, str, NDArray[np.float64]]] = deque(maxlen=self.n_frames)
 
     def update(self, target: dict[str, Any] | None) -> dict[str, Any] | None:
         """Add one pair's target (:attr:`pointloc.pipeline.LocateResult.target` or None).
@@ -231,8 +235,9 @@ class TargetConfirmer:
         Returns
         -------
         dict or None
-            ``label``, ``position_m`` (the median of the run, metres) and ``frames`` when the
-            last ``n_frames`` targets agree; None otherwise.
+            ``label`` (the run's most frequent, the latest among equals), ``color``,
+            ``position_m`` (the median of the run, metres) and ``frames`` when the last
+            ``n_frames`` targets agree; None otherwise.
         """
         pos = None if target is None else target.get("position_m")
         if pos is None:
@@ -240,24 +245,28 @@ class TargetConfirmer:
             return None
         p = np.asarray(pos, dtype=np.float64)
         label = str(target.get("label"))
-        if self._run and self._run[-1][0] != label:
+        colour = str(target.get("color") or label)  # a label without a colour: the whole label
+        if self._run and self._run[-1][0] != colour:
             self._run.clear()
-        self._run.append((label, p))
+        self._run.append((colour, label, p))
         if len(self._run) < self.n_frames:
             return None
-        P = np.array([q for _, q in self._run])
+        P = np.array([q for _, _, q in self._run])
         med = np.median(P, axis=0)
         if np.max(np.linalg.norm(P - med, axis=1)) > self.tolerance_m:
             return None
-        return {"label": label, "position_m": [round(float(v), 4) for v in med],
+        labels = [lab for _, lab, _ in self._run]
+        best = max(labels, key=lambda lab: (labels.count(lab), len(labels) - labels[::-1].index(lab)))
+        return {"label": best, "color": colour, "position_m": [round(float(v), 4) for v in med],
                 "frames": self.n_frames}
 
 
 def _same_target(a: dict[str, Any] | None, b: dict[str, Any] | None, tol: float) -> bool:
+    """Two confirmed targets are one object: the same colour within ``tol`` metres."""
     if a is None or b is None:
         return a is b
     d = np.linalg.norm(np.subtract(a["position_m"], b["position_m"]))
-    return a["label"] == b["label"] and bool(d <= tol)
+    return a["color"] == b["color"] and bool(d <= tol)
 
 
 class OverlayWriter:

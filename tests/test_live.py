@@ -81,7 +81,7 @@ def _check_confirmed(lines: list[dict], truths: list[dict]) -> None:
         k = d["pair"] // HOLD
         t = truths[k]
         tgt = next(o for o in t["objects"] if o["id"] == t["target_id"])
-        assert c["label"].split()[0] == tgt["color_name"], (d["pair"], c)
+        assert c["color"] == tgt["color_name"] and c["label"].startswith(c["color"]), (d["pair"], c)
         assert np.linalg.norm(np.subtract(c["position_m"], t["target_position_m"])) < 0.05, (d["pair"], c)
         first.setdefault(k, d["pair"] - k * HOLD)
     assert sorted(first) == [0, 1]
@@ -189,6 +189,15 @@ def test_confirmer_rules() -> None:
     assert c.update(None) is None  # a pair without a target breaks the run
     assert c.update(box) is None and c.update(box) is None
     assert c.update({"label": "blue ball", "position_m": [0.0, 0.0, 1.0]}) is None  # new label
+    # one still object whose shape word flickers: the colour and position decide, the label is
+    # the run's most frequent
+    c1 = TargetConfirmer(n_frames=3, tolerance_m=0.05)
+    got = [c1.update({"label": f"yellow {shape}", "color": "yellow", "position_m": [0.0, 0.0, 1.0]})
+           for shape in ("ball", "cylinder", "ball", "box")]
+    assert got[:2] == [None, None]
+    assert got[2]["label"] == "yellow ball" and got[2]["color"] == "yellow"
+    assert got[3]["label"] == "yellow box"  # ball, cylinder, box: one each, the latest wins
+    assert c1.update({"label": "red ball", "color": "red", "position_m": [0.0, 0.0, 1.0]}) is None
     c2 = TargetConfirmer(n_frames=3, tolerance_m=0.05)
     for z in (1.0, 1.0, 1.2):  # same label, one position 20 cm off
         res = c2.update({"label": "red box", "position_m": [0.0, 0.0, z]})
@@ -229,6 +238,10 @@ def test_chessboard_views_skip_repeated_poses(chessboard_videos: dict) -> None:
         lefts, rights, seen = collect_chessboard_views(cap, "9x6", n_poses=40, progress=False)
     # each view is held 3 frames: the repeats never count; at most the 15 poses are kept
     assert seen == 45 and 10 <= len(lefts) <= 15 and len(lefts) == len(rights)
+    # the kept views are distinct bundled views (each kept frame is nearest to a different one)
+    views = [x.left.astype(np.int16) for x in datasets.load("chessboard-stereo")]
+    nearest = [int(np.argmin([np.abs(k.astype(np.int16) - v).mean() for v in views])) for k in lefts]
+    assert len(set(nearest)) == len(lefts)
 
 
 def test_too_few_poses(tmp_path: Path) -> None:
