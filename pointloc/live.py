@@ -140,11 +140,15 @@ class StereoCapture:
 
     Raises
     ------
+    pointloc.errors.InputError
+        ``max_skew_ms`` is negative or not a number (checked before anything is opened).
     pointloc.errors.DataFileError
         A source does not exist or cannot be opened.
     """
 
     def __init__(self, left: str, right: str, max_skew_ms: float | None = None) -> None:
+        if max_skew_ms is not None and not max_skew_ms >= 0:
+            raise InputError(f"--max-skew-ms must be >= 0, got {max_skew_ms}")
         self._caps: list[cv2.VideoCapture] = []
         cl, self._cam_l = _open(left, "left")
         self._caps.append(cl)
@@ -155,8 +159,6 @@ class StereoCapture:
             raise
         self._caps.append(cr)
         self.fps = max(_fps(cl), _fps(cr))
-        if max_skew_ms is not None and not max_skew_ms >= 0:
-            raise InputError(f"max_skew_ms must be >= 0, got {max_skew_ms}")
         self.max_skew_ms = 0.5e3 / self.fps if max_skew_ms is None else float(max_skew_ms)
         self.dropped = [0, 0]
         self._count = 0

@@ -266,6 +266,8 @@ def test_live_bad_sources(tmp_path: Path, capsys: pytest.CaptureFixture[str]) ->
     assert rc == 2 and ".avi or .mp4" in capsys.readouterr().err
     rc = main(["locate", "--left", "a.jpg", "--right", "b.jpg", "--rig", str(rig), "--out", str(tmp_path / "o.avi")])
     assert rc == 2 and "needs --live" in capsys.readouterr().err
+    with pytest.raises(InputError, match="max-skew-ms"):
+        StereoCapture("0", "1", max_skew_ms=-1.0)  # before any camera is opened
     with pytest.raises(DataFileError, match="no file matches"):
         StereoCapture(str(tmp_path / "l_%04d.png"), str(tmp_path / "r_%04d.png"))
 
