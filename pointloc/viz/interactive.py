@@ -102,7 +102,8 @@ def show_3d(plotter: Any, legend: Sequence[tuple[str, str]] = (), ax: Any = None
     """Show a pyvista scene: an interactive view in ``run.sh lab``, else a static image on ``ax``.
 
     The static image is the off-screen render drawn with matplotlib, its legend outside the
-    picture on the right. Returns the interactive view or the Axes.
+    picture on the right. Returns the Axes of the still image, or None once the interactive
+    view is displayed.
     """
     if is_interactive():
         if legend:
@@ -130,7 +131,8 @@ def threshold_slider(update: Callable[..., Any], values: Sequence[float], value:
 
     ``update`` draws or prints what the threshold changes (a figure, a count); in the static
     fallback its outputs simply follow each other in the cell. Returns the ipywidgets control
-    when interactive, else None.
+    (``ipywidgets.interactive``: the slider and ``update``'s output; a cell ending with the call
+    shows it) when interactive, else None.
     """
     vals = [float(v) for v in values]
     if float(value) not in vals:
@@ -140,7 +142,7 @@ def threshold_slider(update: Callable[..., Any], values: Sequence[float], value:
 
         slider = widgets.SelectionSlider(options=vals, value=float(value), description=description,
                                          continuous_update=False)
-        return widgets.interact(update, v=slider)
+        return widgets.interactive(update, v=slider)
     for v in static_values if static_values is not None else [value]:
         update(float(v))
     return None
