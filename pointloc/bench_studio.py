@@ -183,7 +183,6 @@ def vtk_plotter(scene: Any, size: tuple[int, int], shadows: bool = False) -> Any
     headlight, optionally VTK's shadow maps. ``size`` is (width, height) in pixels."""
     import os
 
-    os.environ["LP_NUM_THREADS"] = "1"  # Mesa's llvmpipe on one thread, read at context creation
     os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
     import pyvista as pv
 
@@ -230,6 +229,11 @@ def vtk_peer(repeats: int = 5) -> list[dict[str, Any]]:
     list of dict
         Rows like :func:`bench_render`'s, ``case`` starting with ``peer:``.
     """
+    import os
+
+    # Mesa's llvmpipe on one thread (read when the first GL context is made): set here, for the
+    # bench, not in vtk_plotter, which tests and notebooks use too
+    os.environ["LP_NUM_THREADS"] = "1"
     scene, rig, w2l = pointing_like_scene()
     views = [(rig.left, w2l), (rig.right, rig.left2right @ w2l)]
     rows: list[dict[str, Any]] = []
