@@ -232,6 +232,16 @@ def test_calibrate_chessboard_live(chessboard_videos: dict, tmp_path: Path, caps
     assert abs(fx / rig.left.fx - 1) < 0.01
 
 
+def test_calibrate_live_unwritable_out(chessboard_videos: dict, capsys: pytest.CaptureFixture[str]) -> None:
+    """A rig file that cannot be written (a folder no one may write in, even as root) is said
+    before any view is collected: one line, exit 2."""
+    d = chessboard_videos["dir"]
+    rc = main(["calibrate", "chessboard", "--live", "--left", str(d / "left.avi"), "--right",
+               str(d / "right.avi"), "--poses", "3", "--out", "/proc/rig.json"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "/proc/rig.json" in err and err.count("\n") == 1
+
+
 def test_chessboard_views_skip_repeated_poses(chessboard_videos: dict) -> None:
     d = chessboard_videos["dir"]
     with StereoCapture(str(d / "left.avi"), str(d / "right.avi")) as cap:

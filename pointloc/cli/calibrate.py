@@ -135,6 +135,7 @@ def _chessboard(args: argparse.Namespace) -> int:
 
 
 def _chessboard_live(args: argparse.Namespace) -> int:
+    import os
     import sys
 
     from ..calibration import calibrate_chessboard_stereo
@@ -148,6 +149,12 @@ def _chessboard_live(args: argparse.Namespace) -> int:
         raise InputError(f"--min-move must be a fraction in [0, 1), got {args.min_move}")
     if not args.out.parent.is_dir():
         raise DataFileError(args.out.parent, "folder of --out does not exist")
+    probe = args.out.parent / f".{args.out.name}.probe{os.getpid()}"
+    try:  # before the views are collected: a rig file that cannot be written is said now
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as e:
+        raise DataFileError(args.out, f"cannot write --out here ({e.strerror})") from None
     with StereoCapture(args.left[0], args.right[0]) as cap, stop_on_interrupt() as stop:
         lefts, rights, seen = collect_chessboard_views(cap, args.pattern, args.poses, args.min_move, stop=stop)
     print(f"chessboard seen in {len(lefts)} distinct pose(s) of {seen} pair(s)", file=sys.stderr)
