@@ -543,9 +543,14 @@ def test_cli_disparity(tmp_path, capsys) -> None:
     assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "small.png"), "--out", str(out)]) == 2
     assert "differ in size" in capsys.readouterr().err
     assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "r.png"), "--out", str(tmp_path / "d.txt")]) == 2
+    (tmp_path / "afile").write_text("x")
     assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "r.png"),
-                 "--out", str(tmp_path / "no" / "d.npy")]) == 2
-    assert "does not exist" in capsys.readouterr().err
+                 "--out", str(tmp_path / "afile" / "d.npy")]) == 2
+    assert "is a file" in capsys.readouterr().err
+    # an output folder that does not exist yet is made (as by every command)
+    assert main(["disparity", str(tmp_path / "l.png"), str(tmp_path / "r.png"), "--max-disparity", "40",
+                 "--out", str(tmp_path / "new" / "d.npy")]) == 0
+    assert (tmp_path / "new" / "d.npy").is_file()
 
 
 def test_refined_kernels_match_the_numpy_reference() -> None:
