@@ -424,19 +424,21 @@ def _winners(S3: NDArray[np.float32], dmin: int, disp: NDArray[np.float32], conf
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
 def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], lab: NDArray[np.float32],
-                          own: NDArray[np.float32], pixels: NDArray[np.int64], offsets: NDArray[np.int64],
+                          own: NDArray[np.float32], pixels: NDArray[np.int64], radius: int,
                           spatial: NDArray[np.float32],
                           table: NDArray[np.float32], step: float, dlo: int, nbins: int, out: NDArray[np.float32],
                           support: NDArray[np.float32]) -> None:
-    """Colour-guided weighted median at ``pixels`` (N, 2) (u, v) of maps padded by the
-    window's radius (``disp`` 0 and ``vote`` 0 in the padding and wherever a pixel may not
-    vote, ``vote`` 1 elsewhere; ``lab`` (H, W, 3)), over the window ``offsets`` (K, 2) (du, dv)
-    with distance weights ``spatial`` (K,) and colour weights ``exp(-dE / gamma_c)`` read from
+    """Colour-guided weighted median at ``pixels`` (N, 2) (u, v) of maps padded by ``radius``
+    (``disp`` 0 and ``vote`` 0 in the padding and wherever a pixel may not vote, ``vote`` 1
+    elsewhere; ``lab`` planar (3, H, W)), over the (2 radius + 1)^2 window (row by row) with
+    distance weights ``spatial`` (K,) and colour weights ``exp(-dE / gamma_c)`` read from
     ``table`` (entries ``step`` CIELab units apart, linear interpolation, 0 past its end);
-    ``own`` (H, W, unpadded) is the result where nothing votes. The
-    median's unit bin ``floor(d) - dlo`` (of ``nbins``) is found from a weight histogram, then
-    only that bin's values are sorted: the median of sorting the whole window."""
-    K = offsets.shape[0]
+    ``own`` (H, W, unpadded) is the result where nothing votes. The weights of a window row
+    are computed on contiguous memory (vectorised), then the median's unit bin ``floor(d) -
+    dlo`` (of ``nbins``) is found from a weight histogram and only that bin's values are
+    sorted: the median of sorting the whole window."""
+    n = 2 * radius + 1
+    K = n * n
     ds = np.empty(K, dtype=np.float32)
     ws = np.empty(K, dtype=np.float32)
     bs = np.empty(K, dtype=np.int64)
@@ -446,40 +448,45 @@ def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], 
     sub = np.zeros(64, dtype=np.float32)
     inv_step = np.float32(1.0 / step)
     top = np.float32(table.shape[0] - 2)
-    r = 0
-    for k in range(K):
-        r = max(r, abs(offsets[k, 0]), abs(offsets[k, 1]))
+    hi_b = np.float32(nbins - 1)
+    fdlo = np.float32(dlo)
+    lab0, lab1, lab2 = lab[0], lab[1], lab[2]
+    r = radius
     for i in range(pixels.shape[0]):
         pu = pixels[i, 0] + r
         pv = pixels[i, 1] + r
-        l0, l1, l2 = lab[pv, pu, 0], lab[pv, pu, 1], lab[pv, pu, 2]
+        l0, l1, l2 = lab0[pv, pu], lab1[pv, pu], lab2[pv, pu]
+        for row in range(n):
+            vv = pv - r + row
+            a0, a1, a2 = lab0[vv], lab1[vv], lab2[vv]
+            dr, vr = disp[vv], vote[vv]
+            kb = row * n
+            for q in range(n):
+                uu = np.uint64(pu - r + q)
+                k = np.uint64(kb + q)
+                e0 = a0[uu] - l0
+                e1 = a1[uu] - l1
+                e2 = a2[uu] - l2
+                x = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) * inv_step
+                x = x if x < top else top
+                j = np.uint64(x)
+                f = x - np.float32(j)
+                ws[k] = (table[j] + f * (table[j + np.uint64(1)] - table[j])) * spatial[k] * vr[uu]
+                d = dr[uu]
+                ds[k] = d
+                b = np.floor(d) - fdlo
+                b = b if b > 0 else np.float32(0.0)
+                b = b if b < hi_b else hi_b
+                bs[k] = np.int64(b)
         total = np.float32(0.0)
         for k in range(K):
-            uu = pu + offsets[k, 0]
-            vv = pv + offsets[k, 1]
-            e0 = lab[vv, uu, 0] - l0
-            e1 = lab[vv, uu, 1] - l1
-            e2 = lab[vv, uu, 2] - l2
-            x = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) * inv_step
-            x = x if x < top else top
-            j = int(x)
-            f = x - np.float32(j)
-            wt = (table[j] + f * (table[j + 1] - table[j])) * spatial[k] * vote[vv, uu]
-            d = disp[vv, uu]
-            b = int(d) - dlo
-            b = b if b > 0 else 0
-            b = b if b < nbins else nbins - 1
-            ds[k] = d
-            ws[k] = wt
-            bs[k] = b
-            hist[b] += wt
-            total += wt
+            total += ws[k]
         if not total > 0:
-            for k in range(K):
-                hist[bs[k]] = 0.0
             out[i] = own[pv - r, pu - r]
             support[i] = 0.0
             continue
+        for k in range(K):
+            hist[bs[k]] += ws[k]
         half = np.float32(0.5) * total
         acc = np.float32(0.0)
         bm = nbins - 1
@@ -488,6 +495,8 @@ def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], 
                 bm = b
                 break
             acc += hist[b]
+        for k in range(K):
+            hist[bs[k]] = 0.0
         # within the unit bin: 64 sub-bins, then the values of the median's sub-bin, sorted
         base = np.float32(bm + dlo)
         for k in range(K):
@@ -503,6 +512,7 @@ def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], 
                 sm = q
                 break
             acc += sub[q]
+        sub[:] = 0.0
         m = 0
         for k in range(K):
             if bs[k] == nbins + sm and ws[k] > 0:
@@ -521,15 +531,9 @@ def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], 
             if acc >= half:
                 med = bd[q]
                 break
-        hist[bm] = 0.0
         near = np.float32(0.0)
         for k in range(K):
-            if abs(ds[k] - med) <= 1.0:
-                near += ws[k]
-            b = bs[k]
-            if b < nbins:
-                hist[b] = 0.0
-            else:
-                sub[b - nbins] = 0.0
+            near += ws[k] if abs(ds[k] - med) <= np.float32(1.0) else np.float32(0.0)
         out[i] = med
-        support[i] = near / total
+        s = near / total  # two sums in different orders: clipped to the share's range
+        support[i] = s if s < np.float32(1.0) else np.float32(1.0)

@@ -749,10 +749,10 @@ def _median_repair(dl: NDArray[np.float32], cl: NDArray[np.float32], dr: NDArray
         hi = int(np.ceil(np.nanmax(dl))) if known.any() else 0
         med = np.empty(len(px), dtype=np.float32)
         sup = np.empty(len(px), dtype=np.float32)
+        labp = np.ascontiguousarray(np.pad(np.moveaxis(lab3.astype(np.float32), 2, 0), ((0, 0),) + pad))
         dk._weighted_median_hist(np.pad(np.where(valid, dl, 0.0).astype(np.float32), pad),
-                                 np.pad(valid.astype(np.float32), pad),
-                                 np.pad(lab3.astype(np.float32), pad + ((0, 0),)),
-                                 np.ascontiguousarray(dl), px, offs, spatial, table, step, lo, hi - lo + 2, med, sup)
+                                 np.pad(valid.astype(np.float32), pad), labp,
+                                 np.ascontiguousarray(dl), px, r, spatial, table, step, lo, hi - lo + 2, med, sup)
     elif len(px):
         med, sup = _weighted_median_numpy(dl.astype(np.float64), valid, lab3.astype(np.float64), px, r,
                                           WMF_GAMMA_C, WMF_GAMMA_P)
