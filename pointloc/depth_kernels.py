@@ -254,52 +254,43 @@ def _vmin(x: NDArray[np.float32], xi: NDArray[np.int32], o: np.uint64, n: int, b
 @numba.njit(cache=True, inline="always")
 def _step(prev: NDArray[np.float32], po: np.uint64, mprev: np.float32, C: NDArray[np.uint16], co: np.uint64,
           p1: np.float32, p2: np.float32, new: NDArray[np.float32], newi: NDArray[np.int32], no: np.uint64,
-          S: NDArray[np.float32], D: int, box: NDArray[np.int32], boxf: NDArray[np.float32]) -> np.float32:
+          D: int, box: NDArray[np.int32], boxf: NDArray[np.float32]) -> np.float32:
     """One SGM recursion step (Hirschmuller 2008) in whole cost units on flat arrays at the
-    offsets ``po`` (previous path costs), ``co`` (costs and sums S) and ``no`` (new path
-    costs); exact in float32 (the sums stay far below 2^24). Returns the new minimum. The
-    inner loops are branch-free float32 with unsigned indices, which LLVM vectorises."""
+    offsets ``po`` (previous path costs), ``co`` (costs) and ``no`` (new path costs); exact in
+    float32 (the sums stay far below 2^24). Returns the new minimum. The inner loops are
+    branch-free float32 with unsigned indices, which LLVM vectorises."""
     big = mprev + p2
     one = np.uint64(1)
     last = np.uint64(D - 1)
     if D == 1:
-        t = min(prev[po], big) - mprev + np.float32(C[co])
-        new[no] = t
-        S[co] += t
+        new[no] = min(prev[po], big) - mprev + np.float32(C[co])
     else:
-        t = min(min(prev[po], prev[po + one] + p1), big) - mprev + np.float32(C[co])
-        new[no] = t
-        S[co] += t
+        new[no] = min(min(prev[po], prev[po + one] + p1), big) - mprev + np.float32(C[co])
         for k in range(1, D - 1):
             d = np.uint64(k)
-            t = min(min(prev[po + d], min(prev[po + d - one], prev[po + d + one]) + p1), big) - mprev \
+            new[no + d] = min(min(prev[po + d], min(prev[po + d - one], prev[po + d + one]) + p1), big) - mprev \
                 + np.float32(C[co + d])
-            new[no + d] = t
-            S[co + d] += t
-        t = min(min(prev[po + last], prev[po + last - one] + p1), big) - mprev + np.float32(C[co + last])
-        new[no + last] = t
-        S[co + last] += t
+        new[no + last] = min(min(prev[po + last], prev[po + last - one] + p1), big) - mprev + np.float32(C[co + last])
     return _vmin(new, newi, no, D, box, boxf)
 
 
 @numba.njit(cache=True, inline="always")
 def _start(C: NDArray[np.uint16], co: np.uint64, new: NDArray[np.float32], newi: NDArray[np.int32], no: np.uint64,
-           S: NDArray[np.float32], D: int, box: NDArray[np.int32], boxf: NDArray[np.float32]) -> np.float32:
+           D: int, box: NDArray[np.int32], boxf: NDArray[np.float32]) -> np.float32:
     for k in range(D):
         d = np.uint64(k)
-        t = np.float32(C[co + d])
-        new[no + d] = t
-        S[co + d] += t
+        new[no + d] = np.float32(C[co + d])
     return _vmin(new, newi, no, D, box, boxf)
 
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
 def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths: int, S3: NDArray[np.float32]) -> None:
-    """Sum over ``paths`` (8 or 4) directions of the SGM path costs of C (H, W, D) into S (zeroed):
-    one pass from the top-left corner (left-to-right along rows, down the columns and
-    diagonals), one back from the bottom-right corner. ``P2`` (k, H, W) holds the large-jump
-    penalty between each pixel and its neighbour to the left (k = 0), above (1), above-left
-    (2) and above-right (3), whole units."""
+    """Sum over ``paths`` (8 or 4) directions of the SGM path costs of C (H, W, D) into S (its
+    input values unused): one pass from the top-left corner (left-to-right along rows, down
+    the columns and diagonals) writes the sum of its paths at each pixel, one back from the
+    bottom-right corner adds its own, one write (read) of S per pixel and pass. ``P2`` (k, H,
+    W) holds the large-jump penalty between each pixel and its neighbour to the left (k = 0),
+    above (1), above-left (2) and above-right (3), whole units."""
     h, w, D = C3.shape
     C = C3.reshape(-1)
     S = S3.reshape(-1)
@@ -325,25 +316,47 @@ def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths
                 u = k if sgn > 0 else w - 1 - k
                 co = np.uint64((v * w + u) * D)
                 # along the row: predecessor (v, u - sgn)
+                ho = np.uint64(hc * D)
                 if k == 0:
-                    mh = _start(C, co, hbuf, hbi, np.uint64(hc * D), S, D, box, boxf)
+                    mh = _start(C, co, hbuf, hbi, ho, D, box, boxf)
                 else:
                     p2 = P2[0, v, u] if sgn > 0 else P2[0, v, u + 1]
-                    mh = _step(hbuf, np.uint64((1 - hc) * D), mh, C, co, f1, p2, hbuf, hbi, np.uint64(hc * D), S, D,
-                               box, boxf)
+                    mh = _step(hbuf, np.uint64((1 - hc) * D), mh, C, co, f1, p2, hbuf, hbi, ho, D, box, boxf)
                 hc = 1 - hc
                 # down (up) the columns and diagonals: predecessor (v - sgn, u - sgn * du)
                 for t in range(nd):
                     uq = u - sgn * offs[t]
                     no = np.uint64(cur * rowlen + (t * w + u) * D)
                     if i == 0 or uq < 0 or uq >= w:
-                        mbuf[cur * nd * w + t * w + u] = _start(C, co, rbuf, rbi, no, S, D, box, boxf)
+                        mbuf[cur * nd * w + t * w + u] = _start(C, co, rbuf, rbi, no, D, box, boxf)
                     else:
                         # the pair's penalty is stored at its lower pixel
                         p2 = P2[pmap[t], v, u] if sgn > 0 else P2[pmap[t], v + 1, uq]
                         po = np.uint64(prv * rowlen + (t * w + uq) * D)
                         mbuf[cur * nd * w + t * w + u] = _step(
-                            rbuf, po, mbuf[prv * nd * w + t * w + uq], C, co, f1, p2, rbuf, rbi, no, S, D, box, boxf)
+                            rbuf, po, mbuf[prv * nd * w + t * w + uq], C, co, f1, p2, rbuf, rbi, no, D, box, boxf)
+                # this pixel's paths of this pass, summed into S in one go
+                n0 = np.uint64(cur * rowlen + u * D)
+                if nd == 1:
+                    if sgn > 0:
+                        for q in range(D):
+                            j = np.uint64(q)
+                            S[co + j] = hbuf[ho + j] + rbuf[n0 + j]
+                    else:
+                        for q in range(D):
+                            j = np.uint64(q)
+                            S[co + j] += hbuf[ho + j] + rbuf[n0 + j]
+                else:
+                    n1 = n0 + np.uint64(w * D)
+                    n2 = n1 + np.uint64(w * D)
+                    if sgn > 0:
+                        for q in range(D):
+                            j = np.uint64(q)
+                            S[co + j] = hbuf[ho + j] + rbuf[n0 + j] + rbuf[n1 + j] + rbuf[n2 + j]
+                    else:
+                        for q in range(D):
+                            j = np.uint64(q)
+                            S[co + j] += hbuf[ho + j] + rbuf[n0 + j] + rbuf[n1 + j] + rbuf[n2 + j]
             cur = prv
 
 

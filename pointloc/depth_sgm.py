@@ -783,7 +783,7 @@ def _region(pair: _Pair, dmin: int, dmax: int, rows: tuple[int, int], cols: tupl
                         pair.lut, dmin, r0, c0, int(cfg["ncc_window"]) // 2,
                         cfg["census_weight"] / (cfg["census_window"] ** 2 - 1), cfg["ncc_weight"],
                         cfg["colour_weight"], cfg["colour_lambda"], scale, invalid, C)
-        S = np.zeros(C.shape, dtype=np.float32)
+        S = np.empty(C.shape, dtype=np.float32)
         dk._aggregate(C, _p2_maps(lab, np.float32(p1), p2, grad, int(cfg["paths"])), float(p1), int(cfg["paths"]), S)
         del C
         disp = np.empty(S.shape[:2], dtype=np.float32)
