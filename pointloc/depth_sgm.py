@@ -674,7 +674,8 @@ class _Pair:
         self.cl = _census_codes(self.L, int(cfg["census_window"])).astype(np.uint32)  # 3 px: 8 bits
         self.cr = _census_codes(self.R, int(cfg["census_window"])).astype(np.uint32)
         Lc, Rc = _colour_planes(left, self.L), _colour_planes(right, self.R)
-        if Lc.shape[2] != Rc.shape[2]:  # one colour, one grey image: grey both
+        grey_both = Lc.shape[2] != Rc.shape[2]
+        if grey_both:  # one colour, one grey image: grey both
             Lc, Rc = self.L[..., None], self.R[..., None]
         self.Lc, self.Rc = np.ascontiguousarray(Lc), np.ascontiguousarray(Rc)
         self.Lp = np.ascontiguousarray(np.moveaxis(self.Lc, 2, 0))  # planar (c, H, W) for the kernel
@@ -685,7 +686,8 @@ class _Pair:
         self.Rpm = np.ascontiguousarray(self.Rp[:, :, ::-1])
         nc = self.Lc.shape[2]
         self.lut = np.empty(0, dtype=np.float32)
-        if np.array_equal(self.Lc, np.round(self.Lc)) and np.array_equal(self.Rc, np.round(self.Rc)):
+        uint8 = np.asarray(left).dtype == np.uint8 and np.asarray(right).dtype == np.uint8 and not grey_both
+        if uint8 or (np.array_equal(self.Lc, np.round(self.Lc)) and np.array_equal(self.Rc, np.round(self.Rc))):
             s = np.arange(255 * nc + 1, dtype=np.float32)  # whole-level colour differences: a table
             lam = np.float32(cfg["colour_lambda"])
             self.lut = np.float32(cfg["colour_weight"]) * (1.0 - np.exp(-(s / np.float32(nc)) / lam))
@@ -698,19 +700,16 @@ def _p2_maps(lab: NDArray[np.float32], f1: np.float32, p2: float, grad: float, p
     """P2 (k, H, W) between each pixel and its neighbour to the left, above, above-left and
     above-right (k = 0..3; 0..1 for 4 paths) in whole units, as :func:`_aggregate_numpy`
     rounds it (0 where there is no such neighbour)."""
+    from . import depth_kernels as dk
+
     h, w = lab.shape[:2]
     out = np.zeros((4 if paths == 8 else 2, h, w), dtype=np.float32)
-    pairs = [((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
-             ((slice(1, None), slice(None)), (slice(None, -1), slice(None))),
-             ((slice(1, None), slice(1, None)), (slice(None, -1), slice(None, -1))),
-             ((slice(1, None), slice(None, -1)), (slice(None, -1), slice(1, None)))][: len(out)]
-    for k, (a, b) in enumerate(pairs):
-        if grad <= 0:
-            out[k][a] = np.float32(np.floor(p2 + 0.5))
-            continue
-        diff = np.sqrt(np.square(lab[a] - lab[b]).sum(axis=-1))
-        x = np.floor(np.float32(p2) / (1.0 + diff / np.float32(grad)) + np.float32(0.5))
-        out[k][a] = np.maximum(x, f1)
+    if grad <= 0:
+        out[0, :, 1:] = out[1, 1:] = np.float32(np.floor(p2 + 0.5))
+        if paths == 8:
+            out[2, 1:, 1:] = out[3, 1:, :-1] = np.float32(np.floor(p2 + 0.5))
+        return out
+    dk._p2_maps(np.ascontiguousarray(lab, dtype=np.float32), np.float32(f1), np.float32(p2), np.float32(grad), out)
     return out
 
 
