@@ -656,13 +656,15 @@ def _weighted_median_numpy(disp: NDArray[np.float64], valid: NDArray[np.bool_], 
 class _Pair:
     """The per-image inputs of the refined matcher, computed once for the whole pair."""
 
-    def __init__(self, left: ArrayLike, right: ArrayLike) -> None:
+    def __init__(self, left: ArrayLike, right: ArrayLike,
+                 gray: tuple[NDArray[np.float32], NDArray[np.float32]] | None = None) -> None:
+        """``gray``: the pair's grey images (:func:`_gray_pair`) when already computed."""
         import cv2
 
         cfg = SGM_REFINED
         if int(cfg["census_window"]) > 5:  # the kernel's census codes have 32 bits
             raise InputError(f"the refined matcher's census window must be 3 or 5 px, got {cfg['census_window']}")
-        self.L, self.R = _gray_pair(left, right)
+        self.L, self.R = _gray_pair(left, right) if gray is None else gray
         k = (int(cfg["ncc_window"]),) * 2
 
         def box(x: NDArray[np.float32]) -> NDArray[np.float32]:
@@ -940,7 +942,8 @@ def sgm_refined_disparity(
     confidence : ndarray, shape (H, W), float32
         Only with ``return_confidence``.
     """
-    h, w = _gray_pair(left, right)[0].shape
+    gl, gr = _gray_pair(left, right)
+    h, w = gl.shape
     if max_disparity is None:
         if min_disparity is not None:
             raise InputError("min_disparity given without max_disparity")
@@ -951,7 +954,7 @@ def sgm_refined_disparity(
     R0, C0 = 0, 0
     if roi is None:
         u0, v0, u1, v1 = 0, 0, w, h
-        pair = _Pair(left, right)
+        pair = _Pair(left, right, (gl, gr))
     else:
         if len(roi) != 4 or any(isinstance(x, bool) or int(x) != x for x in roi):
             raise InputError(f"roi must be (u, v, width, height) in whole pixels, got {roi!r}")
@@ -963,7 +966,8 @@ def sgm_refined_disparity(
         # right map's columns, and the right pixels those read), so every disparity stays valid
         R0, C0 = max(0, v0 - m), max(0, u0 - m - 2 * dmax)
         R1, C1 = min(h, v1 + m), min(w, u1 + m)
-        pair = _Pair(np.asarray(left)[R0:R1, C0:C1], np.asarray(right)[R0:R1, C0:C1])
+        pair = _Pair(np.asarray(left)[R0:R1, C0:C1], np.asarray(right)[R0:R1, C0:C1],
+                     (np.ascontiguousarray(gl[R0:R1, C0:C1]), np.ascontiguousarray(gr[R0:R1, C0:C1])))
     hc, wc = pair.shape
     nd = dmax - dmin + 1
     c0, c1 = (0, wc) if roi is None else (max(0, u0 - C0 - m - dmax), min(wc, u1 - C0 + m))
