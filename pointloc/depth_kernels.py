@@ -3,6 +3,7 @@
 
 The refined semi-global matcher (``pointloc.depth.sgm_refined_disparity``, the default of
 rectified pairs): :func:`_cost_volume` (census + NCC + colour cost in 16-bit whole units),
+:func:`_p2_maps` (the large-jump penalties between neighbours),
 :func:`_aggregate` (the SGM recursion along 4 or 8 paths), :func:`_winners` (both views'
 winner-take-all disparities from one volume) and :func:`_weighted_median_hist` (the
 colour-guided weighted median by a weight histogram); each has a numpy reference in
