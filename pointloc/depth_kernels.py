@@ -3,6 +3,7 @@
 
 The refined semi-global matcher (``pointloc.depth.sgm_refined_disparity``, the default of
 rectified pairs): :func:`_cost_volume` (census + NCC + colour cost in 16-bit whole units),
+:func:`_p2_maps` (the large-jump penalties between neighbours),
 :func:`_aggregate` (the SGM recursion along 4 or 8 paths), :func:`_winners` (both views'
 winner-take-all disparities from one volume) and :func:`_weighted_median_hist` (the
 colour-guided weighted median by a weight histogram); each has a numpy reference in
@@ -254,52 +255,43 @@ def _vmin(x: NDArray[np.float32], xi: NDArray[np.int32], o: np.uint64, n: int, b
 @numba.njit(cache=True, inline="always")
 def _step(prev: NDArray[np.float32], po: np.uint64, mprev: np.float32, C: NDArray[np.uint16], co: np.uint64,
           p1: np.float32, p2: np.float32, new: NDArray[np.float32], newi: NDArray[np.int32], no: np.uint64,
-          S: NDArray[np.float32], D: int, box: NDArray[np.int32], boxf: NDArray[np.float32]) -> np.float32:
+          D: int, box: NDArray[np.int32], boxf: NDArray[np.float32]) -> np.float32:
     """One SGM recursion step (Hirschmuller 2008) in whole cost units on flat arrays at the
-    offsets ``po`` (previous path costs), ``co`` (costs and sums S) and ``no`` (new path
-    costs); exact in float32 (the sums stay far below 2^24). Returns the new minimum. The
-    inner loops are branch-free float32 with unsigned indices, which LLVM vectorises."""
+    offsets ``po`` (previous path costs), ``co`` (costs) and ``no`` (new path costs); exact in
+    float32 (the sums stay far below 2^24). Returns the new minimum. The inner loops are
+    branch-free float32 with unsigned indices, which LLVM vectorises."""
     big = mprev + p2
     one = np.uint64(1)
     last = np.uint64(D - 1)
     if D == 1:
-        t = min(prev[po], big) - mprev + np.float32(C[co])
-        new[no] = t
-        S[co] += t
+        new[no] = min(prev[po], big) - mprev + np.float32(C[co])
     else:
-        t = min(min(prev[po], prev[po + one] + p1), big) - mprev + np.float32(C[co])
-        new[no] = t
-        S[co] += t
+        new[no] = min(min(prev[po], prev[po + one] + p1), big) - mprev + np.float32(C[co])
         for k in range(1, D - 1):
             d = np.uint64(k)
-            t = min(min(prev[po + d], min(prev[po + d - one], prev[po + d + one]) + p1), big) - mprev \
+            new[no + d] = min(min(prev[po + d], min(prev[po + d - one], prev[po + d + one]) + p1), big) - mprev \
                 + np.float32(C[co + d])
-            new[no + d] = t
-            S[co + d] += t
-        t = min(min(prev[po + last], prev[po + last - one] + p1), big) - mprev + np.float32(C[co + last])
-        new[no + last] = t
-        S[co + last] += t
+        new[no + last] = min(min(prev[po + last], prev[po + last - one] + p1), big) - mprev + np.float32(C[co + last])
     return _vmin(new, newi, no, D, box, boxf)
 
 
 @numba.njit(cache=True, inline="always")
 def _start(C: NDArray[np.uint16], co: np.uint64, new: NDArray[np.float32], newi: NDArray[np.int32], no: np.uint64,
-           S: NDArray[np.float32], D: int, box: NDArray[np.int32], boxf: NDArray[np.float32]) -> np.float32:
+           D: int, box: NDArray[np.int32], boxf: NDArray[np.float32]) -> np.float32:
     for k in range(D):
         d = np.uint64(k)
-        t = np.float32(C[co + d])
-        new[no + d] = t
-        S[co + d] += t
+        new[no + d] = np.float32(C[co + d])
     return _vmin(new, newi, no, D, box, boxf)
 
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
 def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths: int, S3: NDArray[np.float32]) -> None:
-    """Sum over ``paths`` (8 or 4) directions of the SGM path costs of C (H, W, D) into S (zeroed):
-    one pass from the top-left corner (left-to-right along rows, down the columns and
-    diagonals), one back from the bottom-right corner. ``P2`` (k, H, W) holds the large-jump
-    penalty between each pixel and its neighbour to the left (k = 0), above (1), above-left
-    (2) and above-right (3), whole units."""
+    """Sum over ``paths`` (8 or 4) directions of the SGM path costs of C (H, W, D) into S (its
+    input values unused): one pass from the top-left corner (left-to-right along rows, down
+    the columns and diagonals) writes the sum of its paths at each pixel, one back from the
+    bottom-right corner adds its own, one write (read) of S per pixel and pass. ``P2`` (k, H,
+    W) holds the large-jump penalty between each pixel and its neighbour to the left (k = 0),
+    above (1), above-left (2) and above-right (3), whole units."""
     h, w, D = C3.shape
     C = C3.reshape(-1)
     S = S3.reshape(-1)
@@ -325,26 +317,70 @@ def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths
                 u = k if sgn > 0 else w - 1 - k
                 co = np.uint64((v * w + u) * D)
                 # along the row: predecessor (v, u - sgn)
+                ho = np.uint64(hc * D)
                 if k == 0:
-                    mh = _start(C, co, hbuf, hbi, np.uint64(hc * D), S, D, box, boxf)
+                    mh = _start(C, co, hbuf, hbi, ho, D, box, boxf)
                 else:
                     p2 = P2[0, v, u] if sgn > 0 else P2[0, v, u + 1]
-                    mh = _step(hbuf, np.uint64((1 - hc) * D), mh, C, co, f1, p2, hbuf, hbi, np.uint64(hc * D), S, D,
-                               box, boxf)
+                    mh = _step(hbuf, np.uint64((1 - hc) * D), mh, C, co, f1, p2, hbuf, hbi, ho, D, box, boxf)
                 hc = 1 - hc
                 # down (up) the columns and diagonals: predecessor (v - sgn, u - sgn * du)
                 for t in range(nd):
                     uq = u - sgn * offs[t]
                     no = np.uint64(cur * rowlen + (t * w + u) * D)
                     if i == 0 or uq < 0 or uq >= w:
-                        mbuf[cur * nd * w + t * w + u] = _start(C, co, rbuf, rbi, no, S, D, box, boxf)
+                        mbuf[cur * nd * w + t * w + u] = _start(C, co, rbuf, rbi, no, D, box, boxf)
                     else:
                         # the pair's penalty is stored at its lower pixel
                         p2 = P2[pmap[t], v, u] if sgn > 0 else P2[pmap[t], v + 1, uq]
                         po = np.uint64(prv * rowlen + (t * w + uq) * D)
                         mbuf[cur * nd * w + t * w + u] = _step(
-                            rbuf, po, mbuf[prv * nd * w + t * w + uq], C, co, f1, p2, rbuf, rbi, no, S, D, box, boxf)
+                            rbuf, po, mbuf[prv * nd * w + t * w + uq], C, co, f1, p2, rbuf, rbi, no, D, box, boxf)
+                # this pixel's paths of this pass, summed into S in one go
+                n0 = np.uint64(cur * rowlen + u * D)
+                if nd == 1:
+                    if sgn > 0:
+                        for q in range(D):
+                            j = np.uint64(q)
+                            S[co + j] = hbuf[ho + j] + rbuf[n0 + j]
+                    else:
+                        for q in range(D):
+                            j = np.uint64(q)
+                            S[co + j] += hbuf[ho + j] + rbuf[n0 + j]
+                else:
+                    n1 = n0 + np.uint64(w * D)
+                    n2 = n1 + np.uint64(w * D)
+                    if sgn > 0:
+                        for q in range(D):
+                            j = np.uint64(q)
+                            S[co + j] = hbuf[ho + j] + rbuf[n0 + j] + rbuf[n1 + j] + rbuf[n2 + j]
+                    else:
+                        for q in range(D):
+                            j = np.uint64(q)
+                            S[co + j] += hbuf[ho + j] + rbuf[n0 + j] + rbuf[n1 + j] + rbuf[n2 + j]
             cur = prv
+
+
+@numba.njit(cache=True)
+def _p2_maps(lab: NDArray[np.float32], f1: np.float32, p2: np.float32, grad: np.float32,
+             out: NDArray[np.float32]) -> None:
+    """P2 maps of :func:`pointloc.depth_sgm._p2_maps` (k, H, W, zeroed; k = 0..1 or 0..3: the
+    neighbour to the left, above, above-left, above-right) from the CIELab guide (H, W, c):
+    ``max(floor(p2 / (1 + dE / grad) + 0.5), f1)``, float32 as numpy computes it."""
+    h, w, nc = lab.shape
+    du = (1, 0, 1, -1)
+    dv = (0, 1, 1, 1)
+    half = np.float32(0.5)
+    one = np.float32(1.0)
+    for k in range(out.shape[0]):
+        for v in range(dv[k], h):
+            for u in range(max(0, du[k]), min(w, w + du[k])):
+                q = np.float32(0.0)
+                for c in range(nc):
+                    e = lab[v, u, c] - lab[v - dv[k], u - du[k], c]
+                    q += e * e
+                x = np.float32(math.floor(p2 / (one + np.float32(math.sqrt(q)) / grad) + half))
+                out[k, v, u] = x if x > f1 else f1
 
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
@@ -424,62 +460,69 @@ def _winners(S3: NDArray[np.float32], dmin: int, disp: NDArray[np.float32], conf
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
 def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], lab: NDArray[np.float32],
-                          own: NDArray[np.float32], pixels: NDArray[np.int64], offsets: NDArray[np.int64],
+                          own: NDArray[np.float32], pixels: NDArray[np.int64], radius: int,
                           spatial: NDArray[np.float32],
                           table: NDArray[np.float32], step: float, dlo: int, nbins: int, out: NDArray[np.float32],
                           support: NDArray[np.float32]) -> None:
-    """Colour-guided weighted median at ``pixels`` (N, 2) (u, v) of maps padded by the
-    window's radius (``disp`` 0 and ``vote`` 0 in the padding and wherever a pixel may not
-    vote, ``vote`` 1 elsewhere; ``lab`` (H, W, 3)), over the window ``offsets`` (K, 2) (du, dv)
-    with distance weights ``spatial`` (K,) and colour weights ``exp(-dE / gamma_c)`` read from
+    """Colour-guided weighted median at ``pixels`` (N, 2) (u, v) of maps padded by ``radius``
+    (``disp`` 0 and ``vote`` 0 in the padding and wherever a pixel may not vote, ``vote`` 1
+    elsewhere; ``lab`` planar (3, H, W)), over the (2 radius + 1)^2 window (row by row) with
+    distance weights ``spatial`` (K,) and colour weights ``exp(-dE / gamma_c)`` read from
     ``table`` (entries ``step`` CIELab units apart, linear interpolation, 0 past its end);
-    ``own`` (H, W, unpadded) is the result where nothing votes. The
-    median's unit bin ``floor(d) - dlo`` (of ``nbins``) is found from a weight histogram, then
-    only that bin's values are sorted: the median of sorting the whole window."""
-    K = offsets.shape[0]
+    ``own`` (H, W, unpadded) is the result where nothing votes. The weights of a window row
+    are computed on contiguous memory (vectorised), then the median's unit bin ``floor(d) -
+    dlo`` (of ``nbins``) is found from a weight histogram and only that bin's values are
+    sorted: the median of sorting the whole window."""
+    n = 2 * radius + 1
+    K = n * n
     ds = np.empty(K, dtype=np.float32)
     ws = np.empty(K, dtype=np.float32)
-    bs = np.empty(K, dtype=np.int64)
+    bs = np.empty(K, dtype=np.int32)
     bd = np.empty(K, dtype=np.float32)
     bw = np.empty(K, dtype=np.float32)
     hist = np.zeros(nbins, dtype=np.float32)
     sub = np.zeros(64, dtype=np.float32)
     inv_step = np.float32(1.0 / step)
     top = np.float32(table.shape[0] - 2)
-    r = 0
-    for k in range(K):
-        r = max(r, abs(offsets[k, 0]), abs(offsets[k, 1]))
+    hi_b = np.float32(nbins - 1)
+    fdlo = np.float32(dlo)
+    lab0, lab1, lab2 = lab[0], lab[1], lab[2]
+    r = radius
     for i in range(pixels.shape[0]):
         pu = pixels[i, 0] + r
         pv = pixels[i, 1] + r
-        l0, l1, l2 = lab[pv, pu, 0], lab[pv, pu, 1], lab[pv, pu, 2]
+        l0, l1, l2 = lab0[pv, pu], lab1[pv, pu], lab2[pv, pu]
+        for row in range(n):
+            vv = pv - r + row
+            a0, a1, a2 = lab0[vv], lab1[vv], lab2[vv]
+            dr, vr = disp[vv], vote[vv]
+            kb = row * n
+            for q in range(n):
+                uu = np.uint64(pu - r + q)
+                k = np.uint64(kb + q)
+                e0 = a0[uu] - l0
+                e1 = a1[uu] - l1
+                e2 = a2[uu] - l2
+                x = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) * inv_step
+                x = x if x < top else top
+                j = np.uint32(np.int32(x))  # float -> int32 vectorises, float -> uint64 does not
+                f = x - np.float32(np.int32(x))
+                ws[k] = (table[j] + f * (table[j + np.uint32(1)] - table[j])) * spatial[k] * vr[uu]
+                d = dr[uu]
+                ds[k] = d
+                b = np.floor(d) - fdlo
+                b = b if b > 0 else np.float32(0.0)
+                b = b if b < hi_b else hi_b
+                bs[k] = np.int32(b)
         total = np.float32(0.0)
         for k in range(K):
-            uu = pu + offsets[k, 0]
-            vv = pv + offsets[k, 1]
-            e0 = lab[vv, uu, 0] - l0
-            e1 = lab[vv, uu, 1] - l1
-            e2 = lab[vv, uu, 2] - l2
-            x = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) * inv_step
-            x = x if x < top else top
-            j = int(x)
-            f = x - np.float32(j)
-            wt = (table[j] + f * (table[j + 1] - table[j])) * spatial[k] * vote[vv, uu]
-            d = disp[vv, uu]
-            b = int(d) - dlo
-            b = b if b > 0 else 0
-            b = b if b < nbins else nbins - 1
-            ds[k] = d
-            ws[k] = wt
-            bs[k] = b
-            hist[b] += wt
-            total += wt
+            total += ws[k]
         if not total > 0:
-            for k in range(K):
-                hist[bs[k]] = 0.0
             out[i] = own[pv - r, pu - r]
             support[i] = 0.0
             continue
+        for k in range(K):
+            hist[bs[k]] += ws[k]
         half = np.float32(0.5) * total
         acc = np.float32(0.0)
         bm = nbins - 1
@@ -488,6 +531,8 @@ def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], 
                 bm = b
                 break
             acc += hist[b]
+        for k in range(K):
+            hist[bs[k]] = 0.0
         # within the unit bin: 64 sub-bins, then the values of the median's sub-bin, sorted
         base = np.float32(bm + dlo)
         for k in range(K):
@@ -503,6 +548,7 @@ def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], 
                 sm = q
                 break
             acc += sub[q]
+        sub[:] = 0.0
         m = 0
         for k in range(K):
             if bs[k] == nbins + sm and ws[k] > 0:
@@ -521,15 +567,9 @@ def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], 
             if acc >= half:
                 med = bd[q]
                 break
-        hist[bm] = 0.0
         near = np.float32(0.0)
         for k in range(K):
-            if abs(ds[k] - med) <= 1.0:
-                near += ws[k]
-            b = bs[k]
-            if b < nbins:
-                hist[b] = 0.0
-            else:
-                sub[b - nbins] = 0.0
+            near += ws[k] if abs(ds[k] - med) <= np.float32(1.0) else np.float32(0.0)
         out[i] = med
-        support[i] = near / total
+        s = near / total  # two sums in different orders: clipped to the share's range
+        support[i] = s if s < np.float32(1.0) else np.float32(1.0)

@@ -656,13 +656,15 @@ def _weighted_median_numpy(disp: NDArray[np.float64], valid: NDArray[np.bool_], 
 class _Pair:
     """The per-image inputs of the refined matcher, computed once for the whole pair."""
 
-    def __init__(self, left: ArrayLike, right: ArrayLike) -> None:
+    def __init__(self, left: ArrayLike, right: ArrayLike,
+                 gray: tuple[NDArray[np.float32], NDArray[np.float32]] | None = None) -> None:
+        """``gray``: the pair's grey images (:func:`_gray_pair`) when already computed."""
         import cv2
 
         cfg = SGM_REFINED
         if int(cfg["census_window"]) > 5:  # the kernel's census codes have 32 bits
             raise InputError(f"the refined matcher's census window must be 3 or 5 px, got {cfg['census_window']}")
-        self.L, self.R = _gray_pair(left, right)
+        self.L, self.R = _gray_pair(left, right) if gray is None else gray
         k = (int(cfg["ncc_window"]),) * 2
 
         def box(x: NDArray[np.float32]) -> NDArray[np.float32]:
@@ -674,7 +676,8 @@ class _Pair:
         self.cl = _census_codes(self.L, int(cfg["census_window"])).astype(np.uint32)  # 3 px: 8 bits
         self.cr = _census_codes(self.R, int(cfg["census_window"])).astype(np.uint32)
         Lc, Rc = _colour_planes(left, self.L), _colour_planes(right, self.R)
-        if Lc.shape[2] != Rc.shape[2]:  # one colour, one grey image: grey both
+        grey_both = Lc.shape[2] != Rc.shape[2]
+        if grey_both:  # one colour, one grey image: grey both
             Lc, Rc = self.L[..., None], self.R[..., None]
         self.Lc, self.Rc = np.ascontiguousarray(Lc), np.ascontiguousarray(Rc)
         self.Lp = np.ascontiguousarray(np.moveaxis(self.Lc, 2, 0))  # planar (c, H, W) for the kernel
@@ -685,7 +688,8 @@ class _Pair:
         self.Rpm = np.ascontiguousarray(self.Rp[:, :, ::-1])
         nc = self.Lc.shape[2]
         self.lut = np.empty(0, dtype=np.float32)
-        if np.array_equal(self.Lc, np.round(self.Lc)) and np.array_equal(self.Rc, np.round(self.Rc)):
+        uint8 = np.asarray(left).dtype == np.uint8 and np.asarray(right).dtype == np.uint8 and not grey_both
+        if uint8 or (np.array_equal(self.Lc, np.round(self.Lc)) and np.array_equal(self.Rc, np.round(self.Rc))):
             s = np.arange(255 * nc + 1, dtype=np.float32)  # whole-level colour differences: a table
             lam = np.float32(cfg["colour_lambda"])
             self.lut = np.float32(cfg["colour_weight"]) * (1.0 - np.exp(-(s / np.float32(nc)) / lam))
@@ -698,19 +702,16 @@ def _p2_maps(lab: NDArray[np.float32], f1: np.float32, p2: float, grad: float, p
     """P2 (k, H, W) between each pixel and its neighbour to the left, above, above-left and
     above-right (k = 0..3; 0..1 for 4 paths) in whole units, as :func:`_aggregate_numpy`
     rounds it (0 where there is no such neighbour)."""
+    from . import depth_kernels as dk
+
     h, w = lab.shape[:2]
     out = np.zeros((4 if paths == 8 else 2, h, w), dtype=np.float32)
-    pairs = [((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
-             ((slice(1, None), slice(None)), (slice(None, -1), slice(None))),
-             ((slice(1, None), slice(1, None)), (slice(None, -1), slice(None, -1))),
-             ((slice(1, None), slice(None, -1)), (slice(None, -1), slice(1, None)))][: len(out)]
-    for k, (a, b) in enumerate(pairs):
-        if grad <= 0:
-            out[k][a] = np.float32(np.floor(p2 + 0.5))
-            continue
-        diff = np.sqrt(np.square(lab[a] - lab[b]).sum(axis=-1))
-        x = np.floor(np.float32(p2) / (1.0 + diff / np.float32(grad)) + np.float32(0.5))
-        out[k][a] = np.maximum(x, f1)
+    if grad <= 0:
+        out[0, :, 1:] = out[1, 1:] = np.float32(np.floor(p2 + 0.5))
+        if paths == 8:
+            out[2, 1:, 1:] = out[3, 1:, :-1] = np.float32(np.floor(p2 + 0.5))
+        return out
+    dk._p2_maps(np.ascontiguousarray(lab, dtype=np.float32), np.float32(f1), np.float32(p2), np.float32(grad), out)
     return out
 
 
@@ -749,10 +750,10 @@ def _median_repair(dl: NDArray[np.float32], cl: NDArray[np.float32], dr: NDArray
         hi = int(np.ceil(np.nanmax(dl))) if known.any() else 0
         med = np.empty(len(px), dtype=np.float32)
         sup = np.empty(len(px), dtype=np.float32)
+        labp = np.ascontiguousarray(np.pad(np.moveaxis(lab3.astype(np.float32), 2, 0), ((0, 0),) + pad))
         dk._weighted_median_hist(np.pad(np.where(valid, dl, 0.0).astype(np.float32), pad),
-                                 np.pad(valid.astype(np.float32), pad),
-                                 np.pad(lab3.astype(np.float32), pad + ((0, 0),)),
-                                 np.ascontiguousarray(dl), px, offs, spatial, table, step, lo, hi - lo + 2, med, sup)
+                                 np.pad(valid.astype(np.float32), pad), labp,
+                                 np.ascontiguousarray(dl), px, r, spatial, table, step, lo, hi - lo + 2, med, sup)
     elif len(px):
         med, sup = _weighted_median_numpy(dl.astype(np.float64), valid, lab3.astype(np.float64), px, r,
                                           WMF_GAMMA_C, WMF_GAMMA_P)
@@ -783,7 +784,7 @@ def _region(pair: _Pair, dmin: int, dmax: int, rows: tuple[int, int], cols: tupl
                         pair.lut, dmin, r0, c0, int(cfg["ncc_window"]) // 2,
                         cfg["census_weight"] / (cfg["census_window"] ** 2 - 1), cfg["ncc_weight"],
                         cfg["colour_weight"], cfg["colour_lambda"], scale, invalid, C)
-        S = np.zeros(C.shape, dtype=np.float32)
+        S = np.empty(C.shape, dtype=np.float32)
         dk._aggregate(C, _p2_maps(lab, np.float32(p1), p2, grad, int(cfg["paths"])), float(p1), int(cfg["paths"]), S)
         del C
         disp = np.empty(S.shape[:2], dtype=np.float32)
@@ -941,7 +942,8 @@ def sgm_refined_disparity(
     confidence : ndarray, shape (H, W), float32
         Only with ``return_confidence``.
     """
-    h, w = _gray_pair(left, right)[0].shape
+    gl, gr = _gray_pair(left, right)
+    h, w = gl.shape
     if max_disparity is None:
         if min_disparity is not None:
             raise InputError("min_disparity given without max_disparity")
@@ -952,7 +954,7 @@ def sgm_refined_disparity(
     R0, C0 = 0, 0
     if roi is None:
         u0, v0, u1, v1 = 0, 0, w, h
-        pair = _Pair(left, right)
+        pair = _Pair(left, right, (gl, gr))
     else:
         if len(roi) != 4 or any(isinstance(x, bool) or int(x) != x for x in roi):
             raise InputError(f"roi must be (u, v, width, height) in whole pixels, got {roi!r}")
@@ -964,7 +966,8 @@ def sgm_refined_disparity(
         # right map's columns, and the right pixels those read), so every disparity stays valid
         R0, C0 = max(0, v0 - m), max(0, u0 - m - 2 * dmax)
         R1, C1 = min(h, v1 + m), min(w, u1 + m)
-        pair = _Pair(np.asarray(left)[R0:R1, C0:C1], np.asarray(right)[R0:R1, C0:C1])
+        pair = _Pair(np.asarray(left)[R0:R1, C0:C1], np.asarray(right)[R0:R1, C0:C1],
+                     (np.ascontiguousarray(gl[R0:R1, C0:C1]), np.ascontiguousarray(gr[R0:R1, C0:C1])))
     hc, wc = pair.shape
     nd = dmax - dmin + 1
     c0, c1 = (0, wc) if roi is None else (max(0, u0 - C0 - m - dmax), min(wc, u1 - C0 + m))
