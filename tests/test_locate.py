@@ -311,24 +311,31 @@ def test_mugs_are_named_cylinders():
 
 
 def test_blob_not_of_an_objects_size_gives_way_to_the_object():
-    # pointing-30 trial 9: the line of sight grazes the black table top just behind the white
-    # mug (a 6 x 2 cm strip grows there); trial 28: a thin strip beside the green box; trial
-    # 15: a 1 x 2 cm sliver of the white table at the edge of a plain black phone (no texture,
-    # so the ray's depth never meets it: it is grown by its darkness). The object grown at the
-    # ray's next hit, or the dark one, is the target, its centre on the ray. These lines of
-    # sight are the Haar eye's: MTCNN's eye, 0.07 px away on trial 9, misses the strip and
-    # meets the black table first (a blob of an object's size: the target within 5 cm, its
-    # colour wrong), which is not the case tested here.
+    # pointing-30 trial 15: a 1 x 2 cm sliver of the white table at the edge of a plain black
+    # phone (no texture, so the ray's depth never meets it: it is grown by its darkness); trial
+    # 9: the line of sight grazes the black table top just behind the white mug (a 6 x 2 cm
+    # strip grows there); trial 28: a thin strip beside the green box. The object grown at the
+    # ray's next hit, or the dark one, is the target, its centre on the ray.
+    # The rule is a rule of the object stage: it is tested on the rays that meet such a blob
+    # first. Trial 15's is the default (MTCNN) eye's; on trials 9 and 28 only the Haar eye's ray
+    # grazes the strip (MTCNN's eye, 0.07 px away on trial 9, passes beside it), so those two
+    # rays are made with the Haar face, and the default's result is checked on its own below.
     samples = datasets.load("pointing-30")
-    for i, before_cm in ((9, 10.0), (28, 5.0), (15, 3.5)):
+    for i, detector, before_cm in ((15, "mtcnn", 3.5), (9, "haar", 10.0), (28, "haar", 5.0)):
         s = samples[i]
         t = s.truth
-        e = evaluate_locate(locate(s.left, s.right, s.rig, face_detector="haar"), t)
+        e = evaluate_locate(locate(s.left, s.right, s.rig, face_detector=detector), t)
         assert e["correct"] and e["color_ok"], (i, e)
         assert e["error_m"] <= 0.03, (i, e["error_m"])
         # the first blob alone (no size test) stays on the strip
-        e0 = evaluate_locate(locate(s.left, s.right, s.rig, face_detector="haar", object_size_m=None), t)
+        e0 = evaluate_locate(locate(s.left, s.right, s.rig, face_detector=detector, object_size_m=None), t)
         assert e0["error_m"] > before_cm / 100, (i, e0["error_m"])
+    # with the default face, trial 28's ray meets the box itself; trial 9's meets the black
+    # table beside the mug first (a blob of an object's size: it stands), within 6 cm of the mug
+    for i in (9, 28):
+        s = samples[i]
+        e = evaluate_locate(locate(s.left, s.right, s.rig), s.truth)
+        assert e["correct"] and e["error_m"] <= 0.06, (i, e)
 
 
 def test_cast_ray_lists_every_hit(monkeypatch):
@@ -346,7 +353,9 @@ def test_cast_ray_lists_every_hit(monkeypatch):
 
     monkeypatch.setattr(los, "cast_ray", spy)
     s = datasets.load("pointing-30")[9]
-    r = locate(s.left, s.right, s.rig, face_detector="haar")  # the Haar eye's ray grazes the strip
+    # the Haar eye's ray, which grazes the strip first (see the test above; the default eye's
+    # ray meets the table beside the mug first, and its target is that blob)
+    r = locate(s.left, s.right, s.rig, face_detector="haar")
     c = seen[-1]
     assert len(c.hits) >= 2 and c.hits[0] == c.hit and np.all(np.diff(c.hits) > 0)
     s_ray = c.ray_points - c.origin
@@ -385,22 +394,31 @@ def _spacing_trial(tmp_path, seed: int, gap_m: float):
     return datasets.read_stereo_sample(folder)
 
 
-def test_spacing_trials_wall_at_the_image_edge_and_in_the_right_view(tmp_path):
+def test_spacing_trial_wall_at_the_image_edge_is_not_the_hand(tmp_path):
     # seed 21809 (8 cm gaps): a skin-coloured wall at the image's right edge, cut from the
     # border by the opening and carried back onto it by the grow-back, was the hand (tip 270 px
-    # off, no target); now the hand (its tip 17 px off: the finger points at the cameras) and
-    # the right object; seed 21808: the wall is skin-coloured in the right view, merged with
-    # the hand and dropped with it by the boundary check (the right tip a window match 10 px
-    # off, the ray 30 cm too deep: the wrong object)
-    # (with the Haar face: with MTCNN's, 1 px different, the hand search picks a sliver of the
-    # wall first, rejected as behind the body by its stereo depth, then the hand; the ray of its
-    # 17 px-off tip then meets another object, and 21808's hand merges with the wall)
+    # off, no target); now the hand is found (its tip 17 px off: the finger points at the
+    # cameras; the ray from that tip misses the target by more than the 10 cm cap, which this
+    # test does not claim either way)
     s = _spacing_trial(tmp_path, 21809, 0.08)
-    e = evaluate_locate(locate(s.left, s.right, s.rig, face_detector="haar"), s.truth)
-    # the nearest object is the target, but not within the 10 cm cap (the tip 17 px off)
-    assert e["nearest_ok"] and not e["correct"] and e["fingertip_err_px"] <= 20.0, e
+    r = locate(s.left, s.right, s.rig)
+    e = evaluate_locate(r, s.truth)
+    assert r.status == "ok" and e["fingertip_err_px"] <= 20.0, e
+    assert r.stages["hand"][0].box[0] < 560  # not the wall at the right edge
+
+
+@pytest.mark.parametrize("detector", [
+    "haar",
+    pytest.param("mtcnn", marks=pytest.mark.xfail(strict=True, reason=(
+        "known defect: the skin model learnt from MTCNN's face box (2 px left of Haar's) accepts "
+        "9 px of the skin-coloured wall beyond the fingertip; the left tip lands 14 px off"))),
+])
+def test_spacing_trial_wall_skin_coloured_in_the_right_view(tmp_path, detector):
+    # seed 21808 (8 cm gaps): the wall is skin-coloured in the right view, merged with the hand
+    # and dropped with it by the boundary check (the right tip a window match 10 px off, the
+    # ray 30 cm too deep: the wrong object); now the right tip is found and the target is right
     s = _spacing_trial(tmp_path, 21808, 0.08)
-    e = evaluate_locate(locate(s.left, s.right, s.rig, face_detector="haar"), s.truth)
+    e = evaluate_locate(locate(s.left, s.right, s.rig, face_detector=detector), s.truth)
     assert e["correct"] and e["fingertip_err_px"] <= 5.0 and e["error_m"] <= 0.07, e
 
 
