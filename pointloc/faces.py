@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import DataFileError, InputError
 
-__all__ = ["Face", "MTCNN", "mtcnn", "MODEL_DIR"]
+__all__ = ["Face", "MTCNN", "mtcnn", "MODEL_DIR", "as_box"]
 
 #: Where the three ONNX networks and their licence are.
 MODEL_DIR = Path(__file__).with_name("models") / "mtcnn"
@@ -52,6 +52,23 @@ class Face:
     box: NDArray[np.float64]
     score: float
     landmarks: NDArray[np.float64]
+
+
+def as_box(value: ArrayLike, name: str = "box") -> NDArray[np.float64]:
+    """A box ``[x, y, w, h]`` (pixels) as a (4,) float array.
+
+    Raises
+    ------
+    pointloc.errors.InputError
+        Not four finite numbers, or a width or height that is not positive (names ``name``).
+    """
+    try:
+        b = np.asarray(value, float).reshape(4)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be [x, y, w, h] (4 numbers), got {value!r}") from None
+    if not np.all(np.isfinite(b)) or b[2] <= 0 or b[3] <= 0:
+        raise InputError(f"{name} must be [x, y, w, h] with finite values and w, h > 0, got {b.tolist()}")
+    return b
 
 
 def _nms(boxes: NDArray[np.float64], scores: NDArray[np.float64], thr: float, by_min: bool = False) -> NDArray[np.intp]:
@@ -192,7 +209,7 @@ class MTCNN:
         x0 = y0 = 0
         x1, y1 = W, H
         if roi is not None:
-            rx, ry, rw, rh = (int(round(float(v))) for v in np.asarray(roi, float).reshape(4))
+            rx, ry, rw, rh = (int(round(float(v))) for v in as_box(roi, "roi"))
             x0, y0, x1, y1 = max(rx, 0), max(ry, 0), min(rx + rw, W), min(ry + rh, H)
             if x1 - x0 < 12 or y1 - y0 < 12:
                 return []

@@ -630,7 +630,9 @@ def _search_windows(rgb: NDArray[np.uint8], min_face_px: float, max_face_px: flo
     to 3.2 times the blob's radius). Each is ``(roi [x, y, w, h], smallest, largest face)``."""
     out: list[tuple[NDArray[np.float64], float, float]] = []
     if prior is not None:
-        x, y, w, h = (float(v) for v in np.asarray(prior, float).reshape(4))
+        from .faces import as_box
+
+        x, y, w, h = (float(v) for v in as_box(prior, "prior"))
         s = max(w, h)
         lo, hi = max(min_face_px, 0.7 * s), min(max_face_px, 1.4 * s)
         if lo <= hi:

@@ -232,6 +232,36 @@ class LocateConfig:
     stereo_center_max_m: float = 0.2
     color_names: tuple[str, ...] | None = los.OBJECT_COLOR_NAMES
 
+    def __post_init__(self) -> None:
+        """Raises :class:`pointloc.errors.InputError` naming the first bad setting."""
+        choices = {"eye_side": ("right", "left"), "face_detector": ("mtcnn", "haar"), "skin": ("adaptive", "report"),
+                   "fingertip_method": ("axis", "boundary"), "los_method": ("3d", "2d")}
+        for name, ok in choices.items():
+            if getattr(self, name) not in ok:
+                raise InputError(f"LocateConfig.{name} must be one of {ok}, got {getattr(self, name)!r}")
+        nonneg = ("hand_behind_eye_m", "tip_behind_hand_m", "stereo_tip_m", "same_finger_m", "hull_offset_px",
+                  "hull_keep_unsaturated_m", "hand_hit_m", "object_behind_m", "stereo_center_max_m")
+        for name in nonneg:
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v >= 0):
+                raise InputError(f"LocateConfig.{name} must be a finite number >= 0, got {v!r}")
+        if not 0 < self.min_depth_m < self.max_depth_m:
+            raise InputError(f"LocateConfig depths must satisfy 0 < min_depth_m < max_depth_m, got "
+                             f"{self.min_depth_m}, {self.max_depth_m}")
+        if not (isinstance(self.window, int) and self.window >= 3 and self.window % 2 == 1):
+            raise InputError(f"LocateConfig.window must be an odd int >= 3, got {self.window!r}")
+        if not (isinstance(self.hand_attempts, int) and self.hand_attempts >= 1):
+            raise InputError(f"LocateConfig.hand_attempts must be an int >= 1, got {self.hand_attempts!r}")
+        if not -1.0 <= self.stereo_center_cos <= 1.0:
+            raise InputError(f"LocateConfig.stereo_center_cos must be in [-1, 1], got {self.stereo_center_cos}")
+        for name in ("reach_m", "object_size_m"):
+            v = getattr(self, name)
+            if v is None and name == "object_size_m":
+                continue
+            if not (len(v) == 2 and 0 <= v[0] < v[1] and np.all(np.isfinite(v))):
+                raise InputError(f"LocateConfig.{name} must be (smallest, largest) with 0 <= smallest < largest, "
+                                 f"got {v!r}")
+
 
 #: The stages of :func:`locate`, in order (each timed in ``timing_ms``; ``total`` last).
 STAGES = ("face_eye", "hand", "rectify", "eye_3d", "fingertip_3d", "ray", "first_object", "triangulate", "total")
@@ -370,6 +400,10 @@ def locate(left: ArrayLike, right: ArrayLike, rig: StereoRig, config: LocateConf
     clock = _Clock()
     cfg = _config(config, settings)
     lf, rt = _check_inputs(left, right, rig)
+    if prior_face is not None:
+        from .faces import as_box
+
+        prior_face = as_box(prior_face, "prior_face")
     res = LocateResult("ok")
     fe = feat.detect_face_and_eye(lf, which=cfg.eye_side, detector=cfg.face_detector, prior=prior_face)
     clock.tick("face_eye")

@@ -57,6 +57,12 @@ def test_mtcnn_missing_weights(tmp_path):
         MTCNN(model_dir=tmp_path)
     with pytest.raises(InputError, match="face sizes"):
         MTCNN().detect(np.zeros((100, 100, 3), np.uint8), 30, 20)
+    with pytest.raises(InputError, match="uint8 RGB"):
+        MTCNN().detect(np.zeros((100, 100), np.uint8))
+    with pytest.raises(InputError, match="roi"):
+        MTCNN().detect(np.zeros((100, 100, 3), np.uint8), roi=[0, 0, -5, 30])
+    with pytest.raises(InputError, match="prior"):
+        F.detect_face_and_eye(np.zeros((100, 100, 3), np.uint8), prior=[1, 2])
 
 
 def test_faces_on_real_photos(shared_data):

@@ -514,6 +514,16 @@ def test_locate_config_and_stages(scenes, results):
         locate(s.left, s.right, s.rig, config={"los_method": "2d"})
     with pytest.raises(Exception):  # frozen
         cfg.los_method = "3d"  # type: ignore[misc]
+    # bad settings: one line naming the setting
+    for bad, name in (({"window": -3}, "window"), ({"reach_m": (1.0, 0.2)}, "reach_m"),
+                      ({"face_detector": "x"}, "face_detector"), ({"hand_hit_m": -0.1}, "hand_hit_m"),
+                      ({"min_depth_m": 7.0}, "min_depth_m"), ({"hand_attempts": 0}, "hand_attempts"),
+                      ({"object_size_m": (0.2,)}, "object_size_m")):
+        with pytest.raises(InputError, match=name) as err:
+            LocateConfig(**bad)
+        assert "\n" not in str(err.value)
+    with pytest.raises(InputError, match="prior_face"):
+        locate(s.left, s.right, s.rig, prior_face=[1, 2])
 
 
 def test_the_previous_frames_face_is_searched_first(scenes, results):
