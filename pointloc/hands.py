@@ -388,7 +388,8 @@ class Fingertip3D:
     tip_left, tip_right : (2,) rectified left and right pixels (same row)
     point : (3,) metres, rectified left camera frame
     hull_object : Object3D or None
-        The object pointed through the hand (:func:`fingertip_by_hull`) when it fixed the tip.
+        The object pointed through the hand (:func:`fingertip_by_hull`), the target, when it
+        fixed the tip or when the tip lies on its line of sight (within ``hull_offset_px``).
     """
 
     def __init__(self, view: los.StereoView, tip: NDArray[np.float64], tl: NDArray[np.float64],
@@ -471,20 +472,28 @@ def _hull_tip(view: los.StereoView, hand: feat.Hand, model: Any, face: ArrayLike
               tr: NDArray[np.float64] | None, d_range: tuple[float, float], guess_d: float | None,
               reach_m: tuple[float, float], offset_px: float, keep_unsaturated_m: float,
               exclude_hand: bool) -> tuple[Any, ...] | None:
-    """:func:`fingertip_by_hull`'s tip when it should replace the tip found so far: that tip
-    lies more than ``offset_px`` off the hull's ray, unless the hull's tip floats in front of
-    the hand (farther from the eye by more than ``keep_unsaturated_m``) and the tip's own line
-    of sight meets a white, grey or black object (which the hull's objects do not include)."""
+    """:func:`fingertip_by_hull`'s result and whether its tip replaces the tip found so far.
+
+    Returns ``(hull, True)`` when that tip lies more than ``offset_px`` off the hull's ray,
+    unless the hull's tip floats in front of the hand (farther from the eye by more than
+    ``keep_unsaturated_m``) and the tip's own line of sight meets a white, grey or black object
+    (which the hull's objects do not include): then None. Returns ``(hull, False)`` when the tip
+    lies on the hull's ray: the tip stays and the hull's object is the target (the object no
+    longer depends on which side of ``offset_px`` the tip falls: a 0.1 px shift of the eye
+    flipped two of 40 fresh trials). None without a hull."""
     hull = fingertip_by_hull(view, hand, model, face, E, tl, d_range, guess_d, reach_m)
-    if hull is None or not hull[3](tip) > offset_px:
+    if hull is None:
         return None
+    if not hull[3](tip) > offset_px:
+        # the tip agrees with the hull's ray: the tip stays, the hull's object is the target
+        return hull, False
     if tr is not None and tl[0] - tr[0] > 0:
         T_now = view.point(tl, tl[0] - tr[0])[0]
         if float(np.linalg.norm(hull[2] - E)) - float(np.linalg.norm(T_now - E)) > keep_unsaturated_m:
             b_now = first_object_3d(view, el, tl, E, T_now, hand.mask if exclude_hand else None)
             if b_now is not None and los.classify_color(b_now.color_rgb) in ("white", "grey", "black"):
                 return None
-    return hull
+    return hull, True
 
 
 def fingertip_3d(
@@ -545,12 +554,16 @@ def fingertip_3d(
     if axis and use_hull and hull_offset_px > 0 and taper < 0.5:
         hull = _hull_tip(view, hand, model, face, E, el, tip, tl, tr, d_range, guess_d, reach_m, hull_offset_px,
                          hull_keep_unsaturated_m, exclude_hand)
-        if hull is not None:
-            tl = hull[1]
-            return Fingertip3D(view, hull[0], tl, np.array([tl[0] - view.f * view.baseline / hull[2][2], tl[1]]), hull[4])
+        if hull is not None and hull[1]:
+            tl = hull[0][1]
+            return Fingertip3D(view, hull[0][0], tl, np.array([tl[0] - view.f * view.baseline / hull[0][2][2], tl[1]]),
+                               hull[0][4])
+        hull_object = hull[0][4] if hull is not None else None
+    else:
+        hull_object = None
     if tr is None:
         return None
-    return Fingertip3D(view, tip, tl, tr)
+    return Fingertip3D(view, tip, tl, tr, hull_object)
 
 
 def blob_disparity(view: los.StereoView, mask: NDArray[np.bool_], d_range: tuple[float, float],

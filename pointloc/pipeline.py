@@ -182,7 +182,8 @@ class LocateConfig:
         it is within this distance of it and not nearer the eye, metres.
     hull_offset_px : float
         A blob without a clear finger end whose tip lies more than this off the line of sight
-        of the object pointed through the hand takes that object's tip, pixels (0: never).
+        of the object pointed through the hand takes that object's tip; within it, the tip
+        stays and that object is the target, pixels (0: never).
     hull_keep_unsaturated_m : float
         The tip found so far stands against a hull tip farther from the eye by more than this
         when its own line of sight meets a white, grey or black object, metres.

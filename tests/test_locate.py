@@ -314,14 +314,16 @@ def test_blob_not_of_an_objects_size_gives_way_to_the_object():
     # pointing-30 trial 15: a 1 x 2 cm sliver of the white table at the edge of a plain black
     # phone (no texture, so the ray's depth never meets it: it is grown by its darkness); trial
     # 9: the line of sight grazes the black table top just behind the white mug (a 6 x 2 cm
-    # strip grows there); trial 28: a thin strip beside the green box. The object grown at the
-    # ray's next hit, or the dark one, is the target, its centre on the ray.
+    # strip grows there). The object grown at the ray's next hit, or the dark one, is the
+    # target, its centre on the ray.
     # The rule is a rule of the object stage: it is tested on the rays that meet such a blob
-    # first. Trial 15's is the default (MTCNN) eye's; on trials 9 and 28 only the Haar eye's ray
-    # grazes the strip (MTCNN's eye, 0.07 px away on trial 9, passes beside it), so those two
-    # rays are made with the Haar face, and the default's result is checked on its own below.
+    # first. Trial 15's is the default (MTCNN) eye's; on trial 9 only the Haar eye's ray grazes
+    # the strip (MTCNN's eye, 0.07 px away, passes beside it), so that ray is made with the Haar
+    # face, and the default's result is checked on its own below. (Trial 28's thin strip beside
+    # the green box is no longer met: its tip lies on the line of sight of the box pointed
+    # through the hand, which is now the target, see hands._hull_tip.)
     samples = datasets.load("pointing-30")
-    for i, detector, before_cm in ((15, "mtcnn", 3.5), (9, "haar", 10.0), (28, "haar", 5.0)):
+    for i, detector, before_cm in ((15, "mtcnn", 3.5), (9, "haar", 10.0)):
         s = samples[i]
         t = s.truth
         e = evaluate_locate(locate(s.left, s.right, s.rig, face_detector=detector), t)
@@ -574,3 +576,28 @@ def test_a_fingertip_match_behind_the_hand_is_passed_over(tmp_path):
     assert evaluate_locate(r, s.truth)["correct"]
     r0 = locate(s.left, s.right, s.rig, tip_behind_hand_m=10.0)  # no depth bound from the hand
     assert np.linalg.norm(r0.fingertip_m - true_tip) > 0.3
+
+
+@pytest.mark.parametrize("seed", [48010, 48022])
+def test_the_object_pointed_through_the_hand_does_not_flip_with_the_eye(tmp_path, monkeypatch, seed):
+    # fresh seeds 48010 and 48022 (as `pointloc data build pointing --seed 48000` writes them,
+    # PNG, each its own rig): a hand without a clear finger end whose 2D tip lies about 2 px
+    # (`hull_offset_px`) off the line of sight of the object pointed through the hand. The
+    # object chosen flipped with a 0.1 px shift of the eye (the tip's own ray then met another
+    # object 0.3 m off); now that object is the target on both sides of the threshold
+    from pointloc import pipeline
+    from pointloc.studio import generate
+
+    g = generate("pointing", seed)
+    s = datasets.read_stereo_sample(write_stereo_sample(tmp_path / str(seed), g.left, g.right, g.rig, g.truth))
+    real = F.detect_face_and_eye
+    for du in (0.0, -0.1, 0.1):
+        def shifted(*a, _du=du, **k):
+            fe = real(*a, **k)
+            fe.eye = np.asarray(fe.eye, float) + [_du, 0.0]
+            return fe
+
+        monkeypatch.setattr(pipeline.feat, "detect_face_and_eye", shifted)
+        r = locate(s.left, s.right, s.rig)
+        e = evaluate_locate(r, s.truth)
+        assert e["correct"] and e["error_m"] <= 0.05 and r.target["method"] == "hull", (seed, du, e)
