@@ -57,6 +57,16 @@ class Face:
 def as_box(value: ArrayLike, name: str = "box") -> NDArray[np.float64]:
     """A box ``[x, y, w, h]`` (pixels) as a (4,) float array.
 
+    Parameters
+    ----------
+    value : (4,) array-like, pixels
+    name : str
+        The argument's name in the error message.
+
+    Returns
+    -------
+    (4,) float
+
     Raises
     ------
     pointloc.errors.InputError

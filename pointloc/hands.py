@@ -232,7 +232,17 @@ def fingertip_by_reach(
 
 
 def rect_mask(view: los.StereoView, mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
-    """A raw left-image mask mapped to the rectified left image (pixels moved, 3x3 closed)."""
+    """A raw left-image mask mapped to the rectified left image (pixels moved, 3x3 closed).
+
+    Parameters
+    ----------
+    view : StereoView
+    mask : (H, W) bool, raw left image
+
+    Returns
+    -------
+    (H, W) bool, rectified left image
+    """
     H, W = view.gray_left.shape
     ys, xs = feat.mask_pixels(mask)
     out = np.zeros((H, W), np.uint8)

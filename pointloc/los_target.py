@@ -26,7 +26,21 @@ __all__ = ["match_row", "first_object_3d", "first_object", "target_centre", "ray
 def match_row(view: los.StereoView, uv: NDArray[np.float64], window: int, d_min: float,
                d_max: float) -> NDArray[np.float64]:
     """:func:`pointloc.depth.match_along_epipolar` (rectified, NCC) of one rectified left pixel,
-    on the band of rows its window needs (the whole image need not be converted per call)."""
+    on the band of rows its window needs (the whole image need not be converted per call).
+
+    Parameters
+    ----------
+    view : StereoView
+    uv : (2,) rectified left pixel (u, v)
+    window : int
+        Odd window side, pixels.
+    d_min, d_max : float
+        Disparities searched, pixels.
+
+    Returns
+    -------
+    (2,) the matched rectified right pixel, or NaN when nothing can be searched or matched.
+    """
     from .depth import match_along_epipolar
 
     H = view.gray_left.shape[0]
@@ -44,7 +58,19 @@ def match_row(view: los.StereoView, uv: NDArray[np.float64], window: int, d_min:
 
 def ray_point_at_pixel(view: los.StereoView, origin: NDArray[np.float64], direction: NDArray[np.float64],
                         uv_rect: ArrayLike) -> NDArray[np.float64]:
-    """The point of a 3D ray (rectified left frame) nearest the viewing ray of a rectified pixel."""
+    """The point of a 3D ray (rectified left frame) nearest the viewing ray of a rectified pixel.
+
+    Parameters
+    ----------
+    view : StereoView
+    origin : (3,) metres, rectified left frame
+    direction : (3,) unit vector
+    uv_rect : (2,) rectified left pixel (u, v)
+
+    Returns
+    -------
+    (3,) metres (``origin`` when the two rays are parallel).
+    """
     p = np.asarray(uv_rect, float).reshape(2)
     ray = np.array([(p[0] - view.cx) / view.f, (p[1] - view.cy) / view.f, 1.0])
     ray /= np.linalg.norm(ray)
@@ -59,7 +85,19 @@ def ray_point_at_pixel(view: los.StereoView, origin: NDArray[np.float64], direct
 def blob_center_stereo(view: los.StereoView, blob: los.Blob, d_guess: float) -> NDArray[np.float64] | None:
     """An object's centre from its own blob (rectified left frame): the centroid matched along
     its row (window about half the blob, disparity within 30 % of ``d_guess``), pushed back
-    along the viewing ray by half the blob's smaller side. None when it cannot be matched."""
+    along the viewing ray by half the blob's smaller side. None when it cannot be matched.
+
+    Parameters
+    ----------
+    view : StereoView
+    blob : Blob (rectified left image)
+    d_guess : float
+        Expected disparity, pixels.
+
+    Returns
+    -------
+    (3,) metres, rectified left frame, or None.
+    """
     w, h = int(blob.box[2]), int(blob.box[3])
     if min(w, h) < 6 or not np.isfinite(d_guess) or d_guess <= 0:
         return None
@@ -173,7 +211,32 @@ def first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[n
     (:func:`_grow_dark_at`: no texture, so the ray's depth never meets it). Of those of an
     object's size, the one whose centroid lies nearest the 2D line of sight relative to its
     half-size, and within it, is the object (the line of sight passes through the target's
-    centre); without one, the first blob stands."""
+    centre); without one, the first blob stands.
+
+    Parameters
+    ----------
+    view : StereoView
+    el, tl : (2,) the eye and the fingertip, rectified left pixels
+    E, T : (3,) the eye and the fingertip, metres, rectified left frame
+    hand_mask : (H, W) bool raw left image, or None (the hand's pixels not skipped)
+    object_size_m : (float, float) or None
+        Smallest and largest box side of an object, metres.
+    next_hits_m : float
+        Reach along the ray of the next hits considered, metres.
+    max_next_hits : int
+    hand_hit_m : float
+        A first hit within this distance of ``T``, not of an object's size, is passed over,
+        metres.
+    centre_out : list, optional
+        Receives the hit's pushed-on centre (3,) when the first blob stands although not of
+        an object's size.
+    behind_m : float
+        How far beyond the hit that centre lies along the ray, metres.
+
+    Returns
+    -------
+    Blob (rectified left image) or None.
+    """
     hand_rect = None
     if hand_mask is not None:
         H, W = view.gray_left.shape
