@@ -239,7 +239,7 @@ def test_calibrate_live_unwritable_out(chessboard_videos: dict, capsys: pytest.C
     rc = main(["calibrate", "chessboard", "--live", "--left", str(d / "left.avi"), "--right",
                str(d / "right.avi"), "--poses", "3", "--out", "/proc/rig.json"])
     err = capsys.readouterr().err
-    assert rc == 2 and "/proc/rig.json" in err and err.count("\n") == 1
+    assert rc == 2 and "--out" in err and "/proc" in err and err.count("\n") == 1
 
 
 def test_chessboard_views_skip_repeated_poses(chessboard_videos: dict) -> None:
