@@ -24,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["REPORT_MS", "bench_people", "bench_section", "default_frames", "open3d_chain", "sdk_conversion_ms"]
+__all__ = ["REPORT_MS", "bench_folders", "bench_people", "bench_section", "default_frames", "folder_inputs",
+           "open3d_chain", "sdk_conversion_ms"]
 
 #: The report's Appendix 2 (C++ and PCL on the robot's computer), milliseconds per frame.
 REPORT_MS: dict[str, float] = {
@@ -177,6 +178,151 @@ def sdk_conversion_ms(frames: Sequence[Any], repeats: int = 10) -> float | None:
         sensor.close()
 
 
+def folder_inputs(n: int = 40) -> list[tuple[str, list[str]]]:
+    """Unrelated frames for the folder row: ``(name, inputs)`` per set that is present.
+
+    The first ``n`` bundled ``people-d435`` sample folders (when built), the shared
+    ``uc3m-people`` sample folders and the shared ``depth-no-people`` PCD clouds (each set
+    skipped when absent).
+    """
+    from pathlib import Path
+
+    from .datasets import data_dir
+
+    sets: list[tuple[str, list[str]]] = []
+    d435 = data_dir() / "people-d435"
+    if d435.is_dir():
+        subs = sorted(str(d) for d in d435.iterdir() if (d / "depth.png").exists())[:n]
+        if subs:
+            sets.append(("people-d435", subs))
+    shared = Path(os.environ.get("POINTLOC_SHARED_DATA", Path(__file__).resolve().parent.parent / "../shared/data"))
+    uc3m = shared / "uc3m-people"
+    if uc3m.is_dir():
+        subs = sorted(str(d) for d in uc3m.iterdir() if (d / "depth.png").exists())
+        if subs:
+            sets.append(("uc3m-people", subs))
+    nop = shared / "depth-no-people"
+    if nop.is_dir():
+        clouds = sorted(str(f) for f in nop.iterdir() if f.suffix.lower() == ".pcd")
+        if clouds:
+            sets.append(("depth-no-people (PCD)", clouds))
+    return sets
+
+
+def _open3d_folder_frame(path: str, out: Any, params: Any = None) -> tuple[float, float]:
+    """One sample folder through Open3D as ``pointloc people`` runs it: the depth PNG read, the
+    floor fitted by ``segment_plane`` (256 iterations), the chain of :func:`open3d_chain`, one
+    JSON line written. Returns (CPU ms, wall ms)."""
+    import json
+    from pathlib import Path
+
+    import open3d as o3d
+
+    from .humans import stages as S
+    from .io import load_intrinsics
+
+    p = params or S.REPORT_PARAMS
+    o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)  # empty-cluster warnings
+    t0, w0 = time.process_time(), time.perf_counter()
+    intr = load_intrinsics(Path(path) / "intrinsics.json")
+    raw = np.asarray(o3d.io.read_image(str(Path(path) / "depth.png")))
+    depth = raw.astype(np.float32) * float(intr.depth_scale)
+    depth[raw == 0] = np.nan
+    d = np.nan_to_num(depth, nan=0.0)
+    h, w = d.shape
+    pin = o3d.camera.PinholeCameraIntrinsic(w, h, intr.fx, intr.fy, intr.cx, intr.cy)
+    pc = o3d.geometry.PointCloud.create_from_depth_image(o3d.geometry.Image(d), pin, depth_scale=1.0,
+                                                         depth_trunc=p.cutoff_m)
+    v = pc.voxel_down_sample(p.voxel_m)
+    plane, _ = v.segment_plane(p.floor_threshold_m, 3, 256)
+    n = np.asarray(plane[:3], float)
+    s = 1.0 / np.linalg.norm(n)
+    if n[1] > 0:  # floor normal up (camera y down)
+        s = -s
+    floor = S.Plane.from_coefficients(np.asarray(plane, float) * s)
+    open3d_chain(depth, intr, floor, p)
+    out.write(json.dumps({"source": path, "floor": [float(c) for c in floor.coefficients]}) + "\n")
+    return (time.process_time() - t0) * 1e3, (time.perf_counter() - w0) * 1e3
+
+
+def bench_folders(sets: Sequence[tuple[str, list[str]]] | None = None) -> list[dict[str, Any]]:
+    """Rows: unrelated frames through ``pointloc people INPUT... --json --out DIR`` in-process.
+
+    Each frame is read from its files, its floor fitted (nothing cached: every input is its
+    own task with a new detector, as in the CLI), its JSON object serialised to stdout's place
+    and, at the end, ``detections.jsonl`` and ``summary.json`` written, exactly by
+    :func:`pointloc.cli.people.run` (one task at a time: no Dask, one core). Per-frame CPU and
+    wall times are the intervals between consecutive frames' JSON lines; Open3D's peer reads
+    the same sample folders and fits its floor per frame too.
+    """
+    import argparse
+    import contextlib
+    import io
+    import tempfile
+
+    from .cli import people as cli_people
+    from .humans.kernels import warm_up
+
+    warm_up()
+    sets = list(sets) if sets is not None else folder_inputs()
+    rows: list[dict[str, Any]] = []
+    for name, inputs in sets:
+        stamps: list[tuple[float, float]] = []
+
+        class _Stamp(io.StringIO):
+            def write(self, s: str) -> int:  # one JSON line per frame (print writes it, then "\n")
+                if s.endswith("\n") or s == "\n":
+                    stamps.append((time.process_time(), time.perf_counter()))
+                return len(s)
+
+        with tempfile.TemporaryDirectory() as tmp:
+            args = argparse.Namespace(inputs=inputs, intrinsics=None, depth_scale=None, floor=None, repeat=1,
+                                      json=True, out=tmp, scheduler=None, workers=None, track=False,
+                                      config="", classifier=None, method=None, hog=False, backend="auto",
+                                      no_progress=True)
+            t0, w0 = time.process_time(), time.perf_counter()
+            stamps.append((t0, w0))
+            with contextlib.redirect_stdout(_Stamp()), _no_dask():
+                cli_people.run(args)
+            t1, w1 = time.process_time(), time.perf_counter()
+        cpu = [1e3 * (b[0] - a[0]) for a, b in zip(stamps, stamps[1:])]
+        wall = [1e3 * (b[1] - a[1]) for a, b in zip(stamps, stamps[1:])]
+        k = len(cpu)
+        o3: list[float] = []
+        if name != "depth-no-people (PCD)":
+            with tempfile.TemporaryDirectory() as tmp, open(os.path.join(tmp, "o3d.jsonl"), "w") as f:
+                o3 = [_open3d_folder_frame(p, f)[0] for p in inputs]
+        o3m = statistics.median(o3) if o3 else None
+        med = statistics.median(cpu) if cpu else float("nan")
+        rows.append({"stage": f"folder of unrelated frames: {name}", "ours_ms": med,
+                     "ours_wall_ms": statistics.median(wall) if wall else None, "open3d_ms": o3m,
+                     "report_ms": None,
+                     "note": f"pointloc people DIR... --json --out (floor fitted per frame, files read, JSON "
+                     f"written), {k} frames, whole run {1e3 * (t1 - t0) / max(k, 1):.1f} CPU ms / "
+                     f"{1e3 * (w1 - w0) / max(k, 1):.1f} wall ms a frame"
+                     + (f"; Open3D / ours = {o3m / med:.1f}x" if o3m else "")})
+    return rows
+
+
+@__import__("contextlib").contextmanager
+def _no_dask() -> Any:
+    """Run :func:`pointloc.humans.batch.run_inputs` in this process (one task at a time)."""
+    from .humans import batch
+
+    orig = batch.run_inputs
+
+    def serial(*a: Any, **kw: Any) -> Any:
+        kw["parallel"] = False
+        return orig(*a, **kw)
+
+    batch.run_inputs = serial
+    try:
+        yield
+    finally:
+        batch.run_inputs = orig
+
+
+
 def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_frames: int = 1000) -> list[dict[str, Any]]:
     """Rows for ``pointloc bench``: per-stage times of ours, Open3D's and the report's.
 
@@ -298,4 +444,5 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
 def bench_section(quick: bool = False) -> list[dict[str, Any]]:
     """The ``people`` section of ``pointloc bench`` (``quick``: fewer frames and passes)."""
     frames = default_frames(2 if quick else 6)
-    return bench_people(frames, repeats=3 if quick else 20, memory_frames=100 if quick else 1000)
+    rows = bench_people(frames, repeats=3 if quick else 20, memory_frames=100 if quick else 1000)
+    return rows + bench_folders(folder_inputs(6 if quick else 40))
