@@ -549,7 +549,7 @@ class PeopleDetector:
             try:
                 floor = S.fit_floor(
                     vox, p.floor_threshold_m, p.floor_max_angle_deg, p.floor_iterations,
-                    p.floor_min_support, p.floor_planes, seed=self.seed,
+                    p.floor_min_support, p.floor_planes, seed=self.seed, backend=self.backend,
                 )
             except DegenerateError as e:
                 clock.lap("floor")

@@ -604,8 +604,11 @@ def _plane_from_triplets(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], N
 def _refine(points: NDArray[np.float64]) -> NDArray[np.float64]:
     """Least-squares plane (4,) through ``points`` (N, 3), normal up."""
     c = points.mean(axis=0)
-    _, _, vt = np.linalg.svd(points - c, full_matrices=False)
-    n = vt[-1]
+    q = points - c
+    # the normal is the covariance's least eigenvector (the last right singular vector of q,
+    # from a 3x3 matrix instead of an SVD of the (N, 3) points)
+    _, vec = np.linalg.eigh(q.T @ q)
+    n = vec[:, 0]
     if n[1] > 0:
         n = -n
     return np.r_[n, -n @ c]
@@ -620,6 +623,7 @@ def floor_planes(
     max_planes: int = REPORT_PARAMS.floor_planes,
     seed: int | np.random.Generator | None = 0,
     score_points: int = 6000,
+    backend: str = "numba",
 ) -> list[Plane]:
     """Near-horizontal planes found one after the other by RANSAC, largest first.
 
@@ -646,6 +650,9 @@ def floor_planes(
         Random source (deterministic by default).
     score_points : int
         Points used to score hypotheses (all are used to refine).
+    backend : {"numba", "numpy"}
+        Inlier counts of the hypotheses by the kernel
+        :func:`~pointloc.humans.kernels.plane_inlier_counts` or by numpy (its reference).
 
     Returns
     -------
@@ -669,7 +676,12 @@ def floor_planes(
             break
         n, d = n[ok], d[ok]
         sub = remaining if m <= score_points else remaining[rng.choice(m, score_points, replace=False)]
-        counts = (np.abs(sub @ n.T + d) < threshold_m).sum(axis=0)
+        if backend == "numba":
+            from .kernels import plane_inlier_counts
+
+            counts = plane_inlier_counts(np.ascontiguousarray(sub), np.ascontiguousarray(n), d, threshold_m)
+        else:
+            counts = (np.abs(sub @ n.T + d) < threshold_m).sum(axis=0)
         best = int(np.argmax(counts))
         coeffs = np.r_[n[best], d[best]]
         for _refit in range(2):
@@ -710,6 +722,7 @@ def fit_floor(
     rule: str = "lowest",
     max_below_fraction: float = 0.05,
     max_below_ratio: float = 0.1,
+    backend: str = "numba",
 ) -> Plane:
     """The floor: the lowest well-supported near-horizontal plane.
 
@@ -732,7 +745,7 @@ def fit_floor(
         ... and at most this many points below it per inlier (a plane cutting through the floor
         at a small angle has the floor on one side below it). Among the candidates left, a
         plane within 5 degrees and 10 cm of a better-supported one is taken for its remnant.
-    threshold_m, max_angle_deg, iterations, min_support, max_planes, seed
+    threshold_m, max_angle_deg, iterations, min_support, max_planes, seed, backend
         As for :func:`floor_planes`.
 
     Returns
@@ -747,7 +760,7 @@ def fit_floor(
     if rule not in ("lowest", "largest"):
         raise InputError(f"rule must be 'lowest' or 'largest', got {rule!r}")
     planes = floor_planes(
-        points, threshold_m, max_angle_deg, iterations, min_support, max_planes, seed
+        points, threshold_m, max_angle_deg, iterations, min_support, max_planes, seed, backend=backend
     )
     if not planes:
         raise DegenerateError(

@@ -214,3 +214,32 @@ def test_detector_edge_stage_same_with_and_without_kernels():
     for p, q in zip(a.people + a.rejected, b.people + b.rejected):
         np.testing.assert_allclose(p.floor_position_m, q.floor_position_m, rtol=0, atol=1e-3)
         assert p.points == q.points and p.confidence == pytest.approx(q.confidence, abs=1e-6)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_plane_inlier_count_kernel_equals_numpy_and_floor_planes_agree(seed):
+    """The RANSAC hypotheses' inlier counts by the kernel equal numpy's (points kept 1e-6 m away
+    from the threshold, where the two summation orders could differ), and ``floor_planes`` finds
+    the same planes on both backends, within 1e-6."""
+    rng = np.random.default_rng(seed)
+    floor = np.c_[rng.uniform(-3, 3, 4000), 1.3 + rng.normal(0, 0.01, 4000), rng.uniform(1, 6, 4000)]
+    table = np.c_[rng.uniform(-1, 0, 1500), 0.6 + rng.normal(0, 0.005, 1500), rng.uniform(2, 3, 1500)]
+    clutter = rng.uniform([-3, -1, 1], [3, 1.3, 6], (2000, 3))
+    pts = np.vstack([floor, table, clutter])
+    n = rng.normal(size=(300, 3))
+    n[:, 1] = -np.abs(n[:, 1]) - 2.0
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    d = rng.uniform(0.5, 1.5, 300)
+    dist = np.abs(pts @ n.T + d)
+    thr = 0.03
+    near = np.abs(dist - thr) < 1e-6
+    ref = ((dist < thr) & ~near).sum(axis=0)
+    got = K.plane_inlier_counts(pts, n, d, thr)
+    assert np.all(np.abs(got - ref) <= near.sum(axis=0))
+    assert (got != ref).sum() <= near.any(axis=0).sum()
+    a = S.floor_planes(pts, seed=seed, backend="numba")
+    b = S.floor_planes(pts, seed=seed, backend="numpy")
+    assert len(a) == len(b) >= 2
+    for pa, pb in zip(a, b):
+        assert pa.inliers == pb.inliers
+        assert np.allclose(pa.coefficients, pb.coefficients, atol=1e-6)

@@ -8,7 +8,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["organized_points", "band_floor_points", "wall_filter", "voxelize", "voxel_components", "cell_components", "size_rank", "join_fragments", "cluster_members", "share_order", "floor_fit_fraction", "head_split_groups", "mask_depth_edges", "gather_members", "share_segments"]
+__all__ = ["organized_points", "band_floor_points", "wall_filter", "voxelize", "voxel_components", "cell_components", "size_rank", "join_fragments", "cluster_members", "share_order", "floor_fit_fraction", "head_split_groups", "mask_depth_edges", "gather_members", "share_segments", "plane_inlier_counts"]
 
 _NJIT = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
 
@@ -995,3 +995,38 @@ def share_segments(order: NDArray[np.int64], end_at: NDArray[np.int64], head_gro
             idx[o + k] = order[lo[t] + k]
         o += sizes[t]
     return keep[:S].copy(), sizes[:S].copy(), idx
+
+
+@numba.njit(**_NJIT)
+def plane_inlier_counts(points: NDArray[np.float64], n: NDArray[np.float64], d: NDArray[np.float64],
+                        threshold: float) -> NDArray[np.int64]:  # pragma: no cover - compiled
+    """Inliers of each RANSAC hypothesis: ``counts[k] = #{i : |points[i] . n[k] + d[k]| < threshold}``.
+
+    Parameters
+    ----------
+    points : (M, 3) float64
+        Metres (the points scoring the hypotheses).
+    n : (K, 3) float64
+        Unit normals.
+    d : (K,) float64
+        Offsets, metres.
+    threshold : float
+        Inlier distance, metres.
+
+    Returns
+    -------
+    (K,) int64
+    """
+    m = points.shape[0]
+    k = n.shape[0]
+    x = np.ascontiguousarray(points[:, 0])
+    y = np.ascontiguousarray(points[:, 1])
+    z = np.ascontiguousarray(points[:, 2])
+    out = np.zeros(k, np.int64)
+    for j in range(k):
+        a, b, c, e = n[j, 0], n[j, 1], n[j, 2], d[j]
+        s = 0
+        for i in range(m):  # a select, not a branch: the loop vectorises
+            s += 1 if abs(x[i] * a + y[i] * b + z[i] * c + e) < threshold else 0
+        out[j] = s
+    return out
