@@ -21,6 +21,7 @@ REFERENCES: dict[str, str] = {
     "organized_points": "pointloc.humans.stages.depth_to_points (organized=True, OpenCV products)",
     "mask_depth_edges": "pointloc.humans.stages.mask_depth_edges",
     "plane_inlier_counts": "pointloc.humans.stages.floor_planes (backend='numpy': the hypotheses' inlier counts)",
+    "band_scatter": "pointloc.humans.stages._band_refit (backend='numpy': mean and scatter of the band's points)",
     "floor_fit_fraction": "pointloc.humans.detector.PeopleDetector._floor_fit_fraction (backend='numpy')",
     "band_floor_points": "pointloc.humans.fastgrid.band_pixels + pointloc.humans.fastgrid.floor_points",
     "wall_filter": "pointloc.humans.fastgrid.wall_points",

@@ -601,13 +601,28 @@ def _plane_from_triplets(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], N
     return n, d
 
 
-def _refine(points: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Least-squares plane (4,) through ``points`` (N, 3), normal up."""
-    c = points.mean(axis=0)
-    q = points - c
-    # the normal is the covariance's least eigenvector (the last right singular vector of q,
-    # from a 3x3 matrix instead of an SVD of the (N, 3) points)
-    _, vec = np.linalg.eigh(q.T @ q)
+def _band_refit(points: NDArray[np.float64], coeffs: NDArray[np.float64], band: float,
+                backend: str = "numba") -> NDArray[np.float64] | None:
+    """Least-squares plane (4,), normal up, through the ``points`` (N, 3) within ``band`` of
+    the plane ``coeffs``; None when fewer than three are.
+
+    The normal is the least eigenvector of the points' 3x3 scatter matrix (the last right
+    singular vector of the centred points), the scatter from the kernel
+    :func:`~pointloc.humans.kernels.band_scatter` or from numpy (its reference).
+    """
+    if backend == "numba":
+        from .kernels import band_scatter
+
+        n_in, c, sc = band_scatter(np.ascontiguousarray(points), np.ascontiguousarray(coeffs), float(band))
+    else:
+        sel = points[np.abs(points @ coeffs[:3] + coeffs[3]) < band]
+        n_in = len(sel)
+        c = sel.mean(axis=0) if n_in else np.zeros(3)
+        q = sel - c
+        sc = q.T @ q
+    if n_in < 3:
+        return None
+    _, vec = np.linalg.eigh(sc)
     n = vec[:, 0]
     if n[1] > 0:
         n = -n
@@ -685,10 +700,10 @@ def floor_planes(
         best = int(np.argmax(counts))
         coeffs = np.r_[n[best], d[best]]
         for _refit in range(2):
-            inl = np.abs(remaining @ coeffs[:3] + coeffs[3]) < threshold_m
-            if inl.sum() < 3:
+            refit = _band_refit(remaining, coeffs, threshold_m, backend)
+            if refit is None:
                 break
-            coeffs = _refine(remaining[inl])
+            coeffs = refit
         dist = remaining @ coeffs[:3] + coeffs[3]
         inl = np.abs(dist) < threshold_m
         ninl = int(inl.sum())
@@ -784,19 +799,19 @@ def fit_floor(
         if not any(float(np.degrees(np.arccos(min(1.0, abs(float(pl.normal @ k.normal)))))) < 5.0
                    and abs(pl.d - k.d) < 0.1 for k in kept):
             kept.append(pl)
-    return refine_floor(points, max(kept, key=lambda pl: pl.d), threshold_m)
+    return refine_floor(points, max(kept, key=lambda pl: pl.d), threshold_m, backend=backend)
 
 
 def refine_floor(
     points: ArrayLike, plane: Plane, threshold_m: float = REPORT_PARAMS.floor_threshold_m,
-    bands_m: tuple[float, ...] = (0.12, 0.08, 0.05, 0.03),
+    bands_m: tuple[float, ...] = (0.12, 0.08, 0.05, 0.03), backend: str = "numba",
 ) -> Plane:
     """Least-squares re-fit of a floor on the points within shrinking bands around it.
 
     Depth noise grows with range (15 cm at 6 m for the D435), so RANSAC at a few centimetres
     may split one floor into two slightly tilted planes, one fitting the near floor and one the
     far floor. Re-fitting on every point within ``bands_m`` (widest first) of the chosen plane
-    recovers the plane through the whole floor.
+    recovers the plane through the whole floor. ``backend`` as for :func:`floor_planes`.
 
     Returns
     -------
@@ -806,10 +821,10 @@ def refine_floor(
     p = _as_cloud(points).astype(np.float64)
     coeffs = plane.coefficients.copy()
     for band in bands_m:
-        sel = np.abs(p @ coeffs[:3] + coeffs[3]) < band
-        if sel.sum() < 3:
+        refit = _band_refit(p, coeffs, band, backend)
+        if refit is None:
             break
-        coeffs = _refine(p[sel])
+        coeffs = refit
     dist = p @ coeffs[:3] + coeffs[3]
     inl = np.abs(dist) < threshold_m
     nbelow = int(np.count_nonzero(dist < -3 * threshold_m))

@@ -243,3 +243,21 @@ def test_plane_inlier_count_kernel_equals_numpy_and_floor_planes_agree(seed):
     for pa, pb in zip(a, b):
         assert pa.inliers == pb.inliers
         assert np.allclose(pa.coefficients, pb.coefficients, atol=1e-6)
+
+
+def test_band_scatter_kernel_equals_numpy():
+    """Centroid and scatter of the points within a band of a plane: kernel and numpy agree
+    (relative 1e-9), and the refit plane is the same within 1e-9."""
+    rng = np.random.default_rng(3)
+    pts = np.c_[rng.uniform(-3, 3, 5000), 1.2 + rng.normal(0, 0.02, 5000), rng.uniform(1, 6, 5000)]
+    coeffs = np.array([0.0, -1.0, 0.0, 1.2])
+    n, c, sc = K.band_scatter(pts, coeffs, 0.03)
+    sel = pts[np.abs(pts @ coeffs[:3] + coeffs[3]) < 0.03]
+    assert n == len(sel) > 1000
+    assert np.allclose(c, sel.mean(axis=0), rtol=1e-9, atol=1e-12)
+    q = sel - sel.mean(axis=0)
+    assert np.allclose(sc, q.T @ q, rtol=1e-9, atol=1e-9)
+    a = S._band_refit(pts, coeffs, 0.03, "numba")
+    b = S._band_refit(pts, coeffs, 0.03, "numpy")
+    assert np.allclose(a, b, atol=1e-9)
+    assert S._band_refit(pts, coeffs + [0, 0, 0, 10.0], 0.03, "numba") is None

@@ -58,6 +58,7 @@ def warm_up() -> None:
     uniq, _, _ = voxelize(key, xk, yk, hk, m, table)
     voxel_components(uniq, 4, 2, 1)
     plane_inlier_counts(np.zeros((4, 3)), np.ones((2, 3)), np.zeros(2), 0.02)
+    band_scatter(np.zeros((4, 3)), np.ones(4), 0.02)
     voxel_components(uniq, 4, 2, 1, 3)
     cell_components(uniq, np.zeros(uniq.size, np.int64), 1, 1, table)
     join_fragments(uniq, voxel_components(uniq, 4, 2, 1), 1, 1, 1, 10, table)
