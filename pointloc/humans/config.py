@@ -58,7 +58,12 @@ class FloorConfig:
     max_angle_deg: float = _f(30.0, "deg", "Only planes whose normal is within this of the camera's up (-y) "
                               "are floor candidates.", "30 deg")
     threshold_m: float = _f(0.03, "m", "RANSAC inlier distance to the floor plane (the report gives none).")
-    iterations: int = _f(256, "1", "RANSAC hypotheses per plane.")
+    iterations: int = _f(128, "1", "RANSAC hypotheses per plane drawn from all the scoring points.")
+    low_iterations: int = _f(128, "1", "More RANSAC hypotheses per plane drawn from the lowest scoring point "
+                             "of each column (in a cluttered room the floor is a small share of all the "
+                             "points but most of these).")
+    column_m: float = _f(0.2, "m", "Side of the (x, z) columns whose lowest points give the low_iterations "
+                         "hypotheses.")
     min_support: int = _f(150, "voxels", "A floor candidate needs at least this many voxel centroids "
                           "(about 0.4 m2 of floor at 5 cm).")
     planes: int = _f(5, "1", "Near-horizontal planes extracted one after the other; the lowest well-supported "

@@ -550,6 +550,7 @@ class PeopleDetector:
                 floor = S.fit_floor(
                     vox, p.floor_threshold_m, p.floor_max_angle_deg, p.floor_iterations,
                     p.floor_min_support, p.floor_planes, seed=self.seed, backend=self.backend,
+                    low_iterations=self.config.floor.low_iterations, column_m=self.config.floor.column_m,
                 )
             except DegenerateError as e:
                 clock.lap("floor")

@@ -629,6 +629,17 @@ def _band_refit(points: NDArray[np.float64], coeffs: NDArray[np.float64], band: 
     return np.r_[n, -n @ c]
 
 
+def _lowest_per_column(points: NDArray[np.float64], column_m: float) -> NDArray[np.float64]:
+    """The lowest point (largest y, camera y down) of each ``column_m`` x ``column_m`` column
+    of (x, z), metres; (K, 3)."""
+    cx = np.floor(points[:, 0] / column_m).astype(np.int64)
+    cz = np.floor(points[:, 2] / column_m).astype(np.int64)
+    col = (cx - cx.min()) * (int(cz.max() - cz.min()) + 1) + (cz - cz.min())
+    low = np.full(int(col.max()) + 1, -np.inf)
+    np.maximum.at(low, col, points[:, 1])
+    return points[points[:, 1] == low[col]]
+
+
 def floor_planes(
     points: ArrayLike,
     threshold_m: float = REPORT_PARAMS.floor_threshold_m,
@@ -639,10 +650,13 @@ def floor_planes(
     seed: int | np.random.Generator | None = 0,
     score_points: int = 6000,
     backend: str = "numba",
+    low_iterations: int = 0,
+    column_m: float = 0.2,
 ) -> list[Plane]:
     """Near-horizontal planes found one after the other by RANSAC, largest first.
 
-    Each round draws ``iterations`` random triplets, keeps the planes whose normal is within
+    Each round draws ``iterations`` random triplets (and ``low_iterations`` among the lowest
+    points), keeps the planes whose normal is within
     ``max_angle_deg`` of the camera's up (-y), scores them on a random subset of the remaining
     points, refines the best on all its inliers by least squares, then removes those inliers.
     Rounds stop when the best plane has fewer than ``min_support`` inliers.
@@ -665,6 +679,13 @@ def floor_planes(
         Random source (deterministic by default).
     score_points : int
         Points used to score hypotheses (all are used to refine).
+    low_iterations : int
+        More hypotheses per round drawn from the lowest scoring point (largest y) of each
+        ``column_m`` x ``column_m`` column of (x, z): the floor where it is a small share of the
+        points (a cluttered room seen from low down), where ``iterations`` random triplets
+        rarely fall on it.
+    column_m : float
+        Column side, metres.
     backend : {"numba", "numpy"}
         Inlier counts of the hypotheses by the kernel
         :func:`~pointloc.humans.kernels.plane_inlier_counts` or by numpy (its reference).
@@ -691,6 +712,14 @@ def floor_planes(
             break
         n, d = n[ok], d[ok]
         sub = remaining if m <= score_points else remaining[rng.choice(m, score_points, replace=False)]
+        if low_iterations > 0:
+            # more hypotheses from the lowest scoring point (largest y) of each column_m column:
+            # in a cluttered room the floor is a small share of the points but most of these
+            lo = _lowest_per_column(sub, column_m)
+            if len(lo) >= 3:
+                n2, d2 = _plane_from_triplets(lo[rng.integers(0, len(lo), size=(low_iterations, 3))])
+                ok2 = -n2[:, 1] >= cos_max
+                n, d = np.vstack([n, n2[ok2]]), np.r_[d, d2[ok2]]
         if backend == "numba":
             from .kernels import plane_inlier_counts
 
@@ -738,6 +767,8 @@ def fit_floor(
     max_below_fraction: float = 0.05,
     max_below_ratio: float = 0.1,
     backend: str = "numba",
+    low_iterations: int = 0,
+    column_m: float = 0.2,
 ) -> Plane:
     """The floor: the lowest well-supported near-horizontal plane.
 
@@ -760,7 +791,7 @@ def fit_floor(
         ... and at most this many points below it per inlier (a plane cutting through the floor
         at a small angle has the floor on one side below it). Among the candidates left, a
         plane within 5 degrees and 10 cm of a better-supported one is taken for its remnant.
-    threshold_m, max_angle_deg, iterations, min_support, max_planes, seed, backend
+    threshold_m, max_angle_deg, iterations, min_support, max_planes, seed, backend, low_iterations, column_m
         As for :func:`floor_planes`.
 
     Returns
@@ -775,7 +806,8 @@ def fit_floor(
     if rule not in ("lowest", "largest"):
         raise InputError(f"rule must be 'lowest' or 'largest', got {rule!r}")
     planes = floor_planes(
-        points, threshold_m, max_angle_deg, iterations, min_support, max_planes, seed, backend=backend
+        points, threshold_m, max_angle_deg, iterations, min_support, max_planes, seed, backend=backend,
+        low_iterations=low_iterations, column_m=column_m,
     )
     if not planes:
         raise DegenerateError(
