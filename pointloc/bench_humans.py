@@ -181,7 +181,7 @@ def sdk_conversion_ms(frames: Sequence[Any], repeats: int = 10) -> float | None:
 def folder_inputs(n: int = 40) -> list[tuple[str, list[str]]]:
     """Unrelated frames for the folder row: ``(name, inputs)`` per set that is present.
 
-    The first ``n`` bundled ``people-d435`` sample folders (when built), the shared
+    The first ``n`` bundled ``people-d435`` sample folders (when built), the first ``n`` shared
     ``uc3m-people`` sample folders and the shared ``depth-no-people`` PCD clouds (each set
     skipped when absent).
     """
@@ -198,7 +198,7 @@ def folder_inputs(n: int = 40) -> list[tuple[str, list[str]]]:
     shared = Path(os.environ.get("POINTLOC_SHARED_DATA", Path(__file__).resolve().parent.parent / "../shared/data"))
     uc3m = shared / "uc3m-people"
     if uc3m.is_dir():
-        subs = sorted(str(d) for d in uc3m.iterdir() if (d / "depth.png").exists())
+        subs = sorted(str(d) for d in uc3m.iterdir() if (d / "depth.png").exists())[:n]
         if subs:
             sets.append(("uc3m-people", subs))
     nop = shared / "depth-no-people"
