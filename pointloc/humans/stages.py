@@ -601,14 +601,43 @@ def _plane_from_triplets(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], N
     return n, d
 
 
-def _refine(points: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Least-squares plane (4,) through ``points`` (N, 3), normal up."""
-    c = points.mean(axis=0)
-    _, _, vt = np.linalg.svd(points - c, full_matrices=False)
-    n = vt[-1]
+def _band_refit(points: NDArray[np.float64], coeffs: NDArray[np.float64], band: float,
+                backend: str = "numba") -> NDArray[np.float64] | None:
+    """Least-squares plane (4,), normal up, through the ``points`` (N, 3) within ``band`` of
+    the plane ``coeffs``; None when fewer than three are.
+
+    The normal is the least eigenvector of the points' 3x3 scatter matrix (the last right
+    singular vector of the centred points), the scatter from the kernel
+    :func:`~pointloc.humans.kernels.band_scatter` or from numpy (its reference).
+    """
+    if backend == "numba":
+        from .kernels import band_scatter
+
+        n_in, c, sc = band_scatter(np.ascontiguousarray(points), np.ascontiguousarray(coeffs), float(band))
+    else:
+        sel = points[np.abs(points @ coeffs[:3] + coeffs[3]) < band]
+        n_in = len(sel)
+        c = sel.mean(axis=0) if n_in else np.zeros(3)
+        q = sel - c
+        sc = q.T @ q
+    if n_in < 3:
+        return None
+    _, vec = np.linalg.eigh(sc)
+    n = vec[:, 0]
     if n[1] > 0:
         n = -n
     return np.r_[n, -n @ c]
+
+
+def _lowest_per_column(points: NDArray[np.float64], column_m: float) -> NDArray[np.float64]:
+    """The lowest point (largest y, camera y down) of each ``column_m`` x ``column_m`` column
+    of (x, z), metres; (K, 3)."""
+    cx = np.floor(points[:, 0] / column_m).astype(np.int64)
+    cz = np.floor(points[:, 2] / column_m).astype(np.int64)
+    col = (cx - cx.min()) * (int(cz.max() - cz.min()) + 1) + (cz - cz.min())
+    low = np.full(int(col.max()) + 1, -np.inf)
+    np.maximum.at(low, col, points[:, 1])
+    return points[points[:, 1] == low[col]]
 
 
 def floor_planes(
@@ -620,10 +649,14 @@ def floor_planes(
     max_planes: int = REPORT_PARAMS.floor_planes,
     seed: int | np.random.Generator | None = 0,
     score_points: int = 6000,
+    backend: str = "numba",
+    low_iterations: int = 0,
+    column_m: float = 0.2,
 ) -> list[Plane]:
     """Near-horizontal planes found one after the other by RANSAC, largest first.
 
-    Each round draws ``iterations`` random triplets, keeps the planes whose normal is within
+    Each round draws ``iterations`` random triplets (and ``low_iterations`` among the lowest
+    points), keeps the planes whose normal is within
     ``max_angle_deg`` of the camera's up (-y), scores them on a random subset of the remaining
     points, refines the best on all its inliers by least squares, then removes those inliers.
     Rounds stop when the best plane has fewer than ``min_support`` inliers.
@@ -646,6 +679,16 @@ def floor_planes(
         Random source (deterministic by default).
     score_points : int
         Points used to score hypotheses (all are used to refine).
+    low_iterations : int
+        More hypotheses per round drawn from the lowest scoring point (largest y) of each
+        ``column_m`` x ``column_m`` column of (x, z): the floor where it is a small share of the
+        points (a cluttered room seen from low down), where ``iterations`` random triplets
+        rarely fall on it.
+    column_m : float
+        Column side, metres.
+    backend : {"numba", "numpy"}
+        Inlier counts of the hypotheses by the kernel
+        :func:`~pointloc.humans.kernels.plane_inlier_counts` or by numpy (its reference).
 
     Returns
     -------
@@ -669,14 +712,27 @@ def floor_planes(
             break
         n, d = n[ok], d[ok]
         sub = remaining if m <= score_points else remaining[rng.choice(m, score_points, replace=False)]
-        counts = (np.abs(sub @ n.T + d) < threshold_m).sum(axis=0)
+        if low_iterations > 0:
+            # more hypotheses from the lowest scoring point (largest y) of each column_m column:
+            # in a cluttered room the floor is a small share of the points but most of these
+            lo = _lowest_per_column(sub, column_m)
+            if len(lo) >= 3:
+                n2, d2 = _plane_from_triplets(lo[rng.integers(0, len(lo), size=(low_iterations, 3))])
+                ok2 = -n2[:, 1] >= cos_max
+                n, d = np.vstack([n, n2[ok2]]), np.r_[d, d2[ok2]]
+        if backend == "numba":
+            from .kernels import plane_inlier_counts
+
+            counts = plane_inlier_counts(np.ascontiguousarray(sub), np.ascontiguousarray(n), d, threshold_m)
+        else:
+            counts = (np.abs(sub @ n.T + d) < threshold_m).sum(axis=0)
         best = int(np.argmax(counts))
         coeffs = np.r_[n[best], d[best]]
         for _refit in range(2):
-            inl = np.abs(remaining @ coeffs[:3] + coeffs[3]) < threshold_m
-            if inl.sum() < 3:
+            refit = _band_refit(remaining, coeffs, threshold_m, backend)
+            if refit is None:
                 break
-            coeffs = _refine(remaining[inl])
+            coeffs = refit
         dist = remaining @ coeffs[:3] + coeffs[3]
         inl = np.abs(dist) < threshold_m
         ninl = int(inl.sum())
@@ -710,6 +766,9 @@ def fit_floor(
     rule: str = "lowest",
     max_below_fraction: float = 0.05,
     max_below_ratio: float = 0.1,
+    backend: str = "numba",
+    low_iterations: int = 0,
+    column_m: float = 0.2,
 ) -> Plane:
     """The floor: the lowest well-supported near-horizontal plane.
 
@@ -732,7 +791,7 @@ def fit_floor(
         ... and at most this many points below it per inlier (a plane cutting through the floor
         at a small angle has the floor on one side below it). Among the candidates left, a
         plane within 5 degrees and 10 cm of a better-supported one is taken for its remnant.
-    threshold_m, max_angle_deg, iterations, min_support, max_planes, seed
+    threshold_m, max_angle_deg, iterations, min_support, max_planes, seed, backend, low_iterations, column_m
         As for :func:`floor_planes`.
 
     Returns
@@ -747,7 +806,8 @@ def fit_floor(
     if rule not in ("lowest", "largest"):
         raise InputError(f"rule must be 'lowest' or 'largest', got {rule!r}")
     planes = floor_planes(
-        points, threshold_m, max_angle_deg, iterations, min_support, max_planes, seed
+        points, threshold_m, max_angle_deg, iterations, min_support, max_planes, seed, backend=backend,
+        low_iterations=low_iterations, column_m=column_m,
     )
     if not planes:
         raise DegenerateError(
@@ -771,19 +831,19 @@ def fit_floor(
         if not any(float(np.degrees(np.arccos(min(1.0, abs(float(pl.normal @ k.normal)))))) < 5.0
                    and abs(pl.d - k.d) < 0.1 for k in kept):
             kept.append(pl)
-    return refine_floor(points, max(kept, key=lambda pl: pl.d), threshold_m)
+    return refine_floor(points, max(kept, key=lambda pl: pl.d), threshold_m, backend=backend)
 
 
 def refine_floor(
     points: ArrayLike, plane: Plane, threshold_m: float = REPORT_PARAMS.floor_threshold_m,
-    bands_m: tuple[float, ...] = (0.12, 0.08, 0.05, 0.03),
+    bands_m: tuple[float, ...] = (0.12, 0.08, 0.05, 0.03), backend: str = "numba",
 ) -> Plane:
     """Least-squares re-fit of a floor on the points within shrinking bands around it.
 
     Depth noise grows with range (15 cm at 6 m for the D435), so RANSAC at a few centimetres
     may split one floor into two slightly tilted planes, one fitting the near floor and one the
     far floor. Re-fitting on every point within ``bands_m`` (widest first) of the chosen plane
-    recovers the plane through the whole floor.
+    recovers the plane through the whole floor. ``backend`` as for :func:`floor_planes`.
 
     Returns
     -------
@@ -793,10 +853,10 @@ def refine_floor(
     p = _as_cloud(points).astype(np.float64)
     coeffs = plane.coefficients.copy()
     for band in bands_m:
-        sel = np.abs(p @ coeffs[:3] + coeffs[3]) < band
-        if sel.sum() < 3:
+        refit = _band_refit(p, coeffs, band, backend)
+        if refit is None:
             break
-        coeffs = _refine(p[sel])
+        coeffs = refit
     dist = p @ coeffs[:3] + coeffs[3]
     inl = np.abs(dist) < threshold_m
     nbelow = int(np.count_nonzero(dist < -3 * threshold_m))
