@@ -225,28 +225,29 @@ plt.show()
 
 # %%
 # needs: shared-data
-import json, os
-from pathlib import Path
+import json
 from pointloc.faces import mtcnn
 from pointloc.io import read_image
-photos = Path(os.environ.get("POINTLOC_SHARED_DATA", Path.cwd().resolve().parent.parent / "shared" / "data")) / "real-photos"
-truth_faces = json.loads((photos / "truth.json").read_text())
-print(f"{'detector':10s}{'faces found':>13s}{'false faces':>13s}{'eye in face':>13s}   (of {len(truth_faces)})")
-for det in ("mtcnn", "haar"):
-    found = false = eye_in = 0
-    for name, t in truth_faces.items():
-        fe = F.detect_face_and_eye(read_image(photos / name), detector=det)
-        if fe.face is None:
-            continue
-        ok = F.box_iou(fe.face, t["faces"][0]) >= 0.5
-        found += ok; false += not ok
-        x, y, w, h = t["faces"][0]
-        eye_in += ok and fe.eye is not None and x <= fe.eye[0] <= x + w and y <= fe.eye[1] <= y + h
-    print(f"{det:10s}{found:>13d}{false:>13d}{eye_in:>13d}")
-raw = [(name, f.score) for name, t in truth_faces.items() for f in mtcnn().detect(read_image(photos / name))
-       if F.box_iou(f.box, t["faces"][0]) < 0.3]
-print("MTCNN's other boxes (all faces of every photo, before the most probable is taken):",
-      [(n, round(p, 1)) for n, p in raw])
+from pointloc.viz import shared_data
+photos = shared_data("real-photos", "14 real photos with face boxes")
+if photos is not None:
+    truth_faces = json.loads((photos / "truth.json").read_text())
+    print(f"{'detector':10s}{'faces found':>13s}{'false faces':>13s}{'eye in face':>13s}   (of {len(truth_faces)})")
+    for det in ("mtcnn", "haar"):
+        found = false = eye_in = 0
+        for name, t in truth_faces.items():
+            fe = F.detect_face_and_eye(read_image(photos / name), detector=det)
+            if fe.face is None:
+                continue
+            ok = F.box_iou(fe.face, t["faces"][0]) >= 0.5
+            found += ok; false += not ok
+            x, y, w, h = t["faces"][0]
+            eye_in += ok and fe.eye is not None and x <= fe.eye[0] <= x + w and y <= fe.eye[1] <= y + h
+        print(f"{det:10s}{found:>13d}{false:>13d}{eye_in:>13d}")
+    raw = [(name, f.score) for name, t in truth_faces.items() for f in mtcnn().detect(read_image(photos / name))
+           if F.box_iou(f.box, t["faces"][0]) < 0.3]
+    print("MTCNN's other boxes (all faces of every photo, before the most probable is taken):",
+          [(n, round(p, 1)) for n, p in raw])
 
 # %% [markdown]
 # Face, eye, skin mask (green: the model learnt from each face), the hand blob taken as the
@@ -257,23 +258,24 @@ print("MTCNN's other boxes (all faces of every photo, before the most probable i
 
 # %%
 # needs: shared-data
-import json, os
-from pathlib import Path
+import json
 from pointloc.io import read_image
-photos = Path(os.environ.get("POINTLOC_SHARED_DATA", Path.cwd().resolve().parent.parent / "shared" / "data")) / "real-photos"
-names = sorted(json.loads((photos / "truth.json").read_text()))
-fig, axs = plt.subplots(4, 4, figsize=(15, 13))
-for ax, name in zip(axs.flat, names):
-    im = read_image(photos / name)
-    f = F.detect_features(im)
-    show_features(im, f, ax=ax, title=f"{name}: {f.status}")
-    ax.get_legend().remove()
-for ax in axs.flat[len(names):]:
-    ax.axis("off")
-handles, labels = axs.flat[0].get_legend_handles_labels()
-fig.legend(handles, labels, loc="lower right", fontsize=9)
-plt.tight_layout()
-plt.show()
+from pointloc.viz import shared_data
+photos = shared_data("real-photos", "14 real photos with face boxes")
+if photos is not None:
+    names = sorted(json.loads((photos / "truth.json").read_text()))
+    fig, axs = plt.subplots(4, 4, figsize=(15, 13))
+    for ax, name in zip(axs.flat, names):
+        im = read_image(photos / name)
+        f = F.detect_features(im)
+        show_features(im, f, ax=ax, title=f"{name}: {f.status}")
+        ax.get_legend().remove()
+    for ax in axs.flat[len(names):]:
+        ax.axis("off")
+    handles, labels = axs.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower right", fontsize=9)
+    plt.tight_layout()
+    plt.show()
 
 # %% [markdown]
 # ## The report's failure cases: occlusion and tilted heads
