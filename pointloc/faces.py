@@ -166,7 +166,8 @@ class MTCNN:
         self.scale_step = float(scale_step)
         self.max_candidates, self.max_refined = int(max_candidates), int(max_refined)
 
-    def _proposals(self, rgb: NDArray[np.uint8], min_face_px: float, max_face_px: float) -> NDArray[np.float64]:
+    def _proposals(self, rgb: NDArray[np.uint8], min_face_px: float, max_face_px: float,
+                   max_candidates: int) -> NDArray[np.float64]:
         """P-Net over the pyramid of faces from ``min_face_px`` to ``max_face_px``:
         (N, 9) ``[x0, y0, x1, y1, score, 4 offsets]``, the ``max_candidates`` most probable."""
         H, W = rgb.shape[:2]
@@ -188,10 +189,11 @@ class MTCNN:
         if not out:
             return np.zeros((0, 9))
         c = np.vstack(out)
-        return c[_nms(c[:, :4], c[:, 4], 0.7)[:self.max_candidates]]
+        return c[_nms(c[:, :4], c[:, 4], 0.7)[:max_candidates]]
 
     def detect(self, image: ArrayLike, min_face_px: float = 25.0, max_face_px: float = 250.0,
-               roi: ArrayLike | None = None, max_refined: int | None = None) -> list[Face]:
+               roi: ArrayLike | None = None, max_refined: int | None = None,
+               max_candidates: int | None = None) -> list[Face]:
         """Faces in an image (or in a region of it), most probable first.
 
         Parameters
@@ -205,6 +207,9 @@ class MTCNN:
         max_refined : int, optional
             R-Net's most probable candidates O-Net sees (default: the detector's
             ``max_refined``; 1-2 where one face is expected, O-Net costs 0.5 ms a candidate).
+        max_candidates : int, optional
+            P-Net's most probable candidates R-Net sees (default: the detector's
+            ``max_candidates``; R-Net costs 0.13 ms a candidate).
 
         Returns
         -------
@@ -223,7 +228,8 @@ class MTCNN:
             x0, y0, x1, y1 = max(rx, 0), max(ry, 0), min(rx + rw, W), min(ry + rh, H)
             if x1 - x0 < 12 or y1 - y0 < 12:
                 return []
-        c = self._proposals(rgb[y0:y1, x0:x1], min_face_px, max_face_px)
+        c = self._proposals(rgb[y0:y1, x0:x1], min_face_px, max_face_px,
+                            self.max_candidates if max_candidates is None else max(1, int(max_candidates)))
         if len(c) == 0:
             return []
         b = _square(_regress(c[:, :4], c[:, 5:9])) + np.array([x0, y0, x0, y0], float)

@@ -652,7 +652,8 @@ def detect_face_and_eye(
     max_face_px: int = 250,
     prior: ArrayLike | None = None,
     windows: bool = True,
-    accept_score: float = 0.9,
+    accept_score: float = 0.85,
+    window_candidates: int = 6,
     coarse_face_px: float = 40.0,
     refine: bool = True,
     **haar_kwargs: Any,
@@ -689,6 +690,9 @@ def detect_face_and_eye(
         Search the prior and the skin windows before the whole image.
     accept_score : float
         MTCNN probability that ends the search at a window.
+    window_candidates : int
+        P-Net's most probable candidates R-Net sees in a window (O-Net sees R-Net's best one
+        there; the whole image keeps the detector's 64 and 8).
     coarse_face_px : float
         The whole image is searched for faces of this size or more first, then for smaller
         ones when none is found (pixels).
@@ -713,7 +717,7 @@ def detect_face_and_eye(
     net = mtcnn()
     best = None
     for roi, lo, hi in (_search_windows(rgb, min_face_px, max_face_px, prior) if windows else []):
-        found = net.detect(rgb, lo, hi, roi=roi, max_refined=2)
+        found = net.detect(rgb, lo, hi, roi=roi, max_refined=1, max_candidates=window_candidates)
         if found and (best is None or found[0].score > best.score):
             best = found[0]
         if best is not None and best.score >= accept_score:

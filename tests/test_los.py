@@ -188,3 +188,31 @@ def test_object_seed_on_the_coloured_samples_only():
     s6 = los.object_seed(view, cast, hit=6)
     assert s6 is not None and s6[0][0] >= uv[6, 0]
 
+
+
+def test_ncc_at_disparities_is_the_windowed_zero_mean_ncc():
+    # against the definition, window by window: a right image that is the left shifted by 7 px
+    # (plus noise) peaks at disparity 7; windows leaving either image score -1
+    rng = np.random.default_rng(3)
+    H, W, w = 60, 90, 7
+    gl = (rng.random((H, W)) * 255).astype(np.float32)
+    gr = (np.roll(gl, -7, axis=1) + rng.normal(0, 3, (H, W))).astype(np.float32)
+    uv = np.column_stack([rng.integers(-2, W + 2, 60), rng.integers(-2, H + 2, 60)]).astype(float)
+    d0 = rng.integers(-4, 12, 60)
+    K = 9
+    ncc, std = los.ncc_at_disparities(gl, gr, uv, d0, K, w)
+    r = w // 2
+    for n, (u, v) in enumerate(uv.astype(int)):
+        for k in range(K):
+            d = d0[n] + k
+            if not (r <= u < W - r and r <= v < H - r and u - d - r >= 0 and u - d + r <= W - 1):
+                assert ncc[n, k] == -1.0
+                continue
+            a = gl[v - r:v + r + 1, u - r:u + r + 1].astype(float)
+            b = gr[v - r:v + r + 1, u - d - r:u - d + r + 1].astype(float)
+            a, b = a - a.mean(), b - b.mean()
+            assert ncc[n, k] == pytest.approx((a * b).sum() / np.sqrt((a * a).sum() * (b * b).sum()), abs=1e-6)
+        if r <= u < W - r and r <= v < H - r:
+            assert std[n] == pytest.approx(gl[v - r:v + r + 1, u - r:u + r + 1].std(), abs=1e-4)
+            if d0[n] <= 7 < d0[n] + K and r + 7 <= u:
+                assert int(np.argmax(ncc[n])) == 7 - d0[n]

@@ -180,15 +180,22 @@ def _edge_arc_fit(contour: NDArray[np.int32], top: bool, keep: float = 0.8) -> t
     coef, *_ = np.linalg.lstsq(A, ys, rcond=None)
     r_quad = float(np.sqrt(np.mean((A @ coef - ys) ** 2)))
     bulge = float(coef[0]) if top else -float(coef[0])  # image rows grow downward
-    best_v = np.inf
-    for j in np.unique(np.linspace(2, len(t) - 3, 12).astype(int)):
-        res = 0.0
-        for seg in (slice(0, j + 1), slice(j, len(t))):
-            B = np.column_stack([t[seg], np.ones(len(t[seg]))])
-            cf, *_ = np.linalg.lstsq(B, ys[seg], rcond=None)
-            res += float(np.sum((B @ cf - ys[seg]) ** 2))
-        best_v = min(best_v, float(np.sqrt(res / len(t))))
+    # the two lines' least-squares residuals from prefix sums (samples 0..j and j..end share j)
+    js = np.unique(np.linspace(2, len(t) - 3, 12).astype(int))
+    c = [np.concatenate([[0.0], np.cumsum(q)]) for q in (np.ones_like(t), t, t * t, ys, t * ys, ys * ys)]
+    res = _line_residual([q[js + 1] for q in c]) + _line_residual([q[-1] - q[js] for q in c])
+    best_v = float(np.sqrt(np.maximum(res, 0.0) / len(t)).min())
     return bulge, r_quad, best_v
+
+
+def _line_residual(sums: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """Sum of squared residuals of the least-squares lines ``y = a t + b`` of point sets given by
+    their sums ``(n, St, Stt, Sy, Sty, Syy)`` (arrays, one entry per set)."""
+    n, st, stt, sy, sty, syy = sums
+    vt = stt - st * st / n
+    cov = sty - st * sy / n
+    vy = syy - sy * sy / n
+    return vy - np.where(vt > 1e-12, cov * cov / np.where(vt > 1e-12, vt, 1.0), 0.0)
 
 
 def _upright_cylinder_profile(contour: NDArray[np.int32], w: int, h: int, rect_fill: float) -> bool:

@@ -123,58 +123,63 @@ def stereo_view(rig: Any, left: ArrayLike, right: ArrayLike) -> StereoView:
                       rect.baseline_m, L, R, gl, gr, rect.P1, rect.P2)
 
 
-def _patch_offsets(window: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    r = window // 2
-    dv, du = np.mgrid[-r:r + 1, -r:r + 1]
-    return du.ravel(), dv.ravel()
-
-
 def ncc_at_disparities(
     gray_left: NDArray[np.float32],
     gray_right: NDArray[np.float32],
     uv: ArrayLike,
-    disparities: ArrayLike,
+    first_disparity: ArrayLike,
+    n_disparities: int,
     window: int = 9,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Zero-mean NCC between left windows and right windows shifted by candidate disparities.
+    """Zero-mean NCC between left windows and right windows shifted by consecutive disparities.
+
+    Each left window is correlated with one strip of the right image's rows (the windows of
+    all its disparities together), its box sums from cumulative sums: the cost grows with the
+    number of disparities plus the window, not with their product.
 
     Parameters
     ----------
     gray_left, gray_right : (H, W) float32 rectified grey images
     uv : (N, 2) rectified left pixels (rounded to integers)
-    disparities : (N, K) integer candidate disparities per pixel
+    first_disparity : (N,) integer first candidate disparity of each pixel, px
+    n_disparities : int
+        Candidates per pixel: ``first_disparity + k`` for ``k = 0 .. n_disparities - 1``.
     window : int
         Odd window side, pixels.
 
     Returns
     -------
-    ncc : (N, K) in [-1, 1] (-1 where the window leaves the image)
+    ncc : (N, n_disparities) in [-1, 1] (-1 where a window leaves the image)
     std_left : (N,) grey-level standard deviation of each left window (texture)
     """
     H, W = gray_left.shape
     p = np.round(np.asarray(uv, float)).astype(np.int64).reshape(-1, 2)
-    d = np.asarray(disparities, np.int64).reshape(len(p), -1)
-    du, dv = _patch_offsets(window)
-    r = window // 2
-    uu = np.clip(p[:, 0:1] + du[None, :], 0, W - 1)
-    vv = np.clip(p[:, 1:2] + dv[None, :], 0, H - 1)
-    # gathers through flat indices (one index array: the same values, faster than two)
-    Lp = np.asarray(np.ravel(gray_left).take(vv * W + uu), np.float32)      # (N, P)
-    Lz = Lp - Lp.mean(axis=1, keepdims=True)
-    Ln = np.sqrt((Lz ** 2).sum(axis=1)) + 1e-6
-    # window columns ur = u - d + du (N, K, P): inside the image when its extremes are
-    u_lo = p[:, None, 0] - d + int(du.min())                                  # (N, K)
-    u_hi = p[:, None, 0] - d + int(du.max())
-    ok = (u_lo >= 0) & (u_hi <= W - 1)
-    ur = np.clip(p[:, None, 0:1] - d[:, :, None] + du[None, None, :], 0, W - 1)
-    Rp = np.asarray(np.ravel(gray_right).take(vv[:, None, :] * W + ur), np.float32)
-    Rz = Rp - Rp.mean(axis=2, keepdims=True)
-    Rn = np.sqrt((Rz ** 2).sum(axis=2)) + 1e-6
-    ncc = np.einsum("nkp,np->nk", Rz, Lz) / (Rn * Ln[:, None])
-    ncc[~ok] = -1.0
+    d0 = np.asarray(first_disparity, np.int64).reshape(len(p))
+    K, r = int(n_disparities), window // 2
+    off = np.arange(-r, r + 1)
+    rows = np.clip(p[:, 1:2] + off[None, :], 0, H - 1)                         # (N, w)
+    cols = np.clip(p[:, 0:1] + off[None, :], 0, W - 1)
+    L = gray_left[rows[:, :, None], cols[:, None, :]].astype(np.float64)       # (N, w, w)
+    Lz = L - L.mean(axis=(1, 2), keepdims=True)
+    Ln = np.sqrt((Lz ** 2).sum(axis=(1, 2))) + 1e-6
+    # strip column j is u - d0 - (K - 1) - r + j; the window of disparity d0 + K - 1 - m
+    # starts at column m of the strip
+    sc = np.clip(p[:, 0:1] - d0[:, None] - (K - 1) - r + np.arange(K - 1 + window)[None, :], 0, W - 1)
+    S = gray_right[rows[:, :, None], sc[:, None, :]].astype(np.float64)        # (N, w, K - 1 + w)
+    c1 = np.concatenate([np.zeros(S.shape[:2] + (1,)), np.cumsum(S, axis=2)], axis=2)
+    c2 = np.concatenate([np.zeros(S.shape[:2] + (1,)), np.cumsum(S * S, axis=2)], axis=2)
+    Rs = (c1[:, :, window:] - c1[:, :, :K]).sum(axis=1)                       # (N, K) window sums
+    Rq = (c2[:, :, window:] - c2[:, :, :K]).sum(axis=1)
+    X = np.zeros((len(p), K))
+    for j in range(window):  # sum of Lz * R over the window (Lz sums to zero: R need not be centred)
+        X += np.einsum("ni,nim->nm", Lz[:, :, j], S[:, :, j:j + K])
+    Rn = np.sqrt(np.maximum(Rq - Rs * Rs / (window * window), 0.0)) + 1e-6
+    ncc = (X / (Rn * Ln[:, None]))[:, ::-1]                                     # (N, K) by k
+    d = d0[:, None] + np.arange(K)[None, :]
+    ok = (p[:, 0:1] - d - r >= 0) & (p[:, 0:1] - d + r <= W - 1)
     inside = (p[:, 0] >= r) & (p[:, 0] < W - r) & (p[:, 1] >= r) & (p[:, 1] < H - r)
-    ncc[~inside] = -1.0
-    return ncc, Ln / np.sqrt(len(du))
+    ncc = np.where(ok & inside[:, None], ncc, -1.0)
+    return ncc, Ln / window
 
 
 @dataclass
@@ -353,7 +358,7 @@ def _match_samples(view: StereoView, uv: NDArray[np.float64], P: NDArray[np.floa
     offs = np.arange(K) - K // 2
     cand = np.round(d_pred).astype(int)[:, None] + offs[None, :]
     valid_c = (np.abs(offs)[None, :] <= half[:, None]) & (cand > 0)
-    ncc, std = ncc_at_disparities(view.gray_left, view.gray_right, uv, np.maximum(cand, 1), window)
+    ncc, std = ncc_at_disparities(view.gray_left, view.gray_right, uv, cand[:, 0], K, window)
     ncc[~valid_c] = -1.0
     j = np.argmax(ncc, axis=1)
     best = ncc[np.arange(len(j)), j]
