@@ -43,17 +43,20 @@ def match_row(view: los.StereoView, uv: NDArray[np.float64], window: int, d_min:
     """
     from .depth import match_along_epipolar
 
-    H = view.gray_left.shape[0]
+    H, W = view.gray_left.shape
     r = window // 2 + 2
     v0 = int(max(0, np.floor(uv[1]) - r))
     v1 = int(min(H, np.ceil(uv[1]) + r + 1))
     if v1 - v0 < window or d_max < d_min:
         # no disparity to search (a right-image candidate on the wrong side of the left pixel)
         return np.array([np.nan, np.nan])
-    p = np.array([[uv[0], uv[1] - v0]])
-    m, _ = match_along_epipolar(view.gray_left[v0:v1], view.gray_right[v0:v1], p, rectified=True,
+    # the columns the windows of the searched disparities need (the rest is not rectified)
+    c0 = int(max(0, np.floor(uv[0] - d_max) - r))
+    c1 = int(min(W, np.ceil(uv[0]) + r + 1))
+    p = np.array([[uv[0] - c0, uv[1] - v0]])
+    m, _ = match_along_epipolar(view.gray_left[v0:v1, c0:c1], view.gray_right[v0:v1, c0:c1], p, rectified=True,
                                 window=window, min_disparity=d_min, max_disparity=d_max)
-    return m[0] + np.array([0.0, v0])
+    return m[0] + np.array([c0, v0])
 
 
 def ray_point_at_pixel(view: los.StereoView, origin: NDArray[np.float64], direction: NDArray[np.float64],

@@ -36,7 +36,7 @@ from .lines import (Ray2D, SearchResult, first_object_3d, fit_line_2d, line_of_s
 from .objects import (COLOR_NAMES, OBJECT_COLOR_NAMES, Blob, blobs_near_ray, classify_color, classify_shape,
                       first_object_on_ray, match_blobs, object_center_3d, segment_objects)
 from .segment import Object3D, classify_blob, object_seed, objects_3d, pointed_through_hand, segment_at
-from .stereo import RayCast, StereoView, cast_ray, ncc_at_disparities, stereo_view
+from .stereo import RayCast, RectifiedImage, StereoView, cast_ray, ncc_at_disparities, stereo_view
 
 __all__ = [
     "COLOR_NAMES",
@@ -58,6 +58,7 @@ __all__ = [
     "object_center_3d",
     "match_blobs",
     "StereoView",
+    "RectifiedImage",
     "stereo_view",
     "ncc_at_disparities",
     "RayCast",

@@ -433,23 +433,34 @@ def _hue_pair_components(
     if exclude is not None:
         sat &= ~np.asarray(exclude, bool)[y0:y1, x0:x1]
     hb = (hsv[:, :, 0].astype(np.int32) * 12 + 128) // 256 % 12
+    hb8 = np.where(sat, hb, 255).astype(np.uint8)  # 255: not saturated
     k3 = np.ones((3, 3), np.uint8)
     out = []
     counts = np.bincount(hb[sat], minlength=12)
     for b in range(12):
         if int(counts[b] + counts[(b + 1) % 12]) < min_area_px:
             continue
-        m = (sat & ((hb == b) | (hb == (b + 1) % 12))).astype(np.uint8)
-        m = cv2.morphologyEx(m, cv2.MORPH_OPEN, k3)
-        n, lab, stats, cents = cv2.connectedComponentsWithStats(m, connectivity=8)
+        m = cv2.inRange(hb8, b, b + 1) if b < 11 else cv2.inRange(hb8, 11, 11) | cv2.inRange(hb8, 0, 0)
+        # the pair's pixels' box with 2 px of margin (the opening and the components of the
+        # whole mask are those of this part)
+        pts = cv2.findNonZero(m).reshape(-1, 2)
+        bx0, by0 = (int(v) // 2 * 2 for v in np.maximum(pts.min(axis=0) - 2, 0))  # even: the same label order
+        bx1, by1 = (int(v) for v in np.minimum(pts.max(axis=0) + 3, [m.shape[1], m.shape[0]]))
+        part = cv2.morphologyEx((m[by0:by1, bx0:bx1] > 0).astype(np.uint8), cv2.MORPH_OPEN, k3)
+        n, lab_p, stats, cents = cv2.connectedComponentsWithStats(part, connectivity=8)
+        if n <= 1:
+            continue
+        stats[:, 0] += bx0
+        stats[:, 1] += by0
+        cents = cents + np.array([bx0, by0], float)
         for i in range(1, n):
             if stats[i, 4] < min_area_px:
                 continue
             bx, by, bw, bh = [int(v) for v in stats[i, :4]]
 
-            def detail(lab: NDArray[np.int32] = lab, i: int = i, bx: int = bx, by: int = by, bw: int = bw,
-                       bh: int = bh) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
-                sm = lab[by:by + bh, bx:bx + bw] == i
+            def detail(lab: NDArray[np.int32] = lab_p, i: int = i, bx: int = bx, by: int = by, bw: int = bw,
+                       bh: int = bh, ox: int = bx0, oy: int = by0) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+                sm = lab[by - oy:by - oy + bh, bx - ox:bx - ox + bw] == i
                 cnts, _ = cv2.findContours(np.pad(sm.astype(np.uint8), 1), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
                 cnt = max(cnts, key=len).reshape(-1, 2) + np.array([bx - 1 + x0, by - 1 + y0])
                 col = np.median(sub[by:by + bh, bx:bx + bw][sm], axis=0).astype(np.float64)

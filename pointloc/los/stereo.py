@@ -17,12 +17,112 @@ from numpy.typing import ArrayLike, NDArray
 from ..features import as_rgb
 from .lines import line_of_sight_2d, line_of_sight_3d
 
-__all__ = ["StereoView", "stereo_view", "ncc_at_disparities", "RayCast", "cast_ray"]
+__all__ = ["StereoView", "RectifiedImage", "stereo_view", "ncc_at_disparities", "RayCast", "cast_ray"]
 
 # --------------------------------------------------------------------------------------------
 # Stereo geometry for the 3D line of sight (rectified pair)
 # --------------------------------------------------------------------------------------------
 _RECT_CACHE: dict[str, Any] = {}
+
+
+def _index_span(item: Any, n: int) -> tuple[int, int]:
+    """The range ``[lo, hi)`` of positions an index ``item`` reads on an axis of length ``n``
+    (the whole axis for what it cannot bound)."""
+    if isinstance(item, slice):
+        lo, hi, step = item.indices(n)
+        if step < 0:
+            lo, hi = hi + 1, lo + 1
+        return (lo, hi) if hi > lo else (0, 0)
+    if isinstance(item, (int, np.integer)):
+        i = int(item) % n if n else 0
+        return i, i + 1
+    a = np.asarray(item)
+    if a.dtype.kind in "iu" and a.size:
+        a = np.where(a < 0, a + n, a)
+        return max(int(a.min()), 0), min(int(a.max()) + 1, n)
+    if a.dtype.kind in "iu":
+        return 0, 0
+    return 0, n
+
+
+class RectifiedImage:
+    """One rectified image of a pair, warped tile by tile as it is read.
+
+    Indexing (``im[v0:v1, u0:u1]``, integer arrays, ``im.shape``) warps the 64x64 tiles the
+    index reaches and not yet warped (``cv2.remap`` of the tiles' part of the rectification
+    maps: the same pixels as the whole image's warp), then reads them; ``np.asarray(im)`` warps
+    the rest. ``gray`` images are the float32 grey of their colour image's tiles.
+
+    Parameters
+    ----------
+    source : (H, W, 3) uint8 raw image, or the colour :class:`RectifiedImage` of a grey one
+    maps : (map1, map2) ``cv2.CV_16SC2`` rectification maps (None for a grey image)
+    gray : bool
+    """
+
+    TILE = 64
+
+    def __init__(self, source: Any, maps: tuple[NDArray[Any], NDArray[Any]] | None, gray: bool = False) -> None:
+        self._src, self._maps, self._gray = source, maps, gray
+        H, W = (source.shape[:2] if gray else maps[0].shape[:2])  # type: ignore[index]
+        self.shape: tuple[int, ...] = (H, W) if gray else (H, W, 3)
+        self.dtype = np.dtype(np.float32 if gray else np.uint8)
+        self.ndim = len(self.shape)
+        self._buf = np.empty(self.shape, self.dtype)
+        t = self.TILE
+        self._done = np.zeros(((H + t - 1) // t, (W + t - 1) // t), bool)
+
+    def _ensure(self, v0: int, v1: int, u0: int, u1: int) -> None:
+        """Warp the missing tiles over rows ``v0:v1`` and columns ``u0:u1``."""
+        if v1 <= v0 or u1 <= u0:
+            return
+        t = self.TILE
+        H, W = self.shape[:2]
+        for ty in range(v0 // t, (v1 - 1) // t + 1):
+            row = self._done[ty, u0 // t:(u1 - 1) // t + 1]
+            if row.all():
+                continue
+            missing = np.flatnonzero(~row) + u0 // t
+            # runs of consecutive missing tiles, one warp each
+            for run in np.split(missing, np.flatnonzero(np.diff(missing) > 1) + 1):
+                ya, yb, xa, xb = ty * t, min(H, ty * t + t), int(run[0]) * t, min(W, int(run[-1]) * t + t)
+                if self._gray:
+                    self._src._ensure(ya, yb, xa, xb)
+                    self._buf[ya:yb, xa:xb] = cv2.cvtColor(self._src._buf[ya:yb, xa:xb], cv2.COLOR_RGB2GRAY)
+                else:
+                    m1, m2 = self._maps  # type: ignore[misc]
+                    self._buf[ya:yb, xa:xb] = cv2.remap(self._src, m1[ya:yb, xa:xb], m2[ya:yb, xa:xb], cv2.INTER_LINEAR)
+                self._done[ty, run] = True
+
+    def __getitem__(self, key: Any) -> Any:
+        k = key if isinstance(key, tuple) else (key,)
+        if any(x is Ellipsis or x is None for x in k):
+            k = ()
+        H, W = self.shape[:2]
+        if len(k) >= 2 and all(isinstance(x, np.ndarray) and x.dtype.kind in "iu" for x in k[:2]):
+            # pixels picked by (row, column) arrays: their tiles only
+            vv, uu = np.broadcast_arrays(k[0] % H, k[1] % W)
+            t = self.TILE
+            for tile in np.unique((vv // t) * self._done.shape[1] + uu // t):
+                ty, tx = divmod(int(tile), self._done.shape[1])
+                if not self._done[ty, tx]:
+                    self._ensure(ty * t, ty * t + 1, tx * t, tx * t + 1)
+            return self._buf[key]
+        v0, v1 = _index_span(k[0], H) if len(k) > 0 else (0, H)
+        u0, u1 = _index_span(k[1], W) if len(k) > 1 else (0, W)
+        self._ensure(v0, v1, u0, u1)
+        return self._buf[key]
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> NDArray[Any]:
+        self._ensure(0, self.shape[0], 0, self.shape[1])
+        return self._buf if dtype is None else self._buf.astype(dtype)
+
+    def __len__(self) -> int:
+        return self.shape[0]
+
+    def warped_fraction(self) -> float:
+        """Fraction of the image's tiles warped so far (0..1)."""
+        return float(self._done.mean())
 
 
 @dataclass
@@ -40,8 +140,8 @@ class StereoView:
     R1, R2 : (3, 3) rotations raw-to-rectified of the left and right cameras
     f, cx, cy, baseline : float
         Rectified focal (px), principal point (px) and baseline (m).
-    left, right : (H, W, 3) uint8 rectified images
-    gray_left, gray_right : (H, W) float32 rectified grey images
+    left, right : (H, W, 3) uint8 rectified images (:class:`RectifiedImage`: warped where read)
+    gray_left, gray_right : (H, W) float32 rectified grey images (:class:`RectifiedImage`)
     """
 
     rig: Any
@@ -51,10 +151,10 @@ class StereoView:
     cx: float
     cy: float
     baseline: float
-    left: NDArray[np.uint8]
-    right: NDArray[np.uint8]
-    gray_left: NDArray[np.float32]
-    gray_right: NDArray[np.float32]
+    left: RectifiedImage
+    right: RectifiedImage
+    gray_left: RectifiedImage
+    gray_right: RectifiedImage
     P1: NDArray[np.float64] = field(repr=False, default_factory=lambda: np.zeros((3, 4)))
     P2: NDArray[np.float64] = field(repr=False, default_factory=lambda: np.zeros((3, 4)))
 
@@ -91,7 +191,8 @@ class StereoView:
 
 
 def stereo_view(rig: Any, left: ArrayLike, right: ArrayLike) -> StereoView:
-    """Rectify a raw stereo pair (maps cached per rig, so only the warps cost per frame).
+    """Rectify a raw stereo pair (maps cached per rig; the images warped where they are read,
+    :class:`RectifiedImage`, so a frame costs the regions its stages look at).
 
     Parameters
     ----------
@@ -115,10 +216,8 @@ def stereo_view(rig: Any, left: ArrayLike, right: ArrayLike) -> StereoView:
             _RECT_CACHE.clear()
         _RECT_CACHE[key] = (rect, ml, mr)
     rect, ml, mr = _RECT_CACHE[key]
-    L = cv2.remap(lf, ml[0], ml[1], cv2.INTER_LINEAR)
-    R = cv2.remap(rt, mr[0], mr[1], cv2.INTER_LINEAR)
-    gl = cv2.cvtColor(L, cv2.COLOR_RGB2GRAY).astype(np.float32)
-    gr = cv2.cvtColor(R, cv2.COLOR_RGB2GRAY).astype(np.float32)
+    L, R = RectifiedImage(lf, ml), RectifiedImage(rt, mr)
+    gl, gr = RectifiedImage(L, None, gray=True), RectifiedImage(R, None, gray=True)
     return StereoView(rig, rect.R1, rect.R2, float(rect.P1[0, 0]), float(rect.P1[0, 2]), float(rect.P1[1, 2]),
                       rect.baseline_m, L, R, gl, gr, rect.P1, rect.P2)
 
