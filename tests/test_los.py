@@ -216,3 +216,24 @@ def test_ncc_at_disparities_is_the_windowed_zero_mean_ncc():
             assert std[n] == pytest.approx(gl[v - r:v + r + 1, u - r:u + r + 1].std(), abs=1e-4)
             if d0[n] <= 7 < d0[n] + K and r + 7 <= u:
                 assert int(np.argmax(ncc[n])) == 7 - d0[n]
+
+
+def test_rectified_image_reads_the_whole_warp_tile_by_tile():
+    # the pair warped where it is read: the same pixels as cv2.remap of the whole image (the
+    # same fixed-point maps), read by slices, by (row, column) arrays and as a whole; only the
+    # tiles read are warped
+    from pointloc import datasets
+
+    s = datasets.load("pointing-30")[0]
+    view = los.stereo_view(s.rig, s.left, s.right)
+    ml = cv2.convertMaps(*s.rig.rectify(alpha=0.0).maps_left, cv2.CV_16SC2)
+    L = cv2.remap(s.left, ml[0], ml[1], cv2.INTER_LINEAR)
+    gray = cv2.cvtColor(L, cv2.COLOR_RGB2GRAY).astype(np.float32)
+    assert view.left.shape == L.shape and view.gray_left.shape == gray.shape
+    assert np.array_equal(view.gray_left[100:140, 300:420], gray[100:140, 300:420])
+    assert 0 < view.left.warped_fraction() < 0.1
+    rows, cols = np.array([5, 470, 240]), np.array([600, 3, 320])
+    assert np.array_equal(view.left[rows, cols], L[rows, cols])
+    assert view.left.warped_fraction() < 0.2
+    assert np.array_equal(np.asarray(view.left), L) and view.left.warped_fraction() == 1.0
+    assert np.array_equal(np.asarray(view.gray_left), gray)
