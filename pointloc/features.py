@@ -96,7 +96,14 @@ def _cascade(name: str) -> Any:
 
 
 def as_rgb(image: ArrayLike, name: str = "image") -> NDArray[np.uint8]:
-    """Check and return an (H, W, 3) uint8 RGB image (grey (H, W) images are replicated)."""
+    """Check and return an (H, W, 3) uint8 RGB image (grey (H, W) images are replicated).
+
+    A colour :class:`pointloc.los.RectifiedImage` is returned as it is: it is warped where it
+    is indexed (the callers that only read regions of it warp only those)."""
+    from .los.stereo import RectifiedImage
+
+    if isinstance(image, RectifiedImage) and image.ndim == 3:
+        return image  # type: ignore[return-value]
     im = np.asarray(image)
     if im.ndim == 2:
         im = np.repeat(im[:, :, None], 3, axis=2)

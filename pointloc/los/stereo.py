@@ -78,13 +78,18 @@ class RectifiedImage:
             return
         t = self.TILE
         H, W = self.shape[:2]
-        for ty in range(v0 // t, (v1 - 1) // t + 1):
-            row = self._done[ty, u0 // t:(u1 - 1) // t + 1]
+        ty0, ty1, tx0, tx1 = v0 // t, (v1 - 1) // t + 1, u0 // t, (u1 - 1) // t + 1
+        if self._done[ty0:ty1, tx0:tx1].all():
+            return
+        for ty in range(ty0, ty1):
+            row = self._done[ty, tx0:tx1]
             if row.all():
                 continue
-            missing = np.flatnonzero(~row) + u0 // t
+            missing = np.flatnonzero(~row) + tx0
             # runs of consecutive missing tiles, one warp each
-            for run in np.split(missing, np.flatnonzero(np.diff(missing) > 1) + 1):
+            runs = [missing] if missing[-1] - missing[0] == len(missing) - 1 else \
+                np.split(missing, np.flatnonzero(np.diff(missing) > 1) + 1)
+            for run in runs:
                 ya, yb, xa, xb = ty * t, min(H, ty * t + t), int(run[0]) * t, min(W, int(run[-1]) * t + t)
                 if self._gray:
                     self._src._ensure(ya, yb, xa, xb)
@@ -102,11 +107,12 @@ class RectifiedImage:
         if len(k) >= 2 and all(isinstance(x, np.ndarray) and x.dtype.kind in "iu" for x in k[:2]):
             # pixels picked by (row, column) arrays: their tiles only
             vv, uu = np.broadcast_arrays(k[0] % H, k[1] % W)
-            t = self.TILE
-            for tile in np.unique((vv // t) * self._done.shape[1] + uu // t):
-                ty, tx = divmod(int(tile), self._done.shape[1])
-                if not self._done[ty, tx]:
-                    self._ensure(ty * t, ty * t + 1, tx * t, tx * t + 1)
+            t, nx = self.TILE, self._done.shape[1]
+            need = np.zeros(self._done.size, bool)
+            need[(vv // t) * nx + uu // t] = True
+            for tile in np.flatnonzero(need & ~self._done.ravel()):
+                ty, tx = divmod(int(tile), nx)
+                self._ensure(ty * t, ty * t + 1, tx * t, tx * t + 1)
             return self._buf[key]
         v0, v1 = _index_span(k[0], H) if len(k) > 0 else (0, H)
         u0, u1 = _index_span(k[1], W) if len(k) > 1 else (0, W)
