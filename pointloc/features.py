@@ -211,6 +211,8 @@ def face_candidates(image: ArrayLike, max_candidates: int = 3, factor: int = 4,
     ys, xs = np.nonzero(peaks)
     cands: list[tuple[float, list[int]]] = []
     for y, x in sorted(zip(ys.tolist(), xs.tolist())):
+        if len(cands) >= max_candidates:
+            break  # the topmost windows are kept, in order
         r = float(dt[y, x]) * factor
         if r > 0.45 * max_face_px:
             continue
@@ -631,10 +633,11 @@ def _face_and_eye_haar(
 
 
 def _search_windows(rgb: NDArray[np.uint8], min_face_px: float, max_face_px: float,
-                    prior: ArrayLike | None) -> list[tuple[NDArray[np.float64], float, float]]:
+                    prior: ArrayLike | None, max_windows: int = 6) -> list[tuple[NDArray[np.float64], float, float]]:
     """Where MTCNN looks first, in order: around the previous frame's face (twice its size,
-    faces 0.7-1.4 times it) and the skin-coloured blobs of :func:`face_candidates` (faces 1.2
-    to 3.2 times the blob's radius). Each is ``(roi [x, y, w, h], smallest, largest face)``."""
+    faces 0.7-1.4 times it) and the ``max_windows`` topmost skin-coloured blobs of
+    :func:`face_candidates` (faces 1.2 to 3.2 times the blob's radius). Each is
+    ``(roi [x, y, w, h], smallest, largest face)``."""
     out: list[tuple[NDArray[np.float64], float, float]] = []
     if prior is not None:
         from .faces import as_box
@@ -644,7 +647,7 @@ def _search_windows(rgb: NDArray[np.uint8], min_face_px: float, max_face_px: flo
         lo, hi = max(min_face_px, 0.7 * s), min(max_face_px, 1.4 * s)
         if lo <= hi:
             out.append((np.array([x + w / 2 - s, y + h / 2 - s, 2 * s, 2 * s]), lo, hi))
-    for x, y, w, h, r in face_candidates(rgb, max_face_px=int(max_face_px)):
+    for x, y, w, h, r in face_candidates(rgb, max_candidates=max_windows, max_face_px=int(max_face_px)):
         lo, hi = max(min_face_px, 1.2 * r), min(max_face_px, 3.2 * r)
         if lo <= hi:
             out.append((np.array([x, y, w, h], float), lo, hi))
@@ -660,7 +663,9 @@ def detect_face_and_eye(
     prior: ArrayLike | None = None,
     windows: bool = True,
     accept_score: float = 0.85,
+    max_windows: int = 6,
     window_candidates: int = 6,
+    image_candidates: tuple[int, int] = (24, 4),
     coarse_face_px: float = 40.0,
     refine: bool = True,
     **haar_kwargs: Any,
@@ -697,9 +702,14 @@ def detect_face_and_eye(
         Search the prior and the skin windows before the whole image.
     accept_score : float
         MTCNN probability that ends the search at a window.
+    max_windows : int
+        Skin-coloured blobs searched before the whole image (a miss costs about 1 ms).
     window_candidates : int
         P-Net's most probable candidates R-Net sees in a window (O-Net sees R-Net's best one
-        there; the whole image keeps the detector's 64 and 8).
+        there).
+    image_candidates : (int, int)
+        P-Net's candidates R-Net sees and R-Net's O-Net sees in the whole image (the 14
+        real photos: every face found with (16, 2) as with (64, 8)).
     coarse_face_px : float
         The whole image is searched for faces of this size or more first, then for smaller
         ones when none is found (pixels).
@@ -723,7 +733,7 @@ def detect_face_and_eye(
     rgb = as_rgb(image)
     net = mtcnn()
     best = None
-    for roi, lo, hi in (_search_windows(rgb, min_face_px, max_face_px, prior) if windows else []):
+    for roi, lo, hi in (_search_windows(rgb, min_face_px, max_face_px, prior, max_windows) if windows else []):
         found = net.detect(rgb, lo, hi, roi=roi, max_refined=1, max_candidates=window_candidates)
         if found and (best is None or found[0].score > best.score):
             best = found[0]
@@ -735,7 +745,8 @@ def detect_face_and_eye(
     for lo, hi in ((split, max_face_px), (min_face_px, split)):
         if best is not None and best.score >= accept_score:
             break
-        found = net.detect(rgb, lo, hi) if lo < hi or lo == min_face_px else []
+        found = (net.detect(rgb, lo, hi, max_candidates=image_candidates[0], max_refined=image_candidates[1])
+                 if lo < hi or lo == min_face_px else [])
         if found and (best is None or found[0].score > best.score):
             best = found[0]
     if best is None:
