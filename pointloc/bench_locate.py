@@ -60,12 +60,14 @@ class OpenCVPeer:
         return self._maps[key]
 
     def run(self, left: Any, right: Any, rig: Any) -> dict[str, float]:
-        """Milliseconds of ``face_eye``, ``rectify``, ``depth_3d`` (the SGBM) and ``total``."""
+        """Milliseconds of ``face_eye``, ``rectify``, ``depth_3d`` (the SGBM), ``total`` and
+        ``cpu_total`` (the thread's CPU time)."""
         import time
 
         import cv2
 
         (ml, mr), sgbm = self._rect(rig)
+        c0 = time.thread_time()
         t0 = time.perf_counter()
         g = cv2.equalizeHist(cv2.cvtColor(left, cv2.COLOR_RGB2GRAY))
         faces = self.face.detectMultiScale(g, scaleFactor=1.1, minNeighbors=3, minSize=(20, 20))
@@ -79,7 +81,7 @@ class OpenCVPeer:
         sgbm.compute(cv2.cvtColor(L, cv2.COLOR_RGB2GRAY), cv2.cvtColor(R, cv2.COLOR_RGB2GRAY))
         t3 = time.perf_counter()
         return {"face_eye": (t1 - t0) * 1e3, "rectify": (t2 - t1) * 1e3, "depth_3d": (t3 - t2) * 1e3,
-                "total": (t3 - t0) * 1e3}
+                "total": (t3 - t0) * 1e3, "cpu_total": (time.thread_time() - c0) * 1e3}
 
 
 def bench_locate(samples: Sequence[Any], repeats: int = 5, warmup: int = 1, threads: int = 1,
@@ -103,12 +105,16 @@ def bench_locate(samples: Sequence[Any], repeats: int = 5, warmup: int = 1, thre
     Returns
     -------
     list of dict
-        One row per stage of :data:`STAGES` and a ``depth_3d`` row (the sum of
-        :data:`DEPTH_STAGES`): ``stage``, ``median_ms``, ``p90_ms``, ``mean_ms``, ``runs``
+        One row per stage of :data:`STAGES`, a ``depth_3d`` row (the sum of
+        :data:`DEPTH_STAGES`) and a ``cpu_total`` row (the thread's CPU time per call,
+        ``time.thread_time``: the one-core cost where other processes share the core; the
+        stages are wall time): ``stage``, ``median_ms``, ``p90_ms``, ``mean_ms``, ``runs``
         (timed runs that reached the stage), ``peer_median_ms`` and ``peer_p90_ms`` (the
         peer's same step, None where it has none), plus a last row ``{"stage": "image",
         "width": W, "height": H, "samples": n, "repeats": r}``.
     """
+    import time
+
     import cv2
 
     if repeats < 1:
@@ -117,7 +123,7 @@ def bench_locate(samples: Sequence[Any], repeats: int = 5, warmup: int = 1, thre
         raise InputError("bench_locate needs at least one sample")
     old = cv2.getNumThreads()
     cv2.setNumThreads(int(threads))
-    times: dict[str, list[float]] = {s: [] for s in (*STAGES, "depth_3d")}
+    times: dict[str, list[float]] = {s: [] for s in (*STAGES, "depth_3d", "cpu_total")}
     ptimes: dict[str, list[float]] = {}
     opencv = OpenCVPeer() if peer else None
     try:
@@ -127,7 +133,9 @@ def bench_locate(samples: Sequence[Any], repeats: int = 5, warmup: int = 1, thre
                 if opencv is not None:
                     opencv.run(smp.left, smp.right, smp.rig)
             for _ in range(repeats):
+                c0 = time.thread_time()
                 r = locate(smp.left, smp.right, smp.rig, **locate_kwargs)
+                times["cpu_total"].append((time.thread_time() - c0) * 1e3)
                 for k, v in r.timing_ms.items():
                     times.setdefault(k, []).append(float(v))
                 if any(k in r.timing_ms for k in DEPTH_STAGES):
@@ -138,7 +146,7 @@ def bench_locate(samples: Sequence[Any], repeats: int = 5, warmup: int = 1, thre
     finally:
         cv2.setNumThreads(old)
     rows = []
-    for st in (*STAGES, "depth_3d"):
+    for st in (*STAGES, "depth_3d", "cpu_total"):
         v = np.asarray(times.get(st, []), float)
         pv = np.asarray(ptimes.get(st, []), float)
         rows.append({

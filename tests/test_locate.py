@@ -124,9 +124,10 @@ def test_bench_locate_rows(scenes):
     assert stages[: len(STAGES)] == list(STAGES)
     assert all(r["runs"] == 1 for r in rows[: len(STAGES)])
     assert rows[len(STAGES)]["stage"] == "depth_3d"
+    assert rows[len(STAGES) + 1]["stage"] == "cpu_total" and rows[len(STAGES) + 1]["runs"] == 1
     # the OpenCV peer's same steps beside ours; its total is its steps' sum
     peer = {r["stage"]: r["peer_median_ms"] for r in rows[:-1] if r["peer_median_ms"] is not None}
-    assert set(peer) == {"face_eye", "rectify", "depth_3d", "total"}
+    assert set(peer) == {"face_eye", "rectify", "depth_3d", "total", "cpu_total"}
     assert peer["total"] >= peer["face_eye"] + peer["rectify"] + peer["depth_3d"] - 1e-6
     assert rows[-1]["width"] == 640 and rows[-1]["height"] == 480
     with pytest.raises(InputError):

@@ -214,7 +214,7 @@ def classify_blob(blob: Blob) -> Blob:
 
 def _chroma(rgb: NDArray[np.uint8]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
     f = rgb.astype(np.float32)
-    s = f.sum(axis=2)
+    s = f[:, :, 0] + f[:, :, 1] + f[:, :, 2]  # exact (integers), faster than a sum over the channels
     return f[:, :, :2] / np.maximum(s, 1.0)[:, :, None], s
 
 
