@@ -442,15 +442,16 @@ def refine_eye_center(image: ArrayLike, eye_box: ArrayLike) -> NDArray[np.float6
         ``(u, v)`` pixels.
     """
     im = np.asarray(image)
-    gray = _gray(as_rgb(im)) if im.ndim == 3 else im
     x, y, w, h = [int(v) for v in np.asarray(eye_box).reshape(4)]
-    H, W = gray.shape
+    H, W = im.shape[:2]
     # search the central part of the box (the eyebrow sits in the top quarter)
     x0, x1 = max(0, x + w // 6), min(W, x + w - w // 6)
     y0, y1 = max(0, y + h // 4), min(H, y + h - h // 6)
     if x1 - x0 < 3 or y1 - y0 < 3:
         return np.array([x + (w - 1) / 2.0, y + (h - 1) / 2.0])
-    patch = gray[y0:y1, x0:x1].astype(np.float32)
+    # the grey of the patch only
+    part = np.ascontiguousarray(as_rgb(im)[y0:y1, x0:x1]) if im.ndim == 3 else im[y0:y1, x0:x1]
+    patch = _gray(part).astype(np.float32)
     k = max(3, (min(w, h) // 6) | 1)
     patch = cv2.GaussianBlur(patch, (k, k), 0)
     yy, xx = np.mgrid[0:patch.shape[0], 0:patch.shape[1]].astype(np.float32)
