@@ -11,8 +11,9 @@ plain function of its chapter's module, called in order once each:
    iris);
 2. ``hand``: skin model from the face, the pointing hand and its 2D fingertip (chapter 2,
    :func:`pointloc.features.detect_hand_and_fingertip`);
-3. ``rectify``: the pair warped to rectified geometry (chapter 3, :func:`pointloc.los.stereo_view`,
-   maps cached per rig);
+3. ``rectify``: the pair's rectification (chapter 3, :func:`pointloc.los.stereo_view`, maps
+   cached per rig; the images are warped tile by tile where the later stages read them,
+   :class:`pointloc.los.RectifiedImage`, so their cost is in those stages);
 4. ``eye_3d``: the eye matched along its row (chapter 5's
    :func:`pointloc.depth.match_along_epipolar`, :func:`pointloc.hands.eye_3d`);
 5. ``fingertip_3d``: the fingertip in the right image and in 3D (:func:`pointloc.hands.fingertip_3d`:
@@ -366,7 +367,8 @@ def locate(left: ArrayLike, right: ArrayLike, rig: StereoRig, config: LocateConf
     1. ``face_eye``: face and eye in the left image (:func:`pointloc.features.detect_face_and_eye`);
     2. ``hand``: skin model from the face, the pointing hand and its 2D fingertip in the left
        image (:func:`pointloc.features.detect_hand_and_fingertip`);
-    3. ``rectify``: the pair rectified (:func:`pointloc.los.stereo_view`, maps cached per rig);
+    3. ``rectify``: the pair rectified (:func:`pointloc.los.stereo_view`, maps cached per rig,
+       images warped where read);
     4. ``eye_3d``: the eye matched along its row, in 3D (:func:`pointloc.hands.eye_3d`);
     5. ``fingertip_3d``: the fingertip in the right image and in 3D
        (:func:`pointloc.hands.fingertip_3d`); a fingertip behind the body or out of reach is a

@@ -23,6 +23,7 @@ __all__ = ["StereoView", "RectifiedImage", "stereo_view", "ncc_at_disparities", 
 # Stereo geometry for the 3D line of sight (rectified pair)
 # --------------------------------------------------------------------------------------------
 _RECT_CACHE: dict[str, Any] = {}
+_LAST_KEY: list[Any] = []  # [rig, its cache key]
 
 
 def _index_span(item: Any, n: int) -> tuple[int, int]:
@@ -213,7 +214,11 @@ def stereo_view(rig: Any, left: ArrayLike, right: ArrayLike) -> StereoView:
 
     lf = as_rgb(left, "left")
     rt = as_rgb(right, "right")
-    key = json.dumps(rig.to_dict(), sort_keys=True)
+    if _LAST_KEY and _LAST_KEY[0] is rig:  # the same (frozen) rig as the last call
+        key = _LAST_KEY[1]
+    else:
+        key = json.dumps(rig.to_dict(), sort_keys=True)
+        _LAST_KEY[:] = [rig, key]
     if key not in _RECT_CACHE:
         rect = rig.rectify(alpha=0.0)
         ml = cv2.convertMaps(rect.maps_left[0], rect.maps_left[1], cv2.CV_16SC2)
