@@ -52,7 +52,8 @@ class RectifiedImage:
     Indexing (``im[v0:v1, u0:u1]``, integer arrays, ``im.shape``) warps the 64x64 tiles the
     index reaches and not yet warped (``cv2.remap`` of the tiles' part of the rectification
     maps: the same pixels as the whole image's warp), then reads them; ``np.asarray(im)`` warps
-    the rest. ``gray`` images are the float32 grey of their colour image's tiles.
+    the rest (OpenCV functions take ``np.asarray(im)`` or a slice, not the object itself).
+    ``gray`` images are the float32 grey of their colour image's tiles.
 
     Parameters
     ----------
@@ -122,7 +123,9 @@ class RectifiedImage:
 
     def __array__(self, dtype: Any = None, copy: Any = None) -> NDArray[Any]:
         self._ensure(0, self.shape[0], 0, self.shape[1])
-        return self._buf if dtype is None else self._buf.astype(dtype)
+        if dtype is not None and np.dtype(dtype) != self.dtype:
+            return self._buf.astype(dtype)
+        return self._buf.copy() if copy else self._buf
 
     def __len__(self) -> int:
         return self.shape[0]

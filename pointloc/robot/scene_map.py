@@ -218,8 +218,8 @@ def scene_points(
     H, W = view.left.shape[:2]
     w, h = max(16, int(round(W * scale))), max(16, int(round(H * scale)))
     sx, sy = w / W, h / H
-    Ls = cv2.resize(view.left, (w, h), interpolation=cv2.INTER_AREA)
-    Rs = cv2.resize(view.right, (w, h), interpolation=cv2.INTER_AREA)
+    Ls = cv2.resize(np.asarray(view.left), (w, h), interpolation=cv2.INTER_AREA)
+    Rs = cv2.resize(np.asarray(view.right), (w, h), interpolation=cv2.INTER_AREA)
     dmax = int(math.ceil(view.f * sx * view.baseline / min_depth_m / 16.0) * 16)
     pad = ((0, 0), (dmax, 0), (0, 0))
     D = dense_disparity(np.pad(Ls, pad, mode="edge"), np.pad(Rs, pad, mode="edge"),
