@@ -4,7 +4,7 @@
 The refined semi-global matcher (``pointloc.depth.sgm_refined_disparity``, the default of
 rectified pairs): :func:`_cost_volume` (census + NCC + colour cost in 16-bit whole units),
 :func:`_p2_maps` (the large-jump penalties between neighbours),
-:func:`_aggregate` (the SGM recursion along 4 or 8 paths), :func:`_winners` (both views'
+:func:`_aggregate` (the SGM recursion along 4 or 8 paths), :func:`_winners_row` (both views'
 winner-take-all disparities from one volume) and :func:`_weighted_median_hist` (the
 colour-guided weighted median by a weight histogram); each has a numpy reference in
 :mod:`pointloc.depth_sgm` (``kernels=False``) that ``tests/test_depth.py`` compares it with.
@@ -284,17 +284,94 @@ def _start(C: NDArray[np.uint16], co: np.uint64, new: NDArray[np.float32], newi:
     return _vmin(new, newi, no, D, box, boxf)
 
 
+@numba.njit(cache=True, inline="always")
+def _winners_row(S: NDArray[np.float32], w: int, D: int, dmin: int, disp: NDArray[np.float32],
+                 conf: NDArray[np.float32], disp_r: NDArray[np.float32], best_rm: NDArray[np.int32],
+                 k_rm: NDArray[np.int32], tmp: NDArray[np.int32], tmp_f: NDArray[np.float32]) -> None:
+    """Winner-take-all disparities of one row's aggregated costs S (w * D, flat) with parabolic
+    sub-pixel offsets: of the left pixels (``disp``; ``conf`` ``1 - best / second best`` with
+    the second best more than 2 disparities away, 0..1) and of the right pixels x, whose costs
+    are ``S[x + d, d]`` (``disp_r``; NaN where no disparity fits). The costs are whole units
+    >= 0, so their float32 bit patterns order as int32 (vectorised minima); ties go to the
+    smaller disparity. ``best_rm``, ``k_rm`` (w,) are scratch, ``tmp`` / ``tmp_f`` a
+    one-element int32 array and its float32 view."""
+    Si = S.view(np.int32)
+    big = np.int32(0x7F000000)
+    best_rm[:] = big
+    k_rm[:] = -1
+    for u in range(w):
+        o = np.uint64(u * D)
+        best = big
+        for k in range(D):
+            c = Si[o + np.uint64(k)]
+            best = c if c < best else best
+        kb = 0
+        while Si[o + np.uint64(kb)] != best:
+            kb += 1
+        second = big
+        for k in range(0, kb - 2):
+            c = Si[o + np.uint64(k)]
+            second = c if c < second else second
+        for k in range(kb + 3, D):
+            c = Si[o + np.uint64(k)]
+            second = c if c < second else second
+        fb = S[o + np.uint64(kb)]
+        tmp[0] = second
+        fs = tmp_f[0]
+        cf = np.float32(1.0) - fb / fs if (second != big and fs > 0) else np.float32(1.0)
+        conf[u] = cf if cf > 0 else np.float32(0.0)
+        d = float(kb)
+        if 1 <= kb <= D - 2:
+            a = float(S[o + np.uint64(kb - 1)])
+            c2 = float(S[o + np.uint64(kb + 1)])
+            den = a - 2.0 * float(fb) + c2
+            if den > 0:
+                d += 0.5 * (a - c2) / den
+        disp[u] = d + dmin
+        # right pixels x = u - dmin - k, mirrored index w - 1 - x = w - 1 - u + dmin + k
+        n = min(D, u - dmin + 1)
+        if n > 0:
+            mb = np.uint64(w - 1 - u + dmin)
+            for k in range(n):
+                i = mb + np.uint64(k)
+                c = Si[o + np.uint64(k)]
+                better = c < best_rm[i]
+                best_rm[i] = c if better else best_rm[i]
+                k_rm[i] = np.int32(k) if better else k_rm[i]
+    for x in range(w):
+        kb = k_rm[w - 1 - x]
+        if kb < 0:
+            disp_r[x] = np.nan
+            continue
+        d = float(kb)
+        u = x + dmin + kb
+        if 1 <= kb <= D - 2 and u + 1 < w:
+            a = float(S[np.uint64((u - 1) * D + kb - 1)])
+            c2 = float(S[np.uint64((u + 1) * D + kb + 1)])
+            den = a - 2.0 * float(S[np.uint64(u * D + kb)]) + c2
+            if den > 0:
+                d += 0.5 * (a - c2) / den
+        disp_r[x] = d + dmin
+
+
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
-def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths: int, S3: NDArray[np.float32]) -> None:
-    """Sum over ``paths`` (8 or 4) directions of the SGM path costs of C (H, W, D) into S (its
-    input values unused): one pass from the top-left corner (left-to-right along rows, down
-    the columns and diagonals) writes the sum of its paths at each pixel, one back from the
-    bottom-right corner adds its own, one write (read) of S per pixel and pass. ``P2`` (k, H,
+def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths: int, dmin: int,
+               F3: NDArray[np.float32], disp: NDArray[np.float32], conf: NDArray[np.float32],
+               disp_r: NDArray[np.float32]) -> None:
+    """Semi-global aggregation of C (H, W, D) over ``paths`` (8 or 4) directions and the
+    winners of its sum (:func:`_winners_row`: ``disp``, ``conf``, ``disp_r``, (H, W)): one pass
+    from the top-left corner (left-to-right along rows, down the columns and diagonals) writes
+    the sum of its paths at each pixel into ``F`` (H, W, D, float32 whole units), one back
+    from the bottom-right corner adds its own to a row of totals, whose winners are taken when
+    the row is done: the summed volume is never stored, nor read a second time. ``P2`` (k, H,
     W) holds the large-jump penalty between each pixel and its neighbour to the left (k = 0),
     above (1), above-left (2) and above-right (3), whole units."""
     h, w, D = C3.shape
     C = C3.reshape(-1)
-    S = S3.reshape(-1)
+    S = F3.reshape(-1)
+    tot = np.empty(w * D, dtype=np.float32)  # the current row's summed costs (backward pass)
+    best_rm = np.empty(w, dtype=np.int32)
+    k_rm = np.empty(w, dtype=np.int32)
     nd = 3 if paths == 8 else 1
     offs = np.array([1, 0, -1]) if paths == 8 else np.array([0])
     pmap = np.array([2, 1, 3]) if paths == 8 else np.array([1])
@@ -338,6 +415,7 @@ def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths
                             rbuf, po, mbuf[prv * nd * w + t * w + uq], C, co, f1, p2, rbuf, rbi, no, D, box, boxf)
                 # this pixel's paths of this pass, summed into S in one go
                 n0 = np.uint64(cur * rowlen + u * D)
+                to = np.uint64(u * D)
                 if nd == 1:
                     if sgn > 0:
                         for q in range(D):
@@ -346,7 +424,7 @@ def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths
                     else:
                         for q in range(D):
                             j = np.uint64(q)
-                            S[co + j] += hbuf[ho + j] + rbuf[n0 + j]
+                            tot[to + j] = np.float32(S[co + j]) + hbuf[ho + j] + rbuf[n0 + j]
                 else:
                     n1 = n0 + np.uint64(w * D)
                     n2 = n1 + np.uint64(w * D)
@@ -357,7 +435,10 @@ def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths
                     else:
                         for q in range(D):
                             j = np.uint64(q)
-                            S[co + j] += hbuf[ho + j] + rbuf[n0 + j] + rbuf[n1 + j] + rbuf[n2 + j]
+                            tot[to + j] = np.float32(S[co + j]) + hbuf[ho + j] + rbuf[n0 + j] + rbuf[n1 + j] \
+                                + rbuf[n2 + j]
+            if sgn < 0:
+                _winners_row(tot, w, D, dmin, disp[v], conf[v], disp_r[v], best_rm, k_rm, box, boxf)
             cur = prv
 
 
@@ -381,81 +462,6 @@ def _p2_maps(lab: NDArray[np.float32], f1: np.float32, p2: np.float32, grad: np.
                     q += e * e
                 x = np.float32(math.floor(p2 / (one + np.float32(math.sqrt(q)) / grad) + half))
                 out[k, v, u] = x if x > f1 else f1
-
-
-@numba.njit(cache=True, fastmath=True, error_model="numpy")
-def _winners(S3: NDArray[np.float32], dmin: int, disp: NDArray[np.float32], conf: NDArray[np.float32],
-             disp_r: NDArray[np.float32]) -> None:
-    """Winner-take-all disparities of aggregated costs S (H, W, D) with parabolic sub-pixel
-    offsets, in one pass over S: of the left pixels (``disp``; ``conf`` ``1 - best / second
-    best`` with the second best more than 2 disparities away, 0..1) and of the right pixels x,
-    whose costs are ``S[v, x + d, d]`` (``disp_r``; NaN where no disparity fits). The costs
-    are whole units >= 0, so their float32 bit patterns order as int32 (vectorised minima);
-    ties go to the smaller disparity."""
-    h, w, D = S3.shape
-    S = S3.reshape(-1)
-    Si = S.view(np.int32)
-    big = np.int32(0x7F000000)
-    tmp = np.empty(1, dtype=np.int32)
-    tmp_f = tmp.view(np.float32)
-    best_rm = np.empty(w, dtype=np.int32)  # mirrored: index w - 1 - x
-    k_rm = np.empty(w, dtype=np.int32)
-    for v in range(h):
-        best_rm[:] = big
-        k_rm[:] = -1
-        for u in range(w):
-            o = np.uint64((v * w + u) * D)
-            best = big
-            for k in range(D):
-                c = Si[o + np.uint64(k)]
-                best = c if c < best else best
-            kb = 0
-            while Si[o + np.uint64(kb)] != best:
-                kb += 1
-            second = big
-            for k in range(0, kb - 2):
-                c = Si[o + np.uint64(k)]
-                second = c if c < second else second
-            for k in range(kb + 3, D):
-                c = Si[o + np.uint64(k)]
-                second = c if c < second else second
-            fb = S[o + np.uint64(kb)]
-            tmp[0] = second
-            fs = tmp_f[0]
-            cf = np.float32(1.0) - fb / fs if (second != big and fs > 0) else np.float32(1.0)
-            conf[v, u] = cf if cf > 0 else np.float32(0.0)
-            d = float(kb)
-            if 1 <= kb <= D - 2:
-                a = float(S[o + np.uint64(kb - 1)])
-                c2 = float(S[o + np.uint64(kb + 1)])
-                den = a - 2.0 * float(fb) + c2
-                if den > 0:
-                    d += 0.5 * (a - c2) / den
-            disp[v, u] = d + dmin
-            # right pixels x = u - dmin - k, mirrored index w - 1 - x = w - 1 - u + dmin + k
-            n = min(D, u - dmin + 1)
-            if n > 0:
-                mb = np.uint64(w - 1 - u + dmin)
-                for k in range(n):
-                    i = mb + np.uint64(k)
-                    c = Si[o + np.uint64(k)]
-                    better = c < best_rm[i]
-                    best_rm[i] = c if better else best_rm[i]
-                    k_rm[i] = np.int32(k) if better else k_rm[i]
-        for x in range(w):
-            kb = k_rm[w - 1 - x]
-            if kb < 0:
-                disp_r[v, x] = np.nan
-                continue
-            d = float(kb)
-            u = x + dmin + kb
-            if 1 <= kb <= D - 2 and u + 1 < w:
-                a = float(S3[v, u - 1, kb - 1])
-                c2 = float(S3[v, u + 1, kb + 1])
-                den = a - 2.0 * float(S3[v, u, kb]) + c2
-                if den > 0:
-                    d += 0.5 * (a - c2) / den
-            disp_r[v, x] = d + dmin
 
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")

@@ -571,22 +571,21 @@ def test_refined_kernels_match_the_numpy_reference() -> None:
         known = np.isfinite(gt)
         acc = [np.mean(np.abs(x - gt)[known] <= 1.0) for x in (a, b)]
         assert abs(acc[0] - acc[1]) <= 0.001 and acc[0] >= 0.6, acc  # known pixels, occluded ones included
-    # the kernels' pieces: aggregation and winners against their references on random costs
+    # the kernel's pieces: aggregation and winners against their references on random costs
     from pointloc import depth_kernels as dk, depth_sgm as ds
 
     rng = np.random.default_rng(3)
-    C = rng.integers(0, 1024, (9, 13, 7)).astype(np.uint16)
+    C = rng.integers(0, 1025, (9, 13, 7)).astype(np.uint16)
     lab = rng.uniform(0, 60, (9, 13, 3)).astype(np.float32)
     for paths in (4, 8):
-        S = np.zeros(C.shape, np.float32)
-        dk._aggregate(C, ds._p2_maps(lab, np.float32(307), 3072.0, 2.0, paths), 307.0, paths, S)
-        ref = ds._aggregate_numpy(C.astype(np.float32), lab, np.float32(307), 3072.0, 2.0, paths, True)
-        # float32 path sums in another order: equal to 1e-6 of the summed cost
-        assert np.allclose(S, ref, rtol=1e-6, atol=1e-3), paths
         disp, conf, disp_r = (np.empty(C.shape[:2], np.float32) for _ in range(3))
-        dk._winners(S, 5, disp, conf, disp_r)
-        assert np.allclose(disp, ds._winners_numpy(S, 5, False), atol=1e-5)
-        assert np.allclose(disp_r, ds._winners_numpy(S, 5, True), atol=1e-5, equal_nan=True)
+        dk._aggregate(C, ds._p2_maps(lab, np.float32(307), 3072.0, 2.0, paths), 307.0, paths, 5,
+                      np.empty(C.shape, np.float32), disp, conf, disp_r)
+        ref = ds._aggregate_numpy(C.astype(np.float32), lab, np.float32(307), 3072.0, 2.0, paths, True)
+        assert np.allclose(disp, ds._winners_numpy(ref, 5, False), atol=1e-5), paths
+        assert np.allclose(disp_r, ds._winners_numpy(ref, 5, True), atol=1e-5, equal_nan=True), paths
+        _, c = ds._wta(ref, False, True)
+        assert np.allclose(conf, c, atol=1e-5), paths
 
 
 def test_refined_region_strips_and_ranges(monkeypatch) -> None:
