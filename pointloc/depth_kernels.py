@@ -483,6 +483,7 @@ def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], 
     K = n * n
     ds = np.empty(K, dtype=np.float32)
     ws = np.empty(K, dtype=np.float32)
+    xs = np.empty(K, dtype=np.float32)
     bs = np.empty(K, dtype=np.int32)
     bd = np.empty(K, dtype=np.float32)
     bw = np.empty(K, dtype=np.float32)
@@ -510,16 +511,18 @@ def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], 
                 e1 = a1[uu] - l1
                 e2 = a2[uu] - l2
                 x = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) * inv_step
-                x = x if x < top else top
-                j = np.uint32(np.int32(x))  # float -> int32 vectorises, float -> uint64 does not
-                f = x - np.float32(np.int32(x))
-                ws[k] = (table[j] + f * (table[j + np.uint32(1)] - table[j])) * spatial[k] * vr[uu]
-                d = dr[uu]
-                ds[k] = d
-                b = np.floor(d) - fdlo
-                b = b if b > 0 else np.float32(0.0)
-                b = b if b < hi_b else hi_b
-                bs[k] = np.int32(b)
+                xs[k] = x if x < top else top
+                ws[k] = spatial[k] * vr[uu]
+                ds[k] = dr[uu]
+        for k in range(K):  # the table's weights apart: the loop above stays gather-free
+            x = xs[k]
+            j = np.uint32(np.int32(x))  # float -> int32 vectorises, float -> uint64 does not
+            f = x - np.float32(np.int32(x))
+            ws[k] *= table[j] + f * (table[j + np.uint32(1)] - table[j])
+            b = np.floor(ds[k]) - fdlo
+            b = b if b > 0 else np.float32(0.0)
+            b = b if b < hi_b else hi_b
+            bs[k] = np.int32(b)
         total = np.float32(0.0)
         for k in range(K):
             total += ws[k]
