@@ -145,13 +145,12 @@ def _reflect(i: int, n: int) -> int:
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
 def _cost_volume(L: NDArray[np.float32], R: NDArray[np.float32], mL: NDArray[np.float32], vL: NDArray[np.float32],
                  mR: NDArray[np.float32], vR: NDArray[np.float32], cl: NDArray[np.uint32], cr: NDArray[np.uint32],
-                 Lc: NDArray[np.float32], Rc: NDArray[np.float32], lut: NDArray[np.float32], dmin: int, v0: int,
+                 Lc: NDArray[np.float32], Rc: NDArray[np.float32], dmin: int, v0: int,
                  u0: int, ncc_r: int, cw: float, nw: float, colw: float, coll: float, scale: float,
                  invalid: int, out: NDArray[np.uint16]) -> None:
     """The cost volume of :func:`pointloc.depth.sgm_cost_volume` (census codes ``cl``, ``cr`` of
     at most 32 bits, NCC box means and variances ``mL`` ... ``vR``, colour planes ``Lc``, ``Rc``
-    (c, H, W) and, for whole-level colours, the table ``lut`` of the colour term by summed
-    absolute difference) in whole units of ``1 / scale``, for the left pixels of rows ``v0..``
+    (c, H, W)) in whole units of ``1 / scale``, for the left pixels of rows ``v0..``
     and columns ``u0..`` of ``out`` (nv, nu, D) and disparities ``dmin..``. The right image's
     arrays come mirrored left-right (``R[:, ::-1]``), so that the loops over the disparities,
     innermost, read them forward, on unsigned indices (vectorised by LLVM)."""
@@ -170,7 +169,11 @@ def _cost_volume(L: NDArray[np.float32], R: NDArray[np.float32], mL: NDArray[np.
     acc = np.empty(D, dtype=np.float32)
     c = np.empty(D, dtype=np.float32)
     ham = np.empty(D, dtype=np.int32)
-    use_lut = lut.shape[0] > 0
+    neg_t = np.float32(-inv_c * inv_l * 1.4426950408889634)  # t = AD * neg_t
+    LN2 = np.float32(0.6931471805599453)
+    E2, E3, E4, E5, E6 = np.float32(1 / 2), np.float32(1 / 6), np.float32(1 / 24), np.float32(1 / 120), np.float32(1 / 720)
+    ebits = np.empty(D, dtype=np.int32)
+    ebits_f = ebits.view(np.float32)
     Lf, Rf = L.reshape(-1), R.reshape(-1)
     mRf, vRf, crf = mR.reshape(-1), vR.reshape(-1), cr.reshape(-1)
     Rcf = Rc.reshape(-1)
@@ -226,12 +229,17 @@ def _cost_volume(L: NDArray[np.float32], R: NDArray[np.float32], mL: NDArray[np.
                         for q in range(nc):
                             a += abs(Lc[q, v, u] - Rcf[np.uint64(q) * plane + x])
                         ad[k] = a
-                if use_lut:
-                    for k in range(jv + 1):
-                        c[k] += lut[np.uint32(ad[k] + np.float32(0.5))]
-                else:
-                    for k in range(jv + 1):
-                        c[k] += colw32 * (np.float32(1.0) - np.exp(-(ad[k] * inv_c) * inv_l))
+                # exp(-AD / lambda) = 2^n 2^f with n = round(t), |f| <= 1/2, t = -AD log2(e) /
+                # lambda: 2^f by its degree-6 Taylor polynomial (relative error below 2e-7), 2^n
+                # as float32 bits; vectorised, where a table or exp() are gathers or calls
+                for k in range(jv + 1):
+                    t = ad[k] * neg_t
+                    n = np.floor(t + np.float32(0.5))
+                    f = (t - n) * LN2
+                    ad[k] = np.float32(1.0) + f * (np.float32(1.0) + f * (E2 + f * (E3 + f * (E4 + f * (E5 + f * E6)))))
+                    ebits[k] = (np.int32(n) + np.int32(127)) << np.int32(23)
+                for k in range(jv + 1):
+                    c[k] += colw32 * (np.float32(1.0) - ad[k] * ebits_f[k])
             for k in range(jv + 1):
                 y = c[k] * sc + np.float32(0.5)
                 y = min(max(y, np.float32(0.0)), top)
@@ -544,13 +552,13 @@ def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], 
             hist[bs[k]] = 0.0
         # within the unit bin: 64 sub-bins, then the values of the median's sub-bin, sorted
         base = np.float32(bm + dlo)
-        for k in range(K):
-            if bs[k] == bm:
-                q = int((ds[k] - base) * np.float32(64.0))
-                q = q if q > 0 else 0
-                q = q if q < 64 else 63
-                sub[q] += ws[k]
-                bs[k] = nbins + q  # marks the bin's values by their sub-bin
+        for k in range(K):  # branch-free: a bin's membership is a coin toss to the predictor
+            inb = bs[k] == bm
+            q = np.int32((ds[k] - base) * np.float32(64.0))
+            q = q if q > 0 else np.int32(0)
+            q = q if q < 64 else np.int32(63)
+            sub[q] += ws[k] if inb else np.float32(0.0)
+            bs[k] = nbins + q if inb else bs[k]  # marks the bin's values by their sub-bin
         sm = 63
         for q in range(64):
             if acc + sub[q] >= half:

@@ -686,13 +686,6 @@ class _Pair:
         self.Rm, self.mRm, self.vRm, self.crm = (np.ascontiguousarray(x[:, ::-1])
                                                  for x in (self.R, self.mR, self.vR, self.cr))
         self.Rpm = np.ascontiguousarray(self.Rp[:, :, ::-1])
-        nc = self.Lc.shape[2]
-        self.lut = np.empty(0, dtype=np.float32)
-        uint8 = np.asarray(left).dtype == np.uint8 and np.asarray(right).dtype == np.uint8 and not grey_both
-        if uint8 or (np.array_equal(self.Lc, np.round(self.Lc)) and np.array_equal(self.Rc, np.round(self.Rc))):
-            s = np.arange(255 * nc + 1, dtype=np.float32)  # whole-level colour differences: a table
-            lam = np.float32(cfg["colour_lambda"])
-            self.lut = np.float32(cfg["colour_weight"]) * (1.0 - np.exp(-(s / np.float32(nc)) / lam))
         self.lab = to_lab(left, "left")
         self.left, self.right = left, right
         self.shape = self.L.shape
@@ -781,7 +774,7 @@ def _region(pair: _Pair, dmin: int, dmax: int, rows: tuple[int, int], cols: tupl
     if kernels:
         C = np.empty((r1 - r0, c1 - c0, nd), dtype=np.uint16)
         dk._cost_volume(pair.L, pair.Rm, pair.mL, pair.vL, pair.mRm, pair.vRm, pair.cl, pair.crm, pair.Lp, pair.Rpm,
-                        pair.lut, dmin, r0, c0, int(cfg["ncc_window"]) // 2,
+                        dmin, r0, c0, int(cfg["ncc_window"]) // 2,
                         cfg["census_weight"] / (cfg["census_window"] ** 2 - 1), cfg["ncc_weight"],
                         cfg["colour_weight"], cfg["colour_lambda"], scale, invalid, C)
         disp, conf, disp_r = (np.empty(C.shape[:2], dtype=np.float32) for _ in range(3))
