@@ -364,13 +364,14 @@ def _winners_row(S: NDArray[np.float32], w: int, D: int, dmin: int, disp: NDArra
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
 def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths: int, dmin: int,
-               F3: NDArray[np.float32], disp: NDArray[np.float32], conf: NDArray[np.float32],
+               F3: NDArray[np.uint16], disp: NDArray[np.float32], conf: NDArray[np.float32],
                disp_r: NDArray[np.float32]) -> None:
     """Semi-global aggregation of C (H, W, D) over ``paths`` (8 or 4) directions and the
     winners of its sum (:func:`_winners_row`: ``disp``, ``conf``, ``disp_r``, (H, W)): one pass
     from the top-left corner (left-to-right along rows, down the columns and diagonals) writes
-    the sum of its paths at each pixel into ``F`` (H, W, D, float32 whole units), one back
-    from the bottom-right corner adds its own to a row of totals, whose winners are taken when
+    the sum of its paths at each pixel into ``F`` (H, W, D, uint16: whole units below 4 x
+    4096; converted through int32, which vectorises), one back from the bottom-right corner
+    adds its own to a row of totals, whose winners are taken when
     the row is done: the summed volume is never stored, nor read a second time. ``P2`` (k, H,
     W) holds the large-jump penalty between each pixel and its neighbour to the left (k = 0),
     above (1), above-left (2) and above-right (3), whole units."""
@@ -428,7 +429,7 @@ def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths
                     if sgn > 0:
                         for q in range(D):
                             j = np.uint64(q)
-                            S[co + j] = hbuf[ho + j] + rbuf[n0 + j]
+                            S[co + j] = np.uint16(np.int32(hbuf[ho + j] + rbuf[n0 + j]))
                     else:
                         for q in range(D):
                             j = np.uint64(q)
@@ -439,7 +440,7 @@ def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths
                     if sgn > 0:
                         for q in range(D):
                             j = np.uint64(q)
-                            S[co + j] = hbuf[ho + j] + rbuf[n0 + j] + rbuf[n1 + j] + rbuf[n2 + j]
+                            S[co + j] = np.uint16(np.int32(hbuf[ho + j] + rbuf[n0 + j] + rbuf[n1 + j] + rbuf[n2 + j]))
                     else:
                         for q in range(D):
                             j = np.uint64(q)

@@ -64,7 +64,7 @@ COST_SCALE = 1024
 #: Context (px) computed around a region of interest (the aggregation's paths and the
 #: median's window read it); the right image's map also needs the disparity range to the left.
 ROI_MARGIN = 32
-#: Largest pair of volumes (the 16-bit cost and the float32 sums of the forward paths, bytes) that
+#: Largest pair of volumes (the 16-bit cost and the 16-bit sums of the forward paths, bytes) that
 #: :func:`sgm_refined_disparity` holds at once; larger pairs run in strips of rows (each with
 #: :data:`ROI_MARGIN` rows of context), so that a 1500x1000 px pair stays below 1 GB.
 SGM_MAX_BYTES = 300_000_000
@@ -779,7 +779,7 @@ def _region(pair: _Pair, dmin: int, dmax: int, rows: tuple[int, int], cols: tupl
                         cfg["colour_weight"], cfg["colour_lambda"], scale, invalid, C)
         disp, conf, disp_r = (np.empty(C.shape[:2], dtype=np.float32) for _ in range(3))
         dk._aggregate(C, _p2_maps(lab, np.float32(p1), p2, grad, int(cfg["paths"])), float(p1), int(cfg["paths"]),
-                      dmin, np.empty(C.shape, dtype=np.float32), disp, conf, disp_r)
+                      dmin, np.empty(C.shape, dtype=np.uint16), disp, conf, disp_r)
         del C
     else:  # the numpy reference: float costs rounded to the same whole units
         Cf = sgm_cost_volume(pair.left, pair.right, dmax, dmin, cfg["census_window"], cfg["ncc_window"],
@@ -961,7 +961,7 @@ def sgm_refined_disparity(
     hc, wc = pair.shape
     nd = dmax - dmin + 1
     c0, c1 = (0, wc) if roi is None else (max(0, u0 - C0 - m - dmax), min(wc, u1 - C0 + m))
-    row_bytes = 6 * (c1 - c0) * nd  # the cost (16 bits) and the forward paths' sums (32 bits)
+    row_bytes = 4 * (c1 - c0) * nd  # the cost and the forward paths' sums (16 bits each)
     strip = max(8, SGM_MAX_BYTES // max(row_bytes, 1) - 2 * m)
     disp = np.full((h, w), np.nan, dtype=np.float32)
     conf = np.zeros((h, w), dtype=np.float32)

@@ -580,7 +580,7 @@ def test_refined_kernels_match_the_numpy_reference() -> None:
     for paths in (4, 8):
         disp, conf, disp_r = (np.empty(C.shape[:2], np.float32) for _ in range(3))
         dk._aggregate(C, ds._p2_maps(lab, np.float32(307), 3072.0, 2.0, paths), 307.0, paths, 5,
-                      np.empty(C.shape, np.float32), disp, conf, disp_r)
+                      np.empty(C.shape, np.uint16), disp, conf, disp_r)
         ref = ds._aggregate_numpy(C.astype(np.float32), lab, np.float32(307), 3072.0, 2.0, paths, True)
         assert np.allclose(disp, ds._winners_numpy(ref, 5, False), atol=1e-5), paths
         assert np.allclose(disp_r, ds._winners_numpy(ref, 5, True), atol=1e-5, equal_nan=True), paths
@@ -602,7 +602,7 @@ def test_refined_region_strips_and_ranges(monkeypatch) -> None:
     assert np.isnan(roi[~inside]).all()
     both = inside & np.isfinite(dense) & np.isfinite(roi)
     assert both.sum() >= 0.9 * inside.sum() and np.mean(np.abs(roi - dense)[both] <= 0.01) >= 0.99
-    monkeypatch.setattr(ds, "SGM_MAX_BYTES", (40 + 64) * 6 * L.shape[1] * 73)  # 40-row strips
+    monkeypatch.setattr(ds, "SGM_MAX_BYTES", (40 + 64) * 4 * L.shape[1] * 73)  # 40-row strips
     strips = dp.sgm_refined_disparity(L, R, 72)
     ok = np.isfinite(dense) & np.isfinite(strips)  # the paths see 32 rows beyond a strip, not all
     assert ok.mean() >= 0.95 and np.mean(np.abs(strips - dense)[ok] <= 0.5) >= 0.99
