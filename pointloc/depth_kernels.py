@@ -131,6 +131,47 @@ def _popcount32(x: np.uint32) -> np.uint32:
     return x & np.uint32(0x3F)
 
 
+@numba.njit(cache=True)
+def _census(g: NDArray[np.float32], r: int, out: NDArray[np.uint32]) -> None:
+    """Census codes (H, W) of :func:`pointloc.depth_sgm._census_codes` for a window of ``2 r +
+    1`` <= 5 px: bit k set where the k-th neighbour (row by row, centre excluded, edge pixels
+    repeated beyond the border) is brighter than the centre."""
+    h, w = g.shape
+    for v in range(h):
+        for u in range(w):
+            c = g[v, u]
+            code = np.uint32(0)
+            bit = np.uint32(0)
+            for dv in range(-r, r + 1):
+                vv = min(max(v + dv, 0), h - 1)
+                for du in range(-r, r + 1):
+                    if dv == 0 and du == 0:
+                        continue
+                    uu = min(max(u + du, 0), w - 1)
+                    if g[vv, uu] > c:
+                        code |= np.uint32(1) << bit
+                    bit += np.uint32(1)
+            out[v, u] = code
+
+
+@numba.njit(cache=True)
+def _lr_consistent(dl: NDArray[np.float32], dr: NDArray[np.float32], tol: float, out: NDArray[np.bool_]) -> None:
+    """Left-right check of :func:`pointloc.depth_sgm._back_disparity`: ``out[v, u]`` where
+    ``dl[v, u]`` is known and the right map at its match ``round(u - dl)`` (half to even, as
+    ``np.round``) lies within ``tol`` of it."""
+    h, w = dl.shape
+    for v in range(h):
+        for u in range(w):
+            d = dl[v, u]
+            ok = False
+            if np.isfinite(d):
+                x = np.float64(u) - np.float64(d)
+                xi = round(x)
+                if 0 <= xi < w:
+                    ok = abs(np.float64(d) - np.float64(dr[v, xi])) <= tol
+            out[v, u] = ok
+
+
 @numba.njit(cache=True, inline="always")
 def _reflect(i: int, n: int) -> int:
     """OpenCV's BORDER_REFLECT (fedcba|abcdef|fedcba) index inside 0..n-1."""

@@ -673,8 +673,11 @@ class _Pair:
         self.mL, self.mR = box(self.L), box(self.R)
         self.vL = np.maximum(box(self.L * self.L) - self.mL * self.mL, 0.0)
         self.vR = np.maximum(box(self.R * self.R) - self.mR * self.mR, 0.0)
-        self.cl = _census_codes(self.L, int(cfg["census_window"])).astype(np.uint32)  # 3 px: 8 bits
-        self.cr = _census_codes(self.R, int(cfg["census_window"])).astype(np.uint32)
+        from . import depth_kernels as dk
+
+        self.cl, self.cr = (np.empty(self.L.shape, dtype=np.uint32) for _ in range(2))  # 3 px: 8 bits
+        dk._census(self.L, int(cfg["census_window"]) // 2, self.cl)
+        dk._census(self.R, int(cfg["census_window"]) // 2, self.cr)
         Lc, Rc = _colour_planes(left, self.L), _colour_planes(right, self.R)
         grey_both = Lc.shape[2] != Rc.shape[2]
         if grey_both:  # one colour, one grey image: grey both
@@ -723,8 +726,12 @@ def _median_repair(dl: NDArray[np.float32], cl: NDArray[np.float32], dr: NDArray
     cfg = SGM_REFINED
     r, reach = int(cfg["median_radius"]), int(cfg["median_reach"])
     known = np.isfinite(dl)
-    with np.errstate(invalid="ignore"):
-        valid = known & (np.abs(dl - _back_disparity(dl, dr.astype(np.float64))) <= 1.0)
+    if kernels:
+        valid = np.empty(dl.shape, dtype=bool)
+        dk._lr_consistent(np.ascontiguousarray(dl), np.ascontiguousarray(dr), 1.0, valid)
+    else:
+        with np.errstate(invalid="ignore"):
+            valid = known & (np.abs(dl - _back_disparity(dl, dr.astype(np.float64))) <= 1.0)
     near = cv2.dilate((~valid).astype(np.uint8), np.ones((2 * reach + 1,) * 2, np.uint8)) > 0
     need = (known & near)[block]
     disp, conf = dl[block].copy(), cl[block].copy()

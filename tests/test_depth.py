@@ -586,6 +586,22 @@ def test_refined_kernels_match_the_numpy_reference() -> None:
         assert np.allclose(disp_r, ds._winners_numpy(ref, 5, True), atol=1e-5, equal_nan=True), paths
         _, c = ds._wta(ref, False, True)
         assert np.allclose(conf, c, atol=1e-5), paths
+    # census codes and the left-right check against their numpy references (integer and
+    # boolean results)
+    g = dp.to_gray(L)
+    for window in (3, 5):
+        codes = np.empty(g.shape, np.uint32)
+        dk._census(g, window // 2, codes)
+        assert np.array_equal(codes, ds._census_codes(g, window).astype(np.uint32)), window
+    dl = rng.normal(6.3, 0.8, (20, 40)).astype(np.float32)  # matches in and (first columns) out of the image
+    dr = rng.normal(6.3, 0.8, (20, 40)).astype(np.float32)
+    dl[rng.random(dl.shape) < 0.1] = np.nan
+    dr[rng.random(dr.shape) < 0.1] = np.nan
+    ok = np.empty(dl.shape, bool)
+    dk._lr_consistent(dl, dr, 1.0, ok)
+    with np.errstate(invalid="ignore"):
+        ref_ok = np.isfinite(dl) & (np.abs(dl - ds._back_disparity(dl, dr.astype(np.float64))) <= 1.0)
+    assert np.array_equal(ok, ref_ok) and 0.2 < ok.mean() < 0.9
 
 
 def test_refined_region_strips_and_ranges(monkeypatch) -> None:
