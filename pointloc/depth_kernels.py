@@ -492,12 +492,12 @@ def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths
             cur = prv
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _p2_maps(lab: NDArray[np.float32], f1: np.float32, p2: np.float32, grad: np.float32,
              out: NDArray[np.float32]) -> None:
     """P2 maps of :func:`pointloc.depth_sgm._p2_maps` (k, H, W, zeroed; k = 0..1 or 0..3: the
     neighbour to the left, above, above-left, above-right) from the CIELab guide (H, W, c):
-    ``max(floor(p2 / (1 + dE / grad) + 0.5), f1)``, float32 as numpy computes it."""
+    ``max(floor(p2 / (1 + dE / grad) + 0.5), f1)``, in float32 as numpy computes it (vectorised)."""
     h, w, nc = lab.shape
     du = (1, 0, 1, -1)
     dv = (0, 1, 1, 1)
@@ -510,7 +510,7 @@ def _p2_maps(lab: NDArray[np.float32], f1: np.float32, p2: np.float32, grad: np.
                 for c in range(nc):
                     e = lab[v, u, c] - lab[v - dv[k], u - du[k], c]
                     q += e * e
-                x = np.float32(math.floor(p2 / (one + np.float32(math.sqrt(q)) / grad) + half))
+                x = np.floor(p2 / (one + np.sqrt(q) / grad) + half)
                 out[k, v, u] = x if x > f1 else f1
 
 
