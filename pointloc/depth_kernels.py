@@ -148,8 +148,7 @@ def _census(g: NDArray[np.float32], r: int, out: NDArray[np.uint32]) -> None:
                     if dv == 0 and du == 0:
                         continue
                     uu = min(max(u + du, 0), w - 1)
-                    if g[vv, uu] > c:
-                        code |= np.uint32(1) << bit
+                    code |= np.uint32(g[vv, uu] > c) << bit  # branch-free
                     bit += np.uint32(1)
             out[v, u] = code
 
