@@ -4,7 +4,7 @@
 The refined semi-global matcher (``pointloc.depth.sgm_refined_disparity``, the default of
 rectified pairs): :func:`_cost_volume` (census + NCC + colour cost in 16-bit whole units),
 :func:`_p2_maps` (the large-jump penalties between neighbours),
-:func:`_aggregate` (the SGM recursion along 4 or 8 paths), :func:`_winners` (both views'
+:func:`_aggregate` (the SGM recursion along 4 or 8 paths), :func:`_winners_row` (both views'
 winner-take-all disparities from one volume) and :func:`_weighted_median_hist` (the
 colour-guided weighted median by a weight histogram); each has a numpy reference in
 :mod:`pointloc.depth_sgm` (``kernels=False``) that ``tests/test_depth.py`` compares it with.
@@ -131,6 +131,46 @@ def _popcount32(x: np.uint32) -> np.uint32:
     return x & np.uint32(0x3F)
 
 
+@numba.njit(cache=True)
+def _census(g: NDArray[np.float32], r: int, out: NDArray[np.uint32]) -> None:
+    """Census codes (H, W) of :func:`pointloc.depth_sgm._census_codes` for a window of ``2 r +
+    1`` <= 5 px: bit k set where the k-th neighbour (row by row, centre excluded, edge pixels
+    repeated beyond the border) is brighter than the centre."""
+    h, w = g.shape
+    for v in range(h):
+        for u in range(w):
+            c = g[v, u]
+            code = np.uint32(0)
+            bit = np.uint32(0)
+            for dv in range(-r, r + 1):
+                vv = min(max(v + dv, 0), h - 1)
+                for du in range(-r, r + 1):
+                    if dv == 0 and du == 0:
+                        continue
+                    uu = min(max(u + du, 0), w - 1)
+                    code |= np.uint32(g[vv, uu] > c) << bit  # branch-free
+                    bit += np.uint32(1)
+            out[v, u] = code
+
+
+@numba.njit(cache=True)
+def _lr_consistent(dl: NDArray[np.float32], dr: NDArray[np.float32], tol: float, out: NDArray[np.bool_]) -> None:
+    """Left-right check of :func:`pointloc.depth_sgm._back_disparity`: ``out[v, u]`` where
+    ``dl[v, u]`` is known and the right map at its match ``round(u - dl)`` (half to even, as
+    ``np.round``) lies within ``tol`` of it."""
+    h, w = dl.shape
+    for v in range(h):
+        for u in range(w):
+            d = dl[v, u]
+            ok = False
+            if np.isfinite(d):
+                x = np.float64(u) - np.float64(d)
+                xi = round(x)
+                if 0 <= xi < w:
+                    ok = abs(np.float64(d) - np.float64(dr[v, xi])) <= tol
+            out[v, u] = ok
+
+
 @numba.njit(cache=True, inline="always")
 def _reflect(i: int, n: int) -> int:
     """OpenCV's BORDER_REFLECT (fedcba|abcdef|fedcba) index inside 0..n-1."""
@@ -145,13 +185,12 @@ def _reflect(i: int, n: int) -> int:
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
 def _cost_volume(L: NDArray[np.float32], R: NDArray[np.float32], mL: NDArray[np.float32], vL: NDArray[np.float32],
                  mR: NDArray[np.float32], vR: NDArray[np.float32], cl: NDArray[np.uint32], cr: NDArray[np.uint32],
-                 Lc: NDArray[np.float32], Rc: NDArray[np.float32], lut: NDArray[np.float32], dmin: int, v0: int,
+                 Lc: NDArray[np.float32], Rc: NDArray[np.float32], dmin: int, v0: int,
                  u0: int, ncc_r: int, cw: float, nw: float, colw: float, coll: float, scale: float,
                  invalid: int, out: NDArray[np.uint16]) -> None:
     """The cost volume of :func:`pointloc.depth.sgm_cost_volume` (census codes ``cl``, ``cr`` of
     at most 32 bits, NCC box means and variances ``mL`` ... ``vR``, colour planes ``Lc``, ``Rc``
-    (c, H, W) and, for whole-level colours, the table ``lut`` of the colour term by summed
-    absolute difference) in whole units of ``1 / scale``, for the left pixels of rows ``v0..``
+    (c, H, W)) in whole units of ``1 / scale``, for the left pixels of rows ``v0..``
     and columns ``u0..`` of ``out`` (nv, nu, D) and disparities ``dmin..``. The right image's
     arrays come mirrored left-right (``R[:, ::-1]``), so that the loops over the disparities,
     innermost, read them forward, on unsigned indices (vectorised by LLVM)."""
@@ -170,7 +209,11 @@ def _cost_volume(L: NDArray[np.float32], R: NDArray[np.float32], mL: NDArray[np.
     acc = np.empty(D, dtype=np.float32)
     c = np.empty(D, dtype=np.float32)
     ham = np.empty(D, dtype=np.int32)
-    use_lut = lut.shape[0] > 0
+    neg_t = np.float32(-inv_c * inv_l * 1.4426950408889634)  # t = AD * neg_t
+    LN2 = np.float32(0.6931471805599453)
+    E2, E3, E4, E5, E6 = np.float32(1 / 2), np.float32(1 / 6), np.float32(1 / 24), np.float32(1 / 120), np.float32(1 / 720)
+    ebits = np.empty(D, dtype=np.int32)
+    ebits_f = ebits.view(np.float32)
     Lf, Rf = L.reshape(-1), R.reshape(-1)
     mRf, vRf, crf = mR.reshape(-1), vR.reshape(-1), cr.reshape(-1)
     Rcf = Rc.reshape(-1)
@@ -226,12 +269,17 @@ def _cost_volume(L: NDArray[np.float32], R: NDArray[np.float32], mL: NDArray[np.
                         for q in range(nc):
                             a += abs(Lc[q, v, u] - Rcf[np.uint64(q) * plane + x])
                         ad[k] = a
-                if use_lut:
-                    for k in range(jv + 1):
-                        c[k] += lut[np.uint32(ad[k] + np.float32(0.5))]
-                else:
-                    for k in range(jv + 1):
-                        c[k] += colw32 * (np.float32(1.0) - np.exp(-(ad[k] * inv_c) * inv_l))
+                # exp(-AD / lambda) = 2^n 2^f with n = round(t), |f| <= 1/2, t = -AD log2(e) /
+                # lambda: 2^f by its degree-6 Taylor polynomial (relative error below 2e-7), 2^n
+                # as float32 bits; vectorised, where a table or exp() are gathers or calls
+                for k in range(jv + 1):
+                    t = ad[k] * neg_t
+                    n = np.floor(t + np.float32(0.5))
+                    f = (t - n) * LN2
+                    ad[k] = np.float32(1.0) + f * (np.float32(1.0) + f * (E2 + f * (E3 + f * (E4 + f * (E5 + f * E6)))))
+                    ebits[k] = (np.int32(n) + np.int32(127)) << np.int32(23)
+                for k in range(jv + 1):
+                    c[k] += colw32 * (np.float32(1.0) - ad[k] * ebits_f[k])
             for k in range(jv + 1):
                 y = c[k] * sc + np.float32(0.5)
                 y = min(max(y, np.float32(0.0)), top)
@@ -284,17 +332,95 @@ def _start(C: NDArray[np.uint16], co: np.uint64, new: NDArray[np.float32], newi:
     return _vmin(new, newi, no, D, box, boxf)
 
 
+@numba.njit(cache=True, inline="always")
+def _winners_row(S: NDArray[np.float32], w: int, D: int, dmin: int, disp: NDArray[np.float32],
+                 conf: NDArray[np.float32], disp_r: NDArray[np.float32], best_rm: NDArray[np.int32],
+                 k_rm: NDArray[np.int32], tmp: NDArray[np.int32], tmp_f: NDArray[np.float32]) -> None:
+    """Winner-take-all disparities of one row's aggregated costs S (w * D, flat) with parabolic
+    sub-pixel offsets: of the left pixels (``disp``; ``conf`` ``1 - best / second best`` with
+    the second best more than 2 disparities away, 0..1) and of the right pixels x, whose costs
+    are ``S[x + d, d]`` (``disp_r``; NaN where no disparity fits). The costs are whole units
+    >= 0, so their float32 bit patterns order as int32 (vectorised minima); ties go to the
+    smaller disparity. ``best_rm``, ``k_rm`` (w,) are scratch, ``tmp`` / ``tmp_f`` a
+    one-element int32 array and its float32 view."""
+    Si = S.view(np.int32)
+    big = np.int32(0x7F000000)
+    best_rm[:] = big
+    k_rm[:] = -1
+    for u in range(w):
+        o = np.uint64(u * D)
+        best = big
+        for k in range(D):
+            c = Si[o + np.uint64(k)]
+            best = c if c < best else best
+        kb = 0
+        while Si[o + np.uint64(kb)] != best:
+            kb += 1
+        second = big
+        for k in range(0, kb - 2):
+            c = Si[o + np.uint64(k)]
+            second = c if c < second else second
+        for k in range(kb + 3, D):
+            c = Si[o + np.uint64(k)]
+            second = c if c < second else second
+        fb = S[o + np.uint64(kb)]
+        tmp[0] = second
+        fs = tmp_f[0]
+        cf = np.float32(1.0) - fb / fs if (second != big and fs > 0) else np.float32(1.0)
+        conf[u] = cf if cf > 0 else np.float32(0.0)
+        d = float(kb)
+        if 1 <= kb <= D - 2:
+            a = float(S[o + np.uint64(kb - 1)])
+            c2 = float(S[o + np.uint64(kb + 1)])
+            den = a - 2.0 * float(fb) + c2
+            if den > 0:
+                d += 0.5 * (a - c2) / den
+        disp[u] = d + dmin
+        # right pixels x = u - dmin - k, mirrored index w - 1 - x = w - 1 - u + dmin + k
+        n = min(D, u - dmin + 1)
+        if n > 0:
+            mb = np.uint64(w - 1 - u + dmin)
+            for k in range(n):
+                i = mb + np.uint64(k)
+                c = Si[o + np.uint64(k)]
+                better = c < best_rm[i]
+                best_rm[i] = c if better else best_rm[i]
+                k_rm[i] = np.int32(k) if better else k_rm[i]
+    for x in range(w):
+        kb = k_rm[w - 1 - x]
+        if kb < 0:
+            disp_r[x] = np.nan
+            continue
+        d = float(kb)
+        u = x + dmin + kb
+        if 1 <= kb <= D - 2 and u + 1 < w:
+            a = float(S[np.uint64((u - 1) * D + kb - 1)])
+            c2 = float(S[np.uint64((u + 1) * D + kb + 1)])
+            den = a - 2.0 * float(S[np.uint64(u * D + kb)]) + c2
+            if den > 0:
+                d += 0.5 * (a - c2) / den
+        disp_r[x] = d + dmin
+
+
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
-def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths: int, S3: NDArray[np.float32]) -> None:
-    """Sum over ``paths`` (8 or 4) directions of the SGM path costs of C (H, W, D) into S (its
-    input values unused): one pass from the top-left corner (left-to-right along rows, down
-    the columns and diagonals) writes the sum of its paths at each pixel, one back from the
-    bottom-right corner adds its own, one write (read) of S per pixel and pass. ``P2`` (k, H,
+def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths: int, dmin: int,
+               F3: NDArray[np.uint16], disp: NDArray[np.float32], conf: NDArray[np.float32],
+               disp_r: NDArray[np.float32]) -> None:
+    """Semi-global aggregation of C (H, W, D) over ``paths`` (8 or 4) directions and the
+    winners of its sum (:func:`_winners_row`: ``disp``, ``conf``, ``disp_r``, (H, W)): one pass
+    from the top-left corner (left-to-right along rows, down the columns and diagonals) writes
+    the sum of its paths at each pixel into ``F`` (H, W, D, uint16: whole units below 4 x
+    4096; converted through int32, which vectorises), one back from the bottom-right corner
+    adds its own to a row of totals, whose winners are taken when
+    the row is done: the summed volume is never stored, nor read a second time. ``P2`` (k, H,
     W) holds the large-jump penalty between each pixel and its neighbour to the left (k = 0),
     above (1), above-left (2) and above-right (3), whole units."""
     h, w, D = C3.shape
     C = C3.reshape(-1)
-    S = S3.reshape(-1)
+    S = F3.reshape(-1)
+    tot = np.empty(w * D, dtype=np.float32)  # the current row's summed costs (backward pass)
+    best_rm = np.empty(w, dtype=np.int32)
+    k_rm = np.empty(w, dtype=np.int32)
     nd = 3 if paths == 8 else 1
     offs = np.array([1, 0, -1]) if paths == 8 else np.array([0])
     pmap = np.array([2, 1, 3]) if paths == 8 else np.array([1])
@@ -338,35 +464,39 @@ def _aggregate(C3: NDArray[np.uint16], P2: NDArray[np.float32], p1: float, paths
                             rbuf, po, mbuf[prv * nd * w + t * w + uq], C, co, f1, p2, rbuf, rbi, no, D, box, boxf)
                 # this pixel's paths of this pass, summed into S in one go
                 n0 = np.uint64(cur * rowlen + u * D)
+                to = np.uint64(u * D)
                 if nd == 1:
                     if sgn > 0:
                         for q in range(D):
                             j = np.uint64(q)
-                            S[co + j] = hbuf[ho + j] + rbuf[n0 + j]
+                            S[co + j] = np.uint16(np.int32(hbuf[ho + j] + rbuf[n0 + j]))
                     else:
                         for q in range(D):
                             j = np.uint64(q)
-                            S[co + j] += hbuf[ho + j] + rbuf[n0 + j]
+                            tot[to + j] = np.float32(S[co + j]) + hbuf[ho + j] + rbuf[n0 + j]
                 else:
                     n1 = n0 + np.uint64(w * D)
                     n2 = n1 + np.uint64(w * D)
                     if sgn > 0:
                         for q in range(D):
                             j = np.uint64(q)
-                            S[co + j] = hbuf[ho + j] + rbuf[n0 + j] + rbuf[n1 + j] + rbuf[n2 + j]
+                            S[co + j] = np.uint16(np.int32(hbuf[ho + j] + rbuf[n0 + j] + rbuf[n1 + j] + rbuf[n2 + j]))
                     else:
                         for q in range(D):
                             j = np.uint64(q)
-                            S[co + j] += hbuf[ho + j] + rbuf[n0 + j] + rbuf[n1 + j] + rbuf[n2 + j]
+                            tot[to + j] = np.float32(S[co + j]) + hbuf[ho + j] + rbuf[n0 + j] + rbuf[n1 + j] \
+                                + rbuf[n2 + j]
+            if sgn < 0:
+                _winners_row(tot, w, D, dmin, disp[v], conf[v], disp_r[v], best_rm, k_rm, box, boxf)
             cur = prv
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _p2_maps(lab: NDArray[np.float32], f1: np.float32, p2: np.float32, grad: np.float32,
              out: NDArray[np.float32]) -> None:
     """P2 maps of :func:`pointloc.depth_sgm._p2_maps` (k, H, W, zeroed; k = 0..1 or 0..3: the
     neighbour to the left, above, above-left, above-right) from the CIELab guide (H, W, c):
-    ``max(floor(p2 / (1 + dE / grad) + 0.5), f1)``, float32 as numpy computes it."""
+    ``max(floor(p2 / (1 + dE / grad) + 0.5), f1)``, in float32 as numpy computes it (vectorised)."""
     h, w, nc = lab.shape
     du = (1, 0, 1, -1)
     dv = (0, 1, 1, 1)
@@ -379,83 +509,8 @@ def _p2_maps(lab: NDArray[np.float32], f1: np.float32, p2: np.float32, grad: np.
                 for c in range(nc):
                     e = lab[v, u, c] - lab[v - dv[k], u - du[k], c]
                     q += e * e
-                x = np.float32(math.floor(p2 / (one + np.float32(math.sqrt(q)) / grad) + half))
+                x = np.floor(p2 / (one + np.sqrt(q) / grad) + half)
                 out[k, v, u] = x if x > f1 else f1
-
-
-@numba.njit(cache=True, fastmath=True, error_model="numpy")
-def _winners(S3: NDArray[np.float32], dmin: int, disp: NDArray[np.float32], conf: NDArray[np.float32],
-             disp_r: NDArray[np.float32]) -> None:
-    """Winner-take-all disparities of aggregated costs S (H, W, D) with parabolic sub-pixel
-    offsets, in one pass over S: of the left pixels (``disp``; ``conf`` ``1 - best / second
-    best`` with the second best more than 2 disparities away, 0..1) and of the right pixels x,
-    whose costs are ``S[v, x + d, d]`` (``disp_r``; NaN where no disparity fits). The costs
-    are whole units >= 0, so their float32 bit patterns order as int32 (vectorised minima);
-    ties go to the smaller disparity."""
-    h, w, D = S3.shape
-    S = S3.reshape(-1)
-    Si = S.view(np.int32)
-    big = np.int32(0x7F000000)
-    tmp = np.empty(1, dtype=np.int32)
-    tmp_f = tmp.view(np.float32)
-    best_rm = np.empty(w, dtype=np.int32)  # mirrored: index w - 1 - x
-    k_rm = np.empty(w, dtype=np.int32)
-    for v in range(h):
-        best_rm[:] = big
-        k_rm[:] = -1
-        for u in range(w):
-            o = np.uint64((v * w + u) * D)
-            best = big
-            for k in range(D):
-                c = Si[o + np.uint64(k)]
-                best = c if c < best else best
-            kb = 0
-            while Si[o + np.uint64(kb)] != best:
-                kb += 1
-            second = big
-            for k in range(0, kb - 2):
-                c = Si[o + np.uint64(k)]
-                second = c if c < second else second
-            for k in range(kb + 3, D):
-                c = Si[o + np.uint64(k)]
-                second = c if c < second else second
-            fb = S[o + np.uint64(kb)]
-            tmp[0] = second
-            fs = tmp_f[0]
-            cf = np.float32(1.0) - fb / fs if (second != big and fs > 0) else np.float32(1.0)
-            conf[v, u] = cf if cf > 0 else np.float32(0.0)
-            d = float(kb)
-            if 1 <= kb <= D - 2:
-                a = float(S[o + np.uint64(kb - 1)])
-                c2 = float(S[o + np.uint64(kb + 1)])
-                den = a - 2.0 * float(fb) + c2
-                if den > 0:
-                    d += 0.5 * (a - c2) / den
-            disp[v, u] = d + dmin
-            # right pixels x = u - dmin - k, mirrored index w - 1 - x = w - 1 - u + dmin + k
-            n = min(D, u - dmin + 1)
-            if n > 0:
-                mb = np.uint64(w - 1 - u + dmin)
-                for k in range(n):
-                    i = mb + np.uint64(k)
-                    c = Si[o + np.uint64(k)]
-                    better = c < best_rm[i]
-                    best_rm[i] = c if better else best_rm[i]
-                    k_rm[i] = np.int32(k) if better else k_rm[i]
-        for x in range(w):
-            kb = k_rm[w - 1 - x]
-            if kb < 0:
-                disp_r[v, x] = np.nan
-                continue
-            d = float(kb)
-            u = x + dmin + kb
-            if 1 <= kb <= D - 2 and u + 1 < w:
-                a = float(S3[v, u - 1, kb - 1])
-                c2 = float(S3[v, u + 1, kb + 1])
-                den = a - 2.0 * float(S3[v, u, kb]) + c2
-                if den > 0:
-                    d += 0.5 * (a - c2) / den
-            disp_r[v, x] = d + dmin
 
 
 @numba.njit(cache=True, fastmath=True, error_model="numpy")
@@ -477,6 +532,7 @@ def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], 
     K = n * n
     ds = np.empty(K, dtype=np.float32)
     ws = np.empty(K, dtype=np.float32)
+    xs = np.empty(K, dtype=np.float32)
     bs = np.empty(K, dtype=np.int32)
     bd = np.empty(K, dtype=np.float32)
     bw = np.empty(K, dtype=np.float32)
@@ -504,16 +560,18 @@ def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], 
                 e1 = a1[uu] - l1
                 e2 = a2[uu] - l2
                 x = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) * inv_step
-                x = x if x < top else top
-                j = np.uint32(np.int32(x))  # float -> int32 vectorises, float -> uint64 does not
-                f = x - np.float32(np.int32(x))
-                ws[k] = (table[j] + f * (table[j + np.uint32(1)] - table[j])) * spatial[k] * vr[uu]
-                d = dr[uu]
-                ds[k] = d
-                b = np.floor(d) - fdlo
-                b = b if b > 0 else np.float32(0.0)
-                b = b if b < hi_b else hi_b
-                bs[k] = np.int32(b)
+                xs[k] = x if x < top else top
+                ws[k] = spatial[k] * vr[uu]
+                ds[k] = dr[uu]
+        for k in range(K):  # the table's weights apart: the loop above stays gather-free
+            x = xs[k]
+            j = np.uint32(np.int32(x))  # float -> int32 vectorises, float -> uint64 does not
+            f = x - np.float32(np.int32(x))
+            ws[k] *= table[j] + f * (table[j + np.uint32(1)] - table[j])
+            b = np.floor(ds[k]) - fdlo
+            b = b if b > 0 else np.float32(0.0)
+            b = b if b < hi_b else hi_b
+            bs[k] = np.int32(b)
         total = np.float32(0.0)
         for k in range(K):
             total += ws[k]
@@ -535,13 +593,13 @@ def _weighted_median_hist(disp: NDArray[np.float32], vote: NDArray[np.float32], 
             hist[bs[k]] = 0.0
         # within the unit bin: 64 sub-bins, then the values of the median's sub-bin, sorted
         base = np.float32(bm + dlo)
-        for k in range(K):
-            if bs[k] == bm:
-                q = int((ds[k] - base) * np.float32(64.0))
-                q = q if q > 0 else 0
-                q = q if q < 64 else 63
-                sub[q] += ws[k]
-                bs[k] = nbins + q  # marks the bin's values by their sub-bin
+        for k in range(K):  # branch-free: a bin's membership is a coin toss to the predictor
+            inb = bs[k] == bm
+            q = np.int32((ds[k] - base) * np.float32(64.0))
+            q = q if q > 0 else np.int32(0)
+            q = q if q < 64 else np.int32(63)
+            sub[q] += ws[k] if inb else np.float32(0.0)
+            bs[k] = nbins + q if inb else bs[k]  # marks the bin's values by their sub-bin
         sm = 63
         for q in range(64):
             if acc + sub[q] >= half:

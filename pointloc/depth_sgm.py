@@ -64,7 +64,7 @@ COST_SCALE = 1024
 #: Context (px) computed around a region of interest (the aggregation's paths and the
 #: median's window read it); the right image's map also needs the disparity range to the left.
 ROI_MARGIN = 32
-#: Largest pair of volumes (the 16-bit cost and the float32 aggregated cost, bytes) that
+#: Largest pair of volumes (the 16-bit cost and the 16-bit sums of the forward paths, bytes) that
 #: :func:`sgm_refined_disparity` holds at once; larger pairs run in strips of rows (each with
 #: :data:`ROI_MARGIN` rows of context), so that a 1500x1000 px pair stays below 1 GB.
 SGM_MAX_BYTES = 300_000_000
@@ -673,8 +673,11 @@ class _Pair:
         self.mL, self.mR = box(self.L), box(self.R)
         self.vL = np.maximum(box(self.L * self.L) - self.mL * self.mL, 0.0)
         self.vR = np.maximum(box(self.R * self.R) - self.mR * self.mR, 0.0)
-        self.cl = _census_codes(self.L, int(cfg["census_window"])).astype(np.uint32)  # 3 px: 8 bits
-        self.cr = _census_codes(self.R, int(cfg["census_window"])).astype(np.uint32)
+        from . import depth_kernels as dk
+
+        self.cl, self.cr = (np.empty(self.L.shape, dtype=np.uint32) for _ in range(2))  # 3 px: 8 bits
+        dk._census(self.L, int(cfg["census_window"]) // 2, self.cl)
+        dk._census(self.R, int(cfg["census_window"]) // 2, self.cr)
         Lc, Rc = _colour_planes(left, self.L), _colour_planes(right, self.R)
         grey_both = Lc.shape[2] != Rc.shape[2]
         if grey_both:  # one colour, one grey image: grey both
@@ -686,13 +689,6 @@ class _Pair:
         self.Rm, self.mRm, self.vRm, self.crm = (np.ascontiguousarray(x[:, ::-1])
                                                  for x in (self.R, self.mR, self.vR, self.cr))
         self.Rpm = np.ascontiguousarray(self.Rp[:, :, ::-1])
-        nc = self.Lc.shape[2]
-        self.lut = np.empty(0, dtype=np.float32)
-        uint8 = np.asarray(left).dtype == np.uint8 and np.asarray(right).dtype == np.uint8 and not grey_both
-        if uint8 or (np.array_equal(self.Lc, np.round(self.Lc)) and np.array_equal(self.Rc, np.round(self.Rc))):
-            s = np.arange(255 * nc + 1, dtype=np.float32)  # whole-level colour differences: a table
-            lam = np.float32(cfg["colour_lambda"])
-            self.lut = np.float32(cfg["colour_weight"]) * (1.0 - np.exp(-(s / np.float32(nc)) / lam))
         self.lab = to_lab(left, "left")
         self.left, self.right = left, right
         self.shape = self.L.shape
@@ -730,8 +726,12 @@ def _median_repair(dl: NDArray[np.float32], cl: NDArray[np.float32], dr: NDArray
     cfg = SGM_REFINED
     r, reach = int(cfg["median_radius"]), int(cfg["median_reach"])
     known = np.isfinite(dl)
-    with np.errstate(invalid="ignore"):
-        valid = known & (np.abs(dl - _back_disparity(dl, dr.astype(np.float64))) <= 1.0)
+    if kernels:
+        valid = np.empty(dl.shape, dtype=bool)
+        dk._lr_consistent(np.ascontiguousarray(dl), np.ascontiguousarray(dr), 1.0, valid)
+    else:
+        with np.errstate(invalid="ignore"):
+            valid = known & (np.abs(dl - _back_disparity(dl, dr.astype(np.float64))) <= 1.0)
     near = cv2.dilate((~valid).astype(np.uint8), np.ones((2 * reach + 1,) * 2, np.uint8)) > 0
     need = (known & near)[block]
     disp, conf = dl[block].copy(), cl[block].copy()
@@ -781,16 +781,13 @@ def _region(pair: _Pair, dmin: int, dmax: int, rows: tuple[int, int], cols: tupl
     if kernels:
         C = np.empty((r1 - r0, c1 - c0, nd), dtype=np.uint16)
         dk._cost_volume(pair.L, pair.Rm, pair.mL, pair.vL, pair.mRm, pair.vRm, pair.cl, pair.crm, pair.Lp, pair.Rpm,
-                        pair.lut, dmin, r0, c0, int(cfg["ncc_window"]) // 2,
+                        dmin, r0, c0, int(cfg["ncc_window"]) // 2,
                         cfg["census_weight"] / (cfg["census_window"] ** 2 - 1), cfg["ncc_weight"],
                         cfg["colour_weight"], cfg["colour_lambda"], scale, invalid, C)
-        S = np.empty(C.shape, dtype=np.float32)
-        dk._aggregate(C, _p2_maps(lab, np.float32(p1), p2, grad, int(cfg["paths"])), float(p1), int(cfg["paths"]), S)
+        disp, conf, disp_r = (np.empty(C.shape[:2], dtype=np.float32) for _ in range(3))
+        dk._aggregate(C, _p2_maps(lab, np.float32(p1), p2, grad, int(cfg["paths"])), float(p1), int(cfg["paths"]),
+                      dmin, np.empty(C.shape, dtype=np.uint16), disp, conf, disp_r)
         del C
-        disp = np.empty(S.shape[:2], dtype=np.float32)
-        conf = np.empty(S.shape[:2], dtype=np.float32)
-        disp_r = np.empty(S.shape[:2], dtype=np.float32)
-        dk._winners(S, dmin, disp, conf, disp_r)
     else:  # the numpy reference: float costs rounded to the same whole units
         Cf = sgm_cost_volume(pair.left, pair.right, dmax, dmin, cfg["census_window"], cfg["ncc_window"],
                              cfg["census_weight"], cfg["ncc_weight"], cfg["colour_weight"], cfg["colour_lambda"])
@@ -805,7 +802,7 @@ def _region(pair: _Pair, dmin: int, dmax: int, rows: tuple[int, int], cols: tupl
 
 
 def _winners_numpy(S: NDArray[Any], dmin: int, right: bool) -> NDArray[np.float32]:
-    """numpy reference of :func:`pointloc.depth_kernels._winners`."""
+    """numpy reference of :func:`pointloc.depth_kernels._winners_row` (the whole volume at once)."""
     h, w, D = S.shape
     V = S.astype(np.float64)
     if right:
@@ -971,7 +968,7 @@ def sgm_refined_disparity(
     hc, wc = pair.shape
     nd = dmax - dmin + 1
     c0, c1 = (0, wc) if roi is None else (max(0, u0 - C0 - m - dmax), min(wc, u1 - C0 + m))
-    row_bytes = 6 * (c1 - c0) * nd  # the cost (16 bits) and the aggregated volume (32 bits)
+    row_bytes = 4 * (c1 - c0) * nd  # the cost and the forward paths' sums (16 bits each)
     strip = max(8, SGM_MAX_BYTES // max(row_bytes, 1) - 2 * m)
     disp = np.full((h, w), np.nan, dtype=np.float32)
     conf = np.zeros((h, w), dtype=np.float32)

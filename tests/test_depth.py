@@ -571,22 +571,37 @@ def test_refined_kernels_match_the_numpy_reference() -> None:
         known = np.isfinite(gt)
         acc = [np.mean(np.abs(x - gt)[known] <= 1.0) for x in (a, b)]
         assert abs(acc[0] - acc[1]) <= 0.001 and acc[0] >= 0.6, acc  # known pixels, occluded ones included
-    # the kernels' pieces: aggregation and winners against their references on random costs
+    # the kernel's pieces: aggregation and winners against their references on random costs
     from pointloc import depth_kernels as dk, depth_sgm as ds
 
     rng = np.random.default_rng(3)
-    C = rng.integers(0, 1024, (9, 13, 7)).astype(np.uint16)
+    C = rng.integers(0, 1025, (9, 13, 7)).astype(np.uint16)
     lab = rng.uniform(0, 60, (9, 13, 3)).astype(np.float32)
     for paths in (4, 8):
-        S = np.zeros(C.shape, np.float32)
-        dk._aggregate(C, ds._p2_maps(lab, np.float32(307), 3072.0, 2.0, paths), 307.0, paths, S)
-        ref = ds._aggregate_numpy(C.astype(np.float32), lab, np.float32(307), 3072.0, 2.0, paths, True)
-        # float32 path sums in another order: equal to 1e-6 of the summed cost
-        assert np.allclose(S, ref, rtol=1e-6, atol=1e-3), paths
         disp, conf, disp_r = (np.empty(C.shape[:2], np.float32) for _ in range(3))
-        dk._winners(S, 5, disp, conf, disp_r)
-        assert np.allclose(disp, ds._winners_numpy(S, 5, False), atol=1e-5)
-        assert np.allclose(disp_r, ds._winners_numpy(S, 5, True), atol=1e-5, equal_nan=True)
+        dk._aggregate(C, ds._p2_maps(lab, np.float32(307), 3072.0, 2.0, paths), 307.0, paths, 5,
+                      np.empty(C.shape, np.uint16), disp, conf, disp_r)
+        ref = ds._aggregate_numpy(C.astype(np.float32), lab, np.float32(307), 3072.0, 2.0, paths, True)
+        assert np.allclose(disp, ds._winners_numpy(ref, 5, False), atol=1e-5), paths
+        assert np.allclose(disp_r, ds._winners_numpy(ref, 5, True), atol=1e-5, equal_nan=True), paths
+        _, c = ds._wta(ref, False, True)
+        assert np.allclose(conf, c, atol=1e-5), paths
+    # census codes and the left-right check against their numpy references (integer and
+    # boolean results)
+    g = dp.to_gray(L)
+    for window in (3, 5):
+        codes = np.empty(g.shape, np.uint32)
+        dk._census(g, window // 2, codes)
+        assert np.array_equal(codes, ds._census_codes(g, window).astype(np.uint32)), window
+    dl = rng.normal(6.3, 0.8, (20, 40)).astype(np.float32)  # matches in and (first columns) out of the image
+    dr = rng.normal(6.3, 0.8, (20, 40)).astype(np.float32)
+    dl[rng.random(dl.shape) < 0.1] = np.nan
+    dr[rng.random(dr.shape) < 0.1] = np.nan
+    ok = np.empty(dl.shape, bool)
+    dk._lr_consistent(dl, dr, 1.0, ok)
+    with np.errstate(invalid="ignore"):
+        ref_ok = np.isfinite(dl) & (np.abs(dl - ds._back_disparity(dl, dr.astype(np.float64))) <= 1.0)
+    assert np.array_equal(ok, ref_ok) and 0.2 < ok.mean() < 0.9
 
 
 def test_refined_region_strips_and_ranges(monkeypatch) -> None:
@@ -603,7 +618,7 @@ def test_refined_region_strips_and_ranges(monkeypatch) -> None:
     assert np.isnan(roi[~inside]).all()
     both = inside & np.isfinite(dense) & np.isfinite(roi)
     assert both.sum() >= 0.9 * inside.sum() and np.mean(np.abs(roi - dense)[both] <= 0.01) >= 0.99
-    monkeypatch.setattr(ds, "SGM_MAX_BYTES", (40 + 64) * 6 * L.shape[1] * 73)  # 40-row strips
+    monkeypatch.setattr(ds, "SGM_MAX_BYTES", (40 + 64) * 4 * L.shape[1] * 73)  # 40-row strips
     strips = dp.sgm_refined_disparity(L, R, 72)
     ok = np.isfinite(dense) & np.isfinite(strips)  # the paths see 32 rows beyond a strip, not all
     assert ok.mean() >= 0.95 and np.mean(np.abs(strips - dense)[ok] <= 0.5) >= 0.99
