@@ -2,7 +2,7 @@
 
 Notebook: ``notebooks/02-feature-detection.ipynb``; chapter text:
 ``docs/chapters/02-feature-detection.md``. The left image's hand and fingertip are
-:mod:`pointloc.features`'; here the fingertip is found in the rectified right image and in 3D:
+:mod:`pointloc.fingertip`'; here the fingertip is found in the rectified right image and in 3D:
 the eye and the fingertip matched along their rows (:func:`pointloc.los_target.match_row`), the fingertip end chosen
 by its reach from the eye (:func:`fingertip_by_reach`), a finger pointing at the cameras found in
 depth (:func:`fingertip_by_depth`) or from the object pointed through the hand
@@ -22,7 +22,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import features as feat
-from . import los
+from . import fingertip as fing
+from . import los, skin
 from .los_target import first_object_3d, match_row
 
 __all__ = ["fingertip_by_depth", "reach_disparities", "fingertip_by_reach", "rect_mask",
@@ -190,7 +191,7 @@ def _within_reach(view: los.StereoView, tl: NDArray[np.float64], E: NDArray[np.f
 
 
 def fingertip_by_reach(
-    view: los.StereoView, hand: feat.Hand, model: Any, tl: NDArray[np.float64], E: NDArray[np.float64],
+    view: los.StereoView, hand: skin.Hand, model: Any, tl: NDArray[np.float64], E: NDArray[np.float64],
     d_range: tuple[float, float], face_w: int, guess_d: float | None, reach_m: tuple[float, float],
     margin_m: float = 0.08,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
@@ -202,13 +203,13 @@ def fingertip_by_reach(
     left tip, rectified right tip) or None when undecided.
     """
     try:
-        lp, lm, _ = feat.fingertip_ends(hand.mask)
+        lp, lm, _ = fing.fingertip_ends(hand.mask)
     except Exception:
         return None
-    blob_r = feat.hand_blob_in_rectified_right(view.right, model, tl, d_range, face_w, hand.area_px, guess_d)
+    blob_r = fing.hand_blob_in_rectified_right(view.right, model, tl, d_range, face_w, hand.area_px, guess_d)
     if blob_r is None or blob_r.sum() < 3:
         return None
-    rp, rm, _ = feat.fingertip_ends(blob_r)
+    rp, rm, _ = fing.fingertip_ends(blob_r)
     L = view.to_rect(np.vstack([lp, lm]))
     R = np.vstack([rp, rm])
     dl = L[0] - L[1]
@@ -289,7 +290,7 @@ def _cone_roi(view: los.StereoView, eye_rect: NDArray[np.float64], hand_rect: ND
 
 
 def fingertip_by_hull(
-    view: los.StereoView, hand: feat.Hand, model: Any, face_box: ArrayLike, E: NDArray[np.float64],
+    view: los.StereoView, hand: skin.Hand, model: Any, face_box: ArrayLike, E: NDArray[np.float64],
     tip_rect: NDArray[np.float64], d_range: tuple[float, float], guess_d: float | None,
     reach_m: tuple[float, float] = (0.35, 1.1),
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], Callable[[ArrayLike], float],
@@ -328,7 +329,7 @@ def fingertip_by_hull(
     """
     fw = int(np.asarray(face_box).reshape(4)[2])
     hl = rect_mask(view, hand.mask)
-    hr = feat.hand_blob_in_rectified_right(view.right, model, tip_rect, d_range, fw, hand.area_px, guess_d)
+    hr = fing.hand_blob_in_rectified_right(view.right, model, tip_rect, d_range, fw, hand.area_px, guess_d)
     if hr is None or not hl.any():
         return None
     el = view.project_rect(E[None])[0]
@@ -338,7 +339,7 @@ def fingertip_by_hull(
     H, W = hl.shape
     fr = np.round(np.r_[view.to_rect(np.asarray(face_box, float).reshape(4)[:2][None])[0],
                         np.asarray(face_box).reshape(4)[2:]]).astype(int)
-    person = feat.person_mask((H, W), fr) | cv2.dilate(hl.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
+    person = skin.person_mask((H, W), fr) | cv2.dilate(hl.astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
     # objects in front of the person (no farther from the cameras than the eye, by 0.3 m): the
     # clothes and the room behind are not pointed at through the hand
     found = los.objects_3d(view, exclude=person, roi=roi, disparity_range=d_range, scale=2, classify=False)
@@ -411,7 +412,7 @@ class Fingertip3D:
         self.hull_object = hull_object
 
 
-def _tip_in_depth(view: los.StereoView, hand: feat.Hand, model: Any, face_w: int, tip: NDArray[np.float64],
+def _tip_in_depth(view: los.StereoView, hand: skin.Hand, model: Any, face_w: int, tip: NDArray[np.float64],
                   tl: NDArray[np.float64], el: NDArray[np.float64], er: NDArray[np.float64], E: NDArray[np.float64],
                   d_range: tuple[float, float], guess_d: float | None, stereo_tip_m: float,
                   same_finger_m: float) -> tuple[Any, NDArray[np.float64] | None, bool]:
@@ -430,7 +431,7 @@ def _tip_in_depth(view: los.StereoView, hand: feat.Hand, model: Any, face_w: int
         d2 = dep[4](tip)
         return None, (None if not np.isfinite(d2) else np.array([tl[0] - d2, tl[1]])), False
     # SGBM is unreliable at the silhouette's tip (the background behind the finger)
-    c2 = feat.fingertip_in_rectified_right(view.right, model, tl, er, d_range, face_w, hand.area_px, guess_d)
+    c2 = fing.fingertip_in_rectified_right(view.right, model, tl, er, d_range, face_w, hand.area_px, guess_d)
     if c2 is not None and np.all(np.isfinite(c2)) and tl[0] - c2[0] > 0:
         T2 = view.point(tl, tl[0] - c2[0])[0]
         if float(np.linalg.norm(T2 - E)) >= dep[2] and float(np.linalg.norm(T2 - dep[1])) <= same_finger_m:
@@ -438,7 +439,7 @@ def _tip_in_depth(view: los.StereoView, hand: feat.Hand, model: Any, face_w: int
     return dep, None, False
 
 
-def _right_tip(view: los.StereoView, hand: feat.Hand, model: Any, face_w: int, tl: NDArray[np.float64],
+def _right_tip(view: los.StereoView, hand: skin.Hand, model: Any, face_w: int, tl: NDArray[np.float64],
                er: NDArray[np.float64], E: NDArray[np.float64], cands: list[NDArray[np.float64] | None],
                extra: list[NDArray[np.float64]], m_tip: NDArray[np.float64], d_range: tuple[float, float],
                guess_d: float | None, reach_m: tuple[float, float],
@@ -450,7 +451,7 @@ def _right_tip(view: los.StereoView, hand: feat.Hand, model: Any, face_w: int, t
     usable candidate."""
     # the fingertip of the hand segmented again in the right image (window matching at a
     # silhouette is unreliable: the background behind the finger shifts differently)
-    cands = cands + [feat.fingertip_in_rectified_right(view.right, model, tl, er, d_range, face_w,
+    cands = cands + [fing.fingertip_in_rectified_right(view.right, model, tl, er, d_range, face_w,
                                                        hand.area_px, guess_d)]
     refined: list[NDArray[np.float64] | None] = []
     for c in cands:
@@ -470,14 +471,14 @@ def _right_tip(view: los.StereoView, hand: feat.Hand, model: Any, face_w: int, t
             dr = (lo, dr[1]) if lo <= dr[1] else None
         if dr is not None:
             g = 0.5 * (dr[0] + dr[1])
-            c2 = feat.fingertip_in_rectified_right(view.right, model, tl, er, dr, face_w, hand.area_px, g)
+            c2 = fing.fingertip_in_rectified_right(view.right, model, tl, er, dr, face_w, hand.area_px, g)
             tr = _first_within_reach(view, tl, E, [c2, match_row(view, tl, 11, dr[0], dr[1])], reach_m, max_z)
     if tr is None:  # nothing within reach: the first usable candidate found
         tr = next((c for c in found if c is not None and np.all(np.isfinite(c)) and tl[0] - c[0] > 0), None)
     return tr
 
 
-def _hull_tip(view: los.StereoView, hand: feat.Hand, model: Any, face: ArrayLike, E: NDArray[np.float64],
+def _hull_tip(view: los.StereoView, hand: skin.Hand, model: Any, face: ArrayLike, E: NDArray[np.float64],
               el: NDArray[np.float64], tip: NDArray[np.float64], tl: NDArray[np.float64],
               tr: NDArray[np.float64] | None, d_range: tuple[float, float], guess_d: float | None,
               reach_m: tuple[float, float], offset_px: float, keep_unsaturated_m: float,
@@ -507,7 +508,7 @@ def _hull_tip(view: los.StereoView, hand: feat.Hand, model: Any, face: ArrayLike
 
 
 def fingertip_3d(
-    view: los.StereoView, hand: feat.Hand, tip: NDArray[np.float64], model: Any, face: ArrayLike,
+    view: los.StereoView, hand: skin.Hand, tip: NDArray[np.float64], model: Any, face: ArrayLike,
     eye3: tuple[NDArray[np.float64], ...], d_range: tuple[float, float], fingertip_method: str = "axis",
     reach_m: tuple[float, float] = (0.35, 1.1), stereo_tip_m: float = 0.06, same_finger_m: float = 0.1,
     hull_offset_px: float = 2.0, hull_keep_unsaturated_m: float = 0.15, use_hull: bool = True,
@@ -516,7 +517,7 @@ def fingertip_3d(
     """Stage: the fingertip in the rectified right image and in 3D.
 
     The 2D tip's end is chosen by its reach from the eye (:func:`fingertip_by_reach`); a blob
-    without a clear finger end (:func:`pointloc.features.end_taper` < 0.5) is searched in
+    without a clear finger end (:func:`pointloc.fingertip.end_taper` < 0.5) is searched in
     depth (:func:`fingertip_by_depth`) and through the hand (:func:`fingertip_by_hull`); the
     right-image tip is the first candidate at arm's length from the eye (:func:`_right_tip`).
     The parameters are :class:`pointloc.pipeline.LocateConfig`'s.
@@ -542,7 +543,7 @@ def fingertip_3d(
     fw = int(np.asarray(face).reshape(4)[2])
     guess_d = float(tl[0] - m_tip[0]) if np.all(np.isfinite(m_tip)) else None
     axis = fingertip_method == "axis"
-    taper = feat.end_taper(hand.mask) if axis else 1.0
+    taper = fing.end_taper(hand.mask) if axis else 1.0
     by_depth, sgbm_cand, confirmed = None, None, False
     if axis and stereo_tip_m > 0 and taper < 0.5:
         by_depth, sgbm_cand, confirmed = _tip_in_depth(view, hand, model, fw, tip, tl, el, er, E, d_range,

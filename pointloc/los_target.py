@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import features as feat
-from . import los
+from . import los, skin
 
 __all__ = ["match_row", "first_object_3d", "first_object", "target_centre", "ray_point_at_pixel", "blob_center_stereo"]
 
@@ -365,7 +365,7 @@ def first_object(
         used = "2d"
         H, W = view.gray_left.shape
         f = np.asarray(face).reshape(4)
-        person = feat.person_mask((H, W), np.round(np.r_[view.to_rect(f[:2][None].astype(float))[0], f[2:]]).astype(int))
+        person = skin.person_mask((H, W), np.round(np.r_[view.to_rect(f[:2][None].astype(float))[0], f[2:]]).astype(int))
         ray2 = los.line_of_sight_2d(el, tl)
         labels, blobs = los.segment_objects(view.left, exclude=person, roi=los.ray_roi(ray2, W, H))
         blob, _ = los.first_object_on_ray(labels, blobs, ray2)

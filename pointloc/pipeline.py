@@ -10,7 +10,7 @@ plain function of its chapter's module, called in order once each:
    :func:`pointloc.features.detect_face_and_eye`: MTCNN and its eye landmark, refined to the
    iris);
 2. ``hand``: skin model from the face, the pointing hand and its 2D fingertip (chapter 2,
-   :func:`pointloc.features.detect_hand_and_fingertip`);
+   :func:`pointloc.fingertip.detect_hand_and_fingertip`);
 3. ``rectify``: the pair warped to rectified geometry (chapter 3, :func:`pointloc.los.stereo_view`,
    maps cached per rig);
 4. ``eye_3d``: the eye matched along its row (chapter 5's
@@ -44,7 +44,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import features as feat
-from . import hands, los, los_target
+from . import fingertip as fing
+from . import hands, los, los_target, skin
 from .camera import StereoRig
 from .errors import DegenerateError, InputError
 
@@ -299,7 +300,7 @@ def _config(config: LocateConfig | None, overrides: dict[str, Any]) -> LocateCon
     return cfg
 
 
-def _hand_depth(view: los.StereoView, hand: feat.Hand, eye3: tuple[NDArray[np.float64], ...]) -> float:
+def _hand_depth(view: los.StereoView, hand: skin.Hand, eye3: tuple[NDArray[np.float64], ...]) -> float:
     """The hand blob's median depth (metres, NaN when unmatched): its median disparity
     (:func:`pointloc.hands.blob_disparity`) searched from half to 2.2 times the eye's, so as far
     as twice the eye's depth."""
@@ -315,7 +316,7 @@ def _hand_stages(lf: NDArray[np.uint8], view_of: Callable[[], los.StereoView], f
     fingertip3d)`` or None (``res.status`` set)."""
     exclude = None
     for attempt in range(max(1, cfg.hand_attempts)):
-        ft2 = feat.detect_hand_and_fingertip(lf, fe.face, fe.eye, skin=cfg.skin,
+        ft2 = fing.detect_hand_and_fingertip(lf, fe.face, fe.eye, skin=cfg.skin,
                                              fingertip_method=cfg.fingertip_method, exclude=exclude)
         clock.tick("hand")
         if ft2 is None:
@@ -365,7 +366,7 @@ def locate(left: ArrayLike, right: ArrayLike, rig: StereoRig, config: LocateConf
 
     1. ``face_eye``: face and eye in the left image (:func:`pointloc.features.detect_face_and_eye`);
     2. ``hand``: skin model from the face, the pointing hand and its 2D fingertip in the left
-       image (:func:`pointloc.features.detect_hand_and_fingertip`);
+       image (:func:`pointloc.fingertip.detect_hand_and_fingertip`);
     3. ``rectify``: the pair rectified (:func:`pointloc.los.stereo_view`, maps cached per rig);
     4. ``eye_3d``: the eye matched along its row, in 3D (:func:`pointloc.hands.eye_3d`);
     5. ``fingertip_3d``: the fingertip in the right image and in 3D
@@ -584,7 +585,7 @@ def feature_table(samples: Any, stereo: bool = False, **detect_kwargs: Any) -> d
         Take the detections of :func:`locate` (the fingertip end chosen with both views)
         instead of the left image alone.
     **detect_kwargs
-        Passed to :func:`pointloc.features.detect_features` (e.g. the report's
+        Passed to :func:`pointloc.fingertip.detect_features` (e.g. the report's
         ``skin="report", fingertip_method="boundary"``), or to :func:`locate` with ``stereo``.
 
     Returns
@@ -596,7 +597,7 @@ def feature_table(samples: Any, stereo: bool = False, **detect_kwargs: Any) -> d
     for s in samples:
         n += 1
         t = s.truth
-        r = locate(s.left, s.right, s.rig, **detect_kwargs) if stereo else feat.detect_features(s.left, **detect_kwargs)
+        r = locate(s.left, s.right, s.rig, **detect_kwargs) if stereo else fing.detect_features(s.left, **detect_kwargs)
         fok = r.face is not None and feat.box_iou(r.face, t["face_box"]) >= 0.5
         face += int(fok)
         eye += int(fok and r.eye is not None and float(np.hypot(*(r.eye - t["eye_px"]))) <= 5.0)

@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from pointloc import features as F
+from pointloc import fingertip as FT
+from pointloc import skin as SK
 from pointloc.datasets import astronaut
 from pointloc.errors import InputError
 
@@ -106,7 +108,7 @@ def test_refinement_beats_the_haar_box_centre(portrait):
 def test_no_face_in_a_blank_image():
     blank = np.full((240, 320, 3), 128, np.uint8)
     assert F.detect_faces(blank).shape == (0, 4)
-    assert F.detect_features(blank).status == "no-face"
+    assert FT.detect_features(blank).status == "no-face"
 
 
 def test_choose_eye_sides():
@@ -137,8 +139,8 @@ def _skin_scene(gain: float = 1.0):
 @pytest.mark.parametrize("gain", [1.0, 0.6])
 def test_adaptive_skin_model_learnt_from_the_face(gain):
     img, face, hand, box = _skin_scene(gain)
-    model = F.fit_skin_model(img, box)
-    m = F.skin_mask_adaptive(img, model)
+    model = SK.fit_skin_model(img, box)
+    m = SK.skin_mask_adaptive(img, model)
     truth = face | hand
     iou = (m & truth).sum() / (m | truth).sum()
     assert iou > 0.95
@@ -146,9 +148,9 @@ def test_adaptive_skin_model_learnt_from_the_face(gain):
 
 def test_report_thresholds_on_skin_and_background():
     img, face, hand, _ = _skin_scene(1.0)
-    m = F.skin_mask_report(img, "wide")
+    m = SK.skin_mask_report(img, "wide")
     assert m[face].mean() > 0.95 and m[~(face | hand)].mean() < 0.01
-    assert F.REPORT_CR_RANGES["narrow"] == (140.0, 165.0)
+    assert SK.REPORT_CR_RANGES["narrow"] == (140.0, 165.0)
 
 
 def test_boundary_check_drops_border_and_tiny_blobs():
@@ -156,7 +158,7 @@ def test_boundary_check_drops_border_and_tiny_blobs():
     m[40:60, 40:60] = True      # kept
     m[0:30, 70:100] = True      # touches the border: background
     m[10:12, 10:12] = True      # too small
-    out = F.boundary_check(m, min_area_px=20)
+    out = SK.boundary_check(m, min_area_px=20)
     assert out[50, 50] and not out[10, 90] and not out[11, 11]
 
 
@@ -179,21 +181,21 @@ def _hand_mask(angle_deg: float, shape=(240, 320), palm=(160, 140)):
 @pytest.mark.parametrize("angle", [0.0, 25.0, 160.0, 200.0, -35.0, 90.0])
 def test_fingertip_axis_on_drawn_hands(angle):
     mask, tip, eye = _hand_mask(angle)
-    got = F.fingertip_axis(mask, origin=eye)
+    got = FT.fingertip_axis(mask, origin=eye)
     assert np.hypot(*(got - tip)) < 2.5
 
 
 def test_fingertip_boundary_report_method():
     mask, tip, _ = _hand_mask(0.0)
-    assert np.hypot(*(F.fingertip_boundary(mask, "right") - tip)) < 3.0
+    assert np.hypot(*(FT.fingertip_boundary(mask, "right") - tip)) < 3.0
     mask, tip, _ = _hand_mask(180.0)
-    assert np.hypot(*(F.fingertip_boundary(mask, "left") - tip)) < 3.0
+    assert np.hypot(*(FT.fingertip_boundary(mask, "left") - tip)) < 3.0
     # the report's method fails on a finger pointing steeply down and to the right
     mask, tip, eye = _hand_mask(75.0)
-    assert np.hypot(*(F.fingertip_boundary(mask, "right") - tip)) > 4.0
-    assert np.hypot(*(F.fingertip_axis(mask, origin=eye) - tip)) < 2.5
+    assert np.hypot(*(FT.fingertip_boundary(mask, "right") - tip)) > 4.0
+    assert np.hypot(*(FT.fingertip_axis(mask, origin=eye) - tip)) < 2.5
     with pytest.raises(InputError):
-        F.fingertip_boundary(mask, "up")
+        FT.fingertip_boundary(mask, "up")
 
 
 def test_find_hand_prefers_the_extended_hand():
@@ -201,11 +203,11 @@ def test_find_hand_prefers_the_extended_hand():
     face = [130, 40, 40, 40]
     cv2.circle(m.view(np.uint8), (260, 95), 9, 1, -1)   # extended pointing hand, raised
     cv2.circle(m.view(np.uint8), (120, 230), 9, 1, -1)  # the other hand hanging low
-    hand = F.find_hand(m, face)
+    hand = SK.find_hand(m, face)
     assert hand is not None
     assert np.hypot(*(hand.centroid - [260, 95])) < 1.0
     assert hand.side == "right"
-    assert F.find_hand(np.zeros((300, 300), bool), face) is None
+    assert SK.find_hand(np.zeros((300, 300), bool), face) is None
 
 
 def test_box_iou():

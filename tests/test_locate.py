@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 
 from pointloc import features as F
+from pointloc import fingertip as FT
+from pointloc import skin as SK
 from pointloc.bench_locate import STAGES, bench_locate
 from pointloc.cli import main
 from pointloc.datasets import write_stereo_sample
@@ -148,7 +150,7 @@ def foreshortened():
 def test_fingertip_pointing_at_the_cameras_is_found_in_depth(foreshortened):
     for s in foreshortened:
         t = s.truth
-        flat = F.detect_features(s.left)
+        flat = FT.detect_features(s.left)
         assert np.hypot(*(flat.fingertip - t["fingertip_px"])) > 10.0  # inside the silhouette
         r = locate(s.left, s.right, s.rig)
         assert r.status == "ok"
@@ -174,7 +176,7 @@ def test_fingertip_by_depth_scores_the_2d_tip(foreshortened):
     t = s.truth
     view = los.stereo_view(s.rig, s.left, s.right)
     fe = F.detect_face_and_eye(s.left)
-    hand, tip, _, _ = F.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
+    hand, tip, _, _ = FT.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
     # the eye at its true position, in the rectified left frame (X_rect = R1 X_left)
     E_rect = view.R1 @ np.asarray(t["eye_m"], float)
     d_eye = view.f * view.baseline / E_rect[2]
@@ -204,17 +206,17 @@ def test_thin_finger_lost_by_the_mask_is_grown_back():
     s = datasets.load("pointing-30")[5]
     t = s.truth
     fe = F.detect_face_and_eye(s.left)
-    hand0, tip0, _, _ = F.detect_hand_and_fingertip(s.left, fe.face, fe.eye, complete_px=0)
-    hand1, tip1, model, _ = F.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
+    hand0, tip0, _, _ = FT.detect_hand_and_fingertip(s.left, fe.face, fe.eye, complete_px=0)
+    hand1, tip1, model, _ = FT.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
     assert np.hypot(*(tip0 - t["fingertip_px"])) > 10.0
     assert np.hypot(*(tip1 - t["fingertip_px"])) <= 5.0
     assert hand1.mask[hand0.mask].all() and hand0.area_px < hand1.area_px <= 1.5 * hand0.area_px
-    assert F.end_taper(hand1.mask) >= 0.5 and F.end_taper(hand1.mask) > F.end_taper(hand0.mask)
+    assert FT.end_taper(hand1.mask) >= 0.5 and FT.end_taper(hand1.mask) > FT.end_taper(hand0.mask)
     # growth is only into skin connected to the blob: a blob alone in a skinless ROI stays
     blank = np.zeros_like(s.left)
     m = np.zeros(s.left.shape[:2], bool)
     m[100:110, 100:110] = True
-    assert F.complete_hand_mask(blank, m, model, (80, 80, 130, 130)).sum() == 100
+    assert SK.complete_hand_mask(blank, m, model, (80, 80, 130, 130)).sum() == 100
 
 
 def test_correct_2d_tip_is_not_overridden_by_depth():
@@ -239,10 +241,10 @@ def test_hand_in_front_of_a_skin_coloured_wall():
     s = generate("pointing", seed=9322)
     t = s.truth
     fe = F.detect_face_and_eye(s.left)
-    assert F.detect_hand_and_fingertip(s.left, fe.face, fe.eye, tight_skin=1.0) is None
-    _, tip, model, _ = F.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
+    assert FT.detect_hand_and_fingertip(s.left, fe.face, fe.eye, tight_skin=1.0) is None
+    _, tip, model, _ = FT.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
     assert np.hypot(*(tip - t["fingertip_px"])) <= 5.0
-    assert model.threshold == pytest.approx(0.7 * F.fit_skin_model(s.left, fe.face).threshold)
+    assert model.threshold == pytest.approx(0.7 * SK.fit_skin_model(s.left, fe.face).threshold)
     r = locate(s.left, s.right, s.rig)
     assert r.status == "ok" and evaluate_locate(r, t)["correct"]
 
@@ -432,7 +434,7 @@ def test_a_skin_coloured_wall_behind_the_body_is_not_the_hand(tmp_path):
 
     s = _spacing_trial(tmp_path, 21809, 0.08)
     fe = F.detect_face_and_eye(s.left)
-    first = F.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
+    first = FT.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
     assert first is not None and first[0].box[0] > 560  # the wall at the right edge
     view = los.stereo_view(s.rig, s.left, s.right)
     fB = view.f * view.baseline

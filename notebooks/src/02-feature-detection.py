@@ -20,7 +20,7 @@ from pointloc.viz import setup_notebook; setup_notebook()
 import numpy as np
 import matplotlib.pyplot as plt
 import cv2
-from pointloc import datasets, features as F
+from pointloc import datasets, features as F, fingertip as FT, skin as SK
 from pointloc.pipeline import feature_table
 from pointloc.viz.pointing import show_features
 cv2.setNumThreads(1)
@@ -72,10 +72,10 @@ plt.show()
 trials = datasets.load("pointing-30")
 s = trials[1]
 fe = F.detect_face_and_eye(s.left)
-model = F.fit_skin_model(s.left, fe.face)
-masks = {"report narrow": F.skin_mask_report(s.left, "narrow"),
-         "report wide": F.skin_mask_report(s.left, "wide"),
-         "adaptive": F.skin_mask_adaptive(s.left, model)}
+model = SK.fit_skin_model(s.left, fe.face)
+masks = {"report narrow": SK.skin_mask_report(s.left, "narrow"),
+         "report wide": SK.skin_mask_report(s.left, "wide"),
+         "adaptive": SK.skin_mask_adaptive(s.left, model)}
 x, y, w, h = fe.face
 for name, m in masks.items():
     print(f"{name:14s} face pixels skin: {m[y:y+h, x:x+w].mean():.2f}   whole image skin: {m.mean():.3f}")
@@ -91,7 +91,7 @@ for ax, (name, m) in zip(axs, masks.items()):
 
 # %%
 m = np.zeros((120, 160), bool); m[40:70, 60:90] = True; m[0:40, 120:160] = True; m[100:102, 10:12] = True
-kept = F.boundary_check(m, min_area_px=20)
+kept = SK.boundary_check(m, min_area_px=20)
 print("blobs before:", cv2.connectedComponents(m.astype(np.uint8))[0] - 1,
       " after:", cv2.connectedComponents(kept.astype(np.uint8))[0] - 1)
 
@@ -114,7 +114,7 @@ print(" angle  boundary(px)  axis(px)")
 for ang in (0, 30, 60, 75, 120, 180, -45):
     mask, tip, eye = drawn_hand(ang)
     side = "right" if np.cos(np.radians(ang)) > 0.3 else ("left" if np.cos(np.radians(ang)) < -0.3 else "straight")
-    eb = np.hypot(*(F.fingertip_boundary(mask, side) - tip)); ea = np.hypot(*(F.fingertip_axis(mask, origin=eye) - tip))
+    eb = np.hypot(*(FT.fingertip_boundary(mask, side) - tip)); ea = np.hypot(*(FT.fingertip_axis(mask, origin=eye) - tip))
     print(f"{ang:6d}  {eb:12.1f}  {ea:8.1f}")
 
 # %% [markdown]
@@ -141,13 +141,13 @@ fig, axs = plt.subplots(1, 2, figsize=(10, 4.5))
 for ax, k in zip(axs, (14, 8)):
     s = trials[k]
     fe = F.detect_face_and_eye(s.left)
-    hand, tip2d, _, _ = F.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
+    hand, tip2d, _, _ = FT.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
     res = locate(s.left, s.right, s.rig)
     view = los.stereo_view(s.rig, s.left, s.right)
     E = view.R1 @ res.eye_m
     uv, T, reach, reach_at, _ = fingertip_by_depth(view, hand.mask, E, view.f * view.baseline / E[2])
     true_reach = np.linalg.norm(np.subtract(s.truth["fingertip_m"], s.truth["eye_m"]))
-    print(f"{s.name}: end taper {F.end_taper(hand.mask):.2f}; 2D tip {np.hypot(*(tip2d - s.truth['fingertip_px'])):.1f} px off, "
+    print(f"{s.name}: end taper {FT.end_taper(hand.mask):.2f}; 2D tip {np.hypot(*(tip2d - s.truth['fingertip_px'])):.1f} px off, "
           f"depth tip {np.hypot(*(uv - s.truth['fingertip_px'])):.1f} px off; reach of the 2D tip {reach_at(tip2d):.2f} m, "
           f"of the depth tip {reach:.2f} m (true {true_reach:.2f} m)")
     show_fingertip_depth(s.left, hand.mask, {"2D tip (outline)": tip2d, "depth tip": uv}, s.truth["fingertip_px"], ax=ax,
@@ -208,7 +208,7 @@ print(f"{'bars':22s}{30:6d}{29:6d}{28:11d}")
 # %%
 fig, axs = plt.subplots(1, 2, figsize=(13, 4.2))
 for ax, s in zip(axs, trials[:2]):
-    show_features(s.left, F.detect_features(s.left), s.truth, ax=ax, title=s.name)
+    show_features(s.left, FT.detect_features(s.left), s.truth, ax=ax, title=s.name)
 plt.tight_layout()
 plt.show()
 
@@ -267,7 +267,7 @@ if photos is not None:
     fig, axs = plt.subplots(4, 4, figsize=(15, 13))
     for ax, name in zip(axs.flat, names):
         im = read_image(photos / name)
-        f = F.detect_features(im)
+        f = FT.detect_features(im)
         show_features(im, f, ax=ax, title=f"{name}: {f.status}")
         ax.get_legend().remove()
     for ax in axs.flat[len(names):]:

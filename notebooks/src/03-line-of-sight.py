@@ -16,7 +16,7 @@ from pointloc.viz import setup_notebook; setup_notebook()
 import numpy as np
 import matplotlib.pyplot as plt
 import cv2
-from pointloc import datasets, features as F, los
+from pointloc import datasets, features as F, fingertip as FT, los
 from pointloc.pipeline import locate, evaluate_locate, evaluate_pixel
 from pointloc.viz.pointing import show_locate, plot_rate_vs, show_ray_profile
 cv2.setNumThreads(1)
@@ -96,7 +96,7 @@ ssd_ok = 0
 for s in trials:
     for m in rows:
         rows[m].append(evaluate_locate(locate(s.left, s.right, s.rig, los_method=m), s.truth))
-    r = F.detect_features(s.left)
+    r = FT.detect_features(s.left)
     if r.fingertip is not None:
         hit = los.ssd_search(s.left, los.line_of_sight_2d(r.eye, r.fingertip))
         ssd_ok += evaluate_pixel(hit.pixel, s.truth, s.rig)

@@ -29,7 +29,7 @@ def show_features(image: NDArray[Any], features: Any, truth: dict[str, Any] | No
     Parameters
     ----------
     image : (H, W, 3) uint8 RGB
-    features : pointloc.features.Features
+    features : pointloc.fingertip.Features
     truth : dict, optional
         A pointing sample's truth: its ``face_box``, ``eye_px`` and ``fingertip_px`` are drawn
         as dashed / hollow markers.
