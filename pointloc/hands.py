@@ -26,7 +26,7 @@ from . import fingertip as fing
 from . import los, skin
 from .los_target import first_object_3d, match_row
 
-__all__ = ["fingertip_by_depth", "reach_disparities", "fingertip_by_reach", "rect_mask",
+__all__ = ["hand_in_stereo", "hand_in_front", "fingertip_by_depth", "reach_disparities", "fingertip_by_reach", "rect_mask",
            "fingertip_by_hull", "eye_3d", "fingertip_3d", "Fingertip3D"]
 
 
@@ -37,6 +37,7 @@ def fingertip_by_depth(
     uniqueness: int = 5,
     speckle_px: int = 0,
     lr_check_px: int = -1,
+    min_z_m: float | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], float, Callable[[ArrayLike], float],
            Callable[[ArrayLike], float]] | None:
     """The fingertip as the hand's point farthest from the eye in 3D (stereo in the hand's ROI).
@@ -71,6 +72,9 @@ def fingertip_by_depth(
     uniqueness, speckle_px, lr_check_px : int
         ``cv2.StereoSGBM`` ``uniquenessRatio`` (percent), ``speckleWindowSize`` (pixels, 0: no
         speckle filter) and ``disp12MaxDiff`` (pixels, -1: no left-right check).
+    min_z_m : float or None
+        Matched hand points nearer the cameras than this (metres) are mismatches and dropped
+        (farther forward than the forearm reaches from the hand); None keeps all.
 
     Returns
     -------
@@ -111,6 +115,12 @@ def fingertip_by_depth(
             return None
         ok[ok] = front
         P = P[front]
+    if min_z_m is not None:
+        near_ok = P[:, 2] >= min_z_m
+        if near_ok.sum() < 10:
+            return None
+        ok[ok] = near_ok
+        P = P[near_ok]
     reach = np.linalg.norm(P - E, axis=1)
     thr = float(np.percentile(reach, 100.0 - top_percent))
     sel = reach >= thr
@@ -134,12 +144,13 @@ def fingertip_by_depth(
 def _first_within_reach(
     view: los.StereoView, tl: NDArray[np.float64], E: NDArray[np.float64],
     cands: list[NDArray[np.float64] | None], reach_m: tuple[float, float], max_z: float | None = None,
+    min_z: float | None = None,
 ) -> NDArray[np.float64] | None:
     """Among right-image fingertip candidates (in order of preference), the first whose 3D
     fingertip is at arm's length from the eye (and no farther from the cameras than ``max_z``
     metres); None when there is none."""
     for c in cands:
-        if _within_reach(view, tl, E, c, reach_m, max_z):
+        if _within_reach(view, tl, E, c, reach_m, max_z, min_z):
             return c
     return None
 
@@ -180,14 +191,16 @@ def reach_disparities(view: los.StereoView, tl: NDArray[np.float64], E: NDArray[
 
 
 def _within_reach(view: los.StereoView, tl: NDArray[np.float64], E: NDArray[np.float64],
-                  c: NDArray[np.float64] | None, reach_m: tuple[float, float], max_z: float | None = None) -> bool:
+                  c: NDArray[np.float64] | None, reach_m: tuple[float, float], max_z: float | None = None,
+                  min_z: float | None = None) -> bool:
     """Whether the right-image fingertip ``c`` puts the 3D fingertip at arm's length from the eye
-    (and no farther from the cameras than ``max_z`` metres)."""
+    (and no farther from the cameras than ``max_z`` metres, no nearer than ``min_z``)."""
     if c is None or not np.all(np.isfinite(c)) or tl[0] - c[0] <= 0:
         return False
     T = view.point(tl, tl[0] - c[0])[0]
     reach = float(np.linalg.norm(T - E))
-    return reach_m[0] <= reach <= reach_m[1] and (max_z is None or float(T[2]) <= max_z)
+    return (reach_m[0] <= reach <= reach_m[1] and (max_z is None or float(T[2]) <= max_z)
+            and (min_z is None or float(T[2]) >= min_z))
 
 
 def fingertip_by_reach(
@@ -415,7 +428,7 @@ class Fingertip3D:
 def _tip_in_depth(view: los.StereoView, hand: skin.Hand, model: Any, face_w: int, tip: NDArray[np.float64],
                   tl: NDArray[np.float64], el: NDArray[np.float64], er: NDArray[np.float64], E: NDArray[np.float64],
                   d_range: tuple[float, float], guess_d: float | None, stereo_tip_m: float,
-                  same_finger_m: float) -> tuple[Any, NDArray[np.float64] | None, bool]:
+                  same_finger_m: float, min_z: float | None = None) -> tuple[Any, NDArray[np.float64] | None, bool]:
     """A finger pointing at the cameras (its tip inside the silhouette): the tip in depth.
 
     Returns ``(by_depth, sgbm_cand, confirmed)``: the :func:`fingertip_by_depth` result when its
@@ -423,7 +436,7 @@ def _tip_in_depth(view: los.StereoView, hand: skin.Hand, model: Any, face_w: int
     the 2D tip's right-image candidate from the hand's SGBM, and whether the 2D tip was
     confirmed at the hand's far end in 3D (the right image's hand, segmented again, puts it on
     the same finger as the depth tip, within ``same_finger_m``, and not nearer the eye)."""
-    dep = fingertip_by_depth(view, hand.mask, E, float(el[0] - er[0]))
+    dep = fingertip_by_depth(view, hand.mask, E, float(el[0] - er[0]), min_z_m=min_z)
     if dep is None:
         return None, None, False
     r2 = dep[3](tip)
@@ -443,12 +456,12 @@ def _right_tip(view: los.StereoView, hand: skin.Hand, model: Any, face_w: int, t
                er: NDArray[np.float64], E: NDArray[np.float64], cands: list[NDArray[np.float64] | None],
                extra: list[NDArray[np.float64]], m_tip: NDArray[np.float64], d_range: tuple[float, float],
                guess_d: float | None, reach_m: tuple[float, float],
-               max_z: float | None = None) -> NDArray[np.float64] | None:
+               max_z: float | None = None, min_z: float | None = None) -> NDArray[np.float64] | None:
     """The fingertip in the rectified right image among the candidates: each silhouette
     estimate refined to sub-pixel by a window match within 4 px of it, the first at arm's
-    length from the eye and no farther from the cameras than ``max_z`` (metres, None: any);
-    else the search again within the disparities that put the tip there; else the first
-    usable candidate."""
+    length from the eye, no farther from the cameras than ``max_z`` and no nearer than
+    ``min_z`` (metres, None: any); else the search again within the disparities that put the
+    tip there; else the first usable candidate within those depths, else the first usable."""
     # the fingertip of the hand segmented again in the right image (window matching at a
     # silhouette is unreliable: the background behind the finger shifts differently)
     cands = cands + [fing.fingertip_in_rectified_right(view.right, model, tl, er, d_range, face_w,
@@ -461,7 +474,7 @@ def _right_tip(view: los.StereoView, hand: skin.Hand, model: Any, face_w: int, t
         mt = match_row(view, tl, 11, max(1.0, g - 4.0), g + 4.0)
         refined.append(mt if np.all(np.isfinite(mt)) and abs(mt[0] - c[0]) <= 3.0 else c)
     found = refined + extra + [m_tip]
-    tr = _first_within_reach(view, tl, E, found, reach_m, max_z)
+    tr = _first_within_reach(view, tl, E, found, reach_m, max_z, min_z)
     if tr is None:
         # no candidate at arm's length (the right-image hand not found and the window match on
         # the background): the search again within the disparities that put the tip in reach
@@ -469,12 +482,18 @@ def _right_tip(view: los.StereoView, hand: skin.Hand, model: Any, face_w: int, t
         if dr is not None and max_z is not None:
             lo = max(dr[0], view.f * view.baseline / max_z)
             dr = (lo, dr[1]) if lo <= dr[1] else None
+        if dr is not None and min_z is not None and min_z > 0:
+            hi = min(dr[1], view.f * view.baseline / min_z)
+            dr = (dr[0], hi) if dr[0] <= hi else None
         if dr is not None:
             g = 0.5 * (dr[0] + dr[1])
             c2 = fing.fingertip_in_rectified_right(view.right, model, tl, er, dr, face_w, hand.area_px, g)
-            tr = _first_within_reach(view, tl, E, [c2, match_row(view, tl, 11, dr[0], dr[1])], reach_m, max_z)
-    if tr is None:  # nothing within reach: the first usable candidate found
-        tr = next((c for c in found if c is not None and np.all(np.isfinite(c)) and tl[0] - c[0] > 0), None)
+            tr = _first_within_reach(view, tl, E, [c2, match_row(view, tl, 11, dr[0], dr[1])], reach_m, max_z, min_z)
+    usable = [c for c in found if c is not None and np.all(np.isfinite(c)) and tl[0] - c[0] > 0]
+    if tr is None:  # nothing within reach: the first usable candidate within the depths found
+        tr = next((c for c in usable if _within_reach(view, tl, E, c, (0.0, np.inf), max_z, min_z)), None)
+    if tr is None:
+        tr = next(iter(usable), None)
     return tr
 
 
@@ -512,7 +531,7 @@ def fingertip_3d(
     eye3: tuple[NDArray[np.float64], ...], d_range: tuple[float, float], fingertip_method: str = "axis",
     reach_m: tuple[float, float] = (0.35, 1.1), stereo_tip_m: float = 0.06, same_finger_m: float = 0.1,
     hull_offset_px: float = 2.0, hull_keep_unsaturated_m: float = 0.15, use_hull: bool = True,
-    exclude_hand: bool = True, max_tip_z_m: float | None = None,
+    exclude_hand: bool = True, max_tip_z_m: float | None = None, min_tip_z_m: float | None = None,
 ) -> Fingertip3D | None:
     """Stage: the fingertip in the rectified right image and in 3D.
 
@@ -534,6 +553,9 @@ def fingertip_3d(
     max_tip_z_m : float, optional
         A right-image candidate putting the tip farther from the cameras than this is passed
         over (a mismatch behind the hand), metres.
+    min_tip_z_m : float, optional
+        The same for a candidate nearer the cameras than this (a mismatch in front of the
+        hand, farther than a forearm reaches), metres.
 
     Returns
     -------
@@ -547,7 +569,7 @@ def fingertip_3d(
     by_depth, sgbm_cand, confirmed = None, None, False
     if axis and stereo_tip_m > 0 and taper < 0.5:
         by_depth, sgbm_cand, confirmed = _tip_in_depth(view, hand, model, fw, tip, tl, el, er, E, d_range,
-                                                       guess_d, stereo_tip_m, same_finger_m)
+                                                       guess_d, stereo_tip_m, same_finger_m, min_tip_z_m)
     cands: list[NDArray[np.float64] | None] = []
     if by_depth is not None:
         tip = by_depth[0]
@@ -561,7 +583,7 @@ def fingertip_3d(
                     tip, tl = by_reach[0], by_reach[1]
                 cands.append(by_reach[2])
         tr = _right_tip(view, hand, model, fw, tl, er, E, cands, [] if sgbm_cand is None else [sgbm_cand],
-                        m_tip, d_range, guess_d, reach_m, max_tip_z_m)
+                        m_tip, d_range, guess_d, reach_m, max_tip_z_m, min_tip_z_m)
     if axis and use_hull and hull_offset_px > 0 and taper < 0.5:
         hull = _hull_tip(view, hand, model, face, E, el, tip, tl, tr, d_range, guess_d, reach_m, hull_offset_px,
                          hull_keep_unsaturated_m, exclude_hand)
@@ -575,6 +597,35 @@ def fingertip_3d(
     if tr is None:
         return None
     return Fingertip3D(view, tip, tl, tr, hull_object)
+
+
+def _blob_disparities(view: los.StereoView, mask: NDArray[np.bool_], d_range: tuple[float, float],
+                      block: int = 5) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float32], float] | None:
+    """Disparities of a raw left-image blob's pixels: the rectified pair matched by semi-global
+    block matching (``cv2.StereoSGBM``, uniqueness 10 %, left-right check 1 px) in the blob's
+    box only, over the whole disparity range ``d_range`` (pixels). Returns ``(raw (N, 2),
+    rectified (N, 2), disparities (N,), smallest valid disparity)`` (a pixel is matched when its
+    disparity is at least the last), or None when the box is too small for the range."""
+    ys, xs = feat.mask_pixels(mask)
+    raw = np.column_stack([xs, ys]).astype(np.float64)
+    R = view.to_rect(raw)
+    H, W = view.gray_left.shape
+    d_lo = max(int(np.floor(d_range[0])), 0)
+    n_d = 16 * int(np.ceil((d_range[1] - d_lo) / 16))
+    u0, v0 = np.floor(R.min(0)).astype(int) - block
+    u1, v1 = np.ceil(R.max(0)).astype(int) + block + 1
+    v0, v1, u1 = max(int(v0), 0), min(int(v1), H), min(int(u1), W)
+    c0 = max(int(u0) - d_lo - n_d, 0)
+    if v1 - v0 < block + 2 or u1 - c0 < n_d + d_lo + block:
+        return None
+    sgbm = cv2.StereoSGBM_create(minDisparity=d_lo, numDisparities=n_d, blockSize=block,
+                                 P1=8 * 3 * block * block, P2=32 * 3 * block * block, uniquenessRatio=10,
+                                 disp12MaxDiff=1)
+    D = sgbm.compute(np.ascontiguousarray(view.left[v0:v1, c0:u1]),
+                     np.ascontiguousarray(view.right[v0:v1, c0:u1])).astype(np.float32) / 16.0
+    ri = np.clip(np.round(R[:, 1]).astype(int) - v0, 0, v1 - v0 - 1)
+    ci = np.clip(np.round(R[:, 0]).astype(int) - c0, 0, u1 - c0 - 1)
+    return raw, R, D[ri, ci], float(d_lo)
 
 
 def blob_disparity(view: los.StereoView, mask: NDArray[np.bool_], d_range: tuple[float, float],
@@ -597,26 +648,120 @@ def blob_disparity(view: los.StereoView, mask: NDArray[np.bool_], d_range: tuple
     -------
     float, NaN when fewer than ``min_matched`` blob pixels are matched.
     """
-    ys, xs = feat.mask_pixels(mask)
-    if len(xs) < min_matched:
+    if int(np.count_nonzero(mask)) < min_matched:
         return float("nan")
-    R = view.to_rect(np.column_stack([xs, ys]).astype(np.float64))
-    H, W = view.gray_left.shape
-    d_lo = max(int(np.floor(d_range[0])), 0)
-    n_d = 16 * int(np.ceil((d_range[1] - d_lo) / 16))
-    u0, v0 = np.floor(R.min(0)).astype(int) - block
-    u1, v1 = np.ceil(R.max(0)).astype(int) + block + 1
-    v0, v1, u1 = max(int(v0), 0), min(int(v1), H), min(int(u1), W)
-    c0 = max(int(u0) - d_lo - n_d, 0)
-    if v1 - v0 < block + 2 or u1 - c0 < n_d + d_lo + block:
+    found = _blob_disparities(view, mask, d_range, block)
+    if found is None:
         return float("nan")
-    sgbm = cv2.StereoSGBM_create(minDisparity=d_lo, numDisparities=n_d, blockSize=block,
-                                 P1=8 * 3 * block * block, P2=32 * 3 * block * block, uniquenessRatio=10,
-                                 disp12MaxDiff=1)
-    D = sgbm.compute(np.ascontiguousarray(view.left[v0:v1, c0:u1]),
-                     np.ascontiguousarray(view.right[v0:v1, c0:u1])).astype(np.float32) / 16.0
-    ri = np.clip(np.round(R[:, 1]).astype(int) - v0, 0, v1 - v0 - 1)
-    ci = np.clip(np.round(R[:, 0]).astype(int) - c0, 0, u1 - c0 - 1)
-    d = D[ri, ci]
-    d = d[d >= d_lo]
+    d = found[2][found[2] >= found[3]]
     return float(np.median(d)) if len(d) >= min_matched else float("nan")
+
+
+def hand_in_front(view: los.StereoView, hand: skin.Hand, eye3: tuple[NDArray[np.float64], ...],
+                  face_w: int, behind_eye_m: float = 0.15, body_front_m: float = 0.08,
+                  body_half_width_m: float = 0.25, min_body_share: float = 0.1,
+                  min_keep_share: float = 0.25) -> skin.Hand | None:
+    """The hand blob without what stereo puts at the body or behind it (clothes, neck, wall).
+
+    A skin-coloured stripe of the clothes, the neck or a wall merges with the hand in colour;
+    in depth the hand is held in front of the body. The blob's pixels are matched in stereo
+    (:func:`_blob_disparities`, from half to 2.2 times the eye's disparity); a matched pixel is
+    the body's when it is no nearer the cameras than the eye less ``body_front_m`` and within
+    ``body_half_width_m`` of the eye sideways (the neck and the torso), or behind the eye by
+    more than ``behind_eye_m`` (the background). When such pixels hold at least
+    ``min_body_share`` of the blob, the hand is the connected part of the rest (opened by 3x3)
+    with the most pixels in front of the body, kept when it holds at least ``min_keep_share``
+    of the blob and 10 % of the squared face width.
+
+    Parameters
+    ----------
+    view : StereoView
+    hand : Hand (raw left image)
+    eye3 : the result of :func:`eye_3d`
+    face_w : int
+        Face width, pixels.
+    behind_eye_m, body_front_m, body_half_width_m : float
+        Metres (see above).
+    min_body_share, min_keep_share : float
+        Shares of the blob's pixels.
+
+    Returns
+    -------
+    Hand (the trimmed blob) or None when nothing is trimmed.
+    """
+    el, er, E = eye3[0], eye3[2], eye3[3]
+    d_eye = float(el[0] - er[0])
+    if hand.area_px < 20 or not d_eye > 0:
+        return None
+    found = _blob_disparities(view, hand.mask, (0.5 * d_eye, 2.2 * d_eye))
+    if found is None:
+        return None
+    raw, R, d, d_lo = found
+    ok = d >= d_lo
+    if ok.sum() < 20:
+        return None
+    P = view.point(R[ok], d[ok])
+    body = (P[:, 2] > E[2] + behind_eye_m) | ((P[:, 2] > E[2] - body_front_m)
+                                               & (np.abs(P[:, 0] - E[0]) < body_half_width_m))
+    if body.sum() < min_body_share * len(raw):
+        return None
+    H, W = hand.mask.shape
+    cut = hand.mask.copy()
+    front = np.zeros((H, W), bool)
+    bi = raw[ok][body].astype(int)
+    cut[bi[:, 1], bi[:, 0]] = False
+    fi = raw[ok][~body].astype(int)
+    front[fi[:, 1], fi[:, 0]] = True
+    cut = cv2.morphologyEx(cut.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(cut, connectivity=8)
+    if n < 2:
+        return None
+    votes = np.bincount(lab[front], minlength=n)
+    votes[0] = 0
+    k = int(np.argmax(votes))
+    area = int(stats[k, 4])
+    if votes[k] == 0 or area < min_keep_share * hand.area_px or area < 0.1 * face_w * face_w:
+        return None
+    m = lab == k
+    x, y, w, h = [int(v) for v in stats[k, :4]]
+    ys, xs = feat.mask_pixels(m)
+    return skin.Hand(m, np.array([xs.mean(), ys.mean()], float), area, hand.side, np.array([x, y, w, h], np.int64))
+
+
+def hand_in_stereo(view: los.StereoView, hand: skin.Hand, eye3: tuple[NDArray[np.float64], ...],
+                   behind_eye_m: float = 0.15, max_reach_m: float = 1.1) -> tuple[float, str]:
+    """Whether a skin blob can be the pointing hand, from where stereo puts it.
+
+    The hand is held in front of the body and within arm's reach of the eye; a skin-coloured
+    wall, floor or piece of furniture is behind the person or far to the side. The blob's
+    median disparity (:func:`blob_disparity`) is searched from half to 2.2 times the eye's
+    (as far as twice the eye's depth, as near as the cameras allow).
+
+    Parameters
+    ----------
+    view : StereoView
+    hand : Hand (raw left image)
+    eye3 : the result of :func:`eye_3d`
+    behind_eye_m : float
+        A blob this much farther from the cameras than the eye is behind the body, metres.
+    max_reach_m : float
+        A blob whose centre is farther than this from the eye is out of arm's reach, metres.
+
+    Returns
+    -------
+    (z, verdict) : the blob's median depth (metres, NaN when unmatched) and ``"ok"``,
+    ``"behind"`` (behind the body), ``"out-of-reach"`` or ``"unplaced"`` (no disparity in the
+    range: nothing in front of twice the eye's depth, or no texture to match).
+    """
+    el, er, E = eye3[0], eye3[2], eye3[3]
+    d_eye = float(el[0] - er[0])
+    d = blob_disparity(view, hand.mask, (0.5 * d_eye, 2.2 * d_eye))
+    if not (np.isfinite(d) and d > 0):
+        return float("nan"), "unplaced"
+    z = view.f * view.baseline / d
+    if z > float(E[2]) + behind_eye_m:
+        return z, "behind"
+    c = view.point(view.to_rect(np.asarray(hand.centroid, float)[None])[0], d)[0]
+    if float(np.linalg.norm(c - E)) > max_reach_m:
+        return z, "out-of-reach"
+    return z, "ok"

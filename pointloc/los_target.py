@@ -187,6 +187,16 @@ def _grow_dark_at(view: los.StereoView, cast: los.RayCast, hit: int, reach_m: fl
     return blob, _reaches_window_edge(view, uv_s, size_px, blob)
 
 
+def _touches(blob: los.Blob | None, mask: NDArray[np.bool_] | None) -> bool:
+    """Whether a blob's outline enters a mask (rectified left image; False without either)."""
+    if blob is None or mask is None or len(blob.contour) == 0:
+        return False
+    H, W = mask.shape
+    c = np.asarray(blob.contour).reshape(-1, 2)
+    c = c[(c[:, 0] >= 0) & (c[:, 0] < W) & (c[:, 1] >= 0) & (c[:, 1] < H)]
+    return bool(len(c) and mask[c[:, 1], c[:, 0]].any())
+
+
 def first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[np.float64], E: NDArray[np.float64],
                      T: NDArray[np.float64], hand_mask: NDArray[np.bool_] | None,
                      object_size_m: tuple[float, float] | None = None,
@@ -262,9 +272,10 @@ def first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[n
         return not b_cut and lo >= object_size_m[0] and hi <= object_size_m[1]
 
     if object_size_m is not None and hand_hit_m > 0:
-        # the hand's own edge, just beyond the fingertip: the next hit is the first
-        while (len(cast.hits) > 1 and float(cast.s[cast.hit]) < hand_hit_m
-               and not plausible(blob, cut, cast.hit)):
+        # the hand's own edge, just beyond the fingertip, or the arm the hand is on (a blob not
+        # of an object's size touching the hand): the next hit is the first
+        while len(cast.hits) > 1 and ((float(cast.s[cast.hit]) < hand_hit_m and not plausible(blob, cut, cast.hit))
+                                      or _touches(blob, hand_rect)):
             cast.hits = cast.hits[1:]
             cast.hit = cast.hits[0]
             blob, cut = _grow_at(view, cast, cast.hit)

@@ -165,16 +165,23 @@ class LocateConfig:
         Odd window side for matching the eye along its row, pixels (larger windows take in the
         nose and cheeks and bias the disparity).
     reach_m : (float, float)
-        Plausible eye-to-fingertip distances, metres.
+        Plausible eye-to-fingertip distances, metres; a hand blob whose centre stereo puts
+        farther from the eye than the upper bound is not the hand (out of arm's reach).
     hand_behind_eye_m : float
         A hand blob whose median stereo depth is this much farther from the cameras than the
         eye is a skin-coloured background (a wall, the floor, furniture): the next skin blob is
         tried, metres.
+    hand_trim : bool
+        Cut from the hand blob what stereo puts at the body or behind it (skin-coloured
+        clothes, the neck, a wall merged with the hand: :func:`pointloc.hands.hand_in_front`).
     hand_attempts : int
         Skin blobs tried as the hand (none in front of the body: no hand).
     tip_behind_hand_m : float
         A right-image fingertip match putting the tip more than this farther from the cameras
         than the hand blob's median depth is a mismatch and is passed over, metres.
+    tip_before_hand_m : float
+        The same for a match putting the tip more than this nearer the cameras than the hand
+        blob's median depth (a forearm and hand reach no farther forward), metres.
     stereo_tip_m : float
         A blob without a clear finger end whose farthest point from the eye (in depth) is this
         much farther than the 2D tip has its tip taken from depth, metres (0: never).
@@ -221,7 +228,9 @@ class LocateConfig:
     reach_m: tuple[float, float] = (0.35, 1.1)
     hand_behind_eye_m: float = 0.15
     hand_attempts: int = 3
+    hand_trim: bool = True
     tip_behind_hand_m: float = 0.1
+    tip_before_hand_m: float = 0.35
     stereo_tip_m: float = 0.06
     same_finger_m: float = 0.1
     hull_offset_px: float = 2.0
@@ -241,7 +250,7 @@ class LocateConfig:
         for name, ok in choices.items():
             if getattr(self, name) not in ok:
                 raise InputError(f"LocateConfig.{name} must be one of {ok}, got {getattr(self, name)!r}")
-        nonneg = ("hand_behind_eye_m", "tip_behind_hand_m", "stereo_tip_m", "same_finger_m", "hull_offset_px",
+        nonneg = ("hand_behind_eye_m", "tip_behind_hand_m", "tip_before_hand_m", "stereo_tip_m", "same_finger_m", "hull_offset_px",
                   "hull_keep_unsaturated_m", "hand_hit_m", "object_behind_m", "stereo_center_max_m")
         for name in nonneg:
             v = getattr(self, name)
@@ -300,28 +309,39 @@ def _config(config: LocateConfig | None, overrides: dict[str, Any]) -> LocateCon
     return cfg
 
 
-def _hand_depth(view: los.StereoView, hand: skin.Hand, eye3: tuple[NDArray[np.float64], ...]) -> float:
-    """The hand blob's median depth (metres, NaN when unmatched): its median disparity
-    (:func:`pointloc.hands.blob_disparity`) searched from half to 2.2 times the eye's, so as far
-    as twice the eye's depth."""
-    d_eye = float(eye3[0][0] - eye3[2][0])
-    d = hands.blob_disparity(view, hand.mask, (0.5 * d_eye, 2.2 * d_eye))
-    return view.f * view.baseline / d if np.isfinite(d) and d > 0 else float("nan")
+def _tip_3d(view: los.StereoView, ft2: tuple[Any, ...], eye3: tuple[NDArray[np.float64], ...], z_hand: float,
+            fe: feat.FaceEyes, cfg: LocateConfig, d_range: tuple[float, float], clock: _Clock,
+            res: LocateResult) -> tuple[Any, ...] | None:
+    """The fingertip in 3D of the hand taken (``ft2``, :func:`pointloc.hands.fingertip_3d`)."""
+    hand, tip, model, _ = ft2
+    res.stages["hand"], res.stages["eye_3d"], res.fingertip = ft2, eye3, tip
+    f3 = hands.fingertip_3d(view, hand, tip, model, fe.face, eye3, d_range, cfg.fingertip_method, cfg.reach_m,
+                            cfg.stereo_tip_m, cfg.same_finger_m, cfg.hull_offset_px, cfg.hull_keep_unsaturated_m,
+                            cfg.los_method == "3d", cfg.exclude_hand,
+                            z_hand + cfg.tip_behind_hand_m if np.isfinite(z_hand) else None,
+                            z_hand - cfg.tip_before_hand_m if np.isfinite(z_hand) else None)
+    clock.tick("fingertip_3d")
+    if f3 is None:
+        res.status = "no-hand"
+        return None
+    return view, hand, eye3, f3
 
 
 def _hand_stages(lf: NDArray[np.uint8], view_of: Callable[[], los.StereoView], fe: feat.FaceEyes, cfg: LocateConfig,
                  clock: _Clock, res: LocateResult) -> tuple[Any, ...] | None:
-    """The hand in the left image, the eye in 3D, then the fingertip in 3D; the next skin blob
-    when the hand's stereo depth (:func:`_hand_depth`) lies behind the body. Returns ``(view, hand, eye3,
+    """The hand in the left image, the eye in 3D, then the fingertip in 3D. A skin blob that
+    stereo puts behind the body or beyond arm's reach of the eye is not the hand
+    (:func:`pointloc.hands.hand_in_stereo`): the next one is tried; one that stereo cannot place
+    is taken only when no blob is placed in front of the body. Returns ``(view, hand, eye3,
     fingertip3d)`` or None (``res.status`` set)."""
     exclude = None
+    unplaced = None
     for attempt in range(max(1, cfg.hand_attempts)):
         ft2 = fing.detect_hand_and_fingertip(lf, fe.face, fe.eye, skin=cfg.skin,
                                              fingertip_method=cfg.fingertip_method, exclude=exclude)
         clock.tick("hand")
         if ft2 is None:
-            res.status = "no-hand"
-            return None
+            break
         hand, tip, model, mask = ft2
         res.stages["hand"] = ft2
         res.fingertip = tip
@@ -335,24 +355,31 @@ def _hand_stages(lf: NDArray[np.uint8], view_of: Callable[[], los.StereoView], f
             res.status = "no-eye"
             return None
         res.stages["eye_3d"] = eye3
-        # a hand behind the body is a skin-coloured wall, floor or piece of furniture
-        z_hand = _hand_depth(view, hand, eye3)
+        # a skin-coloured wall, floor or piece of furniture: behind the body, or out of reach
+        z_hand, verdict = hands.hand_in_stereo(view, hand, eye3, cfg.hand_behind_eye_m, cfg.reach_m[1])
         clock.tick("eye_3d")
-        if np.isfinite(z_hand) and z_hand > float(eye3[3][2]) + cfg.hand_behind_eye_m:
+        if verdict != "ok":
+            if verdict == "unplaced" and unplaced is None:
+                unplaced = (ft2, eye3, z_hand, d_range)
             # the blob (and its surroundings) excluded: the next one
             k = max(9, int(fe.face[2]) // 2) | 1
             grown = cv2.dilate(hand.mask.astype(np.uint8), np.ones((k, k), np.uint8)).astype(bool)
             exclude = grown if exclude is None else exclude | grown
             continue
-        f3 = hands.fingertip_3d(view, hand, tip, model, fe.face, eye3, d_range, cfg.fingertip_method, cfg.reach_m,
-                                cfg.stereo_tip_m, cfg.same_finger_m, cfg.hull_offset_px, cfg.hull_keep_unsaturated_m,
-                                cfg.los_method == "3d", cfg.exclude_hand,
-                                z_hand + cfg.tip_behind_hand_m if np.isfinite(z_hand) else None)
-        clock.tick("fingertip_3d")
-        if f3 is None:
-            res.status = "no-hand"
-            return None
-        return view, hand, eye3, f3
+        trimmed = hands.hand_in_front(view, hand, eye3, int(fe.face[2]), cfg.hand_behind_eye_m) if cfg.hand_trim else None
+        if trimmed is not None:
+            # the clothes, neck or wall merged with the hand cut off in depth: its tip again
+            tip = fing.find_fingertip(trimmed, fe.eye, cfg.fingertip_method, fe.face, lf)
+            ft2 = (trimmed, tip, model, mask)
+            eye3 = hands.eye_3d(view, fe.eye, tip, cfg.window, d_range)
+            if eye3 is None:
+                res.status = "no-eye"
+                return None
+            z_hand = hands.hand_in_stereo(view, trimmed, eye3, cfg.hand_behind_eye_m, cfg.reach_m[1])[0]
+        clock.tick("hand")
+        return _tip_3d(view, ft2, eye3, z_hand, fe, cfg, d_range, clock, res)
+    if unplaced is not None:
+        return _tip_3d(view_of(), unplaced[0], unplaced[1], unplaced[2], fe, cfg, unplaced[3], clock, res)
     res.status = "no-hand"
     return None
 
