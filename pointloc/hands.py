@@ -532,6 +532,7 @@ def fingertip_3d(
     reach_m: tuple[float, float] = (0.35, 1.1), stereo_tip_m: float = 0.06, same_finger_m: float = 0.1,
     hull_offset_px: float = 2.0, hull_keep_unsaturated_m: float = 0.15, use_hull: bool = True,
     exclude_hand: bool = True, max_tip_z_m: float | None = None, min_tip_z_m: float | None = None,
+    depth_over_hull_m: float = 0.05,
 ) -> Fingertip3D | None:
     """Stage: the fingertip in the rectified right image and in 3D.
 
@@ -553,6 +554,9 @@ def fingertip_3d(
     max_tip_z_m : float, optional
         A right-image candidate putting the tip farther from the cameras than this is passed
         over (a mismatch behind the hand), metres.
+    depth_over_hull_m : float
+        The tip in depth stands against the tip through the object (:func:`fingertip_by_hull`)
+        when it is farther from the eye by more than this, metres.
     min_tip_z_m : float, optional
         The same for a candidate nearer the cameras than this (a mismatch in front of the
         hand, farther than a forearm reaches), metres.
@@ -587,6 +591,11 @@ def fingertip_3d(
     if axis and use_hull and hull_offset_px > 0 and taper < 0.5:
         hull = _hull_tip(view, hand, model, face, E, el, tip, tl, tr, d_range, guess_d, reach_m, hull_offset_px,
                          hull_keep_unsaturated_m, exclude_hand)
+        if (hull is not None and hull[1] and by_depth is not None
+                and float(np.linalg.norm(by_depth[1] - E)) - float(np.linalg.norm(hull[0][2] - E)) > depth_over_hull_m):
+            # the depth tip reaches farther from the eye than the hull's: SGBM falls short of a
+            # fingertip's reach, never beyond it, so the hull's tip is not the finger's end
+            hull = None
         if hull is not None and hull[1]:
             tl = hull[0][1]
             return Fingertip3D(view, hull[0][0], tl, np.array([tl[0] - view.f * view.baseline / hull[0][2][2], tl[1]]),
