@@ -302,10 +302,21 @@ def _cone_roi(view: los.StereoView, eye_rect: NDArray[np.float64], hand_rect: ND
     return int(x0), int(y0), int(x1 - x0), int(y1 - y0)
 
 
+def _whole_object(view: los.StereoView, o: los.Object3D, size_m: tuple[float, float]) -> bool:
+    """Whether a located object is of an object's size (its box sides at its depth, metres)
+    and lies wholly inside the rectified left image (not cut by its border)."""
+    x, y, w, h = [int(v) for v in o.blob.box]
+    H, W = view.gray_left.shape
+    if x <= 1 or y <= 1 or x + w >= W - 1 or y + h >= H - 1:
+        return False
+    k = max(float(o.center[2]), 0.05) / view.f
+    return size_m[0] <= min(w, h) * k and max(w, h) * k <= size_m[1]
+
+
 def fingertip_by_hull(
     view: los.StereoView, hand: skin.Hand, model: Any, face_box: ArrayLike, E: NDArray[np.float64],
     tip_rect: NDArray[np.float64], d_range: tuple[float, float], guess_d: float | None,
-    reach_m: tuple[float, float] = (0.35, 1.1),
+    reach_m: tuple[float, float] = (0.35, 1.1), object_size_m: tuple[float, float] = (0.03, 0.25),
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], Callable[[ArrayLike], float],
            los.Object3D] | None:
     """The fingertip of a hand without a clear finger end, from the object pointed through it.
@@ -333,6 +344,9 @@ def fingertip_by_hull(
         A disparity near the hand's.
     reach_m : (float, float)
         Eye-to-fingertip distances searched, metres.
+    object_size_m : (float, float)
+        Smallest and largest box side of an object, metres: a blob of another size, or one cut
+        by the image's border (a strip of the table's or the floor's edge), is not a candidate.
 
     Returns
     -------
@@ -356,7 +370,7 @@ def fingertip_by_hull(
     # objects in front of the person (no farther from the cameras than the eye, by 0.3 m): the
     # clothes and the room behind are not pointed at through the hand
     found = los.objects_3d(view, exclude=person, roi=roi, disparity_range=d_range, scale=2, classify=False)
-    objs = [o for o in found if o.center[2] <= E[2] + 0.3]
+    objs = [o for o in found if o.center[2] <= E[2] + 0.3 and _whole_object(view, o, object_size_m)]
     hits = los.pointed_through_hand(view, E, objs, hl, hr, reach_m=reach_m)
     if not hits:
         return None
