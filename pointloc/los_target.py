@@ -396,8 +396,9 @@ def target_centre(
     centroid's pixel. Along a line of sight nearly parallel to the centroid's viewing ray
     (cosine above ``stereo_center_cos``) the ray fixes the depth badly, and the blob's own
     stereo centre (:func:`blob_center_stereo`) is taken when the two agree within
-    ``stereo_center_max_m``. The hull's object keeps its triangulated centre; a hit centre
-    (``hit_centre``) stands for itself.
+    ``stereo_center_max_m``. The object found on the 2D line (``method="2d"``: the 3D ray met
+    nothing) takes its stereo centre whenever there is one. The hull's object keeps its
+    triangulated centre; a hit centre (``hit_centre``) stands for itself.
 
     Returns
     -------
@@ -416,6 +417,9 @@ def target_centre(
         return C, "hit", C_ray, blob_center_stereo(view, blob, fB / C[2])
     C_blob = blob_center_stereo(view, blob, fB / C[2])
     cos_view = abs(float(direction @ C)) / float(np.linalg.norm(C))
-    if C_blob is not None and cos_view > stereo_center_cos and float(np.linalg.norm(C_blob - C)) < stereo_center_max_m:
+    if C_blob is not None and (method == "2d" or (cos_view > stereo_center_cos
+                                                  and float(np.linalg.norm(C_blob - C)) < stereo_center_max_m)):
+        # the 2D line's object: the ray met nothing in depth, so its point is no better than
+        # the fingertip's depth; the blob's own stereo centre is the object's
         return C_blob, "stereo", C_ray, C_blob
     return C, "ray", C_ray, C_blob
