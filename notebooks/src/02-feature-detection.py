@@ -179,6 +179,58 @@ for k in (7, 13):
 
 
 # %% [markdown]
+# ## Hands that are hands: where stereo puts the skin blob
+#
+# Colour alone takes skin-coloured clothes, necks and walls for the hand. With the second view,
+# `locate` places each skin blob in depth (`pointloc.hands.hand_in_stereo`): a blob behind the
+# body or out of arm's reach of the eye is not the hand, and one stereo cannot place in front of
+# twice the eye's depth is tried last. The hand blob's pixels that stereo puts at the body (no
+# nearer the cameras than the eye less 8 cm, within 25 cm of it sideways) or behind it are cut
+# off (`pointloc.hands.hand_in_front`) and the fingertip is found again. A fingertip match more
+# than 35 cm in front of the hand is a mismatch (`tip_before_hand_m`). Fresh trial 52020 (not
+# in the bundled data): the first skin blob is a patch of the wall far to the side (no disparity),
+# the hand merges with a skin-coloured stripe of the shirt and the neck.
+
+# %%
+from pointloc.studio import generate
+from pointloc.studio.build import RIG_SEED
+from pointloc.pipeline import evaluate_locate
+import tempfile
+from pathlib import Path
+g = generate("pointing", 52020, rig_seed=RIG_SEED)  # written and read back as JPEG 92, like the data
+s = datasets.read_stereo_sample(datasets.write_stereo_sample(Path(tempfile.mkdtemp()) / "52020", g.left, g.right, g.rig,
+                                                            g.truth, image_format="jpg", jpeg_quality=92))
+r0 = locate(s.left, s.right, s.rig, hand_trim=False)
+r1 = locate(s.left, s.right, s.rig)
+for name, r in (("colour only (hand_trim=False)", r0), ("cut off in depth (default)", r1)):
+    e = evaluate_locate(r, s.truth)
+    print(f"{name:30s} hand blob {r.stages['hand'][0].area_px:5d} px, fingertip {e['fingertip_err_px']:5.1f} px off, "
+          f"target {r.target['label'] if r.target else None}, {100 * e['error_m']:.0f} cm off, right: {e['correct']}")
+fig, axs = plt.subplots(1, 2, figsize=(11, 4.5))
+tu, tv = s.truth["fingertip_px"]
+for ax, (name, r) in zip(axs, (("colour only", r0), ("cut off in depth", r1))):
+    im = s.left.astype(float) / 255
+    m = r.stages["hand"][0].mask
+    im[m] = 0.5 * im[m] + 0.5 * np.array([1.0, 0.0, 1.0])
+    ax.imshow(im)
+    ax.plot(tu, tv, "wx", ms=10, mew=2, label="true fingertip")
+    ax.plot(*r.fingertip, "c+", ms=12, mew=2, label="fingertip found")
+    ax.set_xlim(tu - 80, tu + 80); ax.set_ylim(tv + 60, tv - 100)
+    ax.set_xlabel("u (px)"); ax.set_ylabel("v (px)"); ax.set_title(f"52020: {name} (hand blob magenta)")
+axs[1].legend(loc="lower left", fontsize=8)
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# Fresh trials (the bundled rig, JPEG 92, as `pointloc data build pointing` writes them), right
+# target = the true object AND within 10 cm (`evaluate_locate`); before -> after these steps:
+# seeds 52000-52039 (looked at while building them) 29 -> 31 / 40; seeds 47000-47039 and
+# 48000-48039 (the previous round's) 30 -> 33 / 40 and 35 -> 35 / 40; seeds 53000-53039 (held
+# out, run once at the end) 29 -> 28 / 40. `pointing-30` stays at 29 / 30. The bar (90 % of fresh
+# trials) is not met: most misses are fingers pointing at the cameras whose tip lies inside the
+# silhouette and which stereo on textureless skin places 5-30 cm off (chapter text).
+
+# %% [markdown]
 # ## The table of 30 trials (`pointing-30`)
 #
 # Criteria: the face is found when its box has IoU >= 0.5 with the true face box; the eye and the
