@@ -622,13 +622,30 @@ def fingertip_3d(
     return Fingertip3D(view, tip, tl, tr, hull_object)
 
 
+_BLOB_CACHE: list[Any] = []
+
+
 def _blob_disparities(view: los.StereoView, mask: NDArray[np.bool_], d_range: tuple[float, float],
                       block: int = 5) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float32], float] | None:
     """Disparities of a raw left-image blob's pixels: the rectified pair matched by semi-global
     block matching (``cv2.StereoSGBM``, uniqueness 10 %, left-right check 1 px) in the blob's
     box only, over the whole disparity range ``d_range`` (pixels). Returns ``(raw (N, 2),
     rectified (N, 2), disparities (N,), smallest valid disparity)`` (a pixel is matched when its
-    disparity is at least the last), or None when the box is too small for the range."""
+    disparity is at least the last), or None when the box is too small for the range. The last
+    result is kept (the view and the mask compared by identity: :func:`hand_in_stereo` and
+    :func:`hand_in_front` match the same blob)."""
+    key = (tuple(float(x) for x in d_range), int(block))
+    for v, m, k, val in _BLOB_CACHE:
+        if v is view and m is mask and k == key:
+            return val
+    val = _match_blob(view, mask, d_range, block)
+    _BLOB_CACHE[:] = [(view, mask, key, val)]
+    return val
+
+
+def _match_blob(view: los.StereoView, mask: NDArray[np.bool_], d_range: tuple[float, float],
+                block: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float32], float] | None:
+    """:func:`_blob_disparities` without the cache."""
     ys, xs = feat.mask_pixels(mask)
     raw = np.column_stack([xs, ys]).astype(np.float64)
     R = view.to_rect(raw)
@@ -683,7 +700,7 @@ def blob_disparity(view: los.StereoView, mask: NDArray[np.bool_], d_range: tuple
 def hand_in_front(view: los.StereoView, hand: skin.Hand, eye3: tuple[NDArray[np.float64], ...],
                   face_w: int, behind_eye_m: float = 0.15, body_front_m: float = 0.08,
                   body_half_width_m: float = 0.25, min_body_share: float = 0.1,
-                  min_keep_share: float = 0.25) -> skin.Hand | None:
+                  min_keep_share: float = 0.25) -> tuple[skin.Hand, float] | None:
     """The hand blob without what stereo puts at the body or behind it (clothes, neck, wall).
 
     A skin-coloured stripe of the clothes, the neck or a wall merges with the hand in colour;
@@ -710,7 +727,8 @@ def hand_in_front(view: los.StereoView, hand: skin.Hand, eye3: tuple[NDArray[np.
 
     Returns
     -------
-    Hand (the trimmed blob) or None when nothing is trimmed.
+    (the trimmed blob, its depth in metres at its matched pixels' median disparity, NaN with
+    fewer than 20) or None when nothing is trimmed.
     """
     el, er, E = eye3[0], eye3[2], eye3[3]
     d_eye = float(el[0] - er[0])
@@ -748,7 +766,10 @@ def hand_in_front(view: los.StereoView, hand: skin.Hand, eye3: tuple[NDArray[np.
     m = lab == k
     x, y, w, h = [int(v) for v in stats[k, :4]]
     ys, xs = feat.mask_pixels(m)
-    return skin.Hand(m, np.array([xs.mean(), ys.mean()], float), area, hand.side, np.array([x, y, w, h], np.int64))
+    rk = raw[ok].astype(int)
+    d_kept = d[ok][m[rk[:, 1], rk[:, 0]]]
+    z = view.f * view.baseline / float(np.median(d_kept)) if len(d_kept) >= 20 else float("nan")
+    return skin.Hand(m, np.array([xs.mean(), ys.mean()], float), area, hand.side, np.array([x, y, w, h], np.int64)), z
 
 
 def hand_in_stereo(view: los.StereoView, hand: skin.Hand, eye3: tuple[NDArray[np.float64], ...],

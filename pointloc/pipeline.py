@@ -369,13 +369,12 @@ def _hand_stages(lf: NDArray[np.uint8], view_of: Callable[[], los.StereoView], f
         trimmed = hands.hand_in_front(view, hand, eye3, int(fe.face[2]), cfg.hand_behind_eye_m) if cfg.hand_trim else None
         if trimmed is not None:
             # the clothes, neck or wall merged with the hand cut off in depth: its tip again
-            tip = fing.find_fingertip(trimmed, fe.eye, cfg.fingertip_method, fe.face, lf)
-            ft2 = (trimmed, tip, model, mask)
+            tip = fing.find_fingertip(trimmed[0], fe.eye, cfg.fingertip_method, fe.face, lf)
+            ft2, z_hand = (trimmed[0], tip, model, mask), trimmed[1]
             eye3 = hands.eye_3d(view, fe.eye, tip, cfg.window, d_range)
             if eye3 is None:
                 res.status = "no-eye"
                 return None
-            z_hand = hands.hand_in_stereo(view, trimmed, eye3, cfg.hand_behind_eye_m, cfg.reach_m[1])[0]
         clock.tick("hand")
         return _tip_3d(view, ft2, eye3, z_hand, fe, cfg, d_range, clock, res)
     if unplaced is not None:
