@@ -187,6 +187,22 @@ def _grow_dark_at(view: los.StereoView, cast: los.RayCast, hit: int, reach_m: fl
     return blob, _reaches_window_edge(view, uv_s, size_px, blob)
 
 
+def _hand_rect(view: los.StereoView, hand_mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """The raw left hand mask's pixels in the rectified left image, dilated by 3 px (H, W)."""
+    H, W = view.gray_left.shape
+    ys, xs = feat.mask_pixels(hand_mask)
+    q = np.round(view.to_rect(np.column_stack([xs, ys]).astype(np.float64))).astype(int)
+    q = q[(q[:, 0] >= 0) & (q[:, 0] < W) & (q[:, 1] >= 0) & (q[:, 1] < H)]
+    hand_rect = np.zeros((H, W), bool)
+    if len(q):
+        x0, y0 = np.maximum(q.min(0) - 4, 0)
+        x1, y1 = np.minimum(q.max(0) + 5, [W, H])
+        crop = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        crop[q[:, 1] - y0, q[:, 0] - x0] = 1
+        hand_rect[y0:y1, x0:x1] = cv2.dilate(crop, np.ones((7, 7), np.uint8)) > 0
+    return hand_rect
+
+
 def _touches(blob: los.Blob | None, mask: NDArray[np.bool_] | None) -> bool:
     """Whether a blob's outline enters a mask (rectified left image; False without either)."""
     if blob is None or mask is None or len(blob.contour) == 0:
@@ -247,19 +263,7 @@ def first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[n
     -------
     Blob (rectified left image) or None.
     """
-    hand_rect = None
-    if hand_mask is not None:
-        H, W = view.gray_left.shape
-        ys, xs = feat.mask_pixels(hand_mask)
-        q = np.round(view.to_rect(np.column_stack([xs, ys]).astype(np.float64))).astype(int)
-        q = q[(q[:, 0] >= 0) & (q[:, 0] < W) & (q[:, 1] >= 0) & (q[:, 1] < H)]
-        hand_rect = np.zeros((H, W), bool)
-        if len(q):
-            x0, y0 = np.maximum(q.min(0) - 4, 0)
-            x1, y1 = np.minimum(q.max(0) + 5, [W, H])
-            crop = np.zeros((y1 - y0, x1 - x0), np.uint8)
-            crop[q[:, 1] - y0, q[:, 0] - x0] = 1
-            hand_rect[y0:y1, x0:x1] = cv2.dilate(crop, np.ones((7, 7), np.uint8)) > 0
+    hand_rect = None if hand_mask is None else _hand_rect(view, hand_mask)
     cast = los.cast_ray(view, el, tl, E, T, exclude=hand_rect)
     if cast.hit < 0:
         return None
