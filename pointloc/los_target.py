@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import features as feat
-from . import los
+from . import los, skin
 
 __all__ = ["match_row", "first_object_3d", "first_object", "target_centre", "ray_point_at_pixel", "blob_center_stereo"]
 
@@ -190,6 +190,32 @@ def _grow_dark_at(view: los.StereoView, cast: los.RayCast, hit: int, reach_m: fl
     return blob, _reaches_window_edge(view, uv_s, size_px, blob)
 
 
+def _hand_rect(view: los.StereoView, hand_mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """The raw left hand mask's pixels in the rectified left image, dilated by 3 px (H, W)."""
+    H, W = view.gray_left.shape
+    ys, xs = feat.mask_pixels(hand_mask)
+    q = np.round(view.to_rect(np.column_stack([xs, ys]).astype(np.float64))).astype(int)
+    q = q[(q[:, 0] >= 0) & (q[:, 0] < W) & (q[:, 1] >= 0) & (q[:, 1] < H)]
+    hand_rect = np.zeros((H, W), bool)
+    if len(q):
+        x0, y0 = np.maximum(q.min(0) - 4, 0)
+        x1, y1 = np.minimum(q.max(0) + 5, [W, H])
+        crop = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        crop[q[:, 1] - y0, q[:, 0] - x0] = 1
+        hand_rect[y0:y1, x0:x1] = cv2.dilate(crop, np.ones((7, 7), np.uint8)) > 0
+    return hand_rect
+
+
+def _touches(blob: los.Blob | None, mask: NDArray[np.bool_] | None) -> bool:
+    """Whether a blob's outline enters a mask (rectified left image; False without either)."""
+    if blob is None or mask is None or len(blob.contour) == 0:
+        return False
+    H, W = mask.shape
+    c = np.asarray(blob.contour).reshape(-1, 2)
+    c = c[(c[:, 0] >= 0) & (c[:, 0] < W) & (c[:, 1] >= 0) & (c[:, 1] < H)]
+    return bool(len(c) and mask[c[:, 1], c[:, 0]].any())
+
+
 def first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[np.float64], E: NDArray[np.float64],
                      T: NDArray[np.float64], hand_mask: NDArray[np.bool_] | None,
                      object_size_m: tuple[float, float] | None = None,
@@ -240,19 +266,7 @@ def first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[n
     -------
     Blob (rectified left image) or None.
     """
-    hand_rect = None
-    if hand_mask is not None:
-        H, W = view.gray_left.shape
-        ys, xs = feat.mask_pixels(hand_mask)
-        q = np.round(view.to_rect(np.column_stack([xs, ys]).astype(np.float64))).astype(int)
-        q = q[(q[:, 0] >= 0) & (q[:, 0] < W) & (q[:, 1] >= 0) & (q[:, 1] < H)]
-        hand_rect = np.zeros((H, W), bool)
-        if len(q):
-            x0, y0 = np.maximum(q.min(0) - 4, 0)
-            x1, y1 = np.minimum(q.max(0) + 5, [W, H])
-            crop = np.zeros((y1 - y0, x1 - x0), np.uint8)
-            crop[q[:, 1] - y0, q[:, 0] - x0] = 1
-            hand_rect[y0:y1, x0:x1] = cv2.dilate(crop, np.ones((7, 7), np.uint8)) > 0
+    hand_rect = None if hand_mask is None else _hand_rect(view, hand_mask)
     cast = los.cast_ray(view, el, tl, E, T, exclude=hand_rect)
     if cast.hit < 0:
         return None
@@ -265,9 +279,10 @@ def first_object_3d(view: los.StereoView, el: NDArray[np.float64], tl: NDArray[n
         return not b_cut and lo >= object_size_m[0] and hi <= object_size_m[1]
 
     if object_size_m is not None and hand_hit_m > 0:
-        # the hand's own edge, just beyond the fingertip: the next hit is the first
-        while (len(cast.hits) > 1 and float(cast.s[cast.hit]) < hand_hit_m
-               and not plausible(blob, cut, cast.hit)):
+        # the hand's own edge, just beyond the fingertip, or the arm the hand is on (a blob not
+        # of an object's size touching the hand): the next hit is the first
+        while len(cast.hits) > 1 and ((float(cast.s[cast.hit]) < hand_hit_m and not plausible(blob, cut, cast.hit))
+                                      or _touches(blob, hand_rect)):
             cast.hits = cast.hits[1:]
             cast.hit = cast.hits[0]
             blob, cut = _grow_at(view, cast, cast.hit)
@@ -368,7 +383,7 @@ def first_object(
         used = "2d"
         H, W = view.gray_left.shape
         f = np.asarray(face).reshape(4)
-        person = feat.person_mask((H, W), np.round(np.r_[view.to_rect(f[:2][None].astype(float))[0], f[2:]]).astype(int))
+        person = skin.person_mask((H, W), np.round(np.r_[view.to_rect(f[:2][None].astype(float))[0], f[2:]]).astype(int))
         ray2 = los.line_of_sight_2d(el, tl)
         labels, blobs = los.segment_objects(view.left, exclude=person, roi=los.ray_roi(ray2, W, H))
         blob, _ = los.first_object_on_ray(labels, blobs, ray2)
@@ -388,8 +403,9 @@ def target_centre(
     centroid's pixel. Along a line of sight nearly parallel to the centroid's viewing ray
     (cosine above ``stereo_center_cos``) the ray fixes the depth badly, and the blob's own
     stereo centre (:func:`blob_center_stereo`) is taken when the two agree within
-    ``stereo_center_max_m``. The hull's object keeps its triangulated centre; a hit centre
-    (``hit_centre``) stands for itself.
+    ``stereo_center_max_m``. The object found on the 2D line (``method="2d"``: the 3D ray met
+    nothing) takes its stereo centre whenever there is one. The hull's object keeps its
+    triangulated centre; a hit centre (``hit_centre``) stands for itself.
 
     Returns
     -------
@@ -408,6 +424,9 @@ def target_centre(
         return C, "hit", C_ray, blob_center_stereo(view, blob, fB / C[2])
     C_blob = blob_center_stereo(view, blob, fB / C[2])
     cos_view = abs(float(direction @ C)) / float(np.linalg.norm(C))
-    if C_blob is not None and cos_view > stereo_center_cos and float(np.linalg.norm(C_blob - C)) < stereo_center_max_m:
+    if C_blob is not None and (method == "2d" or (cos_view > stereo_center_cos
+                                                  and float(np.linalg.norm(C_blob - C)) < stereo_center_max_m)):
+        # the 2D line's object: the ray met nothing in depth, so its point is no better than
+        # the fingertip's depth; the blob's own stereo centre is the object's
         return C_blob, "stereo", C_ray, C_blob
     return C, "ray", C_ray, C_blob

@@ -20,7 +20,7 @@ from pointloc.viz import setup_notebook; setup_notebook()
 import numpy as np
 import matplotlib.pyplot as plt
 import cv2
-from pointloc import datasets, features as F
+from pointloc import datasets, features as F, fingertip as FT, skin as SK
 from pointloc.pipeline import feature_table
 from pointloc.viz.pointing import show_features
 cv2.setNumThreads(1)
@@ -72,10 +72,10 @@ plt.show()
 trials = datasets.load("pointing-30")
 s = trials[1]
 fe = F.detect_face_and_eye(s.left)
-model = F.fit_skin_model(s.left, fe.face)
-masks = {"report narrow": F.skin_mask_report(s.left, "narrow"),
-         "report wide": F.skin_mask_report(s.left, "wide"),
-         "adaptive": F.skin_mask_adaptive(s.left, model)}
+model = SK.fit_skin_model(s.left, fe.face)
+masks = {"report narrow": SK.skin_mask_report(s.left, "narrow"),
+         "report wide": SK.skin_mask_report(s.left, "wide"),
+         "adaptive": SK.skin_mask_adaptive(s.left, model)}
 x, y, w, h = fe.face
 for name, m in masks.items():
     print(f"{name:14s} face pixels skin: {m[y:y+h, x:x+w].mean():.2f}   whole image skin: {m.mean():.3f}")
@@ -91,7 +91,7 @@ for ax, (name, m) in zip(axs, masks.items()):
 
 # %%
 m = np.zeros((120, 160), bool); m[40:70, 60:90] = True; m[0:40, 120:160] = True; m[100:102, 10:12] = True
-kept = F.boundary_check(m, min_area_px=20)
+kept = SK.boundary_check(m, min_area_px=20)
 print("blobs before:", cv2.connectedComponents(m.astype(np.uint8))[0] - 1,
       " after:", cv2.connectedComponents(kept.astype(np.uint8))[0] - 1)
 
@@ -114,7 +114,7 @@ print(" angle  boundary(px)  axis(px)")
 for ang in (0, 30, 60, 75, 120, 180, -45):
     mask, tip, eye = drawn_hand(ang)
     side = "right" if np.cos(np.radians(ang)) > 0.3 else ("left" if np.cos(np.radians(ang)) < -0.3 else "straight")
-    eb = np.hypot(*(F.fingertip_boundary(mask, side) - tip)); ea = np.hypot(*(F.fingertip_axis(mask, origin=eye) - tip))
+    eb = np.hypot(*(FT.fingertip_boundary(mask, side) - tip)); ea = np.hypot(*(FT.fingertip_axis(mask, origin=eye) - tip))
     print(f"{ang:6d}  {eb:12.1f}  {ea:8.1f}")
 
 # %% [markdown]
@@ -141,13 +141,13 @@ fig, axs = plt.subplots(1, 2, figsize=(10, 4.5))
 for ax, k in zip(axs, (14, 8)):
     s = trials[k]
     fe = F.detect_face_and_eye(s.left)
-    hand, tip2d, _, _ = F.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
+    hand, tip2d, _, _ = FT.detect_hand_and_fingertip(s.left, fe.face, fe.eye)
     res = locate(s.left, s.right, s.rig)
     view = los.stereo_view(s.rig, s.left, s.right)
     E = view.R1 @ res.eye_m
     uv, T, reach, reach_at, _ = fingertip_by_depth(view, hand.mask, E, view.f * view.baseline / E[2])
     true_reach = np.linalg.norm(np.subtract(s.truth["fingertip_m"], s.truth["eye_m"]))
-    print(f"{s.name}: end taper {F.end_taper(hand.mask):.2f}; 2D tip {np.hypot(*(tip2d - s.truth['fingertip_px'])):.1f} px off, "
+    print(f"{s.name}: end taper {FT.end_taper(hand.mask):.2f}; 2D tip {np.hypot(*(tip2d - s.truth['fingertip_px'])):.1f} px off, "
           f"depth tip {np.hypot(*(uv - s.truth['fingertip_px'])):.1f} px off; reach of the 2D tip {reach_at(tip2d):.2f} m, "
           f"of the depth tip {reach:.2f} m (true {true_reach:.2f} m)")
     show_fingertip_depth(s.left, hand.mask, {"2D tip (outline)": tip2d, "depth tip": uv}, s.truth["fingertip_px"], ax=ax,
@@ -179,6 +179,58 @@ for k in (7, 13):
 
 
 # %% [markdown]
+# ## Hands that are hands: where stereo puts the skin blob
+#
+# Colour alone takes skin-coloured clothes, necks and walls for the hand. With the second view,
+# `locate` places each skin blob in depth (`pointloc.hands.hand_in_stereo`): a blob behind the
+# body or out of arm's reach of the eye is not the hand, and one stereo cannot place in front of
+# twice the eye's depth is tried last. The hand blob's pixels that stereo puts at the body (no
+# nearer the cameras than the eye less 8 cm, within 25 cm of it sideways) or behind it are cut
+# off (`pointloc.hands.hand_in_front`) and the fingertip is found again. A fingertip match more
+# than 35 cm in front of the hand is a mismatch (`tip_before_hand_m`). Fresh trial 52020 (not
+# in the bundled data): the first skin blob is a patch of the wall far to the side (no disparity),
+# the hand merges with a skin-coloured stripe of the shirt and the neck.
+
+# %%
+from pointloc.studio import generate
+from pointloc.studio.build import RIG_SEED
+from pointloc.pipeline import evaluate_locate
+import tempfile
+from pathlib import Path
+g = generate("pointing", 52020, rig_seed=RIG_SEED)  # written and read back as JPEG 92, like the data
+s = datasets.read_stereo_sample(datasets.write_stereo_sample(Path(tempfile.mkdtemp()) / "52020", g.left, g.right, g.rig,
+                                                            g.truth, image_format="jpg", jpeg_quality=92))
+r0 = locate(s.left, s.right, s.rig, hand_trim=False)
+r1 = locate(s.left, s.right, s.rig)
+for name, r in (("colour only (hand_trim=False)", r0), ("cut off in depth (default)", r1)):
+    e = evaluate_locate(r, s.truth)
+    print(f"{name:30s} hand blob {r.stages['hand'][0].area_px:5d} px, fingertip {e['fingertip_err_px']:5.1f} px off, "
+          f"target {r.target['label'] if r.target else None}, {100 * e['error_m']:.0f} cm off, right: {e['correct']}")
+fig, axs = plt.subplots(1, 2, figsize=(11, 4.5))
+tu, tv = s.truth["fingertip_px"]
+for ax, (name, r) in zip(axs, (("colour only", r0), ("cut off in depth", r1))):
+    im = s.left.astype(float) / 255
+    m = r.stages["hand"][0].mask
+    im[m] = 0.5 * im[m] + 0.5 * np.array([1.0, 0.0, 1.0])
+    ax.imshow(im)
+    ax.plot(tu, tv, "wx", ms=10, mew=2, label="true fingertip")
+    ax.plot(*r.fingertip, "c+", ms=12, mew=2, label="fingertip found")
+    ax.set_xlim(tu - 80, tu + 80); ax.set_ylim(tv + 60, tv - 100)
+    ax.set_xlabel("u (px)"); ax.set_ylabel("v (px)"); ax.set_title(f"52020: {name} (hand blob magenta)")
+axs[1].legend(loc="lower left", fontsize=8)
+plt.tight_layout()
+plt.show()
+
+# %% [markdown]
+# Fresh trials (the bundled rig, JPEG 92, as `pointloc data build pointing` writes them), right
+# target = the true object AND within 10 cm (`evaluate_locate`); before -> after these steps:
+# seeds 52000-52039 (looked at while building them) 29 -> 31 / 40; seeds 47000-47039 and
+# 48000-48039 (the previous round's) 30 -> 33 / 40 and 35 -> 35 / 40; seeds 53000-53039 (held
+# out, run once at the end) 29 -> 28 / 40. `pointing-30` stays at 29 / 30. The bar (90 % of fresh
+# trials) is not met: most misses are fingers pointing at the cameras whose tip lies inside the
+# silhouette and which stereo on textureless skin places 5-30 cm off (chapter text).
+
+# %% [markdown]
 # ## The table of 30 trials (`pointing-30`)
 #
 # Criteria: the face is found when its box has IoU >= 0.5 with the true face box; the eye and the
@@ -208,7 +260,7 @@ print(f"{'bars':22s}{30:6d}{29:6d}{28:11d}")
 # %%
 fig, axs = plt.subplots(1, 2, figsize=(13, 4.2))
 for ax, s in zip(axs, trials[:2]):
-    show_features(s.left, F.detect_features(s.left), s.truth, ax=ax, title=s.name)
+    show_features(s.left, FT.detect_features(s.left), s.truth, ax=ax, title=s.name)
 plt.tight_layout()
 plt.show()
 
@@ -267,7 +319,7 @@ if photos is not None:
     fig, axs = plt.subplots(4, 4, figsize=(15, 13))
     for ax, name in zip(axs.flat, names):
         im = read_image(photos / name)
-        f = F.detect_features(im)
+        f = FT.detect_features(im)
         show_features(im, f, ax=ax, title=f"{name}: {f.status}")
         ax.get_legend().remove()
     for ax in axs.flat[len(names):]:
