@@ -278,7 +278,7 @@ def bench_folders(sets: Sequence[tuple[str, list[str]]] | None = None) -> list[d
         with tempfile.TemporaryDirectory() as tmp:
             args = argparse.Namespace(inputs=inputs, intrinsics=None, depth_scale=None, floor=None, repeat=1,
                                       json=True, out=tmp, scheduler=None, workers=None, track=False,
-                                      config="", classifier=None, method=None, hog=False, backend="auto",
+                                      config="", classifier=None, method=None, hog=False, backend="auto", truth=False,
                                       no_progress=True)
             t0, w0 = time.process_time(), time.perf_counter()
             stamps.append((t0, w0))

@@ -307,7 +307,7 @@ def voxel_grid_image(
     counts = np.diff(np.r_[starts, n])
     cent = np.empty((starts.size, 3), np.float32)
     for i, c in enumerate((x, y, z)):
-        cent[:, i] = np.add.reduceat(c[order], starts) / counts
+        cent[:, i] = np.add.reduceat(c[order].astype(np.float64), starts) / counts  # float64 sums
     return cent, vk[starts], counts, (ny * nz, nz, 1)
 
 

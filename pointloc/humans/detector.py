@@ -299,20 +299,39 @@ class PeopleDetector:
             g["shape"] = shape
             g["ku"] = ((np.arange(w) - cx) / fx).astype(np.float32)
             g["kv"] = ((np.arange(h) - cy) / fy).astype(np.float32)
-            g["ku_flat"] = np.ascontiguousarray(np.broadcast_to(g["ku"][None, :], (h, w))).ravel()
-            g["kv_flat"] = np.ascontiguousarray(np.broadcast_to(g["kv"][:, None], (h, w))).ravel()
             sub = (slice(4, None, 8), slice(4, None, 8))
             g["sub"] = sub
         return g
 
+    def _floor_gain(self, shape: tuple[int, int]) -> NDArray[np.float64]:
+        """Height per metre of depth of every pixel under the cached floor, ``G = a ku + b kv + c``
+        (float32 in ``self._geom["G"]`` for the per-frame floor check); float64 returned."""
+        g = self._pixel_geometry(shape)
+        key = (tuple(self._floor.coefficients), shape)
+        if g.get("G_key") != key:
+            a, b, c, _ = self._floor.coefficients
+            g["G64"] = a * g["ku"][None, :].astype(np.float64) + b * g["kv"][:, None] + c
+            g["G"] = g["G64"].astype(np.float32)
+            g["G_key"] = key
+        return g["G64"]
+
+    def _flat_rays(self, shape: tuple[int, int]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+        """``ku``, ``kv`` of every pixel, raveled (the numpy voxel grid's input)."""
+        g = self._pixel_geometry(shape)
+        if "ku_flat" not in g:
+            g["ku_flat"] = np.ascontiguousarray(np.broadcast_to(g["ku"][None, :], shape)).ravel()
+            g["kv_flat"] = np.ascontiguousarray(np.broadcast_to(g["kv"][:, None], shape)).ravel()
+        return g["ku_flat"], g["kv_flat"]
+
     def _bounds(self, shape: tuple[int, int]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
-        """Per-pixel depth limits for the cut-off and the (widened) height band."""
+        """Per-pixel depth limits for the cut-off and the (widened) height band (the report's
+        chain with a cached floor)."""
         g = self._pixel_geometry(shape)
         key = (tuple(self._floor.coefficients), shape) if self._floor is not None else None
         if g.get("bounds_key") == key and "bounds" in g:
             return g["bounds"]
-        a, b, c, d = self._floor.coefficients
-        G = (a * g["ku"][None, :].astype(np.float64) + b * g["kv"][:, None] + c)
+        d = self._floor.d
+        G = self._floor_gain(shape)
         p = self.params
         margin = _SQRT3 * p.voxel_m
         lo_h, hi_h = p.min_height_m - margin, p.max_height_m + margin
@@ -328,7 +347,6 @@ class PeopleDetector:
         bounds = (zmin.astype(np.float32), zmax.astype(np.float32))
         g["bounds"] = bounds
         g["bounds_key"] = key
-        g["G"] = G.astype(np.float32)
         return bounds
 
     def _floor_fit_fraction(self, depth: NDArray[np.float32]) -> tuple[float, float]:
@@ -402,7 +420,7 @@ class PeopleDetector:
         shape = z.shape
         refit = False
         if self._floor is not None and not self.fixed_floor:
-            self._bounds(shape)
+            self._floor_gain(shape)
             inl, below = self._floor_fit_fraction(z)
             fc = self.config.floor
             if below > fc.refit_below or inl < fc.refit_inliers * self._floor_ref_grid:
@@ -413,7 +431,7 @@ class PeopleDetector:
             det = self._detect_full(z, color, clock, t0)
             if self._floor is not None and not self.fixed_floor:
                 # reference inlier fraction on the sparse pixel grid of the per-frame check
-                self._bounds(shape)
+                self._floor_gain(shape)
                 self._floor_ref_grid = self._floor_fit_fraction(z)[0]
             det.floor_refit = det.floor_refit or refit
             return det
@@ -427,7 +445,7 @@ class PeopleDetector:
         idx = np.flatnonzero(mask)
         clock.lap("cutoff")
         g = self._geom
-        vox, keys, _, strides = S.voxel_grid_image(z.ravel(), idx, g["ku_flat"], g["kv_flat"], self.params.voxel_m)
+        vox, keys, _, strides = S.voxel_grid_image(z.ravel(), idx, *self._flat_rays(shape), self.params.voxel_m)
         clock.lap("voxel")
         det = self._cluster_and_split(vox, keys, strides, color, clock, t0)
         det.floor_refit = refit
@@ -508,6 +526,14 @@ class PeopleDetector:
     def _detect_full(self, z: NDArray[np.float32], color: Any, clock: _Clock, t0: float) -> Detection:
         """The report's order: convert all pixels, cut off, voxelise, fit the floor."""
         g = self._pixel_geometry(z.shape)
+        got = self._frame_voxels(z, clock)
+        if got is not None:
+            vox, keys, _, strides = got
+            if len(vox) == 0:
+                return self._finish([], [], 0, "no-data", f"no valid depth within the {self.params.cutoff_m:g} m "
+                                    "cut-off", clock, t0, {})
+            clock.lap("voxel")
+            return self._with_voxels(vox, keys, strides, color, clock, t0, refit_check=False)
         with np.errstate(invalid="ignore"):
             mask = (z > 0) & (z <= self.params.cutoff_m)
         idx = np.flatnonzero(mask)
@@ -515,9 +541,23 @@ class PeopleDetector:
         if idx.size == 0:
             return self._finish([], [], 0, "no-data", f"no valid depth within the {self.params.cutoff_m:g} m cut-off",
                                 clock, t0, {})
-        vox, keys, _, strides = S.voxel_grid_image(z.ravel(), idx, g["ku_flat"], g["kv_flat"], self.params.voxel_m)
+        vox, keys, _, strides = S.voxel_grid_image(z.ravel(), idx, *self._flat_rays(z.shape), self.params.voxel_m)
         clock.lap("voxel")
         return self._with_voxels(vox, keys, strides, color, clock, t0, refit_check=False)
+
+    def _frame_voxels(self, z: NDArray[np.float32], clock: _Clock) -> tuple[Any, ...] | None:
+        """The whole frame's voxel centroids by the kernel :func:`~pointloc.humans.kernels.image_voxels`
+        (None: take the reference, :func:`~pointloc.humans.stages.voxel_grid_image`)."""
+        if not (self.backend == "numba" and z.dtype == np.float32 and z.flags.c_contiguous):
+            return None
+        from .clusters import _DENSE_TABLE_MAX, _lookup_table
+
+        g = self._pixel_geometry(z.shape)
+        got = _K.image_voxels(z, g["ku"], g["kv"], self.params.cutoff_m, self.params.voxel_m,
+                              _lookup_table(_DENSE_TABLE_MAX))
+        if got is not None:
+            clock.lap("cutoff")
+        return got
 
     def _from_cloud(
         self, pts: NDArray[np.float32], raster: bool, color: Any, clock: _Clock, t0: float, refit_check: bool

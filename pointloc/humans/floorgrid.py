@@ -40,6 +40,7 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 """
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from typing import Any
 
@@ -128,6 +129,23 @@ def grid_of(config: PeopleConfig) -> GridParams:
                       bridge_voxels=g.bridge_voxels)
 
 
+_SCRATCH = threading.local()
+
+
+def _scratch(n: int, ncell: int, nkeys: int) -> tuple[NDArray[np.int32], dict[str, NDArray[Any]]]:
+    """The kernels' key table (all -1 between calls) and buffers for ``n`` pixels and ``ncell``
+    floor cells: allocated once per thread and size, shared by the floor grids of that thread
+    (a folder of unrelated frames makes a grid per frame; the kernels restore the table)."""
+    got = getattr(_SCRATCH, "v", None)
+    if got is None or got[0] != (n, ncell):
+        buf = {"cell": np.empty(n, np.int32), "key": np.empty(n, np.int32), "hk": np.empty(n, np.float32),
+               "xk": np.empty(n, np.float32), "yk": np.empty(n, np.float32), "wall": np.zeros(ncell, np.bool_),
+               "rises": np.zeros(ncell, np.bool_), "ctab": np.full(ncell, -1, np.int32)}
+        table = got[1] if got is not None else np.full(_TABLE_MAX, -1, np.int32)
+        got = _SCRATCH.v = ((n, ncell), table, buf)
+    return got[1][:nkeys], got[2]
+
+
 class FloorGrid:
     """Precomputed ray tables for one image size, intrinsics and floor (see the module doc).
 
@@ -163,17 +181,19 @@ class FloorGrid:
 
             raise InputError(f"bridge_voxels must be >= 0, got {grid.bridge_voxels}")
         self.shape, self.step, self.params, self.grid, self.floor = shape, s, params, grid, floor
-        u = np.arange(0, w, s, dtype=np.float64)
-        v = np.arange(0, h, s, dtype=np.float64)
-        ku = (u - cx) / fx
-        kv = (v - cy) / fy
+        ku = (np.arange(0, w, s, dtype=np.float64) - cx) / fx
+        kv = (np.arange(0, h, s, dtype=np.float64) - cy) / fy
         B = floor_basis(floor)
         self.B = B
-        rays = np.stack(np.broadcast_arrays(ku[None, :], kv[:, None], np.ones((v.size, u.size))), -1)
-        f = rays @ B.T  # (h', w', 3): right, forward, up per unit depth
-        self.R = np.ascontiguousarray(f[..., 0], np.float32).ravel()
-        self.F = np.ascontiguousarray(f[..., 1], np.float32).ravel()
-        self.G = np.ascontiguousarray(f[..., 2], np.float32).ravel()
+        n = ku.size * kv.size
+        self.kernels = backend == "numba"
+        if self.kernels:
+            # right, forward, up per unit depth: (ku, kv, 1) @ B.T per pixel, in one pass
+            self.R, self.F, self.G = (np.empty(n, np.float32) for _ in range(3))
+            _K.floor_ray_tables(ku, kv, B, self.R, self.F, self.G)
+        else:  # the kernel's reference: the same products, in the same order
+            self.R, self.F, self.G = (((B[i, 0] * ku[None, :]) + (B[i, 1] * kv[:, None] + B[i, 2]))
+                                      .astype(np.float32).ravel() for i in range(3))
         self.d = np.float32(floor.d)
         vox = float(params.voxel_m)
         self.inv = np.float32(1.0 / vox)
@@ -190,16 +210,11 @@ class FloorGrid:
         self.key_dtype = np.int32 if self.ncell * self.nh < 2**31 else np.int64
         #: The stages run as the numba kernels (``backend="numba"`` and a grid small enough
         #: for a dense key table), else as the numpy stages of :mod:`pointloc.humans.fastgrid`.
-        self.kernels = backend == "numba" and self.ncell * self.nh <= _TABLE_MAX
+        self.kernels = self.kernels and self.ncell * self.nh <= _TABLE_MAX
         self._ktable: NDArray[np.int32] | None = None
         self._buf: dict[str, NDArray[Any]] = {}
         if self.kernels:
-            n = self.R.size
-            self._ktable = np.full(self.ncell * self.nh, -1, np.int32)  # all -1 between calls
-            self._buf = {"cell": np.empty(n, np.int32), "key": np.empty(n, np.int32),
-                         "hk": np.empty(n, np.float32), "xk": np.empty(n, np.float32),
-                         "yk": np.empty(n, np.float32), "wall": np.zeros(self.ncell, np.bool_),
-                         "rises": np.zeros(self.ncell, np.bool_), "ctab": np.full(self.ncell, -1, np.int32)}
+            self._ktable, self._buf = _scratch(n, self.ncell, self.ncell * self.nh)
 
     def _join_fragments(self, keys: NDArray[np.int64], labels: NDArray[np.int64]) -> NDArray[np.int64]:
         """Clusters of at least ``min_cluster_points`` voxels, plus the small ones joined on the floor.

@@ -23,6 +23,8 @@ REFERENCES: dict[str, str] = {
     "plane_inlier_counts": "pointloc.humans.stages.floor_planes (backend='numpy': the hypotheses' inlier counts)",
     "band_scatter": "pointloc.humans.stages._band_refit (backend='numpy': mean and scatter of the band's points)",
     "floor_fit_fraction": "pointloc.humans.detector.PeopleDetector._floor_fit_fraction (backend='numpy')",
+    "image_voxels": "pointloc.humans.stages.voxel_grid_image (the pixels 0 < z <= cut-off)",
+    "floor_ray_tables": "pointloc.humans.floorgrid.FloorGrid ray tables (backend='numpy')",
     "band_floor_points": "pointloc.humans.fastgrid.band_pixels + pointloc.humans.fastgrid.floor_points",
     "wall_filter": "pointloc.humans.fastgrid.wall_points",
     "voxelize": "pointloc.humans.fastgrid.voxelize",

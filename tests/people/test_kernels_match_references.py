@@ -261,3 +261,43 @@ def test_band_scatter_kernel_equals_numpy():
     b = S._band_refit(pts, coeffs, 0.03, "numpy")
     assert np.allclose(a, b, atol=1e-9)
     assert S._band_refit(pts, coeffs + [0, 0, 0, 10.0], 0.03, "numba") is None
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_image_voxel_kernel_equals_voxel_grid_image(seed):
+    rng = np.random.default_rng(seed)
+    h, w = 120, 160
+    depth = rng.uniform(0.3, 7.5, (h, w)).astype(np.float32)
+    depth[rng.random((h, w)) < 0.2] = np.nan
+    depth[rng.random((h, w)) < 0.05] = 0.0
+    depth[40:90, 60:100] = np.float32(rng.uniform(1.0, 3.0))  # many pixels in few voxels
+    ku = ((np.arange(w) - 79.5) / 110.0).astype(np.float32)
+    kv = ((np.arange(h) - 59.5) / 110.0).astype(np.float32)
+    table = np.full(1 << 22, -1, np.int32)
+    cent, keys, counts, strides = K.image_voxels(depth, ku, kv, 6.0, 0.05, table)
+    assert (table == -1).all()
+    pix = np.flatnonzero((depth > 0) & (depth <= 6.0))
+    ku_f = np.broadcast_to(ku[None, :], (h, w)).ravel().copy()
+    kv_f = np.broadcast_to(kv[:, None], (h, w)).ravel().copy()
+    c2, k2, n2, s2 = S.voxel_grid_image(depth.ravel(), pix, ku_f, kv_f, 0.05)
+    np.testing.assert_array_equal(keys, k2)
+    np.testing.assert_array_equal(counts, n2)
+    assert strides == s2
+    np.testing.assert_allclose(cent, c2, rtol=0, atol=1e-6)
+    # a span larger than the table: None (the caller takes the reference)
+    assert K.image_voxels(depth, ku, kv, 6.0, 0.05, np.full(16, -1, np.int32)) is None
+
+
+def test_floor_ray_table_kernel_equals_numpy_tables():
+    floor = S.Plane.from_coefficients([0.05, -0.97, -0.24, 1.31])
+    from pointloc.humans.floorgrid import FloorGrid
+
+    intr = (383.0, 383.0, 319.5, 239.5)
+    fk = FloorGrid((480, 640), intr, floor, S.REPORT_PARAMS, backend="numba")
+    fn = FloorGrid((480, 640), intr, floor, S.REPORT_PARAMS, backend="numpy")
+    B = S.floor_basis(floor)
+    u, v = np.meshgrid(np.arange(640.0), np.arange(480.0))
+    rays = np.stack([(u - 319.5) / 383.0, (v - 239.5) / 383.0, np.ones_like(u)], -1).reshape(-1, 3)
+    for name, row in (("R", 0), ("F", 1), ("G", 2)):
+        np.testing.assert_allclose(getattr(fk, name), getattr(fn, name), rtol=0, atol=1e-6)
+        np.testing.assert_allclose(getattr(fk, name), rays @ B[row], rtol=0, atol=1e-6)
