@@ -695,7 +695,10 @@ def floor_planes(
     list of Plane
         Possibly empty.
     """
-    p = _as_cloud(points).astype(np.float64)
+    p = np.ascontiguousarray(_as_cloud(points), np.float64)
+    fast = backend == "numba"
+    if fast:
+        from . import kernels as K
     rng = np.random.default_rng(seed)
     cos_max = np.cos(np.radians(max_angle_deg))
     remaining = p
@@ -706,7 +709,7 @@ def floor_planes(
         if m < max(3, min_support):
             break
         tri = rng.integers(0, m, size=(iterations, 3))
-        n, d = _plane_from_triplets(remaining[tri])
+        n, d = K.triplet_planes(remaining, tri) if fast else _plane_from_triplets(remaining[tri])
         ok = -n[:, 1] >= cos_max
         if not ok.any():
             break
@@ -715,15 +718,14 @@ def floor_planes(
         if low_iterations > 0:
             # more hypotheses from the lowest scoring point (largest y) of each column_m column:
             # in a cluttered room the floor is a small share of the points but most of these
-            lo = _lowest_per_column(sub, column_m)
+            lo = K.lowest_per_column(sub, column_m) if fast else _lowest_per_column(sub, column_m)
             if len(lo) >= 3:
-                n2, d2 = _plane_from_triplets(lo[rng.integers(0, len(lo), size=(low_iterations, 3))])
+                tri = rng.integers(0, len(lo), size=(low_iterations, 3))
+                n2, d2 = K.triplet_planes(lo, tri) if fast else _plane_from_triplets(lo[tri])
                 ok2 = -n2[:, 1] >= cos_max
                 n, d = np.vstack([n, n2[ok2]]), np.r_[d, d2[ok2]]
-        if backend == "numba":
-            from .kernels import plane_inlier_counts
-
-            counts = plane_inlier_counts(np.ascontiguousarray(sub), np.ascontiguousarray(n), d, threshold_m)
+        if fast:
+            counts = K.plane_inlier_counts(np.ascontiguousarray(sub), np.ascontiguousarray(n), d, threshold_m)
         else:
             counts = (np.abs(sub @ n.T + d) < threshold_m).sum(axis=0)
         best = int(np.argmax(counts))
@@ -733,25 +735,23 @@ def floor_planes(
             if refit is None:
                 break
             coeffs = refit
-        dist = remaining @ coeffs[:3] + coeffs[3]
-        inl = np.abs(dist) < threshold_m
-        ninl = int(inl.sum())
+        if fast:
+            ninl, ss, _, rest = K.plane_split(remaining, coeffs, threshold_m, -3 * threshold_m, True)
+        else:
+            dist = remaining @ coeffs[:3] + coeffs[3]
+            inl = np.abs(dist) < threshold_m
+            ninl, ss, rest = int(inl.sum()), float(np.sum(dist[inl] ** 2)), remaining[~inl]
         angle = float(np.degrees(np.arccos(np.clip(-coeffs[1], -1.0, 1.0))))
         if ninl < min_support:
             break
         if angle <= max_angle_deg:
-            nbelow = int(np.count_nonzero(p @ coeffs[:3] + coeffs[3] < -3 * threshold_m))
-            planes.append(
-                Plane(
-                    coeffs,
-                    inliers=ninl,
-                    angle_deg=angle,
-                    rms_m=float(np.sqrt(np.mean(dist[inl] ** 2))),
-                    below_fraction=nbelow / total if total else 0.0,
-                    below=nbelow,
-                )
-            )
-        remaining = remaining[~inl]
+            if fast:
+                nbelow = K.plane_split(p, coeffs, threshold_m, -3 * threshold_m, False)[2]
+            else:
+                nbelow = int(np.count_nonzero(p @ coeffs[:3] + coeffs[3] < -3 * threshold_m))
+            planes.append(Plane(coeffs, inliers=ninl, angle_deg=angle, rms_m=float(np.sqrt(ss / ninl)),
+                                below_fraction=nbelow / total if total else 0.0, below=nbelow))
+        remaining = rest
     return planes
 
 
@@ -857,14 +857,19 @@ def refine_floor(
         if refit is None:
             break
         coeffs = refit
-    dist = p @ coeffs[:3] + coeffs[3]
-    inl = np.abs(dist) < threshold_m
-    nbelow = int(np.count_nonzero(dist < -3 * threshold_m))
+    if backend == "numba":
+        from .kernels import plane_split
+
+        ninl, ss, nbelow, _ = plane_split(np.ascontiguousarray(p), coeffs, threshold_m, -3 * threshold_m, False)
+    else:
+        dist = p @ coeffs[:3] + coeffs[3]
+        inl = np.abs(dist) < threshold_m
+        ninl, ss, nbelow = int(inl.sum()), float(np.sum(dist[inl] ** 2)), int(np.count_nonzero(dist < -3 * threshold_m))
     return Plane(
         coeffs,
-        inliers=int(inl.sum()),
+        inliers=ninl,
         angle_deg=float(np.degrees(np.arccos(np.clip(-coeffs[1], -1.0, 1.0)))),
-        rms_m=float(np.sqrt(np.mean(dist[inl] ** 2))) if inl.any() else 0.0,
+        rms_m=float(np.sqrt(ss / ninl)) if ninl else 0.0,
         below_fraction=nbelow / len(p) if len(p) else 0.0,
         below=nbelow,
     )

@@ -18,8 +18,8 @@ The kernels are compiled on first use and cached on disk (``cache=True``, in
 :func:`warm_up` runs them on a tiny input so that a benchmark's timed frames never include it.
 
 Modules: :mod:`~pointloc.humans.kernels.frame` (the frame's stages),
-:mod:`~pointloc.humans.kernels.voxels` (the whole frame's voxel grid and the floor grid's ray
-tables), :mod:`~pointloc.humans.kernels.measures` (shape measures, trees) and
+:mod:`~pointloc.humans.kernels.floorfit` (the first frame: the whole frame's voxel grid, the floor
+RANSAC, the floor grid's ray tables), :mod:`~pointloc.humans.kernels.measures` (shape measures, trees) and
 :mod:`~pointloc.humans.kernels.image` (depth-image measures); everything is importable from
 here.
 
@@ -32,14 +32,14 @@ import numpy as np
 from . import frame as _frame
 from . import image as _image
 from . import measures as _measures
-from . import voxels as _voxels
+from . import floorfit as _floorfit
 from .frame import *  # noqa: F401,F403
 from .image import *  # noqa: F401,F403
 from .measures import *  # noqa: F401,F403
-from .voxels import *  # noqa: F401,F403
+from .floorfit import *  # noqa: F401,F403
 from .measures import _rank_value  # noqa: F401
 
-__all__ = [*_frame.__all__, *_voxels.__all__, *_measures.__all__, *_image.__all__, "warm_up"]
+__all__ = [*_frame.__all__, *_floorfit.__all__, *_measures.__all__, *_image.__all__, "warm_up"]
 
 
 def warm_up() -> None:
@@ -96,6 +96,10 @@ def warm_up() -> None:
     image_voxels(dep, np.zeros(8, np.float32), np.zeros(8, np.float32), 6.0, 0.05, np.full(64, -1, np.int32))
     r = np.empty(4, np.float32)
     floor_ray_tables(np.zeros(2), np.zeros(2), np.eye(3), r, r.copy(), r.copy())
+    pts = np.array([[0.0, 1.0, 1.0], [1.0, 1.0, 1.0], [0.0, 1.0, 2.0], [1.0, 1.2, 2.0]])
+    triplet_planes(pts, np.array([[0, 1, 2]]))
+    plane_split(pts, np.array([0.0, -1.0, 0.0, 1.0]), 0.03, -0.09, True)
+    lowest_per_column(pts, 0.2)
     _warm_up_glue()
 
 

@@ -8,7 +8,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["organized_points", "band_floor_points", "wall_filter", "voxelize", "voxel_components", "cell_components", "size_rank", "join_fragments", "cluster_members", "share_order", "floor_fit_fraction", "head_split_groups", "mask_depth_edges", "gather_members", "share_segments", "plane_inlier_counts", "band_scatter"]
+__all__ = ["organized_points", "band_floor_points", "wall_filter", "voxelize", "voxel_components", "cell_components", "size_rank", "join_fragments", "cluster_members", "share_order", "floor_fit_fraction", "head_split_groups", "mask_depth_edges", "gather_members", "share_segments"]
 
 _NJIT = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
 
@@ -995,98 +995,3 @@ def share_segments(order: NDArray[np.int64], end_at: NDArray[np.int64], head_gro
             idx[o + k] = order[lo[t] + k]
         o += sizes[t]
     return keep[:S].copy(), sizes[:S].copy(), idx
-
-
-@numba.njit(**_NJIT)
-def plane_inlier_counts(points: NDArray[np.float64], n: NDArray[np.float64], d: NDArray[np.float64],
-                        threshold: float) -> NDArray[np.int64]:  # pragma: no cover - compiled
-    """Inliers of each RANSAC hypothesis: ``counts[k] = #{i : |points[i] . n[k] + d[k]| < threshold}``.
-
-    Parameters
-    ----------
-    points : (M, 3) float64
-        Metres (the points scoring the hypotheses).
-    n : (K, 3) float64
-        Unit normals.
-    d : (K,) float64
-        Offsets, metres.
-    threshold : float
-        Inlier distance, metres.
-
-    Returns
-    -------
-    (K,) int64
-    """
-    m = points.shape[0]
-    k = n.shape[0]
-    x = np.ascontiguousarray(points[:, 0])
-    y = np.ascontiguousarray(points[:, 1])
-    z = np.ascontiguousarray(points[:, 2])
-    out = np.zeros(k, np.int64)
-    for j in range(k):
-        a, b, c, e = n[j, 0], n[j, 1], n[j, 2], d[j]
-        s = 0
-        for i in range(m):  # a select, not a branch: the loop vectorises
-            s += 1 if abs(x[i] * a + y[i] * b + z[i] * c + e) < threshold else 0
-        out[j] = s
-    return out
-
-
-@numba.njit(**_NJIT)
-def band_scatter(points: NDArray[np.float64], coeffs: NDArray[np.float64],
-                 band: float) -> tuple[int, NDArray[np.float64], NDArray[np.float64]]:  # pragma: no cover - compiled
-    """Centroid and scatter matrix of the points within ``band`` of a plane (two passes).
-
-    Parameters
-    ----------
-    points : (M, 3) float64, C-contiguous
-        Metres.
-    coeffs : (4,) float64
-        Plane ``a x + b y + c z + d = 0``, unit normal.
-    band : float
-        Largest distance ``|a x + b y + c z + d|`` of a point used (strictly below), metres.
-
-    Returns
-    -------
-    n : int
-        Points within the band.
-    centroid : (3,) float64
-        Their mean (zeros when ``n`` is 0).
-    scatter : (3, 3) float64
-        ``sum (p - centroid)(p - centroid)^T`` over them.
-    """
-    m = points.shape[0]
-    a, b, c, e = coeffs[0], coeffs[1], coeffs[2], coeffs[3]
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
-    n = 0
-    for i in range(m):
-        x, y, z = points[i, 0], points[i, 1], points[i, 2]
-        if abs(x * a + y * b + z * c + e) < band:
-            sx += x
-            sy += y
-            sz += z
-            n += 1
-    cen = np.zeros(3)
-    sc = np.zeros((3, 3))
-    if n == 0:
-        return 0, cen, sc
-    cen[0], cen[1], cen[2] = sx / n, sy / n, sz / n
-    xx = xy = xz = yy = yz = zz = 0.0
-    for i in range(m):
-        x, y, z = points[i, 0], points[i, 1], points[i, 2]
-        if abs(x * a + y * b + z * c + e) < band:
-            x -= cen[0]
-            y -= cen[1]
-            z -= cen[2]
-            xx += x * x
-            xy += x * y
-            xz += x * z
-            yy += y * y
-            yz += y * z
-            zz += z * z
-    sc[0, 0], sc[0, 1], sc[0, 2] = xx, xy, xz
-    sc[1, 0], sc[1, 1], sc[1, 2] = xy, yy, yz
-    sc[2, 0], sc[2, 1], sc[2, 2] = xz, yz, zz
-    return n, cen, sc
