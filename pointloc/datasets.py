@@ -235,8 +235,9 @@ def write_depth_sample(
     return folder
 
 
-def read_depth_sample(folder: PathLike, name: str | None = None) -> DepthSample:
-    """Read a folder written by :func:`write_depth_sample`."""
+def read_depth_sample(folder: PathLike, name: str | None = None, color: bool = True) -> DepthSample:
+    """Read a folder written by :func:`write_depth_sample` (``color=False``: without decoding
+    the colour image, ``DepthSample.color`` is None)."""
     folder = Path(folder)
     if not folder.is_dir():
         raise DataFileError(folder, "no such sample folder")
@@ -244,10 +245,10 @@ def read_depth_sample(folder: PathLike, name: str | None = None) -> DepthSample:
     depth = read_depth_png(folder / "depth.png", intr.depth_scale)
     if depth.shape != (intr.height, intr.width):
         raise DataFileError(folder / "depth.png", f"size {depth.shape[::-1]} does not match intrinsics {intr.width}x{intr.height}")
-    cpath = _image_in(folder, "color", required=False)
-    color = read_image(cpath) if cpath else None
+    cpath = _image_in(folder, "color", required=False) if color else None
+    rgb = read_image(cpath) if cpath else None
     truth = read_json_object(folder / "truth.json") if (folder / "truth.json").exists() else {}
-    return DepthSample(name or folder.name, folder, depth, color, intr, truth)
+    return DepthSample(name or folder.name, folder, depth, rgb, intr, truth)
 
 
 # --------------------------------------------------------------------------------------------

@@ -440,10 +440,27 @@ def read_depth_units(path: PathLike) -> NDArray[np.uint16]:
         if raw.dtype != np.uint16:
             raise DataFileError(p, "an 8-bit PGM (maxval < 256) holds no depth in units; want a 16-bit PGM")
         return raw
-    raw = read_image(p, "unchanged")
+    raw = _read_png16(p)
     if raw.dtype != np.uint16 or raw.ndim != 2:
         raise DataFileError(p, f"not a 16-bit single-channel depth image (got {raw.dtype}, shape {raw.shape})")
     return raw
+
+
+def _read_png16(p: Path) -> NDArray[Any]:
+    """A PNG decoded as it is stored (:func:`read_image` ``"unchanged"`` without the colour
+    conversion): the file read once, its size checked from the IHDR chunk (no header parse by
+    Pillow), then one OpenCV decode. Not a PNG: :func:`read_image`."""
+    import cv2
+
+    buf = np.fromfile(p, dtype=np.uint8)
+    if buf.size < 24 or bytes(buf[:8]) != b"\x89PNG\r\n\x1a\n" or bytes(buf[12:16]) != b"IHDR":
+        return read_image(p, "unchanged")
+    w, h = (int.from_bytes(bytes(buf[i:i + 4]), "big") for i in (16, 20))
+    _check_image_size(p, (w, h))
+    img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+    if img is None:
+        raise DataFileError(p, "not a readable image (empty, truncated or unknown format)")
+    return img
 
 
 @dataclass(frozen=True)

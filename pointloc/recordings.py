@@ -121,7 +121,8 @@ def _intrinsics_for(
 
 
 def read_depth_frame(
-    path: str | os.PathLike[str], intrinsics: Any = None, depth_scale: float | None = None, index: int = 0
+    path: str | os.PathLike[str], intrinsics: Any = None, depth_scale: float | None = None, index: int = 0,
+    color: bool = True,
 ) -> Frame:
     """A 16-bit depth PNG or PGM as a :class:`Frame`.
 
@@ -133,6 +134,8 @@ def read_depth_frame(
         Default: ``intrinsics.json`` in the same folder.
     depth_scale : float, optional
         Metres per unit (default: the intrinsics' scale, else 0.001).
+    color : bool
+        Also read the colour image beside a ``depth.png`` (False: ``Frame.color`` is None).
     """
     p = Path(path)
     if not p.is_file():
@@ -140,15 +143,15 @@ def read_depth_frame(
     raw = read_depth_units(p)
     intr = _intrinsics_for(p, intrinsics, depth_scale, raw.shape)
     depth = depth_from_units(raw, intr.depth_scale)
-    color = None
-    for name in ("color.png", "color.jpg"):
+    rgb = None
+    for name in ("color.png", "color.jpg") if color else ():
         c = p.parent / name
         if p.name == "depth.png" and c.exists():
-            color = read_image(c)
-            if color.shape[:2] != depth.shape:
-                color = None
+            rgb = read_image(c)
+            if rgb.shape[:2] != depth.shape:
+                rgb = None
             break
-    return Frame(str(p), index, depth=depth, intrinsics=intr, color=color)
+    return Frame(str(p), index, depth=depth, intrinsics=intr, color=rgb)
 
 
 def read_cloud_frame(path: str | os.PathLike[str], index: int = 0) -> Frame:
@@ -160,11 +163,12 @@ def read_cloud_frame(path: str | os.PathLike[str], index: int = 0) -> Frame:
     return Frame(str(path), index, points=np.asarray(pc.points, np.float32), color=color)
 
 
-def read_sample_folder(path: str | os.PathLike[str], index: int = 0) -> Frame:
-    """A studio depth sample folder (``depth.png``, ``intrinsics.json``, colour, truth)."""
+def read_sample_folder(path: str | os.PathLike[str], index: int = 0, color: bool = True) -> Frame:
+    """A studio depth sample folder (``depth.png``, ``intrinsics.json``, colour unless
+    ``color=False``, truth)."""
     from .datasets import read_depth_sample
 
-    s = read_depth_sample(path)
+    s = read_depth_sample(path, color=color)
     return Frame(str(path), index, depth=s.depth, intrinsics=s.intrinsics, color=s.color, truth=dict(s.truth))
 
 
@@ -564,13 +568,14 @@ def _expand(inputs: Sequence[str | os.PathLike[str]]) -> list[Any]:
 
 
 def open_source(item: Any, intrinsics: Any = None, depth_scale: float | None = None,
-                backend: str = "auto", max_frames: int | None = None) -> Iterator[Frame]:
-    """Frames of one expanded input ``(kind, path)`` (see :func:`iter_frames`)."""
+                backend: str = "auto", max_frames: int | None = None, color: bool = True) -> Iterator[Frame]:
+    """Frames of one expanded input ``(kind, path)`` (see :func:`iter_frames`; ``color=False``:
+    depth PNGs and sample folders without their colour image)."""
     kind, p = item
     if kind == "png":
-        yield read_depth_frame(p, intrinsics, depth_scale)
+        yield read_depth_frame(p, intrinsics, depth_scale, color=color)
     elif kind == "sample":
-        f = read_sample_folder(p)
+        f = read_sample_folder(p, color=color)
         if depth_scale is not None or intrinsics is not None:
             f.intrinsics = _intrinsics_for(Path(p) / "depth.png", intrinsics or f.intrinsics, depth_scale, f.depth.shape)
         yield f

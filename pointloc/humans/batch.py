@@ -74,9 +74,11 @@ def _task_records(task: Any, kw: dict[str, Any], intrinsics: Any, depth_scale: f
     from ..recordings import open_source
 
     state: dict[str, Any] = {"tracker": Tracker() if track else None, "det": None}
+    cfg = kw.get("config")
+    color = bool(cfg is not None and cfg.classifier.hog)  # only the HOG check reads the colour image
     for item in task if isinstance(task, list) else [task]:
         try:
-            for fr in open_source(item, intrinsics, depth_scale, backend):  # streamed (live never ends)
+            for fr in open_source(item, intrinsics, depth_scale, backend, color=color):  # streamed (live never ends)
                 yield _detect_one(fr, kw, repeat, state)
                 if bar is not None:
                     bar.update(1)
