@@ -447,20 +447,106 @@ def read_depth_units(path: PathLike) -> NDArray[np.uint16]:
 
 
 def _read_png16(p: Path) -> NDArray[Any]:
-    """A PNG decoded as it is stored (:func:`read_image` ``"unchanged"`` without the colour
-    conversion): the file read once, its size checked from the IHDR chunk (no header parse by
-    Pillow), then one OpenCV decode. Not a PNG: :func:`read_image`."""
-    import cv2
+    """A depth PNG decoded as it is stored.
 
-    buf = np.fromfile(p, dtype=np.uint8)
-    if buf.size < 24 or bytes(buf[:8]) != b"\x89PNG\r\n\x1a\n" or bytes(buf[12:16]) != b"IHDR":
+    A 16-bit grey, non-interlaced PNG (every depth PNG pointloc and the sensors write) is
+    decoded here: chunks walked and their CRCs checked, the image data inflated by zlib and the
+    rows unfiltered by one compiled pass (:func:`_png_unfilter16`) straight to native uint16,
+    about half of OpenCV's time (its row filters run byte by byte). Any other PNG, or a file that
+    is no PNG: :func:`read_image` ``"unchanged"``.
+
+    Raises
+    ------
+    DataFileError
+        A corrupt PNG (bad CRC, truncated, bad zlib stream or row filter) or one too large.
+    """
+    import zlib
+
+    data = p.read_bytes()
+    if len(data) < 33 or data[:8] != b"\x89PNG\r\n\x1a\n" or data[12:16] != b"IHDR":
         return read_image(p, "unchanged")
-    w, h = (int.from_bytes(bytes(buf[i:i + 4]), "big") for i in (16, 20))
+    w, h, depth, ctype, comp, filt, interlace = struct.unpack(">IIBBBBB", data[16:29])
     _check_image_size(p, (w, h))
-    img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
-    if img is None:
-        raise DataFileError(p, "not a readable image (empty, truncated or unknown format)")
-    return img
+    if (depth, ctype, comp, filt, interlace) != (16, 0, 0, 0, 0) or w == 0 or h == 0:
+        return read_image(p, "unchanged")
+    idat = []
+    i = 8
+    while i + 12 <= len(data):
+        n = int.from_bytes(data[i:i + 4], "big")
+        kind = data[i + 4:i + 8]
+        if i + 12 + n > len(data) or zlib.crc32(data[i + 4:i + 8 + n]) != int.from_bytes(data[i + 8 + n:i + 12 + n], "big"):
+            raise DataFileError(p, "not a readable image (truncated PNG or bad chunk CRC)")
+        if kind == b"IDAT":
+            idat.append(data[i + 8:i + 8 + n])
+        elif kind == b"IEND":
+            break
+        i += 12 + n
+    stride = 2 * w + 1
+    try:
+        raw = zlib.decompress(b"".join(idat))
+    except zlib.error as e:
+        raise DataFileError(p, f"not a readable image (PNG data: {e})") from None
+    if len(raw) < stride * h:
+        raise DataFileError(p, "not a readable image (truncated PNG data)")
+    out = np.empty((h, w), np.uint16)
+    if not _png_unfilter16()(np.frombuffer(raw, np.uint8), h, w, out):
+        raise DataFileError(p, "not a readable image (unknown PNG row filter)")
+    return out
+
+
+_UNFILTER: list[Any] = []
+
+
+def _png_unfilter16() -> Any:
+    """The compiled PNG row unfilter for 16-bit grey images (numba, compiled on first use and
+    cached on disk): ``f(raw (h (2 w + 1),) uint8, h, w, out (h, w) uint16) -> bool`` (False: a
+    row filter type above 4)."""
+    if _UNFILTER:
+        return _UNFILTER[0]
+    import numba
+
+    @numba.njit(cache=True, nogil=True, boundscheck=False)
+    def unfilter(raw: Any, h: int, w: int, out: Any) -> bool:  # pragma: no cover - compiled
+        n = 2 * w
+        prev = np.zeros(n + 2, np.int32)  # two zero bytes on the left: no edge tests
+        cur = np.zeros(n + 2, np.int32)
+        for r in range(h):
+            base = r * (n + 1) + 1
+            ft = raw[base - 1]
+            if ft == 0:
+                for i in range(n):
+                    cur[i + 2] = raw[base + i]
+            elif ft == 1:
+                for i in range(n):
+                    cur[i + 2] = (raw[base + i] + cur[i]) & 255
+            elif ft == 2:
+                for i in range(n):
+                    cur[i + 2] = (raw[base + i] + prev[i + 2]) & 255
+            elif ft == 3:
+                for i in range(n):
+                    cur[i + 2] = (raw[base + i] + ((cur[i] + prev[i + 2]) >> 1)) & 255
+            elif ft == 4:  # Paeth, the two bytes of a pixel as two chains held in registers
+                a0 = a1 = c0 = c1 = 0
+                for u in range(w):
+                    i = 2 * u
+                    b0, b1 = prev[i + 2], prev[i + 3]
+                    pa, pb, pc = abs(b0 - c0), abs(a0 - c0), abs(a0 + b0 - 2 * c0)
+                    pr = c0 if pc < pb else b0
+                    a0 = (raw[base + i] + (a0 if (pa <= pb and pa <= pc) else pr)) & 255
+                    pa, pb, pc = abs(b1 - c1), abs(a1 - c1), abs(a1 + b1 - 2 * c1)
+                    pr = c1 if pc < pb else b1
+                    a1 = (raw[base + i + 1] + (a1 if (pa <= pb and pa <= pc) else pr)) & 255
+                    cur[i + 2], cur[i + 3] = a0, a1
+                    c0, c1 = b0, b1
+            else:
+                return False
+            for u in range(w):
+                out[r, u] = (cur[2 * u + 2] << 8) | cur[2 * u + 3]
+            prev, cur = cur, prev
+        return True
+
+    _UNFILTER.append(unfilter)
+    return unfilter
 
 
 @dataclass(frozen=True)

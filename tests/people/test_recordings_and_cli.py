@@ -177,3 +177,62 @@ def test_track_across_files_gives_stable_ids(tmp_path, capsys):
     assert len({d["people"][0]["id"] for d in lines}) == 1
     xs = [d["people"][0]["position_m"][0] for d in lines]
     np.testing.assert_allclose(np.diff(xs), 0.05, atol=0.02)
+
+
+def _png16(img, filters):
+    """A 16-bit grey PNG of ``img`` with the given row filter per row (written by hand)."""
+    import struct
+    import zlib
+
+    h, w = img.shape
+    rows = img.astype(">u2").view(np.uint8).reshape(h, 2 * w).astype(np.int32)
+    out = bytearray()
+    prev = np.zeros(2 * w, np.int32)
+    for r in range(h):
+        x, ft = rows[r], int(filters[r])
+        a = np.r_[0, 0, x[:-2]]
+        c = np.r_[0, 0, prev[:-2]]
+        b = prev
+        if ft == 0:
+            pred = np.zeros_like(x)
+        elif ft == 1:
+            pred = a
+        elif ft == 2:
+            pred = b
+        elif ft == 3:
+            pred = (a + b) // 2
+        else:
+            pa, pb, pc = np.abs(b - c), np.abs(a - c), np.abs(a + b - 2 * c)
+            pred = np.where((pa <= pb) & (pa <= pc), a, np.where(pb <= pc, b, c))
+        out.append(ft)
+        out += bytes(((x - pred) & 255).astype(np.uint8))
+        prev = x
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    ihdr = struct.pack(">IIBBBBB", w, h, 16, 0, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(bytes(out))) + chunk(b"IEND", b"")
+
+
+def test_depth_png_reader_decodes_every_row_filter_as_opencv(tmp_path):
+    """The depth PNG reader's own decoder (16-bit grey) gives OpenCV's pixels for each of the five
+    row filters, and a corrupt chunk is a DataFileError naming the file."""
+    import cv2
+
+    from pointloc.errors import DataFileError
+    from pointloc.io import read_depth_units
+
+    rng = np.random.default_rng(3)
+    img = rng.integers(0, 65536, (37, 29)).astype(np.uint16)
+    img[10:20] = 1234  # flat rows too
+    f = tmp_path / "depth.png"
+    f.write_bytes(_png16(img, np.arange(37) % 5))
+    got = read_depth_units(f)
+    assert got.dtype == np.uint16 and np.array_equal(got, img)
+    assert np.array_equal(got, cv2.imdecode(np.fromfile(f, np.uint8), cv2.IMREAD_UNCHANGED))
+    data = bytearray(f.read_bytes())
+    data[45] ^= 0xFF  # inside the IDAT chunk: its CRC no longer matches
+    f.write_bytes(bytes(data))
+    with pytest.raises(DataFileError, match="depth.png"):
+        read_depth_units(f)
