@@ -19,7 +19,8 @@ The kernels are compiled on first use and cached on disk (``cache=True``, in
 
 Modules: :mod:`~pointloc.humans.kernels.frame` (the frame's stages),
 :mod:`~pointloc.humans.kernels.floorfit` (the first frame: the whole frame's voxel grid, the floor
-RANSAC, the floor grid's ray tables), :mod:`~pointloc.humans.kernels.measures` (shape measures, trees) and
+RANSAC, the floor grid's ray tables), :mod:`~pointloc.humans.kernels.heads` (head sub-clusters),
+:mod:`~pointloc.humans.kernels.measures` (shape measures, trees) and
 :mod:`~pointloc.humans.kernels.image` (depth-image measures); everything is importable from
 here.
 
@@ -30,16 +31,18 @@ from __future__ import annotations
 import numpy as np
 
 from . import frame as _frame
+from . import heads as _heads
 from . import image as _image
 from . import measures as _measures
 from . import floorfit as _floorfit
 from .frame import *  # noqa: F401,F403
+from .heads import *  # noqa: F401,F403
 from .image import *  # noqa: F401,F403
 from .measures import *  # noqa: F401,F403
 from .floorfit import *  # noqa: F401,F403
 from .measures import _rank_value  # noqa: F401
 
-__all__ = [*_frame.__all__, *_floorfit.__all__, *_measures.__all__, *_image.__all__, "warm_up"]
+__all__ = [*_frame.__all__, *_heads.__all__, *_floorfit.__all__, *_measures.__all__, *_image.__all__, "warm_up"]
 
 
 def warm_up() -> None:
