@@ -323,6 +323,102 @@ def _no_dask() -> Any:
 
 
 
+def _row(stage: str, ours: float | None, o3d: float | None, report: float | None, note: str = "",
+         ours_wall: float | None = None) -> dict[str, Any]:
+    """One table row; ``open3d_x`` is Open3D's time over ours (same run, same frames)."""
+    return {"stage": stage, "ours_ms": ours, "ours_wall_ms": ours_wall, "open3d_ms": o3d,
+            "open3d_x": (o3d / ours) if (o3d is not None and ours) else None, "report_ms": report,
+            "note": note}
+
+
+def _cached_chain(frames: Sequence[Any], repeats: int) -> tuple[dict[str, list[float]], list[float], list[float]]:
+    """Per-stage CPU ms of the whole chain with each frame's floor cached (the first pass, which
+    fits the floors, untimed), wall ms per frame, and the first-frame floor stage of fresh
+    detectors (three per frame)."""
+    from .humans import STAGES, PeopleDetector
+
+    dets = [PeopleDetector(s.intrinsics, timer="cpu") for s in frames]
+    for d, s in zip(dets, frames):
+        d.detect(s.depth)
+    floor_ms = [PeopleDetector(s.intrinsics, timer="cpu").detect(s.depth).timing_ms["floor"]
+                for s in frames for _ in range(3)]
+    cpu: dict[str, list[float]] = {k: [] for k in (*STAGES, "total")}
+    wall: list[float] = []
+    for _ in range(repeats):
+        for d, s in zip(dets, frames):
+            t0 = time.perf_counter()
+            r = d.detect(s.depth)
+            wall.append((time.perf_counter() - t0) * 1e3)
+            for k in cpu:
+                cpu[k].append(r.timing_ms.get(k, 0.0))
+    return cpu, wall, floor_ms
+
+
+def _open3d_rows(frames: Sequence[Any], floors: Sequence[Any], reps: int) -> dict[str, list[float]]:
+    out: dict[str, list[float]] = {}
+    for _ in range(reps):
+        for fl, s in zip(floors, frames):
+            if fl is None:
+                continue
+            for k, v in open3d_chain(s.depth, s.intrinsics, fl).items():
+                out.setdefault(k, []).append(v)
+    return out
+
+
+def kinect_frames(n: int = 8) -> list[tuple[str, list[Any]]]:
+    """Real 640x480 Kinect v1 frames for the bench, when ``../shared/data`` is there:
+    ``uc3m-people`` depth frames with people, and ``office1.pcd`` (an organised Kinect cloud,
+    PCL's test frame, no people) as its depth image."""
+    from pathlib import Path
+
+    from .recordings import iter_frames
+
+    shared = Path(os.environ.get("POINTLOC_SHARED_DATA", Path(__file__).resolve().parent.parent / "../shared/data"))
+    sets: list[tuple[str, list[Any]]] = []
+    uc3m = shared / "uc3m-people"
+    if uc3m.is_dir():
+        fr = [f for f in iter_frames([str(uc3m)]) if f.depth is not None][:n]
+        if fr:
+            sets.append(("Kinect v1, uc3m-people", fr))
+    office = shared / "depth-no-people" / "office1.pcd"
+    if office.exists():
+        from .humans.stages import intrinsics_from_organized
+        from .io import DepthIntrinsics
+        from .recordings import read_cloud_frame
+
+        f = read_cloud_frame(office)
+        intr = intrinsics_from_organized(f.points) if f.points.ndim == 3 else None
+        if intr is not None:
+            z = np.ascontiguousarray(f.points[..., 2], np.float32)
+            f.depth = np.where(np.isfinite(z) & (z > 0), z, np.nan).astype(np.float32)
+            f.intrinsics = DepthIntrinsics(*intr, width=z.shape[1], height=z.shape[0], depth_scale=0.001)
+            sets.append(("Kinect cloud, office1.pcd (organised 640x480)", [f]))
+    return sets
+
+
+def bench_kinect(repeats: int = 10, sets: Sequence[tuple[str, list[Any]]] | None = None) -> list[dict[str, Any]]:
+    """Rows: the whole chain with a cached floor on real 640x480 Kinect frames
+    (:func:`kinect_frames`), beside Open3D's chain on the same frames in the same run."""
+    rows = []
+    for name, frames in (sets if sets is not None else kinect_frames()):
+        cpu, wall, floor_ms = _cached_chain(frames, repeats)
+        from .humans import PeopleDetector
+
+        dets = [PeopleDetector(s.intrinsics) for s in frames]
+        floors = [d.detect(s.depth).floor for d, s in zip(dets, frames)]
+        o3 = _open3d_rows(frames, floors, max(1, repeats // 4))
+        o3t = statistics.median(o3["total"]) if o3 else None
+        med = statistics.median(cpu["total"])
+        cls = statistics.median(cpu["classify"])
+        rows.append(_row(f"total per frame, {name}", med, o3t, None,
+                         f"{len(frames)} frames x {repeats}, floor cached (classification {cls:.2f} ms); "
+                         "bar <= 3.5 ms", statistics.median(wall)))
+        rows.append(_row(f"floor RANSAC (first frame), {name}", statistics.median(floor_ms),
+                         statistics.median(open3d_floor_ms(s.depth, s.intrinsics) for s in frames), None,
+                         "bar <= 10 ms"))
+    return rows
+
+
 def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_frames: int = 1000) -> list[dict[str, Any]]:
     """Rows for ``pointloc bench``: per-stage times of ours, Open3D's and the report's.
 
@@ -341,34 +437,16 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
         Rows with ``stage``, ``ours_ms`` (median CPU ms), ``ours_wall_ms``, ``open3d_ms``,
         ``report_ms`` and ``note``.
     """
-    from .humans import STAGES, PeopleConfig, PeopleDetector
+    from .humans import PeopleConfig, PeopleDetector
     from .humans.kernels import warm_up
 
     frames = list(frames) if frames is not None else default_frames()
     warm_up()  # numba kernels compiled (or loaded from their on-disk cache) before any timing
+    cpu, wall, floor_ms = _cached_chain(frames, repeats)
     dets = [PeopleDetector(s.intrinsics, timer="cpu") for s in frames]
-    for d, s in zip(dets, frames):  # fit and cache each frame's floor (untimed)
-        d.detect(s.depth, s.color)
-    floor_ms = []
-    for s in frames:
-        d0 = PeopleDetector(s.intrinsics, timer="cpu")
-        r0 = d0.detect(s.depth)
-        floor_ms.append(r0.timing_ms["floor"])
-    cpu: dict[str, list[float]] = {k: [] for k in (*STAGES, "total")}
-    wall: list[float] = []
-    for _ in range(repeats):
-        for d, s in zip(dets, frames):
-            t0 = time.perf_counter()
-            r = d.detect(s.depth, s.color)
-            wall.append((time.perf_counter() - t0) * 1e3)
-            for k in cpu:
-                cpu[k].append(r.timing_ms.get(k, 0.0))
-    o3d_rows: dict[str, list[float]] = {}
-    o3d_reps = max(1, repeats // 4)
-    for _ in range(o3d_reps):
-        for d, s in zip(dets, frames):
-            for k, v in open3d_chain(s.depth, s.intrinsics, d.floor).items():
-                o3d_rows.setdefault(k, []).append(v)
+    for d, s in zip(dets, frames):
+        d.detect(s.depth)
+    o3d_rows = _open3d_rows(frames, [d.floor for d in dets], max(1, repeats // 4))
     o3d_floor = statistics.median(open3d_floor_ms(s.depth, s.intrinsics) for s in frames)
     # our conversion of the whole frame (the report's custom conversion) and the SDK's
     from .humans.stages import depth_to_points
@@ -390,8 +468,7 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
 
     def row(stage: str, ours: float | None, o3d: float | None, report: float | None, note: str = "",
             ours_wall: float | None = None) -> None:
-        rows.append({"stage": stage, "ours_ms": ours, "ours_wall_ms": ours_wall, "open3d_ms": o3d,
-                     "report_ms": report, "note": note})
+        rows.append(_row(stage, ours, o3d, report, note, ours_wall))
 
     org_ms = statistics.median(conv_org)
     row("conversion, whole frame", org_ms, None, REPORT_MS["conversion (custom)"],
@@ -416,12 +493,15 @@ def bench_people(frames: Sequence[Any] | None = None, repeats: int = 20, memory_
     row("shape classification", med["classify"], None, None,
         "not in the report; measures, profiles, context, support, checks and trees per frame (numba / arrays)")
     row("total per frame", med["total"], o3.get("total"), REPORT_MS["total"],
-        f"{len(frames)} frames x {repeats}; Open3D / ours = {o3.get('total', float('nan')) / med['total']:.1f}x",
-        statistics.median(wall))
+        f"people-d435, {len(frames)} frames x {repeats}, floor cached; bar <= 3 ms", statistics.median(wall))
+    front = statistics.median(t - c for t, c in zip(cpu["total"], cpu["classify"]))
+    row("  of which the front (to candidates)", front, o3.get("total"), None,
+        "depth-step mask, cut-off, voxels, walls, clusters, heads, bookkeeping: total minus classification")
+    row("  of which classification", med["classify"], None, None, "the candidates' measures and the trees")
     nocls = statistics.median(t - c - e for t, c, e in zip(cpu["total"], cpu["classify"], cpu["edges"]))
     row("total, report's stages only", nocls, o3.get("total"), REPORT_MS["total"],
-        f"total without the depth-step mask and shape classification; Open3D / ours = "
-        f"{o3.get('total', float('nan')) / nocls:.1f}x")
+        "total without the depth-step mask and shape classification")
+    rows.extend(bench_kinect(max(2, repeats // 2)))
     rdets = [PeopleDetector(s.intrinsics, PeopleConfig(method="report"), timer="cpu") for s in frames]
     for d, s in zip(rdets, frames):
         d.detect(s.depth)
