@@ -9,10 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.ndimage import maximum_filter1d
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
 
 from ..errors import InputError
 from .stages import (
@@ -39,6 +35,9 @@ _FORWARD_OFFSETS = np.array(
 
 
 def _components(n: int, a: NDArray[np.int64], b: NDArray[np.int64]) -> NDArray[np.int64]:
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
     g = coo_matrix((np.ones(a.size, np.int8), (a, b)), shape=(n, n)).tocsr()
     _, labels = connected_components(g, directed=False)
     return labels.astype(np.int64)
@@ -353,6 +352,8 @@ def euclidean_clusters(
     if n == 0:
         return np.zeros(0, np.int64)
     if method == "exact":
+        from scipy.spatial import cKDTree
+
         pairs = cKDTree(p).query_pairs(tolerance_m, output_type="ndarray")
         labels = _components(n, pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64))
         return _filter_sizes(labels, min_points, max_points)
@@ -382,6 +383,8 @@ def _local_peaks_2d(
     hmap = hmap.reshape(shape)
     r = int(np.ceil(radius / cell))
     # separable (square) maximum filter of half-width r: the 2r+1 cell window holds the disc
+    from scipy.ndimage import maximum_filter1d
+
     mx = maximum_filter1d(maximum_filter1d(hmap, 2 * r + 1, axis=0, mode="constant", cval=-np.inf),
                           2 * r + 1, axis=1, mode="constant", cval=-np.inf)
     is_peak_cell = (hmap == mx) & np.isfinite(hmap)

@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from scipy.ndimage import maximum_filter, minimum_filter
 
 from .config import PeopleConfig
 from ..errors import DegenerateError, InputError
@@ -393,6 +392,8 @@ def depth_edges(depth: ArrayLike, ratio: float) -> NDArray[np.bool_]:
     hi = np.where(valid, z, np.float32(-np.inf))
     lo = np.where(valid, z, np.float32(np.inf))
     # the 3x3 max / min over a border of "no depth"
+    from scipy.ndimage import maximum_filter, minimum_filter
+
     hi = maximum_filter(hi, size=3, mode="constant", cval=-np.inf)
     lo = minimum_filter(lo, size=3, mode="constant", cval=np.inf)
     with np.errstate(invalid="ignore"):
