@@ -26,7 +26,7 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 from __future__ import annotations
 
 from .detector import STAGES, Detection, PeopleDetector, Person
-from .floorgrid import FloorGrid, GridParams
+from .floorgrid import FloorGrid
 from .config import PeopleConfig, describe, load_config, save_config
 from .shape import hog_box, hog_score, shape_features, shape_score
 from .stages import (
@@ -55,7 +55,6 @@ __all__ = [
     "PeopleDetector",
     "Person",
     "FloorGrid",
-    "GridParams",
     "PeopleConfig",
     "describe",
     "load_config",

@@ -43,13 +43,13 @@ from . import stages as S
 from .boost import BoostedTrees, feature_matrix, load_model
 from .classify import FrameView
 from .config import PeopleConfig
-from .floorgrid import FloorGrid, grid_of
+from .floorgrid import FloorGrid
 from .shape import SCORE_CHECKS, hog_box, hog_score
 
 __all__ = ["Person", "Detection", "PeopleDetector", "STAGES", "json_ready"]
 
 #: Stage names of ``Detection.timing_ms``, in chain order (``edges``: the grid chain's
-#: depth-step mask, :attr:`GridParams.edge_ratio <pointloc.humans.floorgrid.GridParams>`).
+#: depth-step mask, :attr:`CutoffConfig.edge_ratio <pointloc.humans.config.CutoffConfig>`).
 STAGES = ("edges", "cutoff", "convert", "voxel", "floor", "height", "cluster", "subcluster", "classify")
 
 _SQRT3 = float(np.sqrt(3.0))
@@ -87,7 +87,7 @@ class Person:
         Centroid of the person's points, camera frame, metres.
     floor_position_m : (3,) float64
         Where the person stands: the centroid dropped onto the floor plane, camera frame,
-        metres; the grid chain moves it ``GridParams.surface_offset_m`` (6.4 cm) farther from
+        metres; the grid chain moves it ``GridConfig.surface_offset_m`` (6.4 cm) farther from
         the camera along the floor, since the points are the surface the camera sees.
     head_m : (3,) float64
         Head-top point, camera frame, metres.
@@ -242,8 +242,8 @@ class PeopleDetector:
         if not isinstance(cfg, PeopleConfig):
             raise InputError(f"config must be a PeopleConfig, got {type(cfg).__name__}")
         self.config = cfg
-        self.params = S.params_of(cfg)
-        self.grid = grid_of(cfg)
+        #: The ``grid`` section and the voxel edge and cut-off (metres), read once.
+        self.grid, self.voxel_m, self.cutoff_m = cfg.grid, float(cfg.voxel.edge_m), float(cfg.cutoff.max_z_m)
         self.shape_limits = cfg.shape
         self.classifier = cfg.classifier.kind
         self.classify = self.classifier != "none"
@@ -332,8 +332,8 @@ class PeopleDetector:
             return g["bounds"]
         d = self._floor.d
         G = self._floor_gain(shape)
-        p = self.params
-        margin = _SQRT3 * p.voxel_m
+        p = self.grid
+        margin = _SQRT3 * self.voxel_m
         lo_h, hi_h = p.min_height_m - margin, p.max_height_m + margin
         with np.errstate(divide="ignore", invalid="ignore"):
             za = (lo_h - d) / G
@@ -343,7 +343,7 @@ class PeopleDetector:
         if not (lo_h <= d <= hi_h):  # G == 0 pixels see a constant height d
             zmax = np.where(G == 0, -np.inf, zmax)
         zmin = np.maximum(zmin, 1e-6)
-        zmax = np.minimum(zmax, p.cutoff_m)
+        zmax = np.minimum(zmax, self.cutoff_m)
         bounds = (zmin.astype(np.float32), zmax.astype(np.float32))
         g["bounds"] = bounds
         g["bounds_key"] = key
@@ -356,13 +356,13 @@ class PeopleDetector:
             fc = self.config.floor
             thr = fc.check_inlier_factor * fc.threshold_m
             return _K.floor_fit_fraction(depth, g["G"], np.float32(self._floor.d),
-                                         np.float32(min(fc.check_max_z_m, self.params.cutoff_m)),
+                                         np.float32(min(fc.check_max_z_m, self.cutoff_m)),
                                          np.float32(thr), np.float32(-fc.check_below_factor * thr))
         sub = g["sub"]
         z = depth[sub]
         G = g["G"][sub]
         fc = self.config.floor
-        ok = np.isfinite(z) & (z <= min(fc.check_max_z_m, self.params.cutoff_m))
+        ok = np.isfinite(z) & (z <= min(fc.check_max_z_m, self.cutoff_m))
         n = int(ok.sum())
         if n == 0:
             return 0.0, 0.0
@@ -412,7 +412,7 @@ class PeopleDetector:
         # the depth-image measures (profiles, occlusion, support) read the frame as it came;
         # the chain (floor check, band, voxels, clusters) reads it with its depth steps masked
         self._z_img = z
-        if self.method == "grid" and self.grid.edge_ratio > 0:
+        if self.method == "grid" and self.config.cutoff.edge_ratio > 0:
             z = self._mask_edges(z)
             clock.lap("edges")
         self._z = z
@@ -445,7 +445,7 @@ class PeopleDetector:
         idx = np.flatnonzero(mask)
         clock.lap("cutoff")
         g = self._geom
-        vox, keys, _, strides = S.voxel_grid_image(z.ravel(), idx, *self._flat_rays(shape), self.params.voxel_m)
+        vox, keys, _, strides = S.voxel_grid_image(z.ravel(), idx, *self._flat_rays(shape), self.voxel_m)
         clock.lap("voxel")
         det = self._cluster_and_split(vox, keys, strides, color, clock, t0)
         det.floor_refit = refit
@@ -458,7 +458,7 @@ class PeopleDetector:
         buffer kept between frames of one size; otherwise
         :func:`pointloc.humans.stages.mask_depth_edges` (the same values).
         """
-        ratio = float(self.grid.edge_ratio)
+        ratio = float(self.config.cutoff.edge_ratio)
         if not (self.backend == "numba" and z.dtype == np.float32 and z.flags.c_contiguous):
             return S.mask_depth_edges(z, ratio)
         buf = self._edge_buf
@@ -497,7 +497,7 @@ class PeopleDetector:
         ok = np.isfinite(flat).all(axis=1)
         flat = flat[ok]
         clock.lap("convert")
-        flat = S.cutoff(flat, self.params.cutoff_m)
+        flat = S.cutoff(flat, self.cutoff_m)
         clock.lap("cutoff")
         self._z = None
         self._z_img = None
@@ -530,18 +530,18 @@ class PeopleDetector:
         if got is not None:
             vox, keys, _, strides = got
             if len(vox) == 0:
-                return self._finish([], [], 0, "no-data", f"no valid depth within the {self.params.cutoff_m:g} m "
+                return self._finish([], [], 0, "no-data", f"no valid depth within the {self.cutoff_m:g} m "
                                     "cut-off", clock, t0, {})
             clock.lap("voxel")
             return self._with_voxels(vox, keys, strides, color, clock, t0, refit_check=False)
         with np.errstate(invalid="ignore"):
-            mask = (z > 0) & (z <= self.params.cutoff_m)
+            mask = (z > 0) & (z <= self.cutoff_m)
         idx = np.flatnonzero(mask)
         clock.lap("cutoff")
         if idx.size == 0:
-            return self._finish([], [], 0, "no-data", f"no valid depth within the {self.params.cutoff_m:g} m cut-off",
+            return self._finish([], [], 0, "no-data", f"no valid depth within the {self.cutoff_m:g} m cut-off",
                                 clock, t0, {})
-        vox, keys, _, strides = S.voxel_grid_image(z.ravel(), idx, *self._flat_rays(z.shape), self.params.voxel_m)
+        vox, keys, _, strides = S.voxel_grid_image(z.ravel(), idx, *self._flat_rays(z.shape), self.voxel_m)
         clock.lap("voxel")
         return self._with_voxels(vox, keys, strides, color, clock, t0, refit_check=False)
 
@@ -553,7 +553,7 @@ class PeopleDetector:
         from .clusters import _DENSE_TABLE_MAX, _lookup_table
 
         g = self._pixel_geometry(z.shape)
-        got = _K.image_voxels(z, g["ku"], g["kv"], self.params.cutoff_m, self.params.voxel_m,
+        got = _K.image_voxels(z, g["ku"], g["kv"], self.cutoff_m, self.voxel_m,
                               _lookup_table(_DENSE_TABLE_MAX))
         if got is not None:
             clock.lap("cutoff")
@@ -562,12 +562,11 @@ class PeopleDetector:
     def _from_cloud(
         self, pts: NDArray[np.float32], raster: bool, color: Any, clock: _Clock, t0: float, refit_check: bool
     ) -> Detection:
-        p = self.params
         if len(pts) == 0:
             clock.lap("voxel")
-            return self._finish([], [], 0, "no-data", f"no valid depth within the {p.cutoff_m:g} m cut-off",
+            return self._finish([], [], 0, "no-data", f"no valid depth within the {self.cutoff_m:g} m cut-off",
                                 clock, t0, {})
-        vox, keys, _ = S.voxel_grid(pts, p.voxel_m, return_keys=True, raster_ordered=raster)
+        vox, keys, _ = S.voxel_grid(pts, self.voxel_m, return_keys=True, raster_ordered=raster)
         clock.lap("voxel")
         return self._with_voxels(vox, keys, None, color, clock, t0, refit_check)
 
@@ -575,7 +574,6 @@ class PeopleDetector:
         self, vox: NDArray[np.float32], keys: NDArray[np.int64], strides: Any, color: Any, clock: _Clock,
         t0: float, refit_check: bool,
     ) -> Detection:
-        p = self.params
         refit = False
         if self._floor is not None and refit_check and not self.fixed_floor:
             h = S.height_above(vox, self._floor)
@@ -587,11 +585,10 @@ class PeopleDetector:
                 self._floor = None
         if self._floor is None:
             try:
-                floor = S.fit_floor(
-                    vox, p.floor_threshold_m, p.floor_max_angle_deg, p.floor_iterations,
-                    p.floor_min_support, p.floor_planes, seed=self.seed, backend=self.backend,
-                    low_iterations=self.config.floor.low_iterations, column_m=self.config.floor.column_m,
-                )
+                fc = self.config.floor
+                floor = S.fit_floor(vox, fc.threshold_m, fc.max_angle_deg, fc.iterations, fc.min_support, fc.planes,
+                                    seed=fc.seed, backend=self.backend, low_iterations=fc.low_iterations,
+                                    column_m=fc.column_m)
             except DegenerateError as e:
                 clock.lap("floor")
                 return self._finish([], [], 0, "no-floor", str(e), clock, t0, {"voxels": vox})
@@ -614,9 +611,9 @@ class PeopleDetector:
         intr = S.as_intrinsics(self.intrinsics)
         if self.principal_point == "center":
             intr = (intr[0], intr[1], z.shape[1] / 2.0, z.shape[0] / 2.0)
-        key = (z.shape, intr, tuple(self._floor.coefficients), self.params, self.grid, self.backend)
+        key = (z.shape, intr, tuple(self._floor.coefficients), self.backend)
         if self._fg is None or self._fg_key != key:
-            self._fg = FloorGrid(z.shape, intr, self._floor, self.params, self.grid, backend=self.backend)
+            self._fg = FloorGrid(z.shape, intr, self._floor, self.config, backend=self.backend)
             self._fg_key = key
         clock.t = clock.now()
         cands, nclusters, data, laps = self._fg.candidates(z, keep_debug=self.debug, now=clock.now)
@@ -645,7 +642,7 @@ class PeopleDetector:
         conf = np.ones(n)
         if self.classify:
             intr = self._pixel_intrinsics() if self._z_img is not None and self.intrinsics is not None else None
-            fv = FrameView(self._z_img, intr, floor, self.params.voxel_m, self.shape_limits)
+            fv = FrameView(self._z_img, intr, floor, self.voxel_m, self.shape_limits)
             got = C.measure_numba(cands, fv) if self.backend == "numba" else None
             if got is not None:
                 keys, M, cen, fpos = got
@@ -694,7 +691,7 @@ class PeopleDetector:
         self, vox: NDArray[np.float32], keys: NDArray[np.int64], strides: Any, color: Any, clock: _Clock,
         t0: float,
     ) -> Detection:
-        p = self.params
+        p = self.grid
         floor = self._floor
         h = S.height_above(vox, floor)
         keep = (h >= p.min_height_m) & (h <= p.max_height_m)
@@ -714,7 +711,7 @@ class PeopleDetector:
                     continue
                 cp = kv[members]
                 sub, heads = S.head_subclusters(
-                    cp, floor, p.head_min_m, p.head_max_m, p.subcluster_width_m, p.person_radius_m, p.voxel_m
+                    cp, floor, p.head_min_m, p.head_max_m, p.subcluster_width_m, p.person_radius_m, self.voxel_m
                 )
                 for k in range(len(heads)):
                     cands.append((cp[sub == k], heads[k]))

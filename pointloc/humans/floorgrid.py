@@ -41,7 +41,6 @@ Notebook: ``notebooks/06-human-detection.ipynb``.
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -52,81 +51,11 @@ from .fastgrid import band_pixels, floor_points, stable_order, voxelize, wall_po
 from .config import PeopleConfig
 from .stages import Plane, floor_basis, grid_clusters, head_split_groups
 
-__all__ = ["GridParams", "FloorGrid"]
+__all__ = ["FloorGrid"]
 
 #: Largest grid (voxels) given a dense key-to-voxel table (int32, 16 MB); larger grids (long
 #: cut-offs) find voxels by binary search instead.
 _TABLE_MAX = 1 << 22
-
-
-@dataclass(frozen=True)
-class GridParams:
-    """Parameters of the floor-grid chain that the report's chain does not have (ours): a flat
-    view of a :class:`~pointloc.humans.config.PeopleConfig` (:func:`grid_of`).
-
-    Attributes
-    ----------
-    pixel_step : int
-        Use every ``pixel_step``-th row and column of the depth image.
-    wall_height_m : float
-        Floor cells holding a point higher than this (metres above the floor) are walls or
-        tall furniture (no head is higher than ``head_max_m``); dropped with their points.
-        Must lie below ``max_height_m``, the top of the height band.
-    min_person_voxels : int
-        Fewest voxels of one head's share of a cluster (smaller shares, noise on a flat top or
-        a fringe, are dropped).
-    wall_mid_m : float or None
-        A wall cell must also hold a point between this height and ``wall_height_m``: walls,
-        pillars and shelves rise through those heights, a ceiling lower than the top of the
-        height band (studio rooms have ceilings from 2.4 m) does not, and would otherwise turn
-        every cell under it into a wall. No person is taller than this (studio people are 1.5
-        to 1.95 m). None: any point above ``wall_height_m`` makes a wall cell.
-    drop_above_head : bool
-        Once the wall cells are known, also drop the points higher than ``head_max_m`` plus
-        one voxel (a low ceiling's points).
-    join_fragments : bool
-        Join clusters smaller than ``min_cluster_points`` whose floor cells touch, and keep
-        the joins that reach it (far people that depth noise broke apart;
-        :meth:`FloorGrid._join_fragments`).
-    edge_ratio : float
-        Before anything else, the pixels on a depth step are made unknown
-        (:func:`pointloc.humans.stages.depth_edges`: the valid depths of the 3x3
-        neighbourhood span more than this fraction of the pixel's depth). The sensor's mixed
-        pixels along a step otherwise join a person to whoever or whatever stands behind.
-        0 turns the stage off.
-    surface_offset_m : float
-        The points of a person are the surface the camera sees, so their centroid dropped onto
-        the floor lies in front of where the person stands; the reported floor position is
-        moved this far away from the camera along the floor (6.4 cm: the median offset of the
-        matched candidates from the true positions on the training seeds 5000-6399, with the
-        depth-step mask). 0: the centroid's foot as it is.
-    bridge_voxels : int
-        Voxels of one floor cell with at most this many empty voxels between them belong to
-        one cluster (:func:`pointloc.humans.stages.grid_clusters`' ``bridge``; 8 voxels =
-        40 cm). Something nearer (an arm, a railing, another person's shoulder) hides a band of
-        a far person; without the bridge the head and the legs are two clusters, neither a
-        person. 0: plain 26-connectivity (the report's).
-    """
-
-    pixel_step: int
-    wall_height_m: float
-    min_person_voxels: int
-    wall_mid_m: float | None
-    drop_above_head: bool
-    join_fragments: bool
-    edge_ratio: float
-    surface_offset_m: float
-    bridge_voxels: int
-
-
-def grid_of(config: PeopleConfig) -> GridParams:
-    """The floor grid's parameters of a config."""
-    g = config.grid
-    return GridParams(pixel_step=config.voxel.pixel_step, wall_height_m=g.wall_height_m,
-                      min_person_voxels=g.min_person_voxels, wall_mid_m=g.wall_mid_m,
-                      drop_above_head=g.drop_above_head, join_fragments=g.join_fragments,
-                      edge_ratio=config.cutoff.edge_ratio, surface_offset_m=g.surface_offset_m,
-                      bridge_voxels=g.bridge_voxels)
 
 
 _SCRATCH = threading.local()
@@ -157,30 +86,28 @@ class FloorGrid:
         Pixels.
     floor : Plane
         Cached floor.
-    params : Params
-        The chain's parameters (cut-off, voxel edge, height band, head limits, sub-cluster
-        width).
-    grid : GridParams
+    config : PeopleConfig, optional
+        The chain's settings (cut-off, voxel edge and pixel step, the ``grid`` section: height
+        band, clusters, walls, heads); default ``PeopleConfig()``.
     backend : {"numba", "numpy"}
         Run the per-frame stages as numba kernels (:mod:`pointloc.humans.kernels`) or as their
         numpy references (:mod:`pointloc.humans.fastgrid`).
     """
 
     def __init__(self, shape: tuple[int, int], intrinsics: tuple[float, float, float, float], floor: Plane,
-                 params: Any, grid: GridParams | None = None, backend: str = "numba") -> None:
-        grid = grid if grid is not None else grid_of(PeopleConfig())
+                 config: PeopleConfig | None = None, backend: str = "numba") -> None:
+        cfg = config if config is not None else PeopleConfig()
         h, w = shape
         fx, fy, cx, cy = intrinsics
-        s = int(grid.pixel_step)
+        s = int(cfg.voxel.pixel_step)
         if s < 1:
             from ..errors import InputError
 
-            raise InputError(f"pixel_step must be >= 1, got {grid.pixel_step}")
-        if int(grid.bridge_voxels) < 0:
-            from ..errors import InputError
-
-            raise InputError(f"bridge_voxels must be >= 0, got {grid.bridge_voxels}")
-        self.shape, self.step, self.params, self.grid, self.floor = shape, s, params, grid, floor
+            raise InputError(f"pixel_step must be >= 1, got {cfg.voxel.pixel_step}")
+        self.shape, self.step, self.config, self.floor = shape, s, cfg, floor
+        #: The ``grid`` section (height band, clusters, walls, heads) and the voxel edge and
+        #: cut-off (metres), read once.
+        self.grid, self.voxel_m, self.cutoff_m = cfg.grid, float(cfg.voxel.edge_m), float(cfg.cutoff.max_z_m)
         ku = (np.arange(0, w, s, dtype=np.float64) - cx) / fx
         kv = (np.arange(0, h, s, dtype=np.float64) - cy) / fy
         B = floor_basis(floor)
@@ -195,16 +122,16 @@ class FloorGrid:
             self.R, self.F, self.G = (((B[i, 0] * ku[None, :]) + (B[i, 1] * kv[:, None] + B[i, 2]))
                                       .astype(np.float32).ravel() for i in range(3))
         self.d = np.float32(floor.d)
-        vox = float(params.voxel_m)
+        vox = self.voxel_m
         self.inv = np.float32(1.0 / vox)
-        zc = float(params.cutoff_m)
+        zc = self.cutoff_m
         # grid bounds: every point within the cut-off (z <= zc) lies inside
         self.x0 = float(np.floor(min(0.0, zc * self.R.min()) / vox) - 1) * vox
         self.y0 = float(np.floor(min(0.0, zc * self.F.min()) / vox) - 1) * vox
         self.nx = int(np.ceil((max(0.0, zc * self.R.max()) - self.x0) / vox)) + 2
         self.ny = int(np.ceil((max(0.0, zc * self.F.max()) - self.y0) / vox)) + 2
-        self.h0 = float(params.min_height_m)
-        self.nh = int(np.ceil((float(params.max_height_m) - self.h0) / vox)) + 3  # +1 margin each side
+        self.h0 = float(cfg.grid.min_height_m)
+        self.nh = int(np.ceil((float(cfg.grid.max_height_m) - self.h0) / vox)) + 3  # +1 margin each side
         self.ncell = self.nx * self.ny
         self._table: NDArray[np.int32] | None = None  # key -> voxel scratch table (voxelize)
         self.key_dtype = np.int32 if self.ncell * self.nh < 2**31 else np.int64
@@ -240,7 +167,7 @@ class FloorGrid:
 
         from .stages import _filter_sizes
 
-        p = self.params
+        p = self.grid
         mn = int(p.min_cluster_points)
         ok = labels >= 0
         sizes = np.bincount(labels[ok]) if ok.any() else np.zeros(0, np.int64)
@@ -275,11 +202,11 @@ class FloorGrid:
         Returns the voxel keys (None when no point is left, the laps then complete), their
         centroids, the wall-cell map and the clock reading after the voxel stage.
         """
-        p, b, f32 = self.params, self._buf, np.float32
+        p, b, f32 = self.grid, self._buf, np.float32
         # cut-off, height band and floor-frame coordinates in one pass (fastgrid.band_pixels
         # then fastgrid.floor_points, the same values); its time is the "cutoff" lap, "convert" is 0
         m = _K.band_floor_points(z, self.G, self.R, self.F, self.d, f32(p.min_height_m), f32(p.max_height_m),
-                                 f32(p.cutoff_m), f32(self.x0), f32(self.y0), f32(self.h0), self.inv, self.ny,
+                                 f32(self.cutoff_m), f32(self.x0), f32(self.y0), f32(self.h0), self.inv, self.ny,
                                  self.nh, b["xk"], b["yk"], b["hk"], b["cell"], b["key"])
         t1 = clock(); laps["cutoff"] = t1 - t; t = t1
         laps["convert"] = 0.0
@@ -287,7 +214,7 @@ class FloorGrid:
             laps.update(voxel=0.0, height=0.0, cluster=0.0, subcluster=0.0)
             return None, np.zeros((0, 3), np.float32), b["wall"], t
         mid = self.grid.wall_mid_m
-        drop = p.head_max_m + p.voxel_m if self.grid.drop_above_head else 0.0
+        drop = p.head_max_m + self.voxel_m if self.grid.drop_above_head else 0.0
         m = _K.wall_filter(b["cell"], b["key"], b["xk"], b["yk"], b["hk"], m, f32(self.grid.wall_height_m),
                            mid is not None, f32(mid if mid is not None else 0.0), bool(self.grid.drop_above_head),
                            f32(drop), b["wall"], b["rises"])
@@ -303,7 +230,7 @@ class FloorGrid:
                      ncl: int) -> list[tuple[NDArray[np.float32], NDArray[np.float64]]]:
         """Step 6: the head sub-clusters of the clusters ``labels`` of the floor-frame voxels
         ``f`` (N, 3): (camera-frame points (M, 3) float32, head (3,)) per head share."""
-        p = self.params
+        p = self.grid
         cands: list[tuple[NDArray[np.float32], NDArray[np.float64]]] = []
         # the voxels of each cluster, cluster by cluster; only clusters reaching the head
         # band (their highest voxel centroid) can hold a head
@@ -332,16 +259,16 @@ class FloorGrid:
                 # stages.head_split_groups(backend="numba") on them
                 fc64, u64, v64, h64 = _K.gather_members(f, mem)
                 r = int(np.ceil((p.subcluster_width_m / 2 if p.head_peak_m is None else p.head_peak_m)
-                                / p.voxel_m))
+                                / self.voxel_m))
                 sub, heads, hgroup = _K.head_split_groups(u64, v64, h64, np.ascontiguousarray(gstart, np.int64),
                                                           float(p.head_min_m), float(p.head_max_m),
                                                           float(p.subcluster_width_m), float(p.person_radius_m),
-                                                          float(p.voxel_m), r)
+                                                          float(self.voxel_m), r)
             else:
                 fc64 = f.take(mem, axis=0).astype(np.float64)
                 sub, heads, hgroup = head_split_groups(fc64[:, :2], fc64[:, 2], gstart, p.head_min_m,
                                                        p.head_max_m, p.subcluster_width_m, p.person_radius_m,
-                                                       p.voxel_m, peak_m=p.head_peak_m)
+                                                       self.voxel_m, peak_m=p.head_peak_m)
             if heads.size:
                 fc64[:, 2] -= float(self.d)
                 cp = fc64 @ self.B  # floor frame -> camera frame
@@ -411,7 +338,7 @@ class FloorGrid:
         clock = now or time.perf_counter
         laps: dict[str, float] = {}
         t = clock()
-        p = self.params
+        p = self.grid
         s = self.step
         z = depth[::s, ::s].ravel() if s > 1 else depth.ravel()
         if self.kernels and z.dtype == np.float32:
@@ -419,7 +346,7 @@ class FloorGrid:
             if uniq is None:
                 return [], 0, {}, laps
         else:
-            idx, zk, hk = band_pixels(z, self.G, self.d, p.min_height_m, p.max_height_m, p.cutoff_m)
+            idx, zk, hk = band_pixels(z, self.G, self.d, p.min_height_m, p.max_height_m, self.cutoff_m)
             t1 = clock(); laps["cutoff"] = t1 - t; t = t1
             if idx.size == 0:
                 laps.update(convert=0.0, voxel=0.0, height=0.0, cluster=0.0, subcluster=0.0)
@@ -433,7 +360,7 @@ class FloorGrid:
             # any head
             keep, wall_cells = wall_points(
                 cell, hk, self.grid.wall_height_m, self.ncell, mid_height_m=self.grid.wall_mid_m,
-                drop_above_m=p.head_max_m + p.voxel_m if self.grid.drop_above_head else None)
+                drop_above_m=p.head_max_m + self.voxel_m if self.grid.drop_above_head else None)
             if keep is not None:
                 key, xk, yk, hk = key.take(keep), xk.take(keep), yk.take(keep), hk.take(keep)
             t1 = clock(); laps["height"] = t1 - t; t = t1
@@ -468,6 +395,6 @@ class FloorGrid:
                 fd[:, 2] -= float(self.d)
                 debug = {"voxels": (fd @ self.B).astype(np.float32), "labels": labels,
                          "wall_cells": wall_cells.reshape(self.nx, self.ny).copy(), "x0": self.x0, "y0": self.y0,
-                         "cell_m": float(p.voxel_m)}
+                         "cell_m": float(self.voxel_m)}
         laps["subcluster"] = clock() - t
         return cands, ncl, debug, laps

@@ -136,14 +136,14 @@ def test_grid_clusters_bridge_joins_one_column_only():
         S.grid_clusters(keys(legs), 1, 10**9, st, bridge=-1)
 
 
-def test_floor_grid_rejects_a_negative_bridge():
-    import dataclasses
+def test_config_rejects_a_negative_bridge_and_floor_grid_a_zero_pixel_step():
+    from pointloc.humans.floorgrid import FloorGrid
 
-    from pointloc.humans.floorgrid import FloorGrid, grid_of
-
-    floor = S.Plane.from_coefficients([0.0, -1.0, 0.0, 1.3])
     with pytest.raises(InputError, match="bridge_voxels"):
-        FloorGrid((48, 64), (60.0, 60.0, 32.0, 24.0), floor, S.REPORT_PARAMS, dataclasses.replace(grid_of(PeopleConfig()), bridge_voxels=-1))
+        PeopleConfig().replace(grid={"bridge_voxels": -1})
+    floor = S.Plane.from_coefficients([0.0, -1.0, 0.0, 1.3])
+    with pytest.raises(InputError, match="pixel_step"):
+        FloorGrid((48, 64), (60.0, 60.0, 32.0, 24.0), floor, PeopleConfig().replace(voxel={"pixel_step": 0}))
 
 
 def test_grid_clusters_default_packing_and_generic_strides():
@@ -338,12 +338,12 @@ def test_voxelize_without_table_matches_table():
 def _reference_candidates(fg, depth):
     """The floor-grid chain written plainly: per-pixel band test, dict of voxels, breadth-first
     26-connected clusters (with the column bridge), one head_split per cluster."""
-    p, g = fg.params, fg.grid
+    p = g = fg.grid
     z = depth.ravel()
     h = z * fg.G + np.float32(fg.d)
     with np.errstate(invalid="ignore"):
         idx = np.flatnonzero((h >= np.float32(p.min_height_m)) & (h <= np.float32(p.max_height_m))
-                             & (z <= np.float32(p.cutoff_m)))
+                             & (z <= np.float32(fg.cutoff_m)))
     x, y, hh = z[idx] * fg.R[idx], z[idx] * fg.F[idx], h[idx]
     ix = ((x - np.float32(fg.x0)) * fg.inv).astype(int)
     iy = ((y - np.float32(fg.y0)) * fg.inv).astype(int)
@@ -355,7 +355,7 @@ def _reference_candidates(fg, depth):
         wall &= set((ix[mid] * fg.ny + iy[mid]).tolist())
     vox: dict[tuple[int, int, int], list[int]] = defaultdict(list)
     for i, (a, b, c) in enumerate(zip(ix.tolist(), iy.tolist(), ih.tolist())):
-        if g.drop_above_head and hh[i] > np.float32(p.head_max_m + p.voxel_m):
+        if g.drop_above_head and hh[i] > np.float32(p.head_max_m + fg.voxel_m):
             continue
         if a * fg.ny + b not in wall:
             vox[(a, b, c)].append(i)
@@ -389,7 +389,7 @@ def _reference_candidates(fg, depth):
         if fc[:, 2].max() < p.head_min_m:
             continue
         sub, heads = S.head_split(fc[:, :2], fc[:, 2], p.head_min_m, p.head_max_m, p.subcluster_width_m,
-                                  p.person_radius_m, p.voxel_m, peak_m=p.head_peak_m)
+                                  p.person_radius_m, fg.voxel_m, peak_m=p.head_peak_m)
         cam = (fc - [0.0, 0.0, fg.d]) @ fg.B
         out += [(cam[sub == k], cam[hd]) for k, hd in enumerate(heads) if (sub == k).sum() >= g.min_person_voxels]
     return out, len(kept)
@@ -463,7 +463,7 @@ def test_floor_grid_kernels_equal_numpy_stages():
         det.detect(s.depth)
         fg = det._fg
         assert fg.kernels
-        ref = FloorGrid(fg.shape, S.as_intrinsics(s.intrinsics), fg.floor, fg.params, fg.grid, backend="numpy")
+        ref = FloorGrid(fg.shape, S.as_intrinsics(s.intrinsics), fg.floor, fg.config, backend="numpy")
         for depth in (s.depth, np.where(np.arange(s.depth.shape[1]) < 200, np.float32(np.nan), s.depth)):
             depth = depth.astype(np.float32)
             a, na, da, _ = fg.candidates(depth, keep_debug=True)

@@ -293,8 +293,8 @@ def test_floor_ray_table_kernel_equals_numpy_tables():
     from pointloc.humans.floorgrid import FloorGrid
 
     intr = (383.0, 383.0, 319.5, 239.5)
-    fk = FloorGrid((480, 640), intr, floor, S.REPORT_PARAMS, backend="numba")
-    fn = FloorGrid((480, 640), intr, floor, S.REPORT_PARAMS, backend="numpy")
+    fk = FloorGrid((480, 640), intr, floor, backend="numba")
+    fn = FloorGrid((480, 640), intr, floor, backend="numpy")
     B = S.floor_basis(floor)
     u, v = np.meshgrid(np.arange(640.0), np.arange(480.0))
     rays = np.stack([(u - 319.5) / 383.0, (v - 239.5) / 383.0, np.ones_like(u)], -1).reshape(-1, 3)
