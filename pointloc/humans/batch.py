@@ -23,45 +23,7 @@ from ..errors import InputError, PointlocError
 from .detector import STAGES, PeopleDetector
 from .tracker import Tracker
 
-__all__ = ["detect_frames", "run_inputs", "map_frames", "dask_client"]
-
-
-def detect_frames(
-    frames: Any,
-    detector_kwargs: dict[str, Any] | None = None,
-    repeat: int = 1,
-    track: bool = True,
-    progress: Any = None,
-) -> list[dict[str, Any]]:
-    """Detect people in a sequence of :class:`pointloc.recordings.Frame` and return JSON dicts.
-
-    Parameters
-    ----------
-    frames : iterable of Frame
-    detector_kwargs : dict, optional
-        Keyword arguments of :class:`PeopleDetector` (``intrinsics`` is taken per frame).
-    repeat : int
-        Run each frame this many times; the timings are the per-stage medians.
-    track : bool
-        Give people stable ids across the frames (otherwise 1..N per frame, nearest first).
-    progress : callable, optional
-        Called with 1 after each frame.
-
-    Returns
-    -------
-    list of dict
-        One :meth:`Detection.to_dict` object per frame.
-    """
-    if repeat < 1:
-        raise InputError(f"repeat must be >= 1, got {repeat}")
-    kw = dict(detector_kwargs or {})
-    state: dict[str, Any] = {"tracker": Tracker() if track else None, "det": None}
-    out = []
-    for fr in frames:
-        out.append(_detect_one(fr, kw, repeat, state))
-        if progress is not None:
-            progress(1)
-    return out
+__all__ = ["run_inputs", "map_frames", "dask_client"]
 
 
 def _task_records(task: Any, kw: dict[str, Any], intrinsics: Any, depth_scale: float | None, repeat: int,
