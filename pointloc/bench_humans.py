@@ -294,13 +294,11 @@ def bench_folders(sets: Sequence[tuple[str, list[str]]] | None = None) -> list[d
                 o3 = [_open3d_folder_frame(p, f)[0] for p in inputs]
         o3m = statistics.median(o3) if o3 else None
         med = statistics.median(cpu) if cpu else float("nan")
-        rows.append({"stage": f"folder of unrelated frames: {name}", "ours_ms": med,
-                     "ours_wall_ms": statistics.median(wall) if wall else None, "open3d_ms": o3m,
-                     "report_ms": None,
-                     "note": f"pointloc people DIR... --json --out (floor fitted per frame, files read, JSON "
-                     f"written), {k} frames, whole run {1e3 * (t1 - t0) / max(k, 1):.1f} CPU ms / "
-                     f"{1e3 * (w1 - w0) / max(k, 1):.1f} wall ms a frame"
-                     + (f"; Open3D / ours = {o3m / med:.1f}x" if o3m else "")})
+        rows.append(_row(f"folder of unrelated frames: {name}", med, o3m, None,
+                         f"pointloc people DIR... --json --out (floor fitted per frame, files read, JSON written), "
+                         f"{k} frames, whole run {1e3 * (t1 - t0) / max(k, 1):.1f} CPU ms / "
+                         f"{1e3 * (w1 - w0) / max(k, 1):.1f} wall ms a frame; bar <= 20 ms",
+                         statistics.median(wall) if wall else None))
     return rows
 
 
