@@ -54,7 +54,8 @@ def band_floor_points(z: NDArray[np.float32], G: NDArray[np.float32], R: NDArray
                       hk: NDArray[np.float32], cell: NDArray[np.int32],
                       key: NDArray[np.int32]) -> int:  # pragma: no cover - compiled
     """:func:`pointloc.humans.fastgrid.band_pixels` then :func:`~pointloc.humans.fastgrid.floor_points`
-    (int32 keys) in one pass, into preallocated buffers (the same values).
+    (int32 keys) into preallocated buffers (the same values): one vectorised pass for the
+    heights and the keep mask, one over the kept pixels (a quarter of a D435 frame).
 
     Parameters
     ----------
@@ -78,39 +79,29 @@ def band_floor_points(z: NDArray[np.float32], G: NDArray[np.float32], R: NDArray
         ``m``, the pixels kept: ``lo_h <= z G + d <= hi_h`` (float32) and ``0 < z <= zc``.
     """
     n = z.size
-    B = 16
-    hb = np.empty(B, np.float32)
-    kb = np.empty(B, np.bool_)
-    nb = n // B
-    m = 0
+    hb = np.empty(n, np.float32)
+    kb = np.empty(n, np.uint8)
+    for i in range(n):  # heights and the keep mask of every pixel (branch-free: vectorised)
+        zi = z[i]
+        h = zi * G[i]
+        h = h + d
+        hb[i] = h
+        kb[i] = (h >= lo_h) & (h <= hi_h) & (zi <= zc) & (zi > 0)
     nyi = np.int32(ny)
     nhi = np.int32(nh)
-    for blk in range(nb + 1):
-        s = blk * B
-        e = min(s + B, n)
-        cnt = 0
-        for j in range(e - s):
-            zi = z[s + j]
-            h = zi * G[s + j]
-            h = h + d
-            k = (h >= lo_h) & (h <= hi_h) & (zi <= zc) & (zi > 0)
-            hb[j] = h
-            kb[j] = k
-            cnt += k
-        if cnt == 0:
-            continue
-        for j in range(e - s):  # branch-free when the block is partly kept, always written
-            i = s + j
+    m = 0
+    for i in range(n):  # the kept pixels (they come in runs: a well-predicted branch)
+        if kb[i]:
             zi = z[i]
             x = zi * R[i]
             y = zi * F[i]
             c = np.int32((x - x0) * inv) * nyi + np.int32((y - y0) * inv)
             xk[m] = x
             yk[m] = y
-            hk[m] = hb[j]
+            hk[m] = hb[i]
             cell[m] = c
-            key[m] = np.int32((hb[j] - h0) * inv) + np.int32(1) + c * nhi
-            m += kb[j]
+            key[m] = np.int32((hb[i] - h0) * inv) + np.int32(1) + c * nhi
+            m += 1
     return m
 
 
