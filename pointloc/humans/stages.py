@@ -354,8 +354,24 @@ def _as_cloud(points: ArrayLike, name: str = "points") -> NDArray[np.float32]:
     if p.dtype.kind != "f":
         raise InputError(f"{name} must be floating point metres, got dtype {p.dtype}")
     p = p.astype(np.float32, copy=False)
-    ok = np.isfinite(p).all(axis=1)
+    ok = _finite_rows(p)
     return p if ok.all() else p[ok]
+
+
+def _finite_rows(p: NDArray[np.floating]) -> NDArray[np.bool_]:
+    """Rows (N,) of ``p`` (N, 3) whose three coordinates are finite (three column tests: much
+    faster than ``np.isfinite(p).all(axis=1)``)."""
+    return np.isfinite(p[:, 0]) & np.isfinite(p[:, 1]) & np.isfinite(p[:, 2])
+
+
+def _cloud64(points: ArrayLike) -> NDArray[np.float64]:
+    """``points`` as a C-contiguous float64 (N, 3) cloud without its non-finite rows (the floor
+    fit's input; float64 (N, 3) input is used as it is, anything else through :func:`_as_cloud`)."""
+    p = np.asarray(points)
+    if p.dtype == np.float64 and p.ndim == 2 and p.shape[1] == 3:
+        ok = _finite_rows(p)
+        return np.ascontiguousarray(p if ok.all() else p[ok])
+    return np.ascontiguousarray(_as_cloud(p), np.float64)
 
 
 def depth_edges(depth: ArrayLike, ratio: float) -> NDArray[np.bool_]:
@@ -627,7 +643,7 @@ def _band_refit(points: NDArray[np.float64], coeffs: NDArray[np.float64], band: 
     n = vec[:, 0]
     if n[1] > 0:
         n = -n
-    return np.r_[n, -n @ c]
+    return np.append(n, -(n @ c))
 
 
 def _lowest_per_column(points: NDArray[np.float64], column_m: float) -> NDArray[np.float64]:
@@ -696,7 +712,7 @@ def floor_planes(
     list of Plane
         Possibly empty.
     """
-    p = np.ascontiguousarray(_as_cloud(points), np.float64)
+    p = _cloud64(points)
     fast = backend == "numba"
     if fast:
         from . import kernels as K
@@ -724,13 +740,13 @@ def floor_planes(
                 tri = rng.integers(0, len(lo), size=(low_iterations, 3))
                 n2, d2 = K.triplet_planes(lo, tri) if fast else _plane_from_triplets(lo[tri])
                 ok2 = -n2[:, 1] >= cos_max
-                n, d = np.vstack([n, n2[ok2]]), np.r_[d, d2[ok2]]
+                n, d = np.concatenate((n, n2[ok2])), np.concatenate((d, d2[ok2]))
         if fast:
             counts = K.plane_inlier_counts(np.ascontiguousarray(sub), np.ascontiguousarray(n), d, threshold_m)
         else:
             counts = (np.abs(sub @ n.T + d) < threshold_m).sum(axis=0)
         best = int(np.argmax(counts))
-        coeffs = np.r_[n[best], d[best]]
+        coeffs = np.append(n[best], d[best])
         for _refit in range(2):
             refit = _band_refit(remaining, coeffs, threshold_m, backend)
             if refit is None:
@@ -806,6 +822,7 @@ def fit_floor(
     """
     if rule not in ("lowest", "largest"):
         raise InputError(f"rule must be 'lowest' or 'largest', got {rule!r}")
+    points = _cloud64(points)  # once for the planes and the refit
     planes = floor_planes(
         points, threshold_m, max_angle_deg, iterations, min_support, max_planes, seed, backend=backend,
         low_iterations=low_iterations, column_m=column_m,
@@ -851,7 +868,7 @@ def refine_floor(
     Plane
         With inliers, rms and below counts recomputed at ``threshold_m``.
     """
-    p = _as_cloud(points).astype(np.float64)
+    p = _cloud64(points)
     coeffs = plane.coefficients.copy()
     for band in bands_m:
         refit = _band_refit(p, coeffs, band, backend)
