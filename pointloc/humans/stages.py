@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from scipy.ndimage import maximum_filter, minimum_filter
 
 from .config import PeopleConfig
 from ..errors import DegenerateError, InputError
@@ -355,8 +354,24 @@ def _as_cloud(points: ArrayLike, name: str = "points") -> NDArray[np.float32]:
     if p.dtype.kind != "f":
         raise InputError(f"{name} must be floating point metres, got dtype {p.dtype}")
     p = p.astype(np.float32, copy=False)
-    ok = np.isfinite(p).all(axis=1)
+    ok = _finite_rows(p)
     return p if ok.all() else p[ok]
+
+
+def _finite_rows(p: NDArray[np.floating]) -> NDArray[np.bool_]:
+    """Rows (N,) of ``p`` (N, 3) whose three coordinates are finite (three column tests: much
+    faster than ``np.isfinite(p).all(axis=1)``)."""
+    return np.isfinite(p[:, 0]) & np.isfinite(p[:, 1]) & np.isfinite(p[:, 2])
+
+
+def _cloud64(points: ArrayLike) -> NDArray[np.float64]:
+    """``points`` as a C-contiguous float64 (N, 3) cloud without its non-finite rows (the floor
+    fit's input; float64 (N, 3) input is used as it is, anything else through :func:`_as_cloud`)."""
+    p = np.asarray(points)
+    if p.dtype == np.float64 and p.ndim == 2 and p.shape[1] == 3:
+        ok = _finite_rows(p)
+        return np.ascontiguousarray(p if ok.all() else p[ok])
+    return np.ascontiguousarray(_as_cloud(p), np.float64)
 
 
 def depth_edges(depth: ArrayLike, ratio: float) -> NDArray[np.bool_]:
@@ -393,6 +408,8 @@ def depth_edges(depth: ArrayLike, ratio: float) -> NDArray[np.bool_]:
     hi = np.where(valid, z, np.float32(-np.inf))
     lo = np.where(valid, z, np.float32(np.inf))
     # the 3x3 max / min over a border of "no depth"
+    from scipy.ndimage import maximum_filter, minimum_filter
+
     hi = maximum_filter(hi, size=3, mode="constant", cval=-np.inf)
     lo = minimum_filter(lo, size=3, mode="constant", cval=np.inf)
     with np.errstate(invalid="ignore"):
@@ -626,7 +643,7 @@ def _band_refit(points: NDArray[np.float64], coeffs: NDArray[np.float64], band: 
     n = vec[:, 0]
     if n[1] > 0:
         n = -n
-    return np.r_[n, -n @ c]
+    return np.append(n, -(n @ c))
 
 
 def _lowest_per_column(points: NDArray[np.float64], column_m: float) -> NDArray[np.float64]:
@@ -695,7 +712,10 @@ def floor_planes(
     list of Plane
         Possibly empty.
     """
-    p = _as_cloud(points).astype(np.float64)
+    p = _cloud64(points)
+    fast = backend == "numba"
+    if fast:
+        from . import kernels as K
     rng = np.random.default_rng(seed)
     cos_max = np.cos(np.radians(max_angle_deg))
     remaining = p
@@ -706,7 +726,7 @@ def floor_planes(
         if m < max(3, min_support):
             break
         tri = rng.integers(0, m, size=(iterations, 3))
-        n, d = _plane_from_triplets(remaining[tri])
+        n, d = K.triplet_planes(remaining, tri) if fast else _plane_from_triplets(remaining[tri])
         ok = -n[:, 1] >= cos_max
         if not ok.any():
             break
@@ -715,43 +735,40 @@ def floor_planes(
         if low_iterations > 0:
             # more hypotheses from the lowest scoring point (largest y) of each column_m column:
             # in a cluttered room the floor is a small share of the points but most of these
-            lo = _lowest_per_column(sub, column_m)
+            lo = K.lowest_per_column(sub, column_m) if fast else _lowest_per_column(sub, column_m)
             if len(lo) >= 3:
-                n2, d2 = _plane_from_triplets(lo[rng.integers(0, len(lo), size=(low_iterations, 3))])
+                tri = rng.integers(0, len(lo), size=(low_iterations, 3))
+                n2, d2 = K.triplet_planes(lo, tri) if fast else _plane_from_triplets(lo[tri])
                 ok2 = -n2[:, 1] >= cos_max
-                n, d = np.vstack([n, n2[ok2]]), np.r_[d, d2[ok2]]
-        if backend == "numba":
-            from .kernels import plane_inlier_counts
-
-            counts = plane_inlier_counts(np.ascontiguousarray(sub), np.ascontiguousarray(n), d, threshold_m)
+                n, d = np.concatenate((n, n2[ok2])), np.concatenate((d, d2[ok2]))
+        if fast:
+            counts = K.plane_inlier_counts(np.ascontiguousarray(sub), np.ascontiguousarray(n), d, threshold_m)
         else:
             counts = (np.abs(sub @ n.T + d) < threshold_m).sum(axis=0)
         best = int(np.argmax(counts))
-        coeffs = np.r_[n[best], d[best]]
+        coeffs = np.append(n[best], d[best])
         for _refit in range(2):
             refit = _band_refit(remaining, coeffs, threshold_m, backend)
             if refit is None:
                 break
             coeffs = refit
-        dist = remaining @ coeffs[:3] + coeffs[3]
-        inl = np.abs(dist) < threshold_m
-        ninl = int(inl.sum())
+        if fast:
+            ninl, ss, _, rest = K.plane_split(remaining, coeffs, threshold_m, -3 * threshold_m, True)
+        else:
+            dist = remaining @ coeffs[:3] + coeffs[3]
+            inl = np.abs(dist) < threshold_m
+            ninl, ss, rest = int(inl.sum()), float(np.sum(dist[inl] ** 2)), remaining[~inl]
         angle = float(np.degrees(np.arccos(np.clip(-coeffs[1], -1.0, 1.0))))
         if ninl < min_support:
             break
         if angle <= max_angle_deg:
-            nbelow = int(np.count_nonzero(p @ coeffs[:3] + coeffs[3] < -3 * threshold_m))
-            planes.append(
-                Plane(
-                    coeffs,
-                    inliers=ninl,
-                    angle_deg=angle,
-                    rms_m=float(np.sqrt(np.mean(dist[inl] ** 2))),
-                    below_fraction=nbelow / total if total else 0.0,
-                    below=nbelow,
-                )
-            )
-        remaining = remaining[~inl]
+            if fast:
+                nbelow = K.plane_split(p, coeffs, threshold_m, -3 * threshold_m, False)[2]
+            else:
+                nbelow = int(np.count_nonzero(p @ coeffs[:3] + coeffs[3] < -3 * threshold_m))
+            planes.append(Plane(coeffs, inliers=ninl, angle_deg=angle, rms_m=float(np.sqrt(ss / ninl)),
+                                below_fraction=nbelow / total if total else 0.0, below=nbelow))
+        remaining = rest
     return planes
 
 
@@ -805,6 +822,7 @@ def fit_floor(
     """
     if rule not in ("lowest", "largest"):
         raise InputError(f"rule must be 'lowest' or 'largest', got {rule!r}")
+    points = _cloud64(points)  # once for the planes and the refit
     planes = floor_planes(
         points, threshold_m, max_angle_deg, iterations, min_support, max_planes, seed, backend=backend,
         low_iterations=low_iterations, column_m=column_m,
@@ -850,21 +868,26 @@ def refine_floor(
     Plane
         With inliers, rms and below counts recomputed at ``threshold_m``.
     """
-    p = _as_cloud(points).astype(np.float64)
+    p = _cloud64(points)
     coeffs = plane.coefficients.copy()
     for band in bands_m:
         refit = _band_refit(p, coeffs, band, backend)
         if refit is None:
             break
         coeffs = refit
-    dist = p @ coeffs[:3] + coeffs[3]
-    inl = np.abs(dist) < threshold_m
-    nbelow = int(np.count_nonzero(dist < -3 * threshold_m))
+    if backend == "numba":
+        from .kernels import plane_split
+
+        ninl, ss, nbelow, _ = plane_split(np.ascontiguousarray(p), coeffs, threshold_m, -3 * threshold_m, False)
+    else:
+        dist = p @ coeffs[:3] + coeffs[3]
+        inl = np.abs(dist) < threshold_m
+        ninl, ss, nbelow = int(inl.sum()), float(np.sum(dist[inl] ** 2)), int(np.count_nonzero(dist < -3 * threshold_m))
     return Plane(
         coeffs,
-        inliers=int(inl.sum()),
+        inliers=ninl,
         angle_deg=float(np.degrees(np.arccos(np.clip(-coeffs[1], -1.0, 1.0)))),
-        rms_m=float(np.sqrt(np.mean(dist[inl] ** 2))) if inl.any() else 0.0,
+        rms_m=float(np.sqrt(ss / ninl)) if ninl else 0.0,
         below_fraction=nbelow / len(p) if len(p) else 0.0,
         below=nbelow,
     )

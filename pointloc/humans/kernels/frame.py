@@ -8,7 +8,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["organized_points", "band_floor_points", "wall_filter", "voxelize", "voxel_components", "cell_components", "size_rank", "join_fragments", "cluster_members", "share_order", "floor_fit_fraction", "head_split_groups", "mask_depth_edges", "gather_members", "share_segments", "plane_inlier_counts", "band_scatter"]
+__all__ = ["organized_points", "band_floor_points", "wall_filter", "voxelize", "voxel_components", "cell_components", "size_rank", "join_fragments", "floor_fit_fraction", "mask_depth_edges"]
 
 _NJIT = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
 
@@ -54,7 +54,8 @@ def band_floor_points(z: NDArray[np.float32], G: NDArray[np.float32], R: NDArray
                       hk: NDArray[np.float32], cell: NDArray[np.int32],
                       key: NDArray[np.int32]) -> int:  # pragma: no cover - compiled
     """:func:`pointloc.humans.fastgrid.band_pixels` then :func:`~pointloc.humans.fastgrid.floor_points`
-    (int32 keys) in one pass, into preallocated buffers (the same values).
+    (int32 keys) into preallocated buffers (the same values): one vectorised pass for the
+    heights and the keep mask, one over the kept pixels (a quarter of a D435 frame).
 
     Parameters
     ----------
@@ -78,39 +79,29 @@ def band_floor_points(z: NDArray[np.float32], G: NDArray[np.float32], R: NDArray
         ``m``, the pixels kept: ``lo_h <= z G + d <= hi_h`` (float32) and ``0 < z <= zc``.
     """
     n = z.size
-    B = 16
-    hb = np.empty(B, np.float32)
-    kb = np.empty(B, np.bool_)
-    nb = n // B
-    m = 0
+    hb = np.empty(n, np.float32)
+    kb = np.empty(n, np.uint8)
+    for i in range(n):  # heights and the keep mask of every pixel (branch-free: vectorised)
+        zi = z[i]
+        h = zi * G[i]
+        h = h + d
+        hb[i] = h
+        kb[i] = (h >= lo_h) & (h <= hi_h) & (zi <= zc) & (zi > 0)
     nyi = np.int32(ny)
     nhi = np.int32(nh)
-    for blk in range(nb + 1):
-        s = blk * B
-        e = min(s + B, n)
-        cnt = 0
-        for j in range(e - s):
-            zi = z[s + j]
-            h = zi * G[s + j]
-            h = h + d
-            k = (h >= lo_h) & (h <= hi_h) & (zi <= zc) & (zi > 0)
-            hb[j] = h
-            kb[j] = k
-            cnt += k
-        if cnt == 0:
-            continue
-        for j in range(e - s):  # branch-free when the block is partly kept, always written
-            i = s + j
+    m = 0
+    for i in range(n):  # the kept pixels (they come in runs: a well-predicted branch)
+        if kb[i]:
             zi = z[i]
             x = zi * R[i]
             y = zi * F[i]
             c = np.int32((x - x0) * inv) * nyi + np.int32((y - y0) * inv)
             xk[m] = x
             yk[m] = y
-            hk[m] = hb[j]
+            hk[m] = hb[i]
             cell[m] = c
-            key[m] = np.int32((hb[j] - h0) * inv) + np.int32(1) + c * nhi
-            m += kb[j]
+            key[m] = np.int32((hb[i] - h0) * inv) + np.int32(1) + c * nhi
+            m += 1
     return m
 
 
@@ -540,110 +531,6 @@ def join_fragments(keys: NDArray[np.int64], comp: NDArray[np.int64], nh: int, ny
 
 
 @numba.njit(**_NJIT)
-def cluster_members(labels: NDArray[np.int64], ncl: int, hz: NDArray[np.float32],
-                    head_min: np.float32) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
-    """The voxels of the clusters reaching the head band, cluster by cluster (a stable counting
-    sort: the same as ``argsort(labels, kind="stable")`` filtered by each cluster's top).
-
-    Parameters
-    ----------
-    labels : (M,) int64
-        Cluster per voxel, ``0 .. ncl-1``, -1 none.
-    ncl : int
-        Clusters.
-    hz : (M,) float32
-        Height of each voxel centroid, metres.
-    head_min : float32
-        A cluster is kept when its highest centroid is at least this high, metres.
-
-    Returns
-    -------
-    members : (J,) int64
-        Voxel indices, kept clusters in label order, increasing within each.
-    starts, sizes : (C,) int64
-        Each kept cluster's first position in ``members`` and its voxel count.
-    """
-    counts = np.zeros(ncl, np.int64)
-    top = np.full(ncl, -np.inf, np.float32)
-    for i in range(labels.size):
-        c = labels[i]
-        if c >= 0:
-            counts[c] += 1
-            if hz[i] > top[c]:
-                top[c] = hz[i]
-    pos = np.full(ncl, -1, np.int64)
-    nk = 0
-    total = 0
-    for c in range(ncl):
-        if counts[c] > 0 and top[c] >= head_min:
-            pos[c] = total
-            total += counts[c]
-            nk += 1
-    starts = np.empty(nk, np.int64)
-    sizes = np.empty(nk, np.int64)
-    k = 0
-    for c in range(ncl):
-        if pos[c] >= 0:
-            starts[k] = pos[c]
-            sizes[k] = counts[c]
-            k += 1
-    members = np.empty(total, np.int64)
-    for i in range(labels.size):
-        c = labels[i]
-        if c >= 0 and pos[c] >= 0:
-            members[pos[c]] = i
-            pos[c] += 1
-    return members, starts, sizes
-
-
-@numba.njit(**_NJIT)
-def share_order(sub: NDArray[np.int64], sizes: NDArray[np.int64],
-                nk: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
-    """Voxels ordered by (group, head label) share, stably, and the shares' cumulative ends.
-
-    Parameters
-    ----------
-    sub : (J,) int64
-        Head label of each voxel within its group (-1: none), groups consecutive.
-    sizes : (C,) int64
-        Voxels per group.
-    nk : int
-        ``sub.max() + 2``.
-
-    Returns
-    -------
-    order : (J,) int64
-        ``argsort(group nk + sub + 1, kind="stable")``.
-    end_at : (C nk,) int64
-        Cumulative counts of the share keys (``cumsum(bincount(share))``).
-    """
-    C = sizes.size
-    cnt = np.zeros(C * nk, np.int64)
-    share = np.empty(sub.size, np.int64)
-    i = 0
-    for g in range(C):
-        for _ in range(sizes[g]):
-            k = g * nk + sub[i] + 1
-            share[i] = k
-            cnt[k] += 1
-            i += 1
-    end_at = np.empty(C * nk, np.int64)
-    run = 0
-    for k in range(C * nk):
-        run += cnt[k]
-        end_at[k] = run
-    pos = np.empty(C * nk, np.int64)
-    for k in range(C * nk):
-        pos[k] = end_at[k] - cnt[k]
-    order = np.empty(sub.size, np.int64)
-    for i in range(sub.size):
-        k = share[i]
-        order[pos[k]] = i
-        pos[k] += 1
-    return order, end_at
-
-
-@numba.njit(**_NJIT)
 def floor_fit_fraction(depth: NDArray[np.float32], G: NDArray[np.float32], d: np.float32, zmax: np.float32,
                        thr: np.float32, below: np.float32) -> tuple[float, float]:  # pragma: no cover - compiled
     """``PeopleDetector._floor_fit_fraction`` on the sparse grid ``[4::8, 4::8]`` (the same values).
@@ -681,154 +568,6 @@ def floor_fit_fraction(depth: NDArray[np.float32], G: NDArray[np.float32], d: np
     if n == 0:
         return 0.0, 0.0
     return inl / n, low / n
-
-
-@numba.njit(**_NJIT)
-def head_split_groups(u: NDArray[np.float64], v: NDArray[np.float64], h: NDArray[np.float64],
-                      starts: NDArray[np.int64], head_min_m: float, head_max_m: float, width_m: float,
-                      radius_m: float, cell_m: float, r: int) -> tuple[
-        NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
-    """:func:`pointloc.humans.stages.head_split_groups` as loops, group by group (the same result).
-
-    Each group's floor-plane grid (cells of ``cell_m`` from the group's lowest corner) holds the
-    highest point per cell; a point is a head candidate when it is the highest of its cell, its
-    cell is the highest of the ``(2 r + 1)``-cell square window around it (a separable maximum:
-    the same maximum as ``cv2.dilate``) and its height is within ``[head_min_m, head_max_m]``.
-    Candidates are taken highest first (ties in point order, as the stable sort), kept when at
-    least ``width_m`` (``np.hypot``) from the heads kept before them, and every point of the
-    group goes to its nearest head (first of equals; ``sqrt(du du + dv dv)``) within
-    ``radius_m``.
-
-    Parameters
-    ----------
-    u, v : (N,) float64
-        Floor-plane coordinates (right, forward), metres, grouped.
-    h : (N,) float64
-        Heights above the floor, metres.
-    starts : (G,) int64
-        First point of each group (increasing, groups non-empty).
-    head_min_m, head_max_m, width_m, radius_m, cell_m : float
-        As for :func:`pointloc.humans.stages.head_split`, metres.
-    r : int
-        Half-width of the peak window, cells.
-
-    Returns
-    -------
-    labels : (N,) int64
-        Head per point within its group (0..K_g-1), -1 none.
-    heads : (K,) int64
-        Head-top point indices, group by group, highest first.
-    head_group : (K,) int64
-        Group of each head.
-    """
-    n = h.size
-    ng = starts.size
-    labels = np.full(n, -1, np.int64)
-    heads = np.empty(n, np.int64)
-    hgroup = np.empty(n, np.int64)
-    nk = 0
-    cflat = np.empty(n, np.int64)
-    col = np.empty(n, np.int64)
-    for g in range(ng):
-        s = starts[g]
-        e = starts[g + 1] if g + 1 < ng else n
-        if e <= s:
-            continue  # an empty group holds no head
-        umin = u[s]
-        vmin = v[s]
-        for i in range(s + 1, e):
-            if u[i] < umin:
-                umin = u[i]
-            if v[i] < vmin:
-                vmin = v[i]
-        # only points at head height or above can be (or block) a head: the grid holds those, in
-        # the bounding box of their cells (the cells stay anchored at the group's lowest corner)
-        amin = bmin = np.int64(1) << 62
-        amax = bmax = -1
-        nhigh = 0
-        for i in range(s, e):
-            if h[i] >= head_min_m:
-                a = np.int64(np.floor((u[i] - umin) / cell_m))
-                b = np.int64(np.floor((v[i] - vmin) / cell_m))
-                cflat[i] = a
-                col[i] = b
-                amin = min(amin, a)
-                amax = max(amax, a)
-                bmin = min(bmin, b)
-                bmax = max(bmax, b)
-                nhigh += 1
-        if nhigh == 0:
-            continue
-        nu = amax - amin + 1
-        nv = bmax - bmin + 1
-        hmap = np.full(nu * nv, -np.inf)
-        for i in range(s, e):
-            if h[i] >= head_min_m:
-                c = (cflat[i] - amin) * nv + (col[i] - bmin)
-                cflat[i] = c
-                if h[i] > hmap[c]:
-                    hmap[c] = h[i]
-        # separable square maximum of half-width r (outside the box: no point at head height)
-        rowmax = np.empty(nu * nv)
-        for a in range(nu):
-            for b in range(nv):
-                m = -np.inf
-                for bb in range(max(0, b - r), min(nv, b + r + 1)):
-                    x = hmap[a * nv + bb]
-                    if x > m:
-                        m = x
-                rowmax[a * nv + b] = m
-        # candidates in point order
-        nc = 0
-        cand = np.empty(e - s, np.int64)
-        for i in range(s, e):
-            if not (h[i] >= head_min_m):
-                continue
-            c = cflat[i]
-            hc = hmap[c]
-            if h[i] != hc or not np.isfinite(hc):
-                continue
-            a = c // nv
-            b = c - a * nv
-            m = -np.inf
-            for aa in range(max(0, a - r), min(nu, a + r + 1)):
-                x = rowmax[aa * nv + b]
-                if x > m:
-                    m = x
-            if hc == m and h[i] >= head_min_m and h[i] <= head_max_m:
-                cand[nc] = i
-                nc += 1
-        if nc == 0:
-            continue
-        negh = np.empty(nc)
-        for q in range(nc):
-            negh[q] = -h[cand[q]]
-        order = np.argsort(negh, kind="mergesort")
-        k0 = nk
-        for q in range(nc):
-            i = cand[order[q]]
-            ok = True
-            for j in range(k0, nk):
-                if not (np.hypot(u[i] - u[heads[j]], v[i] - v[heads[j]]) >= width_m):
-                    ok = False
-                    break
-            if ok:
-                heads[nk] = i
-                hgroup[nk] = g
-                nk += 1
-        for i in range(s, e):
-            best = 0
-            bestd = np.inf
-            for k in range(nk - k0):
-                du = u[i] - u[heads[k0 + k]]
-                dv = v[i] - v[heads[k0 + k]]
-                dk = np.sqrt(du * du + dv * dv)
-                if dk < bestd:
-                    best = k
-                    bestd = dk
-            if bestd <= radius_m:
-                labels[i] = best
-    return labels, heads[:nk].copy(), hgroup[:nk].copy()
 
 
 @numba.njit(**_NJIT)
@@ -911,182 +650,3 @@ def mask_depth_edges(z: NDArray[np.float32], ratio: float, out: NDArray[np.float
             v = zr[j]
             edge = (v > 0) & (v < pinf) & (mx - mn > r * v)
             orow[j] = nan if edge else v
-
-
-@numba.njit(**_NJIT)
-def gather_members(f: NDArray[np.float32], members: NDArray[np.int64]) -> tuple[
-        NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:  # pragma: no cover - compiled
-    """``f.take(members, axis=0).astype(np.float64)`` and its three columns as contiguous arrays.
-
-    Parameters
-    ----------
-    f : (M, 3) float32
-        Voxel centroids in the floor frame (right, forward, height), metres.
-    members : (J,) int64
-        Voxels to take.
-
-    Returns
-    -------
-    fc : (J, 3) float64
-    u, v, h : (J,) float64
-        Its columns.
-    """
-    J = members.size
-    fc = np.empty((J, 3))
-    u = np.empty(J)
-    v = np.empty(J)
-    h = np.empty(J)
-    for k in range(J):
-        i = members[k]
-        a = np.float64(f[i, 0])
-        b = np.float64(f[i, 1])
-        c = np.float64(f[i, 2])
-        fc[k, 0] = a
-        fc[k, 1] = b
-        fc[k, 2] = c
-        u[k] = a
-        v[k] = b
-        h[k] = c
-    return fc, u, v, h
-
-
-@numba.njit(**_NJIT)
-def share_segments(order: NDArray[np.int64], end_at: NDArray[np.int64], head_group: NDArray[np.int64], nk: int,
-                   min_voxels: int) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:  # pragma: no cover - compiled
-    """The heads' shares of :meth:`pointloc.humans.floorgrid.FloorGrid.candidates` (from
-    :func:`share_order`): each head's voxels are ``order[end_at[k - 1]:end_at[k]]`` with
-    ``k = group * nk + rank + 1`` (``rank`` its place among its group's heads); the heads with at
-    least ``min_voxels`` are kept.
-
-    Returns
-    -------
-    heads : (S,) int64
-        The kept heads (indices into ``head_group``), in order.
-    sizes : (S,) int64
-        Their voxel counts.
-    idx : (sum sizes,) int64
-        Their voxels, head after head.
-    """
-    K = head_group.size
-    keep = np.empty(K, np.int64)
-    sizes = np.empty(K, np.int64)
-    lo = np.empty(K, np.int64)
-    S = 0
-    total = 0
-    rk = 0
-    for j in range(K):
-        if j > 0 and head_group[j] == head_group[j - 1]:
-            rk += 1
-        else:
-            rk = 0
-        sk = head_group[j] * nk + rk + 1
-        a = end_at[sk - 1]
-        b = end_at[sk]
-        if b - a >= min_voxels:
-            keep[S] = j
-            sizes[S] = b - a
-            lo[S] = a
-            S += 1
-            total += b - a
-    idx = np.empty(total, np.int64)
-    o = 0
-    for t in range(S):
-        for k in range(sizes[t]):
-            idx[o + k] = order[lo[t] + k]
-        o += sizes[t]
-    return keep[:S].copy(), sizes[:S].copy(), idx
-
-
-@numba.njit(**_NJIT)
-def plane_inlier_counts(points: NDArray[np.float64], n: NDArray[np.float64], d: NDArray[np.float64],
-                        threshold: float) -> NDArray[np.int64]:  # pragma: no cover - compiled
-    """Inliers of each RANSAC hypothesis: ``counts[k] = #{i : |points[i] . n[k] + d[k]| < threshold}``.
-
-    Parameters
-    ----------
-    points : (M, 3) float64
-        Metres (the points scoring the hypotheses).
-    n : (K, 3) float64
-        Unit normals.
-    d : (K,) float64
-        Offsets, metres.
-    threshold : float
-        Inlier distance, metres.
-
-    Returns
-    -------
-    (K,) int64
-    """
-    m = points.shape[0]
-    k = n.shape[0]
-    x = np.ascontiguousarray(points[:, 0])
-    y = np.ascontiguousarray(points[:, 1])
-    z = np.ascontiguousarray(points[:, 2])
-    out = np.zeros(k, np.int64)
-    for j in range(k):
-        a, b, c, e = n[j, 0], n[j, 1], n[j, 2], d[j]
-        s = 0
-        for i in range(m):  # a select, not a branch: the loop vectorises
-            s += 1 if abs(x[i] * a + y[i] * b + z[i] * c + e) < threshold else 0
-        out[j] = s
-    return out
-
-
-@numba.njit(**_NJIT)
-def band_scatter(points: NDArray[np.float64], coeffs: NDArray[np.float64],
-                 band: float) -> tuple[int, NDArray[np.float64], NDArray[np.float64]]:  # pragma: no cover - compiled
-    """Centroid and scatter matrix of the points within ``band`` of a plane (two passes).
-
-    Parameters
-    ----------
-    points : (M, 3) float64, C-contiguous
-        Metres.
-    coeffs : (4,) float64
-        Plane ``a x + b y + c z + d = 0``, unit normal.
-    band : float
-        Largest distance ``|a x + b y + c z + d|`` of a point used (strictly below), metres.
-
-    Returns
-    -------
-    n : int
-        Points within the band.
-    centroid : (3,) float64
-        Their mean (zeros when ``n`` is 0).
-    scatter : (3, 3) float64
-        ``sum (p - centroid)(p - centroid)^T`` over them.
-    """
-    m = points.shape[0]
-    a, b, c, e = coeffs[0], coeffs[1], coeffs[2], coeffs[3]
-    sx = 0.0
-    sy = 0.0
-    sz = 0.0
-    n = 0
-    for i in range(m):
-        x, y, z = points[i, 0], points[i, 1], points[i, 2]
-        if abs(x * a + y * b + z * c + e) < band:
-            sx += x
-            sy += y
-            sz += z
-            n += 1
-    cen = np.zeros(3)
-    sc = np.zeros((3, 3))
-    if n == 0:
-        return 0, cen, sc
-    cen[0], cen[1], cen[2] = sx / n, sy / n, sz / n
-    xx = xy = xz = yy = yz = zz = 0.0
-    for i in range(m):
-        x, y, z = points[i, 0], points[i, 1], points[i, 2]
-        if abs(x * a + y * b + z * c + e) < band:
-            x -= cen[0]
-            y -= cen[1]
-            z -= cen[2]
-            xx += x * x
-            xy += x * y
-            xz += x * z
-            yy += y * y
-            yz += y * z
-            zz += z * z
-    sc[0, 0], sc[0, 1], sc[0, 2] = xx, xy, xz
-    sc[1, 0], sc[1, 1], sc[1, 2] = xy, yy, yz
-    sc[2, 0], sc[2, 1], sc[2, 2] = xz, yz, zz
-    return n, cen, sc
