@@ -607,6 +607,7 @@ def detect_face_and_eye(
     accept_score: float = 0.85,
     max_windows: int = 6,
     window_candidates: int = 6,
+    window_refined: int = 2,
     image_candidates: tuple[int, int] = (24, 4),
     coarse_face_px: float = 40.0,
     refine: bool = True,
@@ -647,8 +648,11 @@ def detect_face_and_eye(
     max_windows : int
         Skin-coloured blobs searched before the whole image (a miss costs about 1 ms).
     window_candidates : int
-        P-Net's most probable candidates R-Net sees in a window (O-Net sees R-Net's best one
-        there).
+        P-Net's most probable candidates R-Net sees in a window.
+    window_refined : int
+        R-Net's most probable candidates O-Net sees in a window (O-Net costs 0.5 ms a
+        candidate; with only the best one the box can move by a pixel, and the hand's skin
+        model, learnt from the box, with it).
     image_candidates : (int, int)
         P-Net's candidates R-Net sees and R-Net's O-Net sees in the whole image (the 14
         real photos: every face found with (16, 2) as with (64, 8)).
@@ -676,7 +680,7 @@ def detect_face_and_eye(
     net = mtcnn()
     best = None
     for roi, lo, hi in (_search_windows(rgb, min_face_px, max_face_px, prior, max_windows) if windows else []):
-        found = net.detect(rgb, lo, hi, roi=roi, max_refined=1, max_candidates=window_candidates)
+        found = net.detect(rgb, lo, hi, roi=roi, max_refined=window_refined, max_candidates=window_candidates)
         if found and (best is None or found[0].score > best.score):
             best = found[0]
         if best is not None and best.score >= accept_score:
