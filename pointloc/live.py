@@ -538,9 +538,9 @@ def collect_chessboard_views(
     """
     from tqdm import tqdm
 
-    from .calibration import _parse_pattern, find_chessboard_corners
+    from .calibration_chessboard import find_chessboard_corners, parse_pattern
 
-    pat = _parse_pattern(pattern)
+    pat = parse_pattern(pattern)
     if n_poses < 3:
         raise InputError(f"a stereo calibration needs at least 3 poses, got {n_poses}")
     kept: list[NDArray[np.float64]] = []

@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 
 from pointloc import calibration as cal
+from pointloc import calibration_chessboard as chess
+from pointloc import calibration_cube as cubes
 from pointloc.camera import PinholeCamera, StereoRig, load_rig
 from pointloc.cli import main
 from pointloc.errors import DataFileError, DegenerateError, InputError
@@ -196,7 +198,7 @@ def _opencv_pairs(shared_data: Path) -> tuple[list[str], list[str]]:
 @pytest.fixture(scope="module")
 def opencv_stereo(shared_data):
     left, right = _opencv_pairs(shared_data)
-    return cal.calibrate_chessboard_stereo(left, right, (9, 6), 0.025, fix_aspect_ratio=True)
+    return chess.calibrate_chessboard_stereo(left, right, (9, 6), 0.025, fix_aspect_ratio=True)
 
 
 def test_zhang_left_intrinsics_match_published(opencv_stereo):
@@ -217,13 +219,13 @@ def test_zhang_stereo_baseline_matches_published(opencv_stereo):
 
 def test_zhang_mono_and_wrong_pattern(shared_data):
     left, _ = _opencv_pairs(shared_data)
-    c = cal.calibrate_chessboard(left[:6], "9x6", 0.025)
+    c = chess.calibrate_chessboard(left[:6], "9x6", 0.025)
     assert abs(c.camera.fx / PUBLISHED_FX - 1) < 0.02
     assert c.camera.has_distortion
     with pytest.raises(DegenerateError, match="found in 0 of 3"):
-        cal.calibrate_chessboard(left[:3], "8x5", 0.025)
+        chess.calibrate_chessboard(left[:3], "8x5", 0.025)
     with pytest.raises(InputError, match="pattern"):
-        cal.calibrate_chessboard(left[:3], "nine-by-six", 0.025)
+        chess.calibrate_chessboard(left[:3], "nine-by-six", 0.025)
 
 
 def test_zhang_on_studio_chessboards_recovers_the_rig():
@@ -234,10 +236,10 @@ def test_zhang_on_studio_chessboards_recovers_the_rig():
     samples = datasets.load("chessboard-stereo")
     for s in samples[:5]:
         for img, key in ((s.left, "left_px"), (s.right, "right_px")):
-            corners = cal.find_chessboard_corners(img, tuple(s.truth["pattern"]))
+            corners = chess.find_chessboard_corners(img, tuple(s.truth["pattern"]))
             assert corners is not None
             assert np.max(np.linalg.norm(corners - np.array(s.truth[key]), axis=1)) < 0.35
-    sc = cal.calibrate_chessboard_stereo([s.left for s in samples], [s.right for s in samples],
+    sc = chess.calibrate_chessboard_stereo([s.left for s in samples], [s.right for s in samples],
                                          (9, 6), samples[0].truth["square_m"])
     rig = samples[0].rig
     assert sc.n_views == len(samples)
@@ -248,7 +250,7 @@ def test_zhang_on_studio_chessboards_recovers_the_rig():
 
 
 def test_chessboard_object_points_order():
-    obj = cal.chessboard_object_points((9, 6), 0.025)
+    obj = chess.chessboard_object_points((9, 6), 0.025)
     assert obj.shape == (54, 3)
     assert np.allclose(obj[1], [0.025, 0, 0]) and np.allclose(obj[9], [0, 0.025, 0])
 
@@ -365,7 +367,7 @@ def cube_detections(cube_samples):
     out = []
     for s in cube_samples:
         try:
-            out.append((s, cal.detect_cube_corners(s.left), cal.detect_cube_corners(s.right)))
+            out.append((s, cubes.detect_cube_corners(s.left), cubes.detect_cube_corners(s.right)))
         except DegenerateError:
             continue
     assert len(out) >= len(cube_samples) - 1, f"cube found in only {len(out)} of {len(cube_samples)} views"
@@ -378,7 +380,7 @@ def _truth_points(sample):
 
 
 def test_cube_target_matches_studio_truth(cube_samples):
-    cube = cal.CubeTarget()
+    cube = cubes.CubeTarget()
     for s in cube_samples:
         W, _, _ = _truth_points(s)
         assert np.allclose(cube.points(s.truth["faces"]), W, atol=1e-12)
@@ -397,7 +399,7 @@ def test_cube_detection_matches_truth(cube_samples, cube_detections):
             assert np.percentile(err, 90) < 1.0
             assert err.max() < 4.0  # no mismatched sticker (a sticker is ~20 px wide)
             # the labels and coordinates agree with the cube model
-            cube = cal.CubeTarget()
+            cube = cubes.CubeTarget()
             for (face, r, c, k), X in zip(det.labels[::7], det.world[::7]):
                 assert np.allclose(cube.sticker_corners(face, r, c)[k], X)
 

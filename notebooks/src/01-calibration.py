@@ -4,10 +4,11 @@
 # The report calibrated its two webcams with a Rubik's cube: the corners of the stickers have
 # known coordinates in the cube's frame, 12 to 21 of them were picked by hand in each image,
 # and a DLT gave each camera's projection matrix, split into K, R and t. This notebook does the
-# same with `pointloc.calibration`: automatic sticker-corner detection in the studio's
-# `cube-stereo` pairs (the report's Figure 3), the normalised DLT, RQ decomposition and a
-# Levenberg-Marquardt refinement, the stereo extrinsics, and Zhang's chessboard method through
-# OpenCV on OpenCV's own real stereo samples for comparison.
+# same: automatic sticker-corner detection in the studio's `cube-stereo` pairs (the report's
+# Figure 3, `pointloc.calibration_cube`), the normalised DLT, RQ decomposition and a
+# Levenberg-Marquardt refinement, the stereo extrinsics (`pointloc.calibration`), and Zhang's
+# chessboard method through OpenCV on OpenCV's own real stereo samples for comparison
+# (`pointloc.calibration_chessboard`).
 
 # %%
 from pointloc.viz import setup_notebook; setup_notebook()
@@ -18,6 +19,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from pointloc import calibration as cal
+from pointloc import calibration_chessboard as chess
+from pointloc import calibration_cube as cubes
 from pointloc import datasets
 from pointloc.camera import PinholeCamera
 from pointloc.errors import DatasetError, DegenerateError
@@ -34,7 +37,7 @@ from pointloc.viz.calibration import (plot_chessboard_corners, plot_cube_views, 
 # P = K [R | t] with an RQ decomposition (positive focal lengths, det R = +1).
 
 # %%
-cube = cal.CubeTarget()  # 57 mm, 3x3, 16.5 mm stickers: the studio's (and a standard) cube
+cube = cubes.CubeTarget()  # 57 mm, 3x3, 16.5 mm stickers: the studio's (and a standard) cube
 X = cube.points(["U", "F", "R"])
 true_cam = PinholeCamera.from_intrinsics(700.0, 702.0, 321.0, 238.0, 640, 480)
 cube2cam = look_at([-0.1, -0.15, -0.2], [0.0, 0.0, 0.0]).inverse()
@@ -84,7 +87,7 @@ for s in samples:
     for name, img, cam, pose in (("left", s.left, s.rig.left, c2l),
                                  ("right", s.right, s.rig.right, s.rig.left2right @ c2l)):
         try:
-            det = cal.detect_cube_corners(img, cube)
+            det = cubes.detect_cube_corners(img, cube)
         except DegenerateError as exc:
             failed.append(f"{s.name} {name}")
             print(f"{s.name} {name:5s}: not detected ({exc})")
@@ -242,7 +245,7 @@ shared = shared_data("opencv-stereo-chessboard", "OpenCV's left01..14.jpg and ri
 if shared is not None:
     left_files = sorted(map(str, shared.glob("left*.jpg")))
     right_files = sorted(map(str, shared.glob("right*.jpg")))
-    zhang = cal.calibrate_chessboard_stereo(left_files, right_files, (9, 6), 0.025, fix_aspect_ratio=True)
+    zhang = chess.calibrate_chessboard_stereo(left_files, right_files, (9, 6), 0.025, fix_aspect_ratio=True)
     Kl = zhang.rig.left.K
     print(f"{zhang.n_views} pairs; left: fx = fy = {Kl[0, 0]:.2f} px (published 535.92, "
           f"{100 * (Kl[0, 0] / 535.9157 - 1):+.2f} %), cx {Kl[0, 2]:.2f}, cy {Kl[1, 2]:.2f} "
@@ -253,7 +256,7 @@ if shared is not None:
           f"{zhang.baseline_m * 1000:.2f} mm (published about 83.6 mm)")
 
     fig, axs = plt.subplots(1, 2, figsize=(10, 3.8))
-    corners = cal.find_chessboard_corners(left_files[0], (9, 6))
+    corners = chess.find_chessboard_corners(left_files[0], (9, 6))
     plot_chessboard_corners(read_image(left_files[0], mode="gray"), corners, ax=axs[0],
                             title="left01.jpg: 54 inner corners")
     plot_rig_top_view(zhang.rig, ax=axs[1], size_m=0.03,
@@ -269,7 +272,7 @@ if shared is not None:
 
 # %%
 boards = datasets.load("chessboard-stereo")
-zs = cal.calibrate_chessboard_stereo([b.left for b in boards], [b.right for b in boards], (9, 6),
+zs = chess.calibrate_chessboard_stereo([b.left for b in boards], [b.right for b in boards], (9, 6),
                                      boards[0].truth["square_m"])
 print(f"{zs.n_views} pairs, stereo RMS {zs.rms_px:.3f} px")
 for name, cam, true in (("left", zs.rig.left, truth_rig.left), ("right", zs.rig.right, truth_rig.right)):

@@ -120,7 +120,7 @@ def _report(calib: Any, args: argparse.Namespace) -> int:
 
 
 def _chessboard(args: argparse.Namespace) -> int:
-    from ..calibration import calibrate_chessboard_stereo
+    from ..calibration_chessboard import calibrate_chessboard_stereo
 
     check_output_file(args.out, "--out")
     if not args.square > 0:
@@ -140,7 +140,7 @@ def _chessboard_live(args: argparse.Namespace) -> int:
     """``--live``: views grabbed from two sources (``--out`` was checked by :func:`_chessboard`)."""
     import sys
 
-    from ..calibration import calibrate_chessboard_stereo
+    from ..calibration_chessboard import calibrate_chessboard_stereo
     from ..live import StereoCapture, collect_chessboard_views, stop_on_interrupt
 
     if len(args.left) != 1 or len(args.right) != 1:
@@ -158,7 +158,7 @@ def _chessboard_live(args: argparse.Namespace) -> int:
 
 
 def _cube(args: argparse.Namespace) -> int:
-    from ..calibration import calibrate_cube_images
+    from ..calibration_cube import calibrate_cube_images
 
     check_output_file(args.out, "--out")
     calib = calibrate_cube_images(args.left, args.right, points_file=args.points,
