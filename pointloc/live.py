@@ -31,7 +31,11 @@ Chessboard views (:func:`collect_chessboard_views`)
     (default 12) or at the end of the streams.
 
 The overlay drawn on each frame of the video is the caller's (``pointloc locate --live`` passes
-:func:`pointloc.viz.live.draw_overlay`): this module draws nothing.
+:func:`pointloc.viz.live.draw_overlay`): this module draws nothing. Drawing and encoding run in a
+background thread fed through a bounded queue (:data:`OVERLAY_QUEUE` pairs): the loop that
+captures and locates never waits for the video unless the queue is full, and no frame is ever
+dropped. Where the time of a pair goes is measured per stage in CPU time of the thread doing it
+(:attr:`LiveSummary.stage_ms`: capture, locate, json; overlay and video in the writer thread).
 
 Ctrl-C (:func:`stop_on_interrupt`) ends the loop after the current pair: the JSON lines written
 so far are whole and the overlay video is finalised and moved into place.
@@ -43,6 +47,7 @@ import glob
 import json
 import math
 import os
+import queue
 import re
 import signal
 import sys
@@ -61,11 +66,13 @@ from numpy.typing import NDArray
 from .camera import StereoRig
 from .errors import DataFileError, DegenerateError, InputError
 
-__all__ = ["CONFIRM_FRAMES", "FramePair", "StereoCapture", "TargetConfirmer", "OverlayWriter",
+__all__ = ["CONFIRM_FRAMES", "OVERLAY_QUEUE", "FramePair", "StereoCapture", "TargetConfirmer", "OverlayWriter",
            "LiveSummary", "stop_on_interrupt", "run_live", "collect_chessboard_views"]
 
 #: Pairs a target must stay the same over to be confirmed (:class:`TargetConfirmer`).
 CONFIRM_FRAMES = 5
+#: Pairs waiting for the overlay thread before the locate loop blocks (back-pressure, no drops).
+OVERLAY_QUEUE = 4
 _DEFAULT_FPS = 30.0
 
 
@@ -282,6 +289,9 @@ class OverlayWriter:
     ----------
     path : path
         ``.avi`` (Motion JPEG) or ``.mp4`` (MPEG-4 part 2); its folder is made when missing.
+        An ``.avi`` frame is JPEG-encoded by ``cv2.imencode`` (libjpeg-turbo, quality
+        :attr:`JPEG_QUALITY`) and handed to FFmpeg's AVI muxer as it is
+        (``VIDEOWRITER_PROP_RAW_VIDEO``): a third of the time of FFmpeg's own MJPEG encoder.
     fps : float
         Frame rate written in the file.
     size : (int, int)
@@ -296,6 +306,8 @@ class OverlayWriter:
     """
 
     _FOURCC = {".avi": "MJPG", ".mp4": "mp4v"}
+    #: JPEG quality of the ``.avi`` frames.
+    JPEG_QUALITY = 90
 
     def __init__(self, path: str | os.PathLike[str], fps: float, size: tuple[int, int]) -> None:
         self.path = Path(path)
@@ -313,9 +325,11 @@ class OverlayWriter:
         self.fps = float(fps)
         self.size = (int(size[0]), int(size[1]))
         self.frames = 0
+        self._jpeg = suffix == ".avi"
+        params = [cv2.VIDEOWRITER_PROP_RAW_VIDEO, 1] if self._jpeg else []
         with _quiet_opencv():
-            writer = cv2.VideoWriter(str(self._tmp), cv2.VideoWriter_fourcc(*self._FOURCC[suffix]),
-                                     self.fps, self.size)
+            writer = cv2.VideoWriter(str(self._tmp), cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*self._FOURCC[suffix]),
+                                     self.fps, self.size, params)
         if not writer.isOpened():
             writer.release()
             self._tmp.unlink(missing_ok=True)
@@ -329,7 +343,13 @@ class OverlayWriter:
         if (bgr.shape[1], bgr.shape[0]) != self.size:
             raise InputError(f"overlay frame of {bgr.shape[1]}x{bgr.shape[0]} px for a video of "
                              f"{self.size[0]}x{self.size[1]} px ({self.path})")
-        self._writer.write(bgr)
+        if self._jpeg:
+            ok, jpeg = cv2.imencode(".jpg", bgr, [cv2.IMWRITE_JPEG_QUALITY, self.JPEG_QUALITY])
+            if not ok:
+                raise InputError(f"cannot JPEG-encode an overlay frame of shape {bgr.shape} ({self.path})")
+            self._writer.write(jpeg.reshape(1, -1))
+        else:
+            self._writer.write(bgr)
         self.frames += 1
 
     def close(self) -> None:
@@ -375,15 +395,18 @@ def stop_on_interrupt() -> Iterator[threading.Event]:
 class LiveSummary:
     """What :func:`run_live` did: ``pairs`` located, ``seconds`` of wall time and
     ``cpu_seconds`` of process CPU time (the steadier figure on a shared machine), ``fps``
-    (pairs a second), ``locate_ms`` (the median :func:`pointloc.pipeline.locate` time of a pair; the rest
-    of a pair's time is capture, overlay and writing), ``dropped`` frames [left, right],
-    ``confirmed`` targets (each new one once, with its first ``pair``), ``missions`` run, and
-    whether it was ``interrupted``."""
+    (pairs a second), ``locate_ms`` (the median :func:`pointloc.pipeline.locate` wall time of a
+    pair), ``stage_ms`` (the mean CPU time a pair of each stage, milliseconds, in the thread
+    that runs it: ``capture`` (grab, decode, RGB), ``locate``, ``json``, and with a video
+    ``overlay`` (drawing) and ``video`` (encoding and writing)), ``dropped`` frames [left,
+    right], ``confirmed`` targets (each new one once, with its first ``pair``), ``missions``
+    run, and whether it was ``interrupted``."""
 
     pairs: int = 0
     seconds: float = 0.0
     cpu_seconds: float = 0.0
     locate_ms: float = float("nan")
+    stage_ms: dict[str, float] = field(default_factory=dict)
     dropped: list[int] = field(default_factory=lambda: [0, 0])
     confirmed: list[dict[str, Any]] = field(default_factory=list)
     missions: int = 0
@@ -392,6 +415,64 @@ class LiveSummary:
     @property
     def fps(self) -> float:
         return self.pairs / self.seconds if self.seconds > 0 else 0.0
+
+    @property
+    def other_ms(self) -> float:
+        """Process CPU milliseconds a pair of everything but locate's own thread time: capture,
+        JSON, overlay, video, and whatever threads of their own the codecs run."""
+        if not self.pairs:
+            return float("nan")
+        return 1e3 * self.cpu_seconds / self.pairs - self.stage_ms.get("locate", 0.0)
+
+
+class _OverlayThread:
+    """Overlay drawing and video encoding in a background thread, fed through a bounded queue.
+
+    :meth:`put` blocks only while ``depth`` pairs wait (the video never drops a frame);
+    :meth:`close` drains the queue, finalises the video and re-raises an error of the thread.
+    ``cpu_ms`` sums the thread's CPU time of each stage.
+    """
+
+    def __init__(self, video: OverlayWriter, overlay: Callable[..., NDArray[np.uint8]] | None,
+                 depth: int = OVERLAY_QUEUE) -> None:
+        self.video, self.overlay = video, overlay
+        self.cpu_ms = {"overlay": 0.0, "video": 0.0}
+        self._queue: queue.Queue[tuple[Any, ...] | None] = queue.Queue(maxsize=depth)
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._work, name="pointloc-overlay", daemon=True)
+        self._thread.start()
+
+    def _work(self) -> None:
+        buf: NDArray[np.uint8] | None = None
+        while (item := self._queue.get()) is not None:
+            if self._error is not None:
+                continue  # keep draining so that put() never blocks forever
+            try:
+                left, res, conf, fps = item
+                t0 = time.thread_time()
+                if self.overlay is not None:
+                    frame = self.overlay(left, res, conf, fps)
+                else:
+                    frame = buf = cv2.cvtColor(left, cv2.COLOR_RGB2BGR, dst=buf)
+                t1 = time.thread_time()
+                self.video.write(frame)
+                self.cpu_ms["overlay"] += 1e3 * (t1 - t0)
+                self.cpu_ms["video"] += 1e3 * (time.thread_time() - t1)
+            except BaseException as e:  # handed to the locate loop by put() / close()
+                self._error = e
+
+    def put(self, left: NDArray[np.uint8], res: Any, conf: dict[str, Any] | None, fps: float) -> None:
+        if self._error is not None:
+            raise self._error
+        self._queue.put((left, res, conf, fps))
+
+    def close(self) -> None:
+        if self._thread.is_alive():
+            self._queue.put(None)
+            self._thread.join()
+        self.video.close()
+        if self._error is not None:
+            raise self._error
 
 
 def run_live(
@@ -420,7 +501,8 @@ def run_live(
         the :meth:`pointloc.pipeline.LocateResult.to_dict` keys, ``confirmed`` (see
         :class:`TargetConfirmer`) and, when a mission ran on this pair, ``mission``.
     video : OverlayWriter, optional
-        Receives a frame a pair; closed (finalised) at the end.
+        Receives a frame a pair, drawn and encoded in a background thread (a queue of
+        :data:`OVERLAY_QUEUE` pairs); closed (finalised) at the end, after the last frame.
     overlay : callable, optional
         ``overlay(left, result, confirmed, fps)`` -> the (H, W, 3) uint8 BGR frame written to
         ``video`` (``left`` (H, W, 3) uint8 RGB, the pair's
@@ -454,15 +536,22 @@ def run_live(
     last: dict[str, Any] | None = None
     bar = tqdm(unit="pair", file=sys.stderr, disable=not progress, desc="live")
     times: list[float] = []
+    cpu = {"capture": 0.0, "locate": 0.0, "json": 0.0}
+    writer = _OverlayThread(video, overlay) if video is not None else None
     t0, c0 = time.perf_counter(), time.process_time()
     try:
         while not (stop is not None and stop.is_set()):
             if max_pairs is not None and summary.pairs >= max_pairs:
                 break
+            ta = time.thread_time()
             pair = capture.read()
+            tb = time.thread_time()
+            cpu["capture"] += 1e3 * (tb - ta)
             if pair is None:
                 break
             res = locate(pair.left, pair.right, rig, **locate_kwargs)
+            tc = time.thread_time()
+            cpu["locate"] += 1e3 * (tc - tb)
             times.append(res.timing_ms.get("total", float("nan")))
             conf = confirmer.update(res.target)
             d: dict[str, Any] = {"pair": pair.index, "t_left_ms": round(pair.t_left_ms, 3),
@@ -476,25 +565,29 @@ def run_live(
             if conf is not None:
                 last = conf
             summary.pairs += 1
-            elapsed = time.perf_counter() - t0
-            if video is not None:
-                fps = summary.pairs / elapsed
-                video.write(overlay(pair.left, res, conf, fps) if overlay is not None
-                            else cv2.cvtColor(pair.left, cv2.COLOR_RGB2BGR))
+            if writer is not None:
+                writer.put(pair.left, res, conf, summary.pairs / (time.perf_counter() - t0))
+            td = time.thread_time()
             if lines is not None:
                 lines.write(json.dumps(d) + "\n")
                 lines.flush()
+            cpu["json"] += 1e3 * (time.thread_time() - td)
             bar.update(1)
     finally:
-        summary.seconds = time.perf_counter() - t0
-        summary.cpu_seconds = time.process_time() - c0
-        if times:
-            summary.locate_ms = float(np.median(times))
-        summary.dropped = list(capture.dropped)
-        summary.interrupted = stop is not None and stop.is_set()
         bar.close()
-        if video is not None:
-            video.close()
+        try:
+            if writer is not None:
+                writer.close()  # the frames still queued are drawn and written first
+                cpu.update(writer.cpu_ms)
+        finally:
+            summary.seconds = time.perf_counter() - t0
+            summary.cpu_seconds = time.process_time() - c0
+            if times:
+                summary.locate_ms = float(np.median(times))
+            if summary.pairs:
+                summary.stage_ms = {k: v / summary.pairs for k, v in cpu.items()}
+            summary.dropped = list(capture.dropped)
+            summary.interrupted = stop is not None and stop.is_set()
     return summary
 
 

@@ -19,7 +19,8 @@ import pytest
 from pointloc import datasets
 from pointloc.cli import main
 from pointloc.errors import DataFileError, DegenerateError, InputError
-from pointloc.live import StereoCapture, TargetConfirmer, collect_chessboard_views
+from pointloc.camera import load_rig
+from pointloc.live import OverlayWriter, StereoCapture, TargetConfirmer, collect_chessboard_views, run_live
 
 REPO = Path(__file__).resolve().parent.parent
 #: Two bundled pointing-30 trials (the same rig; a purple ball, then a yellow ball pointed at)
@@ -160,6 +161,55 @@ def test_locate_live_ctrl_c_saves_everything(pointing_videos: dict, tmp_path: Pa
     while v.read()[0]:
         frames += 1
     assert frames == len(lines)
+
+
+def test_overlay_video_in_order_and_breakdown(pointing_videos: dict, tmp_path: Path) -> None:
+    """The overlay thread writes every located pair's frame in order: without a drawing, frame i
+    of the video is the left frame i (two JPEG generations: within 3 grey levels on average,
+    far closer than to the other scene); the summary splits a pair's CPU time by stage."""
+    d = pointing_videos["dir"]
+    rig = load_rig(pointing_videos["rig"])
+    out = tmp_path / "plain.avi"
+    with StereoCapture(str(d / "left.avi"), str(d / "right.avi")) as cap:
+        s = run_live(cap, rig, video=OverlayWriter(out, cap.fps, (rig.left.width, rig.left.height)),
+                     progress=False)
+    assert s.pairs == 2 * HOLD
+    assert set(s.stage_ms) == {"capture", "locate", "json", "overlay", "video"}
+    assert s.stage_ms["locate"] > 0 and s.other_ms > 0
+    v = cv2.VideoCapture(str(out))
+    left = pointing_videos["left"]
+    for i in range(2 * HOLD):
+        ok, bgr = v.read()
+        assert ok, i
+        rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB).astype(np.int16)
+        own = np.abs(rgb - left[i]).mean()
+        other = np.abs(rgb - left[(i + HOLD) % (2 * HOLD)]).mean()
+        assert own < 3.0 and own < 0.5 * other, (i, own, other)
+    assert not v.read()[0]
+
+
+def test_overlay_error_ends_the_run(pointing_videos: dict, tmp_path: Path) -> None:
+    """An error while drawing (in the overlay thread) reaches the caller; the frames before it
+    are in a finished video."""
+    d = pointing_videos["dir"]
+    rig = load_rig(pointing_videos["rig"])
+    calls = []
+
+    def overlay(left: np.ndarray, res: object, conf: object, fps: float) -> np.ndarray:
+        calls.append(1)
+        if len(calls) == 3:
+            raise InputError("overlay broke")
+        return cv2.cvtColor(left, cv2.COLOR_RGB2BGR)
+
+    out = tmp_path / "broken.avi"
+    with StereoCapture(str(d / "left.avi"), str(d / "right.avi")) as cap, pytest.raises(InputError, match="overlay broke"):
+        run_live(cap, rig, video=OverlayWriter(out, cap.fps, (rig.left.width, rig.left.height)),
+                 overlay=overlay, progress=False)
+    v = cv2.VideoCapture(str(out))
+    n = 0
+    while v.read()[0]:
+        n += 1
+    assert n == 2
 
 
 def test_pairing_by_timestamp(tmp_path: Path) -> None:

@@ -94,9 +94,11 @@ def run_live_command(args: argparse.Namespace, mission: Any = None, **locate_kwa
                          mission=mission and (lambda pair: mission(pair, rig)), stop=stop,
                          max_pairs=args.max_pairs, **locate_kwargs)
     per_cpu = s.pairs / s.cpu_seconds if s.cpu_seconds > 0 else 0.0
-    print(f"{s.pairs} pairs in {s.seconds:.2f} s: {s.fps:.1f} pairs/s, {per_cpu:.1f} per CPU second "
-          f"(locate {s.locate_ms:.1f} ms a pair, median); dropped {s.dropped[0]} left, "
-          f"{s.dropped[1]} right frame(s); {len(s.confirmed)} target(s) confirmed"
+    stages = ", ".join(f"{k} {v:.1f}" for k, v in s.stage_ms.items() if k != "locate")
+    print(f"{s.pairs} pairs in {s.seconds:.2f} s: {s.fps:.1f} pairs/s, {per_cpu:.1f} per CPU second; "
+          f"CPU a pair: locate {s.stage_ms.get('locate', float('nan')):.1f} ms, the rest "
+          f"{s.other_ms:.1f} ms ({stages} ms); locate {s.locate_ms:.1f} ms wall, median; "
+          f"dropped {s.dropped[0]} left, {s.dropped[1]} right frame(s); {len(s.confirmed)} target(s) confirmed"
           + (f", {s.missions} mission(s)" if mission else "")
           + (f"; wrote {args.out}" if args.out is not None and s.pairs else "")
           + ("; interrupted" if s.interrupted else ""), file=sys.stderr)
