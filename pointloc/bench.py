@@ -33,6 +33,7 @@ SECTIONS: dict[str, tuple[str, str]] = {
     "render": ("Studio: 640x480 stereo pair render (one core)", "pointloc.bench_studio:bench_section"),
     "locate": ("Pointing pipeline: locate on a 640x480 pair, per stage (one core)", "pointloc.bench_locate:bench_section"),
     "people": ("People from D435 depth frames, per stage, floor cached (one core)", "pointloc.bench_humans:bench_section"),
+    "live": ("Live stereo: a 60-frame studio video pair, overlay video + JSON lines (one core)", "pointloc.bench_live:bench_section"),
     "depth": ("Epipolar matching at Motorcycle's textured pixels, against SGBM (one core)", "pointloc.bench_depth:bench_section"),
 }
 
