@@ -279,7 +279,7 @@ def bench_folders(sets: Sequence[tuple[str, list[str]]] | None = None) -> list[d
             args = argparse.Namespace(inputs=inputs, intrinsics=None, depth_scale=None, floor=None, repeat=1,
                                       json=True, out=tmp, scheduler=None, workers=None, track=False,
                                       config="", classifier=None, method=None, hog=False, backend="auto",
-                                      no_progress=True)
+                                      truth=False, no_progress=True)
             t0, w0 = time.process_time(), time.perf_counter()
             stamps.append((t0, w0))
             with contextlib.redirect_stdout(_Stamp()), _no_dask():
