@@ -606,7 +606,7 @@ def detect_face_and_eye(
     windows: bool = True,
     accept_score: float = 0.85,
     max_windows: int = 6,
-    window_candidates: int = 6,
+    window_candidates: int = 64,
     window_refined: int = 2,
     image_candidates: tuple[int, int] = (24, 4),
     coarse_face_px: float = 40.0,
