@@ -344,6 +344,119 @@ def find_table(
     return best
 
 
+def _depth_footprints(xz: NDArray[np.float64], hz: NDArray[np.float64], cell_m: float, min_cell_points: int,
+                      gap_m: float, min_cluster_points: int, max_footprint_m: float, piece_m: float,
+                      min_radius_m: float) -> tuple[list[Footprint], NDArray[np.float64]]:
+    """Footprints of the obstacle points' clusters on the floor (step 4 of :func:`map_scene`).
+
+    Parameters
+    ----------
+    xz : ndarray, shape (N, 2)
+        Obstacle points on the floor (x right, z forward), metres.
+    hz : ndarray, shape (N,)
+        Their heights above the floor, metres.
+    cell_m, min_cell_points, gap_m, min_cluster_points, max_footprint_m, piece_m, min_radius_m
+        As in :func:`map_scene`.
+
+    Returns
+    -------
+    footprints : list of Footprint
+        A circle per piece of every cluster up to ``max_footprint_m`` wide.
+    cell_points : ndarray, shape (M, 2)
+        The occupied cells of wider clusters (point obstacles), metres.
+    """
+    from scipy import ndimage
+
+    footprints: list[Footprint] = []
+    cell_points = np.zeros((0, 2))
+    if len(xz) >= min_cluster_points:
+        lo = xz.min(axis=0) - 3 * cell_m
+        shape = (int(math.ceil((xz[:, 1].max() - lo[1]) / cell_m)) + 4, int(math.ceil((xz[:, 0].max() - lo[0]) / cell_m)) + 4)
+        grid = np.zeros(shape, np.int32)
+        i, j = _cells(xz, cell_m, lo, shape)
+        np.add.at(grid, (i, j), 1)
+        occ = grid >= min_cell_points
+        k = max(1, int(round(gap_m / cell_m / 2)))
+        joined = ndimage.binary_closing(occ, structure=np.ones((3, 3)), iterations=k) | occ
+        lab, n = ndimage.label(joined, structure=np.ones((3, 3)))
+        point_lab = lab[i, j] * occ[i, j]
+        cells_out = []
+        for c in range(1, n + 1):
+            mine = point_lab == c
+            if mine.sum() < min_cluster_points:
+                continue
+            q = xz[mine]
+            # directions: across = perpendicular to the viewing direction of the cluster
+            centre = np.median(q, axis=0)
+            view_dir = centre / max(float(np.hypot(*centre)), 1e-9)
+            across = np.array([view_dir[1], -view_dir[0]])
+            a = q @ across
+            r = q @ view_dir
+            a0, a1 = np.percentile(a, [2, 98])
+            width = float(a1 - a0)
+            hh = hz[mine]
+            if width <= max_footprint_m:
+                # pieces at most piece_m wide, each with its own circle
+                k_pieces = max(1, int(math.ceil(width / piece_m - 1e-9)))
+                edges = np.linspace(a0, a1, k_pieces + 1)
+                for kp in range(k_pieces):
+                    lo_a = -np.inf if kp == 0 else edges[kp]
+                    hi_a = np.inf if kp == k_pieces - 1 else edges[kp + 1]
+                    sub = (a >= lo_a) & (a <= hi_a)
+                    if not sub.any():
+                        continue
+                    w_k = float(edges[kp + 1] - edges[kp])
+                    rr0, rr1 = (float(v) for v in np.percentile(r[sub], [2, 98]))
+                    d_k = max(w_k, rr1 - rr0)
+                    cxz = 0.5 * (edges[kp] + edges[kp + 1]) * across + (rr0 + 0.5 * d_k) * view_dir
+                    footprints.append(Footprint(cxz, max(min_radius_m, 0.5 * math.hypot(w_k, d_k)), "depth",
+                                                int(sub.sum()), (float(hh[sub].min()), float(hh[sub].max())), "object"))
+            else:
+                ci, cj = np.nonzero((lab == c) & occ)
+                cells_out.append(np.column_stack([lo[0] + (cj + 0.5) * cell_m, lo[1] + (ci + 0.5) * cell_m]))
+        if cells_out:
+            cell_points = np.vstack(cells_out)
+    return footprints, cell_points
+
+
+def _obstacle_points(pf: NDArray[np.float64], floor: FloorFrame, table: TableTop | None,
+                     target_m: ArrayLike | None, min_height_m: float, max_height_m: float,
+                     table_margin_m: float, table_edge_m: float,
+                     target_clear_m: float) -> tuple[NDArray[np.bool_], NDArray[np.float64] | None]:
+    """Which floor-frame points are obstacles (step 3 of :func:`map_scene`).
+
+    Parameters
+    ----------
+    pf : ndarray, shape (N, 3)
+        Points in the floor frame (x right, y up, z forward), metres.
+    floor, table, target_m, min_height_m, max_height_m, table_margin_m, table_edge_m, target_clear_m
+        As in :func:`map_scene` (``table``: the table top found, or None).
+
+    Returns
+    -------
+    obstacle : ndarray, bool, shape (N,)
+        In the height band, not on the table top, not at the target.
+    target_xz : ndarray, shape (2,) or None
+        The target's floor position, metres.
+    """
+    h = pf[:, 1]
+    obst = (h >= min_height_m) & (h <= max_height_m)
+    if table is not None:
+        on_top = obst & (h >= table.height_m - table_edge_m)
+        idx = np.flatnonzero(on_top)
+        if len(idx):
+            inside = table.contains(pf[idx][:, [0, 2]], table_margin_m)
+            obst[idx[inside]] = False
+    target_xz = None
+    if target_m is not None:
+        t = np.asarray(target_m, dtype=np.float64).reshape(-1)
+        if t.shape != (3,) or not np.all(np.isfinite(t)):
+            raise InputError(f"target_m must be a finite 3D point, got {np.shape(target_m)}")
+        target_xz = floor.floor_xz(t)[0]
+        obst &= np.hypot(pf[:, 0] - target_xz[0], pf[:, 2] - target_xz[1]) > target_clear_m
+    return obst, target_xz
+
+
 def map_scene(
     left: ArrayLike,
     right: ArrayLike,
@@ -416,8 +529,6 @@ def map_scene(
     -------
     SceneMap
     """
-    from scipy import ndimage
-
     timing: dict[str, float] = {}
     t0 = time.perf_counter()
     pts_cam, _ = scene_points(left, right, rig, scale=scale, min_depth_m=min_depth_m)
@@ -432,72 +543,12 @@ def map_scene(
     timing["table"] = (time.perf_counter() - t0) * 1e3
 
     t0 = time.perf_counter()
-    h = pf[:, 1]
-    obst = (h >= min_height_m) & (h <= max_height_m)
-    if table is not None:
-        on_top = obst & (h >= table.height_m - table_edge_m)
-        idx = np.flatnonzero(on_top)
-        if len(idx):
-            inside = table.contains(pf[idx][:, [0, 2]], table_margin_m)
-            obst[idx[inside]] = False
-    target_xz = None
-    if target_m is not None:
-        t = np.asarray(target_m, dtype=np.float64).reshape(-1)
-        if t.shape != (3,) or not np.all(np.isfinite(t)):
-            raise InputError(f"target_m must be a finite 3D point, got {np.shape(target_m)}")
-        target_xz = floor.floor_xz(t)[0]
-        obst &= np.hypot(pf[:, 0] - target_xz[0], pf[:, 2] - target_xz[1]) > target_clear_m
+    obst, target_xz = _obstacle_points(pf, floor, table, target_m, min_height_m, max_height_m,
+                                       table_margin_m, table_edge_m, target_clear_m)
     xz = pf[obst][:, [0, 2]]
     hz = pf[obst][:, 1]
-    footprints: list[Footprint] = []
-    cell_points = np.zeros((0, 2))
-    if len(xz) >= min_cluster_points:
-        lo = xz.min(axis=0) - 3 * cell_m
-        shape = (int(math.ceil((xz[:, 1].max() - lo[1]) / cell_m)) + 4, int(math.ceil((xz[:, 0].max() - lo[0]) / cell_m)) + 4)
-        grid = np.zeros(shape, np.int32)
-        i, j = _cells(xz, cell_m, lo, shape)
-        np.add.at(grid, (i, j), 1)
-        occ = grid >= min_cell_points
-        k = max(1, int(round(gap_m / cell_m / 2)))
-        joined = ndimage.binary_closing(occ, structure=np.ones((3, 3)), iterations=k) | occ
-        lab, n = ndimage.label(joined, structure=np.ones((3, 3)))
-        point_lab = lab[i, j] * occ[i, j]
-        cells_out = []
-        for c in range(1, n + 1):
-            mine = point_lab == c
-            if mine.sum() < min_cluster_points:
-                continue
-            q = xz[mine]
-            # directions: across = perpendicular to the viewing direction of the cluster
-            centre = np.median(q, axis=0)
-            view_dir = centre / max(float(np.hypot(*centre)), 1e-9)
-            across = np.array([view_dir[1], -view_dir[0]])
-            a = q @ across
-            r = q @ view_dir
-            a0, a1 = np.percentile(a, [2, 98])
-            width = float(a1 - a0)
-            hh = hz[mine]
-            if width <= max_footprint_m:
-                # pieces at most piece_m wide, each with its own circle
-                k_pieces = max(1, int(math.ceil(width / piece_m - 1e-9)))
-                edges = np.linspace(a0, a1, k_pieces + 1)
-                for kp in range(k_pieces):
-                    lo_a = -np.inf if kp == 0 else edges[kp]
-                    hi_a = np.inf if kp == k_pieces - 1 else edges[kp + 1]
-                    sub = (a >= lo_a) & (a <= hi_a)
-                    if not sub.any():
-                        continue
-                    w_k = float(edges[kp + 1] - edges[kp])
-                    rr0, rr1 = (float(v) for v in np.percentile(r[sub], [2, 98]))
-                    d_k = max(w_k, rr1 - rr0)
-                    cxz = 0.5 * (edges[kp] + edges[kp + 1]) * across + (rr0 + 0.5 * d_k) * view_dir
-                    footprints.append(Footprint(cxz, max(min_radius_m, 0.5 * math.hypot(w_k, d_k)), "depth",
-                                                int(sub.sum()), (float(hh[sub].min()), float(hh[sub].max())), "object"))
-            else:
-                ci, cj = np.nonzero((lab == c) & occ)
-                cells_out.append(np.column_stack([lo[0] + (cj + 0.5) * cell_m, lo[1] + (ci + 0.5) * cell_m]))
-        if cells_out:
-            cell_points = np.vstack(cells_out)
+    footprints, cell_points = _depth_footprints(xz, hz, cell_m, min_cell_points, gap_m, min_cluster_points,
+                                                max_footprint_m, piece_m, min_radius_m)
     if table is not None:
         for cxz in table.corners_xz:
             footprints.append(Footprint(cxz.copy(), leg_radius_m, "leg", 0, (0.0, table.height_m), "table leg"))
