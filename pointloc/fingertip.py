@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import InputError
 from .features import as_rgb, detect_face_and_eye, mask_pixels
-from .skin import (Hand, SkinModel, _roi_components, _roi_label_mask, _skin_roi, clothes_color,
+from .skin import (Hand, SkinModel, _roi_components, _roi_label_mask, _skin_roi, clothes_color, shared_distances,
                    complete_hand_mask, find_hand, fit_skin_model, skin_in_roi)
 
 __all__ = [
@@ -520,6 +520,17 @@ def detect_hand_and_fingertip(
     -------
     (hand, fingertip (2,), skin model or None, skin mask (H, W)) or None when no hand is found.
     """
+    with shared_distances():  # the half-size search area and the hand's region thresholded more than once
+        return _hand_and_fingertip(image, face_box, eye, skin, fingertip_method, radius_faces, coarse,
+                                   complete_px, tight_skin, wall_skin_frac, exclude)
+
+
+def _hand_and_fingertip(
+    image: ArrayLike, face_box: ArrayLike, eye: ArrayLike, skin: str, fingertip_method: Any,
+    radius_faces: float, coarse: bool, complete_px: int, tight_skin: float, wall_skin_frac: float,
+    exclude: ArrayLike | None,
+) -> tuple[Hand, NDArray[np.float64], SkinModel | None, NDArray[np.bool_]] | None:
+    """:func:`detect_hand_and_fingertip` inside :func:`pointloc.skin.shared_distances`."""
     rgb = as_rgb(image)
     if skin not in ("adaptive", "report"):
         raise InputError(f"skin must be 'adaptive' or 'report', got {skin!r}")

@@ -17,7 +17,9 @@ uint8 RGB.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Any, Iterator
 
 import cv2
 import numpy as np
@@ -105,11 +107,13 @@ def _chromaticity(rgb: NDArray[np.uint8]) -> tuple[NDArray[np.float32], NDArray[
     on a whole frame); the sum of three integers is exact in float32, so the values equal those
     of an (H, W, 2) computation bit for bit.
     """
-    f = rgb.astype(np.float32)
-    s = f[:, :, 0] + f[:, :, 1]
-    s += f[:, :, 2]
+    f0, f1 = rgb[:, :, 0].astype(np.float32), rgb[:, :, 1].astype(np.float32)
+    s = f0 + f1
+    s += rgb[:, :, 2]
     den = np.maximum(s, 1.0)
-    return f[:, :, 0] / den, f[:, :, 1] / den, s
+    f0 /= den
+    f1 /= den
+    return f0, f1, s
 
 
 @dataclass(frozen=True)
@@ -139,15 +143,28 @@ class SkinModel:
     max_intensity: float = 765.0
 
     def mahalanobis(self, image: ArrayLike) -> NDArray[np.float32]:
-        """Mahalanobis distance (H, W) of every pixel's chromaticity to the model."""
+        """Mahalanobis distance (H, W) of every pixel's chromaticity to the model.
+
+        float32 throughout, in place: ``c00 d0^2 + 2 c01 d0 d1 + c11 d1^2`` summed in that
+        order (the same values bit for bit as the plain expression, with fewer temporaries)."""
         r, g, s = _chromaticity(as_rgb(image))
         mean = self.mean.astype(np.float32)
-        d0, d1 = r - mean[0], g - mean[1]
+        r -= mean[0]
+        g -= mean[1]
+        d0, d1 = r, g
         ci = np.linalg.inv(self.cov).astype(np.float32)
-        m2 = ci[0, 0] * d0 ** 2 + 2 * ci[0, 1] * d0 * d1 + ci[1, 1] * d1 ** 2
-        out = np.sqrt(np.maximum(m2, 0))
-        out[(s < self.min_intensity) | (s > self.max_intensity)] = np.inf
-        return out
+        m2 = np.multiply(d0, d0)
+        m2 *= ci[0, 0]
+        t = np.multiply(d0, 2 * ci[0, 1])
+        t *= d1
+        m2 += t
+        np.multiply(d1, d1, out=t)
+        t *= ci[1, 1]
+        m2 += t
+        np.maximum(m2, 0, out=m2)
+        np.sqrt(m2, out=m2)
+        m2[(s < self.min_intensity) | (s > self.max_intensity)] = np.inf
+        return m2
 
 
 def fit_skin_model(
@@ -206,6 +223,46 @@ def fit_skin_model(
                      float(min(765.0, intensity_range[1] * med_s)))
 
 
+_DISTANCE_CACHE: list[Any] = []
+_DISTANCE_SCOPE: list[int] = [0]
+
+
+@contextmanager
+def shared_distances() -> Iterator[None]:
+    """Within the block, :func:`skin_in_roi` and :func:`complete_hand_mask` share the skin
+    distances of a region of a plain image (:func:`_roi_distance`); the entries of plain images
+    are dropped when the block ends (the caller's buffer may change afterwards). Rectified
+    images (:class:`pointloc.los.RectifiedImage`, never written after their warp) share them
+    always."""
+    _DISTANCE_SCOPE[0] += 1
+    try:
+        yield
+    finally:
+        _DISTANCE_SCOPE[0] -= 1
+        if not _DISTANCE_SCOPE[0]:
+            _DISTANCE_CACHE[:] = [e for e in _DISTANCE_CACHE if not isinstance(e[0], np.ndarray)]
+
+
+def _roi_distance(rgb: Any, roi: tuple[int, int, int, int], model: SkinModel) -> NDArray[np.float32]:
+    """``model.mahalanobis`` of ``rgb[y0:y1, x0:x1]`` (``roi = (x0, y0, x1, y1)``), the last
+    three results kept: within one :func:`pointloc.pipeline.locate` the same region is
+    thresholded several times (the model's tight core retried, the finger completed at a looser
+    threshold), and the distance does not depend on the threshold. Kept for rectified images,
+    and for plain ones inside :func:`shared_distances`; the cache holds the image itself
+    (compared by identity, so an entry can never be taken for another image) and the model's
+    colour and intensity bounds (compared by value). Do not write into the result."""
+    key = (tuple(int(v) for v in roi), model.mean.tobytes(), model.cov.tobytes(),
+           float(model.min_intensity), float(model.max_intensity))
+    for im, k, val in _DISTANCE_CACHE:
+        if im is rgb and k == key:
+            return val
+    x0, y0, x1, y1 = roi
+    val = model.mahalanobis(rgb[y0:y1, x0:x1])
+    if _DISTANCE_SCOPE[0] or not isinstance(rgb, np.ndarray):
+        _DISTANCE_CACHE[:] = [(rgb, key, val)] + _DISTANCE_CACHE[:2]
+    return val
+
+
 def skin_mask_adaptive(image: ArrayLike, model: SkinModel) -> NDArray[np.bool_]:
     """Skin mask (H, W) bool from a :class:`SkinModel` (Mahalanobis distance <= threshold)."""
     return model.mahalanobis(image) <= model.threshold
@@ -249,22 +306,20 @@ def boundary_check(
     H, W = m.shape
     ox, oy = offset
     IH, IW = (H, W) if image_shape is None else image_shape
-    keep = np.zeros(n, bool)
-    wide = skin_mask_report(image, "wide", (0.0, 0.14)) if image is not None else None
-    for i in range(1, n):
-        x, y, w, h, area = stats[i]
-        if area < min_area_px:
-            continue
-        if (x + ox < border_px or y + oy < border_px or x + ox + w > IW - border_px
-                or y + oy + h > IH - border_px):
-            continue
-        if wide is not None:
+    # big enough and off the image's border, all components at once
+    bx, by = stats[:, 0] + ox, stats[:, 1] + oy
+    keep = ((stats[:, 4] >= min_area_px) & (bx >= border_px) & (by >= border_px)
+            & (bx + stats[:, 2] <= IW - border_px) & (by + stats[:, 3] <= IH - border_px))
+    keep[0] = False
+    if image is not None:
+        wide = skin_mask_report(image, "wide", (0.0, 0.14))
+        for i in np.flatnonzero(keep):
+            x, y, w, h, _ = stats[i]
             x0, y0, x1, y1 = max(0, x - 3), max(0, y - 3), min(W, x + w + 3), min(H, y + h + 3)
             blob = (lab[y0:y1, x0:x1] == i).astype(np.uint8)
             ring = cv2.dilate(blob, np.ones((5, 5), np.uint8)).astype(bool) & ~blob.astype(bool)
             if ring.any() and float(wide[y0:y1, x0:x1][ring].mean()) > max_ring_similarity:
-                continue
-        keep[i] = True
+                keep[i] = False
     return keep[lab]
 
 
@@ -308,7 +363,7 @@ def skin_in_roi(
     x0, y0, x1, y1 = roi
     H, W = rgb.shape[:2]
     sub = rgb[y0:y1, x0:x1]
-    raw = skin_mask_adaptive(sub, model) if model is not None else skin_mask_report(sub, "narrow")
+    raw = _roi_distance(rgb, roi, model) <= model.threshold if model is not None else skin_mask_report(sub, "narrow")
     cut = raw
     if edge_threshold is not None:
         g = cv2.cvtColor(sub, cv2.COLOR_RGB2GRAY)
@@ -386,7 +441,7 @@ def complete_hand_mask(
     sub = np.ascontiguousarray(rgb[y0:y1, x0:x1])
     if sub.size == 0:
         return hand_mask
-    allowed = (model.mahalanobis(sub) <= loose * model.threshold).astype(np.uint8)
+    allowed = (_roi_distance(rgb, (x0, y0, x1, y1), model) <= loose * model.threshold).astype(np.uint8)
     cur = np.ascontiguousarray(hand_mask[y0:y1, x0:x1]).astype(np.uint8)
     allowed |= cur
     k = np.ones((3, 3), np.uint8)
