@@ -28,7 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import InputError
 from .features import as_rgb, detect_face_and_eye, mask_pixels
 from .skin import (Hand, SkinModel, _roi_components, _roi_label_mask, _skin_roi, clothes_color, shared_distances,
-                   complete_hand_mask, find_hand, fit_skin_model, skin_in_roi)
+                   complete_hand_mask, components, find_hand, fit_skin_model, skin_in_roi)
 
 __all__ = [
     "Features",
@@ -455,7 +455,7 @@ def _complete_finger(rgb: NDArray[np.uint8], hm: NDArray[np.bool_], model: SkinM
     # the addition must be one piece (a finger), not speckle along the outline: its
     # largest connected part alone is added, when it holds most of the growth
     add = (hc & ~hm)[y0:y1, x0:x1].astype(np.uint8)
-    na, alab, ast, _ = cv2.connectedComponentsWithStats(add, connectivity=8)
+    na, alab, ast, _ = components(add)
     hc = hm
     if na > 1:
         k = 1 + int(np.argmax(ast[1:, 4]))
@@ -578,8 +578,7 @@ def _hand_and_fingertip(
         coarse_m[:up.shape[0], :up.shape[1]] = up
         # the full-size blob overlapping the coarse hand most (components of the ROI only)
         x0, y0, x1, y1 = roi
-        n, lab, _, _ = cv2.connectedComponentsWithStats(
-            np.ascontiguousarray(mask[y0:y1, x0:x1]).view(np.uint8), connectivity=8)
+        n, lab, _, _ = components(np.ascontiguousarray(mask[y0:y1, x0:x1]).view(np.uint8))
         ov = np.bincount(lab[coarse_m[y0:y1, x0:x1] > 0], minlength=n)
         ov[0] = 0
         best = int(np.argmax(ov)) if n > 1 and ov.max() > 0 else -1

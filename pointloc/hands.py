@@ -754,7 +754,7 @@ def hand_in_front(view: los.StereoView, hand: skin.Hand, eye3: tuple[NDArray[np.
     fi = raw[ok][~body].astype(int)
     front[fi[:, 1], fi[:, 0]] = True
     cut = cv2.morphologyEx(cut.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
-    n, lab, stats, _ = cv2.connectedComponentsWithStats(cut, connectivity=8)
+    n, lab, stats, _ = skin.components(cut)
     if n < 2:
         return None
     votes = np.bincount(lab[front], minlength=n)

@@ -162,6 +162,24 @@ def test_boundary_check_drops_border_and_tiny_blobs():
     assert out[50, 50] and not out[10, 90] and not out[11, 11]
 
 
+def test_components_equal_opencvs_default_labelling():
+    """The block-based labelling the skin and object stages use gives OpenCV's default
+    labels, statistics and centroids (8-connected) on noise, opened and dilated masks."""
+    rng = np.random.default_rng(7)
+    for t in range(300):
+        H, W = (int(v) for v in rng.integers(1, 90, 2))
+        m = (rng.random((H, W)) < rng.uniform(0.05, 0.7)).astype(np.uint8)
+        if t % 3 == 1:
+            m = cv2.morphologyEx(m, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+        elif t % 3 == 2:
+            m = cv2.dilate(m, np.ones((2, 2), np.uint8))
+        ref = cv2.connectedComponentsWithStats(m, connectivity=8)
+        got = SK.components(m)
+        assert got[0] == ref[0]
+        assert np.array_equal(got[1], ref[1]) and np.array_equal(got[2], ref[2])
+        assert np.allclose(got[3], ref[3], atol=1e-9)
+
+
 def _hand_mask(angle_deg: float, shape=(240, 320), palm=(160, 140)):
     """Palm disc with a finger (thick segment) along ``angle_deg``; returns mask and true tip."""
     m = np.zeros(shape, np.uint8)

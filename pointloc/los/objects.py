@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DegenerateError
 from ..features import as_rgb
+from ..skin import components
 from .lines import Ray2D
 
 __all__ = ["COLOR_NAMES", "OBJECT_COLOR_NAMES", "Blob", "classify_color", "classify_shape", "segment_objects",
@@ -278,7 +279,7 @@ def segment_objects(
         if int(mb.sum()) < min_area_px:
             continue
         mb = cv2.morphologyEx(mb, cv2.MORPH_OPEN, k3)
-        n, lab, stats, cents = cv2.connectedComponentsWithStats(mb, connectivity=8)
+        n, lab, stats, cents = components(mb)
         for i in range(1, n):
             if stats[i, 4] < min_area_px:
                 continue
@@ -288,7 +289,7 @@ def segment_objects(
     # neighbouring hue bins of one object (shading) are merged by re-labelling the union
     union = (labels > 0).astype(np.uint8)
     union = cv2.morphologyEx(union, cv2.MORPH_CLOSE, k3)
-    n, lab, stats, cents = cv2.connectedComponentsWithStats(union, connectivity=8)
+    n, lab, stats, cents = components(union)
     labels = np.zeros((H, W), np.int32)
     for i in range(1, n):
         if stats[i, 4] < min_area_px:

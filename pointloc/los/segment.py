@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from ..skin import components
 from .objects import Blob, classify_color, classify_shape
 from .stereo import RayCast, StereoView
 
@@ -166,7 +167,7 @@ def _blob_at_seed(mask: NDArray[np.bool_], rgb: NDArray[np.uint8], seed: tuple[i
     x0, y0 = offset
     m8 = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     m8 = cv2.morphologyEx(m8, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
-    n, lab, stats, cents = cv2.connectedComponentsWithStats(m8, connectivity=8)
+    n, lab, stats, cents = components(m8)
     if n <= 1:
         return None
     li = int(lab[min(max(sv, 0), lab.shape[0] - 1), min(max(su, 0), lab.shape[1] - 1)])
@@ -447,7 +448,7 @@ def _hue_pair_components(
         bx0, by0 = (int(v) // 2 * 2 for v in np.maximum(pts.min(axis=0) - 2, 0))  # even: the same label order
         bx1, by1 = (int(v) for v in np.minimum(pts.max(axis=0) + 3, [m.shape[1], m.shape[0]]))
         part = cv2.morphologyEx((m[by0:by1, bx0:bx1] > 0).astype(np.uint8), cv2.MORPH_OPEN, k3)
-        n, lab_p, stats, cents = cv2.connectedComponentsWithStats(part, connectivity=8)
+        n, lab_p, stats, cents = components(part)
         if n <= 1:
             continue
         stats[:, 0] += bx0
