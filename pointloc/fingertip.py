@@ -588,7 +588,7 @@ def _hand_and_fingertip(
         hm[y0:y1, x0:x1] = lab == best
         if model is not None and complete_px > 0:
             hm = _complete_finger(rgb, hm, model, roi, w, complete_px)
-        ys_, xs_ = np.nonzero(hm)
+        ys_, xs_ = mask_pixels(hm)
         hand = Hand(hm, np.array([xs_.mean(), ys_.mean()], float), len(xs_), hs.side,
                     np.array([xs_.min(), ys_.min(), xs_.max() - xs_.min() + 1, ys_.max() - ys_.min() + 1], np.int64))
     else:

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from ..features import mask_pixels
 from ..skin import components
 from .objects import Blob, classify_color, classify_shape
 from .stereo import RayCast, StereoView
@@ -191,7 +192,7 @@ def _blob_at_seed(mask: NDArray[np.bool_], rgb: NDArray[np.uint8], seed: tuple[i
         cv2.drawContours(filled, [big], -1, 1, -1)
         m = np.zeros_like(m)
         m[by:by + bh, bx:bx + bw] = filled[1:-1, 1:-1] > 0
-        ys_, xs_ = np.nonzero(m)
+        ys_, xs_ = mask_pixels(m)
         cents = cents.copy()
         cents[li] = (xs_.mean(), ys_.mean())
         stats = stats.copy()
