@@ -385,11 +385,12 @@ def objects_3d(
     shift = np.array([fx0 // k, fy0 // k])
     out: list[Object3D] = []
     off = 0.5 * (k - 1)  # small pixel centre -> full-resolution pixel centre
+    by_pair: dict[int, list[tuple[NDArray[np.float64], float]]] = {}
+    for pair_r, cr, _, area_r, _ in right:  # the right components of each hue pair, in order
+        by_pair.setdefault(pair_r, []).append((cr, area_r))
     for pair, cl, box, area, detail in left:
         best, best_cost = None, np.inf
-        for pair_r, cr, box_r, area_r, _ in right:
-            if pair_r != pair:
-                continue
+        for cr, area_r in by_pair.get(pair, ()):
             d = float(cl[0] - cr[0])
             dv = abs(float(cl[1] - cr[1]))
             if not d_lo - 2 <= d <= d_hi + 2 or dv > max(3.0, 0.25 * box[3]):
