@@ -446,9 +446,9 @@ def _hue_pair_components(
         m = cv2.inRange(hb8, b, b + 1) if b < 11 else cv2.inRange(hb8, 11, 11) | cv2.inRange(hb8, 0, 0)
         # the pair's pixels' box with 2 px of margin (the opening and the components of the
         # whole mask are those of this part)
-        pts = cv2.findNonZero(m).reshape(-1, 2)
-        bx0, by0 = (int(v) // 2 * 2 for v in np.maximum(pts.min(axis=0) - 2, 0))  # even: the same label order
-        bx1, by1 = (int(v) for v in np.minimum(pts.max(axis=0) + 3, [m.shape[1], m.shape[0]]))
+        px, py, pw, ph = cv2.boundingRect(m)  # of the nonzero pixels
+        bx0, by0 = max(px - 2, 0) // 2 * 2, max(py - 2, 0) // 2 * 2  # even: the same label order
+        bx1, by1 = min(px + pw + 2, m.shape[1]), min(py + ph + 2, m.shape[0])
         part = cv2.morphologyEx((m[by0:by1, bx0:bx1] > 0).astype(np.uint8), cv2.MORPH_OPEN, k3)
         n, lab_p, stats, cents = components(part)
         if n <= 1:
