@@ -27,8 +27,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import InputError
 from .features import as_rgb, detect_face_and_eye, mask_pixels
-from .skin import (Hand, SkinModel, _roi_components, _roi_label_mask, _skin_roi, clothes_color,
-                   complete_hand_mask, find_hand, fit_skin_model, skin_in_roi)
+from .skin import (Hand, SkinModel, _roi_components, _roi_label_mask, _skin_roi, clothes_color, shared_distances,
+                   complete_hand_mask, components, find_hand, fit_skin_model, skin_in_roi)
 
 __all__ = [
     "Features",
@@ -455,7 +455,7 @@ def _complete_finger(rgb: NDArray[np.uint8], hm: NDArray[np.bool_], model: SkinM
     # the addition must be one piece (a finger), not speckle along the outline: its
     # largest connected part alone is added, when it holds most of the growth
     add = (hc & ~hm)[y0:y1, x0:x1].astype(np.uint8)
-    na, alab, ast, _ = cv2.connectedComponentsWithStats(add, connectivity=8)
+    na, alab, ast, _ = components(add)
     hc = hm
     if na > 1:
         k = 1 + int(np.argmax(ast[1:, 4]))
@@ -520,6 +520,17 @@ def detect_hand_and_fingertip(
     -------
     (hand, fingertip (2,), skin model or None, skin mask (H, W)) or None when no hand is found.
     """
+    with shared_distances():  # the half-size search area and the hand's region thresholded more than once
+        return _hand_and_fingertip(image, face_box, eye, skin, fingertip_method, radius_faces, coarse,
+                                   complete_px, tight_skin, wall_skin_frac, exclude)
+
+
+def _hand_and_fingertip(
+    image: ArrayLike, face_box: ArrayLike, eye: ArrayLike, skin: str, fingertip_method: Any,
+    radius_faces: float, coarse: bool, complete_px: int, tight_skin: float, wall_skin_frac: float,
+    exclude: ArrayLike | None,
+) -> tuple[Hand, NDArray[np.float64], SkinModel | None, NDArray[np.bool_]] | None:
+    """:func:`detect_hand_and_fingertip` inside :func:`pointloc.skin.shared_distances`."""
     rgb = as_rgb(image)
     if skin not in ("adaptive", "report"):
         raise InputError(f"skin must be 'adaptive' or 'report', got {skin!r}")
@@ -567,8 +578,7 @@ def detect_hand_and_fingertip(
         coarse_m[:up.shape[0], :up.shape[1]] = up
         # the full-size blob overlapping the coarse hand most (components of the ROI only)
         x0, y0, x1, y1 = roi
-        n, lab, _, _ = cv2.connectedComponentsWithStats(
-            np.ascontiguousarray(mask[y0:y1, x0:x1]).view(np.uint8), connectivity=8)
+        n, lab, _, _ = components(np.ascontiguousarray(mask[y0:y1, x0:x1]).view(np.uint8))
         ov = np.bincount(lab[coarse_m[y0:y1, x0:x1] > 0], minlength=n)
         ov[0] = 0
         best = int(np.argmax(ov)) if n > 1 and ov.max() > 0 else -1
@@ -578,7 +588,7 @@ def detect_hand_and_fingertip(
         hm[y0:y1, x0:x1] = lab == best
         if model is not None and complete_px > 0:
             hm = _complete_finger(rgb, hm, model, roi, w, complete_px)
-        ys_, xs_ = np.nonzero(hm)
+        ys_, xs_ = mask_pixels(hm)
         hand = Hand(hm, np.array([xs_.mean(), ys_.mean()], float), len(xs_), hs.side,
                     np.array([xs_.min(), ys_.min(), xs_.max() - xs_.min() + 1, ys_.max() - ys_.min() + 1], np.int64))
     else:

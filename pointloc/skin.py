@@ -17,7 +17,9 @@ uint8 RGB.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Any, Iterator
 
 import cv2
 import numpy as np
@@ -40,6 +42,7 @@ __all__ = [
     "person_mask",
     "clothes_color",
     "find_hand",
+    "components",
 ]
 
 #: The report's two Cr (YCbCr, 0..255 scale) ranges for skin.
@@ -48,13 +51,29 @@ REPORT_CR_RANGES: dict[str, tuple[float, float]] = {"narrow": (140.0, 165.0), "w
 REPORT_HUE_RANGE: tuple[float, float] = (0.01, 0.1)
 
 
+def components(mask: NDArray[Any]) -> tuple[int, NDArray[np.int32], NDArray[np.int32], NDArray[np.float64]]:
+    """``cv2.connectedComponentsWithStats(mask, connectivity=8)`` by Grana's block-based
+    algorithm (``cv2.CCL_GRANA``): the same labels, statistics and centroids as OpenCV's
+    default for 8-connectivity (Spaghetti, also scanning 2x2 blocks), at about a third of its
+    time when statistics are asked for (OpenCV 5.1, one thread).
+
+    Parameters
+    ----------
+    mask : (H, W) uint8 (or a bool mask viewed as uint8); nonzero pixels are foreground
+
+    Returns
+    -------
+    n, labels (H, W) int32, stats (n, 5) int32, centroids (n, 2) float
+    """
+    return cv2.connectedComponentsWithStatsWithAlgorithm(mask, 8, cv2.CV_32S, cv2.CCL_GRANA)
+
+
 def _roi_components(mask: NDArray[np.bool_], roi: tuple[int, int, int, int]) -> tuple[int, NDArray[np.int32], NDArray[np.int32], NDArray[np.float64]]:
     """``cv2.connectedComponentsWithStats`` (8-connected) of a full-size mask that is empty
     outside ``roi`` = (x0, y0, x1, y1): labels of the ROI only, stats and centroids in full-image
     pixels (the same components as the full mask's, at the ROI's cost)."""
     x0, y0, x1, y1 = roi
-    n, lab, stats, cents = cv2.connectedComponentsWithStats(
-        np.ascontiguousarray(mask[y0:y1, x0:x1]).view(np.uint8), connectivity=8)
+    n, lab, stats, cents = components(np.ascontiguousarray(mask[y0:y1, x0:x1]).view(np.uint8))
     stats = stats.copy()
     stats[:, 0] += x0
     stats[:, 1] += y0
@@ -105,11 +124,13 @@ def _chromaticity(rgb: NDArray[np.uint8]) -> tuple[NDArray[np.float32], NDArray[
     on a whole frame); the sum of three integers is exact in float32, so the values equal those
     of an (H, W, 2) computation bit for bit.
     """
-    f = rgb.astype(np.float32)
-    s = f[:, :, 0] + f[:, :, 1]
-    s += f[:, :, 2]
+    f0, f1 = rgb[:, :, 0].astype(np.float32), rgb[:, :, 1].astype(np.float32)
+    s = f0 + f1
+    s += rgb[:, :, 2]
     den = np.maximum(s, 1.0)
-    return f[:, :, 0] / den, f[:, :, 1] / den, s
+    f0 /= den
+    f1 /= den
+    return f0, f1, s
 
 
 @dataclass(frozen=True)
@@ -139,15 +160,28 @@ class SkinModel:
     max_intensity: float = 765.0
 
     def mahalanobis(self, image: ArrayLike) -> NDArray[np.float32]:
-        """Mahalanobis distance (H, W) of every pixel's chromaticity to the model."""
+        """Mahalanobis distance (H, W) of every pixel's chromaticity to the model.
+
+        float32 throughout, in place: ``c00 d0^2 + 2 c01 d0 d1 + c11 d1^2`` summed in that
+        order (the same values bit for bit as the plain expression, with fewer temporaries)."""
         r, g, s = _chromaticity(as_rgb(image))
         mean = self.mean.astype(np.float32)
-        d0, d1 = r - mean[0], g - mean[1]
+        r -= mean[0]
+        g -= mean[1]
+        d0, d1 = r, g
         ci = np.linalg.inv(self.cov).astype(np.float32)
-        m2 = ci[0, 0] * d0 ** 2 + 2 * ci[0, 1] * d0 * d1 + ci[1, 1] * d1 ** 2
-        out = np.sqrt(np.maximum(m2, 0))
-        out[(s < self.min_intensity) | (s > self.max_intensity)] = np.inf
-        return out
+        m2 = np.multiply(d0, d0)
+        m2 *= ci[0, 0]
+        t = np.multiply(d0, 2 * ci[0, 1])
+        t *= d1
+        m2 += t
+        np.multiply(d1, d1, out=t)
+        t *= ci[1, 1]
+        m2 += t
+        np.maximum(m2, 0, out=m2)
+        np.sqrt(m2, out=m2)
+        m2[(s < self.min_intensity) | (s > self.max_intensity)] = np.inf
+        return m2
 
 
 def fit_skin_model(
@@ -206,6 +240,46 @@ def fit_skin_model(
                      float(min(765.0, intensity_range[1] * med_s)))
 
 
+_DISTANCE_CACHE: list[Any] = []
+_DISTANCE_SCOPE: list[int] = [0]
+
+
+@contextmanager
+def shared_distances() -> Iterator[None]:
+    """Within the block, :func:`skin_in_roi` and :func:`complete_hand_mask` share the skin
+    distances of a region of a plain image (:func:`_roi_distance`); the entries of plain images
+    are dropped when the block ends (the caller's buffer may change afterwards). Rectified
+    images (:class:`pointloc.los.RectifiedImage`, never written after their warp) share them
+    always."""
+    _DISTANCE_SCOPE[0] += 1
+    try:
+        yield
+    finally:
+        _DISTANCE_SCOPE[0] -= 1
+        if not _DISTANCE_SCOPE[0]:
+            _DISTANCE_CACHE[:] = [e for e in _DISTANCE_CACHE if not isinstance(e[0], np.ndarray)]
+
+
+def _roi_distance(rgb: Any, roi: tuple[int, int, int, int], model: SkinModel) -> NDArray[np.float32]:
+    """``model.mahalanobis`` of ``rgb[y0:y1, x0:x1]`` (``roi = (x0, y0, x1, y1)``), the last
+    three results kept: within one :func:`pointloc.pipeline.locate` the same region is
+    thresholded several times (the model's tight core retried, the finger completed at a looser
+    threshold), and the distance does not depend on the threshold. Kept for rectified images,
+    and for plain ones inside :func:`shared_distances`; the cache holds the image itself
+    (compared by identity, so an entry can never be taken for another image) and the model's
+    colour and intensity bounds (compared by value). Do not write into the result."""
+    key = (tuple(int(v) for v in roi), model.mean.tobytes(), model.cov.tobytes(),
+           float(model.min_intensity), float(model.max_intensity))
+    for im, k, val in _DISTANCE_CACHE:
+        if im is rgb and k == key:
+            return val
+    x0, y0, x1, y1 = roi
+    val = model.mahalanobis(rgb[y0:y1, x0:x1])
+    if _DISTANCE_SCOPE[0] or not isinstance(rgb, np.ndarray):
+        _DISTANCE_CACHE[:] = [(rgb, key, val)] + _DISTANCE_CACHE[:2]
+    return val
+
+
 def skin_mask_adaptive(image: ArrayLike, model: SkinModel) -> NDArray[np.bool_]:
     """Skin mask (H, W) bool from a :class:`SkinModel` (Mahalanobis distance <= threshold)."""
     return model.mahalanobis(image) <= model.threshold
@@ -245,26 +319,24 @@ def boundary_check(
     (H, W) bool, the mask without the dropped blobs.
     """
     m = np.asarray(mask, bool)
-    n, lab, stats, _ = cv2.connectedComponentsWithStats(m.astype(np.uint8), connectivity=8)
+    n, lab, stats, _ = components(m.astype(np.uint8))
     H, W = m.shape
     ox, oy = offset
     IH, IW = (H, W) if image_shape is None else image_shape
-    keep = np.zeros(n, bool)
-    wide = skin_mask_report(image, "wide", (0.0, 0.14)) if image is not None else None
-    for i in range(1, n):
-        x, y, w, h, area = stats[i]
-        if area < min_area_px:
-            continue
-        if (x + ox < border_px or y + oy < border_px or x + ox + w > IW - border_px
-                or y + oy + h > IH - border_px):
-            continue
-        if wide is not None:
+    # big enough and off the image's border, all components at once
+    bx, by = stats[:, 0] + ox, stats[:, 1] + oy
+    keep = ((stats[:, 4] >= min_area_px) & (bx >= border_px) & (by >= border_px)
+            & (bx + stats[:, 2] <= IW - border_px) & (by + stats[:, 3] <= IH - border_px))
+    keep[0] = False
+    if image is not None:
+        wide = skin_mask_report(image, "wide", (0.0, 0.14))
+        for i in np.flatnonzero(keep):
+            x, y, w, h, _ = stats[i]
             x0, y0, x1, y1 = max(0, x - 3), max(0, y - 3), min(W, x + w + 3), min(H, y + h + 3)
             blob = (lab[y0:y1, x0:x1] == i).astype(np.uint8)
             ring = cv2.dilate(blob, np.ones((5, 5), np.uint8)).astype(bool) & ~blob.astype(bool)
             if ring.any() and float(wide[y0:y1, x0:x1][ring].mean()) > max_ring_similarity:
-                continue
-        keep[i] = True
+                keep[i] = False
     return keep[lab]
 
 
@@ -308,7 +380,7 @@ def skin_in_roi(
     x0, y0, x1, y1 = roi
     H, W = rgb.shape[:2]
     sub = rgb[y0:y1, x0:x1]
-    raw = skin_mask_adaptive(sub, model) if model is not None else skin_mask_report(sub, "narrow")
+    raw = _roi_distance(rgb, roi, model) <= model.threshold if model is not None else skin_mask_report(sub, "narrow")
     cut = raw
     if edge_threshold is not None:
         g = cv2.cvtColor(sub, cv2.COLOR_RGB2GRAY)
@@ -386,7 +458,7 @@ def complete_hand_mask(
     sub = np.ascontiguousarray(rgb[y0:y1, x0:x1])
     if sub.size == 0:
         return hand_mask
-    allowed = (model.mahalanobis(sub) <= loose * model.threshold).astype(np.uint8)
+    allowed = (_roi_distance(rgb, (x0, y0, x1, y1), model) <= loose * model.threshold).astype(np.uint8)
     cur = np.ascontiguousarray(hand_mask[y0:y1, x0:x1]).astype(np.uint8)
     allowed |= cur
     k = np.ones((3, 3), np.uint8)
@@ -502,7 +574,7 @@ def find_hand(
     H, W = m.shape
     # blank out the face (slightly enlarged)
     m[max(0, y - h // 6):min(H, y + h + h // 10), max(0, x - w // 10):min(W, x + w + w // 10)] = False
-    n, lab, stats, cents = cv2.connectedComponentsWithStats(m.astype(np.uint8), connectivity=8)
+    n, lab, stats, cents = components(m.astype(np.uint8))
     fcx, fcy = x + w / 2.0, y + h / 2.0
     best, best_score = -1, -np.inf
     for i in range(1, n):

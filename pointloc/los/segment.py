@@ -15,6 +15,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
+from ..features import mask_pixels
+from ..skin import components
 from .objects import Blob, classify_color, classify_shape
 from .stereo import RayCast, StereoView
 
@@ -166,7 +168,7 @@ def _blob_at_seed(mask: NDArray[np.bool_], rgb: NDArray[np.uint8], seed: tuple[i
     x0, y0 = offset
     m8 = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
     m8 = cv2.morphologyEx(m8, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
-    n, lab, stats, cents = cv2.connectedComponentsWithStats(m8, connectivity=8)
+    n, lab, stats, cents = components(m8)
     if n <= 1:
         return None
     li = int(lab[min(max(sv, 0), lab.shape[0] - 1), min(max(su, 0), lab.shape[1] - 1)])
@@ -190,7 +192,7 @@ def _blob_at_seed(mask: NDArray[np.bool_], rgb: NDArray[np.uint8], seed: tuple[i
         cv2.drawContours(filled, [big], -1, 1, -1)
         m = np.zeros_like(m)
         m[by:by + bh, bx:bx + bw] = filled[1:-1, 1:-1] > 0
-        ys_, xs_ = np.nonzero(m)
+        ys_, xs_ = mask_pixels(m)
         cents = cents.copy()
         cents[li] = (xs_.mean(), ys_.mean())
         stats = stats.copy()
@@ -383,11 +385,12 @@ def objects_3d(
     shift = np.array([fx0 // k, fy0 // k])
     out: list[Object3D] = []
     off = 0.5 * (k - 1)  # small pixel centre -> full-resolution pixel centre
+    by_pair: dict[int, list[tuple[NDArray[np.float64], float]]] = {}
+    for pair_r, cr, _, area_r, _ in right:  # the right components of each hue pair, in order
+        by_pair.setdefault(pair_r, []).append((cr, area_r))
     for pair, cl, box, area, detail in left:
         best, best_cost = None, np.inf
-        for pair_r, cr, box_r, area_r, _ in right:
-            if pair_r != pair:
-                continue
+        for cr, area_r in by_pair.get(pair, ()):
             d = float(cl[0] - cr[0])
             dv = abs(float(cl[1] - cr[1]))
             if not d_lo - 2 <= d <= d_hi + 2 or dv > max(3.0, 0.25 * box[3]):
@@ -443,11 +446,11 @@ def _hue_pair_components(
         m = cv2.inRange(hb8, b, b + 1) if b < 11 else cv2.inRange(hb8, 11, 11) | cv2.inRange(hb8, 0, 0)
         # the pair's pixels' box with 2 px of margin (the opening and the components of the
         # whole mask are those of this part)
-        pts = cv2.findNonZero(m).reshape(-1, 2)
-        bx0, by0 = (int(v) // 2 * 2 for v in np.maximum(pts.min(axis=0) - 2, 0))  # even: the same label order
-        bx1, by1 = (int(v) for v in np.minimum(pts.max(axis=0) + 3, [m.shape[1], m.shape[0]]))
+        px, py, pw, ph = cv2.boundingRect(m)  # of the nonzero pixels
+        bx0, by0 = max(px - 2, 0) // 2 * 2, max(py - 2, 0) // 2 * 2  # even: the same label order
+        bx1, by1 = min(px + pw + 2, m.shape[1]), min(py + ph + 2, m.shape[0])
         part = cv2.morphologyEx((m[by0:by1, bx0:bx1] > 0).astype(np.uint8), cv2.MORPH_OPEN, k3)
-        n, lab_p, stats, cents = cv2.connectedComponentsWithStats(part, connectivity=8)
+        n, lab_p, stats, cents = components(part)
         if n <= 1:
             continue
         stats[:, 0] += bx0
