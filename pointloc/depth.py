@@ -475,134 +475,24 @@ def _prepare(left: ArrayLike, right: ArrayLike, points: ArrayLike) -> tuple[NDAr
     return L, R, pts
 
 
-def match_along_epipolar(
-    left: ArrayLike,
-    right: ArrayLike,
-    points: ArrayLike,
-    F: ArrayLike | None = None,
-    rectified: bool = False,
-    window: int | str | Sequence[int] | None = None,
-    score: Score = "ncc",
-    *,
-    rig: StereoRig | None = None,
-    min_disparity: float = 0.0,
-    max_disparity: float | None = None,
-    depth_range: tuple[float, float] = (0.1, 100.0),
-    subpixel: bool = True,
-    shift: int = 0,
-    lr_check: bool = False,
-    lr_tolerance_px: float = 1.0,
-    support: Support | None = None,
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Find the match of each left pixel on its epipolar line in the right image.
-
-    By default a rectified pair is matched with our refined semi-global matcher
-    (``support="sgm-refined"``, :func:`sgm_refined_disparity` over the points' bounding box,
-    disparity range from a coarse pass unless given), the most accurate here; asking for a
-    window (``window``, ``score="ssd"``, ``shift``) or ``support="box"`` / ``"adaptive"`` gives
-    the window matchers (the report's SSD among them), and unrectified pairs (``F``, ``rig``)
-    always use them.
-
-    Exactly one geometry is used:
-
-    - ``rectified=True``: the line is the same row; candidates ``u - d`` for integer
-      disparities ``d`` in ``[min_disparity, max_disparity]`` (``max_disparity`` defaults to
-      the whole row);
-    - ``F`` given: the straight line ``F x1`` (the report's method), sampled 1 px apart; with
-      ``max_disparity`` the search runs from ``min_disparity`` to ``max_disparity`` pixels
-      along the line toward smaller u from the foot of the perpendicular through ``x1``;
-    - ``rig`` given: the exact epipolar curve of the calibrated pair (lens distortion
-      included), for depths in ``depth_range``, sampled 1 px apart.
-
-    Windows of ``window`` x ``window`` pixels around the left pixel and each candidate (sampled
-    bilinearly) are compared with ``score``; the best candidate is refined to sub-pixel
-    precision with a parabola through the scores at its neighbours.
-
-    Parameters
-    ----------
-    left, right : array_like, shape (H, W) or (H, W, 3)
-        The two images (uint8 RGB or grey), the same size.
-    points : array_like, shape (N, 2)
-        Left pixels (u, v) to match.
-    F : array_like, shape (3, 3), optional
-        Fundamental matrix with ``x2^T F x1 = 0``.
-    rectified : bool
-        Search rows of a rectified pair.
-    window : int, sequence of int, or "auto", optional
-        Odd window size in pixels (window matchers; 11 when not given). A sequence such as ``(41, 11)`` matches coarse to fine: the
-        first window searches the whole line, each later one only the 3 candidates on either
-        side of the previous best (the large window finds the object, the small one places
-        it without mixing in the background). ``"auto"`` grows a single window through 11, 21,
-        41, 81 until the left window's grey-level standard deviation reaches 6.
-    score : {"ncc", "ssd"}
-        Zero-mean normalised cross-correlation (default, robust to gain and offset between the
-        cameras) or the report's sum of squared differences.
-    rig : StereoRig, optional
-        Calibrated rig (keyword only); images as captured (distorted).
-    min_disparity, max_disparity : float
-        Search range, pixels (rectified pairs and ``F`` lines); rectified pairs need
-        ``min_disparity >= 0``, the semi-global matchers ``max_disparity < width`` too (the
-        window matchers search the candidates inside the image). ``max_disparity`` defaults to
-        the whole row (window matchers) or to :func:`disparity_range`'s coarse pass
-        (semi-global ones).
-    depth_range : (float, float)
-        Nearest and farthest depth searched with ``rig``, metres.
-    subpixel : bool
-        Parabolic sub-pixel refinement.
-    shift : int
-        Shiftable windows: when > 0, each candidate is also scored with the window moved by
-        ``shift`` pixels in u and/or v (9 placements, the pixel staying inside every one) and
-        keeps its best score, so that near a depth edge one placement lies on the pixel's own
-        surface. 0 (default) is the plain centred window.
-    lr_check : bool
-        Match each result back into the left image and reject it (NaN, confidence 0) unless it
-        lands within ``lr_tolerance_px`` of the starting pixel.
-    lr_tolerance_px : float
-        Tolerance of the left-right check, pixels.
-    support : {"box", "adaptive", "sgm", "sgm-refined"}, optional
-        Default: ``"sgm-refined"`` for a rectified pair when no window, ``score="ssd"`` or
-        ``shift`` asks for a window matcher, else ``"box"``. ``"box"``: the square (or
-        shiftable) window alone. ``"adaptive"``: multiple
-        windows; each candidate's score is the mean of that box score and of
-        adaptive-support-weight scores (Yoon & Kweon 2006) over the windows of
-        :data:`ADAPTIVE_WINDOWS` (11 and 35 px), in which every pixel is weighted by its
-        CIELab colour distance to the window's centre pixel, in both images, and by its
-        distance to the centre, so that pixels of another surface hardly count near a depth
-        edge. Colour images give the weights their colour; grey ones use lightness only.
-        About 5 to 10 times slower than ``"box"`` (a few ms per point on a 741x500 pair with
-        80 disparities); the pipeline keeps ``"box"``. ``"sgm"`` (rectified pairs only;
-        ``window`` is not used, ``score`` must stay ``"ncc"`` and ``shift`` 0): semi-global matching, the whole pair's census + NCC cost volume for the
-        integer disparities of the range aggregated along 8 scanline directions
-        (:func:`sgm_disparity`, Hirschmuller 2008), read at each point's nearest pixel; the
-        match keeps the point's v and its sub-pixel u minus the refined disparity. Costs one
-        dense computation (a few seconds for 741x500 px and 81 disparities) whatever N.
-        ``"sgm-refined"`` (same conditions): :func:`sgm_refined_disparity` over the points'
-        bounding box read the same way, semi-global matching of a sharper census + NCC +
-        colour cost (numba kernels), then the left-right check and the colour-guided weighted
-        median of the consistent disparities, which repairs the disparities smeared across
-        depth edges.
+def _check_match_settings(L: NDArray[np.float32], R: NDArray[np.float32], window: Any, score: str, support: str,
+                          rectified: bool, F: ArrayLike | None, rig: StereoRig | None, shift: int,
+                          min_disparity: float, max_disparity: float | None,
+                          depth_range: tuple[float, float]) -> tuple[Any, NDArray[np.float64] | None]:
+    """The settings of :func:`match_along_epipolar` checked against each other and the images.
 
     Returns
     -------
-    matches : ndarray, shape (N, 2)
-        Right pixels (u, v); NaN where no candidate lay inside the image or the check failed.
-    confidence : ndarray, shape (N,)
-        0..1: the NCC peak value of the last window (``"ncc"``; with ``support="adaptive"``
-        the peak of the mean score) or ``1 - best / second best`` SSD more than 2 candidates
-        from the peak, over the first window's whole search (``"ssd"``; with ``support="sgm"``
-        the same ratio of aggregated costs; with ``"sgm-refined"`` the weighted median's
-        support, :func:`sgm_refine`); 0 for failed points.
+    windows
+        The checked window sizes (:func:`_check_window`).
+    F : ndarray, shape (3, 3), or None
+        The fundamental matrix as floats, when one was given.
 
     Raises
     ------
     InputError
-        Bad shapes, mismatched image sizes, several or no geometries, unknown score or window.
+        The first setting that is out of range or contradicts another, named.
     """
-    L, R, pts = _prepare(left, right, points)
-    if support is None:
-        asks_window = window is not None or score != "ncc" or shift != 0
-        support = "sgm-refined" if rectified and not asks_window else "box"
-    window = 11 if window is None else window
     windows = _check_window(window)
     if score not in ("ncc", "ssd"):
         raise InputError(f"score must be 'ncc' or 'ssd', got {score!r}")
@@ -640,11 +530,26 @@ def match_along_epipolar(
         if Fm.shape != (3, 3) or not np.all(np.isfinite(Fm)) or not np.any(Fm):
             raise InputError(f"F must be a finite, non-zero (3, 3) matrix, got shape {Fm.shape}")
 
-    if support in ("sgm", "sgm-refined"):
-        from .depth_sgm import _sgm_match_points
+    return windows, Fm
 
-        return _sgm_match_points(left, right, pts, min_disparity, max_disparity, subpixel, lr_check, lr_tolerance_px,
-                                 refine=support == "sgm-refined")
+
+def _window_matches(left: ArrayLike, right: ArrayLike, L: NDArray[np.float32], R: NDArray[np.float32],
+                   pts: NDArray[np.float64], window: Any, windows: Any, score: str, support: str,
+                   rectified: bool, Fm: NDArray[np.float64] | None, rig: StereoRig | None, shift: int,
+                   min_disparity: float, max_disparity: float | None, depth_range: tuple[float, float],
+                   subpixel: bool, lr_check: bool,
+                   lr_tolerance_px: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The window matchers of :func:`match_along_epipolar` (``support`` "box" or "adaptive"),
+    point by point along each point's epipolar line, row or curve, then the left-right check.
+
+    Returns
+    -------
+    matches : ndarray, shape (N, 2)
+        Right pixels (u, v); NaN where no candidate lay inside the image or the check failed.
+    confidence : ndarray, shape (N,)
+        As in :func:`match_along_epipolar`.
+    """
+    zmin, zmax = depth_range
     sup = None
     if support == "adaptive":
         sup = _Support.from_images(L, R, left, right, ADAPTIVE_WINDOWS)
@@ -694,6 +599,123 @@ def match_along_epipolar(
         matches[~good] = np.nan
         conf[~good] = 0.0
     return matches, conf
+
+
+def match_along_epipolar(
+    left: ArrayLike, right: ArrayLike, points: ArrayLike, F: ArrayLike | None = None,
+    rectified: bool = False, window: int | str | Sequence[int] | None = None, score: Score = "ncc", *,
+    rig: StereoRig | None = None, min_disparity: float = 0.0, max_disparity: float | None = None,
+    depth_range: tuple[float, float] = (0.1, 100.0), subpixel: bool = True, shift: int = 0,
+    lr_check: bool = False, lr_tolerance_px: float = 1.0, support: Support | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Find the match of each left pixel on its epipolar line in the right image.
+
+    By default a rectified pair is matched with our refined semi-global matcher
+    (``support="sgm-refined"``, :func:`sgm_refined_disparity` over the points' bounding box, disparity
+    range from a coarse pass unless given), the most accurate here; asking for a window (``window``,
+    ``score="ssd"``, ``shift``) or ``support="box"`` / ``"adaptive"`` gives the window matchers (the
+    report's SSD among them), and unrectified pairs (``F``, ``rig``) always use them.
+
+    Exactly one geometry is used:
+
+    - ``rectified=True``: the line is the same row; candidates ``u - d`` for integer
+      disparities ``d`` in ``[min_disparity, max_disparity]`` (``max_disparity`` defaults to
+      the whole row);
+    - ``F`` given: the straight line ``F x1`` (the report's method), sampled 1 px apart; with
+      ``max_disparity`` the search runs from ``min_disparity`` to ``max_disparity`` pixels
+      along the line toward smaller u from the foot of the perpendicular through ``x1``;
+    - ``rig`` given: the exact epipolar curve of the calibrated pair (lens distortion
+      included), for depths in ``depth_range``, sampled 1 px apart.
+
+    Windows of ``window`` x ``window`` pixels around the left pixel and each candidate (sampled
+    bilinearly) are compared with ``score``; the best candidate is refined to sub-pixel precision with a
+    parabola through the scores at its neighbours.
+
+    Parameters
+    ----------
+    left, right : array_like, shape (H, W) or (H, W, 3)
+        The two images (uint8 RGB or grey), the same size.
+    points : array_like, shape (N, 2)
+        Left pixels (u, v) to match.
+    F : array_like, shape (3, 3), optional
+        Fundamental matrix with ``x2^T F x1 = 0``.
+    rectified : bool
+        Search rows of a rectified pair.
+    window : int, sequence of int, or "auto", optional
+        Odd window size in pixels (window matchers; 11 when not given). A sequence such as ``(41, 11)``
+        matches coarse to fine: the first window searches the whole line, each later one only the 3
+        candidates on either side of the previous best (the large window finds the object, the small one
+        places it without mixing in the background). ``"auto"`` grows a single window through 11, 21,
+        41, 81 until the left window's grey-level standard deviation reaches 6.
+    score : {"ncc", "ssd"}
+        Zero-mean normalised cross-correlation (default, robust to gain and offset between the cameras)
+        or the report's sum of squared differences.
+    rig : StereoRig, optional
+        Calibrated rig (keyword only); images as captured (distorted).
+    min_disparity, max_disparity : float
+        Search range, pixels (rectified pairs and ``F`` lines); rectified pairs need ``min_disparity >=
+        0``, the semi-global matchers ``max_disparity < width`` too (the window matchers search the
+        candidates inside the image). ``max_disparity`` defaults to the whole row (window matchers) or
+        to :func:`disparity_range`'s coarse pass (semi-global ones).
+    depth_range : (float, float)
+        Nearest and farthest depth searched with ``rig``, metres.
+    subpixel : bool
+        Parabolic sub-pixel refinement.
+    shift : int
+        Shiftable windows: when > 0, each candidate is also scored with the window moved by ``shift``
+        pixels in u and/or v (9 placements, the pixel staying inside every one) and keeps its best
+        score, so that near a depth edge one placement lies on the pixel's own surface. 0 (default) is
+        the plain centred window.
+    lr_check : bool
+        Match each result back into the left image and reject it (NaN, confidence 0) unless it lands
+        within ``lr_tolerance_px`` of the starting pixel.
+    lr_tolerance_px : float
+        Tolerance of the left-right check, pixels.
+    support : {"box", "adaptive", "sgm", "sgm-refined"}, optional
+        Default: ``"sgm-refined"`` for a rectified pair unless a window, ``score="ssd"`` or ``shift``
+        asks for a window matcher, else ``"box"``. ``"box"``: the square (or shiftable) window alone.
+        ``"adaptive"``: the mean of the box score and of adaptive-support-weight scores (Yoon & Kweon
+        2006) over the windows of :data:`ADAPTIVE_WINDOWS` (11 and 35 px), each pixel weighted by its
+        CIELab colour distance to the centre pixel in both images and by its distance to the centre (5
+        to 10 times slower than ``"box"``). ``"sgm"`` (rectified pairs only; ``window`` unused,
+        ``score="ncc"``, ``shift=0``): :func:`sgm_disparity`, the census + NCC cost aggregated along 8
+        scanlines (Hirschmuller 2008), read at each point's nearest pixel (its v kept, its sub-pixel u
+        less the disparity): one dense computation whatever N. ``"sgm-refined"`` (same conditions):
+        :func:`sgm_refined_disparity` over the points' bounding box, a sharper census + NCC + colour
+        cost, then the left-right check and the colour-guided weighted median that repairs disparities
+        smeared across depth edges.
+
+    Returns
+    -------
+    matches : ndarray, shape (N, 2)
+        Right pixels (u, v); NaN where no candidate lay inside the image or the check failed.
+    confidence : ndarray, shape (N,)
+        0..1: the NCC peak value of the last window (``"ncc"``; with ``support="adaptive"``
+        the peak of the mean score) or ``1 - best / second best`` SSD more than 2 candidates
+        from the peak, over the first window's whole search (``"ssd"``; with ``support="sgm"``
+        the same ratio of aggregated costs; with ``"sgm-refined"`` the weighted median's
+        support, :func:`sgm_refine`); 0 for failed points.
+
+    Raises
+    ------
+    InputError
+        Bad shapes, mismatched image sizes, several or no geometries, unknown score or window.
+    """
+    L, R, pts = _prepare(left, right, points)
+    if support is None:
+        asks_window = window is not None or score != "ncc" or shift != 0
+        support = "sgm-refined" if rectified and not asks_window else "box"
+    window = 11 if window is None else window
+    windows, Fm = _check_match_settings(L, R, window, score, support, rectified, F, rig, shift,
+                                        min_disparity, max_disparity, depth_range)
+    if support in ("sgm", "sgm-refined"):
+        from .depth_sgm import _sgm_match_points
+
+        return _sgm_match_points(left, right, pts, min_disparity, max_disparity, subpixel, lr_check, lr_tolerance_px,
+                                 refine=support == "sgm-refined")
+    return _window_matches(left, right, L, R, pts, window, windows, score, support, rectified, Fm, rig,
+                           int(shift), min_disparity, max_disparity, depth_range, subpixel, lr_check,
+                           lr_tolerance_px)
 
 
 def _match_back_rectified(
