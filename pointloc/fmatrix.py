@@ -713,6 +713,23 @@ def _unique_matches(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDA
     return first[order], position[inverse.reshape(-1)]
 
 
+def _degenerate_sample(F: NDArray[np.float64], cost: float, idx: NDArray[np.int64], msac: _Msac,
+                       confidence: float, rng: np.random.Generator) -> tuple[NDArray[np.float64], float, int]:
+    """DEGENSAC's test of a 7-point sample (Chum et al. 2005): when 5 of its matches fit a
+    homography compatible with F, the sample is degenerate (a dominant plane) and F is
+    re-estimated by plane and parallax. Returns ``(F, cost, 1 if degenerate else 0)``."""
+    e2 = np.linalg.svd(F)[0][:, -1]
+    s1, s2 = msac.h1[idx], msac.h2[idx]
+    for tri in _TRIPLES:
+        H = _homography_from_f(F, e2, s1[list(tri)], s2[list(tri)])
+        if H is not None and np.sum(_transfer_error(H, s1, s2) <= msac.t) >= 5:
+            F_pp, cost_pp = _plane_and_parallax(H, msac, confidence, rng)
+            if F_pp is not None and cost_pp < cost:
+                return F_pp, cost_pp, 1
+            return F, cost, 1
+    return F, cost, 0
+
+
 def ransac(
     x1: ArrayLike,
     x2: ArrayLike,
@@ -808,16 +825,8 @@ def ransac(
                 continue
             best_raw = cost
             if degeneracy_check:
-                e2 = np.linalg.svd(F)[0][:, -1]
-                s1, s2 = msac.h1[idx], msac.h2[idx]
-                for tri in _TRIPLES:
-                    H = _homography_from_f(F, e2, s1[list(tri)], s2[list(tri)])
-                    if H is not None and np.sum(_transfer_error(H, s1, s2) <= msac.t) >= 5:
-                        degenerate += 1
-                        F_pp, cost_pp = _plane_and_parallax(H, msac, confidence, rng)
-                        if F_pp is not None and cost_pp < cost:
-                            F, cost = F_pp, cost_pp
-                        break
+                F, cost, plane = _degenerate_sample(F, cost, idx, msac, confidence, rng)
+                degenerate += plane
             if local_optimization:
                 F, cost = _local_optimization(F, cost, msac, rng)
             if cost >= best_cost:
@@ -830,9 +839,16 @@ def ransac(
             f"RANSAC found no fundamental matrix with 8 or more inliers among {n} distinct "
             f"matches (threshold {threshold_px} px)"
         )
-    F = best_F
+    F, mask = _refit_on_inliers(best_F, msac, refine, robust_refine)
+    return RansacResult(F, mask[position], it, degenerate)
+
+
+def _refit_on_inliers(F: NDArray[np.float64], msac: _Msac, refine: bool,
+                      robust_refine: bool) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """RANSAC's best model refitted on its inliers until the inlier set is stable (at most 10
+    rounds), Sampson-refined and robustly polished when asked: ``(F (3, 3), inliers (N,))``."""
     _, mask = msac(F)
-    for _ in range(10):  # refit on the inliers until the inlier set is stable
+    for _ in range(10):
         F_new = msac.fit(mask)
         if F_new is None:
             break
@@ -848,7 +864,7 @@ def ransac(
     if refine and robust_refine:
         F = _robust_polish(F, mask, msac)
     _, mask = msac(F)
-    return RansacResult(F, mask[position], it, degenerate)
+    return F, mask
 
 
 # --------------------------------------------------------------------------------------------
