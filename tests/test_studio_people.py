@@ -309,6 +309,8 @@ def test_clutter_people_against_walls_and_in_range(cluttered):
                 # the back 2 to 12 cm from the wall (the foot point is half the torso in front)
                 assert p["torso_depth_m"] / 2 + 0.02 - 1e-3 <= gap <= p["torso_depth_m"] / 2 + 0.12 + 1e-3, p
     assert places.count("wall") >= 3 and places.count("furniture") >= 2
+    added = [p["stature_m"] for s, _ in frames for p in s.truth["people"] if p["placement"] != "free"]
+    assert all(1.40 - 1e-6 <= h <= 2.0 + 1e-6 for h in added)
 
 
 def test_clutter_is_seeded_and_leaves_plain_frames_alone():

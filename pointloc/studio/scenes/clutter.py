@@ -14,7 +14,8 @@ of ``uc3m-people`` and the PCL office show and the plain studio rooms lacked:
 - standing lamps (a shade the size of a head on a thin pole);
 - a 1.3 m cone-shaped robot with a round head;
 - people standing against a wall (their back 2 to 12 cm from it) or beside a piece of clutter,
-  0.5 to 5 m from the camera, arms hanging, raised above the head, pointing or held out.
+  0.5 to 5 m from the camera, arms hanging, raised above the head, pointing or held out, and
+  as tall as real people are (1.40 to 2.0 m: women about 1.63 m, men 1.77 m).
 
 Every object is a truth ``distractor`` with its ``label`` (:data:`CLUTTER_LABELS`), and every
 added person a truth person with ``placement`` ``"wall"`` or ``"furniture"``.
@@ -296,7 +297,14 @@ def add_clutter(rng: np.random.Generator, L: Any, ids: Any, hfov: float, n_objec
     added: dict[int, dict[str, str]] = {}
     index = max([p.index for p in L.people], default=-1) + 1
     for k in range(n_ppl):
-        spec = _random_person(np.random.default_rng(rng.integers(1 << 62)), index, False)
+        sub = np.random.default_rng(rng.integers(1 << 62))
+        spec = _random_person(sub, index, False)
+        # real rooms hold short adults and tall ones (women about 1.63 m, men 1.77 m, 7 cm
+        # apart), not the plain rooms' 1.5-1.95 m
+        old_h = spec.stature
+        spec.stature = float(np.clip(sub.normal(1.63 if sub.uniform() < 0.5 else 1.77, 0.07), 1.40, 2.0))
+        spec.shoulder_width = float(np.clip(spec.shoulder_width * spec.stature / old_h, 0.36, 0.50))
+        spec.stride = 1.35 * spec.stature / 1.75
         arms, arm_out = _arm_pose(rng)
         spec.arms, spec.arm_out = ("hanging", {}) if arms == "hanging" else ("out", arm_out)
         rad = _R_PERSON + (0.15 if arms != "hanging" else 0.0)
