@@ -43,7 +43,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 def _fit_settings() -> dict[str, Any]:
     from train_people_model import SETTINGS
 
-    return {k: v for k, v in SETTINGS.items() if k != "threshold_p"}
+    return {k: v for k, v in SETTINGS.items() if k in ("n_trees", "depth", "learning_rate", "min_leaf")}
 
 
 def load_dump(path: str) -> dict[str, Any]:
