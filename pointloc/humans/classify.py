@@ -124,7 +124,7 @@ def _image_profiles(head: NDArray[np.float64], base: NDArray[np.float64], fv: Fr
         return {k: -1.0 for k in IMAGE_PROFILE_KEYS + LEG_PROFILE_KEYS}
     lim = fv.limits
     sz = lim.sigma_z(float(head[2]))
-    out = image_profile(fv.depth, fv.intrinsics, head, fv.floor.normal, tol_m=lim.profile_tol_m, sigma_z=sz,
+    out = image_profile(fv.depth, fv.intrinsics, head, fv.floor.normal, tol_m=lim.body_tol_m, sigma_z=sz,
                         down_m=lim.profile_down_m, step_m=lim.profile_step_m)  # type: ignore[arg-type]
     out.update(leg_profile(fv.depth, fv.intrinsics, base, fv.floor.normal, half_m=lim.leg_half_m,
                            tol_m=lim.body_tol_m, sigma_z=sz, low_m=lim.leg_low_m, high_m=lim.leg_high_m,
@@ -181,7 +181,7 @@ def measure_numba(cands: list[Cand], fv: FrameView) -> tuple[tuple[str, ...], ND
     up = floor.normal
     ks = np.arange(0.0, lim.profile_down_m + 1e-9, lim.profile_step_m)
     kl = np.arange(lim.leg_low_m, lim.leg_high_m + 1e-9, lim.leg_step_m)
-    IM, done = _K.image_profile_groups(z, fx, fy, cx, cy, heads, up, sz, ks, lim.profile_tol_m)
+    IM, done = _K.image_profile_groups(z, fx, fy, cx, cy, heads, up, sz, ks, lim.body_tol_m)
     if not done.all():
         return None
     LG, done = _K.leg_profile_groups(z, fx, fy, cx, cy, Fp, up, sz, np.ascontiguousarray(IM[:, _IM_SH_W]), kl,

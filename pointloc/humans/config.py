@@ -158,9 +158,6 @@ class ShapeConfig:
     fb_px_m: float = _f(383.0 * 0.05, "px m", "Focal length times baseline of the depth sensor (D435).")
     body_tol_m: float = _f(0.3, "m", "Depth-image profiles: a pixel is the body's within this (plus 3 sigma_z) "
                            "of the profile point's depth.")
-    profile_tol_m: float = _f(0.15, "m", "Head-and-shoulders profile: a pixel is the body's within this (plus 3 "
-                              "sigma_z) of the head's depth, and the run stops at a step between neighbours of "
-                              "more than half that (the depth edge to a wall or furniture behind).")
     profile_down_m: float = _f(0.6, "m", "The head-and-shoulders profile runs this far below the head top.")
     profile_step_m: float = _f(0.02, "m", "Step of the head-and-shoulders profile.")
     leg_half_m: float = _f(0.35, "m", "The leg profile's rows reach this far either side of the axis.")

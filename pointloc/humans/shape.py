@@ -488,26 +488,22 @@ def hog_score(color: NDArray[np.uint8], box: tuple[int, int, int, int]) -> float
 #: Keys of :func:`image_profile` (all metres or ratios); -1 when the depth image is not known.
 IMAGE_PROFILE_KEYS: tuple[str, ...] = (
     "i_head_w", "i_neck_w", "i_sh_w", "i_neck_ratio", "i_head_ratio", "i_top_w", "i_top_ratio",
-    "i_head_h", "i_dx", "i_w40", "i_w55", "i_fill", "i_head_med", "i_holes", "i_side_free",
+    "i_head_h", "i_dx", "i_w40", "i_w55", "i_fill",
 )
 
 
 def image_profile(
     depth: NDArray[np.float32], intrinsics: tuple[float, float, float, float], head: ArrayLike,
-    up: ArrayLike, tol_m: float = 0.15, sigma_z: float = 0.0, down_m: float = 0.6, step_m: float = 0.02,
+    up: ArrayLike, tol_m: float = 0.3, sigma_z: float = 0.0, down_m: float = 0.6, step_m: float = 0.02,
 ) -> dict[str, float]:
     """Head, neck and shoulder widths of a candidate measured on the depth image itself.
 
     The 5 cm voxels blur a head (15 to 20 cm) into three or four cells; the depth image still
     resolves it (a pixel is 1.3 cm at 5 m on a D435). From the head-top point's pixel, rows
-    are taken downwards over ``down_m`` (converted to pixels at the head's depth). In each row
-    the body's run starts at the head's column (or its nearest pixel within a few) on a pixel
-    within ``tol / 2`` of the head's depth, ``tol = tol_m + 3 sigma_z``, and goes on over
-    pixels within ``tol`` of the head's depth, cut where
-    two neighbouring pixels differ by more than ``tol / 2``: the depth edge between a head and
-    the wall or furniture just behind it (a person standing against a wall keeps a head's
-    width). Its width in metres is the body's width there. The profile is sampled every
-    ``step_m`` and summarised.
+    are taken downwards over ``down_m`` (converted to pixels at the head's depth); in each row
+    the run of pixels within ``tol_m + 3 sigma_z`` of the head's depth that contains the head's
+    column (or its nearest pixel within a few) is the body's width there, in metres. The
+    profile is sampled every ``step_m`` and summarised.
 
     Parameters
     ----------
@@ -533,13 +529,8 @@ def image_profile(
         top), ``i_top_ratio`` (top / head: a round head is well below 1, a box about 1),
         ``i_head_h`` (depth below the top of the widest head row), ``i_dx`` (sideways offset
         of the shoulders' centre from the head's, m), ``i_w40`` and ``i_w55`` (widths 40 and
-        55 cm down), ``i_fill`` (fraction of rows with a run), ``i_head_med`` (median width of
-        the rows 4 to 16 cm below the top: the head, robust to a raised hand or a hat),
-        ``i_holes`` (fraction of pixels without depth within 25 cm either side of the profile
-        in the top 35 cm: dark, shiny or edge surfaces) and ``i_side_free`` (fraction of the
-        head rows' pixels 5 cm beyond either end of the run that are free: no depth or
-        farther than ``tol`` behind the head); -1 everywhere when the head's pixel has no
-        depth near it.
+        55 cm down), ``i_fill`` (fraction of rows with a run); -1 everywhere when the head's
+        pixel has no depth near it.
     """
     fx, fy, cx, cy = intrinsics
     H, W = depth.shape
@@ -561,33 +552,27 @@ def image_profile(
     u0c, u1c = max(0, u0), min(W, u1)
     if u1c - u0c < 3 or not ok.any():
         return bad
-    rows = depth[np.clip(vs, 0, H - 1), u0c:u1c].astype(np.float64)
+    rows = depth[np.clip(vs, 0, H - 1), u0c:u1c]
     tol = tol_m + 3.0 * sigma_z
     with np.errstate(invalid="ignore"):
         m = np.abs(rows - zz[:, None]) < tol
-        core = np.abs(rows - zz[:, None]) < 0.5 * tol
-        # neighbours i, i+1 of one run: both the body's, and no depth edge between them
-        link = m[:, :-1] & m[:, 1:] & (np.abs(rows[:, 1:] - rows[:, :-1]) < 0.5 * tol)
-    core[~ok] = False
+    m[~ok] = False
     ncol = u1c - u0c
     col = np.clip(np.round(us).astype(np.int64) - u0c, 0, ncol - 1)
-    # start at the nearest pixel within tol / 2 of the head's depth (not the wall behind it)
-    # within a few pixels of the centre line
+    # start at the nearest body pixel within a few pixels of the centre line
     reach = max(2, int(round(0.04 * fx / zt)))
     idx = np.arange(ncol)
-    dist = np.where(core, np.abs(idx[None, :] - col[:, None]), ncol + 1)
+    dist = np.where(m, np.abs(idx[None, :] - col[:, None]), ncol + 1)
     c0 = np.argmin(dist, axis=1)
     has = dist[np.arange(len(ks)), c0] <= reach
-    # run containing c0: the last broken link before it and the first broken link after it
-    li = idx[:-1]
-    brk_l = np.where(~link, li[None, :], -1)
-    left = np.concatenate([np.full((len(ks), 1), -1), np.maximum.accumulate(brk_l, axis=1)], axis=1)
-    brk_r = np.where(~link, li[None, :], ncol - 1)
-    right = np.concatenate([np.minimum.accumulate(brk_r[:, ::-1], axis=1)[:, ::-1], np.full((len(ks), 1), ncol - 1)],
-                           axis=1)
+    # run containing c0: last False before it and first False after it
+    fpos = np.where(~m, idx[None, :], -1)
+    left = np.maximum.accumulate(fpos, axis=1)
+    fpos2 = np.where(~m, idx[None, :], ncol)
+    right = np.minimum.accumulate(fpos2[:, ::-1], axis=1)[:, ::-1]
     r = np.arange(len(ks))
     lft = left[r, c0] + 1
-    rgt = right[r, c0]
+    rgt = right[r, c0] - 1
     wpx = np.where(has, rgt - lft + 1, 0)
     w = wpx * zz / fx
     cen = np.where(has, 0.5 * (lft + rgt) + u0c, np.nan)
@@ -616,33 +601,7 @@ def image_profile(
     out["i_w40"] = float(w[int(np.argmin(np.abs(ks - 0.40)))])
     out["i_w55"] = float(w[int(np.argmin(np.abs(ks - 0.55)))])
     out["i_fill"] = float(has.mean())
-    mid = has & (ks >= 0.04 - 1e-9) & (ks <= 0.16 + 1e-9)
-    out["i_head_med"] = float(np.median(w[mid])) if mid.any() else hw
-    out.update(_holes_and_sides(depth, ks, us, vs, zz, zt, fx, has & top_rows, lft + u0c, rgt + u0c, tol))
     return out
-
-
-def _holes_and_sides(depth: NDArray[np.float32], ks: NDArray[np.float64], us: NDArray[np.float64],
-                     vs: NDArray[np.int64], zz: NDArray[np.float64], zt: float, fx: float, head_rows: NDArray[np.bool_],
-                     lft: NDArray[np.int64], rgt: NDArray[np.int64], tol: float) -> dict[str, float]:
-    """``i_holes`` and ``i_side_free`` of :func:`image_profile` (image columns ``lft``, ``rgt``)."""
-    H, W = depth.shape
-    hp = int(np.ceil(0.25 * fx / zt))
-    nan = tot = 0
-    for k in np.flatnonzero((ks <= 0.35 + 1e-9) & (vs >= 0) & (vs < H)):
-        c = int(np.round(us[k]))
-        seg = depth[vs[k], max(0, c - hp): min(W, c + hp + 1)]
-        tot += seg.size
-        nan += int(np.isnan(seg).sum())
-    free = seen = 0
-    for k in np.flatnonzero(head_rows):
-        s = max(1, int(np.round(0.05 * fx / zz[k])))
-        for c in (int(lft[k]) - s, int(rgt[k]) + s):
-            if 0 <= c < W:
-                d = float(depth[vs[k], c])
-                seen += 1
-                free += int(not (d <= zz[k] + tol))
-    return {"i_holes": nan / tot if tot else 0.0, "i_side_free": free / seen if seen else 1.0}
 
 
 #: Keys of :func:`leg_profile`; -1 when the depth image is not known.

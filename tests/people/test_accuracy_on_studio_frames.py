@@ -11,7 +11,7 @@ from pointloc import datasets
 from pointloc.humans import PeopleConfig, PeopleDetector, Tracker
 from pointloc.humans.boost import BoostedTrees, fit_boosted_trees
 from pointloc.humans.evaluate import score_frame, summarize
-from pointloc.humans.shape import ShapeConfig, image_profile, leg_profile
+from pointloc.humans.shape import image_profile, leg_profile
 
 
 @pytest.fixture(scope="module")
@@ -227,26 +227,3 @@ def test_tracker_ids_follow_true_people(frames):
                 agree += max(ids.count(i) for i in set(ids))
                 total += len(ids)
     assert total > 30 and agree / total >= 0.85
-
-
-def test_image_profile_keeps_a_heads_width_against_a_wall():
-    # a person 0.22 m in front of a wall (the uc3m woman standing against the wall): the wall is
-    # within the body window at 3 m (0.15 m + 3 sigma), but the depth edge cuts the head's run
-    intr = (383.0, 383.0, 319.5, 239.5)
-    up = np.array([0.0, -1.0, 0.0])
-    head = np.array([0.0, -0.3, 3.0])
-    lim = ShapeConfig()
-    sz = lim.sigma_z(3.0)
-
-    def person(d):
-        return np.where(d < 0.22, 0.18, np.where(d < 0.28, 0.12, 0.46))
-
-    z = _silhouette(person)
-    wall = np.where(np.isnan(z), np.float32(3.22), z)
-    alone = image_profile(z, intr, head, up, tol_m=lim.profile_tol_m, sigma_z=sz)
-    walled = image_profile(wall, intr, head, up, tol_m=lim.profile_tol_m, sigma_z=sz)
-    for k in ("i_head_w", "i_neck_w", "i_sh_w", "i_head_med"):
-        assert walled[k] == pytest.approx(alone[k], abs=0.01), k
-    assert walled["i_head_w"] == pytest.approx(0.18, abs=0.02)
-    # free space beside the head: all of it in the open, none of it with the wall just behind
-    assert alone["i_side_free"] == 1.0 and walled["i_side_free"] == 0.0

@@ -261,33 +261,3 @@ def test_band_scatter_kernel_equals_numpy():
     b = S._band_refit(pts, coeffs, 0.03, "numpy")
     assert np.allclose(a, b, atol=1e-9)
     assert S._band_refit(pts, coeffs + [0, 0, 0, 10.0], 0.03, "numba") is None
-
-
-def test_image_profile_kernel_equals_reference_on_studio_candidates():
-    # every candidate of cluttered Kinect v1 and D435 frames (walls, furniture, holes): the
-    # kernel's 15 columns against shape.image_profile's, within 1e-9 m (counts and ratios equal)
-    from pointloc.humans.shape import IMAGE_PROFILE_KEYS, image_profile
-    from pointloc.studio.scenes import people as people_scene
-
-    n = 0
-    for seed, sensor in ((10200, "kinect1-real"), (10201, "d435")):
-        s = people_scene.generate(seed, sensor=sensor, with_color=False, clutter=True)
-        det = PeopleDetector(s.intrinsics)
-        r = det.detect(s.depth)
-        cands = r.people + r.rejected
-        heads = np.array([c.head_m for c in cands], np.float64)
-        lim = ShapeConfig()
-        fx, fy, cx, cy = det._pixel_intrinsics()
-        up = det.floor.normal
-        sz = lim.sigma_z(heads[:, 2])
-        ks = np.arange(0.0, lim.profile_down_m + 1e-9, lim.profile_step_m)
-        IM, done = K.image_profile_groups(s.depth, fx, fy, cx, cy, heads, up, sz, ks, lim.profile_tol_m)
-        assert K.IMAGE_GROUP_COLUMNS == IMAGE_PROFILE_KEYS
-        for i, h in enumerate(heads):
-            ref = image_profile(s.depth, (fx, fy, cx, cy), h, up, tol_m=lim.profile_tol_m, sigma_z=float(sz[i]))
-            if not done[i]:
-                assert set(ref.values()) == {-1.0}
-                continue
-            np.testing.assert_allclose(IM[i], [ref[k] for k in IMAGE_PROFILE_KEYS], rtol=0, atol=1e-9)
-            n += 1
-    assert n >= 15

@@ -16,140 +16,7 @@ _NJIT = dict(cache=True, nogil=True, boundscheck=False, error_model="numpy")
 
 #: Columns of :func:`image_profile_groups`' output (``shape.IMAGE_PROFILE_KEYS`` order).
 IMAGE_GROUP_COLUMNS = ("i_head_w", "i_neck_w", "i_sh_w", "i_neck_ratio", "i_head_ratio", "i_top_w",
-                       "i_top_ratio", "i_head_h", "i_dx", "i_w40", "i_w55", "i_fill", "i_head_med", "i_holes",
-                       "i_side_free")
-
-
-@numba.njit(**_NJIT)
-def _near(d: float, z: float, tol: float) -> bool:  # pragma: no cover - compiled
-    return abs(d - z) < tol
-
-
-@numba.njit(**_NJIT)
-def _row_run(depth: NDArray[np.float32], v: int, u0: int, nc: int, col: int, z: float, tol: float,
-             reach: int) -> tuple[int, int]:  # pragma: no cover - compiled
-    """The body's run of one profile row (columns relative to ``u0``; (-1, -1) when none): from
-    the nearest pixel to ``col`` within ``reach`` (the leftmost of equals) that lies within
-    ``tol / 2`` of ``z``, out to a pixel off by ``tol`` or a step of ``tol / 2`` between
-    neighbours."""
-    c0 = -1
-    jump = 0.5 * tol
-    for d in range(0, reach + 1):
-        c = col - d
-        if c >= 0 and _near(np.float64(depth[v, u0 + c]), z, jump):
-            c0 = c
-            break
-        c = col + d
-        if d > 0 and c < nc and _near(np.float64(depth[v, u0 + c]), z, jump):
-            c0 = c
-            break
-    if c0 < 0:
-        return -1, -1
-    lft = c0
-    while lft > 0:
-        a = np.float64(depth[v, u0 + lft - 1])
-        if not (_near(a, z, tol) and abs(a - np.float64(depth[v, u0 + lft])) < jump):
-            break
-        lft -= 1
-    rgt = c0
-    while rgt < nc - 1:
-        a = np.float64(depth[v, u0 + rgt + 1])
-        if not (_near(a, z, tol) and abs(a - np.float64(depth[v, u0 + rgt])) < jump):
-            break
-        rgt += 1
-    return lft, rgt
-
-
-@numba.njit(**_NJIT)
-def _holes_sides(depth: NDArray[np.float32], ks: NDArray[np.float64], us: NDArray[np.float64],
-                 vs: NDArray[np.int64], zz: NDArray[np.float64], zt: float, fx: float, head_rows: NDArray[np.bool_],
-                 lft: NDArray[np.int64], rgt: NDArray[np.int64], tol: float) -> tuple[float, float]:  # pragma: no cover - compiled
-    """``i_holes`` and ``i_side_free`` (``shape._holes_and_sides``; image columns ``lft``, ``rgt``)."""
-    H, W = depth.shape
-    hp = np.int64(np.ceil(0.25 * fx / zt))
-    nan = 0
-    tot = 0
-    for k in range(ks.size):
-        v = vs[k]
-        if not (ks[k] <= 0.35 + 1e-9) or v < 0 or v >= H:
-            continue
-        c = np.int64(np.rint(us[k]))
-        for u in range(max(0, c - hp), min(W, c + hp + 1)):
-            tot += 1
-            if np.isnan(depth[v, u]):
-                nan += 1
-    free = 0
-    seen = 0
-    for k in range(ks.size):
-        if not head_rows[k]:
-            continue
-        s = max(1, np.int64(np.rint(0.05 * fx / zz[k])))
-        for c in (lft[k] - s, rgt[k] + s):
-            if c >= 0 and c < W:
-                seen += 1
-                if not (np.float64(depth[vs[k], c]) <= zz[k] + tol):
-                    free += 1
-    return (nan / tot if tot > 0 else 0.0), (free / seen if seen > 0 else 1.0)
-
-
-@numba.njit(**_NJIT)
-def _median(x: NDArray[np.float64]) -> float:  # pragma: no cover - compiled
-    y = np.sort(x)
-    n = y.size
-    return y[n // 2] if n % 2 else 0.5 * (y[n // 2 - 1] + y[n // 2])
-
-
-@numba.njit(**_NJIT)
-def _summary(out: NDArray[np.float64], ks: NDArray[np.float64], w: NDArray[np.float64], cen: NDArray[np.float64],
-             has: NDArray[np.bool_], zt: float, fx: float) -> None:  # pragma: no cover - compiled
-    """Columns 0-12 of one candidate's row (``shape.image_profile``'s summary of the rows)."""
-    K = ks.size
-    kh = -1
-    best = -np.inf
-    for k in range(K):
-        x = w[k] if ks[k] <= 0.22 else -1.0
-        if x > best:
-            best = x
-            kh = k
-    hw = w[kh]
-    nw = np.inf
-    sw = -np.inf
-    nh_ = ns_ = nfill = nmid = 0
-    ch = cs = 0.0
-    mid = np.empty(K, np.float64)
-    for k in range(K):
-        if ks[k] >= ks[kh] and ks[k] <= 0.35:
-            nw = min(nw, w[k])
-        sh = ks[k] >= 0.25 and ks[k] <= 0.55
-        if sh:
-            sw = max(sw, w[k])
-        if has[k]:
-            nfill += 1
-            if ks[k] <= 0.22:
-                nh_ += 1
-                ch += cen[k]  # integers and halves: exact in any order
-            if sh:
-                ns_ += 1
-                cs += cen[k]
-            if ks[k] >= 0.04 - 1e-9 and ks[k] <= 0.16 + 1e-9:
-                mid[nmid] = w[k]
-                nmid += 1
-    nw = hw if nw == np.inf else nw
-    sw = hw if sw == -np.inf else sw
-    k4 = np.argmin(np.abs(ks - 0.04))
-    out[0] = hw
-    out[1] = nw
-    out[2] = sw
-    out[3] = nw / max(hw, 1e-3)
-    out[4] = min(hw / max(sw, 1e-3), 5.0)
-    out[5] = w[k4]
-    out[6] = w[k4] / max(hw, 1e-3)
-    out[7] = ks[kh]
-    out[8] = abs(cs / max(ns_, 1) - ch / max(nh_, 1)) * zt / fx if (nh_ > 0 and ns_ > 0) else 0.3
-    out[9] = w[np.argmin(np.abs(ks - 0.40))]
-    out[10] = w[np.argmin(np.abs(ks - 0.55))]
-    out[11] = nfill / K
-    out[12] = _median(mid[:nmid]) if nmid > 0 else hw
+                       "i_top_ratio", "i_head_h", "i_dx", "i_w40", "i_w55", "i_fill")
 
 
 @numba.njit(**_NJIT)
@@ -173,11 +40,11 @@ def image_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: f
     ks : (K,) float64
         Profile depths below the head top (``np.arange(0, down_m + 1e-9, step_m)``), metres.
     tol_m : float
-        Depth tolerance, metres (plus 3 sigma_z; the run stops at a step of half that).
+        Depth tolerance, metres.
 
     Returns
     -------
-    values : (G, 15) float64
+    values : (G, 12) float64
         :data:`IMAGE_GROUP_COLUMNS` per candidate.
     done : (G,) bool
         False where the batch path hands the candidate to ``shape.image_profile`` (head
@@ -186,7 +53,7 @@ def image_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: f
     H, W = depth.shape
     G = heads.shape[0]
     K = ks.size
-    vals = np.zeros((G, len(IMAGE_GROUP_COLUMNS)), np.float64)
+    vals = np.zeros((G, 12), np.float64)
     done = np.zeros(G, np.bool_)
     zz = np.empty(K, np.float64)
     us = np.empty(K, np.float64)
@@ -194,9 +61,12 @@ def image_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: f
     w = np.empty(K, np.float64)
     cen = np.empty(K, np.float64)
     has = np.empty(K, np.bool_)
-    lft = np.zeros(K, np.int64)
-    rgt = np.zeros(K, np.int64)
     top_rows = ks <= 0.22
+    sh_sel = (ks >= 0.25) & (ks <= 0.55)
+    k4 = np.argmin(np.abs(ks - 0.04))
+    k40 = np.argmin(np.abs(ks - 0.40))
+    k55 = np.argmin(np.abs(ks - 0.55))
+    any_sh = sh_sel.any()
     for q in range(G):
         zt = heads[q, 2]
         if not zt > 0.1:
@@ -205,13 +75,17 @@ def image_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: f
         umax = -np.inf
         anyok = False
         for k in range(K):
-            z = max(heads[q, 2] - ks[k] * up[2], 0.1)
+            px = heads[q, 0] - ks[k] * up[0]
+            py = heads[q, 1] - ks[k] * up[1]
+            pz = heads[q, 2] - ks[k] * up[2]
+            z = max(pz, 0.1)
             zz[k] = z
-            us[k] = fx * (heads[q, 0] - ks[k] * up[0]) / z + cx
-            vs[k] = np.int64(np.rint(fy * (heads[q, 1] - ks[k] * up[1]) / z + cy))
+            u = fx * px / z + cx
+            us[k] = u
+            vs[k] = np.int64(np.rint(fy * py / z + cy))
             anyok = anyok or (vs[k] >= 0 and vs[k] < H)
-            umin = min(umin, us[k])
-            umax = max(umax, us[k])
+            umin = min(umin, u)
+            umax = max(umax, u)
         half = np.int64(np.ceil(0.45 * fx / zt))
         u0 = max(0, np.int64(np.floor(umin)) - half)
         u1 = min(W, np.int64(np.ceil(umax)) + half + 1)
@@ -221,24 +95,90 @@ def image_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: f
         tol = tol_m + 3.0 * sigma_z[q]
         reach = max(2, np.int64(np.rint(0.04 * fx / zt)))
         for k in range(K):
+            v = vs[k]
             has[k] = False
             w[k] = 0.0
             cen[k] = 0.0
-            if vs[k] < 0 or vs[k] >= H:
+            if v < 0 or v >= H:
                 continue
+            z = zz[k]
             col = min(max(np.int64(np.rint(us[k])) - u0, 0), nc - 1)
-            a, b = _row_run(depth, vs[k], u0, nc, col, zz[k], tol, reach)
-            if a < 0:
+            # nearest body pixel to the centre column within the reach, the leftmost of equals
+            c0 = -1
+            for d in range(0, reach + 1):
+                c = col - d
+                if c >= 0 and abs(np.float64(depth[v, u0 + c]) - z) < tol:
+                    c0 = c
+                    break
+                c = col + d
+                if d > 0 and c < nc and abs(np.float64(depth[v, u0 + c]) - z) < tol:
+                    c0 = c
+                    break
+            if c0 < 0:
                 continue
+            lft = c0
+            while lft > 0 and abs(np.float64(depth[v, u0 + lft - 1]) - z) < tol:
+                lft -= 1
+            rgt = c0
+            while rgt < nc - 1 and abs(np.float64(depth[v, u0 + rgt + 1]) - z) < tol:
+                rgt += 1
             has[k] = True
-            lft[k] = a + u0
-            rgt[k] = b + u0
-            w[k] = (b - a + 1) * zz[k] / fx
-            cen[k] = 0.5 * (a + b) + u0
-        if not (has[0] or has[1] or has[2] or has[3]):
+            w[k] = (rgt - lft + 1) * z / fx
+            cen[k] = 0.5 * (lft + rgt) + u0
+        head_ok = has[0] or has[1] or has[2] or has[3]
+        if not head_ok:
             continue
-        _summary(vals[q], ks, w, cen, has, zt, fx)
-        vals[q, 13], vals[q, 14] = _holes_sides(depth, ks, us, vs, zz, zt, fx, has & top_rows, lft, rgt, tol)
+        kh = -1
+        best = -np.inf
+        for k in range(K):
+            x = w[k] if top_rows[k] else -1.0
+            if x > best:
+                best = x
+                kh = k
+        hw = w[kh]
+        nw = np.inf
+        anyneck = False
+        for k in range(K):
+            if ks[k] >= ks[kh] and ks[k] <= 0.35:
+                anyneck = True
+                nw = min(nw, w[k])
+        if not anyneck:
+            nw = hw
+        sw = hw
+        if any_sh:
+            sw = -np.inf
+            for k in range(K):
+                if sh_sel[k]:
+                    sw = max(sw, w[k])
+        nh_ = 0
+        ns_ = 0
+        ch = 0.0
+        cs = 0.0
+        nfill = 0
+        for k in range(K):
+            if has[k]:
+                nfill += 1
+                if top_rows[k]:
+                    nh_ += 1
+                    ch += cen[k]  # integers and halves: exact in any order
+                if sh_sel[k]:
+                    ns_ += 1
+                    cs += cen[k]
+        ch = ch / max(nh_, 1)
+        cs = cs / max(ns_, 1)
+        dx = abs(cs - ch) * zt / fx if (nh_ > 0 and ns_ > 0) else 0.3
+        vals[q, 0] = hw
+        vals[q, 1] = nw
+        vals[q, 2] = sw
+        vals[q, 3] = nw / max(hw, 1e-3)
+        vals[q, 4] = min(hw / max(sw, 1e-3), 5.0)
+        vals[q, 5] = w[k4]
+        vals[q, 6] = w[k4] / max(hw, 1e-3)
+        vals[q, 7] = ks[kh]
+        vals[q, 8] = dx
+        vals[q, 9] = w[k40]
+        vals[q, 10] = w[k55]
+        vals[q, 11] = nfill / K
         done[q] = True
     return vals, done
 
