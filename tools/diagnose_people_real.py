@@ -26,9 +26,8 @@ from pointloc.humans import stages as S
 from pointloc.humans.evaluate import label_real_candidates
 from pointloc.recordings import read_cloud_frame, read_depth_frame, read_sample_folder
 
-MEASURES = ("height_m", "width_m", "head_width_m", "shoulder_width_m", "head_ratio", "i_head_w", "i_head_med",
-            "i_head_ratio", "i_neck_ratio", "p_neck", "i_holes", "i_side_free", "i_leg_runs", "head_points", "range_m",
-            "points")
+MEASURES = ("height_m", "width_m", "head_width_m", "shoulder_width_m", "head_ratio", "i_head_w", "i_head_ratio",
+            "i_neck_ratio", "p_neck", "i_leg_runs", "head_points", "range_m", "points")
 NAMES = {1: "person", 0: "thing", -1: "-"}
 
 

@@ -59,7 +59,7 @@ SKLEARN_SEED = 0
 STUDIO_SETS: tuple[tuple[str, bool, int, int], ...] = (
     ("kinect1-real", True, 5000, 5179),
     ("d435", True, 5300, 5399),
-    ("d435", False, 5500, 5619),
+    ("d435", False, 5500, 5857),
 )
 
 #: Weight of a real candidate against a studio candidate's 1 (the real frames are few, and
