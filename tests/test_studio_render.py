@@ -379,3 +379,26 @@ def test_soft_shadows_have_penumbrae_of_the_right_width():
     # the penumbra is centred on the hard edge: as much light is lost outside as gained inside
     row = on_floor[100] & (x[100] > -0.3)
     assert abs(soft.rgb[100, row, 0].sum() - hard.rgb[100, row, 0].sum()) < 0.02 * hard.rgb[100, row, 0].sum()
+
+
+@pytest.mark.parametrize("flip", [False, True])
+def test_coinciding_surfaces_go_to_the_first_object_listed(flip):
+    # a door frame flush with its wall: two surfaces in one plane whose hits differ in the last
+    # bits only (here the frame is tilted by 1e-12 rad, so half of it would be nearer); the
+    # first object listed must win every such ray, on every CPU (the bundled people-d435
+    # frames' colours and a distractor's visible pixels depended on it)
+    cam = small_camera(-0.15, 0.02)
+    wall = Box((3.0, 3.0, 0.1), material=Material((0.8, 0.8, 0.8)), pose=Transform(np.eye(3), [0.0, 0.0, 3.05]))
+    frame = Box((0.6, 0.6, 0.1), material=Material((0.2, 0.2, 0.2)),
+                pose=Transform(rotation_x(1e-12), [0.1, -0.05, 3.05]))  # tilted by 1e-12 rad
+    first, second = (frame, wall) if flip else (wall, frame)
+    scene = Scene([first, second])
+    here = Transform(np.eye(3), [0.0, 0.0, 0.0])
+    r = render(scene, cam, here)
+    both = render(Scene([frame]), cam, here).object_id >= 0  # where the frame lies on the wall
+    assert (r.object_id >= 0).all() and 0.05 < both.mean() < 0.9
+    assert (r.object_id[both] == first.id).all()
+    assert (r.object_id[~both] == wall.id).all()
+    rays = camera_rays(cam).reshape(-1, 3)
+    _, ids, _, _ = scene.intersect(np.zeros_like(rays), rays)
+    np.testing.assert_array_equal(ids.reshape(r.object_id.shape), r.object_id)

@@ -72,6 +72,7 @@ __all__ = [
 ]
 _SHADOW_OFFSET = 2e-4  # shadow-ray origin offset along the normal (m)
 _TILE = 16           # culling tile size (pixels)
+_TIE_REL = 1e-9      # a later object's hit must be nearer by this fraction of t to win a ray
 _SHININESS = 32.0    # Blinn-Phong exponent of specular materials
 
 
@@ -317,7 +318,7 @@ def _cast(objects: Sequence[Primitive], o: NDArray[np.float64], d: NDArray[np.fl
         else:
             ol, dl = obj._to_local(o[cand], d[cand])
         t = obj._t_local(ol, dl)
-        better = t < best_t[cand]
+        better = t < best_t[cand] * (1.0 - _TIE_REL)  # coinciding surfaces: the first object
         best_t[cand[better]] = t[better]
         best_k[cand[better]] = k
     return best_t, best_k
@@ -537,12 +538,15 @@ def _nearest_hits(objs: Sequence[Primitive], world2cam: Transform, rs: _RaySet
         else:
             c2o = o2c.inverse()
             t = obj._t_local(c2o.t[None, :], _mul3(d, c2o.R.T))
+        # a later object must be nearer by more than _TIE_REL of t: surfaces that coincide
+        # (a door frame flush with its wall) go to the first object on every CPU, not to the
+        # last bits of two transforms' products
         if cand is None:
-            better = t < best_t
+            better = t < best_t * (1.0 - _TIE_REL)
             best_t[better] = t[better]
             best_k[better] = k
         else:
-            better = t < best_t[cand]
+            better = t < best_t[cand] * (1.0 - _TIE_REL)
             sel = cand[better]
             best_t[sel] = t[better]
             best_k[sel] = k
