@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import InputError
 from .features import as_rgb, detect_face_and_eye, mask_pixels
+from .skin import _CACHE as _skin_cache
 from .skin import (Hand, SkinModel, _roi_components, _roi_label_mask, _skin_roi, clothes_color, shared_distances,
                    complete_hand_mask, components, find_hand, fit_skin_model, skin_in_roi)
 
@@ -272,9 +273,6 @@ def find_fingertip(
     return fingertip_axis(hand.mask, origin=origin, image=image, sleeve_rgb=sleeve)
 
 
-_RIGHT_SKIN_CACHE: list[Any] = []
-
-
 def _right_skin_components(
     rgb: NDArray[np.uint8], roi: tuple[int, int, int, int], model: SkinModel | None, face_w: int,
     threshold_scale: float = 1.0,
@@ -282,16 +280,21 @@ def _right_skin_components(
     """:func:`pointloc.skin.skin_in_roi` and :func:`pointloc.skin._roi_components` of a region of the right image (with
     the model's threshold times ``threshold_scale``), the last two results kept: within one
     :func:`pointloc.pipeline.locate` the right hand is segmented for several fingertip
-    candidates on the same row. The cache holds the image and the model themselves (compared
-    by identity, so an entry can never be taken for another image)."""
+    candidates on the same row. The cache (the calling thread's, :data:`pointloc.skin._CACHE`)
+    holds the image and the model themselves (compared by identity, so an entry can never be
+    taken for another image); as for the skin distances, a plain array is kept only inside
+    :func:`pointloc.skin.shared_distances` (its buffer may be written afterwards), a rectified
+    image (never written after its warp) always."""
+    c = _skin_cache
     key = (roi, int(face_w), float(threshold_scale))
-    for im, mdl, k, val in _RIGHT_SKIN_CACHE:
+    for im, mdl, k, val in c.right_skin:
         if im is rgb and mdl is model and k == key:
             return val
     m_used = model if model is None or threshold_scale == 1.0 else replace(model, threshold=threshold_scale * model.threshold)
     mask = skin_in_roi(rgb, roi, m_used, face_w)
     val = _roi_components(mask, roi)
-    _RIGHT_SKIN_CACHE[:] = [(rgb, model, key, val)] + _RIGHT_SKIN_CACHE[:1]
+    if c.scope or not isinstance(rgb, np.ndarray):
+        c.right_skin = [(rgb, model, key, val)] + c.right_skin[:1]
     return val
 
 

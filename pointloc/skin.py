@@ -17,6 +17,7 @@ uint8 RGB.
 """
 from __future__ import annotations
 
+import threading
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any, Iterator
@@ -240,8 +241,17 @@ def fit_skin_model(
                      float(min(765.0, intensity_range[1] * med_s)))
 
 
-_DISTANCE_CACHE: list[Any] = []
-_DISTANCE_SCOPE: list[int] = [0]
+class _ThreadCache(threading.local):
+    """The skin caches of one thread (each thread that locates keeps its own entries and
+    scope, so one thread's plain images are never kept or dropped by another's block)."""
+
+    def __init__(self) -> None:
+        self.distances: list[Any] = []  # (image, key, distance), newest first
+        self.scope = 0  # depth of nested shared_distances() blocks
+        self.right_skin: list[Any] = []  # pointloc.fingertip's right-image components
+
+
+_CACHE = _ThreadCache()
 
 
 @contextmanager
@@ -251,13 +261,15 @@ def shared_distances() -> Iterator[None]:
     are dropped when the block ends (the caller's buffer may change afterwards). Rectified
     images (:class:`pointloc.los.RectifiedImage`, never written after their warp) share them
     always."""
-    _DISTANCE_SCOPE[0] += 1
+    c = _CACHE
+    c.scope += 1
     try:
         yield
     finally:
-        _DISTANCE_SCOPE[0] -= 1
-        if not _DISTANCE_SCOPE[0]:
-            _DISTANCE_CACHE[:] = [e for e in _DISTANCE_CACHE if not isinstance(e[0], np.ndarray)]
+        c.scope -= 1
+        if not c.scope:
+            c.distances = [e for e in c.distances if not isinstance(e[0], np.ndarray)]
+            c.right_skin = [e for e in c.right_skin if not isinstance(e[0], np.ndarray)]
 
 
 def _roi_distance(rgb: Any, roi: tuple[int, int, int, int], model: SkinModel) -> NDArray[np.float32]:
@@ -267,16 +279,18 @@ def _roi_distance(rgb: Any, roi: tuple[int, int, int, int], model: SkinModel) ->
     threshold), and the distance does not depend on the threshold. Kept for rectified images,
     and for plain ones inside :func:`shared_distances`; the cache holds the image itself
     (compared by identity, so an entry can never be taken for another image) and the model's
-    colour and intensity bounds (compared by value). Do not write into the result."""
+    colour and intensity bounds (compared by value). The entries are the calling thread's
+    (:class:`_ThreadCache`). Do not write into the result."""
     key = (tuple(int(v) for v in roi), model.mean.tobytes(), model.cov.tobytes(),
            float(model.min_intensity), float(model.max_intensity))
-    for im, k, val in _DISTANCE_CACHE:
+    c = _CACHE
+    for im, k, val in c.distances:
         if im is rgb and k == key:
             return val
     x0, y0, x1, y1 = roi
     val = model.mahalanobis(rgb[y0:y1, x0:x1])
-    if _DISTANCE_SCOPE[0] or not isinstance(rgb, np.ndarray):
-        _DISTANCE_CACHE[:] = [(rgb, key, val)] + _DISTANCE_CACHE[:2]
+    if c.scope or not isinstance(rgb, np.ndarray):
+        c.distances = [(rgb, key, val)] + c.distances[:2]
     return val
 
 

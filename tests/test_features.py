@@ -257,3 +257,56 @@ def test_faces_the_first_round_missed():
     # the Haar cascade needs its small-face pass for the far face
     far = datasets.load("pointing-sweep")[13]
     assert F.detect_face_and_eye(far.left, detector="haar", small_face_px=None, rotations_deg=()).face is None
+
+
+def _skin_scene(seed: int) -> tuple[np.ndarray, SK.SkinModel]:
+    rng = np.random.default_rng(seed)
+    rgb = np.full((120, 160, 3), (60, 90, 140), np.uint8)
+    rgb[30:90, 40:100] = (200, 140, 110)  # a skin-coloured block
+    rgb = np.clip(rgb + rng.integers(-8, 9, rgb.shape), 0, 255).astype(np.uint8)
+    r, g, s = (np.asarray(v, float) for v in SK._chromaticity(rgb[40:80, 50:90]))
+    model = SK.SkinModel(np.array([r.mean(), g.mean()]), np.cov(np.stack([r.ravel(), g.ravel()])) + 1e-4 * np.eye(2),
+                         2.5, 60.0, 765.0)
+    return rgb, model
+
+
+def test_skin_caches_never_return_a_rewritten_plain_image():
+    """The skin distances and the right image's components of a plain array are not kept past
+    a shared_distances() block: the same buffer rewritten gives the new image's results."""
+    rgb, model = _skin_scene(0)
+    roi = (0, 0, rgb.shape[1], rgb.shape[0])
+    with SK.shared_distances():
+        d1 = SK._roi_distance(rgb, roi, model)
+        assert SK._roi_distance(rgb, roi, model) is d1  # shared within the block
+    n1 = FT._right_skin_components(rgb, roi, model, 40)[0]
+    rgb[:] = rgb[::-1, ::-1]  # another image in the same buffer
+    rgb[:, :] = np.roll(rgb, 50, axis=1)
+    assert np.array_equal(SK._roi_distance(rgb, roi, model), model.mahalanobis(rgb))
+    lab = FT._right_skin_components(rgb, roi, model, 40)[1]
+    assert np.array_equal(lab != 0, SK._roi_components(SK.skin_in_roi(rgb, roi, model, 40), roi)[1] != 0)
+    assert n1 >= 2
+
+
+def test_skin_cache_scope_is_per_thread():
+    """Another thread's shared_distances() block does not make this thread keep plain images."""
+    import threading
+
+    rgb, model = _skin_scene(1)
+    roi = (0, 0, rgb.shape[1], rgb.shape[0])
+    inside, leave = threading.Event(), threading.Event()
+
+    def other() -> None:
+        with SK.shared_distances():
+            inside.set()
+            leave.wait(10)
+
+    t = threading.Thread(target=other)
+    t.start()
+    try:
+        assert inside.wait(10)
+        SK._roi_distance(rgb, roi, model)
+        rgb[:] = 255 - rgb
+        assert np.array_equal(SK._roi_distance(rgb, roi, model), model.mahalanobis(rgb))
+    finally:
+        leave.set()
+        t.join()
