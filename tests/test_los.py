@@ -237,3 +237,10 @@ def test_rectified_image_reads_the_whole_warp_tile_by_tile():
     assert view.left.warped_fraction() < 0.2
     assert np.array_equal(np.asarray(view.left), L) and view.left.warped_fraction() == 1.0
     assert np.array_equal(np.asarray(view.gray_left), gray)
+    # read-only (the skin caches keep a rectified image's results by identity); copies are free
+    for part in (view.left[10:20, 10:20], np.asarray(view.left), view.gray_left[0:4, 0:4]):
+        with pytest.raises(ValueError):
+            part[...] = 0
+    copy = np.array(view.left)
+    copy[...] = 0
+    assert np.array_equal(np.asarray(view.left), L)

@@ -23,7 +23,7 @@ __all__ = ["StereoView", "RectifiedImage", "stereo_view", "ncc_at_disparities", 
 # Stereo geometry for the 3D line of sight (rectified pair)
 # --------------------------------------------------------------------------------------------
 _RECT_CACHE: dict[str, Any] = {}
-_LAST_KEY: list[Any] = []  # [rig, its cache key]
+_LAST_KEY: list[Any] = [None]  # (rig, its cache key), swapped as one tuple
 
 
 def _index_span(item: Any, n: int) -> tuple[int, int]:
@@ -53,6 +53,8 @@ class RectifiedImage:
     index reaches and not yet warped (``cv2.remap`` of the tiles' part of the rectification
     maps: the same pixels as the whole image's warp), then reads them; ``np.asarray(im)`` warps
     the rest (OpenCV functions take ``np.asarray(im)`` or a slice, not the object itself).
+    What it returns is read-only (``np.array(im)`` for a copy to write into): the skin caches
+    (:func:`pointloc.skin.shared_distances`) keep a rectified image's results by identity.
     ``gray`` images are the float32 grey of their colour image's tiles.
 
     Parameters
@@ -71,6 +73,8 @@ class RectifiedImage:
         self.dtype = np.dtype(np.float32 if gray else np.uint8)
         self.ndim = len(self.shape)
         self._buf = np.empty(self.shape, self.dtype)
+        self._ro = self._buf.view()  # what readers get: the caches keyed on this image rely on it
+        self._ro.flags.writeable = False
         t = self.TILE
         self._done = np.zeros(((H + t - 1) // t, (W + t - 1) // t), bool)
 
@@ -115,17 +119,17 @@ class RectifiedImage:
             for tile in np.flatnonzero(need & ~self._done.ravel()):
                 ty, tx = divmod(int(tile), nx)
                 self._ensure(ty * t, ty * t + 1, tx * t, tx * t + 1)
-            return self._buf[key]
+            return self._ro[key]
         v0, v1 = _index_span(k[0], H) if len(k) > 0 else (0, H)
         u0, u1 = _index_span(k[1], W) if len(k) > 1 else (0, W)
         self._ensure(v0, v1, u0, u1)
-        return self._buf[key]
+        return self._ro[key]
 
     def __array__(self, dtype: Any = None, copy: Any = None) -> NDArray[Any]:
         self._ensure(0, self.shape[0], 0, self.shape[1])
         if dtype is not None and np.dtype(dtype) != self.dtype:
             return self._buf.astype(dtype)
-        return self._buf.copy() if copy else self._buf
+        return self._buf.copy() if copy else self._ro
 
     def __len__(self) -> int:
         return self.shape[0]
@@ -217,19 +221,21 @@ def stereo_view(rig: Any, left: ArrayLike, right: ArrayLike) -> StereoView:
 
     lf = as_rgb(left, "left")
     rt = as_rgb(right, "right")
-    if _LAST_KEY and _LAST_KEY[0] is rig:  # the same (frozen) rig as the last call
-        key = _LAST_KEY[1]
+    last = _LAST_KEY[0]  # read once: another thread may swap it
+    if last is not None and last[0] is rig:  # the same (frozen) rig as the last call
+        key = last[1]
     else:
         key = json.dumps(rig.to_dict(), sort_keys=True)
-        _LAST_KEY[:] = [rig, key]
-    if key not in _RECT_CACHE:
+        _LAST_KEY[0] = (rig, key)
+    entry = _RECT_CACHE.get(key)
+    if entry is None:
         rect = rig.rectify(alpha=0.0)
         ml = cv2.convertMaps(rect.maps_left[0], rect.maps_left[1], cv2.CV_16SC2)
         mr = cv2.convertMaps(rect.maps_right[0], rect.maps_right[1], cv2.CV_16SC2)
         if len(_RECT_CACHE) > 16:
             _RECT_CACHE.clear()
-        _RECT_CACHE[key] = (rect, ml, mr)
-    rect, ml, mr = _RECT_CACHE[key]
+        entry = _RECT_CACHE[key] = (rect, ml, mr)
+    rect, ml, mr = entry
     L, R = RectifiedImage(lf, ml), RectifiedImage(rt, mr)
     gl, gr = RectifiedImage(L, None, gray=True), RectifiedImage(R, None, gray=True)
     return StereoView(rig, rect.R1, rect.R2, float(rect.P1[0, 0]), float(rect.P1[0, 2]), float(rect.P1[1, 2]),
