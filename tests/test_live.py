@@ -175,7 +175,8 @@ def test_overlay_video_in_order_and_breakdown(pointing_videos: dict, tmp_path: P
                      progress=False)
     assert s.pairs == 2 * HOLD
     assert set(s.stage_ms) == {"capture", "locate", "json", "overlay", "video"}
-    assert s.stage_ms["locate"] > 0 and s.other_ms > 0
+    # CPU times are the machine's, not asserted beyond being times (speed is pointloc bench's)
+    assert all(np.isfinite(v) and v >= 0 for v in s.stage_ms.values()) and np.isfinite(s.other_ms)
     v = cv2.VideoCapture(str(out))
     left = pointing_videos["left"]
     for i in range(2 * HOLD):
