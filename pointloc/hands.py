@@ -632,14 +632,15 @@ def _blob_disparities(view: los.StereoView, mask: NDArray[np.bool_], d_range: tu
     box only, over the whole disparity range ``d_range`` (pixels). Returns ``(raw (N, 2),
     rectified (N, 2), disparities (N,), smallest valid disparity)`` (a pixel is matched when its
     disparity is at least the last), or None when the box is too small for the range. The last
-    result is kept (the view and the mask compared by identity: :func:`hand_in_stereo` and
-    :func:`hand_in_front` match the same blob)."""
+    result is kept (:func:`hand_in_stereo` and :func:`hand_in_front` match the same blob): the
+    view compared by identity (its images are read-only), the mask by a copy of its pixels (a
+    mask written in place between two calls is another blob)."""
     key = (tuple(float(x) for x in d_range), int(block))
     for v, m, k, val in _BLOB_CACHE:
-        if v is view and m is mask and k == key:
+        if v is view and k == key and m.shape == mask.shape and np.array_equal(m, mask):
             return val
     val = _match_blob(view, mask, d_range, block)
-    _BLOB_CACHE[:] = [(view, mask, key, val)]
+    _BLOB_CACHE[:] = [(view, np.array(mask, dtype=bool), key, val)]
     return val
 
 

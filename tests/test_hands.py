@@ -84,3 +84,24 @@ def test_the_tip_in_depth_stands_against_a_shorter_tip_through_the_object(trials
     e = evaluate_locate(r, t)
     assert e["correct"] and e["fingertip_err_px"] <= 5.0, e
     assert r.stages["fingertip_3d"].hull_object is None
+
+
+def test_blob_disparities_of_a_mask_rewritten_in_place_are_its_own(trials):
+    # the last blob's match is kept for the same view and mask: a mask written in place is
+    # another blob (the kept result was the old pixels')
+    s = trials(52020)
+    r = locate(s.left, s.right, s.rig)
+    view = los.stereo_view(s.rig, s.left, s.right)
+    el, _, er, _, _ = r.stages["eye_3d"]
+    d_eye = float(el[0] - er[0])
+    d_range = (0.5 * d_eye, 2.2 * d_eye)
+    mask = r.stages["hand"][0].mask.copy()
+    first = hands._blob_disparities(view, mask, d_range)
+    assert hands._blob_disparities(view, mask, d_range) is first
+    ys, _ = np.nonzero(mask)
+    mask[: int(np.median(ys))] = False  # the lower half of the blob only, the same array
+    got = hands._blob_disparities(view, mask, d_range)
+    ref = hands._match_blob(view, mask, d_range, 5)
+    assert first is not None and got is not None and ref is not None
+    assert len(got[0]) == len(ref[0]) == int(mask.sum()) < len(first[0])
+    assert np.array_equal(got[0], ref[0])
