@@ -27,8 +27,8 @@ Usage::
                                        [--workers N] [--render-only] [--cached-only] [--no-write]
                                        [--dump FILE.pkl]
 
-Rendered frames are cached in ``--cache`` (default ``/tmp/pointloc-people-train``; one pickle
-of ``(depth, intrinsics, truth)`` a frame, about 2 s a frame to render on one core), so that a
+Rendered frames are cached in ``--cache`` (default ``/tmp/pointloc-people-train``, in a
+subfolder named by :func:`studio_fingerprint`; one pickle of ``(depth, intrinsics, truth)`` a frame, about 2 s a frame to render on one core), so that a
 retraining after a change of the measures only reruns the chain (about 0.1 s a frame). The fit
 (scikit-learn's ``GradientBoostingClassifier``, exported to the kernel's trees by
 :func:`pointloc.humans.boost.from_sklearn`) is deterministic (:data:`SKLEARN_SEED`).
@@ -68,6 +68,21 @@ REAL_WEIGHT = 1.0
 
 #: The TUM frame of depth-no-people: intrinsics and depth scale (its README).
 _TUM = ((525.0, 525.0, 319.5, 239.5), 0.0002)
+
+
+def studio_fingerprint() -> str:
+    """First 12 hex digits of the SHA-1 of the studio's sources (``pointloc/studio/**.py``, by
+    path): the cache's subfolder, so that frames rendered by an older studio are never taken
+    for the current one's."""
+    import hashlib
+
+    import pointloc.studio
+
+    root = Path(pointloc.studio.__file__).resolve().parent
+    h = hashlib.sha1()
+    for f in sorted(root.rglob("*.py")):
+        h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()[:12]
 
 
 def studio_frame(sensor: str, clutter: bool, seed: int, cache: Path) -> tuple[Any, Any, dict[str, Any]]:
@@ -229,7 +244,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cached-only", action="store_true", help="use only the studio frames already in the cache")
     ap.add_argument("--dump", default="", help="also pickle the studio candidates (for tools/people_cv.py)")
     a = ap.parse_args(argv)
-    cache = Path(a.cache)
+    cache = Path(a.cache) / studio_fingerprint()
     cache.mkdir(parents=True, exist_ok=True)
     from tqdm import tqdm
 
