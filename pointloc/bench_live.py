@@ -41,14 +41,20 @@ def studio_video_pair(folder: str | os.PathLike[str], trials: Sequence[int] = (3
     import cv2
 
     from . import datasets
+    from .errors import DataFileError
 
     samples = datasets.load("pointing-30")
     rng = np.random.default_rng(seed)
     folder = Path(folder)
     paths = (folder / "left.avi", folder / "right.avi")
+    h, w0 = samples[trials[0]].left.shape[:2]  # the trials' size (a writer drops other sizes silently)
     writers = []
     for p in paths:
-        w = cv2.VideoWriter(str(p), cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*"MJPG"), fps, (640, 480))
+        w = cv2.VideoWriter(str(p), cv2.CAP_FFMPEG, cv2.VideoWriter_fourcc(*"MJPG"), fps, (w0, h))
+        if not w.isOpened():
+            for o in writers:
+                o.release()
+            raise DataFileError(p, "cannot be written as a Motion JPEG video")
         w.set(cv2.VIDEOWRITER_PROP_QUALITY, 95)
         writers.append(w)
     for k in range(n_frames):
