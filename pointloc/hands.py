@@ -27,7 +27,7 @@ from . import los, skin
 from .los_target import first_object_3d, match_row
 
 __all__ = ["hand_in_stereo", "hand_in_front", "fingertip_by_depth", "reach_disparities", "fingertip_by_reach", "rect_mask",
-           "fingertip_by_hull", "eye_3d", "fingertip_3d", "Fingertip3D"]
+           "fingertip_by_hull", "eye_3d", "fingertip_3d", "Fingertip3D", "blob_disparity"]
 
 
 def fingertip_by_depth(

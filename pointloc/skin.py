@@ -37,6 +37,7 @@ __all__ = [
     "skin_mask_report",
     "fit_skin_model",
     "skin_mask_adaptive",
+    "shared_distances",
     "boundary_check",
     "skin_in_roi",
     "complete_hand_mask",
