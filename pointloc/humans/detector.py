@@ -262,7 +262,7 @@ class PeopleDetector:
         self.timer = timer
         self._fg: FloorGrid | None = None
         self._fg_key: Any = None
-        self._edge_buf: NDArray[np.float32] | None = None  # the masked frame (grid.edge_ratio), reused
+        self._edge_buf: NDArray[np.float32] | None = None  # the masked frame (cutoff.edge_ratio), reused
         self.fixed_floor = floor is not None
         self._floor: S.Plane | None = None
         if floor is not None:

@@ -382,7 +382,7 @@ def depth_edges(depth: ArrayLike, ratio: float) -> NDArray[np.bool_]:
     that join a person to the person or wall behind in 3D, so the Euclidean clustering puts
     both in one cluster and the head split cuts it at the half-way line between the heads. A
     pixel whose neighbourhood spans more than ``ratio`` of its depth is on such a step (the
-    detector's 9 %, :attr:`GridParams.edge_ratio <pointloc.humans.floorgrid.GridParams>`, is
+    detector's 9 %, :attr:`CutoffConfig.edge_ratio <pointloc.humans.config.CutoffConfig>`, is
     36 cm at 4 m: a person standing right behind another is about 40 cm farther; in studio
     D435 frames 1 to 3 % of the pixels at 4-6 m, outlines included, span more than 6 %).
 
