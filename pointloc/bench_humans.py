@@ -366,7 +366,19 @@ def _open3d_rows(frames: Sequence[Any], floors: Sequence[Any], reps: int) -> dic
 def kinect_frames(n: int = 8) -> list[tuple[str, list[Any]]]:
     """Real 640x480 Kinect v1 frames for the bench, when ``../shared/data`` is there:
     ``uc3m-people`` depth frames with people, and ``office1.pcd`` (an organised Kinect cloud,
-    PCL's test frame, no people) as its depth image."""
+    PCL's test frame, no people) as its depth image.
+
+    Parameters
+    ----------
+    n : int
+        Most ``uc3m-people`` frames taken.
+
+    Returns
+    -------
+    list of (name, frames)
+        Each set's row label and its :class:`pointloc.recordings.Frame` list (depth (480, 640)
+        metres, intrinsics); empty without the shared data.
+    """
     from pathlib import Path
 
     from .recordings import iter_frames
@@ -396,7 +408,21 @@ def kinect_frames(n: int = 8) -> list[tuple[str, list[Any]]]:
 
 def bench_kinect(repeats: int = 10, sets: Sequence[tuple[str, list[Any]]] | None = None) -> list[dict[str, Any]]:
     """Rows: the whole chain with a cached floor on real 640x480 Kinect frames
-    (:func:`kinect_frames`), beside Open3D's chain on the same frames in the same run."""
+    (:func:`kinect_frames`), beside Open3D's chain on the same frames in the same run.
+
+    Parameters
+    ----------
+    repeats : int
+        Timed passes over each set's frames (Open3D's: a quarter of them, at least one).
+    sets : sequence of (name, frames), optional
+        The frame sets (default :func:`kinect_frames`).
+
+    Returns
+    -------
+    list of dict
+        Two bench rows a set: the total per frame and the first frame's floor RANSAC (CPU ms,
+        ours and Open3D's).
+    """
     rows = []
     for name, frames in (sets if sets is not None else kinect_frames()):
         cpu, wall, floor_ms = _cached_chain(frames, repeats)
