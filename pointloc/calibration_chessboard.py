@@ -66,7 +66,7 @@ def chessboard_object_points(pattern: Sequence[int] | str, square_m: float) -> N
     """
     cols, rows = parse_pattern(pattern)
     if not square_m > 0:
-        raise InputError(f"square size must be positive, got {square_m}")
+        raise InputError(f"square_m (the chessboard square side, metres) must be positive, got {square_m}")
     g = np.mgrid[0:cols, 0:rows].T.reshape(-1, 2).astype(np.float64)
     return np.column_stack([g * float(square_m), np.zeros(len(g))])
 

@@ -380,7 +380,7 @@ def find_sticker_quads(image: NDArray[Any], colors: Sequence[Sequence[float]] | 
 
     img = np.asarray(image)
     if img.ndim != 3 or img.shape[2] != 3 or img.dtype != np.uint8:
-        raise InputError(f"cube detection needs an (H, W, 3) uint8 RGB image, got {img.shape} {img.dtype}")
+        raise InputError(f"image must be an (H, W, 3) uint8 RGB image for cube detection, got {img.shape} {img.dtype}")
     palette = np.asarray(list(DEFAULT_CUBE_COLORS.values()) if colors is None else colors, float)
     H, W = img.shape[:2]
     value = img.max(axis=2).astype(np.float64)
