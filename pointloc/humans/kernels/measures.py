@@ -62,6 +62,117 @@ SHAPE_GROUP_COLUMNS = ("width", "head_w", "sh_w", "coverage", "fill", "top_w", "
 
 
 @numba.njit(**_NJIT)
+def _shape_band_pass(h: NDArray[np.float64], across: NDArray[np.float64], s: int, e: int, tq: float,
+                     B: NDArray[np.float64], occ: NDArray[np.bool_], nsq: int) -> tuple:  # pragma: no cover - compiled
+    """One pass over a candidate's points ``s:e`` for :func:`shape_groups`: band counts and
+    extremes (head, shoulders, torso, top, cap, legs), the lowest point and the occupied 10 cm
+    coverage slices (``occ[:nsq]``, cleared first); counts, extremes and flags: the same values
+    in any order.
+
+    Returns
+    -------
+    tuple
+        ``ntorso, tmax, tmin, hmax, hmin, scnt, smax, smin, pcnt, pmax, pmin, ccnt, cmax, cmin,
+        lcnt, lmax, lmin, low``.
+    """
+    t_lo = B[0] * tq
+    t_hi = B[1] * tq
+    hb = tq - B[2]
+    s_lo = tq - B[3]
+    s_hi = tq - B[4]
+    lo_s = min(B[5], B[6] * tq)
+    for k in range(nsq):
+        occ[k] = False
+    ntorso = 0
+    hmax, hmin, smax, smin = -np.inf, np.inf, -np.inf, np.inf
+    tmax, tmin, pmax, pmin, cmax, cmin, lmax, lmin = -np.inf, np.inf, -np.inf, np.inf, -np.inf, np.inf, -np.inf, np.inf
+    scnt = 0
+    pcnt = 0
+    ccnt = 0
+    lcnt = 0
+    low = np.inf
+    p_lo = tq - B[7]
+    c_lo = tq - B[8]
+    c_hi = tq - B[9]
+    for i in range(s, e):
+        hi_ = h[i]
+        a = across[i]
+        if hi_ < low:
+            low = hi_
+        if hi_ >= t_lo and hi_ <= t_hi:
+            ntorso += 1
+            if a > tmax:
+                tmax = a
+            if a < tmin:
+                tmin = a
+        if hi_ >= hb:
+            if a > hmax:
+                hmax = a
+            if a < hmin:
+                hmin = a
+        if hi_ >= s_lo and hi_ <= s_hi:
+            scnt += 1
+            if a > smax:
+                smax = a
+            if a < smin:
+                smin = a
+        if hi_ >= p_lo and hi_ <= tq:
+            pcnt += 1
+            if a > pmax:
+                pmax = a
+            if a < pmin:
+                pmin = a
+        if hi_ >= c_lo and hi_ <= c_hi:
+            ccnt += 1
+            if a > cmax:
+                cmax = a
+            if a < cmin:
+                cmin = a
+        if hi_ >= B[10] and hi_ <= B[11]:
+            lcnt += 1
+            if a > lmax:
+                lmax = a
+            if a < lmin:
+                lmin = a
+        if hi_ >= lo_s:
+            k = int(np.floor((hi_ - lo_s) / B[12]))
+            if k >= 0 and k < nsq:
+                occ[k] = True
+    return (ntorso, tmax, tmin, hmax, hmin, scnt, smax, smin, pcnt, pmax, pmin, ccnt, cmax, cmin,
+            lcnt, lmax, lmin, low)
+
+
+@numba.njit(**_NJIT)
+def _torso_fill(h: NDArray[np.float64], across: NDArray[np.float64], s: int, e: int, tv: NDArray[np.float64],
+                tc: int, few: bool, tq: float, cell: float, B: NDArray[np.float64]) -> float:  # pragma: no cover - compiled
+    """Fill of the torso rectangle of :func:`shape_groups` (10 to 90 % across, 0.45 to 0.8 of
+    the height): the occupied fraction of its ``cell`` grid, 0 below ``B[17]`` torso values
+    (``tv[:tc]``, sorted)."""
+    if tc < B[17]:
+        return 0.0
+    t_lo = B[0] * tq
+    t_hi = B[1] * tq
+    a0 = _interp_percentile(tv, 0, tc, B[15])
+    a1 = _interp_percentile(tv, 0, tc, B[16])
+    na = max(1, int(np.floor((a1 - a0) / cell)) + 1)
+    nhh = max(1, int(np.floor((B[1] - B[0]) * tq / cell)) + 1)
+    cells = np.zeros(na * nhh, np.bool_)
+    for i in range(s, e):
+        hi_ = h[i]
+        a = across[i]
+        if (few or (hi_ >= t_lo and hi_ <= t_hi)) and a >= a0 and a <= a1:
+            ca = int(np.floor((a - a0) / cell))
+            ch = int(np.floor((hi_ - t_lo) / cell))
+            ca = min(max(ca, 0), na - 1)
+            ch = min(max(ch, 0), nhh - 1)
+            cells[ca * nhh + ch] = True
+    nc = 0
+    for k in range(na * nhh):
+        nc += cells[k]
+    return nc / (na * nhh)
+
+
+@numba.njit(**_NJIT)
 def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDArray[np.int64],
                  starts: NDArray[np.int64], counts: NDArray[np.int64], top: NDArray[np.float64],
                  ns: NDArray[np.int64], cell: float, B: NDArray[np.float64]) -> NDArray[np.float64]:  # pragma: no cover - compiled
@@ -112,70 +223,9 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
         t_lo = B[0] * tq
         t_hi = B[1] * tq
         hb = tq - B[2]
-        s_lo = tq - B[3]
-        s_hi = tq - B[4]
-        lo_s = min(B[5], B[6] * tq)
         nsq = ns[q]
-        for k in range(nsq):
-            occ[k] = False
-        # one pass: band counts and extremes (head, shoulders, torso, top, cap, legs), the
-        # lowest point and the occupied 10 cm coverage slices (counts, extremes and flags: the
-        # same values in any order)
-        ntorso = 0
-        hmax, hmin, smax, smin = -np.inf, np.inf, -np.inf, np.inf
-        tmax, tmin, pmax, pmin, cmax, cmin, lmax, lmin = -np.inf, np.inf, -np.inf, np.inf, -np.inf, np.inf, -np.inf, np.inf
-        scnt = 0
-        pcnt = 0
-        ccnt = 0
-        lcnt = 0
-        low = np.inf
-        p_lo = tq - B[7]
-        c_lo = tq - B[8]
-        c_hi = tq - B[9]
-        for i in range(s, e):
-            hi_ = h[i]
-            a = across[i]
-            if hi_ < low:
-                low = hi_
-            if hi_ >= t_lo and hi_ <= t_hi:
-                ntorso += 1
-                if a > tmax:
-                    tmax = a
-                if a < tmin:
-                    tmin = a
-            if hi_ >= hb:
-                if a > hmax:
-                    hmax = a
-                if a < hmin:
-                    hmin = a
-            if hi_ >= s_lo and hi_ <= s_hi:
-                scnt += 1
-                if a > smax:
-                    smax = a
-                if a < smin:
-                    smin = a
-            if hi_ >= p_lo and hi_ <= tq:
-                pcnt += 1
-                if a > pmax:
-                    pmax = a
-                if a < pmin:
-                    pmin = a
-            if hi_ >= c_lo and hi_ <= c_hi:
-                ccnt += 1
-                if a > cmax:
-                    cmax = a
-                if a < cmin:
-                    cmin = a
-            if hi_ >= B[10] and hi_ <= B[11]:
-                lcnt += 1
-                if a > lmax:
-                    lmax = a
-                if a < lmin:
-                    lmin = a
-            if hi_ >= lo_s:
-                k = int(np.floor((hi_ - lo_s) / B[12]))
-                if k >= 0 and k < nsq:
-                    occ[k] = True
+        (ntorso, tmax, tmin, hmax, hmin, scnt, smax, smin, pcnt, pmax, pmin, ccnt, cmax, cmin,
+         lcnt, lmax, lmin, low) = _shape_band_pass(h, across, s, e, tq, B, occ, nsq)
         few = ntorso < B[17]
         tc = 0
         hc = 0
@@ -199,32 +249,11 @@ def shape_groups(h: NDArray[np.float64], across: NDArray[np.float64], order: NDA
         for k in range(nsq):
             nocc += occ[k]
         coverage = nocc / max(nsq, 1) if nsq > 0 else 0.0
-        # fill of the torso rectangle (10 to 90 % across, 0.45 to 0.8 of the height)
-        fill = 0.0
-        if tc >= B[17]:
-            a0 = _interp_percentile(tv, 0, tc, B[15])
-            a1 = _interp_percentile(tv, 0, tc, B[16])
-            na = max(1, int(np.floor((a1 - a0) / cell)) + 1)
-            nhh = max(1, int(np.floor((B[1] - B[0]) * tq / cell)) + 1)
-            cells = np.zeros(na * nhh, np.bool_)
-            for i in range(s, e):
-                hi_ = h[i]
-                a = across[i]
-                if (few or (hi_ >= t_lo and hi_ <= t_hi)) and a >= a0 and a <= a1:
-                    ca = int(np.floor((a - a0) / cell))
-                    ch = int(np.floor((hi_ - t_lo) / cell))
-                    ca = min(max(ca, 0), na - 1)
-                    ch = min(max(ch, 0), nhh - 1)
-                    cells[ca * nhh + ch] = True
-            nc = 0
-            for k in range(na * nhh):
-                nc += cells[k]
-            fill = nc / (na * nhh)
         out[q, 0] = width
         out[q, 1] = head_w
         out[q, 2] = sh_w
         out[q, 3] = coverage
-        out[q, 4] = fill
+        out[q, 4] = _torso_fill(h, across, s, e, tv, tc, few, tq, cell, B)
         # the band widths of shape.shape_features' band_width (NaN below two points)
         out[q, 5] = pmax - pmin + cell if pcnt >= 2 else np.nan
         out[q, 6] = cmax - cmin + cell if ccnt >= 2 else np.nan
@@ -253,6 +282,126 @@ PROFILE_GROUP_COLUMNS = tuple(f"pw{k}" for k in range(10)) + (
 
 
 @numba.njit(**_NJIT)
+def _profile_columns(across: NDArray[np.float64], starts: NDArray[np.int64], counts: NDArray[np.int64],
+                     cell: float) -> tuple[int, NDArray[np.int64]]:  # pragma: no cover - compiled
+    """Each point's profile column (from its candidate's leftmost point) and the common column
+    count of all candidates (numpy's padded grid) for :func:`profile_groups`."""
+    C = 1
+    cols = np.empty(across.size, np.int64)
+    for q in range(starts.size):
+        s = starts[q]
+        a0 = np.inf
+        for i in range(s, s + counts[q]):
+            a0 = min(a0, across[i])
+        mx = 0
+        for i in range(s, s + counts[q]):
+            ca = int((across[i] - a0) / cell)
+            cols[i] = ca
+            mx = max(mx, ca)
+        C = max(C, mx + 1) if q > 0 else mx + 1
+    return C, cols
+
+
+@numba.njit(**_NJIT)
+def _profile_head_dx(occ: NDArray[np.bool_], wsum: NDArray[np.int64], cen: NDArray[np.float64],
+                     row: NDArray[np.float64], D: int, C: int, cell: float) -> float:  # pragma: no cover - compiled
+    """``p_head_dx`` of :func:`profile_groups`: the head rows' (0 to 3) mean centre against the
+    shoulder rows' (5 to 9), 0.3 without both; each row's centre is its occupied columns'
+    positions summed as numpy sums them (``cen`` and ``row`` are scratch)."""
+    for r in range(min(10, D)):
+        for k in range(C):
+            row[k] = (k * cell) if occ[r, k] else 0.0
+        cs = _range_sum(row, 0, C)
+        cen[r] = cs / max(wsum[r], 1) if wsum[r] > 0 else 0.0
+    nh_ = 0
+    hc = -0.0
+    for r in range(4):
+        if wsum[r] > 0:
+            nh_ += 1
+        hc += cen[r]
+    hc = 0.0 + hc
+    ns_ = 0
+    sc = -0.0
+    for r in range(5, 10):
+        if wsum[r] > 0:
+            ns_ += 1
+        sc += cen[r]
+    sc = 0.0 + sc
+    hc = hc / max(nh_, 1)
+    sc = sc / max(ns_, 1)
+    return abs(hc - sc) if (nh_ > 0 and ns_ > 0) else 0.3
+
+
+@numba.njit(**_NJIT)
+def _profile_torso_cv(width: NDArray[np.float64], tw: NDArray[np.float64], ntw: int) -> float:  # pragma: no cover - compiled
+    """``p_torso_cv`` of :func:`profile_groups`: the coefficient of variation of the non-empty
+    torso widths (rows 10 to 23), 0 below three (``tw`` is scratch)."""
+    tn = 0
+    for k in range(ntw):
+        v = width[10 + k]
+        if v > 0:
+            tn += 1
+            tw[k] = v
+        else:
+            tw[k] = 0.0
+    tmean = _range_sum(tw, 0, ntw) / max(tn, 1)
+    for k in range(ntw):
+        v = width[10 + k]
+        tw[k] = abs(v - tmean) ** 2 if v > 0 else 0.0
+    tstd = np.sqrt(_range_sum(tw, 0, ntw) / max(tn, 1))
+    return tstd / tmean if tn >= 3 else 0.0
+
+
+@numba.njit(**_NJIT)
+def _profile_leg_runs(h: NDArray[np.float64], cols: NDArray[np.int64], s: int, e: int, L: int, C: int,
+                      cell: float, leg: NDArray[np.bool_]) -> tuple[int, NDArray[np.bool_]]:  # pragma: no cover - compiled
+    """``p_leg_runs`` of :func:`profile_groups`: the most separate runs of occupied columns in
+    one ``cell`` row from 0.2 to 0.6 m (``L`` rows); returns it and the (maybe grown) scratch
+    grid ``leg``."""
+    runs = 0
+    if L > 0:
+        if L > leg.shape[0]:
+            leg = np.zeros((L, C), np.bool_)
+        leg[:L, :] = False
+        for i in range(s, e):
+            hi_ = h[i]
+            if hi_ >= 0.2 and hi_ <= 0.6:
+                leg[int((hi_ - 0.2) / cell), cols[i]] = True
+        for r in range(L):
+            n = 1 if leg[r, 0] else 0
+            for k in range(1, C):
+                if leg[r, k] and not leg[r, k - 1]:
+                    n += 1
+            runs = max(runs, n)
+    return runs, leg
+
+
+@numba.njit(**_NJIT)
+def _profile_low_widths(low: NDArray[np.bool_], lw: NDArray[np.float64], C: int, cell: float,
+                        sh: float, out: NDArray[np.float64], q: int) -> None:  # pragma: no cover - compiled
+    """``p_low_w``, ``p_low_min``, ``p_low_empty``, ``p_low_ratio`` of :func:`profile_groups`
+    into ``out[q, 18:22]``: the median and minimum of the non-empty widths 0.3 to 0.9 m (the 12
+    rows of ``low``; ``lw`` is scratch), the empty fraction and the median over ``sh``."""
+    for r in range(12):
+        c = 0
+        for k in range(C):
+            c += low[r, k]
+        lw[r] = c * cell
+    lw.sort()
+    m = 0
+    for r in range(12):
+        m += lw[r] > 0
+    kk = 12 - m + m // 2
+    hi2 = lw[min(kk, 11)]
+    lo2 = lw[min(max(kk - 1, 0), 11)]
+    med = hi2 if m % 2 == 1 else (lo2 + hi2) / 2.0
+    out[q, 18] = med if m > 0 else 0.0
+    out[q, 19] = lw[min(max(12 - m, 0), 11)] if m > 0 else 0.0
+    out[q, 20] = (12 - m) / 12.0
+    out[q, 21] = out[q, 18] / max(sh, cell)
+
+
+@numba.njit(**_NJIT)
 def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: NDArray[np.int64],
                    counts: NDArray[np.int64], top: NDArray[np.float64], cell: float,
                    D: int) -> NDArray[np.float64]:  # pragma: no cover - compiled
@@ -277,21 +426,9 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
         :data:`PROFILE_GROUP_COLUMNS` per candidate.
     """
     G = starts.size
-    # the common column count of all candidates (numpy's padded grid), and the leg rows; each
-    # point's column (kept for the passes below)
-    C = 1
-    cols = np.empty(across.size, np.int64)
-    for q in range(G):
-        s = starts[q]
-        a0 = np.inf
-        for i in range(s, s + counts[q]):
-            a0 = min(a0, across[i])
-        mx = 0
-        for i in range(s, s + counts[q]):
-            ca = int((across[i] - a0) / cell)
-            cols[i] = ca
-            mx = max(mx, ca)
-        C = max(C, mx + 1) if q > 0 else mx + 1
+    # the common column count of all candidates (numpy's padded grid); each point's column
+    # (kept for the passes below)
+    C, cols = _profile_columns(across, starts, counts, cell)
     out = np.empty((G, 22), np.float64)
     occ = np.zeros((D, C), np.bool_)
     leg = np.zeros((64, C), np.bool_)
@@ -343,84 +480,15 @@ def profile_groups(across: NDArray[np.float64], h: NDArray[np.float64], starts: 
         for r in range(kh, min(10, D)):
             nk = min(nk, width[r])
         out[q, 13] = nk / max(hw, cell)
-        # centre of each row: the occupied columns' positions summed as numpy sums them (rows
-        # 0 to 9, the ones used)
-        for r in range(min(10, D)):
-            for k in range(C):
-                row[k] = (k * cell) if occ[r, k] else 0.0
-            cs = _range_sum(row, 0, C)
-            cen[r] = cs / max(wsum[r], 1) if wsum[r] > 0 else 0.0
-        nh_ = 0
-        hc = -0.0
-        for r in range(4):
-            if wsum[r] > 0:
-                nh_ += 1
-            hc += cen[r]
-        hc = 0.0 + hc
-        ns_ = 0
-        sc = -0.0
-        for r in range(5, 10):
-            if wsum[r] > 0:
-                ns_ += 1
-            sc += cen[r]
-        sc = 0.0 + sc
-        hc = hc / max(nh_, 1)
-        sc = sc / max(ns_, 1)
-        out[q, 14] = abs(hc - sc) if (nh_ > 0 and ns_ > 0) else 0.3
-        # torso widths' coefficient of variation (rows 10 to 23)
-        tn = 0
-        for k in range(ntw):
-            v = width[10 + k]
-            if v > 0:
-                tn += 1
-                tw[k] = v
-            else:
-                tw[k] = 0.0
-        tmean = _range_sum(tw, 0, ntw) / max(tn, 1)
-        for k in range(ntw):
-            v = width[10 + k]
-            tw[k] = abs(v - tmean) ** 2 if v > 0 else 0.0
-        tstd = np.sqrt(_range_sum(tw, 0, ntw) / max(tn, 1))
-        out[q, 15] = tstd / tmean if tn >= 3 else 0.0
+        out[q, 14] = _profile_head_dx(occ, wsum, cen, row, D, C, cell)
+        out[q, 15] = _profile_torso_cv(width, tw, ntw)
         nrows = 0
         for r in range(D):
             nrows += wsum[r] > 0
         out[q, 16] = nrows / D
-        # leg runs: the most separate runs of occupied columns in one 5 cm row, 0.2 to 0.6 m
-        runs = 0
-        if L > 0:
-            if L > leg.shape[0]:
-                leg = np.zeros((L, C), np.bool_)
-            leg[:L, :] = False
-            for i in range(s, e):
-                hi_ = h[i]
-                if hi_ >= 0.2 and hi_ <= 0.6:
-                    leg[int((hi_ - 0.2) / cell), cols[i]] = True
-            for r in range(L):
-                n = 1 if leg[r, 0] else 0
-                for k in range(1, C):
-                    if leg[r, k] and not leg[r, k - 1]:
-                        n += 1
-                runs = max(runs, n)
+        runs, leg = _profile_leg_runs(h, cols, s, e, L, C, cell, leg)
         out[q, 17] = runs
-        # widths 0.3 to 0.9 m: median and minimum of the non-empty rows
-        for r in range(12):
-            c = 0
-            for k in range(C):
-                c += low[r, k]
-            lw[r] = c * cell
-        lw.sort()
-        m = 0
-        for r in range(12):
-            m += lw[r] > 0
-        kk = 12 - m + m // 2
-        hi2 = lw[min(kk, 11)]
-        lo2 = lw[min(max(kk - 1, 0), 11)]
-        med = hi2 if m % 2 == 1 else (lo2 + hi2) / 2.0
-        out[q, 18] = med if m > 0 else 0.0
-        out[q, 19] = lw[min(max(12 - m, 0), 11)] if m > 0 else 0.0
-        out[q, 20] = (12 - m) / 12.0
-        out[q, 21] = out[q, 18] / max(sh, cell)
+        _profile_low_widths(low, lw, C, cell, sh, out, q)
     return out
 
 
