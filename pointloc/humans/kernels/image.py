@@ -20,6 +20,135 @@ IMAGE_GROUP_COLUMNS = ("i_head_w", "i_neck_w", "i_sh_w", "i_neck_ratio", "i_head
 
 
 @numba.njit(**_NJIT)
+def _project_profile(heads: NDArray[np.float64], q: int, ks: NDArray[np.float64], up: NDArray[np.float64],
+                     fx: float, fy: float, cx: float, cy: float, H: int, zz: NDArray[np.float64],
+                     us: NDArray[np.float64], vs: NDArray[np.int64]) -> tuple[float, float, bool]:  # pragma: no cover - compiled
+    """The profile points of candidate ``q`` of :func:`image_profile_groups` (``ks`` below its
+    head top along ``up``) projected: depth ``zz`` (>= 0.1 m), column ``us`` and row ``vs``;
+    returns the columns' extremes and whether any row is on the image."""
+    umin = np.inf
+    umax = -np.inf
+    anyok = False
+    for k in range(ks.size):
+        px = heads[q, 0] - ks[k] * up[0]
+        py = heads[q, 1] - ks[k] * up[1]
+        pz = heads[q, 2] - ks[k] * up[2]
+        z = max(pz, 0.1)
+        zz[k] = z
+        u = fx * px / z + cx
+        us[k] = u
+        vs[k] = np.int64(np.rint(fy * py / z + cy))
+        anyok = anyok or (vs[k] >= 0 and vs[k] < H)
+        umin = min(umin, u)
+        umax = max(umax, u)
+    return umin, umax, anyok
+
+
+@numba.njit(**_NJIT)
+def _profile_row_widths(depth: NDArray[np.float32], zz: NDArray[np.float64], us: NDArray[np.float64],
+                        vs: NDArray[np.int64], u0: int, nc: int, tol: float, reach: int, fx: float,
+                        has: NDArray[np.bool_], w: NDArray[np.float64],
+                        cen: NDArray[np.float64]) -> None:  # pragma: no cover - compiled
+    """Each profile row of :func:`image_profile_groups`: the run of body pixels (within ``tol``
+    of the row's depth) through the nearest body pixel to the centre column (within ``reach``,
+    the leftmost of equals) in the window ``u0:u0+nc``; fills ``has``, the width ``w`` (metres)
+    and the centre ``cen`` (pixels)."""
+    H = depth.shape[0]
+    for k in range(zz.size):
+        v = vs[k]
+        has[k] = False
+        w[k] = 0.0
+        cen[k] = 0.0
+        if v < 0 or v >= H:
+            continue
+        z = zz[k]
+        col = min(max(np.int64(np.rint(us[k])) - u0, 0), nc - 1)
+        c0 = -1
+        for d in range(0, reach + 1):
+            c = col - d
+            if c >= 0 and abs(np.float64(depth[v, u0 + c]) - z) < tol:
+                c0 = c
+                break
+            c = col + d
+            if d > 0 and c < nc and abs(np.float64(depth[v, u0 + c]) - z) < tol:
+                c0 = c
+                break
+        if c0 < 0:
+            continue
+        lft = c0
+        while lft > 0 and abs(np.float64(depth[v, u0 + lft - 1]) - z) < tol:
+            lft -= 1
+        rgt = c0
+        while rgt < nc - 1 and abs(np.float64(depth[v, u0 + rgt + 1]) - z) < tol:
+            rgt += 1
+        has[k] = True
+        w[k] = (rgt - lft + 1) * z / fx
+        cen[k] = 0.5 * (lft + rgt) + u0
+
+
+@numba.njit(**_NJIT)
+def _image_profile_values(vals: NDArray[np.float64], q: int, ks: NDArray[np.float64], w: NDArray[np.float64],
+                          cen: NDArray[np.float64], has: NDArray[np.bool_], top_rows: NDArray[np.bool_],
+                          sh_sel: NDArray[np.bool_], any_sh: bool, k4: int, k40: int, k55: int, zt: float,
+                          fx: float) -> None:  # pragma: no cover - compiled
+    """:data:`IMAGE_GROUP_COLUMNS` of candidate ``q`` into ``vals[q]`` from its profile rows
+    (``has``, widths ``w``, centres ``cen``): head, neck and shoulder widths, their ratios, the
+    head-shoulder offset and the fill (see :func:`image_profile_groups`)."""
+    K = ks.size
+    kh = -1
+    best = -np.inf
+    for k in range(K):
+        x = w[k] if top_rows[k] else -1.0
+        if x > best:
+            best = x
+            kh = k
+    hw = w[kh]
+    nw = np.inf
+    anyneck = False
+    for k in range(K):
+        if ks[k] >= ks[kh] and ks[k] <= 0.35:
+            anyneck = True
+            nw = min(nw, w[k])
+    if not anyneck:
+        nw = hw
+    sw = hw
+    if any_sh:
+        sw = -np.inf
+        for k in range(K):
+            if sh_sel[k]:
+                sw = max(sw, w[k])
+    nh_ = 0
+    ns_ = 0
+    ch = 0.0
+    cs = 0.0
+    nfill = 0
+    for k in range(K):
+        if has[k]:
+            nfill += 1
+            if top_rows[k]:
+                nh_ += 1
+                ch += cen[k]  # integers and halves: exact in any order
+            if sh_sel[k]:
+                ns_ += 1
+                cs += cen[k]
+    ch = ch / max(nh_, 1)
+    cs = cs / max(ns_, 1)
+    dx = abs(cs - ch) * zt / fx if (nh_ > 0 and ns_ > 0) else 0.3
+    vals[q, 0] = hw
+    vals[q, 1] = nw
+    vals[q, 2] = sw
+    vals[q, 3] = nw / max(hw, 1e-3)
+    vals[q, 4] = min(hw / max(sw, 1e-3), 5.0)
+    vals[q, 5] = w[k4]
+    vals[q, 6] = w[k4] / max(hw, 1e-3)
+    vals[q, 7] = ks[kh]
+    vals[q, 8] = dx
+    vals[q, 9] = w[k40]
+    vals[q, 10] = w[k55]
+    vals[q, 11] = nfill / K
+
+
+@numba.njit(**_NJIT)
 def image_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: float, cy: float,
                          heads: NDArray[np.float64], up: NDArray[np.float64], sigma_z: NDArray[np.float64],
                          ks: NDArray[np.float64], tol_m: float) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:  # pragma: no cover - compiled
@@ -71,21 +200,7 @@ def image_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: f
         zt = heads[q, 2]
         if not zt > 0.1:
             continue
-        umin = np.inf
-        umax = -np.inf
-        anyok = False
-        for k in range(K):
-            px = heads[q, 0] - ks[k] * up[0]
-            py = heads[q, 1] - ks[k] * up[1]
-            pz = heads[q, 2] - ks[k] * up[2]
-            z = max(pz, 0.1)
-            zz[k] = z
-            u = fx * px / z + cx
-            us[k] = u
-            vs[k] = np.int64(np.rint(fy * py / z + cy))
-            anyok = anyok or (vs[k] >= 0 and vs[k] < H)
-            umin = min(umin, u)
-            umax = max(umax, u)
+        umin, umax, anyok = _project_profile(heads, q, ks, up, fx, fy, cx, cy, H, zz, us, vs)
         half = np.int64(np.ceil(0.45 * fx / zt))
         u0 = max(0, np.int64(np.floor(umin)) - half)
         u1 = min(W, np.int64(np.ceil(umax)) + half + 1)
@@ -94,91 +209,11 @@ def image_profile_groups(depth: NDArray[np.float32], fx: float, fy: float, cx: f
             continue
         tol = tol_m + 3.0 * sigma_z[q]
         reach = max(2, np.int64(np.rint(0.04 * fx / zt)))
-        for k in range(K):
-            v = vs[k]
-            has[k] = False
-            w[k] = 0.0
-            cen[k] = 0.0
-            if v < 0 or v >= H:
-                continue
-            z = zz[k]
-            col = min(max(np.int64(np.rint(us[k])) - u0, 0), nc - 1)
-            # nearest body pixel to the centre column within the reach, the leftmost of equals
-            c0 = -1
-            for d in range(0, reach + 1):
-                c = col - d
-                if c >= 0 and abs(np.float64(depth[v, u0 + c]) - z) < tol:
-                    c0 = c
-                    break
-                c = col + d
-                if d > 0 and c < nc and abs(np.float64(depth[v, u0 + c]) - z) < tol:
-                    c0 = c
-                    break
-            if c0 < 0:
-                continue
-            lft = c0
-            while lft > 0 and abs(np.float64(depth[v, u0 + lft - 1]) - z) < tol:
-                lft -= 1
-            rgt = c0
-            while rgt < nc - 1 and abs(np.float64(depth[v, u0 + rgt + 1]) - z) < tol:
-                rgt += 1
-            has[k] = True
-            w[k] = (rgt - lft + 1) * z / fx
-            cen[k] = 0.5 * (lft + rgt) + u0
+        _profile_row_widths(depth, zz, us, vs, u0, nc, tol, reach, fx, has, w, cen)
         head_ok = has[0] or has[1] or has[2] or has[3]
         if not head_ok:
             continue
-        kh = -1
-        best = -np.inf
-        for k in range(K):
-            x = w[k] if top_rows[k] else -1.0
-            if x > best:
-                best = x
-                kh = k
-        hw = w[kh]
-        nw = np.inf
-        anyneck = False
-        for k in range(K):
-            if ks[k] >= ks[kh] and ks[k] <= 0.35:
-                anyneck = True
-                nw = min(nw, w[k])
-        if not anyneck:
-            nw = hw
-        sw = hw
-        if any_sh:
-            sw = -np.inf
-            for k in range(K):
-                if sh_sel[k]:
-                    sw = max(sw, w[k])
-        nh_ = 0
-        ns_ = 0
-        ch = 0.0
-        cs = 0.0
-        nfill = 0
-        for k in range(K):
-            if has[k]:
-                nfill += 1
-                if top_rows[k]:
-                    nh_ += 1
-                    ch += cen[k]  # integers and halves: exact in any order
-                if sh_sel[k]:
-                    ns_ += 1
-                    cs += cen[k]
-        ch = ch / max(nh_, 1)
-        cs = cs / max(ns_, 1)
-        dx = abs(cs - ch) * zt / fx if (nh_ > 0 and ns_ > 0) else 0.3
-        vals[q, 0] = hw
-        vals[q, 1] = nw
-        vals[q, 2] = sw
-        vals[q, 3] = nw / max(hw, 1e-3)
-        vals[q, 4] = min(hw / max(sw, 1e-3), 5.0)
-        vals[q, 5] = w[k4]
-        vals[q, 6] = w[k4] / max(hw, 1e-3)
-        vals[q, 7] = ks[kh]
-        vals[q, 8] = dx
-        vals[q, 9] = w[k40]
-        vals[q, 10] = w[k55]
-        vals[q, 11] = nfill / K
+        _image_profile_values(vals, q, ks, w, cen, has, top_rows, sh_sel, any_sh, k4, k40, k55, zt, fx)
         done[q] = True
     return vals, done
 
