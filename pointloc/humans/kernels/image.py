@@ -19,7 +19,7 @@ IMAGE_GROUP_COLUMNS = ("i_head_w", "i_neck_w", "i_sh_w", "i_neck_ratio", "i_head
                        "i_top_ratio", "i_head_h", "i_dx", "i_w40", "i_w55", "i_fill")
 
 
-@numba.njit(**_NJIT)
+@numba.njit(inline="always", **_NJIT)
 def _project_profile(heads: NDArray[np.float64], q: int, ks: NDArray[np.float64], up: NDArray[np.float64],
                      fx: float, fy: float, cx: float, cy: float, H: int, zz: NDArray[np.float64],
                      us: NDArray[np.float64], vs: NDArray[np.int64]) -> tuple[float, float, bool]:  # pragma: no cover - compiled
@@ -44,7 +44,7 @@ def _project_profile(heads: NDArray[np.float64], q: int, ks: NDArray[np.float64]
     return umin, umax, anyok
 
 
-@numba.njit(**_NJIT)
+@numba.njit(inline="always", **_NJIT)
 def _profile_row_widths(depth: NDArray[np.float32], zz: NDArray[np.float64], us: NDArray[np.float64],
                         vs: NDArray[np.int64], u0: int, nc: int, tol: float, reach: int, fx: float,
                         has: NDArray[np.bool_], w: NDArray[np.float64],
@@ -86,7 +86,7 @@ def _profile_row_widths(depth: NDArray[np.float32], zz: NDArray[np.float64], us:
         cen[k] = 0.5 * (lft + rgt) + u0
 
 
-@numba.njit(**_NJIT)
+@numba.njit(inline="always", **_NJIT)
 def _image_profile_values(vals: NDArray[np.float64], q: int, ks: NDArray[np.float64], w: NDArray[np.float64],
                           cen: NDArray[np.float64], has: NDArray[np.bool_], top_rows: NDArray[np.bool_],
                           sh_sel: NDArray[np.bool_], any_sh: bool, k4: int, k40: int, k55: int, zt: float,

@@ -61,7 +61,7 @@ SHAPE_GROUP_COLUMNS = ("width", "head_w", "sh_w", "coverage", "fill", "top_w", "
                        "hcnt", "head_offset", "med_a", "low_m")
 
 
-@numba.njit(**_NJIT)
+@numba.njit(inline="always", **_NJIT)
 def _shape_band_pass(h: NDArray[np.float64], across: NDArray[np.float64], s: int, e: int, tq: float,
                      B: NDArray[np.float64], occ: NDArray[np.bool_], nsq: int) -> tuple:  # pragma: no cover - compiled
     """One pass over a candidate's points ``s:e`` for :func:`shape_groups`: band counts and
@@ -142,7 +142,7 @@ def _shape_band_pass(h: NDArray[np.float64], across: NDArray[np.float64], s: int
             lcnt, lmax, lmin, low)
 
 
-@numba.njit(**_NJIT)
+@numba.njit(inline="always", **_NJIT)
 def _torso_fill(h: NDArray[np.float64], across: NDArray[np.float64], s: int, e: int, tv: NDArray[np.float64],
                 tc: int, few: bool, tq: float, cell: float, B: NDArray[np.float64]) -> float:  # pragma: no cover - compiled
     """Fill of the torso rectangle of :func:`shape_groups` (10 to 90 % across, 0.45 to 0.8 of
@@ -281,7 +281,7 @@ PROFILE_GROUP_COLUMNS = tuple(f"pw{k}" for k in range(10)) + (
     "p_low_w", "p_low_min", "p_low_empty", "p_low_ratio")
 
 
-@numba.njit(**_NJIT)
+@numba.njit(inline="always", **_NJIT)
 def _profile_columns(across: NDArray[np.float64], starts: NDArray[np.int64], counts: NDArray[np.int64],
                      cell: float) -> tuple[int, NDArray[np.int64]]:  # pragma: no cover - compiled
     """Each point's profile column (from its candidate's leftmost point) and the common column
@@ -302,7 +302,7 @@ def _profile_columns(across: NDArray[np.float64], starts: NDArray[np.int64], cou
     return C, cols
 
 
-@numba.njit(**_NJIT)
+@numba.njit(inline="always", **_NJIT)
 def _profile_head_dx(occ: NDArray[np.bool_], wsum: NDArray[np.int64], cen: NDArray[np.float64],
                      row: NDArray[np.float64], D: int, C: int, cell: float) -> float:  # pragma: no cover - compiled
     """``p_head_dx`` of :func:`profile_groups`: the head rows' (0 to 3) mean centre against the
@@ -332,7 +332,7 @@ def _profile_head_dx(occ: NDArray[np.bool_], wsum: NDArray[np.int64], cen: NDArr
     return abs(hc - sc) if (nh_ > 0 and ns_ > 0) else 0.3
 
 
-@numba.njit(**_NJIT)
+@numba.njit(inline="always", **_NJIT)
 def _profile_torso_cv(width: NDArray[np.float64], tw: NDArray[np.float64], ntw: int) -> float:  # pragma: no cover - compiled
     """``p_torso_cv`` of :func:`profile_groups`: the coefficient of variation of the non-empty
     torso widths (rows 10 to 23), 0 below three (``tw`` is scratch)."""
@@ -352,7 +352,7 @@ def _profile_torso_cv(width: NDArray[np.float64], tw: NDArray[np.float64], ntw: 
     return tstd / tmean if tn >= 3 else 0.0
 
 
-@numba.njit(**_NJIT)
+@numba.njit(inline="always", **_NJIT)
 def _profile_leg_runs(h: NDArray[np.float64], cols: NDArray[np.int64], s: int, e: int, L: int, C: int,
                       cell: float, leg: NDArray[np.bool_]) -> tuple[int, NDArray[np.bool_]]:  # pragma: no cover - compiled
     """``p_leg_runs`` of :func:`profile_groups`: the most separate runs of occupied columns in
@@ -376,7 +376,7 @@ def _profile_leg_runs(h: NDArray[np.float64], cols: NDArray[np.int64], s: int, e
     return runs, leg
 
 
-@numba.njit(**_NJIT)
+@numba.njit(inline="always", **_NJIT)
 def _profile_low_widths(low: NDArray[np.bool_], lw: NDArray[np.float64], C: int, cell: float,
                         sh: float, out: NDArray[np.float64], q: int) -> None:  # pragma: no cover - compiled
     """``p_low_w``, ``p_low_min``, ``p_low_empty``, ``p_low_ratio`` of :func:`profile_groups`
