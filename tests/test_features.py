@@ -259,7 +259,7 @@ def test_faces_the_first_round_missed():
     assert F.detect_face_and_eye(far.left, detector="haar", small_face_px=None, rotations_deg=()).face is None
 
 
-def _skin_scene(seed: int) -> tuple[np.ndarray, SK.SkinModel]:
+def _cache_scene(seed: int) -> tuple[np.ndarray, SK.SkinModel]:
     rng = np.random.default_rng(seed)
     rgb = np.full((120, 160, 3), (60, 90, 140), np.uint8)
     rgb[30:90, 40:100] = (200, 140, 110)  # a skin-coloured block
@@ -273,7 +273,7 @@ def _skin_scene(seed: int) -> tuple[np.ndarray, SK.SkinModel]:
 def test_skin_caches_never_return_a_rewritten_plain_image():
     """The skin distances and the right image's components of a plain array are not kept past
     a shared_distances() block: the same buffer rewritten gives the new image's results."""
-    rgb, model = _skin_scene(0)
+    rgb, model = _cache_scene(0)
     roi = (0, 0, rgb.shape[1], rgb.shape[0])
     with SK.shared_distances():
         d1 = SK._roi_distance(rgb, roi, model)
@@ -291,7 +291,7 @@ def test_skin_cache_scope_is_per_thread():
     """Another thread's shared_distances() block does not make this thread keep plain images."""
     import threading
 
-    rgb, model = _skin_scene(1)
+    rgb, model = _cache_scene(1)
     roi = (0, 0, rgb.shape[1], rgb.shape[0])
     inside, leave = threading.Event(), threading.Event()
 
